@@ -1,0 +1,59 @@
+"""spm-planner: optimal trajectory planning for the 2-DOF spherical parallel manipulator.
+
+SI units throughout: angles [rad], rates [rad/s], [rad/s^2], torques [N m], time [s].
+Arrays of poses have shape (N, 2): ``phi = (phi_y, phi_x)``, ``theta = (theta1, theta2)``.
+"""
+
+from planner.dynamics import (
+    MODEL_NAMES,
+    PathTorqueCoefficients,
+    actuator_torque,
+    dynamics_model,
+    path_torque_coefficients,
+)
+from planner.errors import (
+    Infeasible,
+    InvalidInput,
+    PlannerError,
+    SolverFailed,
+    SolverTimeout,
+    Unreachable,
+)
+from planner.kinematics import (
+    KinematicState,
+    actuator_path,
+    condition_number,
+    differential_kinematics,
+    forward_kinematics,
+    inverse_jacobian,
+    inverse_kinematics,
+    jacobian,
+    reachable,
+)
+from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+
+__all__ = [
+    "DEFAULT_WORKING_MODE",
+    "MODEL_NAMES",
+    "Infeasible",
+    "InvalidInput",
+    "KinematicState",
+    "Mechanism",
+    "PathTorqueCoefficients",
+    "PlannerError",
+    "SolverFailed",
+    "SolverTimeout",
+    "Unreachable",
+    "WorkingMode",
+    "actuator_path",
+    "actuator_torque",
+    "condition_number",
+    "differential_kinematics",
+    "dynamics_model",
+    "forward_kinematics",
+    "inverse_jacobian",
+    "inverse_kinematics",
+    "jacobian",
+    "path_torque_coefficients",
+    "reachable",
+]

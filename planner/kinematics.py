@@ -1,0 +1,377 @@
+"""Closed-form inverse and forward kinematics, Jacobians and second-order terms.
+
+Conventions: platform orientation ``phi = (phi_y, phi_x)`` [rad], ``R = Ry(phi_y) Rx(phi_x)``;
+actuator angles ``theta = (theta1, theta2)`` [rad]. Every function is vectorised over N poses:
+``phi`` and ``theta`` have shape (N, 2).
+
+Each leg's distal joint is linear in (cos, sin) of its actuator angle,
+``T_i(theta_i) = u_i + v_i cos(theta_i) + w_i sin(theta_i)``, so closure i,
+``T_i . P_i(phi) = cos(alpha2)``, reads ``a cos(theta_i) + b sin(theta_i) = c`` with
+``a = v_i . P_i``, ``b = w_i . P_i``, ``c = cos(alpha2) - u_i . P_i`` and is solved by atan2
+(paper eqs. 11-14 corrected: ERRATA.md 1). Forward kinematics solves closure 1 for phi_y, then
+closure 2 for phi_x, in the same way (paper eqs. 16 and 18, with atan2).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import InvalidInput, Unreachable
+from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.rotations import AXIS_X, AXIS_Y, axis_rotation
+
+__all__ = [
+    "KinematicState",
+    "as_poses",
+    "closure_residuals",
+    "differential_kinematics",
+    "inverse_kinematics",
+    "forward_kinematics",
+    "jacobian",
+    "inverse_jacobian",
+    "condition_number",
+    "actuator_path",
+    "actuator_rates",
+    "platform_rates",
+    "platform_rotation",
+    "reachable",
+    "home_closure_ratios",
+]
+
+FloatArray = NDArray[np.float64]
+
+E_X = np.array([1.0, 0.0, 0.0])
+E_Y = np.array([0.0, 1.0, 0.0])
+E_Z = np.array([0.0, 0.0, 1.0])
+
+SINGULAR_RHO = 1e-12  # below this |(a, b)| a closure no longer fixes its angle
+CLOSURE_SLACK = 1e-12  # |c / rho| up to 1 + this is rounding and is clipped to 1
+
+
+def as_poses(values: object, field: str) -> FloatArray:
+    """``values`` as a finite float array of shape (N, 2), else InvalidInput naming ``field``."""
+    array = np.asarray(values, dtype=float)
+    if array.ndim == 1 and array.shape == (2,):
+        array = array[None, :]
+    if array.ndim != 2 or array.shape[1] != 2:
+        raise InvalidInput(f"{field} must have shape (N, 2), got {array.shape}", field=field)
+    bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidInput(f"{field}[{i}] = {array[i].tolist()} is not finite", field=field, index=i)
+    return array
+
+
+def _leg_coefficients(mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``u, v, w`` of ``T_i = u_i + v_i cos(theta_i) + w_i sin(theta_i)``, each shape (2, 3).
+
+    From ``Rot(theta) = I + sin K + (1 - cos) K^2``: ``u = A (I + K^2) q``, ``v = -A K^2 q``,
+    ``w = A K q`` with A the fixed rotation before the actuated one and q the vector after it.
+    """
+    legs = (
+        # T1 = Ry(beta) Rx(theta1) Ry(-alpha1) e_x
+        (axis_rotation(AXIS_Y, mech.beta), AXIS_X, 1.0, axis_rotation(AXIS_Y, -mech.alpha1) @ E_X),
+        # T2 = Rx(-beta) Ry(-theta2) Rx(alpha1) e_y: Ry(-theta) has K -> -K
+        (axis_rotation(AXIS_X, -mech.beta), AXIS_Y, -1.0, axis_rotation(AXIS_X, mech.alpha1) @ E_Y),
+    )
+    u, v, w = [], [], []
+    for before, axis, sense, q in legs:
+        k = axis_rotation(axis, 0.0, order=1)  # = K
+        k2 = k @ k
+        u.append(before @ (q + k2 @ q))
+        v.append(-before @ (k2 @ q))
+        w.append(sense * before @ (k @ q))
+    return np.array(u), np.array(v), np.array(w)
+
+
+def platform_rotation(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``R``, its first and second partial derivatives with respect to ``phi = (phi_y, phi_x)``.
+
+    Returns R (N, 3, 3), dR (N, 2, 3, 3) with ``dR[:, j] = dR/dphi_j``, and
+    ddR (N, 2, 2, 3, 3) with ``ddR[:, j, k] = d2R/dphi_j dphi_k``.
+    """
+    ry = [axis_rotation(AXIS_Y, phi[:, 0], order) for order in range(3)]
+    rx = [axis_rotation(AXIS_X, phi[:, 1], order) for order in range(3)]
+    r = ry[0] @ rx[0]
+    dr = np.stack([ry[1] @ rx[0], ry[0] @ rx[1]], axis=1)
+    cross = ry[1] @ rx[1]
+    ddr = np.stack(
+        [np.stack([ry[2] @ rx[0], cross], axis=1), np.stack([cross, ry[0] @ rx[2]], axis=1)],
+        axis=1,
+    )
+    return r, dr, ddr
+
+
+def _platform_points(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``P_i`` (N, 2, 3), ``dP_i/dphi_j`` (N, 2, 2, 3), ``d2P_i/dphi_j dphi_k`` (N, 2, 2, 2, 3)."""
+    r, dr, ddr = platform_rotation(phi)
+    basis = np.stack([E_X, E_Y])  # P1 = R e_x, P2 = R e_y
+    p = np.einsum("nab,ib->nia", r, basis)
+    dp = np.einsum("njab,ib->nija", dr, basis)
+    ddp = np.einsum("njkab,ib->nijka", ddr, basis)
+    return p, dp, ddp
+
+
+def _closure_terms(phi: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``a, b, c`` of each closure ``a cos(theta_i) + b sin(theta_i) = c``, each shape (N, 2)."""
+    u, v, w = _leg_coefficients(mech)
+    p, _, _ = _platform_points(phi)
+    a = np.einsum("nia,ia->ni", p, v)
+    b = np.einsum("nia,ia->ni", p, w)
+    c = np.cos(mech.alpha2) - np.einsum("nia,ia->ni", p, u)
+    return a, b, c
+
+
+def home_closure_ratios(mech: Mechanism) -> FloatArray:
+    """``c / rho`` of both closures at the home pose; |value| <= 1 where it is reachable."""
+    a, b, c = _closure_terms(np.zeros((1, 2)), mech)
+    rho = np.hypot(a, b)[0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(rho > SINGULAR_RHO, c[0] / np.maximum(rho, SINGULAR_RHO), np.inf)
+
+
+def _closure_ratio(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
+    rho = np.hypot(a, b)
+    return np.where(rho > SINGULAR_RHO, c / np.maximum(rho, SINGULAR_RHO), np.inf)
+
+
+def reachable(
+    phi: FloatArray, mech: Mechanism = Mechanism(), mode: WorkingMode = DEFAULT_WORKING_MODE
+) -> NDArray[np.bool_]:
+    """Whether each pose (N, 2) [rad] lies in the workspace, shape (N,).
+
+    In the workspace both closures have a real solution and the platform is in the assembly mode
+    of the home pose (the one forward kinematics returns): see ``_assembly_margins``.
+    """
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    a, b, c = _closure_terms(phi, mech)
+    ratio = _closure_ratio(a, b, c)
+    solvable = np.all(np.abs(ratio) <= 1.0 + CLOSURE_SLACK, axis=1)
+    theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
+    return solvable & np.all(_assembly_margins(phi, theta, mech) > SINGULAR_RHO, axis=1)
+
+
+def _actuator_points(theta: FloatArray, mech: Mechanism, order: int = 0) -> FloatArray:
+    """The ``order``-th derivative of ``T_i`` with respect to theta_i, shape (N, 2, 3)."""
+    u, v, w = _leg_coefficients(mech)
+    cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    if order == 0:
+        return u[None] + v[None] * cos + w[None] * sin
+    if order == 1:
+        return -v[None] * sin + w[None] * cos
+    return -v[None] * cos - w[None] * sin
+
+
+def _assembly_margins(phi: FloatArray, theta: FloatArray, mech: Mechanism) -> FloatArray:
+    """``(dF1/dphi_y, -dF2/dphi_x)`` with ``F_i = T_i . P_i - cos(alpha2)``, shape (N, 2).
+
+    Forward kinematics takes, of each closure's two roots, the one where this is positive (the
+    home pose's). Where one of them reaches zero, the platform meets a forward-kinematic (Type II)
+    singularity: ``d phi / d theta`` is unbounded and the assembly mode can switch.
+    """
+    t = _actuator_points(theta, mech)
+    _, dp, _ = _platform_points(phi)
+    return np.stack(
+        [np.einsum("na,na->n", t[:, 0], dp[:, 0, 0]), -np.einsum("na,na->n", t[:, 1], dp[:, 1, 1])],
+        axis=1,
+    )
+
+
+def _check_ratio(ratio: FloatArray, values: FloatArray, field: str, what: str) -> None:
+    bad = ~(np.abs(ratio) <= 1.0 + CLOSURE_SLACK)
+    if bad.any():
+        i, leg = (int(k) for k in np.argwhere(bad)[0])
+        raise Unreachable(
+            f"{field}[{i}] = ({np.degrees(values[i, 0]):.6g}, {np.degrees(values[i, 1]):.6g}) deg "
+            f"is unreachable: closure {leg + 1} ({what}) needs |c / rho| <= 1, "
+            f"got {ratio[i, leg]:.6g}",
+            field=field,
+            index=i,
+        )
+
+
+def inverse_kinematics(
+    phi: FloatArray,
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    field: str = "orientations",
+) -> FloatArray:
+    """Actuator angles theta (N, 2) [rad] of platform orientations phi (N, 2) [rad].
+
+    Raises Unreachable naming the first pose index and the closure without a real solution.
+    """
+    phi = as_poses(phi, field)
+    a, b, c = _closure_terms(phi, mech)
+    ratio = _closure_ratio(a, b, c)
+    _check_ratio(ratio, phi, field, "T_i . P_i = cos(alpha2)")
+    theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
+    margins = _assembly_margins(phi, theta, mech)
+    bad = ~(margins > SINGULAR_RHO)
+    if bad.any():
+        i, leg = (int(k) for k in np.argwhere(bad)[0])
+        raise Unreachable(
+            f"{field}[{i}] = ({np.degrees(phi[i, 0]):.6g}, {np.degrees(phi[i, 1]):.6g}) deg "
+            f"is unreachable: it lies beyond the forward-kinematic singularity of closure "
+            f"{leg + 1} (d F{leg + 1} / d phi_{'yx'[leg]} changes sign there, so the platform "
+            f"would have to switch assembly mode)",
+            field=field,
+            index=i,
+        )
+    return theta
+
+
+def forward_kinematics(
+    theta: FloatArray, mech: Mechanism = Mechanism(), field: str = "actuators"
+) -> FloatArray:
+    """Platform orientations phi (N, 2) [rad] of actuator angles theta (N, 2) [rad].
+
+    Closure 1 fixes phi_y: ``T1x cos(phi_y) - T1z sin(phi_y) = cos(alpha2)``; closure 2 then fixes
+    phi_x: ``T2y cos(phi_x) + (T2x sin(phi_y) + T2z cos(phi_y)) sin(phi_x) = cos(alpha2)``. Of
+    each pair of roots the one through the home pose is taken (the platform's assembly mode).
+    Raises Unreachable naming the first index whose closure has no real solution.
+    """
+    theta = as_poses(theta, field)
+    t = _actuator_points(theta, mech)
+    t1, t2 = t[:, 0], t[:, 1]
+    ca2 = np.cos(mech.alpha2)
+    # phi_y = -atan2(T1z, T1x) - arccos(cos(alpha2) / rho1)
+    ratio1 = _closure_ratio(t1[:, 0], -t1[:, 2], np.full(len(theta), ca2))
+    ratio = np.stack([ratio1, np.zeros_like(ratio1)], axis=1)
+    _check_ratio(ratio, theta, field, "T1 . P1 = cos(alpha2) in phi_y")
+    phi_y = -np.arctan2(t1[:, 2], t1[:, 0]) - np.arccos(np.clip(ratio1, -1.0, 1.0))
+    a2 = t2[:, 0] * np.sin(phi_y) + t2[:, 2] * np.cos(phi_y)
+    b2 = t2[:, 1]
+    ratio2 = _closure_ratio(b2, a2, np.full(len(theta), ca2))
+    ratio = np.stack([np.zeros_like(ratio2), ratio2], axis=1)
+    _check_ratio(ratio, theta, field, "T2 . P2 = cos(alpha2) in phi_x")
+    phi_x = np.arctan2(a2, b2) + np.arccos(np.clip(ratio2, -1.0, 1.0))
+    return np.stack([phi_y, phi_x], axis=1)
+
+
+def closure_residuals(phi: FloatArray, theta: FloatArray, mech: Mechanism = Mechanism()) -> FloatArray:
+    """``T_i(theta_i) . P_i(phi) - cos(alpha2)`` for N pose pairs, shape (N, 2)."""
+    phi, theta = np.atleast_2d(phi), np.atleast_2d(theta)
+    t = _actuator_points(theta, mech)
+    p, _, _ = _platform_points(phi)
+    return np.einsum("nia,nia->ni", t, p) - np.cos(mech.alpha2)
+
+
+@dataclass(frozen=True)
+class KinematicState:
+    """Actuator angles and the derivatives of the map phi -> theta at N poses.
+
+    theta: (N, 2) [rad]; jacobian: (N, 2, 2), ``J[n, i, j] = d theta_i / d phi_j`` [-];
+    hessian: (N, 2, 2, 2), ``H[n, i, j, k] = d2 theta_i / d phi_j d phi_k`` [1/rad].
+    """
+
+    theta: FloatArray
+    jacobian: FloatArray
+    hessian: FloatArray
+
+
+def differential_kinematics(
+    phi: FloatArray,
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    field: str = "orientations",
+) -> KinematicState:
+    """theta, J and H at poses phi (N, 2) [rad], by implicit differentiation of the closures.
+
+    With ``F_i(theta_i, phi) = T_i . P_i - cos(alpha2)``: ``J_ij = -F_phi_j / F_theta`` and
+    ``H_ijk = -(F_phi_j phi_k + F_theta phi_j J_ik + F_theta phi_k J_ij + F_theta theta J_ij J_ik)
+    / F_theta``, every partial being a dot product of T_i's and P_i's derivatives.
+    """
+    theta = inverse_kinematics(phi, mech, mode, field)
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    t, dt, ddt = (_actuator_points(theta, mech, order) for order in range(3))
+    p, dp, ddp = _platform_points(phi)
+    f_t = np.einsum("nia,nia->ni", dt, p)  # (N, 2)
+    f_tt = np.einsum("nia,nia->ni", ddt, p)
+    f_p = np.einsum("nia,nija->nij", t, dp)  # (N, 2, 2)
+    f_tp = np.einsum("nia,nija->nij", dt, dp)
+    f_pp = np.einsum("nia,nijka->nijk", t, ddp)  # (N, 2, 2, 2)
+    _check_singular(f_t, phi, field)
+    jac = -f_p / f_t[..., None]
+    hess = -(
+        f_pp
+        + f_tp[:, :, :, None] * jac[:, :, None, :]
+        + f_tp[:, :, None, :] * jac[:, :, :, None]
+        + f_tt[:, :, None, None] * jac[:, :, :, None] * jac[:, :, None, :]
+    ) / f_t[..., None, None]
+    return KinematicState(theta=theta, jacobian=jac, hessian=hess)
+
+
+def _check_singular(f_theta: FloatArray, phi: FloatArray, field: str) -> None:
+    bad = np.abs(f_theta) <= SINGULAR_RHO
+    if bad.any():
+        i, leg = (int(k) for k in np.argwhere(bad)[0])
+        raise Unreachable(
+            f"{field}[{i}] = ({np.degrees(phi[i, 0]):.6g}, {np.degrees(phi[i, 1]):.6g}) deg is on "
+            f"the workspace boundary: leg {leg + 1} is singular (d closure / d theta = 0)",
+            field=field,
+            index=i,
+        )
+
+
+def jacobian(
+    phi: FloatArray, mech: Mechanism = Mechanism(), mode: WorkingMode = DEFAULT_WORKING_MODE
+) -> FloatArray:
+    """``J = d theta / d phi`` at poses phi (N, 2) [rad], shape (N, 2, 2)."""
+    return differential_kinematics(phi, mech, mode).jacobian
+
+
+def inverse_jacobian(jac: FloatArray) -> FloatArray:
+    """``G = J^-1 = d phi / d theta`` (the paper's G_phi, eq. 20), shape (N, 2, 2)."""
+    return np.linalg.inv(jac)
+
+
+def condition_number(jac: FloatArray) -> FloatArray:
+    """2-norm condition number of each Jacobian (N, 2, 2), shape (N,) (paper Fig. 18)."""
+    return np.linalg.cond(jac)
+
+
+def actuator_rates(
+    state: KinematicState, phi_dot: FloatArray, phi_ddot: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """theta_dot (N, 2) [rad/s] and theta_ddot (N, 2) [rad/s^2] of platform rates.
+
+    ``theta_dot = J phi_dot``, ``theta_ddot = J phi_ddot + H[phi_dot, phi_dot]``.
+    """
+    j, h = state.jacobian, state.hessian
+    theta_dot = np.einsum("nij,nj->ni", j, phi_dot)
+    theta_ddot = np.einsum("nij,nj->ni", j, phi_ddot) + np.einsum(
+        "nijk,nj,nk->ni", h, phi_dot, phi_dot
+    )
+    return theta_dot, theta_ddot
+
+
+def platform_rates(
+    state: KinematicState, theta_dot: FloatArray, theta_ddot: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """phi_dot (N, 2) [rad/s] and phi_ddot (N, 2) [rad/s^2] of actuator rates (paper eq. 22).
+
+    ``phi_dot = G theta_dot``, ``phi_ddot = G (theta_ddot - H[phi_dot, phi_dot])``.
+    """
+    g = inverse_jacobian(state.jacobian)
+    phi_dot = np.einsum("nij,nj->ni", g, theta_dot)
+    quadratic = np.einsum("nijk,nj,nk->ni", state.hessian, phi_dot, phi_dot)
+    return phi_dot, np.einsum("nij,nj->ni", g, theta_ddot - quadratic)
+
+
+def actuator_path(
+    phi: FloatArray,
+    dphi: FloatArray,
+    ddphi: FloatArray,
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """theta(s), theta'(s), theta''(s), each (N, 2), of a path phi(s), phi'(s), phi''(s) (N, 2).
+
+    The chain rule is the same as for time: ``theta' = J phi'``, ``theta'' = J phi'' + H[phi', phi']``.
+    """
+    state = differential_kinematics(phi, mech, mode)
+    dtheta, ddtheta = actuator_rates(state, np.asarray(dphi, float), np.asarray(ddphi, float))
+    return state.theta, dtheta, ddtheta
