@@ -41,11 +41,11 @@ __all__ = [
     "MODEL_NAMES",
     "DynamicsModel",
     "PaperModel",
-    "RigidBodyModel",
     "PathTorqueCoefficients",
+    "RigidBodyModel",
+    "actuator_torque",
     "dynamics_model",
     "generalized_forces",
-    "actuator_torque",
     "path_torque_coefficients",
     "potential_energy",
 ]
@@ -56,7 +56,10 @@ FloatArray = NDArray[np.float64]
 class DynamicsModel(Protocol):
     """Platform dynamics in phi coordinates; every method is vectorised over N poses."""
 
-    mech: Mechanism
+    @property
+    def mech(self) -> Mechanism:
+        """The mechanism whose platform this models."""
+        ...
 
     def mass_matrix(self, phi: FloatArray) -> FloatArray:
         """``M(phi)``, shape (N, 2, 2) [kg m^2]."""

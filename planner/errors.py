@@ -14,12 +14,12 @@ applies, ``index`` (the row of that input), so that the service can name both.
 from __future__ import annotations
 
 __all__ = [
-    "PlannerError",
-    "InvalidInput",
-    "Unreachable",
     "Infeasible",
+    "InvalidInput",
+    "PlannerError",
     "SolverFailed",
     "SolverTimeout",
+    "Unreachable",
 ]
 
 

@@ -25,20 +25,20 @@ from planner.rotations import AXIS_X, AXIS_Y, axis_rotation
 
 __all__ = [
     "KinematicState",
-    "as_poses",
-    "closure_residuals",
-    "differential_kinematics",
-    "inverse_kinematics",
-    "forward_kinematics",
-    "jacobian",
-    "inverse_jacobian",
-    "condition_number",
     "actuator_path",
     "actuator_rates",
+    "as_poses",
+    "closure_residuals",
+    "condition_number",
+    "differential_kinematics",
+    "forward_kinematics",
+    "home_closure_ratios",
+    "inverse_jacobian",
+    "inverse_kinematics",
+    "jacobian",
     "platform_rates",
     "platform_rotation",
     "reachable",
-    "home_closure_ratios",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -61,7 +61,9 @@ def as_poses(values: object, field: str) -> FloatArray:
     bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
     if bad.size:
         i = int(bad[0])
-        raise InvalidInput(f"{field}[{i}] = {array[i].tolist()} is not finite", field=field, index=i)
+        raise InvalidInput(
+            f"{field}[{i}] = {array[i].tolist()} is not finite", field=field, index=i
+        )
     return array
 
 
@@ -251,7 +253,9 @@ def forward_kinematics(
     return np.stack([phi_y, phi_x], axis=1)
 
 
-def closure_residuals(phi: FloatArray, theta: FloatArray, mech: Mechanism = Mechanism()) -> FloatArray:
+def closure_residuals(
+    phi: FloatArray, theta: FloatArray, mech: Mechanism = Mechanism()
+) -> FloatArray:
     """``T_i(theta_i) . P_i(phi) - cos(alpha2)`` for N pose pairs, shape (N, 2)."""
     phi, theta = np.atleast_2d(phi), np.atleast_2d(theta)
     t = _actuator_points(theta, mech)
@@ -295,12 +299,15 @@ def differential_kinematics(
     f_pp = np.einsum("nia,nijka->nijk", t, ddp)  # (N, 2, 2, 2)
     _check_singular(f_t, phi, field)
     jac = -f_p / f_t[..., None]
-    hess = -(
-        f_pp
-        + f_tp[:, :, :, None] * jac[:, :, None, :]
-        + f_tp[:, :, None, :] * jac[:, :, :, None]
-        + f_tt[:, :, None, None] * jac[:, :, :, None] * jac[:, :, None, :]
-    ) / f_t[..., None, None]
+    hess = (
+        -(
+            f_pp
+            + f_tp[:, :, :, None] * jac[:, :, None, :]
+            + f_tp[:, :, None, :] * jac[:, :, :, None]
+            + f_tt[:, :, None, None] * jac[:, :, :, None] * jac[:, :, None, :]
+        )
+        / f_t[..., None, None]
+    )
     return KinematicState(theta=theta, jacobian=jac, hessian=hess)
 
 
@@ -325,7 +332,7 @@ def jacobian(
 
 def inverse_jacobian(jac: FloatArray) -> FloatArray:
     """``G = J^-1 = d phi / d theta`` (the paper's G_phi, eq. 20), shape (N, 2, 2)."""
-    return np.linalg.inv(jac)
+    return np.asarray(np.linalg.inv(jac), dtype=float)
 
 
 def condition_number(jac: FloatArray) -> FloatArray:
@@ -370,7 +377,8 @@ def actuator_path(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """theta(s), theta'(s), theta''(s), each (N, 2), of a path phi(s), phi'(s), phi''(s) (N, 2).
 
-    The chain rule is the same as for time: ``theta' = J phi'``, ``theta'' = J phi'' + H[phi', phi']``.
+    The chain rule is the same as for time: ``theta' = J phi'`` and
+    ``theta'' = J phi'' + H[phi', phi']``.
     """
     state = differential_kinematics(phi, mech, mode)
     dtheta, ddtheta = actuator_rates(state, np.asarray(dphi, float), np.asarray(ddphi, float))

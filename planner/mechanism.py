@@ -14,7 +14,7 @@ import numpy as np
 
 from planner.errors import InvalidInput
 
-__all__ = ["Mechanism", "WorkingMode", "DEFAULT_WORKING_MODE", "TABLE1"]
+__all__ = ["DEFAULT_WORKING_MODE", "TABLE1", "Mechanism", "WorkingMode"]
 
 
 @dataclass(frozen=True)
@@ -76,7 +76,9 @@ class Mechanism:
                 )
         for name in ("mass", "radius"):
             if getattr(self, name) == 0.0:
-                raise InvalidInput(f"mechanism {name} must be > 0, got 0", field=f"mechanism.{name}")
+                raise InvalidInput(
+                    f"mechanism {name} must be > 0, got 0", field=f"mechanism.{name}"
+                )
         # The working mode is defined at the home pose, so the home pose must be reachable.
         # There P1 = e_x, P2 = e_y and both closures read
         # sin(alpha1) sin(beta) cos(theta_i) = cos(alpha2) - cos(alpha1) cos(beta).
@@ -84,15 +86,11 @@ class Mechanism:
             math.sin(self.alpha1) * math.sin(self.beta)
         )
         if not abs(ratio) < 1.0:
+            a1, a2, b = (math.degrees(x) for x in (self.alpha1, self.alpha2, self.beta))
             raise InvalidInput(
-                "mechanism alpha1={:.6g}, alpha2={:.6g}, beta={:.6g} deg: the home pose phi = 0 "
-                "is unreachable, so no working mode can be defined (the closures need "
-                "|cos(theta_i)| < 1, got cos(theta_i) = {:.6g})".format(
-                    math.degrees(self.alpha1),
-                    math.degrees(self.alpha2),
-                    math.degrees(self.beta),
-                    ratio,
-                ),
+                f"mechanism alpha1={a1:.6g}, alpha2={a2:.6g}, beta={b:.6g} deg: the home pose "
+                "phi = 0 is unreachable, so no working mode can be defined (the closures need "
+                f"|cos(theta_i)| < 1, got cos(theta_i) = {ratio:.6g})",
                 field="mechanism",
             )
 
