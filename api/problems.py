@@ -1,0 +1,225 @@
+"""Errors as RFC 9457 problem details (``application/problem+json``), in one place.
+
+Every error response of the service has the members ``type``, ``title``, ``status`` and
+``detail``; one about the request's content adds ``field`` (the input it is about, dotted for
+nested members, e.g. ``"orientations"`` or ``"mechanism.alpha1"``) and ``index`` (the row of that
+input, or null), and a schema violation adds ``errors``, one entry per violation with its JSON
+pointer (RFC 6901) into the request body.
+
+Which status each error gets:
+
+    planner.PlannerError
+    ├── InvalidInput          422  invalid-input
+    │   └── Unreachable       422  unreachable
+    ├── Infeasible            422  infeasible
+    └── SolverFailed          422  solver-failed
+        └── SolverTimeout     503  solver-timeout
+    RequestValidationError    422  invalid-input   (the request does not match its schema)
+    body over the limit       413  body-too-large  (api.body_limit)
+    HTTPException             its status, type about:blank (404, 405, 400 ...)
+    anything else             500  about:blank     (a bug of the service; logged)
+
+Problem types other than ``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from http import HTTPStatus
+from typing import Any
+
+from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import JSONResponse
+from starlette.exceptions import HTTPException as StarletteHTTPException
+
+from planner.errors import (
+    Infeasible,
+    InvalidInput,
+    PlannerError,
+    SolverFailed,
+    SolverTimeout,
+    Unreachable,
+)
+
+__all__ = [
+    "BODY_TOO_LARGE",
+    "INVALID_INPUT",
+    "PROBLEM_MEDIA_TYPE",
+    "PROBLEM_RESPONSES",
+    "ProblemType",
+    "add_problem_handlers",
+    "problem_response",
+]
+
+PROBLEM_MEDIA_TYPE = "application/problem+json"
+TYPE_PREFIX = "tag:spm-planner,2026:problems/"
+BLANK = "about:blank"
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class ProblemType:
+    """One kind of problem: its type URI's last segment, HTTP status and short title."""
+
+    slug: str
+    status: int
+    title: str
+
+    @property
+    def uri(self) -> str:
+        return TYPE_PREFIX + self.slug
+
+
+INVALID_INPUT = ProblemType("invalid-input", 422, "Invalid input")
+UNREACHABLE = ProblemType("unreachable", 422, "Unreachable pose")
+INFEASIBLE = ProblemType("infeasible", 422, "Infeasible motion")
+SOLVER_FAILED = ProblemType("solver-failed", 422, "Solver failed")
+SOLVER_TIMEOUT = ProblemType("solver-timeout", 503, "Solver timed out")
+BODY_TOO_LARGE = ProblemType("body-too-large", 413, "Content too large")
+
+# Most specific class first is not needed: the lookup walks each error's MRO.
+_PLANNER_PROBLEMS: dict[type[PlannerError], ProblemType] = {
+    PlannerError: INVALID_INPUT,
+    InvalidInput: INVALID_INPUT,
+    Unreachable: UNREACHABLE,
+    Infeasible: INFEASIBLE,
+    SolverFailed: SOLVER_FAILED,
+    SolverTimeout: SOLVER_TIMEOUT,
+}
+
+_PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
+# OpenAPI ``responses`` of every route that takes a body (main.py adds the Problem schema).
+PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
+    status: {"description": text, "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}}}
+    for status, text in (
+        (413, "The request body is larger than the documented limit"),
+        (422, "Invalid or unreachable input; `field` and `index` name it"),
+    )
+}
+
+
+def problem_response(
+    status: int,
+    title: str,
+    detail: str,
+    type_uri: str = BLANK,
+    extensions: Mapping[str, Any] | None = None,
+    headers: Mapping[str, str] | None = None,
+) -> JSONResponse:
+    """A problem+json response; ``extensions`` are added as top-level members."""
+    body: dict[str, Any] = {"type": type_uri, "title": title, "status": status, "detail": detail}
+    body.update(extensions or {})
+    return JSONResponse(body, status_code=status, media_type=PROBLEM_MEDIA_TYPE, headers=headers)
+
+
+def _typed_problem(
+    kind: ProblemType, detail: str, extensions: Mapping[str, Any] | None = None
+) -> JSONResponse:
+    return problem_response(kind.status, kind.title, detail, kind.uri, extensions)
+
+
+def _problem_type(exc: PlannerError) -> ProblemType:
+    for cls in type(exc).__mro__:
+        if cls in _PLANNER_PROBLEMS:
+            return _PLANNER_PROBLEMS[cls]
+    return INVALID_INPUT  # unreachable: PlannerError itself is in the table
+
+
+async def planner_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """A library error: its kind's status, its message, field and index."""
+    assert isinstance(exc, PlannerError)
+    return _typed_problem(_problem_type(exc), exc.message, {"field": exc.field, "index": exc.index})
+
+
+def _pointer(parts: Sequence[str | int]) -> str:
+    """RFC 6901 JSON pointer of a location."""
+    return "".join("/" + str(p).replace("~", "~0").replace("/", "~1") for p in parts)
+
+
+def _field_and_index(parts: Sequence[str | int]) -> tuple[str | None, int | None]:
+    """``("orientations", 3, 0)`` -> ``("orientations", 3)``; ``("mechanism", "beta")`` ->
+    ``("mechanism.beta", None)``: the named members, and the first list index."""
+    names = [p for p in parts if isinstance(p, str)]
+    index = next((p for p in parts if isinstance(p, int)), None)
+    return (".".join(names) or None), index
+
+
+def _where(loc: Sequence[str | int]) -> tuple[str | int, ...]:
+    """A location without its leading ``"body"`` (or ``"query"``, ...)."""
+    return tuple(loc[1:] if loc[:1] in (("body",), ("query",), ("path",), ("header",)) else loc)
+
+
+def _issue(error: Mapping[str, Any]) -> dict[str, Any]:
+    """One schema violation, JSON-safe (the offending input is left out: it may be NaN)."""
+    loc = tuple(error.get("loc", ()))
+    where = _where(loc)
+    if error.get("type") == "json_invalid":
+        position = where[0] if where and isinstance(where[0], int) else None
+        reason = (error.get("ctx") or {}).get("error", "")
+        return {
+            "pointer": "",
+            "position": position,
+            "type": "json_invalid",
+            "msg": f"request body is not valid JSON: {reason} at character {position}",
+            "loc": list(loc),
+        }
+    return {
+        "pointer": _pointer(where),
+        "type": str(error.get("type", "")),
+        "msg": str(error.get("msg", "")),
+        "loc": list(loc),
+    }
+
+
+async def validation_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """A request that does not match its schema: 422 with every violation listed."""
+    assert isinstance(exc, RequestValidationError)
+    errors = exc.errors()
+    issues = [_issue(e) for e in errors]
+    if not issues:  # not raised by FastAPI, but keep the handler total
+        return _typed_problem(INVALID_INPUT, "invalid request", {"field": None, "index": None})
+    first = issues[0]
+    if first["type"] == "json_invalid":
+        field, index, detail = None, None, first["msg"]
+    else:
+        field, index = _field_and_index(_where(tuple(errors[0].get("loc", ()))))
+        detail = f"{first['pointer'] or 'request body'}: {first['msg']}"
+    if len(issues) > 1:
+        detail += f" (and {len(issues) - 1} more)"
+    return _typed_problem(INVALID_INPUT, detail, {"field": field, "index": index, "errors": issues})
+
+
+async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """404, 405 and the like: ``about:blank`` with the status's own title."""
+    assert isinstance(exc, StarletteHTTPException)
+    status = exc.status_code
+    phrase = HTTPStatus(status).phrase if status in HTTPStatus._value2member_map_ else "Error"
+    detail = str(exc.detail)
+    if status == 404 and detail == phrase:
+        detail = f"{request.url.path} is not a route of this service (see /docs)"
+    elif status == 405 and detail == phrase:
+        allowed = (exc.headers or {}).get("Allow", "")
+        detail = f"{request.method} is not allowed on {request.url.path}; allowed: {allowed}"
+    return problem_response(status, phrase, detail, headers=exc.headers)
+
+
+async def internal_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """Anything not handled above is a bug of the service: log it, say nothing about it."""
+    log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
+    return problem_response(
+        500,
+        HTTPStatus.INTERNAL_SERVER_ERROR.phrase,
+        "the service failed on this request; the failure has been logged",
+    )
+
+
+def add_problem_handlers(app: FastAPI) -> None:
+    """Route every error of ``app`` through the handlers above."""
+    app.add_exception_handler(PlannerError, planner_error_handler)
+    app.add_exception_handler(RequestValidationError, validation_error_handler)
+    app.add_exception_handler(StarletteHTTPException, http_error_handler)
+    app.add_exception_handler(Exception, internal_error_handler)

@@ -1,0 +1,11 @@
+"""The routers of the service, one module per resource group."""
+
+from fastapi import APIRouter
+
+from api.routes import health, model
+
+__all__ = ["api_router"]
+
+api_router = APIRouter()
+api_router.include_router(health.router)
+api_router.include_router(model.router)
