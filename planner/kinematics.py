@@ -188,7 +188,7 @@ def _check_ratio(ratio: FloatArray, values: FloatArray, field: str, what: str) -
         i, leg = (int(k) for k in np.argwhere(bad)[0])
         raise Unreachable(
             f"{field}[{i}] = ({np.degrees(values[i, 0]):.6g}, {np.degrees(values[i, 1]):.6g}) deg "
-            f"is unreachable: closure {leg + 1} ({what}) needs |c / rho| <= 1, "
+            f"is unreachable: closure {leg + 1} ({what.format(leg=leg + 1)}) needs |c / rho| <= 1, "
             f"got {ratio[i, leg]:.6g}",
             field=field,
             index=i,
@@ -208,7 +208,7 @@ def inverse_kinematics(
     phi = as_poses(phi, field)
     a, b, c = _closure_terms(phi, mech)
     ratio = _closure_ratio(a, b, c)
-    _check_ratio(ratio, phi, field, "T_i . P_i = cos(alpha2)")
+    _check_ratio(ratio, phi, field, "T{leg} . P{leg} = cos(alpha2)")
     theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
     margins = _assembly_margins(phi, theta, mech)
     bad = ~(margins > SINGULAR_RHO)

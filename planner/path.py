@@ -1,0 +1,165 @@
+"""Geometric paths through platform-orientation waypoints, and their actuator images.
+
+A path ``phi(s)`` [rad] is parameterised by cumulative chord length ``s`` [rad] between the
+waypoints. ``"spline"`` is a C2 cubic spline through all waypoints (natural end conditions; periodic
+when the last waypoint repeats the first); ``"linear"`` is straight segments, and the motion stops
+at every interior waypoint, so a linear path is planned as one smooth piece per segment.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline
+
+from planner.dynamics import PathTorqueCoefficients, path_torque_coefficients
+from planner.errors import InvalidInput, Unreachable
+from planner.kinematics import actuator_path, as_poses, inverse_kinematics, reachable
+from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+
+__all__ = ["PATH_KINDS", "ActuatorPath", "Path", "PathKind", "PathPiece", "make_path"]
+
+FloatArray = NDArray[np.float64]
+PathKind = Literal["spline", "linear"]
+PATH_KINDS: tuple[PathKind, ...] = ("spline", "linear")
+
+DUPLICATE_TOL = 1e-9  # [rad] consecutive waypoints closer than this are duplicates
+DENSE_CHECK_STEP = 1e-3  # [rad] of path length between workspace checks
+MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
+
+
+@dataclass(frozen=True)
+class PathPiece:
+    """One smooth piece of a path, on ``0 <= s <= length`` [rad].
+
+    ``knots``: s of the waypoints it passes (first 0, last ``length``), shape (K,);
+    ``first_waypoint``: index, in the user's list, of the waypoint at ``s = 0``.
+    """
+
+    spline: CubicSpline
+    knots: FloatArray
+    first_waypoint: int
+
+    @property
+    def length(self) -> float:
+        """Path length [rad]."""
+        return float(self.knots[-1])
+
+    def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """phi(s) [rad], phi'(s) [-], phi''(s) [1/rad], each (N, 2), for s (N,)."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        return self.spline(s), self.spline(s, 1), self.spline(s, 2)
+
+
+@dataclass(frozen=True)
+class Path:
+    """A validated path through ``waypoints`` (K, 2) [rad], as one or more smooth pieces."""
+
+    waypoints: FloatArray
+    kind: PathKind
+    pieces: tuple[PathPiece, ...]
+
+
+def make_path(
+    waypoints: object,
+    kind: str = "spline",
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+) -> Path:
+    """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
+
+    Rejects fewer than 2 waypoints, non-finite values, consecutive duplicates, and a path that
+    leaves the workspace anywhere (checked every DENSE_CHECK_STEP of length), naming the segment.
+    """
+    if kind not in PATH_KINDS:
+        raise InvalidInput(
+            f"unknown path {kind!r}: choose one of {', '.join(PATH_KINDS)}", field="path"
+        )
+    points = as_poses(waypoints, "waypoints")
+    if len(points) < 2:
+        raise InvalidInput(
+            f"a path needs at least 2 waypoints, got {len(points)}", field="waypoints"
+        )
+    inverse_kinematics(points, mech, mode, field="waypoints")
+    chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    duplicate = np.flatnonzero(chords < DUPLICATE_TOL)
+    if duplicate.size:
+        i = int(duplicate[0])
+        raise InvalidInput(
+            f"waypoints {i} and {i + 1} are the same pose "
+            f"({np.degrees(points[i, 0]):.6g}, {np.degrees(points[i, 1]):.6g}) deg: "
+            "remove the duplicate",
+            field="waypoints",
+            index=i + 1,
+        )
+    if kind == "spline":
+        knots = np.concatenate([[0.0], np.cumsum(chords)])
+        closed = len(points) > 2 and np.linalg.norm(points[-1] - points[0]) < DUPLICATE_TOL
+        if closed:
+            points = points.copy()
+            points[-1] = points[0]
+        spline = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
+        pieces: tuple[PathPiece, ...] = (PathPiece(spline, knots, 0),)
+    else:
+        pieces = tuple(
+            PathPiece(
+                CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+                np.array([0.0, chords[i]]),
+                i,
+            )
+            for i in range(len(chords))
+        )
+    path = Path(waypoints=points, kind=kind, pieces=pieces)
+    _check_inside_workspace(path, mech, mode)
+    return path
+
+
+def _check_inside_workspace(path: Path, mech: Mechanism, mode: WorkingMode) -> None:
+    for piece in path.pieces:
+        for k in range(len(piece.knots) - 1):
+            start, end = piece.knots[k], piece.knots[k + 1]
+            count = max(MIN_CHECKS_PER_SEGMENT, int(np.ceil((end - start) / DENSE_CHECK_STEP)))
+            phi, _, _ = piece.evaluate(np.linspace(start, end, count + 1))
+            inside = reachable(phi, mech, mode)
+            if not inside.all():
+                segment = piece.first_waypoint + k
+                j = int(np.flatnonzero(~inside)[0])
+                try:
+                    inverse_kinematics(phi[j : j + 1], mech, mode, field="path")
+                    why = ""
+                except Unreachable as error:
+                    why = ": " + error.message.split("unreachable: ", 1)[-1]
+                raise Unreachable(
+                    f"path segment {segment} (waypoints {segment} to {segment + 1}) leaves the "
+                    f"workspace at phi = ({np.degrees(phi[j, 0]):.4g}, "
+                    f"{np.degrees(phi[j, 1]):.4g}) deg{why}",
+                    field="waypoints",
+                    index=segment,
+                )
+
+
+@dataclass(frozen=True)
+class ActuatorPath:
+    """A path piece seen from the actuators: what the path planners need on a grid.
+
+    Every method takes s (N,) [rad] and returns arrays of shape (N, 2).
+    """
+
+    piece: PathPiece
+    mech: Mechanism
+    mode: WorkingMode
+    model: str
+    gravity: bool = True
+
+    def actuators(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """theta(s) [rad], theta'(s) [-], theta''(s) [1/rad]."""
+        return actuator_path(*self.piece.evaluate(s), self.mech, self.mode)
+
+    def torque_coefficients(self, s: FloatArray) -> PathTorqueCoefficients:
+        """``tau = A s_ddot + B s_dot^2 + C`` [N m] along the piece."""
+        return path_torque_coefficients(
+            *self.piece.evaluate(s), self.model, self.mech, self.mode, self.gravity
+        )

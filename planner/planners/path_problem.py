@@ -1,0 +1,260 @@
+"""The path-following problem shared by the ``toppra`` and ``socp`` planners.
+
+Along a path piece the motion is fixed up to its timing. With ``x = s_dot^2`` and
+``u = s_ddot``, every limit is linear in (u, x) at a path position:
+``tau = A u + B x + C``, ``theta_dot^2 = theta'^2 x``, ``theta_ddot = theta' u + theta'' x``.
+Both planners impose them at both ends of each grid interval with that interval's constant u
+(toppra's "interpolation" discretisation), and the trajectory they return is then verified
+densely; where a limit is exceeded between gridpoints the limits are tightened by the excess and
+the problem is solved again (``solve_verified``).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
+from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.path import ActuatorPath, Path, PathPiece
+from planner.path_timing import PathTiming
+from planner.trajectory import LIMIT_TOLERANCE, Limits, MotionSequence, Trajectory
+
+__all__ = [
+    "GRID_STEP",
+    "Deadline",
+    "GridData",
+    "PathProblem",
+    "assemble",
+    "check_rest_points",
+    "grid_data",
+    "solve_verified",
+    "static_torque_excess",
+    "uniform_grid",
+    "validate_objective",
+]
+
+FloatArray = NDArray[np.float64]
+
+GRID_STEP = 0.02  # [rad] default path length per grid interval before refinement
+MIN_INTERVALS = 8  # grid intervals per path piece at the least
+MAX_TIGHTENINGS = 8  # re-solves with tightened limits before giving up
+TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
+
+
+@dataclass(frozen=True)
+class PathProblem:
+    """Everything that defines a path-following plan, in SI units.
+
+    ``start_speed``/``end_speed``: path speed |d phi/dt| [rad/s] at the first and last waypoint
+    (interior waypoints of a linear path are always passed at rest). ``duration`` [s] is required
+    by ``peak_torque`` and optional otherwise. ``time_limit`` [s] bounds the whole solve.
+    """
+
+    path: Path
+    limits: Limits
+    model: str = "rigid_body"
+    mech: Mechanism = TABLE1
+    mode: WorkingMode = DEFAULT_WORKING_MODE
+    gravity: bool = True
+    objective: str = "time"
+    duration: float | None = None
+    effort_weight: float = 0.0
+    start_speed: float = 0.0
+    end_speed: float = 0.0
+    time_limit: float = 30.0
+
+    def actuator_paths(self) -> list[ActuatorPath]:
+        """The model's view of each path piece."""
+        return [
+            ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity)
+            for piece in self.path.pieces
+        ]
+
+    def boundary_speeds(self) -> list[tuple[float, float]]:
+        """(start, end) squared path speed [rad^2/s^2] of each piece."""
+        n = len(self.path.pieces)
+        return [
+            (self.start_speed**2 if k == 0 else 0.0, self.end_speed**2 if k == n - 1 else 0.0)
+            for k in range(n)
+        ]
+
+
+@dataclass
+class Deadline:
+    """Wall-clock budget of a solve [s]; ``check`` raises SolverTimeout once it is spent."""
+
+    seconds: float
+    start: float = field(default_factory=time.perf_counter)
+
+    def remaining(self) -> float:
+        return self.seconds - (time.perf_counter() - self.start)
+
+    def check(self, what: str) -> None:
+        if self.remaining() <= 0:
+            raise SolverTimeout(
+                f"{what} ran out of its time budget of {self.seconds:g} s", field="time_limit"
+            )
+
+
+@dataclass(frozen=True)
+class GridData:
+    """The limits' coefficients on a grid of N + 1 path positions; arrays (N + 1, 2).
+
+    ``tau = a u + b x + c``, ``theta_dot = dtheta sqrt(x)``, ``theta_ddot = dtheta u + ddtheta x``.
+    """
+
+    grid: FloatArray
+    a: FloatArray
+    b: FloatArray
+    c: FloatArray
+    dtheta: FloatArray
+    ddtheta: FloatArray
+
+    def max_x(self, limits: Limits) -> FloatArray:
+        """Largest x [rad^2/s^2] the velocity limits allow at each gridpoint, (N + 1,)."""
+        with np.errstate(divide="ignore"):
+            bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
+        return bound.min(axis=1)
+
+
+def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
+    """Gridpoints 0 .. length [rad] of at most ``step``, at least MIN_INTERVALS intervals."""
+    count = max(MIN_INTERVALS, int(np.ceil(piece.length / step)))
+    return np.linspace(0.0, piece.length, count + 1)
+
+
+def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
+    """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
+    coeff = actuator_path.torque_coefficients(grid)
+    _, dtheta, ddtheta = actuator_path.actuators(grid)
+    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta)
+
+
+def static_torque_excess(problem: PathProblem, rest_only: bool) -> Infeasible | None:
+    """The worst point of the path whose static gravity torque exceeds a limit, as an error.
+
+    With ``rest_only`` only the points where the motion must be at rest count (the ends at zero
+    speed, every waypoint of a linear path): there no motion can help, so the problem is
+    infeasible. Elsewhere a moving platform may be carried through such a point, so this only
+    explains a failure.
+    """
+    if not problem.gravity:
+        return None
+    tau_max = np.asarray(problem.limits.torque)
+    worst: tuple[float, Infeasible] | None = None
+    speeds = problem.boundary_speeds()
+    for piece, apath, (x0, x1) in zip(
+        problem.path.pieces, problem.actuator_paths(), speeds, strict=True
+    ):
+        if rest_only:
+            s = np.array([0.0] * (x0 == 0.0) + [piece.length] * (x1 == 0.0))
+            if s.size == 0:
+                continue
+        else:
+            s = np.linspace(0.0, piece.length, max(200, int(piece.length / 1e-3)) + 1)
+        static = np.abs(apath.torque_coefficients(s).c)
+        excess = static / tau_max
+        n, i = (int(k) for k in np.unravel_index(int(np.argmax(excess)), excess.shape))
+        if excess[n, i] <= 1.0 or (worst is not None and excess[n, i] <= worst[0]):
+            continue
+        knots = piece.knots
+        k = int(np.argmin(np.abs(knots - s[n])))
+        if abs(knots[k] - s[n]) < 1e-9:
+            where = f"at waypoint {piece.first_waypoint + k}"
+        else:
+            k = int(np.searchsorted(knots, s[n]) - 1)
+            phi, _, _ = piece.evaluate(s[n : n + 1])
+            where = (
+                f"between waypoints {piece.first_waypoint + k} and "
+                f"{piece.first_waypoint + k + 1}, at phi = ({np.degrees(phi[0, 0]):.4g}, "
+                f"{np.degrees(phi[0, 1]):.4g}) deg"
+            )
+        error = Infeasible(
+            f"the static gravity torque of actuator {i + 1} {where} is {static[n, i]:.4g} N m, "
+            f"above its {tau_max[i]:.4g} N m limit",
+            field="limits.torque",
+            index=i,
+        )
+        worst = (float(excess[n, i]), error)
+    return None if worst is None else worst[1]
+
+
+def check_rest_points(problem: PathProblem) -> None:
+    """Raise Infeasible where the platform must rest and gravity alone exceeds a torque limit."""
+    error = static_torque_excess(problem, rest_only=True)
+    if error is not None:
+        raise error
+
+
+Solver = Callable[[PathProblem, Limits], tuple[list[PathTiming], dict[str, object]]]
+
+
+def assemble(
+    problem: PathProblem, timings: list[PathTiming], method: str, stats: dict[str, object]
+) -> Trajectory:
+    """One Trajectory from the timed pieces of ``problem``'s path."""
+    motion = timings[0] if len(timings) == 1 else MotionSequence(tuple(timings))
+    starts = np.concatenate([[0.0], np.cumsum([t.duration for t in timings])[:-1]])
+    waypoint_times = [
+        timing.time_at(timing.piece.knots)[: len(timing.piece.knots) - (k < len(timings) - 1)] + t0
+        for k, (timing, t0) in enumerate(zip(timings, starts, strict=True))
+    ]
+    return Trajectory(
+        motion=motion,
+        method=method,
+        objective=problem.objective,
+        model=problem.model,
+        waypoint_times=np.concatenate(waypoint_times),
+        mech=problem.mech,
+        mode=problem.mode,
+        gravity=problem.gravity,
+        stats=dict(stats),
+    )
+
+
+def solve_verified(
+    problem: PathProblem, solve: Solver, method: str, deadline: Deadline
+) -> Trajectory:
+    """Solve, verify densely, and tighten-and-resolve until every limit holds.
+
+    Each round divides a violated limit by its measured ratio (times 1 + TIGHTEN_MARGIN).
+    """
+    limits = problem.limits
+    factors = np.ones((3, 2))
+    for round_ in range(MAX_TIGHTENINGS + 1):
+        deadline.check(f"{method} planner")
+        timings, stats = solve(problem, limits)
+        trajectory = assemble(problem, timings, method, stats)
+        check = trajectory.verify(problem.limits)
+        if check.ok:
+            trajectory.stats["tightenings"] = round_
+            trajectory.stats["limit_scale"] = factors.tolist()
+            return trajectory
+        ratios = [check.max_torque_ratio, check.max_velocity_ratio, check.max_acceleration_ratio]
+        for row, ratio in enumerate(ratios):
+            if ratio is None:
+                continue
+            for i in range(2):
+                if ratio[i] > 1.0 + LIMIT_TOLERANCE:
+                    factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+        limits = problem.limits.scaled(factors)
+    raise SolverFailed(
+        f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
+        f"{MAX_TIGHTENINGS} tightenings",
+        field="limits",
+    )
+
+
+def validate_objective(problem: PathProblem, allowed: tuple[str, ...], method: str) -> None:
+    """Raise InvalidInput unless ``problem.objective`` is one of ``allowed`` for ``method``."""
+    if problem.objective not in allowed:
+        raise InvalidInput(
+            f"method {method!r} does not support objective {problem.objective!r}: "
+            f"choose one of {', '.join(allowed)}",
+            field="objective",
+        )
