@@ -59,6 +59,7 @@ TYPE_PREFIX = "tag:spm-planner,2026:problems/"
 BLANK = "about:blank"
 
 log = logging.getLogger(__name__)
+_FASTAPI_PARSE_ERROR = "There was an error parsing the body"  # its 400 for unreadable JSON
 
 
 @dataclass(frozen=True)
@@ -199,7 +200,9 @@ async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
     status = exc.status_code
     phrase = HTTPStatus(status).phrase if status in HTTPStatus._value2member_map_ else "Error"
     detail = str(exc.detail)
-    if status == 404 and detail == phrase:
+    if status == 400 and detail == _FASTAPI_PARSE_ERROR:
+        detail = "the request body could not be parsed as JSON (not UTF-8, or nested too deeply)"
+    elif status == 404 and detail == phrase:
         detail = f"{request.url.path} is not a route of this service (see /docs)"
     elif status == 405 and detail == phrase:
         allowed = (exc.headers or {}).get("Allow", "")
