@@ -189,7 +189,7 @@ def _check_ratio(ratio: FloatArray, values: FloatArray, field: str, what: str) -
         raise Unreachable(
             f"{field}[{i}] = ({np.degrees(values[i, 0]):.6g}, {np.degrees(values[i, 1]):.6g}) deg "
             f"is unreachable: closure {leg + 1} ({what.format(leg=leg + 1)}) needs |c / rho| <= 1, "
-            f"got {ratio[i, leg]:.6g}",
+            f"got {ratio[i, leg]:.9g}",
             field=field,
             index=i,
         )

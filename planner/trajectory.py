@@ -7,12 +7,11 @@ verifies every limit on a dense grid.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from planner.dynamics import dynamics_model, generalized_forces
 from planner.errors import InvalidInput
@@ -116,8 +115,8 @@ class MotionSequence:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         t = np.asarray(t, dtype=float)
         starts = self.starts
-        side = "left" if left else "right"
-        part = np.clip(np.searchsorted(starts, t, side=side) - 1, 0, len(self.parts) - 1)
+        index = np.searchsorted(starts, t, side="left") if left else np.searchsorted(starts, t)
+        part = np.clip(index - 1, 0, len(self.parts) - 1)
         out = [np.empty((len(t), 2)) for _ in range(3)]
         for k in np.unique(part):
             mask = part == k
@@ -179,9 +178,9 @@ class Trajectory:
         """Total time [s]."""
         return self.motion.duration
 
-    def at(self, t: Sequence[float] | FloatArray, left: bool = False) -> TrajectorySample:
-        """The exact state at times t (N,) [s], clipped to [0, duration]."""
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)
+    def at(self, times: ArrayLike, left: bool = False) -> TrajectorySample:
+        """The exact state at times (N,) [s], clipped to [0, duration]."""
+        t: FloatArray = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
         phi, phi_dot, phi_ddot = self.motion.platform_state(t, left)
         state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
         theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)

@@ -60,11 +60,13 @@ poses = st.tuples(angles_deg, angles_deg).map(lambda p: np.radians(np.array(p)))
 inner_poses = poses.filter(well_inside)
 
 
-def random_workspace_poses(n: int, seed: int, mode: WorkingMode = WorkingMode()) -> np.ndarray:
-    """``n`` seeded reachable poses (n, 2) [rad] drawn uniformly from the BOX_DEG square."""
+def random_workspace_poses(
+    n: int, seed: int, mode: WorkingMode = WorkingMode(), box_deg: float = BOX_DEG
+) -> np.ndarray:
+    """``n`` seeded reachable poses (n, 2) [rad] drawn uniformly from a square of ``box_deg``."""
     rng = np.random.default_rng(seed)
     out = np.empty((0, 2))
     while len(out) < n:
-        phi = np.radians(rng.uniform(-BOX_DEG, BOX_DEG, (4 * n, 2)))
+        phi = np.radians(rng.uniform(-box_deg, box_deg, (4 * n, 2)))
         out = np.vstack([out, phi[reachable(phi, TABLE1, mode)]])
     return out[:n]

@@ -18,7 +18,6 @@ import time
 from typing import Any
 
 import numpy as np
-import toppra as ta
 import toppra.algorithm as ta_algorithm
 from numpy.typing import NDArray
 from toppra.constraint import DiscretizationType, LinearConstraint
@@ -42,7 +41,7 @@ from planner.planners.path_problem import (
 )
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["plan_toppra", "solve_on_grids", "SpmPathConstraint", "ToppraActuatorPath"]
+__all__ = ["SpmPathConstraint", "ToppraActuatorPath", "plan_toppra", "solve_on_grids"]
 
 FloatArray = NDArray[np.float64]
 
@@ -154,7 +153,8 @@ def _explain_failure(problem: PathProblem, piece: int) -> Infeasible:
             field="start_speed" if problem.start_speed else "end_speed",
         )
     return Infeasible(
-        f"no timing of path piece {piece} meets the torque limits {list(problem.limits.torque)} N m",
+        f"no timing of path piece {piece} meets the torque limits "
+        f"{list(problem.limits.torque)} N m",
         field="limits.torque",
     )
 

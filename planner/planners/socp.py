@@ -1,0 +1,358 @@
+"""``socp``: the path problem in the convex form of Verscheure et al. (2009), solved by Clarabel.
+
+Variables per path piece on a grid of N + 1 points: ``b_i = s_dot^2`` (N + 1), ``a_i = s_ddot``
+(N, constant on each interval), ``c_i <= sqrt(b_i)`` (second-order cone ``c_i^2 <= b_i``),
+``d_i >= 1 / (c_i + c_{i+1})`` (cone), so that ``sum 2 (s_{i+1} - s_i) d_i`` bounds the duration
+from above and is tight at the optimum. Limits are linear in (a, b) and imposed at both ends of
+each interval with the interval's a, exactly as the ``toppra`` planner does, so on the same grid
+the two must find the same time: that agreement is our optimality certificate.
+
+Objectives:
+- ``time``: minimise the duration.
+- ``time_effort``: duration plus ``effort_weight`` [1/(N^2 m^2)] times the integral of |tau|^2 dt,
+  with ``e_i >= |tau_mid|^2 / c_mid`` on each interval (rotated cone), tau_mid and c_mid being
+  the interval's mean torque and mean sqrt(b).
+- ``peak_torque``: for a given ``duration``, minimise ``p`` with ``|tau_i| <= p torque_i`` (the
+  largest torque relative to its limit, so the plain largest |tau| when both limits are equal).
+  The duration bound is convex only as "at most": the timing found is rescaled uniformly to
+  take exactly the duration (a slow-down where gravity alone sets the peak and the solver
+  returned a faster timing, or a speed-up of the order of the solver's tolerance).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import clarabel
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+
+from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
+from planner.path_timing import PathTiming
+from planner.planners.path_problem import (
+    Deadline,
+    GridData,
+    PathProblem,
+    check_rest_points,
+    grid_data,
+    solve_verified,
+    uniform_grid,
+    validate_objective,
+)
+from planner.planners.toppra import plan_toppra
+from planner.trajectory import Limits, Trajectory
+
+__all__ = ["OBJECTIVES", "plan_socp", "solve_socp"]
+
+FloatArray = NDArray[np.float64]
+Entry = tuple[NDArray[Any], NDArray[Any], FloatArray]  # (row, column, value) of sparse entries
+OBJECTIVES = ("time", "time_effort", "peak_torque")
+
+SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
+
+
+@dataclass
+class _ConeProgram:
+    """Rows of ``A x + s = b`` grouped by cone, assembled into Clarabel's sparse form."""
+
+    n_vars: int
+    rows: list[sp.coo_matrix] = field(default_factory=list)
+    rhs: list[FloatArray] = field(default_factory=list)
+    cones: list[object] = field(default_factory=list)
+
+    def add(
+        self,
+        entries: list[Entry],
+        rhs: FloatArray,
+        cones: list[object],
+    ) -> None:
+        """Append rows; ``entries`` are (row, column, value) index arrays within this block."""
+        r = np.concatenate([e[0] for e in entries]) if entries else np.zeros(0, int)
+        c = np.concatenate([e[1] for e in entries]) if entries else np.zeros(0, int)
+        v = np.concatenate([e[2] for e in entries]) if entries else np.zeros(0)
+        self.rows.append(sp.coo_matrix((v, (r, c)), shape=(len(rhs), self.n_vars)))
+        self.rhs.append(np.asarray(rhs, dtype=float))
+        self.cones.extend(cones)
+
+    def matrices(self) -> tuple[sp.csc_matrix, FloatArray]:
+        return sp.vstack(self.rows).tocsc(), np.concatenate(self.rhs)
+
+
+def _entry(rows: ArrayLike, cols: ArrayLike, vals: ArrayLike) -> Entry:
+    rows, cols = np.asarray(rows), np.asarray(cols)
+    return rows, cols, np.broadcast_to(np.asarray(vals, dtype=float), rows.shape).copy()
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Column indices of one piece's variables."""
+
+    b: NDArray[np.int64]
+    a: NDArray[np.int64]
+    c: NDArray[np.int64]
+    d: NDArray[np.int64]
+    e: NDArray[np.int64] | None
+
+
+def solve_socp(
+    problem: PathProblem,
+    grids: list[FloatArray],
+    limits: Limits,
+    objective: str,
+    duration: float | None,
+    deadline: Deadline,
+) -> tuple[list[PathTiming], dict[str, object]]:
+    """Solve the SOCP for ``objective`` on ``grids`` (one per path piece) under ``limits``."""
+    data = [grid_data(ap, g) for ap, g in zip(problem.actuator_paths(), grids, strict=True)]
+    with_effort = objective == "time_effort"
+    layouts, n = [], 0
+    for g in grids:
+        points = len(g)
+        b, a, c, d = (
+            np.arange(k) + n + off
+            for k, off in [
+                (points, 0),
+                (points - 1, points),
+                (points, 2 * points - 1),
+                (points - 1, 3 * points - 1),
+            ]
+        )
+        n += 4 * points - 2
+        e = None
+        if with_effort:
+            e = np.arange(points - 1) + n
+            n += points - 1
+        layouts.append(_Layout(b, a, c, d, e))
+    peak = n if objective == "peak_torque" else None
+    n += peak is not None
+    program = _ConeProgram(n)
+    q = np.zeros(n)
+    for layout, gd, (x0, x1) in zip(layouts, data, problem.boundary_speeds(), strict=True):
+        delta = np.diff(gd.grid)
+        _add_piece(program, layout, gd, delta, limits, x0, x1, peak)
+        if objective != "peak_torque":
+            q[layout.d] += 2.0 * delta
+        if layout.e is not None:
+            q[layout.e] += problem.effort_weight * delta
+    if peak is not None:
+        assert duration is not None
+        cols = np.concatenate([layout.d for layout in layouts])
+        vals = np.concatenate([2.0 * np.diff(gd.grid) for gd in data])
+        program.add(
+            [_entry(np.zeros(len(cols), int), cols, vals)],
+            np.array([duration]),
+            [clarabel.NonnegativeConeT(1)],
+        )
+        q[peak] = 1.0
+    a_mat, b_vec = program.matrices()
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.time_limit = max(deadline.remaining(), 1e-3)
+    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings)
+    solution = solver.solve()
+    status = solution.status
+    if status == clarabel.SolverStatus.PrimalInfeasible:
+        raise Infeasible("no timing of this path meets the limits", field="limits")
+    if status == clarabel.SolverStatus.MaxTime:
+        raise SolverTimeout(
+            f"Clarabel ran out of its time budget ({settings.time_limit:.3g} s)", field="time_limit"
+        )
+    if status not in SOLVED:
+        raise SolverFailed(f"Clarabel ended with status {status}", field="method")
+    x = np.asarray(solution.x)
+    timings = [
+        PathTiming(ap.piece, g, np.maximum(x[layout.b], 0.0))
+        for ap, g, layout in zip(problem.actuator_paths(), grids, layouts, strict=True)
+    ]
+    stats: dict[str, object] = {
+        "iterations": int(solution.iterations),
+        "objective_value": float(solution.obj_val),
+        "solver_status": str(status),
+        "clarabel_solve_time": float(solution.solve_time),
+    }
+    if peak is not None:
+        stats["peak_torque_ratio"] = float(x[peak])
+    return timings, stats
+
+
+def _add_piece(
+    program: _ConeProgram,
+    lay: _Layout,
+    gd: GridData,
+    delta: FloatArray,
+    limits: Limits,
+    x0: float,
+    x1: float,
+    peak: int | None,
+) -> None:
+    big_n = len(delta)
+    i = np.arange(big_n)
+    # b_{i+1} - b_i - 2 delta_i a_i = 0, b_0 = x0, b_N = x1
+    program.add(
+        [
+            _entry(i, lay.b[i + 1], 1.0),
+            _entry(i, lay.b[i], -1.0),
+            _entry(i, lay.a, -2.0 * delta),
+            _entry(np.array([big_n, big_n + 1]), lay.b[[0, -1]], 1.0),
+        ],
+        np.concatenate([np.zeros(big_n), [x0, x1]]),
+        [clarabel.ZeroConeT(big_n + 2)],
+    )
+    # linear limits at both ends of each interval: sign * (k_a a_i + k_b b_j + k_c) <= bound (* p)
+    groups = [(gd.a, gd.b, gd.c, np.asarray(limits.torque), peak)]
+    if limits.acceleration is not None:
+        groups.append(
+            (gd.dtheta, gd.ddtheta, np.zeros_like(gd.c), np.asarray(limits.acceleration), None)
+        )
+    for ka, kb, kc, bound, p in groups:
+        entries, rhs = [], []
+        row = 0
+        for end in (0, 1):
+            j = i + end
+            for r in range(2):
+                for sign in (1.0, -1.0):
+                    rows = row + i
+                    entries += [
+                        _entry(rows, lay.a, sign * ka[j, r]),
+                        _entry(rows, lay.b[j], sign * kb[j, r]),
+                    ]
+                    if p is None:
+                        rhs.append(bound[r] - sign * kc[j, r])
+                    else:
+                        entries.append(_entry(rows, np.full(big_n, p), -bound[r]))
+                        rhs.append(-sign * kc[j, r])
+                    row += big_n
+        program.add(entries, np.concatenate(rhs), [clarabel.NonnegativeConeT(row)])
+    # velocity: b_i <= max_x_i where the path moves an actuator; c_i >= 0
+    max_x = gd.max_x(limits)
+    finite = np.flatnonzero(np.isfinite(max_x))
+    points = big_n + 1
+    program.add(
+        [
+            _entry(np.arange(len(finite)), lay.b[finite], 1.0),
+            _entry(len(finite) + np.arange(points), lay.c, -1.0),
+        ],
+        np.concatenate([max_x[finite], np.zeros(points)]),
+        [clarabel.NonnegativeConeT(len(finite) + points)],
+    )
+    # c_i^2 <= b_i:  (b_i + 1, 2 c_i, b_i - 1) in SOC(3)
+    k = np.arange(points)
+    program.add(
+        [
+            _entry(3 * k, lay.b, -1.0),
+            _entry(3 * k + 1, lay.c, -2.0),
+            _entry(3 * k + 2, lay.b, -1.0),
+        ],
+        np.tile([1.0, 0.0, -1.0], points),
+        [clarabel.SecondOrderConeT(3)] * points,
+    )
+    # d_i (c_i + c_{i+1}) >= 1:  (c_i + c_{i+1} + d_i, 2, c_i + c_{i+1} - d_i) in SOC(3)
+    program.add(
+        [
+            _entry(3 * i, lay.c[i], -1.0),
+            _entry(3 * i, lay.c[i + 1], -1.0),
+            _entry(3 * i, lay.d, -1.0),
+            _entry(3 * i + 2, lay.c[i], -1.0),
+            _entry(3 * i + 2, lay.c[i + 1], -1.0),
+            _entry(3 * i + 2, lay.d, 1.0),
+        ],
+        np.tile([0.0, 2.0, 0.0], big_n),
+        [clarabel.SecondOrderConeT(3)] * big_n,
+    )
+    if lay.e is not None:
+        # |tau_mid|^2 <= e_i c_mid:  (e + c_mid, 2 tau_mid, e - c_mid) in SOC(4)
+        entries = [
+            _entry(4 * i, lay.e, -1.0),
+            _entry(4 * i, lay.c[i], -0.5),
+            _entry(4 * i, lay.c[i + 1], -0.5),
+            _entry(4 * i + 3, lay.e, -1.0),
+            _entry(4 * i + 3, lay.c[i], 0.5),
+            _entry(4 * i + 3, lay.c[i + 1], 0.5),
+        ]
+        cone_rhs = np.zeros((big_n, 4))
+        for r in range(2):
+            rows = (
+                4 * i + 1 + r
+            )  # 2 tau_mid = (A_i + A_i+1) a + B_i b_i + B_i+1 b_i+1 + C_i + C_i+1
+            entries += [
+                _entry(rows, lay.a, -(gd.a[i, r] + gd.a[i + 1, r])),
+                _entry(rows, lay.b[i], -gd.b[i, r]),
+                _entry(rows, lay.b[i + 1], -gd.b[i + 1, r]),
+            ]
+            cone_rhs[:, 1 + r] = gd.c[i, r] + gd.c[i + 1, r]
+        program.add(entries, cone_rhs.ravel(), [clarabel.SecondOrderConeT(4)] * big_n)
+
+
+def plan_socp(problem: PathProblem) -> Trajectory:
+    """The ``socp`` plan of ``problem``, on the grid that the ``toppra`` planner chooses.
+
+    ``stats["certificate"]`` compares the two methods' minimum times on that grid.
+    """
+    validate_objective(problem, OBJECTIVES, "socp")
+    if problem.objective == "peak_torque" and problem.duration is None:
+        raise InvalidInput("objective 'peak_torque' needs a duration [s]", field="duration")
+    if problem.objective == "time_effort" and not problem.effort_weight > 0:
+        raise InvalidInput(
+            f"objective 'time_effort' needs effort_weight > 0, got {problem.effort_weight}",
+            field="effort_weight",
+        )
+    check_rest_points(problem)
+    started = time.perf_counter()
+    deadline = Deadline(problem.time_limit)
+    reference = plan_toppra(replace(problem, objective="time", time_limit=deadline.remaining()))
+    step = float(reference.stats["grid_step"])
+    grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
+    scale = np.asarray(reference.stats["limit_scale"])
+    toppra_limits = problem.limits.scaled(scale)
+    same_grid, _ = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
+    socp_time = sum(t.duration for t in same_grid)
+    certificate = {
+        "toppra_duration": reference.duration,
+        "socp_duration": socp_time,
+        "relative_gap": (reference.duration - socp_time) / socp_time,
+        "gridpoints": sum(len(g) for g in grids),
+    }
+    if problem.objective == "peak_torque":
+        assert problem.duration is not None
+        if problem.duration < reference.duration * (1 - 1e-9):
+            raise Infeasible(
+                "no timing of this path fits in the requested duration of "
+                f"{problem.duration:.6g} s under these limits: the shortest is "
+                f"{reference.duration:.6g} s (toppra)",
+                field="duration",
+            )
+
+    def solve(p: PathProblem, limits: Limits) -> tuple[list[PathTiming], dict[str, object]]:
+        timings, stats = solve_socp(p, grids, limits, p.objective, p.duration, deadline)
+        if p.objective == "peak_torque":
+            timings = _stretch_to(timings, float(p.duration or 0.0))
+        return timings, stats
+
+    trajectory = solve_verified(problem, solve, "socp", deadline)
+    if (
+        problem.objective == "peak_torque"
+        and trajectory.stats.get("peak_torque_ratio", 0.0) > 1.0 + 1e-6
+    ):
+        raise Infeasible(
+            f"no timing of this path fits in {problem.duration:.6g} s under the torque limits "
+            f"{list(problem.limits.torque)} N m: the smallest peak is "
+            f"{trajectory.stats['peak_torque_ratio']:.4g} times the limit",
+            field="duration",
+        )
+    trajectory.stats.update(
+        solve_time=time.perf_counter() - started,
+        gridpoints=certificate["gridpoints"],
+        certificate=certificate,
+        grid_step=step,
+    )
+    return trajectory
+
+
+def _stretch_to(timings: list[PathTiming], duration: float) -> list[PathTiming]:
+    """Rescale the timing uniformly (x times (T / duration)^2) to last ``duration`` [s]."""
+    total = sum(t.duration for t in timings)
+    factor = (total / duration) ** 2
+    return [PathTiming(t.piece, t.grid, t.x * factor) for t in timings]
