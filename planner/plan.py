@@ -13,17 +13,17 @@ from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
-from planner.planners.path_problem import PathProblem
 from planner.planners.socp import OBJECTIVES as SOCP_OBJECTIVES
 from planner.planners.socp import plan_socp
 from planner.planners.toppra import plan_toppra
+from planner.problem import PlanProblem
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["DEFAULT_TIME_LIMIT", "METHODS", "OBJECTIVES", "plan"]
 
 DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 
-METHODS: dict[str, Callable[[PathProblem], Trajectory]] = {
+METHODS: dict[str, Callable[[PlanProblem], Trajectory]] = {
     "toppra": plan_toppra,
     "socp": plan_socp,
 }
@@ -77,7 +77,7 @@ def plan(
     _positive(start_speed, "start_speed", allow_zero=True)
     _positive(end_speed, "end_speed", allow_zero=True)
     _positive(time_limit, "time_limit")
-    problem = PathProblem(
+    problem = PlanProblem(
         path=make_path(waypoints, path, mech, mode),
         limits=limits,
         model=model,

@@ -12,8 +12,9 @@ from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
-from planner.planners.path_problem import PathProblem, uniform_grid
+from planner.planners.path_problem import uniform_grid
 from planner.planners.toppra import solve_on_grids
+from planner.problem import PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
@@ -61,7 +62,7 @@ def test_paper_paths_both_methods_verify_and_agree(name: str, model: str) -> Non
 
 def test_toppra_duration_is_within_a_tenth_of_a_percent_of_the_grid_limit() -> None:
     fast = planned("eq29", "toppra", "rigid_body")
-    problem = PathProblem(make_path(EQ29_WAYPOINTS), LIMITS)
+    problem = PlanProblem(make_path(EQ29_WAYPOINTS), LIMITS)
     fine_step = fast.stats["grid_step"] / 16
     grids = [uniform_grid(p, fine_step) for p in problem.path.pieces]
     fine = sum(t.duration for t in solve_on_grids(problem, grids, LIMITS))

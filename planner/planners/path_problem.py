@@ -11,31 +11,27 @@ the problem is solved again (``solve_verified``).
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
-from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
-from planner.path import ActuatorPath, Path, PathPiece
+from planner.errors import Infeasible, SolverFailed
+from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
+from planner.problem import Deadline, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, MotionSequence, Trajectory
 
 __all__ = [
     "GRID_STEP",
-    "Deadline",
     "GridData",
-    "PathProblem",
     "assemble",
     "check_rest_points",
     "grid_data",
     "solve_verified",
     "static_torque_excess",
     "uniform_grid",
-    "validate_objective",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -44,61 +40,6 @@ GRID_STEP = 0.02  # [rad] default path length per grid interval before refinemen
 MIN_INTERVALS = 8  # grid intervals per path piece at the least
 MAX_TIGHTENINGS = 8  # re-solves with tightened limits before giving up
 TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
-
-
-@dataclass(frozen=True)
-class PathProblem:
-    """Everything that defines a path-following plan, in SI units.
-
-    ``start_speed``/``end_speed``: path speed |d phi/dt| [rad/s] at the first and last waypoint
-    (interior waypoints of a linear path are always passed at rest). ``duration`` [s] is required
-    by ``peak_torque`` and optional otherwise. ``time_limit`` [s] bounds the whole solve.
-    """
-
-    path: Path
-    limits: Limits
-    model: str = "rigid_body"
-    mech: Mechanism = TABLE1
-    mode: WorkingMode = DEFAULT_WORKING_MODE
-    gravity: bool = True
-    objective: str = "time"
-    duration: float | None = None
-    effort_weight: float = 0.0
-    start_speed: float = 0.0
-    end_speed: float = 0.0
-    time_limit: float = 30.0
-
-    def actuator_paths(self) -> list[ActuatorPath]:
-        """The model's view of each path piece."""
-        return [
-            ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity)
-            for piece in self.path.pieces
-        ]
-
-    def boundary_speeds(self) -> list[tuple[float, float]]:
-        """(start, end) squared path speed [rad^2/s^2] of each piece."""
-        n = len(self.path.pieces)
-        return [
-            (self.start_speed**2 if k == 0 else 0.0, self.end_speed**2 if k == n - 1 else 0.0)
-            for k in range(n)
-        ]
-
-
-@dataclass
-class Deadline:
-    """Wall-clock budget of a solve [s]; ``check`` raises SolverTimeout once it is spent."""
-
-    seconds: float
-    start: float = field(default_factory=time.perf_counter)
-
-    def remaining(self) -> float:
-        return self.seconds - (time.perf_counter() - self.start)
-
-    def check(self, what: str) -> None:
-        if self.remaining() <= 0:
-            raise SolverTimeout(
-                f"{what} ran out of its time budget of {self.seconds:g} s", field="time_limit"
-            )
 
 
 @dataclass(frozen=True)
@@ -135,7 +76,7 @@ def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta)
 
 
-def static_torque_excess(problem: PathProblem, rest_only: bool) -> Infeasible | None:
+def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | None:
     """The worst point of the path whose static gravity torque exceeds a limit, as an error.
 
     With ``rest_only`` only the points where the motion must be at rest count (the ends at zero
@@ -184,18 +125,18 @@ def static_torque_excess(problem: PathProblem, rest_only: bool) -> Infeasible | 
     return None if worst is None else worst[1]
 
 
-def check_rest_points(problem: PathProblem) -> None:
+def check_rest_points(problem: PlanProblem) -> None:
     """Raise Infeasible where the platform must rest and gravity alone exceeds a torque limit."""
     error = static_torque_excess(problem, rest_only=True)
     if error is not None:
         raise error
 
 
-Solver = Callable[[PathProblem, Limits], tuple[list[PathTiming], dict[str, object]]]
+Solver = Callable[[PlanProblem, Limits], tuple[list[PathTiming], dict[str, object]]]
 
 
 def assemble(
-    problem: PathProblem, timings: list[PathTiming], method: str, stats: dict[str, object]
+    problem: PlanProblem, timings: list[PathTiming], method: str, stats: dict[str, object]
 ) -> Trajectory:
     """One Trajectory from the timed pieces of ``problem``'s path."""
     motion = timings[0] if len(timings) == 1 else MotionSequence(tuple(timings))
@@ -218,7 +159,7 @@ def assemble(
 
 
 def solve_verified(
-    problem: PathProblem, solve: Solver, method: str, deadline: Deadline
+    problem: PlanProblem, solve: Solver, method: str, deadline: Deadline
 ) -> Trajectory:
     """Solve, verify densely, and tighten-and-resolve until every limit holds.
 
@@ -248,13 +189,3 @@ def solve_verified(
         f"{MAX_TIGHTENINGS} tightenings",
         field="limits",
     )
-
-
-def validate_objective(problem: PathProblem, allowed: tuple[str, ...], method: str) -> None:
-    """Raise InvalidInput unless ``problem.objective`` is one of ``allowed`` for ``method``."""
-    if problem.objective not in allowed:
-        raise InvalidInput(
-            f"method {method!r} does not support objective {problem.objective!r}: "
-            f"choose one of {', '.join(allowed)}",
-            field="objective",
-        )

@@ -33,16 +33,14 @@ from numpy.typing import ArrayLike, NDArray
 from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
-    Deadline,
     GridData,
-    PathProblem,
     check_rest_points,
     grid_data,
     solve_verified,
     uniform_grid,
-    validate_objective,
 )
 from planner.planners.toppra import plan_toppra
+from planner.problem import Deadline, PlanProblem, validate_objective
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["OBJECTIVES", "plan_socp", "solve_socp"]
@@ -98,7 +96,7 @@ class _Layout:
 
 
 def solve_socp(
-    problem: PathProblem,
+    problem: PlanProblem,
     grids: list[FloatArray],
     limits: Limits,
     objective: str,
@@ -286,7 +284,7 @@ def _add_piece(
         program.add(entries, cone_rhs.ravel(), [clarabel.SecondOrderConeT(4)] * big_n)
 
 
-def plan_socp(problem: PathProblem) -> Trajectory:
+def plan_socp(problem: PlanProblem) -> Trajectory:
     """The ``socp`` plan of ``problem``, on the grid that the ``toppra`` planner chooses.
 
     ``stats["certificate"]`` compares the two methods' minimum times on that grid.
@@ -325,7 +323,7 @@ def plan_socp(problem: PathProblem) -> Trajectory:
                 field="duration",
             )
 
-    def solve(p: PathProblem, limits: Limits) -> tuple[list[PathTiming], dict[str, object]]:
+    def solve(p: PlanProblem, limits: Limits) -> tuple[list[PathTiming], dict[str, object]]:
         timings, stats = solve_socp(p, grids, limits, p.objective, p.duration, deadline)
         if p.objective == "peak_torque":
             timings = _stretch_to(timings, float(p.duration or 0.0))

@@ -29,16 +29,14 @@ from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
     GRID_STEP,
-    Deadline,
     GridData,
-    PathProblem,
     check_rest_points,
     grid_data,
     solve_verified,
     static_torque_excess,
     uniform_grid,
-    validate_objective,
 )
+from planner.problem import Deadline, PlanProblem, validate_objective
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["SpmPathConstraint", "ToppraActuatorPath", "plan_toppra", "solve_on_grids"]
@@ -125,7 +123,7 @@ def solve_piece(
 
 
 def solve_on_grids(
-    problem: PathProblem, grids: list[FloatArray], limits: Limits
+    problem: PlanProblem, grids: list[FloatArray], limits: Limits
 ) -> list[PathTiming]:
     """Time-optimal timings of every piece on the given grids, under ``limits``."""
     timings = []
@@ -139,7 +137,7 @@ def solve_on_grids(
     return timings
 
 
-def _explain_failure(problem: PathProblem, piece: int) -> Infeasible:
+def _explain_failure(problem: PlanProblem, piece: int) -> Infeasible:
     reason = static_torque_excess(problem, rest_only=False)
     if reason is not None:
         reason.message += ", and no motion along the path carries the platform through it"
@@ -170,7 +168,7 @@ def extrapolated_duration(durations: list[float]) -> float:
     return durations[-1] + d2 / (ratio - 1.0)
 
 
-def plan_toppra(problem: PathProblem) -> Trajectory:
+def plan_toppra(problem: PlanProblem) -> Trajectory:
     """The time-optimal trajectory along ``problem.path``, verified against its limits."""
     validate_objective(problem, ("time",), "toppra")
     check_rest_points(problem)
@@ -182,7 +180,7 @@ def plan_toppra(problem: PathProblem) -> Trajectory:
         grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
 
         def solve(
-            p: PathProblem, limits: Limits, grids: list[FloatArray] = grids
+            p: PlanProblem, limits: Limits, grids: list[FloatArray] = grids
         ) -> tuple[list[PathTiming], dict[str, object]]:
             return solve_on_grids(p, grids, limits), {}
 
