@@ -1,0 +1,1 @@
+"""The HTTP service of spm-planner: ``api.main:app`` is its ASGI app (see api.main)."""

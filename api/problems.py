@@ -47,6 +47,7 @@ from planner.errors import (
 __all__ = [
     "BODY_TOO_LARGE",
     "INVALID_INPUT",
+    "MAX_REPORTED_ERRORS",
     "PROBLEM_MEDIA_TYPE",
     "PROBLEM_RESPONSES",
     "ProblemType",
@@ -59,6 +60,7 @@ TYPE_PREFIX = "tag:spm-planner,2026:problems/"
 BLANK = "about:blank"
 
 log = logging.getLogger(__name__)
+MAX_REPORTED_ERRORS = 100  # schema violations listed in one problem; the count names the rest
 _FASTAPI_PARSE_ERROR = "There was an error parsing the body"  # its 400 for unreadable JSON
 
 
@@ -180,7 +182,7 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
     """A request that does not match its schema: 422 with every violation listed."""
     assert isinstance(exc, RequestValidationError)
     errors = exc.errors()
-    issues = [_issue(e) for e in errors]
+    issues = [_issue(e) for e in errors[:MAX_REPORTED_ERRORS]]
     if not issues:  # not raised by FastAPI, but keep the handler total
         return _typed_problem(INVALID_INPUT, "invalid request", {"field": None, "index": None})
     first = issues[0]
@@ -189,8 +191,9 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
     else:
         field, index = _field_and_index(_where(tuple(errors[0].get("loc", ()))))
         detail = f"{first['pointer'] or 'request body'}: {first['msg']}"
-    if len(issues) > 1:
-        detail += f" (and {len(issues) - 1} more)"
+    if len(errors) > 1:
+        shown = f"; the first {len(issues)} are listed" if len(errors) > len(issues) else ""
+        detail += f" (and {len(errors) - 1} more{shown})"
     return _typed_problem(INVALID_INPUT, detail, {"field": field, "index": index, "errors": issues})
 
 
@@ -198,7 +201,10 @@ async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """404, 405 and the like: ``about:blank`` with the status's own title."""
     assert isinstance(exc, StarletteHTTPException)
     status = exc.status_code
-    phrase = HTTPStatus(status).phrase if status in HTTPStatus._value2member_map_ else "Error"
+    try:
+        phrase = HTTPStatus(status).phrase
+    except ValueError:
+        phrase = "Error"
     detail = str(exc.detail)
     if status == 400 and detail == _FASTAPI_PARSE_ERROR:
         detail = "the request body could not be parsed as JSON (not UTF-8, or nested too deeply)"

@@ -19,14 +19,13 @@ from pathlib import Path
 
 import httpx
 import pytest
-from starlette.exceptions import StarletteDeprecationWarning
 
 from api.main import create_app
 from api.settings import ENV_PREFIX, Settings
 
 with warnings.catch_warnings():
     # Starlette 1.x prefers httpx2 to the declared dev dependency httpx; both work the same.
-    warnings.simplefilter("ignore", StarletteDeprecationWarning)
+    warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
     from fastapi.testclient import TestClient
 
 REPO_ROOT = Path(__file__).resolve().parent.parent

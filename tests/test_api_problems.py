@@ -14,7 +14,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from api.main import create_app
-from api.problems import PROBLEM_MEDIA_TYPE
+from api.problems import MAX_REPORTED_ERRORS, PROBLEM_MEDIA_TYPE
 from api.settings import Settings
 
 TAG = "tag:spm-planner,2026:problems/"
@@ -179,6 +179,14 @@ def test_list_over_the_maximum_length(client: TestClient) -> None:
     p = problem(client.post("/v1/ik", json={"orientations": [[0, 0]] * 10_001}), 422)
     assert p["field"] == "orientations"
     assert p["errors"][0]["type"] == "too_long"
+
+
+def test_many_violations_are_counted_and_the_first_listed(client: TestClient) -> None:
+    text = json.dumps({"orientations": [[0.0, "TOKEN"]] * 500}).replace('"TOKEN"', "NaN")
+    p = problem(post_raw(client, "/v1/ik", text), 422, "orientations")
+    assert len(p["errors"]) == MAX_REPORTED_ERRORS
+    assert "(and 499 more; the first 100 are listed)" in p["detail"]
+    assert [e["pointer"] for e in p["errors"][:2]] == ["/orientations/0/1", "/orientations/1/1"]
 
 
 def test_unequal_lengths_in_dynamics(client: TestClient) -> None:
