@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from planner.errors import InvalidInput, SolverTimeout
+import numpy as np
+
+from planner.errors import InvalidInput, SolverFailed, SolverTimeout
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import ActuatorPath, Path
-from planner.trajectory import Limits
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 __all__ = ["Deadline", "PlanProblem", "validate_objective"]
 
@@ -76,3 +79,50 @@ def validate_objective(problem: PlanProblem, allowed: tuple[str, ...], method: s
             f"choose one of {', '.join(allowed)}",
             field="objective",
         )
+
+
+MAX_TIGHTENINGS = 8  # re-solves with tightened limits before giving up
+TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
+
+
+def solve_verified(
+    problem: PlanProblem,
+    solve: Callable[[Limits], Trajectory],
+    method: str,
+    deadline: Deadline,
+) -> Trajectory:
+    """Solve, verify densely, and tighten-and-resolve until every limit holds.
+
+    A discretised method imposes its limits at gridpoints only; ``solve(limits)`` is called
+    again with the limits that were exceeded between them divided by the measured ratio.
+
+    Each round divides a violated limit by its measured ratio (times 1 + TIGHTEN_MARGIN).
+    """
+    limits = problem.limits
+    factors = np.ones((4, 2))
+    for round_ in range(MAX_TIGHTENINGS + 1):
+        deadline.check(f"{method} planner")
+        trajectory = solve(limits)
+        check = trajectory.verify(problem.limits)
+        if check.ok:
+            trajectory.stats["tightenings"] = round_
+            trajectory.stats["limit_scale"] = factors.tolist()
+            return trajectory
+        ratios = [
+            check.max_torque_ratio,
+            check.max_velocity_ratio,
+            check.max_acceleration_ratio,
+            check.max_jerk_ratio,
+        ]
+        for row, ratio in enumerate(ratios):
+            if ratio is None:
+                continue
+            for i in range(2):
+                if ratio[i] > 1.0 + LIMIT_TOLERANCE:
+                    factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+        limits = problem.limits.scaled(factors)
+    raise SolverFailed(
+        f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
+        f"{MAX_TIGHTENINGS} tightenings",
+        field="limits",
+    )

@@ -8,7 +8,7 @@ verifies every limit on a dense grid.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +22,7 @@ __all__ = [
     "LIMIT_TOLERANCE",
     "VERIFY_PERIOD",
     "Limits",
+    "JerkMotion",
     "Motion",
     "MotionSequence",
     "Trajectory",
@@ -58,14 +59,20 @@ class Limits:
                 )
 
     def scaled(self, factors: FloatArray) -> Limits:
-        """These limits with torque, velocity and acceleration multiplied by ``factors`` (3, 2)."""
+        """These limits with torque, velocity, acceleration and jerk multiplied row by row by
+        ``factors`` (4, 2)."""
 
         def scale(value: tuple[float, float] | None, f: FloatArray) -> tuple[float, float] | None:
             return None if value is None else (float(value[0] * f[0]), float(value[1] * f[1]))
 
         torque, velocity = scale(self.torque, factors[0]), scale(self.velocity, factors[1])
         assert torque is not None and velocity is not None
-        return Limits(torque, velocity, scale(self.acceleration, factors[2]), self.jerk)
+        return Limits(
+            torque,
+            velocity,
+            scale(self.acceleration, factors[2]),
+            scale(self.jerk, factors[3]),
+        )
 
 
 class Motion(Protocol):
@@ -87,6 +94,15 @@ class Motion(Protocol):
 
         At a knot the right-hand limit is returned, the left-hand one with ``left=True``.
         """
+        ...
+
+
+@runtime_checkable
+class JerkMotion(Motion, Protocol):
+    """A motion that also knows its actuator jerk exactly (collocation, ruckig)."""
+
+    def actuator_jerk(self, t: FloatArray, left: bool = False) -> FloatArray:
+        """d^3 theta / dt^3 [rad/s^3], shape (N, 2), at times t (N,) [s]."""
         ...
 
 
@@ -151,6 +167,7 @@ class Verification:
     max_torque_ratio: tuple[float, float]
     max_velocity_ratio: tuple[float, float]
     max_acceleration_ratio: tuple[float, float] | None
+    max_jerk_ratio: tuple[float, float] | None  # only for motions that know their jerk
     sample_period: float  # [s] of the uniform part of the check (every knot is checked too)
     samples: int
 
@@ -224,13 +241,20 @@ class Trajectory:
         tau = ratio("torque", limits.torque)
         vel = ratio("theta_dot", limits.velocity)
         acc = ratio("theta_ddot", limits.acceleration)
+        jerk = None
+        if limits.jerk is not None and isinstance(self.motion, JerkMotion):
+            values = np.maximum(
+                np.abs(self.motion.actuator_jerk(t)), np.abs(self.motion.actuator_jerk(t, True))
+            ).max(axis=0) / np.asarray(limits.jerk)
+            jerk = (float(values[0]), float(values[1]))
         assert tau is not None and vel is not None
-        worst = max(*tau, *vel, *(acc or (0.0, 0.0)))
+        worst = max(*tau, *vel, *(acc or (0.0, 0.0)), *(jerk or (0.0, 0.0)))
         return Verification(
             ok=worst <= 1.0 + LIMIT_TOLERANCE,
             max_torque_ratio=tau,
             max_velocity_ratio=vel,
             max_acceleration_ratio=acc,
+            max_jerk_ratio=jerk,
             sample_period=period,
             samples=2 * len(t),
         )

@@ -6,22 +6,21 @@ Along a path piece the motion is fixed up to its timing. With ``x = s_dot^2`` an
 Both planners impose them at both ends of each grid interval with that interval's constant u
 (toppra's "interpolation" discretisation), and the trajectory they return is then verified
 densely; where a limit is exceeded between gridpoints the limits are tightened by the excess and
-the problem is solved again (``solve_verified``).
+the problem is solved again (``problem.solve_verified``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible, SolverFailed
+from planner.errors import Infeasible
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
-from planner.problem import Deadline, PlanProblem
-from planner.trajectory import LIMIT_TOLERANCE, Limits, MotionSequence, Trajectory
+from planner.problem import PlanProblem
+from planner.trajectory import Limits, MotionSequence, Trajectory
 
 __all__ = [
     "GRID_STEP",
@@ -29,7 +28,6 @@ __all__ = [
     "assemble",
     "check_rest_points",
     "grid_data",
-    "solve_verified",
     "static_torque_excess",
     "uniform_grid",
 ]
@@ -38,8 +36,6 @@ FloatArray = NDArray[np.float64]
 
 GRID_STEP = 0.02  # [rad] default path length per grid interval before refinement
 MIN_INTERVALS = 8  # grid intervals per path piece at the least
-MAX_TIGHTENINGS = 8  # re-solves with tightened limits before giving up
-TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
 @dataclass(frozen=True)
@@ -132,9 +128,6 @@ def check_rest_points(problem: PlanProblem) -> None:
         raise error
 
 
-Solver = Callable[[PlanProblem, Limits], tuple[list[PathTiming], dict[str, object]]]
-
-
 def assemble(
     problem: PlanProblem, timings: list[PathTiming], method: str, stats: dict[str, object]
 ) -> Trajectory:
@@ -155,37 +148,4 @@ def assemble(
         mode=problem.mode,
         gravity=problem.gravity,
         stats=dict(stats),
-    )
-
-
-def solve_verified(
-    problem: PlanProblem, solve: Solver, method: str, deadline: Deadline
-) -> Trajectory:
-    """Solve, verify densely, and tighten-and-resolve until every limit holds.
-
-    Each round divides a violated limit by its measured ratio (times 1 + TIGHTEN_MARGIN).
-    """
-    limits = problem.limits
-    factors = np.ones((3, 2))
-    for round_ in range(MAX_TIGHTENINGS + 1):
-        deadline.check(f"{method} planner")
-        timings, stats = solve(problem, limits)
-        trajectory = assemble(problem, timings, method, stats)
-        check = trajectory.verify(problem.limits)
-        if check.ok:
-            trajectory.stats["tightenings"] = round_
-            trajectory.stats["limit_scale"] = factors.tolist()
-            return trajectory
-        ratios = [check.max_torque_ratio, check.max_velocity_ratio, check.max_acceleration_ratio]
-        for row, ratio in enumerate(ratios):
-            if ratio is None:
-                continue
-            for i in range(2):
-                if ratio[i] > 1.0 + LIMIT_TOLERANCE:
-                    factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
-        limits = problem.limits.scaled(factors)
-    raise SolverFailed(
-        f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
-        f"{MAX_TIGHTENINGS} tightenings",
-        field="limits",
     )

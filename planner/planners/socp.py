@@ -34,13 +34,13 @@ from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
     GridData,
+    assemble,
     check_rest_points,
     grid_data,
-    solve_verified,
     uniform_grid,
 )
 from planner.planners.toppra import plan_toppra
-from planner.problem import Deadline, PlanProblem, validate_objective
+from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["OBJECTIVES", "plan_socp", "solve_socp"]
@@ -323,11 +323,13 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
                 field="duration",
             )
 
-    def solve(p: PlanProblem, limits: Limits) -> tuple[list[PathTiming], dict[str, object]]:
-        timings, stats = solve_socp(p, grids, limits, p.objective, p.duration, deadline)
-        if p.objective == "peak_torque":
-            timings = _stretch_to(timings, float(p.duration or 0.0))
-        return timings, stats
+    def solve(limits: Limits) -> Trajectory:
+        timings, stats = solve_socp(
+            problem, grids, limits, problem.objective, problem.duration, deadline
+        )
+        if problem.objective == "peak_torque":
+            timings = _stretch_to(timings, float(problem.duration or 0.0))
+        return assemble(problem, timings, "socp", stats)
 
     trajectory = solve_verified(problem, solve, "socp", deadline)
     if (

@@ -30,13 +30,13 @@ from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
     GRID_STEP,
     GridData,
+    assemble,
     check_rest_points,
     grid_data,
-    solve_verified,
     static_torque_excess,
     uniform_grid,
 )
-from planner.problem import Deadline, PlanProblem, validate_objective
+from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["SpmPathConstraint", "ToppraActuatorPath", "plan_toppra", "solve_on_grids"]
@@ -179,10 +179,8 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     while True:
         grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
 
-        def solve(
-            p: PlanProblem, limits: Limits, grids: list[FloatArray] = grids
-        ) -> tuple[list[PathTiming], dict[str, object]]:
-            return solve_on_grids(p, grids, limits), {}
+        def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
+            return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
         trajectory = solve_verified(problem, solve, "toppra", deadline)
         history.append((step, trajectory))
