@@ -21,8 +21,8 @@ from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMo
 __all__ = [
     "LIMIT_TOLERANCE",
     "VERIFY_PERIOD",
-    "Limits",
     "JerkMotion",
+    "Limits",
     "Motion",
     "MotionSequence",
     "Trajectory",
