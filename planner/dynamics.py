@@ -31,6 +31,7 @@ from planner.errors import InvalidInput
 from planner.kinematics import (
     E_Z,
     KinematicState,
+    as_poses,
     differential_kinematics,
     inverse_jacobian,
     platform_rotation,
@@ -192,15 +193,17 @@ def actuator_torque(
 ) -> FloatArray:
     """Actuator torques tau (N, 2) [N m] of platform motion phi [rad], phi_dot [rad/s],
     phi_ddot [rad/s^2], each (N, 2)."""
-    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    phi = as_poses(phi, "phi")
+    rates = [
+        as_poses(value, name) for value, name in ((phi_dot, "phi_dot"), (phi_ddot, "phi_ddot"))
+    ]
+    for value, name in zip(rates, ("phi_dot", "phi_ddot"), strict=True):
+        if len(value) != len(phi):
+            raise InvalidInput(
+                f"{name} has {len(value)} rows, phi has {len(phi)}: they must match", field=name
+            )
     state = differential_kinematics(phi, mech, mode, field="phi")
-    q = generalized_forces(
-        dynamics_model(model, mech),
-        phi,
-        np.atleast_2d(np.asarray(phi_dot, dtype=float)),
-        np.atleast_2d(np.asarray(phi_ddot, dtype=float)),
-        gravity,
-    )
+    q = generalized_forces(dynamics_model(model, mech), phi, rates[0], rates[1], gravity)
     return _to_actuators(state, q)
 
 

@@ -14,7 +14,14 @@ import numpy as np
 
 from planner.errors import InvalidInput
 
-__all__ = ["DEFAULT_WORKING_MODE", "TABLE1", "Mechanism", "WorkingMode"]
+__all__ = [
+    "DEFAULT_WORKING_MODE",
+    "PARAMETERS",
+    "TABLE1",
+    "Mechanism",
+    "ParameterSpec",
+    "WorkingMode",
+]
 
 
 @dataclass(frozen=True)
@@ -48,8 +55,58 @@ DEFAULT_WORKING_MODE = WorkingMode(1, 1)
 
 
 @dataclass(frozen=True)
+class ParameterSpec:
+    """Unit and admissible range of one mechanism parameter."""
+
+    unit: str
+    lower: float
+    upper: float
+    lower_exclusive: bool
+    upper_exclusive: bool
+    description: str
+
+    def admits(self, value: float) -> bool:
+        """Whether ``value`` is finite and inside the range."""
+        if not math.isfinite(value):
+            return False
+        above = value > self.lower if self.lower_exclusive else value >= self.lower
+        below = value < self.upper if self.upper_exclusive else value <= self.upper
+        return above and below
+
+    def describe_range(self) -> str:
+        """The range as text, angles in degrees: "(0, 90) deg", "> 0 kg"."""
+        scale, unit = (180.0 / math.pi, "deg") if self.unit == "rad" else (1.0, self.unit)
+        if math.isinf(self.upper):
+            return f"{'>' if self.lower_exclusive else '>='} {self.lower * scale:g} {unit}"
+        left, right = "(" if self.lower_exclusive else "[", ")" if self.upper_exclusive else "]"
+        return f"{left}{self.lower * scale:g}, {self.upper * scale:g}{right} {unit}"
+
+
+PARAMETERS: dict[str, ParameterSpec] = {
+    "alpha1": ParameterSpec(
+        "rad", 0.0, math.pi / 2, True, True, "angle of the lower (actuated) links"
+    ),
+    "alpha2": ParameterSpec("rad", 0.0, math.pi / 2, True, True, "angle of the upper links"),
+    "beta": ParameterSpec(
+        "rad", 0.0, math.pi / 2, True, True, "tilt of the actuator axes from the base plane"
+    ),
+    "mass": ParameterSpec("kg", 0.0, math.inf, True, True, "platform mass m"),
+    "radius": ParameterSpec("m", 0.0, math.inf, True, True, "platform (thin disk) radius r"),
+    "cog_height": ParameterSpec(
+        "m", 0.0, math.inf, False, True, "height h of the centre of gravity above the pivot"
+    ),
+    "gravity": ParameterSpec(
+        "m/s^2", 0.0, math.inf, False, True, "magnitude g0 of gravity, acting along -Z"
+    ),
+}
+
+
+@dataclass(frozen=True)
 class Mechanism:
-    """Structural and inertial parameters, SI units. Defaults: paper Table 1."""
+    """Structural and inertial parameters, SI units. Defaults: paper Table 1.
+
+    Units and admissible ranges of every field: ``PARAMETERS``.
+    """
 
     alpha1: float = math.radians(25.0)  # [rad] angle of the lower (actuated) links
     alpha2: float = math.radians(30.0)  # [rad] angle of the upper links
@@ -60,24 +117,13 @@ class Mechanism:
     gravity: float = 9.8  # [m/s^2] magnitude g0 of gravity, acting along -Z
 
     def __post_init__(self) -> None:
-        for name in ("alpha1", "alpha2", "beta"):
+        for name, spec in PARAMETERS.items():
             value = getattr(self, name)
-            if not (math.isfinite(value) and 0.0 < value < math.pi / 2):
+            if not spec.admits(value):
+                shown = f"{math.degrees(value):.6g} deg" if spec.unit == "rad" else f"{value!r}"
                 raise InvalidInput(
-                    f"mechanism {name} must lie in (0, 90) deg, got {math.degrees(value):.6g} deg",
+                    f"mechanism {name} must be in {spec.describe_range()}, got {shown}",
                     field=f"mechanism.{name}",
-                )
-        for name in ("mass", "radius", "cog_height", "gravity"):
-            value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise InvalidInput(
-                    f"mechanism {name} must be finite and >= 0, got {value!r}",
-                    field=f"mechanism.{name}",
-                )
-        for name in ("mass", "radius"):
-            if getattr(self, name) == 0.0:
-                raise InvalidInput(
-                    f"mechanism {name} must be > 0, got 0", field=f"mechanism.{name}"
                 )
         # The working mode is defined at the home pose, so the home pose must be reachable.
         # There P1 = e_x, P2 = e_y and both closures read

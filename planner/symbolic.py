@@ -48,7 +48,10 @@ def _closure_terms(phi: ca.SX, mech: Mechanism) -> list[tuple[ca.SX, ca.SX, ca.S
 def _inverse_kinematics(phi: ca.SX, mech: Mechanism, mode: WorkingMode) -> ca.SX:
     thetas = []
     for (a, b, c), sign in zip(_closure_terms(phi, mech), (mode.leg1, mode.leg2), strict=True):
-        thetas.append(ca.atan2(b, a) + sign * ca.acos(c / ca.sqrt(a**2 + b**2)))
+        # clipped so that a trial point of the optimiser outside the workspace stays finite; the
+        # problem's closure constraints keep the solution inside, where the clip is inactive
+        ratio = ca.fmin(ca.fmax(c / ca.sqrt(a**2 + b**2), -1.0), 1.0)
+        thetas.append(ca.atan2(b, a) + sign * ca.acos(ratio))
     return ca.vertcat(*thetas)
 
 

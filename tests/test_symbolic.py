@@ -33,7 +33,7 @@ def test_symbolic_state_matches_the_numpy_model(
     np.testing.assert_allclose(
         tau, actuator_torque(phi, dphi, ddphi, model, TABLE1, mode, gravity), atol=1e-10
     )
-    # jerk: the time derivative of theta_ddot along phi(t) = phi + dphi t + ddphi t^2/2 + dddphi t^3/6
+    # jerk: d/dt of theta_ddot along phi(t) = phi + dphi t + ddphi t^2/2 + dddphi t^3/6
     dt = 1e-5
 
     def ddtheta(t: float) -> np.ndarray:
@@ -42,7 +42,9 @@ def test_symbolic_state_matches_the_numpy_model(
         a = ddphi + dddphi * t
         return actuator_rates(differential_kinematics(p, TABLE1, mode), v, a)[1]
 
-    np.testing.assert_allclose(theta_dddot, (ddtheta(dt) - ddtheta(-dt)) / (2 * dt), rtol=1e-5, atol=1e-4)
+    np.testing.assert_allclose(
+        theta_dddot, (ddtheta(dt) - ddtheta(-dt)) / (2 * dt), rtol=1e-5, atol=1e-4
+    )
 
 
 def test_closure_ratio_is_one_on_the_boundary() -> None:
