@@ -389,9 +389,9 @@ def _solve(
 def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Trajectory:
     """The ``collocation`` plan of ``problem`` (``per_segment`` intervals per segment, or auto).
 
-    With objective ``time`` the result is never slower than the ``toppra`` time on the spline
-    path (a feasible free path): if the verified optimum were, the grid is refined once, and
-    failing that the toppra motion is returned with ``stats["fallback"] = "toppra"``.
+    With objective ``time`` and no jerk limit the result is never slower than the ``toppra`` time
+    on the spline path (a feasible free path): if the verified optimum were, the grid is refined
+    once, and failing that the toppra motion is returned with ``stats["fallback"] = "toppra"``.
     """
     validate_objective(problem, OBJECTIVES, "collocation")
     if problem.objective != "time" and problem.duration is None:
@@ -412,7 +412,8 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
                 field="duration",
             )
     trajectory = _solve_verified(problem, guide, problem.objective, duration, per_segment, deadline)
-    if problem.objective == "time" and trajectory.duration > guide.duration:
+    comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
+    if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         finer = 2 * int(trajectory.stats["intervals_per_segment"])
         trajectory = _solve_verified(problem, guide, "time", None, finer, deadline)
         if trajectory.duration > guide.duration:
