@@ -11,7 +11,8 @@ import pytest
 from fastapi.testclient import TestClient
 
 from api.main import create_app
-from api.routes.model import _PARAMETERS, _UNITS
+from api.limits import MAX_MASS
+from api.routes.model import _UNITS
 from api.schemas import MechanismOverrides, ModelName
 from api.settings import Settings
 from planner import (
@@ -23,6 +24,7 @@ from planner import (
     inverse_kinematics,
     reachable,
 )
+from planner.mechanism import PARAMETERS
 
 HOME_THETA_DEG = 56.2219139  # theta1 = theta2 at phi = 0 with Table 1 (positive mode) [deg]
 HOME_RTOL = 1e-7  # HOME_THETA_DEG is printed to 9 significant digits
@@ -83,10 +85,26 @@ def test_mechanism_reports_the_configured_body_limit() -> None:
         assert small.get("/v1/mechanism").json()["limits"]["max_body_bytes"] == 12345
 
 
+def test_mechanism_reports_the_library_parameter_specs(client: TestClient) -> None:
+    reported = client.get("/v1/mechanism").json()["parameters"]
+    assert list(reported) == list(PARAMETERS)
+    for name, spec in PARAMETERS.items():
+        info = reported[name]
+        assert (info["unit"], info["description"]) == (spec.unit, spec.description), name
+        assert (info["minimum"], info["exclusive_minimum"]) == (spec.lower, spec.lower_exclusive)
+        assert info["maximum"] <= spec.upper, name
+    assert (reported["alpha1"]["maximum"], reported["alpha1"]["exclusive_maximum"]) == (
+        PARAMETERS["alpha1"].upper,
+        True,
+    )
+    # The library leaves the mass unbounded; the service caps it, inclusively.
+    assert (reported["mass"]["maximum"], reported["mass"]["exclusive_maximum"]) == (MAX_MASS, False)
+
+
 def test_schemas_name_what_the_library_has() -> None:
     names = [f.name for f in dataclasses.fields(Mechanism)]
     assert list(MechanismOverrides.model_fields) == names
-    assert list(_PARAMETERS) == names
+    assert list(PARAMETERS) == names
     assert {f"mechanism.{n}" for n in names} <= set(_UNITS)
     assert set(get_args(ModelName)) == set(MODEL_NAMES)
 

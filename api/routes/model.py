@@ -5,7 +5,6 @@ converts the result back (api.convert); errors become problems (api.problems).
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from typing import get_args
 
@@ -49,20 +48,18 @@ from planner import (
     forward_kinematics,
     inverse_kinematics,
 )
+from planner.mechanism import PARAMETERS
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["model"])
 
-# name: (SI unit, minimum, maximum, exclusive minimum, exclusive maximum, description)
-_PARAMETERS: dict[str, tuple[str, float, float, bool, bool, str]] = {
-    "alpha1": ("rad", 0.0, math.pi / 2, True, True, "angle of the lower (actuated) links"),
-    "alpha2": ("rad", 0.0, math.pi / 2, True, True, "angle of the upper links"),
-    "beta": ("rad", 0.0, math.pi / 2, True, True, "tilt of the actuator axes from the base"),
-    "mass": ("kg", 0.0, MAX_MASS, True, False, "platform mass m"),
-    "radius": ("m", 0.0, MAX_RADIUS, True, False, "platform (thin disk) radius r"),
-    "cog_height": ("m", 0.0, MAX_COG_HEIGHT, False, False, "height h of the COG above the pivot"),
-    "gravity": ("m/s^2", 0.0, MAX_GRAVITY, False, False, "magnitude g0 of gravity, along -Z"),
+# The service's own maxima of the parameters the library leaves unbounded above.
+_SERVICE_MAXIMA = {
+    "mass": MAX_MASS,
+    "radius": MAX_RADIUS,
+    "cog_height": MAX_COG_HEIGHT,
+    "gravity": MAX_GRAVITY,
 }
 _UNITS = {
     "orientations": ("rad", "deg"),
@@ -83,25 +80,30 @@ _UNITS = {
 }
 
 
+def _parameter_info(name: str, default: float) -> ParameterInfo:
+    """The library's spec of a parameter (planner.mechanism.PARAMETERS) within the service's
+    maximum, if it has one below the library's bound."""
+    spec = PARAMETERS[name]
+    maximum, exclusive = spec.upper, spec.upper_exclusive
+    if name in _SERVICE_MAXIMA and _SERVICE_MAXIMA[name] < maximum:
+        maximum, exclusive = _SERVICE_MAXIMA[name], False
+    return ParameterInfo(
+        default=default,
+        default_deg=math.degrees(default) if spec.unit == "rad" else None,
+        unit=spec.unit,
+        minimum=spec.lower,
+        maximum=maximum,
+        exclusive_minimum=spec.lower_exclusive,
+        exclusive_maximum=exclusive,
+        description=spec.description,
+    )
+
+
 @router.get("/mechanism")
 def mechanism_info(settings: SettingsDep) -> MechanismInfo:
     """Defaults (paper Table 1), units, model names, working modes and the request limits."""
     defaults = Mechanism().as_dict()
-    parameters = {
-        name: ParameterInfo(
-            default=defaults[name],
-            default_deg=math.degrees(defaults[name]) if name in convert.ANGLE_PARAMETERS else None,
-            unit=unit,
-            minimum=low,
-            maximum=high,
-            exclusive_minimum=open_low,
-            exclusive_maximum=open_high,
-            description=text,
-        )
-        for f in dataclasses.fields(Mechanism)
-        for name in [f.name]
-        for unit, low, high, open_low, open_high, text in [_PARAMETERS[name]]
-    }
+    parameters = {name: _parameter_info(name, defaults[name]) for name in PARAMETERS}
     return MechanismInfo(
         parameters=parameters,
         units={name: si for name, (si, _) in _UNITS.items()},
