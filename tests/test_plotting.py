@@ -1,0 +1,123 @@
+"""planner.plotting: PNG bytes of the expected size, valid input only, matplotlib imported late."""
+
+from __future__ import annotations
+
+import io
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from planner import InvalidInput
+from planner.dynamics import actuator_torque
+from planner.kinematics import actuator_rates, differential_kinematics
+from planner.paper_motions import EQ29_WAYPOINTS, eq30
+from planner.plan import plan
+from planner.plotting import DEFAULT_SIZE, AngleUnit, figure_png, new_figure, plot_trajectory
+from planner.trajectory import Limits, TrajectorySample
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+LIMITS = Limits(torque=(1.5, 1.6), velocity=(1.0, 1.1), acceleration=(5.0, 5.0))
+
+
+def eq30_sample(count: int = 201) -> TrajectorySample:
+    t = np.linspace(0.0, 2.0, count)
+    phi, phi_dot, phi_ddot = eq30(t)
+    state = differential_kinematics(phi)
+    theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
+    torque = actuator_torque(phi, phi_dot, phi_ddot)
+    return TrajectorySample(t, phi, phi_dot, phi_ddot, state.theta, theta_dot, theta_ddot, torque)
+
+
+def decode(png: bytes) -> np.ndarray:
+    assert png.startswith(PNG_SIGNATURE)
+    with Image.open(io.BytesIO(png)) as image:
+        assert image.format == "PNG"
+        return np.asarray(image.convert("RGB"))
+
+
+@pytest.mark.parametrize("unit", ["rad", "deg"])
+def test_png_decodes_at_the_default_size(unit: AngleUnit) -> None:
+    pixels = decode(
+        plot_trajectory(eq30_sample(), LIMITS, [0.0, 1.0, 2.0], angle_unit=unit, title="eq. 30")
+    )
+    width, height = DEFAULT_SIZE
+    assert pixels.shape == (height, width, 3)
+    assert pixels.std() > 10  # something is drawn on the white background
+
+
+def test_size_is_in_pixels() -> None:
+    pixels = decode(plot_trajectory(eq30_sample(), None, None, size=(640, 480)))
+    assert pixels.shape == (480, 640, 3)
+
+
+def test_limits_and_waypoints_are_drawn() -> None:
+    sample = eq30_sample()
+    bare = decode(plot_trajectory(sample, None, None))
+    marked = decode(plot_trajectory(sample, LIMITS, [0.5, 1.5], waypoints=np.zeros((1, 2))))
+    assert bare.shape == marked.shape
+    assert np.mean(np.any(bare != marked, axis=2)) > 0.001
+
+
+def test_planned_trajectory_plots() -> None:
+    limits = Limits(torque=(1.0, 1.0), velocity=(1.0, 1.0))
+    trajectory = plan(EQ29_WAYPOINTS, limits)
+    png = plot_trajectory(
+        trajectory.resample(0.01), limits, trajectory.waypoint_times, angle_unit="deg",
+        waypoints=EQ29_WAYPOINTS,
+    )  # fmt: skip
+    assert decode(png).shape == (DEFAULT_SIZE[1], DEFAULT_SIZE[0], 3)
+
+
+def test_figure_helpers_keep_the_pixel_size() -> None:
+    figure = new_figure((300, 200))
+    figure.add_subplot().plot([0, 1], [1, 0])
+    assert decode(figure_png(figure)).shape == (200, 300, 3)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"angle_unit": "grad"}, "angle_unit"),
+        ({"size": (0, 100)}, "size"),
+        ({"size": (100.5, 100)}, "size"),
+        ({"waypoint_times": [[0.0]]}, "waypoint_times"),
+        ({"waypoints": np.zeros((3, 3))}, "waypoints"),
+    ],
+)
+def test_invalid_arguments_name_the_field(kwargs: dict[str, object], field: str) -> None:
+    with pytest.raises(InvalidInput) as error:
+        plot_trajectory(eq30_sample(), **kwargs)  # type: ignore[arg-type]
+    assert error.value.field == field
+
+
+def test_sample_shapes_are_checked() -> None:
+    sample = eq30_sample()
+    broken = TrajectorySample(
+        sample.time, sample.phi, sample.phi_dot, sample.phi_ddot, sample.theta,
+        sample.theta_dot, sample.theta_ddot, sample.torque[:-1],
+    )  # fmt: skip
+    with pytest.raises(InvalidInput, match=r"sample\.torque"):
+        plot_trajectory(broken)
+
+
+def no_matplotlib_after(imports: str) -> subprocess.CompletedProcess[str]:
+    code = f"import sys, {imports}; assert 'matplotlib' not in sys.modules, 'imported'"
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+
+
+def test_importing_planner_and_plotting_does_not_import_matplotlib() -> None:
+    result = no_matplotlib_after("planner, planner.plotting, planner.trajectory")
+    assert result.returncode == 0, result.stderr
+
+
+@pytest.mark.xfail(
+    reason="toppra.algorithm.algorithm imports matplotlib.pyplot at import time, and "
+    "planner.plan imports planner.planners.toppra, which imports toppra at module top",
+    strict=False,
+)
+def test_importing_the_planners_does_not_import_matplotlib() -> None:
+    result = no_matplotlib_after("planner, planner.plan")
+    assert result.returncode == 0, result.stderr
