@@ -93,6 +93,33 @@ class _Layout:
     c: NDArray[np.int64]
     d: NDArray[np.int64]
     e: NDArray[np.int64] | None
+    wb: FloatArray  # b_i = wb_i * (column b_i): the squared path speed's scale, (N + 1,)
+
+    @property
+    def wc(self) -> FloatArray:
+        """Scale of the c columns: c_i = wc_i * (column c_i), wc = sqrt(wb)."""
+        return np.sqrt(self.wb)
+
+
+RAMP_FRACTION = 1 / 8  # of a piece's length over which b is expected to grow from a rest end
+
+
+def _speed_scale(gd: GridData, limits: Limits, x0: float, x1: float) -> FloatArray:
+    """A scale for b at each gridpoint: the typical velocity bound, ramped down linearly to a
+    rest end, where b grows from 0 as 2 s_ddot s. Interior-point accuracy is relative to the
+    variables' scale, and without this the small b next to a rest end (whose intervals take the
+    longest) come out a few percent low on fine grids: 0.1% of the duration on eq. 29."""
+    bound = gd.max_x(limits)
+    finite = bound[np.isfinite(bound)]
+    cap = float(np.median(finite)) if finite.size else 1.0
+    s, length = gd.grid, gd.grid[-1]
+    dist = np.full(len(s), np.inf)
+    if x0 == 0.0:
+        dist = np.minimum(dist, s)
+    if x1 == 0.0:
+        dist = np.minimum(dist, length - s)
+    floor = 0.5 * float(np.min(np.diff(s)))
+    return cap * np.clip((dist + floor) / (RAMP_FRACTION * length), 0.0, 1.0)
 
 
 def solve_socp(
@@ -123,12 +150,17 @@ def solve_socp(
         if with_effort:
             e = np.arange(points - 1) + n
             n += points - 1
-        layouts.append(_Layout(b, a, c, d, e))
+        layouts.append(_Layout(b, a, c, d, e, np.ones(points)))
     peak = n if objective == "peak_torque" else None
     n += peak is not None
     program = _ConeProgram(n)
     q = np.zeros(n)
-    for layout, gd, (x0, x1) in zip(layouts, data, problem.boundary_speeds(), strict=True):
+    speeds = problem.boundary_speeds()
+    layouts = [
+        replace(layout, wb=_speed_scale(gd, limits, x0, x1))
+        for layout, gd, (x0, x1) in zip(layouts, data, speeds, strict=True)
+    ]
+    for layout, gd, (x0, x1) in zip(layouts, data, speeds, strict=True):
         delta = np.diff(gd.grid)
         _add_piece(program, layout, gd, delta, limits, x0, x1, peak)
         if objective != "peak_torque":
@@ -161,10 +193,13 @@ def solve_socp(
     if status not in SOLVED:
         raise SolverFailed(f"Clarabel ended with status {status}", field="method")
     x = np.asarray(solution.x)
-    timings = [
-        PathTiming(ap.piece, g, np.maximum(x[layout.b], 0.0))
-        for ap, g, layout in zip(problem.actuator_paths(), grids, layouts, strict=True)
-    ]
+    timings = []
+    for ap, g, layout, (x0, x1) in zip(
+        problem.actuator_paths(), grids, layouts, speeds, strict=True
+    ):
+        b = np.maximum(layout.wb * x[layout.b], 0.0)
+        b[0], b[-1] = x0, x1  # exact, not to the solver's tolerance
+        timings.append(PathTiming(ap.piece, g, b))
     stats: dict[str, object] = {
         "iterations": int(solution.iterations),
         "objective_value": float(solution.obj_val),
@@ -191,10 +226,10 @@ def _add_piece(
     # b_{i+1} - b_i - 2 delta_i a_i = 0, b_0 = x0, b_N = x1
     program.add(
         [
-            _entry(i, lay.b[i + 1], 1.0),
-            _entry(i, lay.b[i], -1.0),
+            _entry(i, lay.b[i + 1], 1.0 * lay.wb[i + 1]),
+            _entry(i, lay.b[i], -1.0 * lay.wb[i]),
             _entry(i, lay.a, -2.0 * delta),
-            _entry(np.array([big_n, big_n + 1]), lay.b[[0, -1]], 1.0),
+            _entry(np.array([big_n, big_n + 1]), lay.b[[0, -1]], lay.wb[[0, -1]]),
         ],
         np.concatenate([np.zeros(big_n), [x0, x1]]),
         [clarabel.ZeroConeT(big_n + 2)],
@@ -215,7 +250,7 @@ def _add_piece(
                     rows = row + i
                     entries += [
                         _entry(rows, lay.a, sign * ka[j, r]),
-                        _entry(rows, lay.b[j], sign * kb[j, r]),
+                        _entry(rows, lay.b[j], (sign * kb[j, r]) * lay.wb[j]),
                     ]
                     if p is None:
                         rhs.append(bound[r] - sign * kc[j, r])
@@ -230,13 +265,13 @@ def _add_piece(
     points = big_n + 1
     program.add(
         [
-            _entry(np.arange(len(finite)), lay.b[finite], 1.0),
-            _entry(len(finite) + np.arange(points), lay.c, -1.0),
+            _entry(np.arange(len(finite)), lay.b[finite], 1.0 * lay.wb[finite]),
+            _entry(len(finite) + np.arange(points), lay.c, -1.0 * lay.wc),
         ],
         np.concatenate([max_x[finite], np.zeros(points)]),
         [clarabel.NonnegativeConeT(len(finite) + points)],
     )
-    # c_i^2 <= b_i:  (b_i + 1, 2 c_i, b_i - 1) in SOC(3)
+    # c_i^2 <= b_i:  (b_i + 1, 2 c_i, b_i - 1) in SOC(3), in the scaled columns (wc^2 = wb)
     k = np.arange(points)
     program.add(
         [
@@ -250,11 +285,11 @@ def _add_piece(
     # d_i (c_i + c_{i+1}) >= 1:  (c_i + c_{i+1} + d_i, 2, c_i + c_{i+1} - d_i) in SOC(3)
     program.add(
         [
-            _entry(3 * i, lay.c[i], -1.0),
-            _entry(3 * i, lay.c[i + 1], -1.0),
+            _entry(3 * i, lay.c[i], -1.0 * lay.wc[i]),
+            _entry(3 * i, lay.c[i + 1], -1.0 * lay.wc[i + 1]),
             _entry(3 * i, lay.d, -1.0),
-            _entry(3 * i + 2, lay.c[i], -1.0),
-            _entry(3 * i + 2, lay.c[i + 1], -1.0),
+            _entry(3 * i + 2, lay.c[i], -1.0 * lay.wc[i]),
+            _entry(3 * i + 2, lay.c[i + 1], -1.0 * lay.wc[i + 1]),
             _entry(3 * i + 2, lay.d, 1.0),
         ],
         np.tile([0.0, 2.0, 0.0], big_n),
@@ -264,11 +299,11 @@ def _add_piece(
         # |tau_mid|^2 <= e_i c_mid:  (e + c_mid, 2 tau_mid, e - c_mid) in SOC(4)
         entries = [
             _entry(4 * i, lay.e, -1.0),
-            _entry(4 * i, lay.c[i], -0.5),
-            _entry(4 * i, lay.c[i + 1], -0.5),
+            _entry(4 * i, lay.c[i], -0.5 * lay.wc[i]),
+            _entry(4 * i, lay.c[i + 1], -0.5 * lay.wc[i + 1]),
             _entry(4 * i + 3, lay.e, -1.0),
-            _entry(4 * i + 3, lay.c[i], 0.5),
-            _entry(4 * i + 3, lay.c[i + 1], 0.5),
+            _entry(4 * i + 3, lay.c[i], 0.5 * lay.wc[i]),
+            _entry(4 * i + 3, lay.c[i + 1], 0.5 * lay.wc[i + 1]),
         ]
         cone_rhs = np.zeros((big_n, 4))
         for r in range(2):
@@ -277,8 +312,8 @@ def _add_piece(
             )  # 2 tau_mid = (A_i + A_i+1) a + B_i b_i + B_i+1 b_i+1 + C_i + C_i+1
             entries += [
                 _entry(rows, lay.a, -(gd.a[i, r] + gd.a[i + 1, r])),
-                _entry(rows, lay.b[i], -gd.b[i, r]),
-                _entry(rows, lay.b[i + 1], -gd.b[i + 1, r]),
+                _entry(rows, lay.b[i], (-gd.b[i, r]) * lay.wb[i]),
+                _entry(rows, lay.b[i + 1], (-gd.b[i + 1, r]) * lay.wb[i + 1]),
             ]
             cone_rhs[:, 1 + r] = gd.c[i, r] + gd.c[i + 1, r]
         program.add(entries, cone_rhs.ravel(), [clarabel.SecondOrderConeT(4)] * big_n)

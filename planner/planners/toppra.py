@@ -46,6 +46,7 @@ FloatArray = NDArray[np.float64]
 CONVERGED = 2e-4  # relative change of the duration between two grid halvings that ends refinement
 SELECT = 8e-4  # the returned grid's duration is within this of the extrapolated optimum
 MAX_GRIDPOINTS = 40_000  # per path piece: refinement stops here
+SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
 
@@ -106,18 +107,43 @@ class SpmPathConstraint(LinearConstraint):  # type: ignore[misc]
         return a, b, c, f, g, None, xbound
 
 
+FORWARD_RETRIES = 10  # times a numerically failed forward step is retried with x_i reduced
+FORWARD_REDUCTION = 1e-7  # relative reduction of x_i per retry
+
+
 def solve_piece(
     actuator_path: ActuatorPath, grid: FloatArray, limits: Limits, x0: float, x1: float
 ) -> PathTiming | None:
-    """TOPP-RA on one piece; the squared path speeds, or None when no timing exists."""
+    """TOPP-RA on one piece; the squared path speeds, or None when no timing exists.
+
+    toppra computes the controllable sets; the forward pass is ours. toppra's own pass lowers
+    every x_{i+1} by 0.01% to absorb rounding, and on long accelerating stretches those losses
+    compound (0.1% on a fine grid of the paper's eq. 29); here x_{i+1} is only clamped into the
+    controllable set, and x_i is lowered by FORWARD_REDUCTION only where a step fails.
+    """
     constraint = SpmPathConstraint(actuator_path, limits)
     algo = ta_algorithm.TOPPRA(
         [constraint], ToppraActuatorPath(actuator_path), gridpoints=grid, solver_wrapper="seidel"
     )
-    _, sd, _ = algo.compute_parameterization(np.sqrt(x0), np.sqrt(x1))
-    if sd is None or not np.all(np.isfinite(sd)):
+    sets = algo.compute_controllable_sets(np.sqrt(x1), np.sqrt(x1))
+    if not np.all(np.isfinite(sets)) or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] + SLACK:
         return None
-    x = np.asarray(sd, dtype=float) ** 2
+    deltas = algo.solver_wrapper.get_deltas()
+    x = np.empty(len(grid))
+    x[0] = min(max(x0, sets[0, 0]), sets[0, 1])
+    algo.solver_wrapper.setup_solver()
+    try:
+        for i in range(len(grid) - 1):
+            for _ in range(FORWARD_RETRIES):
+                step = algo._forward_step(i, x[i], sets[i + 1])
+                if np.isfinite(step[0]):
+                    break
+                x[i] *= 1.0 - FORWARD_REDUCTION
+            else:
+                return None
+            x[i + 1] = min(max(x[i] + 2.0 * deltas[i] * step[0], sets[i + 1, 0]), sets[i + 1, 1])
+    finally:
+        algo.solver_wrapper.close_solver()
     x[0], x[-1] = x0, x1
     return PathTiming(actuator_path.piece, grid, x)
 
