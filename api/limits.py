@@ -10,24 +10,59 @@ import math
 
 __all__ = [
     "DEFAULT_MAX_BODY_BYTES",
+    "DEFAULT_MAX_TIME_LIMIT",
+    "DEFAULT_QUEUE_TIMEOUT",
+    "DEFAULT_SAMPLE_PERIOD",
+    "DEFAULT_SOLVE_MARGIN",
+    "DEFAULT_WORKERS",
     "MAX_ABS_ACCELERATION",
     "MAX_ABS_ANGLE",
+    "MAX_ABS_JERK",
     "MAX_ABS_RATE",
     "MAX_COG_HEIGHT",
+    "MAX_DURATION",
+    "MAX_EFFORT_WEIGHT",
     "MAX_GRAVITY",
     "MAX_LIST_LENGTH",
     "MAX_MASS",
     "MAX_RADIUS",
+    "MAX_SAMPLES",
+    "MAX_SAMPLE_PERIOD",
+    "MAX_TIME_LIMIT",
+    "MAX_TORQUE",
+    "MAX_WAYPOINTS",
+    "MIN_MECHANISM_ANGLE",
+    "MIN_SAMPLE_PERIOD",
+    "RETRY_AFTER",
 ]
 
 MAX_LIST_LENGTH = 10_000  # [-] poses (or states) in one list of one request
 DEFAULT_MAX_BODY_BYTES = 4 * 1024 * 1024  # [B] request body; 3 lists of 10000 pairs fit easily
 
 MAX_ABS_ANGLE = 2.0 * math.pi  # [rad] |phi_y|, |phi_x|, |theta_i| (360 deg)
-MAX_ABS_RATE = 1.0e3  # [rad/s] |phi_dot| componentwise
-MAX_ABS_ACCELERATION = 1.0e5  # [rad/s^2] |phi_ddot| componentwise
+MAX_ABS_RATE = 1.0e3  # [rad/s] |phi_dot| componentwise; also velocity limits and path speeds
+MAX_ABS_ACCELERATION = 1.0e5  # [rad/s^2] |phi_ddot| componentwise; also acceleration limits
+MAX_ABS_JERK = 1.0e7  # [rad/s^3] jerk limits
 
+MIN_MECHANISM_ANGLE = 1.0e-6  # [angle_unit] alpha1, alpha2, beta (sines below ~1e-154 underflow)
 MAX_MASS = 1.0e6  # [kg] platform mass
 MAX_RADIUS = 1.0e2  # [m] platform radius
 MAX_COG_HEIGHT = 1.0e2  # [m] height of the centre of gravity above the pivot
 MAX_GRAVITY = 1.0e2  # [m/s^2] magnitude of gravity
+
+# POST /v1/plan
+MAX_WAYPOINTS = 1000  # [-] waypoints of one plan
+MAX_TORQUE = 1.0e4  # [N m] torque limits
+MAX_DURATION = 3600.0  # [s] requested duration
+MAX_EFFORT_WEIGHT = 1.0e6  # [1/(N^2 m^2)] weight of the effort term of time_effort
+MIN_SAMPLE_PERIOD = 1.0e-4  # [s] of the returned samples (10 kHz)
+MAX_SAMPLE_PERIOD = 1.0  # [s]
+DEFAULT_SAMPLE_PERIOD = 1.0e-3  # [s] (1 kHz)
+MAX_SAMPLES = 100_000  # [-] samples of one returned trajectory: duration / sample_period + 1
+MAX_TIME_LIMIT = 600.0  # [s] the largest time_limit the service can be configured to accept
+DEFAULT_MAX_TIME_LIMIT = 60.0  # [s] the largest time_limit a request may ask for, by default
+DEFAULT_SOLVE_MARGIN = 10.0  # [s] a plan may run this long past its time_limit before its
+# worker process is stopped (the solvers check their budget between steps, not continuously)
+DEFAULT_WORKERS = 2  # [-] solver processes
+DEFAULT_QUEUE_TIMEOUT = 30.0  # [s] a plan waits this long at most for a free solver process
+RETRY_AFTER = 5  # [s] Retry-After of a 503

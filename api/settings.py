@@ -1,16 +1,37 @@
 """Typed settings of the service, read once from environment variables.
 
-``SPM_MAX_BODY_BYTES``: largest accepted request body [B], default
-``api.limits.DEFAULT_MAX_BODY_BYTES``. Requests with a larger body get 413.
+===========================  ======================  ==========================================
+variable                     default                 meaning
+===========================  ======================  ==========================================
+``SPM_MAX_BODY_BYTES``       4194304                 [B] largest request body; larger gets 413
+``SPM_WORKERS``              2                       [-] solver processes of ``POST /v1/plan``
+``SPM_MAX_TIME_LIMIT``       60                      [s] largest ``time_limit`` of a plan, at
+                                                     most ``api.limits.MAX_TIME_LIMIT``
+``SPM_SOLVE_MARGIN``         10                      [s] a plan may overrun its ``time_limit``
+                                                     by this much before its process is stopped
+``SPM_QUEUE_TIMEOUT``        30                      [s] longest wait for a free solver process
+===========================  ======================  ==========================================
+
+The defaults are in ``api.limits``.
 """
 
 from __future__ import annotations
 
+import math
 import os
-from collections.abc import Mapping
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from typing import Any
 
-from api.limits import DEFAULT_MAX_BODY_BYTES
+from api.limits import (
+    DEFAULT_MAX_BODY_BYTES,
+    DEFAULT_MAX_TIME_LIMIT,
+    DEFAULT_QUEUE_TIMEOUT,
+    DEFAULT_SOLVE_MARGIN,
+    DEFAULT_WORKERS,
+    MAX_TIME_LIMIT,
+)
+from planner.plan import DEFAULT_TIME_LIMIT
 
 __all__ = ["ENV_PREFIX", "Settings"]
 
@@ -22,21 +43,44 @@ class Settings:
     """What the service can be configured with; every field has a documented default."""
 
     max_body_bytes: int = DEFAULT_MAX_BODY_BYTES  # [B] largest accepted request body
+    workers: int = DEFAULT_WORKERS  # [-] solver processes
+    max_time_limit: float = DEFAULT_MAX_TIME_LIMIT  # [s] largest time_limit of a plan
+    solve_margin: float = DEFAULT_SOLVE_MARGIN  # [s] past time_limit before a worker is stopped
+    queue_timeout: float = DEFAULT_QUEUE_TIMEOUT  # [s] longest wait for a free worker
 
     def __post_init__(self) -> None:
         if self.max_body_bytes <= 0:
             raise ValueError(f"max_body_bytes must be > 0, got {self.max_body_bytes}")
+        if self.workers < 1:
+            raise ValueError(f"workers must be >= 1, got {self.workers}")
+        if not (0 < self.max_time_limit <= MAX_TIME_LIMIT):
+            raise ValueError(
+                f"max_time_limit must be in (0, {MAX_TIME_LIMIT:g}] s, got {self.max_time_limit}"
+            )
+        for name in ("solve_margin", "queue_timeout"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name} must be finite and > 0 s, got {value}")
+
+    @property
+    def default_time_limit(self) -> float:
+        """[s] time_limit of a plan that gives none: the library's default, within the cap."""
+        return min(DEFAULT_TIME_LIMIT, self.max_time_limit)
 
     @classmethod
     def from_env(cls, environ: Mapping[str, str] | None = None) -> Settings:
         """Settings from ``SPM_*`` variables of ``environ`` (default ``os.environ``)."""
         env = os.environ if environ is None else environ
-        name = f"{ENV_PREFIX}MAX_BODY_BYTES"
-        raw = env.get(name)
-        if raw is None:
-            return cls()
-        try:
-            value = int(raw)
-        except ValueError:
-            raise ValueError(f"{name} must be an integer number of bytes, got {raw!r}") from None
-        return cls(max_body_bytes=value)
+        values: dict[str, Any] = {}
+        for f in fields(cls):
+            name = f"{ENV_PREFIX}{f.name.upper()}"
+            raw = env.get(name)
+            if raw is None:
+                continue
+            parse: Callable[[str], Any] = int if f.type == "int" else float
+            try:
+                values[f.name] = parse(raw)
+            except ValueError:
+                kind = "an integer" if parse is int else "a number"
+                raise ValueError(f"{name} must be {kind}, got {raw!r}") from None
+        return cls(**values)

@@ -4,8 +4,14 @@ from __future__ import annotations
 
 import pytest
 
-from api.limits import DEFAULT_MAX_BODY_BYTES
+from api.limits import (
+    DEFAULT_MAX_BODY_BYTES,
+    DEFAULT_MAX_TIME_LIMIT,
+    DEFAULT_WORKERS,
+    MAX_TIME_LIMIT,
+)
 from api.settings import Settings
+from planner.plan import DEFAULT_TIME_LIMIT
 
 
 def test_defaults_without_variables() -> None:
@@ -26,3 +32,44 @@ def test_settings_are_frozen() -> None:
     settings = Settings()
     with pytest.raises(AttributeError):
         settings.max_body_bytes = 1  # type: ignore[misc]
+
+
+def test_plan_settings_from_the_environment() -> None:
+    settings = Settings.from_env(
+        {
+            "SPM_WORKERS": "4",
+            "SPM_MAX_TIME_LIMIT": "5",
+            "SPM_SOLVE_MARGIN": "2.5",
+            "SPM_QUEUE_TIMEOUT": "7",
+        }
+    )
+    assert (settings.workers, settings.max_time_limit) == (4, 5.0)
+    assert (settings.solve_margin, settings.queue_timeout) == (2.5, 7.0)
+    assert settings.default_time_limit == 5.0  # the library's 30 s, within the cap
+    assert Settings().default_time_limit == DEFAULT_TIME_LIMIT
+
+
+def test_plan_setting_defaults() -> None:
+    settings = Settings()
+    assert (settings.workers, settings.max_time_limit) == (DEFAULT_WORKERS, DEFAULT_MAX_TIME_LIMIT)
+    assert settings.solve_margin > 0 and settings.queue_timeout > 0
+
+
+@pytest.mark.parametrize(
+    ("name", "raw"),
+    [
+        ("SPM_WORKERS", "0"),
+        ("SPM_WORKERS", "two"),
+        ("SPM_WORKERS", "1.5"),
+        ("SPM_MAX_TIME_LIMIT", "0"),
+        ("SPM_MAX_TIME_LIMIT", str(MAX_TIME_LIMIT + 1)),
+        ("SPM_MAX_TIME_LIMIT", "nan"),
+        ("SPM_SOLVE_MARGIN", "-1"),
+        ("SPM_SOLVE_MARGIN", "inf"),
+        ("SPM_QUEUE_TIMEOUT", "0"),
+    ],
+)
+def test_invalid_plan_settings(name: str, raw: str) -> None:
+    field = name.removeprefix("SPM_").lower()
+    with pytest.raises(ValueError, match=f"{field}|{name}"):
+        Settings.from_env({name: raw})

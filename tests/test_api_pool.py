@@ -1,0 +1,138 @@
+"""The solver processes (api.pool): BLAS pinned, errors passed on, stuck workers replaced.
+
+The calls sent to the workers are standard-library functions (picklable, importable anywhere):
+``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import os
+import time
+from collections.abc import Awaitable, Callable
+from concurrent.futures.process import BrokenProcessPool
+from typing import TypeVar
+
+import pytest
+
+from api.pool import BLAS_THREAD_VARIABLES, PoolBusy, SolverPool, WorkerTimeout, worker_info
+
+T = TypeVar("T")
+BOUND = 0.5  # [s] the bound of a call that overruns
+SLOW = 30.0  # [s] a call that would overrun any bound here
+PROMPT = 5.0  # [s] a stopped call answers within this after its bound
+
+
+def with_pool(size: int, test: Callable[[SolverPool], Awaitable[T]], queue: float = 30.0) -> T:
+    """Run ``test`` on a fresh pool on a fresh event loop; close the pool after."""
+
+    async def run() -> T:
+        pool = SolverPool(size, queue_timeout=queue)
+        try:
+            return await test(pool)
+        finally:
+            pool.close()
+
+    return asyncio.run(run())
+
+
+def alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
+def test_workers_pin_blas_threads_before_numpy() -> None:
+    async def test(pool: SolverPool) -> list[dict[str, object]]:
+        return list(await asyncio.gather(*(pool.run(worker_info, None, 60.0) for _ in range(2))))
+
+    infos = with_pool(2, lambda pool: test(pool))
+    for info in infos:
+        assert info["numpy_before_initializer"] is False
+        assert info["environment"] == dict.fromkeys(BLAS_THREAD_VARIABLES, "1")
+        assert info["pid"] != os.getpid()
+
+
+def test_an_error_in_the_worker_is_raised_and_the_worker_kept() -> None:
+    async def test(pool: SolverPool) -> None:
+        before = (await pool.run(worker_info, None, 60.0))["pid"]
+        with pytest.raises(ValueError, match="math domain error"):
+            await pool.run(math.sqrt, -1.0, 60.0)
+        assert (await pool.run(worker_info, None, 60.0))["pid"] == before
+        assert pool.replaced == 0
+
+    with_pool(1, test)
+
+
+def test_a_call_past_its_bound_is_stopped_and_its_worker_replaced() -> None:
+    async def test(pool: SolverPool) -> None:
+        old = int((await pool.run(worker_info, None, 60.0))["pid"])
+        started = time.monotonic()
+        with pytest.raises(WorkerTimeout):
+            await pool.run(time.sleep, SLOW, BOUND)
+        assert time.monotonic() - started < BOUND + PROMPT
+        assert pool.replaced == 1
+        new = int((await pool.run(worker_info, None, 60.0))["pid"])
+        assert new != old
+        deadline = time.monotonic() + PROMPT
+        while alive(old) and time.monotonic() < deadline:
+            await asyncio.sleep(0.05)
+        assert not alive(old), "the stopped worker process is still running"
+
+    with_pool(1, test)
+
+
+def test_a_stuck_worker_does_not_stop_the_others() -> None:
+    async def test(pool: SolverPool) -> None:
+        stuck = asyncio.ensure_future(pool.run(time.sleep, SLOW, 2 * BOUND + 60.0))
+        await asyncio.sleep(0.1)
+        assert await pool.run(math.sqrt, 4.0, 60.0) == 2.0  # the other worker
+        stuck.cancel()
+        with pytest.raises(asyncio.CancelledError):
+            await stuck
+        assert pool.replaced == 1  # cancelled while running: replaced, not reused busy
+        assert await pool.run(math.sqrt, 9.0, 60.0) == 3.0
+
+    with_pool(2, test)
+
+
+def test_busy_pool() -> None:
+    async def test(pool: SolverPool) -> None:
+        stuck = asyncio.ensure_future(pool.run(time.sleep, 3.0, 60.0))
+        await asyncio.sleep(0.1)
+        with pytest.raises(PoolBusy, match="busy"):
+            await pool.run(math.sqrt, 4.0, 60.0)
+        await stuck
+        assert await pool.run(math.sqrt, 4.0, 60.0) == 2.0
+
+    with_pool(1, test, queue=0.2)
+
+
+def test_a_crashed_worker_is_replaced() -> None:
+    async def test(pool: SolverPool) -> None:
+        with pytest.raises(BrokenProcessPool):
+            await pool.run(os._exit, 3, 60.0)
+        assert pool.replaced == 1
+        assert await pool.run(math.sqrt, 16.0, 60.0) == 4.0
+
+    with_pool(1, test)
+
+
+def test_close_stops_every_process() -> None:
+    async def test(pool: SolverPool) -> list[int]:
+        infos = await asyncio.gather(*(pool.run(worker_info, None, 60.0) for _ in range(2)))
+        return [int(info["pid"]) for info in infos]
+
+    pids = with_pool(2, test)
+    deadline = time.monotonic() + PROMPT
+    while any(alive(pid) for pid in pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not any(alive(pid) for pid in pids)
+
+
+def test_a_pool_needs_a_worker() -> None:
+    with pytest.raises(ValueError, match="at least 1"):
+        SolverPool(0, 1.0)
