@@ -9,32 +9,56 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
-from api.schemas import AngleUnit, MechanismOverrides, WorkingModeName
+from api.limits import (
+    MAX_ABS_ACCELERATION,
+    MAX_ABS_ANGLE,
+    MAX_ABS_JERK,
+    MAX_ABS_RATE,
+    MAX_SAMPLES,
+)
+from api.schemas import AngleUnit, MechanismOverrides, PlanRequest, WorkingModeName
+from api.settings import Settings
 from planner import InvalidInput, Mechanism, WorkingMode
+from planner.mechanism import PARAMETERS
+from planner.plan import OBJECTIVES
+from planner.trajectory import Limits
+
+FloatArray = NDArray[np.float64]
+Output = Literal["json", "joint_trajectory", "csv"]  # how a plan's response is rendered
+SAMPLE_TOL = 1e-9  # relative slack of resample(): a last sample this close to the end is it
 
 __all__ = [
     "ANGLE_PARAMETERS",
+    "RAD_PER_UNIT",
     "WORKING_MODES",
+    "Output",
+    "PlanJob",
     "angles_from_si",
+    "limit_pair_to_si",
     "mechanism",
     "pairs_to_si",
+    "plan_job",
     "require_equal_lengths",
     "require_finite",
+    "require_sample_count",
+    "sample_count",
+    "scalar_to_si",
     "working_mode",
 ]
 
-FloatArray = NDArray[np.float64]
-
-ANGLE_PARAMETERS = ("alpha1", "alpha2", "beta")  # the mechanism parameters that are angles
+# The mechanism parameters that are angles (alpha1, alpha2, beta).
+ANGLE_PARAMETERS = tuple(name for name, spec in PARAMETERS.items() if spec.unit == "rad")
 WORKING_MODES: dict[WorkingModeName, WorkingMode] = {
     "positive": WorkingMode(1, 1),
     "negative": WorkingMode(-1, -1),
 }
-_RAD_PER_UNIT: dict[AngleUnit, float] = {"rad": 1.0, "deg": math.pi / 180.0}
+RAD_PER_UNIT: dict[AngleUnit, float] = {"rad": 1.0, "deg": math.pi / 180.0}  # [rad/unit]
 
 
 def pairs_to_si(
@@ -44,7 +68,7 @@ def pairs_to_si(
 
     ``si`` names the SI unit of ``limit`` ("rad", "rad/s", "rad/s^2") for the message.
     """
-    scale = _RAD_PER_UNIT[unit]
+    scale = RAD_PER_UNIT[unit]
     array = np.asarray(values, dtype=float).reshape(-1, 2) * scale
     bad = np.flatnonzero(~(np.abs(array) <= limit).all(axis=1))
     if bad.size:
@@ -61,7 +85,7 @@ def pairs_to_si(
 
 def angles_from_si(array: FloatArray, unit: AngleUnit) -> list[tuple[float, float]]:
     """(N, 2) rad-based values as a list of pairs in ``unit``."""
-    scaled = np.asarray(array, dtype=float) / _RAD_PER_UNIT[unit]
+    scaled = np.asarray(array, dtype=float) / RAD_PER_UNIT[unit]
     return [(float(a), float(b)) for a, b in scaled.tolist()]
 
 
@@ -75,7 +99,7 @@ def mechanism(overrides: MechanismOverrides | None, unit: AngleUnit) -> Mechanis
     values = overrides.model_dump(exclude_none=True)
     for name in ANGLE_PARAMETERS:
         if name in values:
-            values[name] *= _RAD_PER_UNIT[unit]
+            values[name] *= RAD_PER_UNIT[unit]
     return Mechanism(**values)
 
 
@@ -107,3 +131,138 @@ def require_finite(array: FloatArray, what: str, field: str) -> None:
             field=field,
             index=i,
         )
+
+
+def scalar_to_si(value: float, unit: AngleUnit, field: str, limit: float, si: str) -> float:
+    """``value`` in ``unit`` (per s, per s^2 ...) as rad-based SI, at most ``limit`` [``si``]."""
+    scale = RAD_PER_UNIT[unit]
+    converted = float(value) * scale
+    if not abs(converted) <= limit:
+        shown = si.replace("rad", unit, 1)
+        raise InvalidInput(
+            f"{field} = {value} {shown} is outside the service's limit "
+            f"|value| <= {limit / scale:.6g} {shown}",
+            field=field,
+        )
+    return converted
+
+
+def limit_pair_to_si(
+    values: tuple[float, float], unit: AngleUnit, field: str, limit: float, si: str
+) -> tuple[float, float]:
+    """A per-actuator limit (2,) in ``unit`` as SI, each at most ``limit`` [``si``]; an error
+    names the actuator in ``index`` (0 or 1)."""
+    scale = RAD_PER_UNIT[unit]
+    converted = (float(values[0]) * scale, float(values[1]) * scale)
+    for i, v in enumerate(converted):
+        if not abs(v) <= limit:
+            shown = si.replace("rad", unit, 1)
+            raise InvalidInput(
+                f"{field}[{i}] (actuator {i + 1}) = {values[i]} {shown} is outside the "
+                f"service's limit {limit / scale:.6g} {shown}",
+                field=field,
+                index=i,
+            )
+    return converted
+
+
+@dataclass(frozen=True)
+class PlanJob:
+    """One plan, SI units: the arguments of ``planner.plan.plan`` and how to render it."""
+
+    waypoints: FloatArray  # (K, 2) [rad]
+    limits: Limits  # [N m], [rad/s], [rad/s^2], [rad/s^3]
+    method: str
+    objective: str
+    model: str
+    mech: Mechanism
+    mode: WorkingMode
+    path: str
+    duration: float | None  # [s]
+    effort_weight: float  # [1/(N^2 m^2)]
+    start_speed: float  # [rad/s]
+    end_speed: float  # [rad/s]
+    gravity: bool
+    time_limit: float  # [s]
+    sample_period: float  # [s]
+    angle_unit: Literal["rad", "deg"]
+    output: Output
+
+
+def sample_count(duration: float, period: float) -> int:
+    """Samples of ``Trajectory.resample(period)`` over ``duration`` [s]: 0, period, ... and the
+    end."""
+    count = math.floor(duration / period + SAMPLE_TOL) + 1
+    if duration - (count - 1) * period > SAMPLE_TOL * max(1.0, duration):
+        count += 1
+    return count
+
+
+def require_sample_count(duration: float, period: float, what: str) -> None:
+    """Refuse, naming ``sample_period``, a sampling of more than MAX_SAMPLES samples."""
+    count = sample_count(duration, period)
+    if count > MAX_SAMPLES:
+        raise InvalidInput(
+            f"{what} lasts {duration:.6g} s: at a sample_period of {period:g} s that is {count} "
+            f"samples, above the service's limit of {MAX_SAMPLES}; choose a sample_period of "
+            f"at least {duration / (MAX_SAMPLES - 1):.3g} s",
+            field="sample_period",
+        )
+
+
+def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
+    """The SI job of a plan request, after the checks that need no solve.
+
+    Checked here: the method's objectives (``planner.plan.OBJECTIVES``), ``time_limit`` against
+    the service's setting, a requested duration's sample count, every angle-based number
+    against the service's limits (after conversion), the limits and the mechanism.
+    """
+    allowed = OBJECTIVES[body.method]
+    if body.objective not in allowed:
+        raise InvalidInput(
+            f"method {body.method!r} does not support objective {body.objective!r}: "
+            f"choose one of {', '.join(allowed)}",
+            field="objective",
+        )
+    time_limit = settings.default_time_limit if body.time_limit is None else body.time_limit
+    if time_limit > settings.max_time_limit:
+        raise InvalidInput(
+            f"time_limit = {time_limit:g} s is above this service's limit of "
+            f"{settings.max_time_limit:g} s",
+            field="time_limit",
+        )
+    if body.duration is not None:
+        require_sample_count(body.duration, body.sample_period, "the requested duration")
+    unit = body.angle_unit
+    lim = body.limits
+    limits = Limits(
+        torque=lim.torque,
+        velocity=limit_pair_to_si(lim.velocity, unit, "limits.velocity", MAX_ABS_RATE, "rad/s"),
+        acceleration=None
+        if lim.acceleration is None
+        else limit_pair_to_si(
+            lim.acceleration, unit, "limits.acceleration", MAX_ABS_ACCELERATION, "rad/s^2"
+        ),
+        jerk=None
+        if lim.jerk is None
+        else limit_pair_to_si(lim.jerk, unit, "limits.jerk", MAX_ABS_JERK, "rad/s^3"),
+    )
+    return PlanJob(
+        waypoints=pairs_to_si(body.waypoints, unit, "waypoints", MAX_ABS_ANGLE, "rad"),
+        limits=limits,
+        method=body.method,
+        objective=body.objective,
+        model=body.model,
+        mech=mechanism(body.mechanism, unit),
+        mode=working_mode(body.working_mode),
+        path=body.path,
+        duration=body.duration,
+        effort_weight=body.effort_weight,
+        start_speed=scalar_to_si(body.start_speed, unit, "start_speed", MAX_ABS_RATE, "rad/s"),
+        end_speed=scalar_to_si(body.end_speed, unit, "end_speed", MAX_ABS_RATE, "rad/s"),
+        gravity=body.gravity,
+        time_limit=time_limit,
+        sample_period=body.sample_period,
+        angle_unit=unit,
+        output=output,
+    )

@@ -6,9 +6,10 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
+from api.pool import SolverPool
 from api.settings import Settings
 
-__all__ = ["SettingsDep", "get_settings"]
+__all__ = ["PoolDep", "SettingsDep", "get_pool", "get_settings"]
 
 
 def get_settings(request: Request) -> Settings:
@@ -17,4 +18,13 @@ def get_settings(request: Request) -> Settings:
     return settings
 
 
+def get_pool(request: Request) -> SolverPool:
+    """The solver processes of the running app (created by its lifespan)."""
+    pool: SolverPool | None = getattr(request.app.state, "pool", None)
+    if pool is None:
+        raise RuntimeError("the app's solver pool is not running: serve the app with its lifespan")
+    return pool
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
+PoolDep = Annotated[SolverPool, Depends(get_pool)]

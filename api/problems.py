@@ -14,12 +14,14 @@ Which status each error gets:
     ├── Infeasible            422  infeasible
     └── SolverFailed          422  solver-failed
         └── SolverTimeout     503  solver-timeout
+    api.pool.PoolBusy         503  busy            (no solver process free in time)
     RequestValidationError    422  invalid-input   (the request does not match its schema)
     body over the limit       413  body-too-large  (api.body_limit)
     HTTPException             its status, type about:blank (404, 405, 400 ...)
     anything else             500  about:blank     (a bug of the service; logged)
 
-Problem types other than ``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
+Every 503 carries ``Retry-After`` (RETRY_AFTER seconds). Problem types other than
+``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from api.limits import RETRY_AFTER
+from api.pool import PoolBusy
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -48,6 +52,7 @@ __all__ = [
     "BODY_TOO_LARGE",
     "INVALID_INPUT",
     "MAX_REPORTED_ERRORS",
+    "PLAN_PROBLEM_RESPONSES",
     "PROBLEM_MEDIA_TYPE",
     "PROBLEM_RESPONSES",
     "ProblemType",
@@ -82,6 +87,7 @@ UNREACHABLE = ProblemType("unreachable", 422, "Unreachable pose")
 INFEASIBLE = ProblemType("infeasible", 422, "Infeasible motion")
 SOLVER_FAILED = ProblemType("solver-failed", 422, "Solver failed")
 SOLVER_TIMEOUT = ProblemType("solver-timeout", 503, "Solver timed out")
+BUSY = ProblemType("busy", 503, "Service busy")
 BODY_TOO_LARGE = ProblemType("body-too-large", 413, "Content too large")
 
 # Most specific class first is not needed: the lookup walks each error's MRO.
@@ -99,9 +105,32 @@ _PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
 PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
     status: {"description": text, "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}}}
     for status, text in (
+        (400, "The request body cannot be read as JSON at all (not UTF-8, nested too deeply)"),
         (413, "The request body is larger than the documented limit"),
         (422, "Invalid or unreachable input; `field` and `index` name it"),
     )
+}
+_RETRY_AFTER_HEADER = {
+    "Retry-After": {
+        "description": "[s] when to try again",
+        "required": True,
+        "schema": {"type": "integer"},
+    }
+}
+# ... and of POST /v1/plan, which can also be infeasible, time out or find the service busy.
+PLAN_PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
+    **PROBLEM_RESPONSES,
+    422: {
+        "description": "Invalid, unreachable or infeasible input, or a solver that failed; "
+        "`field` and `index` name the input (the binding limit of an infeasible plan)",
+        "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}},
+    },
+    503: {
+        "description": "The solver ran out of its time budget (solver-timeout), or no solver "
+        "process was free in time (busy)",
+        "headers": _RETRY_AFTER_HEADER,
+        "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}},
+    },
 }
 
 
@@ -122,7 +151,8 @@ def problem_response(
 def _typed_problem(
     kind: ProblemType, detail: str, extensions: Mapping[str, Any] | None = None
 ) -> JSONResponse:
-    return problem_response(kind.status, kind.title, detail, kind.uri, extensions)
+    headers = {"Retry-After": str(RETRY_AFTER)} if kind.status == 503 else None
+    return problem_response(kind.status, kind.title, detail, kind.uri, extensions, headers)
 
 
 def _problem_type(exc: PlannerError) -> ProblemType:
@@ -136,6 +166,12 @@ async def planner_error_handler(request: Request, exc: Exception) -> JSONRespons
     """A library error: its kind's status, its message, field and index."""
     assert isinstance(exc, PlannerError)
     return _typed_problem(_problem_type(exc), exc.message, {"field": exc.field, "index": exc.index})
+
+
+async def busy_handler(request: Request, exc: Exception) -> JSONResponse:
+    """No solver process became free in time: 503, try again later."""
+    assert isinstance(exc, PoolBusy)
+    return _typed_problem(BUSY, f"the service is busy: {exc}", {"field": None, "index": None})
 
 
 def _pointer(parts: Sequence[str | int]) -> str:
@@ -229,6 +265,7 @@ async def internal_error_handler(request: Request, exc: Exception) -> JSONRespon
 def add_problem_handlers(app: FastAPI) -> None:
     """Route every error of ``app`` through the handlers above."""
     app.add_exception_handler(PlannerError, planner_error_handler)
+    app.add_exception_handler(PoolBusy, busy_handler)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(StarletteHTTPException, http_error_handler)
     app.add_exception_handler(Exception, internal_error_handler)

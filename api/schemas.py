@@ -10,11 +10,28 @@ every list holds 1 to ``MAX_LIST_LENGTH`` items; unknown members are refused.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
 
-from api.limits import MAX_COG_HEIGHT, MAX_GRAVITY, MAX_LIST_LENGTH, MAX_MASS, MAX_RADIUS
+from api.limits import (
+    DEFAULT_SAMPLE_PERIOD,
+    MAX_COG_HEIGHT,
+    MAX_DURATION,
+    MAX_EFFORT_WEIGHT,
+    MAX_GRAVITY,
+    MAX_LIST_LENGTH,
+    MAX_MASS,
+    MAX_RADIUS,
+    MAX_SAMPLE_PERIOD,
+    MAX_TIME_LIMIT,
+    MAX_TORQUE,
+    MAX_WAYPOINTS,
+    MIN_MECHANISM_ANGLE,
+    MIN_SAMPLE_PERIOD,
+)
+from planner.path import PathKind
+from planner.plan import METHODS, OBJECTIVES
 
 __all__ = [
     "AngleUnit",
@@ -27,9 +44,16 @@ __all__ = [
     "IKResponse",
     "JacobianRequest",
     "JacobianResponse",
+    "JointTrajectory",
     "MechanismInfo",
     "MechanismOverrides",
+    "MethodName",
     "ModelName",
+    "ObjectiveName",
+    "PlanFormat",
+    "PlanLimits",
+    "PlanRequest",
+    "PlanResponse",
     "Problem",
     "WorkingModeName",
 ]
@@ -37,24 +61,52 @@ __all__ = [
 AngleUnit = Literal["rad", "deg"]
 WorkingModeName = Literal["positive", "negative"]  # both legs +1, or both legs -1
 ModelName = Literal["rigid_body", "paper"]  # = planner.MODEL_NAMES (tested)
+PlanFormat = Literal["default", "joint_trajectory"]
+# The planning methods and objectives are the library's: a method registered in
+# planner.plan.METHODS is served without a change here (pydantic reads the Literal at runtime).
+ALL_OBJECTIVES = tuple(dict.fromkeys(o for objs in OBJECTIVES.values() for o in objs))
+if TYPE_CHECKING:
+    MethodName = str
+    ObjectiveName = str
+else:
+    MethodName = Literal[tuple(METHODS)]
+    ObjectiveName = Literal[ALL_OBJECTIVES]
 
 # A JSON number, finite; strings and booleans are not numbers here.
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Pair = tuple[Number, Number]
 Pairs = Annotated[list[Pair], Field(min_length=1, max_length=MAX_LIST_LENGTH)]
-OutPair = tuple[float, float]
+# A pair of a response, as a homogeneous array of 2 numbers: the same constraint as the
+# prefixItems form pydantic writes for a tuple, in a form that every OpenAPI tool reads
+# (schemathesis 4.32 fails to build a validator for prefixItems in a response schema).
+_PAIR_SCHEMA = {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2}
+OutPair = Annotated[tuple[float, float], WithJsonSchema(_PAIR_SCHEMA)]
+OutMatrix = Annotated[
+    tuple[OutPair, OutPair],
+    WithJsonSchema({"type": "array", "items": _PAIR_SCHEMA, "minItems": 2, "maxItems": 2}),
+]
 
 
 class _Request(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
 
+_MechanismAngle = Annotated[Number, Field(ge=MIN_MECHANISM_ANGLE, lt=90)]
+
+
 class MechanismOverrides(_Request):
     """Any subset of the mechanism's parameters; the others keep their Table 1 values."""
 
-    alpha1: Number | None = Field(None, description="[angle_unit] lower (actuated) link angle")
-    alpha2: Number | None = Field(None, description="[angle_unit] upper link angle")
-    beta: Number | None = Field(None, description="[angle_unit] tilt of the actuator axes")
+    # [1e-6, 90) holds in both units; the tighter (0, pi/2) rad is checked after conversion.
+    alpha1: _MechanismAngle | None = Field(
+        None, description="[angle_unit] lower (actuated) link angle, in (0, 90) deg, at least 1e-6"
+    )
+    alpha2: _MechanismAngle | None = Field(
+        None, description="[angle_unit] upper link angle, in (0, 90) deg, at least 1e-6"
+    )
+    beta: _MechanismAngle | None = Field(
+        None, description="[angle_unit] tilt of the actuator axes, in (0, 90) deg, at least 1e-6"
+    )
     mass: Annotated[Number, Field(gt=0, le=MAX_MASS)] | None = Field(
         None, description="[kg] platform mass"
     )
@@ -102,6 +154,92 @@ class DynamicsRequest(_BranchRequest):
     gravity: bool = Field(True, strict=True, description="include the gravity torque")
 
 
+PositiveNumber = Annotated[Number, Field(gt=0)]
+PositivePair = tuple[PositiveNumber, PositiveNumber]
+TorqueLimit = Annotated[Number, Field(gt=0, le=MAX_TORQUE)]
+
+
+class PlanLimits(_Request):
+    """Symmetric limits per actuator, (actuator 1, actuator 2): |value_i| <= limit_i."""
+
+    torque: tuple[TorqueLimit, TorqueLimit] = Field(
+        description="[N m] actuator torque limits, in any angle_unit"
+    )
+    velocity: PositivePair = Field(description="[angle_unit/s] actuator rate limits")
+    acceleration: PositivePair | None = Field(
+        None, description="[angle_unit/s^2] actuator acceleration limits; default: none"
+    )
+    jerk: PositivePair | None = Field(
+        None,
+        description="[angle_unit/s^3] actuator jerk limits; default: none. Only methods whose "
+        "trajectories know their jerk accept them",
+    )
+
+
+class PlanRequest(_BranchRequest):
+    """A plan through platform-orientation waypoints; see POST /v1/plan."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {  # the paper's eq. 29 segment, time-optimal under 2.5 N m and 2 rad/s
+                    "waypoints": [[10, -10], [-10, 10]],
+                    "angle_unit": "deg",
+                    "limits": {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]},
+                    "sample_period": 0.05,
+                },
+                {
+                    "waypoints": [[0, 0], [0.1, -0.1], [0.15, 0.05]],
+                    "method": "socp",
+                    "objective": "peak_torque",
+                    "duration": 1.5,
+                    "limits": {"torque": [3, 3], "velocity": [2, 2]},
+                    "path": "linear",
+                    "sample_period": 0.1,
+                    "format": "joint_trajectory",
+                },
+            ]
+        }
+    )
+
+    waypoints: Annotated[list[Pair], Field(min_length=2, max_length=MAX_WAYPOINTS)] = Field(
+        description="[angle_unit] platform orientations (phi_y, phi_x) to pass in order"
+    )
+    method: MethodName = Field("toppra", description="planning method")
+    objective: ObjectiveName = Field(
+        "time", description="what the method optimises; each method has its own set"
+    )
+    duration: Annotated[Number, Field(gt=0, le=MAX_DURATION)] | None = Field(
+        None, description="[s] total time, for the objectives that take one (peak_torque, effort)"
+    )
+    effort_weight: Annotated[Number, Field(ge=0, le=MAX_EFFORT_WEIGHT)] = Field(
+        0.0, description="[1/(N^2 m^2)] weight of the integral of |tau|^2 dt in time_effort"
+    )
+    limits: PlanLimits
+    model: ModelName = Field("rigid_body", description="dynamics model")
+    path: PathKind = Field(
+        "spline", description="spline: C2 cubic through the waypoints; linear: stop at each"
+    )
+    sample_period: Annotated[Number, Field(ge=MIN_SAMPLE_PERIOD, le=MAX_SAMPLE_PERIOD)] = Field(
+        DEFAULT_SAMPLE_PERIOD, description="[s] period of the returned samples"
+    )
+    gravity: bool = Field(True, strict=True, description="include the gravity torque")
+    start_speed: Annotated[Number, Field(ge=0)] = Field(
+        0.0, description="[angle_unit/s] path speed |d phi / dt| at the first waypoint"
+    )
+    end_speed: Annotated[Number, Field(ge=0)] = Field(
+        0.0, description="[angle_unit/s] path speed at the last waypoint"
+    )
+    time_limit: Annotated[Number, Field(gt=0, le=MAX_TIME_LIMIT)] | None = Field(
+        None,
+        description="[s] solver budget; default and largest value are the service's settings "
+        "(see GET /v1/mechanism)",
+    )
+    format: PlanFormat = Field(
+        "default", description="default, or joint_trajectory (ROS trajectory_msgs shape)"
+    )
+
+
 class IKResponse(BaseModel):
     actuators: list[OutPair] = Field(description="[angle_unit] (theta1, theta2) of each pose")
     angle_unit: AngleUnit
@@ -113,7 +251,7 @@ class FKResponse(BaseModel):
 
 
 class JacobianResponse(BaseModel):
-    jacobian: list[tuple[OutPair, OutPair]] = Field(
+    jacobian: list[OutMatrix] = Field(
         description="[-] J[n][i][j] = d theta_i / d phi_j, the same in rad and deg"
     )
     condition_number: list[float] = Field(description="[-] 2-norm condition number of each J")
@@ -121,6 +259,89 @@ class JacobianResponse(BaseModel):
 
 class DynamicsResponse(BaseModel):
     torque: list[OutPair] = Field(description="[N m] (tau1, tau2) of each state")
+
+
+class ActuatorSamples(BaseModel):
+    position: list[OutPair] = Field(description="[angle_unit] (theta1, theta2)")
+    velocity: list[OutPair] = Field(description="[angle_unit/s]")
+    acceleration: list[OutPair] = Field(description="[angle_unit/s^2]")
+    torque: list[OutPair] = Field(description="[N m] (tau1, tau2)")
+
+
+class PlatformSamples(BaseModel):
+    orientation: list[OutPair] = Field(description="[angle_unit] (phi_y, phi_x)")
+    velocity: list[OutPair] = Field(description="[angle_unit/s]")
+    acceleration: list[OutPair] = Field(description="[angle_unit/s^2]")
+
+
+class PlanVerification(BaseModel):
+    """The returned trajectory checked against the request's limits, densely."""
+
+    ok: bool = Field(description="every ratio <= 1 + 1e-6")
+    max_torque_ratio: OutPair = Field(description="[-] largest |tau_i| / torque limit_i")
+    max_velocity_ratio: OutPair = Field(description="[-] largest |theta_dot_i| / limit_i")
+    max_acceleration_ratio: OutPair | None = Field(description="[-] null without the limit")
+    max_jerk_ratio: OutPair | None = Field(description="[-] null without the limit")
+    sample_period: float = Field(description="[s] of the check's uniform grid (plus every knot)")
+    samples: int = Field(description="[-] states checked")
+
+
+class PlanStats(BaseModel):
+    """The solver's statistics, SI, as the method reports them, and the method's extras."""
+
+    model_config = ConfigDict(extra="allow")
+
+    solve_time: float | None = Field(description="[s] wall-clock time of the solve")
+    gridpoints: int | None = Field(description="[-] of the discretisation the method used")
+    iterations: int | None = Field(description="[-] of the solver")
+    objective_value: float | None = Field(description="the objective at the solution")
+    solver_status: str | None
+
+
+class PlanResponse(BaseModel):
+    """A planned trajectory, sampled every sample_period from 0 and at its end."""
+
+    method: str
+    objective: str
+    model: str
+    angle_unit: AngleUnit
+    duration: float = Field(description="[s]")
+    waypoint_times: list[float] = Field(description="[s] when each waypoint is passed")
+    sample_period: float = Field(description="[s]")
+    time: list[float] = Field(description="[s] of each sample")
+    actuators: ActuatorSamples
+    platform: PlatformSamples
+    verification: PlanVerification
+    stats: PlanStats
+    effort: float = Field(description="[N^2 m^2 s] integral of |tau|^2 dt")
+
+
+class Time(BaseModel):
+    """builtin_interfaces/Time: sec + nanosec * 1e-9 [s]."""
+
+    sec: int
+    nanosec: int = Field(ge=0, lt=1_000_000_000)
+
+
+class Header(BaseModel):
+    stamp: Time
+    frame_id: str
+
+
+class JointTrajectoryPoint(BaseModel):
+    positions: OutPair = Field(description="[angle_unit] (theta1, theta2)")
+    velocities: OutPair = Field(description="[angle_unit/s]")
+    accelerations: OutPair = Field(description="[angle_unit/s^2]")
+    effort: OutPair = Field(description="[N m]")
+    time_from_start: Time
+
+
+class JointTrajectory(BaseModel):
+    """The plan as ROS 2 trajectory_msgs/msg/JointTrajectory (stamp 0: start on receipt)."""
+
+    header: Header
+    joint_names: list[str]
+    points: list[JointTrajectoryPoint]
 
 
 class Health(BaseModel):

@@ -257,7 +257,7 @@ def test_unparsable_bodies_are_bad_requests(client: TestClient, content: bytes) 
 
 
 def test_unknown_route_and_method(client: TestClient) -> None:
-    p = problem(client.get("/v1/plan"), 404)
+    p = problem(client.get("/v1/no-such-route"), 404)
     assert p["type"] == "about:blank"
     assert p["title"] == "Not Found"
     response = client.get("/v1/ik")

@@ -1,9 +1,14 @@
-"""The service over real HTTP: a uvicorn subprocess on a loopback port (``live_server``)."""
+"""The service over real HTTP: a uvicorn subprocess on a loopback port (``live_server``),
+with its default settings (two solver processes)."""
 
 from __future__ import annotations
 
 import json
+import re
 import socket
+import time
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any
 from urllib.parse import urlsplit
 
 import httpx
@@ -12,6 +17,9 @@ import pytest
 
 from api.problems import PROBLEM_MEDIA_TYPE
 from api.settings import Settings
+from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.plan import plan
+from planner.trajectory import Limits
 
 pytestmark = pytest.mark.server
 
@@ -92,3 +100,91 @@ def test_declared_length_over_the_limit_is_refused_before_the_body(live_server: 
         sock.sendall(request.encode())
         status_line = sock.makefile("rb").readline()
     assert status_line.startswith(b"HTTP/1.1 413"), status_line
+
+
+# -- POST /v1/plan over HTTP -------------------------------------------------------------------
+
+PLAN_LIMITS = {"torque": [2.5, 2.5], "velocity": [2.0, 2.0]}
+HEALTH_LATENCY = 1.0  # [s] /healthz answers within this while the workers are busy
+PLAN_REQUESTS = [
+    {"waypoints": EQ29_WAYPOINTS.tolist(), "limits": PLAN_LIMITS, "sample_period": 0.01},
+    {
+        "waypoints": EQ29_WAYPOINTS.tolist(),
+        "limits": PLAN_LIMITS,
+        "method": "socp",
+        "sample_period": 0.01,
+    },
+    {
+        "waypoints": [[0.0, 0.0], [5.0, -5.0], [8.0, 3.0]],
+        "angle_unit": "deg",
+        "limits": {"torque": [2.0, 2.0], "velocity": [90.0, 90.0]},
+        "path": "linear",
+        "format": "joint_trajectory",
+        "sample_period": 0.02,
+    },
+    {"waypoints": [[0.0, 0.0], [0.0, 0.0]], "limits": PLAN_LIMITS},  # a 422: duplicates
+]
+TIMING = re.compile(r"(^|_)time$")  # stats that measure wall-clock time differ run to run
+
+
+def without_timings(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: without_timings(v) for k, v in value.items() if not TIMING.search(k)}
+    if isinstance(value, list):
+        return [without_timings(v) for v in value]
+    return value
+
+
+def test_plan_equals_the_library(http: httpx.Client) -> None:
+    response = http.post("/v1/plan", json=PLAN_REQUESTS[0])
+    assert response.status_code == 200, response.text
+    result = response.json()
+    expected = plan(EQ29_WAYPOINTS, Limits((2.5, 2.5), (2.0, 2.0)))
+    assert result["duration"] == pytest.approx(expected.duration, rel=1e-9)
+    assert result["verification"]["ok"] is True
+
+
+def test_plan_as_csv(http: httpx.Client) -> None:
+    response = http.post("/v1/plan", json=PLAN_REQUESTS[0], headers={"Accept": "text/csv"})
+    assert response.status_code == 200
+    assert response.text.startswith("time [s],theta1 [rad],theta2 [rad],")
+
+
+def test_infeasible_plan_is_a_problem(http: httpx.Client) -> None:
+    request = {**PLAN_REQUESTS[0], "limits": {"torque": [0.3, 0.3], "velocity": [2.0, 2.0]}}
+    response = http.post("/v1/plan", json=request)
+    assert response.status_code == 422
+    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
+    assert (response.json()["field"], response.json()["index"]) == ("limits.torque", 0)
+
+
+def test_concurrent_plans_get_the_serial_answers(http: httpx.Client) -> None:
+    serial = [http.post("/v1/plan", json=r) for r in PLAN_REQUESTS]
+    with ThreadPoolExecutor(max_workers=2 * len(PLAN_REQUESTS)) as threads:
+        together = list(threads.map(lambda r: http.post("/v1/plan", json=r), PLAN_REQUESTS * 2))
+    expected = [(r.status_code, without_timings(r.json())) for r in serial]
+    assert [status for status, _ in expected] == [200, 200, 200, 422]
+    assert [(r.status_code, without_timings(r.json())) for r in together] == expected * 2
+
+
+def test_the_event_loop_answers_while_the_workers_solve(live_server: str) -> None:
+    """Both workers busy on the 73-waypoint circle: /healthz still answers at once."""
+    heavy = {
+        "waypoints": EQ30_WAYPOINTS.tolist(),
+        "limits": PLAN_LIMITS,
+        "method": "socp",
+        "sample_period": 0.1,
+    }
+    with httpx.Client(base_url=live_server, timeout=HTTP_TIMEOUT) as client:
+        with ThreadPoolExecutor(max_workers=2) as threads:
+            plans = [threads.submit(client.post, "/v1/plan", json=heavy) for _ in range(2)]
+            time.sleep(0.3)
+            latencies = []
+            while not all(p.done() for p in plans):
+                started = time.monotonic()
+                assert client.get("/healthz").status_code == 200
+                latencies.append(time.monotonic() - started)
+                time.sleep(0.05)
+            assert all(p.result().status_code == 200 for p in plans)
+    assert latencies, "the plans finished before /healthz was polled"
+    assert max(latencies) < HEALTH_LATENCY, latencies

@@ -2,7 +2,9 @@
 
 An example is a fenced ``sh`` block holding one ``curl`` command, followed directly by a fenced
 ``json`` block with the response body. Numbers compare to a relative README_RTOL (the README
-rounds them), and to an absolute README_ATOL where the true value is zero up to rounding.
+rounds them), and to an absolute README_ATOL where the true value is zero up to rounding. A
+member shown as ``"..."`` (ELIDED) must be there, with any value: the README leaves out what
+changes from run to run (solver wall-clock times) and long solver details.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ README = REPO_ROOT / "README.md"
 README_RTOL = 1e-6  # outputs are shown to 10 significant digits
 README_ATOL = 1e-9  # a shown 0.0 may be 1e-16 on another machine
 HTTP_TIMEOUT = 30.0  # [s]
+ELIDED = "..."  # a member's value left out of the README
 
 BLOCK = re.compile(r"```(\w*)\n(.*?)```", re.DOTALL)
 
@@ -81,7 +84,10 @@ def examples() -> list[Example]:
 
 
 def assert_same(actual: Any, expected: Any, where: str = "") -> None:
-    """Equal JSON, numbers within README_RTOL (or README_ATOL near zero)."""
+    """Equal JSON, numbers within README_RTOL (or README_ATOL near zero); ELIDED matches any
+    value of a member."""
+    if expected == ELIDED:
+        return
     if isinstance(expected, bool) or expected is None or isinstance(expected, str):
         assert actual == expected, f"{where}: {actual!r} != {expected!r}"
     elif isinstance(expected, int | float):
@@ -117,6 +123,9 @@ def test_comparison_can_fail() -> None:
         assert_same({"x": [1.0, 2.0]}, {"x": [1.0, 2.001]})
     with pytest.raises(AssertionError):
         assert_same({"x": 1, "y": 2}, {"x": 1})
+    with pytest.raises(AssertionError):
+        assert_same({"x": 1}, {"x": 1, "y": ELIDED})  # an elided member must be there
+    assert_same({"x": 1, "y": [1, {"z": None}]}, {"x": 1, "y": ELIDED})
 
 
 @pytest.mark.server

@@ -2,10 +2,11 @@
 
 from fastapi import APIRouter
 
-from api.routes import health, model
+from api.routes import health, model, plan
 
 __all__ = ["api_router"]
 
 api_router = APIRouter()
 api_router.include_router(health.router)
 api_router.include_router(model.router)
+api_router.include_router(plan.router)

@@ -1,0 +1,97 @@
+"""Trajectory planning: ``POST /v1/plan``.
+
+The request is checked and converted to SI on the event loop (api.convert), then planned,
+sampled, verified and rendered in a solver process (api.solve, through api.pool), awaited
+without blocking the loop. ``Accept: text/csv`` gets CSV, otherwise JSON in the request's
+``format``.
+"""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, Request, Response
+
+from api import convert, solve
+from api.deps import PoolDep, SettingsDep
+from api.pool import WorkerTimeout
+from api.problems import PLAN_PROBLEM_RESPONSES
+from api.render import CSV_MEDIA_TYPE, csv_header
+from api.schemas import JointTrajectory, PlanRequest, PlanResponse
+from planner.errors import SolverTimeout
+
+__all__ = ["prefers_csv", "router"]
+
+router = APIRouter(prefix="/v1", tags=["plan"])
+
+_OK = {
+    "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
+    f"joint_trajectory), or CSV with Accept: text/csv (header: {csv_header('rad')}, ...)",
+    "content": {CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}}},
+}
+
+
+def _quality(accept: str, media_type: str) -> float:
+    """The q of ``media_type`` in an Accept header: that of its most specific range, 0 if none
+    matches (RFC 9110, section 12.5.1; parameters other than q are ignored)."""
+    main = media_type.split("/")[0]
+    best, quality = -1, 0.0
+    for item in accept.split(","):
+        name, *params = (part.strip() for part in item.split(";"))
+        rank = {media_type: 2, f"{main}/*": 1, "*/*": 0}.get(name.lower(), -1)
+        if rank <= best:
+            continue
+        q = 1.0
+        for param in params:
+            key, _, value = param.partition("=")
+            if key.strip().lower() == "q":
+                try:
+                    q = float(value)
+                except ValueError:
+                    q = 0.0
+        best, quality = rank, q
+    return quality
+
+
+def prefers_csv(accept: str | None) -> bool:
+    """Whether an Accept header asks for text/csv rather than application/json."""
+    if not accept:
+        return False
+    csv = _quality(accept, "text/csv")
+    return csv > 0 and csv > _quality(accept, "application/json")
+
+
+@router.post(
+    "/plan",
+    response_model=PlanResponse | JointTrajectory,
+    responses={200: _OK, **PLAN_PROBLEM_RESPONSES},
+)
+async def plan(
+    body: PlanRequest, request: Request, settings: SettingsDep, pool: PoolDep
+) -> Response:
+    """A time-optimal, minimum-torque or minimum-effort trajectory through the waypoints,
+    verified against the limits.
+
+    Defaults: method toppra, objective time, model rigid_body, path spline, sample_period
+    0.001 s, gravity on, rest to rest. Limits on velocity, acceleration and jerk and the path
+    speeds are in the request's angle_unit per s, s^2, s^3; torque is N m. Samples are every
+    sample_period from 0, plus the end; a plan of more than 100000 samples is refused
+    (field sample_period). An infeasible plan is a 422 whose detail says which limit binds;
+    a solve past its time_limit is a 503.
+    """
+    output: convert.Output = (
+        "csv"
+        if prefers_csv(request.headers.get("accept"))
+        else "joint_trajectory"
+        if body.format == "joint_trajectory"
+        else "json"
+    )
+    job = convert.plan_job(body, settings, output)
+    try:
+        rendered = await pool.run(solve.render_plan, job, job.time_limit + settings.solve_margin)
+    except WorkerTimeout:
+        raise SolverTimeout(
+            f"the plan did not finish within its time_limit of {job.time_limit:g} s and the "
+            f"service's margin of {settings.solve_margin:g} s: its solver process was stopped "
+            "and replaced",
+            field="time_limit",
+        ) from None
+    return Response(rendered.body, media_type=rendered.media_type)

@@ -1,0 +1,126 @@
+"""What a solver process runs for ``POST /v1/plan``: plan, sample, verify, render.
+
+``PlanJob`` (SI inputs, how to render) goes to a worker process (api.pool); there ``render_plan``
+calls ``planner.plan.plan``, resamples, verifies and integrates the effort (``solve``, giving a
+``PlanResult`` of plain arrays) and renders the response body (api.render), so that neither a
+``Trajectory`` (a ruckig one holds C++ objects that do not pickle) nor the work of serialising
+a large response reaches the event loop. What comes back is bytes and a media type, or a
+``PlannerError``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from api import render
+from api.convert import PlanJob, require_sample_count
+from planner.errors import InvalidInput
+from planner.plan import plan
+from planner.trajectory import JerkMotion, TrajectorySample, Verification
+
+__all__ = ["PlanResult", "Rendered", "json_safe", "render_plan", "solve"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """A plan's numbers, SI, in plain arrays: what crosses back from the worker, rendered."""
+
+    method: str
+    objective: str
+    model: str
+    duration: float  # [s]
+    waypoint_times: FloatArray  # (K,) [s]
+    sample_period: float  # [s]
+    sample: TrajectorySample  # (N,) and (N, 2) arrays
+    verification: Verification
+    stats: dict[str, Any]  # JSON-safe
+    effort: float  # [N^2 m^2 s]
+
+
+@dataclass(frozen=True)
+class Rendered:
+    body: bytes
+    media_type: str
+
+
+def json_safe(value: Any) -> Any:
+    """``value`` as plain JSON: numpy scalars and arrays as numbers and lists, tuples as lists,
+    non-finite floats as null, keys as strings, anything else as its text."""
+    if isinstance(value, dict):
+        return {str(k): json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_safe(value.tolist())
+    if isinstance(value, np.generic):
+        return json_safe(value.item())
+    if isinstance(value, bool) or value is None or isinstance(value, str | int):
+        return value
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    return str(value)
+
+
+def solve(job: PlanJob) -> PlanResult:
+    """Plan, resample at ``job.sample_period``, verify and integrate the effort."""
+    trajectory = plan(
+        job.waypoints,
+        job.limits,
+        method=job.method,
+        objective=job.objective,
+        model=job.model,
+        mech=job.mech,
+        mode=job.mode,
+        path=job.path,
+        duration=job.duration,
+        effort_weight=job.effort_weight,
+        start_speed=job.start_speed,
+        end_speed=job.end_speed,
+        gravity=job.gravity,
+        time_limit=job.time_limit,
+    )
+    require_sample_count(trajectory.duration, job.sample_period, "the planned trajectory")
+    if job.limits.jerk is not None and not isinstance(trajectory.motion, JerkMotion):
+        # verify() checks jerk only for motions that know it; returning this one would break
+        # the promise that a returned trajectory keeps every limit of the request.
+        raise InvalidInput(
+            f"method {job.method!r} does not bound jerk (its trajectories do not know their "
+            "jerk), so limits.jerk cannot be kept: leave it out or choose a method that "
+            "bounds jerk",
+            field="limits.jerk",
+        )
+    verification = trajectory.verify(job.limits)
+    return PlanResult(
+        method=trajectory.method,
+        objective=trajectory.objective,
+        model=trajectory.model,
+        duration=float(trajectory.duration),
+        waypoint_times=np.asarray(trajectory.waypoint_times, dtype=float),
+        sample_period=job.sample_period,
+        sample=trajectory.resample(job.sample_period),
+        verification=verification,
+        stats=json_safe(trajectory.stats),
+        effort=float(trajectory.effort()),
+    )
+
+
+def render_plan(job: PlanJob) -> Rendered:
+    """``solve(job)`` rendered as ``job.output``: the worker's task."""
+    result = solve(job)
+    if job.output == "csv":
+        return Rendered(render.as_csv(result, job.angle_unit).encode(), render.CSV_MEDIA_TYPE)
+    body = (
+        render.as_joint_trajectory(result, job.angle_unit)
+        if job.output == "joint_trajectory"
+        else render.as_json(result, job.angle_unit)
+    )
+    text = json.dumps(body, allow_nan=False, separators=(",", ":"))
+    return Rendered(text.encode(), "application/json")
