@@ -1,0 +1,89 @@
+"""The service against its own OpenAPI schema: schemathesis, its default checks, bounded.
+
+schemathesis drives the ASGI app in-process with its lifespan, so plans run in the app's real
+solver processes; the app caps ``time_limit`` at PLAN_TIME_LIMIT (a setting, which the schema
+states) so that no plan takes more than a few seconds. Each operation gets at most MAX_EXAMPLES
+generated examples, besides schemathesis's explicit and coverage cases.
+
+Two default checks are configured, not switched off:
+
+- ``positive_data_acceptance`` takes 422 as an expected answer to a schema-valid request: the
+  physics refuses some that JSON Schema cannot (an unreachable pose, a mechanism without a home
+  pose, an infeasible plan, lists of unequal lengths). The added check ``refused_by_the_physics``
+  makes that precise: such a 422 must be a problem of the library naming its field, never a
+  schema violation (``errors``), which would mean that the schema and the validator disagree.
+- ``not_a_server_error`` takes 503, the documented answer of a plan that runs out of its time
+  budget; the added check ``unavailable_as_documented`` requires a solver-timeout or busy problem
+  with ``Retry-After``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pytest
+import schemathesis
+from schemathesis.config import SchemathesisConfig
+
+from api.main import create_app
+from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
+from api.settings import Settings
+
+pytestmark = pytest.mark.slow
+
+MAX_EXAMPLES = 100  # generated examples per operation (schemathesis's default)
+PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
+PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
+EXPECTED_STATUSES = ["2xx", "3xx", "401", "403", "404", "409", "422", "429", "5xx"]
+
+CONFIG = SchemathesisConfig.from_dict(
+    {
+        "generation": {"max-examples": MAX_EXAMPLES},
+        "checks": {
+            "positive_data_acceptance": {"expected-statuses": EXPECTED_STATUSES},
+            "not_a_server_error": {"expected-statuses": ["2xx", "3xx", "4xx", "503"]},
+        },
+    }
+)
+APP = create_app(
+    Settings(max_time_limit=PLAN_TIME_LIMIT, solve_margin=PLAN_MARGIN, queue_timeout=60.0)
+)
+schema = schemathesis.openapi.from_asgi("/openapi.json", APP, config=CONFIG)
+
+
+def _problem(response: Any) -> dict[str, Any]:
+    assert response.headers.get("content-type") == [PROBLEM_MEDIA_TYPE], response.headers
+    body: dict[str, Any] = response.json()
+    return body
+
+
+def refused_by_the_physics(ctx: Any, response: Any, case: Any) -> bool | None:
+    """A 422 to a schema-valid request is the library's, naming its field."""
+    if response.status_code != 422 or case.meta is None:
+        return None
+    if not case.meta.generation.mode.is_positive:
+        return None
+    problem = _problem(response)
+    assert "errors" not in problem, f"a schema-valid request failed validation: {problem}"
+    assert problem["field"], f"a 422 that names no field: {problem}"
+    return None
+
+
+def unavailable_as_documented(ctx: Any, response: Any, case: Any) -> bool | None:
+    """A 503 is a solver timeout or a busy service, and says when to come back."""
+    if response.status_code != 503:
+        return None
+    problem = _problem(response)
+    assert problem["type"] in {TYPE_PREFIX + "solver-timeout", TYPE_PREFIX + "busy"}, problem
+    assert int(response.headers["retry-after"][0]) > 0
+    return None
+
+
+def test_the_schema_states_the_time_limit_setting() -> None:
+    prop = APP.openapi()["components"]["schemas"]["PlanRequest"]["properties"]["time_limit"]
+    assert {"type": "number", "exclusiveMinimum": 0.0, "maximum": PLAN_TIME_LIMIT} in prop["anyOf"]
+
+
+@schema.parametrize()
+def test_the_service_keeps_its_schema(case: schemathesis.Case) -> None:
+    case.call_and_validate(additional_checks=[refused_by_the_physics, unavailable_as_documented])
