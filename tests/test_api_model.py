@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from api.main import create_app
 from api.limits import MAX_MASS
+from api.main import create_app
 from api.routes.model import _UNITS
 from api.schemas import MechanismOverrides, ModelName
 from api.settings import Settings
