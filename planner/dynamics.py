@@ -29,12 +29,11 @@ from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
 from planner.kinematics import (
-    E_Z,
     KinematicState,
     as_poses,
     differential_kinematics,
     inverse_jacobian,
-    platform_rotation,
+    platform_axes,
 )
 from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 
@@ -94,11 +93,9 @@ class PaperModel:
 
     def _cog_derivatives(self, phi: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``Gv = d(h R e_z)/dphi`` (N, 3, 2) and its derivatives (N, 3, 2, 2) [m]."""
-        _, dr, ddr = platform_rotation(phi)
+        _, first, second = platform_axes(phi)  # the COG is h R e_z, the third axis
         h = self.mech.cog_height
-        gv = h * np.einsum("njab,b->naj", dr, E_Z)
-        dgv = h * np.einsum("njkab,b->najk", ddr, E_Z)
-        return gv, dgv
+        return h * np.swapaxes(first[:, 2], 1, 2), h * np.moveaxis(second[:, 2], -1, 1)
 
     def mass_matrix(self, phi: FloatArray) -> FloatArray:
         m, r = self.mech.mass, self.mech.radius

@@ -15,6 +15,7 @@ closure 2 for phi_x, in the same way (paper eqs. 16 and 18, with atan2).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -36,8 +37,8 @@ __all__ = [
     "inverse_jacobian",
     "inverse_kinematics",
     "jacobian",
+    "platform_axes",
     "platform_rates",
-    "platform_rotation",
     "reachable",
 ]
 
@@ -67,6 +68,7 @@ def as_poses(values: object, field: str) -> FloatArray:
     return array
 
 
+@lru_cache(maxsize=64)
 def _leg_coefficients(mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``u, v, w`` of ``T_i = u_i + v_i cos(theta_i) + w_i sin(theta_i)``, each shape (2, 3).
 
@@ -89,38 +91,47 @@ def _leg_coefficients(mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArr
     return np.array(u), np.array(v), np.array(w)
 
 
-def platform_rotation(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``R``, its first and second partial derivatives with respect to ``phi = (phi_y, phi_x)``.
+def platform_axes(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The platform's axes ``R e_x, R e_y, R e_z`` and their partial derivatives, in closed form.
 
-    Returns R (N, 3, 3), dR (N, 2, 3, 3) with ``dR[:, j] = dR/dphi_j``, and
-    ddR (N, 2, 2, 3, 3) with ``ddR[:, j, k] = d2R/dphi_j dphi_k``.
+    With ``R = Ry(phi_y) Rx(phi_x)``: ``R e_x = (cy, 0, -sy)``, ``R e_y = (sy sx, cx, cy sx)``,
+    ``R e_z = (sy cx, -sx, cy cx)``. Returns axes (N, 3, 3) with ``axes[:, k]`` the k-th axis,
+    first derivatives (N, 3, 2, 3) ``[:, k, j] = d axis_k / d phi_j`` and second derivatives
+    (N, 3, 2, 2, 3) ``[:, k, j, l] = d2 axis_k / d phi_j d phi_l``.
     """
-    ry = [axis_rotation(AXIS_Y, phi[:, 0], order) for order in range(3)]
-    rx = [axis_rotation(AXIS_X, phi[:, 1], order) for order in range(3)]
-    r = ry[0] @ rx[0]
-    dr = np.stack([ry[1] @ rx[0], ry[0] @ rx[1]], axis=1)
-    cross = ry[1] @ rx[1]
-    ddr = np.stack(
-        [np.stack([ry[2] @ rx[0], cross], axis=1), np.stack([cross, ry[0] @ rx[2]], axis=1)],
-        axis=1,
-    )
-    return r, dr, ddr
+    n = len(phi)
+    cy, sy = np.cos(phi[:, 0]), np.sin(phi[:, 0])
+    cx, sx = np.cos(phi[:, 1]), np.sin(phi[:, 1])
+    axes = np.zeros((n, 3, 3))
+    axes[:, 0, 0], axes[:, 0, 2] = cy, -sy
+    axes[:, 1, 0], axes[:, 1, 1], axes[:, 1, 2] = sy * sx, cx, cy * sx
+    axes[:, 2, 0], axes[:, 2, 1], axes[:, 2, 2] = sy * cx, -sx, cy * cx
+    first = np.zeros((n, 3, 2, 3))
+    first[:, 0, 0, 0], first[:, 0, 0, 2] = -sy, -cy  # d/dphi_y
+    first[:, 1, 0, 0], first[:, 1, 0, 2] = cy * sx, -sy * sx
+    first[:, 2, 0, 0], first[:, 2, 0, 2] = cy * cx, -sy * cx
+    first[:, 1, 1] = axes[:, 2]  # d/dphi_x of R e_y is R e_z ...
+    first[:, 2, 1] = -axes[:, 1]  # ... and of R e_z is -R e_y
+    second = np.zeros((n, 3, 2, 2, 3))
+    second[:, :, 0, 0] = axes * np.array([-1.0, 0.0, -1.0])  # d2/dphi_y2
+    second[:, :, 0, 1] = first[:, :, 1] * np.array([1.0, 0.0, 1.0])  # d2/dphi_y dphi_x ...
+    second[:, :, 0, 1, 0] = first[:, :, 1, 2]  # ... = Ry' applied to d/dphi_x: (z, 0, -x)
+    second[:, :, 0, 1, 2] = -first[:, :, 1, 0]
+    second[:, :, 1, 0] = second[:, :, 0, 1]
+    second[:, 1:, 1, 1] = -axes[:, 1:]  # d2/dphi_x2
+    return axes, first, second
 
 
 def _platform_points(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``P_i`` (N, 2, 3), ``dP_i/dphi_j`` (N, 2, 2, 3), ``d2P_i/dphi_j dphi_k`` (N, 2, 2, 2, 3)."""
-    r, dr, ddr = platform_rotation(phi)
-    basis = np.stack([E_X, E_Y])  # P1 = R e_x, P2 = R e_y
-    p = np.einsum("nab,ib->nia", r, basis)
-    dp = np.einsum("njab,ib->nija", dr, basis)
-    ddp = np.einsum("njkab,ib->nijka", ddr, basis)
-    return p, dp, ddp
+    axes, first, second = platform_axes(phi)
+    return axes[:, :2], first[:, :2], second[:, :2]
 
 
-def _closure_terms(phi: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``a, b, c`` of each closure ``a cos(theta_i) + b sin(theta_i) = c``, each shape (N, 2)."""
+def _closure_terms(p: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``a, b, c`` of each closure ``a cos(theta_i) + b sin(theta_i) = c``, each shape (N, 2),
+    for the platform points P_i (N, 2, 3)."""
     u, v, w = _leg_coefficients(mech)
-    p, _, _ = _platform_points(phi)
     a = np.einsum("nia,ia->ni", p, v)
     b = np.einsum("nia,ia->ni", p, w)
     c = np.cos(mech.alpha2) - np.einsum("nia,ia->ni", p, u)
@@ -129,7 +140,7 @@ def _closure_terms(phi: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatA
 
 def home_closure_ratios(mech: Mechanism) -> FloatArray:
     """``c / rho`` of both closures at the home pose; |value| <= 1 where it is reachable."""
-    a, b, c = _closure_terms(np.zeros((1, 2)), mech)
+    a, b, c = _closure_terms(_platform_points(np.zeros((1, 2)))[0], mech)
     rho = np.hypot(a, b)[0]
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(rho > SINGULAR_RHO, c[0] / np.maximum(rho, SINGULAR_RHO), np.inf)
@@ -148,12 +159,12 @@ def reachable(
     In the workspace both closures have a real solution and the platform is in the assembly mode
     of the home pose (the one forward kinematics returns): see ``_assembly_margins``.
     """
-    phi = np.atleast_2d(np.asarray(phi, dtype=float))
-    a, b, c = _closure_terms(phi, mech)
+    p, dp, _ = _platform_points(np.atleast_2d(np.asarray(phi, dtype=float)))
+    a, b, c = _closure_terms(p, mech)
     ratio = _closure_ratio(a, b, c)
     solvable = np.all(np.abs(ratio) <= 1.0 + CLOSURE_SLACK, axis=1)
     theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
-    return solvable & np.all(_assembly_margins(phi, theta, mech) > SINGULAR_RHO, axis=1)
+    return solvable & np.all(_assembly_margins(dp, theta, mech) > SINGULAR_RHO, axis=1)
 
 
 def _actuator_points(theta: FloatArray, mech: Mechanism, order: int = 0) -> FloatArray:
@@ -167,7 +178,7 @@ def _actuator_points(theta: FloatArray, mech: Mechanism, order: int = 0) -> Floa
     return -v[None] * cos - w[None] * sin
 
 
-def _assembly_margins(phi: FloatArray, theta: FloatArray, mech: Mechanism) -> FloatArray:
+def _assembly_margins(dp: FloatArray, theta: FloatArray, mech: Mechanism) -> FloatArray:
     """``(dF1/dphi_y, -dF2/dphi_x)`` with ``F_i = T_i . P_i - cos(alpha2)``, shape (N, 2).
 
     Forward kinematics takes, of each closure's two roots, the one where this is positive (the
@@ -175,7 +186,6 @@ def _assembly_margins(phi: FloatArray, theta: FloatArray, mech: Mechanism) -> Fl
     singularity: ``d phi / d theta`` is unbounded and the assembly mode can switch.
     """
     t = _actuator_points(theta, mech)
-    _, dp, _ = _platform_points(phi)
     return np.stack(
         [np.einsum("na,na->n", t[:, 0], dp[:, 0, 0]), -np.einsum("na,na->n", t[:, 1], dp[:, 1, 1])],
         axis=1,
@@ -205,12 +215,23 @@ def inverse_kinematics(
 
     Raises Unreachable naming the first pose index and the closure without a real solution.
     """
-    phi = as_poses(phi, field)
-    a, b, c = _closure_terms(phi, mech)
+    theta, _ = _solve(as_poses(phi, field), mech, mode, field)
+    return theta
+
+
+Points = tuple[FloatArray, FloatArray, FloatArray]
+
+
+def _solve(
+    phi: FloatArray, mech: Mechanism, mode: WorkingMode, field: str
+) -> tuple[FloatArray, Points]:
+    """theta (N, 2) of validated poses phi (N, 2), and the platform points it used."""
+    points = _platform_points(phi)
+    a, b, c = _closure_terms(points[0], mech)
     ratio = _closure_ratio(a, b, c)
     _check_ratio(ratio, phi, field, "T{leg} . P{leg} = cos(alpha2)")
     theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
-    margins = _assembly_margins(phi, theta, mech)
+    margins = _assembly_margins(points[1], theta, mech)
     bad = ~(margins > SINGULAR_RHO)
     if bad.any():
         i, leg = (int(k) for k in np.argwhere(bad)[0])
@@ -222,7 +243,7 @@ def inverse_kinematics(
             field=field,
             index=i,
         )
-    return theta
+    return theta, points
 
 
 def forward_kinematics(
@@ -288,10 +309,9 @@ def differential_kinematics(
     ``H_ijk = -(F_phi_j phi_k + F_theta phi_j J_ik + F_theta phi_k J_ij + F_theta theta J_ij J_ik)
     / F_theta``, every partial being a dot product of T_i's and P_i's derivatives.
     """
-    theta = inverse_kinematics(phi, mech, mode, field)
-    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    phi = as_poses(phi, field)
+    theta, (p, dp, ddp) = _solve(phi, mech, mode, field)
     t, dt, ddt = (_actuator_points(theta, mech, order) for order in range(3))
-    p, dp, ddp = _platform_points(phi)
     f_t = np.einsum("nia,nia->ni", dt, p)  # (N, 2)
     f_tt = np.einsum("nia,nia->ni", ddt, p)
     f_p = np.einsum("nia,nija->nij", t, dp)  # (N, 2, 2)

@@ -128,9 +128,9 @@ class Mechanism:
         # The working mode is defined at the home pose, so the home pose must be reachable.
         # There P1 = e_x, P2 = e_y and both closures read
         # sin(alpha1) sin(beta) cos(theta_i) = cos(alpha2) - cos(alpha1) cos(beta).
-        ratio = (math.cos(self.alpha2) - math.cos(self.alpha1) * math.cos(self.beta)) / (
-            math.sin(self.alpha1) * math.sin(self.beta)
-        )
+        lever = math.sin(self.alpha1) * math.sin(self.beta)  # > 0, but may underflow to 0
+        offset = math.cos(self.alpha2) - math.cos(self.alpha1) * math.cos(self.beta)
+        ratio = offset / lever if lever > 0.0 else math.copysign(math.inf, offset or 1.0)
         if not abs(ratio) < 1.0:
             a1, a2, b = (math.degrees(x) for x in (self.alpha1, self.alpha2, self.beta))
             raise InvalidInput(

@@ -58,7 +58,9 @@ class PathTiming:
         speed0 = np.sqrt(self.x[i])
         s = self.grid[i] + speed0 * tau + 0.5 * u[i] * tau**2
         s_dot = np.maximum(speed0 + u[i] * tau, 0.0)
-        return np.minimum(s, self.grid[i + 1]), s_dot, u[i]
+        end = t >= self.duration  # exactly the final state, not its rounding
+        s_dot = np.where(end, np.sqrt(self.x[-1]), s_dot)
+        return np.where(end, self.grid[-1], np.minimum(s, self.grid[i + 1])), s_dot, u[i]
 
     def time_at(self, s: FloatArray) -> FloatArray:
         """Time [s] at which the motion passes path positions s (M,) [rad]."""

@@ -24,7 +24,7 @@ from toppra.constraint import DiscretizationType, LinearConstraint
 from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 from toppra.interpolator import AbstractGeometricPath
 
-from planner.errors import Infeasible, SolverTimeout
+from planner.errors import Infeasible
 from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
@@ -46,6 +46,7 @@ FloatArray = NDArray[np.float64]
 CONVERGED = 2e-4  # relative change of the duration between two grid halvings that ends refinement
 SELECT = 8e-4  # the returned grid's duration is within this of the extrapolated optimum
 MAX_GRIDPOINTS = 40_000  # per path piece: refinement stops here
+NEXT_LEVEL_COST = 2.5  # a grid halving costs about this many times the previous level
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
@@ -195,34 +196,39 @@ def extrapolated_duration(durations: list[float]) -> float:
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
-    """The time-optimal trajectory along ``problem.path``, verified against its limits."""
+    """The time-optimal trajectory along ``problem.path``, verified against its limits.
+
+    If the time budget ends before the grid has converged, the finest verified trajectory is
+    returned with ``stats["grid_converged"] = False``.
+    """
     validate_objective(problem, ("time",), "toppra")
     check_rest_points(problem)
     deadline = Deadline(problem.time_limit)
     started = time.perf_counter()
     step = GRID_STEP
     history: list[tuple[float, Trajectory]] = []
+    grid_converged = False
     while True:
         grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
 
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
+        level_started = time.perf_counter()
         trajectory = solve_verified(problem, solve, "toppra", deadline)
+        level_time = time.perf_counter() - level_started
         history.append((step, trajectory))
         points = max(len(g) for g in grids)
         if len(history) >= 2:
             previous, latest = history[-2][1].duration, history[-1][1].duration
             if abs(previous - latest) <= CONVERGED * latest:
+                grid_converged = True
                 break
         if 2 * points > MAX_GRIDPOINTS:
             break
-        if deadline.remaining() <= 0:
-            raise SolverTimeout(
-                f"toppra planner ran out of its time budget of {problem.time_limit:g} s while "
-                f"refining the grid (at {points} gridpoints)",
-                field="time_limit",
-            )
+        # a level costs about twice the one before: stop refining rather than overrun the budget
+        if deadline.remaining() < NEXT_LEVEL_COST * level_time:
+            break  # return the verified finest grid; stats say it has not converged
         step /= 2
     converged = extrapolated_duration([t.duration for _, t in history])
     close = [(s, t) for s, t in history if abs(t.duration - converged) <= SELECT * converged]
@@ -235,6 +241,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         objective_value=chosen.duration,
         solver_status="optimal",
         converged_duration=converged,
+        grid_converged=grid_converged,
         grid_step=chosen_step,
         refinement=[
             {
