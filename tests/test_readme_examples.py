@@ -4,7 +4,8 @@ An example is a fenced ``sh`` block holding one ``curl`` command, followed direc
 ``json`` block with the response body. Numbers compare to a relative README_RTOL (the README
 rounds them), and to an absolute README_ATOL where the true value is zero up to rounding. A
 member shown as ``"..."`` (ELIDED) must be there, with any value: the README leaves out what
-changes from run to run (solver wall-clock times) and long solver details.
+changes from run to run (solver wall-clock times) and long solver details; a member
+``"...": "..."`` in an object stands for further members the README does not show.
 """
 
 from __future__ import annotations
@@ -100,10 +101,13 @@ def assert_same(actual: Any, expected: Any, where: str = "") -> None:
         for i, (a, e) in enumerate(zip(actual, expected, strict=True)):
             assert_same(a, e, f"{where}/{i}")
     else:
-        assert isinstance(actual, dict) and set(actual) == set(expected), (
-            f"{where}: members {sorted(actual)} != {sorted(expected)}"
+        shown = {key: value for key, value in expected.items() if key != ELIDED}
+        open_ended = ELIDED in expected  # "...": "..." stands for further members
+        assert isinstance(actual, dict), f"{where}: {actual!r}"
+        assert set(shown) <= set(actual) if open_ended else set(actual) == set(shown), (
+            f"{where}: members {sorted(actual)} != {sorted(shown)}"
         )
-        for key, value in expected.items():
+        for key, value in shown.items():
             assert_same(actual[key], value, f"{where}/{key}")
 
 
