@@ -741,9 +741,11 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
     if ruck:
         scaling.append(
             (
-                "ruckig (eq. 30 circle, K waypoints), per segment",
+                "ruckig (eq. 30 circle, K waypoints, chaining auto): whole plan per segment "
+                "(in brackets: ruckig segments planned by the pass-through search)",
                 ", ".join(
-                    f"K = {r['waypoints']}: {_ms(r['per_segment'])} ms/segment"
+                    f"K = {r['waypoints']}: {_ms(r['per_segment'])} ms/segment "
+                    f"({r['ruckig_segments_planned']})"
                     for r in ruck["rows"]
                 ),
                 _exp(ruck["exponent"]),
@@ -758,11 +760,16 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
         ]
         lines += [f"| {a} | {b} | {c} |" for a, b, c in scaling]
         lines.append("")
-        for key in ("socp", "collocation", "ruckig"):
-            for f in (results.get(key) or {}).get("failures", []):
-                size = ", ".join(f"{k} = {v}" for k, v in f.items() if k not in ("type", "message"))
-                lines.append(f"- {key} failed at {size}: {f['type']}: {f['message']}")
-        lines.append("")
+        failed = [
+            (key, f)
+            for key in ("socp", "collocation", "ruckig")
+            for f in (results.get(key) or {}).get("failures", [])
+        ]
+        for key, f in failed:
+            size = ", ".join(f"{k} = {v}" for k, v in f.items() if k not in ("type", "message"))
+            lines.append(f"- {key} failed at {size}: {f['type']}: {f['message']}")
+        if failed:
+            lines.append("")
     svc = results.get("service")
     if svc:
         lines += [
@@ -791,7 +798,13 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
 
 
 def _loglog(ax: Any, x: Sequence[float], y: Sequence[float], label: str, marker: str) -> None:
+    """A log-log line, with plain numbers at the x ticks (the sizes) and no minor labels."""
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
+
     ax.loglog(x, y, marker=marker, label=label)
+    ax.set_xticks(list(x))
+    ax.xaxis.set_major_formatter(ScalarFormatter())
+    ax.xaxis.set_minor_formatter(NullFormatter())
 
 
 def write_plots(results: dict[str, Any], out: Path) -> dict[str, str]:
