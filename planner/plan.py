@@ -13,6 +13,7 @@ from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
+from planner.planners.ruckig import plan_ruckig
 from planner.planners.socp import OBJECTIVES as SOCP_OBJECTIVES
 from planner.planners.socp import plan_socp
 from planner.planners.toppra import plan_toppra
@@ -26,8 +27,13 @@ DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 METHODS: dict[str, Callable[[PlanProblem], Trajectory]] = {
     "toppra": plan_toppra,
     "socp": plan_socp,
+    "ruckig": plan_ruckig,
 }
-OBJECTIVES: dict[str, tuple[str, ...]] = {"toppra": ("time",), "socp": SOCP_OBJECTIVES}
+OBJECTIVES: dict[str, tuple[str, ...]] = {
+    "toppra": ("time",),
+    "socp": SOCP_OBJECTIVES,
+    "ruckig": ("time",),
+}
 
 
 def _positive(value: float | None, name: str, allow_zero: bool = False) -> None:
