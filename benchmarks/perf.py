@@ -30,6 +30,7 @@ Writes ``DIR/perf.json``, ``DIR/perf.md`` and log-log scaling plots. ``--quick``
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import itertools
 import json
 import math
@@ -364,6 +365,11 @@ def bench_ruckig(
 ) -> dict[str, Any]:
     """``ruckig`` through K waypoints of the eq. 30 circle: time per segment against K."""
     from planner.plan import METHODS, plan
+
+    if "ruckig" not in METHODS and importlib.util.find_spec("planner.planners.ruckig") is None:
+        reason = "method 'ruckig' is not in planner.plan.METHODS and has no importable module"
+        log(f"ruckig skipped: {reason}")
+        return {"rows": [], "failures": [], "exponent": None, "skipped": reason}
 
     def solve(waypoints: FloatArray) -> Any:
         if "ruckig" in METHODS:
@@ -738,7 +744,9 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             )
         )
     ruck = results.get("ruckig")
-    if ruck:
+    if ruck and ruck.get("skipped"):
+        scaling.append(("ruckig", f"skipped: {ruck['skipped']}", "–"))
+    elif ruck:
         scaling.append(
             (
                 "ruckig (eq. 30 circle, K waypoints, chaining auto): whole plan per segment "
@@ -842,7 +850,7 @@ def write_plots(results: dict[str, Any], out: Path) -> dict[str, str]:
         fig.savefig(out / "perf_toppra.png", dpi=110)
         plt.close(fig)
         figures["perf_toppra.png"] = "toppra: solve time against gridpoints, ours and baseline"
-    panels = [k for k in ("socp", "collocation", "ruckig") if results.get(k)]
+    panels = [k for k in ("socp", "collocation", "ruckig") if (results.get(k) or {}).get("rows")]
     if panels:
         fig, axes = plt.subplots(1, len(panels), figsize=(4.2 * len(panels), 3.8), squeeze=False)
         for ax, key in zip(axes[0], panels, strict=True):

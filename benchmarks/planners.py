@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import concurrent.futures as cf
+import importlib.util
 import json
 import math
 import os
@@ -251,6 +252,26 @@ def _plain(value: Any) -> Any:
     return str(value)
 
 
+_KEYS = ("problem", "limit_set", "method", "objective", "run", "duration_target")  # of a result
+_FALLBACK_MODULES = {
+    "collocation": "planner.planners.collocation",
+    "ruckig": "planner.planners.ruckig",
+}
+
+
+def method_unavailable(method: str) -> str | None:
+    """Why ``method`` cannot run here, or None when it can (registered in planner.plan, or its
+    module importable)."""
+    from planner.plan import METHODS
+
+    if method in METHODS:
+        return None
+    module = _FALLBACK_MODULES.get(method)
+    if module is not None and importlib.util.find_spec(module) is not None:
+        return None
+    return f"method {method!r} is not in planner.plan.METHODS and has no importable module"
+
+
 def run_task(spec: dict[str, Any]) -> dict[str, Any]:
     """Plan one run of ``spec`` (plain data, see ``_specs``) and measure it; plain data out.
 
@@ -258,10 +279,7 @@ def run_task(spec: dict[str, Any]) -> dict[str, Any]:
     """
     started = time.perf_counter()
     limits = given_limits(spec["method"], _limits_from(spec["limits"]))
-    result: dict[str, Any] = {
-        key: spec[key]
-        for key in ("problem", "limit_set", "method", "objective", "run", "duration_target")
-    }
+    result: dict[str, Any] = {key: spec[key] for key in _KEYS}
     result.update(
         waypoints=len(spec["waypoints"]),
         given_limits=[k for k, v in _limits_dict(limits).items() if v is not None],
@@ -407,14 +425,23 @@ def execute(
         "toppra" in methods
     )
 
+    unavailable = {m: method_unavailable(m) for m in methods}
+    failed = 0
+
     def submit(spec: dict[str, Any]) -> None:
         nonlocal order
-        pending[executor.submit(run_task, spec)] = (order, spec)
+        reason = unavailable[spec["method"]]
+        if reason is None:
+            pending[executor.submit(run_task, spec)] = (order, spec)
+        else:
+            results[order] = {key: spec[key] for key in _KEYS}
+            results[order].update(status="skipped", error={"type": "Skipped", "message": reason})
+            if progress:
+                _progress(len(results), total, failed, started, results[order])
         order += 1
 
     for spec in first:
         submit(spec)
-    failed = 0
     while pending:
         done, _ = cf.wait(pending, return_when=cf.FIRST_COMPLETED)
         for future in done:
@@ -422,17 +449,7 @@ def execute(
             try:
                 result = future.result()
             except Exception as error:  # a task that crashed, not a planner error
-                result = {
-                    key: spec[key]
-                    for key in (
-                        "problem",
-                        "limit_set",
-                        "method",
-                        "objective",
-                        "run",
-                        "duration_target",
-                    )
-                }
+                result = {key: spec[key] for key in _KEYS}
                 result.update(
                     status="failed",
                     error={"type": type(error).__name__, "message": str(error)},
@@ -454,6 +471,8 @@ def _progress(done: int, total: int, failed: int, started: float, result: dict[s
     what = f"{result['limit_set']}/{result['problem']} {result['method']} {result['run']}"
     if result["status"] == "ok":
         outcome = f"ok T = {result['duration']:.4f} s"
+    elif result["status"] == "skipped":
+        outcome = f"skipped ({result['error']['message']})"
     else:
         outcome = f"FAILED {result.get('error', {}).get('type', '?')}"
     wall = result.get("wall_time")
@@ -529,7 +548,8 @@ def summarize(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
             if peak and slow:
                 entry["peak_torque_vs_slowed"] = 1.0 - peak["effort"] / slow["effort"]
             equal[p] = entry
-        failures = [r for r in rows if r["status"] != "ok"]
+        failures = [r for r in rows if r["status"] == "failed"]
+        skipped = [r for r in rows if r["status"] == "skipped"]
         solve: dict[str, Any] = {}
         for r in rows:
             if r["status"] == "ok" and r.get("solve_time") is not None:
@@ -560,7 +580,11 @@ def summarize(results: Sequence[dict[str, Any]]) -> dict[str, Any]:
             },
             "solve_time": {k: _spread(v) for k, v in solve.items()},
             "runs": len(rows),
-            "succeeded": len(rows) - len(failures),
+            "succeeded": len(rows) - len(failures) - len(skipped),
+            "skipped": {
+                "count": len(skipped),
+                "reasons": sorted({r["error"]["message"] for r in skipped}),
+            },
             "failures": {
                 "count": len(failures),
                 "by_run": dict(Counter(f"{r['method']} {r['run']}" for r in failures)),
@@ -648,6 +672,8 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             f"{_spread_text(summary['time_effort']['effort_over_toppra'], pct=False)} |",
             f"| failures | {summary['failures']['count']} "
             f"{_counts(summary['failures']['by_reason'])} |",
+            f"| skipped | {summary['skipped']['count']} "
+            f"{'; '.join(summary['skipped']['reasons'])} |",
             "",
         ]
         lines += _time_table(results, name) + _equal_table(summary) + _solve_table(summary)
@@ -1000,10 +1026,11 @@ def main(argv: Sequence[str] | None = None) -> int:
                 "random_waypoints": args.waypoints,
             },
         )
-    failed = sum(r["status"] != "ok" for r in results["runs"])
+    status = Counter(r["status"] for r in results["runs"])
     print(
         f"wrote planners.json, planners.md and {len(results['figures'])} figures to {args.out} "
-        f"in {results['runtime']:.1f} s ({len(results['runs'])} runs, {failed} failed)",
+        f"in {results['runtime']:.1f} s ({len(results['runs'])} runs, {status['failed']} failed, "
+        f"{status['skipped']} skipped)",
         file=sys.stderr,
     )
     return 0

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -19,7 +20,10 @@ from benchmarks.planners import (
     EQUAL_DURATION_FACTOR,
     LIMIT_SETS,
     RANDOM_BOX_DEG,
+    execute,
     main,
+    method_unavailable,
+    paper_problems,
     random_problems,
     run_task,
 )
@@ -72,6 +76,9 @@ def test_every_method_ran_and_verifies(small: tuple[Path, dict[str, Any]]) -> No
     for problem in ("eq29", "random00"):
         assert {(m, r) for p, m, r in runs if p == problem} == expected
     for r in results["runs"]:
+        if r["status"] == "skipped":  # a method not in this tree yet
+            assert method_unavailable(r["method"]) is not None, r
+            continue
         assert r["status"] == "ok", r
         assert r["verify_ok"] is True
         assert r["peak_torque_ratio"] <= 1 + 1e-6 and r["peak_velocity_ratio"] <= 1 + 1e-6
@@ -83,7 +90,8 @@ def test_summaries(small: tuple[Path, dict[str, Any]]) -> None:
     _, results = small
     runs = _runs(results)
     s = results["summary"]["default"]
-    assert s["failures"]["count"] == 0 and s["succeeded"] == s["runs"] == 14
+    assert s["failures"]["count"] == 0 and s["runs"] == 14
+    assert s["succeeded"] + s["skipped"]["count"] == s["runs"]
     assert s["certificate"]["max_abs_relative_gap"] < GAP_TOL
     for problem in ("eq29", "random00"):
         top = runs[(problem, "toppra", "time")]
@@ -129,6 +137,22 @@ def test_a_planner_error_is_a_result() -> None:
     assert result["status"] == "failed"
     assert result["error"]["type"] == "Infeasible" and "gravity" in result["error"]["message"]
     json.dumps(result)  # plain data
+
+
+def test_an_unavailable_method_is_skipped_with_its_reason() -> None:
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        runs = execute(
+            pool,
+            paper_problems(["eq29"]),
+            {"default": LIMIT_SETS["default"]},
+            methods=("toppra", "no_such_method"),
+            progress=False,
+        )
+    assert [(r["method"], r["status"]) for r in runs] == [
+        ("toppra", "ok"),
+        ("no_such_method", "skipped"),
+    ]
+    assert "not in planner.plan.METHODS" in runs[1]["error"]["message"]
 
 
 def test_dask_cluster(tmp_path: Path) -> None:
