@@ -1,11 +1,21 @@
 """The library's entry point: plan a trajectory through platform-orientation waypoints.
 
-Problem (waypoints, limits, model, mechanism), method (``toppra``, ``socp``) and objective are
-separate arguments; every method returns the same ``Trajectory``.
+Problem (waypoints, limits, model, mechanism), method and objective are separate arguments;
+every method returns the same ``Trajectory``:
+
+- ``toppra``: time-optimal along the path (TOPP-RA);
+- ``socp``: the same path problem as a convex program (Clarabel): time, time plus effort, or
+  the smallest peak torque for a given duration; certifies ``toppra``;
+- ``collocation``: CasADi direct collocation, the shape between waypoints free: minimum
+  effort or peak torque for a duration, or minimum time;
+- ``ruckig``: time-optimal jerk-limited motion in actuator space.
+
+The methods' modules are imported when a method is first used (toppra's brings matplotlib).
 """
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable
 
@@ -13,36 +23,51 @@ from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
-from planner.planners.ruckig import plan_ruckig
-from planner.planners.socp import OBJECTIVES as SOCP_OBJECTIVES
-from planner.planners.socp import plan_socp
-from planner.planners.toppra import plan_toppra
 from planner.problem import PlanProblem
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["DEFAULT_TIME_LIMIT", "METHODS", "OBJECTIVES", "plan"]
+__all__ = ["DEFAULT_TIME_LIMIT", "JERK_METHODS", "METHODS", "OBJECTIVES", "plan"]
 
 DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 
+
+def _method(module: str, name: str) -> Callable[[PlanProblem], Trajectory]:
+    """The planner ``name`` of ``planner.planners.<module>``, imported on its first call."""
+
+    def run(problem: PlanProblem) -> Trajectory:
+        planner: Callable[[PlanProblem], Trajectory] = getattr(
+            importlib.import_module(f"planner.planners.{module}"), name
+        )
+        return planner(problem)
+
+    run.__name__ = run.__qualname__ = name
+    return run
+
+
 METHODS: dict[str, Callable[[PlanProblem], Trajectory]] = {
-    "toppra": plan_toppra,
-    "socp": plan_socp,
-    "ruckig": plan_ruckig,
+    "toppra": _method("toppra", "plan_toppra"),
+    "socp": _method("socp", "plan_socp"),
+    "collocation": _method("collocation", "plan_collocation"),
+    "ruckig": _method("ruckig", "plan_ruckig"),
 }
 OBJECTIVES: dict[str, tuple[str, ...]] = {
     "toppra": ("time",),
-    "socp": SOCP_OBJECTIVES,
+    "socp": ("time", "time_effort", "peak_torque"),
+    "collocation": ("effort", "time", "peak_torque"),
     "ruckig": ("time",),
 }
+JERK_METHODS = ("collocation", "ruckig")  # the methods whose trajectories keep jerk limits
+DURATION_OBJECTIVES = ("peak_torque", "effort")  # the objectives that take a duration
 
 
-def _positive(value: float | None, name: str, allow_zero: bool = False) -> None:
+def _positive(value: float | None, name: str, allow_zero: bool = False) -> float | None:
     if value is None:
-        return
+        return None
     ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
         raise InvalidInput(f"{name} must be finite and {bound}, got {value!r}", field=name)
+    return float(value)
 
 
 def plan(
@@ -63,9 +88,10 @@ def plan(
 ) -> Trajectory:
     """Plan through ``waypoints`` (K, 2) [rad] under ``limits`` with ``method``.
 
-    ``duration`` [s] for ``peak_torque``; ``effort_weight`` [1/(N^2 m^2)] for ``time_effort``;
-    ``start_speed``/``end_speed`` [rad/s] of the platform along the path at its two ends.
-    Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
+    ``duration`` [s] for ``peak_torque`` and ``effort`` (and only those); ``effort_weight``
+    [1/(N^2 m^2)] for ``time_effort``; ``start_speed``/``end_speed`` [rad/s] of the platform
+    along the path at its two ends (path methods). Raises InvalidInput, Unreachable,
+    Infeasible or SolverFailed (planner.errors).
     """
     if method not in METHODS:
         raise InvalidInput(
@@ -77,12 +103,19 @@ def plan(
             f"choose one of {', '.join(OBJECTIVES[method])}",
             field="objective",
         )
+    if limits.jerk is not None and method not in JERK_METHODS:
+        raise InvalidInput(
+            f"method {method!r} cannot keep jerk limits (its path acceleration jumps between "
+            f"gridpoints): use one of {', '.join(JERK_METHODS)}, or leave limits.jerk out",
+            field="limits.jerk",
+        )
+    if duration is not None and objective not in DURATION_OBJECTIVES:
+        raise InvalidInput(
+            f"objective {objective!r} takes no duration (it is the result, or traded against "
+            f"effort): duration goes with {', '.join(DURATION_OBJECTIVES)}",
+            field="duration",
+        )
     dynamics_model(model, mech)  # rejects an unknown model name before any work
-    _positive(duration, "duration")
-    _positive(effort_weight, "effort_weight", allow_zero=True)
-    _positive(start_speed, "start_speed", allow_zero=True)
-    _positive(end_speed, "end_speed", allow_zero=True)
-    _positive(time_limit, "time_limit")
     problem = PlanProblem(
         path=make_path(waypoints, path, mech, mode),
         limits=limits,
@@ -91,10 +124,10 @@ def plan(
         mode=mode,
         gravity=gravity,
         objective=objective,
-        duration=duration,
-        effort_weight=effort_weight,
-        start_speed=start_speed,
-        end_speed=end_speed,
-        time_limit=time_limit,
+        duration=_positive(duration, "duration"),
+        effort_weight=_positive(effort_weight, "effort_weight", allow_zero=True) or 0.0,
+        start_speed=_positive(start_speed, "start_speed", allow_zero=True) or 0.0,
+        end_speed=_positive(end_speed, "end_speed", allow_zero=True) or 0.0,
+        time_limit=_positive(time_limit, "time_limit") or DEFAULT_TIME_LIMIT,
     )
     return METHODS[method](problem)

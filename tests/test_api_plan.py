@@ -439,11 +439,8 @@ def test_ruckig_on_the_circle(client: TestClient) -> None:
 
 def test_collocation_effort_and_time(client: TestClient) -> None:
     require_method("collocation")
-    move = [[0.0, 0.0], [10.0, -10.0]]
-    effort = ok(
-        client,
-        body(move, angle_unit="deg", method="collocation", objective="effort", duration=1.0),
-    )
+    move = np.radians([[0.0, 0.0], [10.0, -10.0]])  # LIMITS_JSON is in rad/s
+    effort = ok(client, body(move, method="collocation", objective="effort", duration=1.0))
     assert effort["duration"] == pytest.approx(1.0, rel=1e-6)
     assert effort["verification"]["ok"] is True
     fastest = ok(client, body(EQ29_WAYPOINTS, method="collocation", objective="time"))

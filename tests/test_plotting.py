@@ -113,11 +113,7 @@ def test_importing_planner_and_plotting_does_not_import_matplotlib() -> None:
     assert result.returncode == 0, result.stderr
 
 
-@pytest.mark.xfail(
-    reason="toppra.algorithm.algorithm imports matplotlib.pyplot at import time, and "
-    "planner.plan imports planner.planners.toppra, which imports toppra at module top",
-    strict=False,
-)
 def test_importing_the_planners_does_not_import_matplotlib() -> None:
+    # planner.plan imports each method's module on first use (toppra's imports pyplot)
     result = no_matplotlib_after("planner, planner.plan")
     assert result.returncode == 0, result.stderr

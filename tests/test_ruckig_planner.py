@@ -347,5 +347,5 @@ def test_other_inputs_are_rejected() -> None:
 
 
 def test_registered_as_a_method() -> None:
-    assert METHODS["ruckig"] is plan_ruckig
+    assert METHODS["ruckig"].__name__ == plan_ruckig.__name__  # imported on first use
     assert OBJECTIVES["ruckig"] == ("time",)
