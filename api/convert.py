@@ -30,7 +30,7 @@ from planner.plan import OBJECTIVES
 from planner.trajectory import Limits
 
 FloatArray = NDArray[np.float64]
-Output = Literal["json", "joint_trajectory", "csv"]  # how a plan's response is rendered
+Output = Literal["json", "joint_trajectory", "csv", "png"]  # how a plan's response is rendered
 SAMPLE_TOL = 1e-9  # relative slack of resample(): a last sample this close to the end is it
 
 __all__ = [

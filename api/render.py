@@ -25,6 +25,7 @@ __all__ = [
     "CSV_MEDIA_TYPE",
     "JOINT_NAMES",
     "NANOSECONDS",
+    "PNG_MEDIA_TYPE",
     "STATS_KEYS",
     "as_csv",
     "as_joint_trajectory",
@@ -33,6 +34,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+PNG_MEDIA_TYPE = "image/png"
 CSV_MEDIA_TYPE = "text/csv; charset=utf-8"
 JOINT_NAMES = ("actuator1", "actuator2")
 NANOSECONDS = 1_000_000_000  # per second

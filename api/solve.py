@@ -22,6 +22,7 @@ from api import render
 from api.convert import PlanJob, require_sample_count
 from planner.errors import InvalidInput
 from planner.plan import plan
+from planner.plotting import plot_trajectory
 from planner.trajectory import JerkMotion, TrajectorySample, Verification
 
 __all__ = ["PlanResult", "Rendered", "json_safe", "render_plan", "solve"]
@@ -117,6 +118,16 @@ def render_plan(job: PlanJob) -> Rendered:
     result = solve(job)
     if job.output == "csv":
         return Rendered(render.as_csv(result, job.angle_unit).encode(), render.CSV_MEDIA_TYPE)
+    if job.output == "png":
+        picture = plot_trajectory(
+            result.sample,
+            job.limits,
+            result.waypoint_times,
+            angle_unit=job.angle_unit,
+            title=f"{result.method} ({result.objective}, {result.model}): {result.duration:.4g} s",
+            waypoints=job.waypoints,
+        )
+        return Rendered(picture, render.PNG_MEDIA_TYPE)
     body = (
         render.as_joint_trajectory(result, job.angle_unit)
         if job.output == "joint_trajectory"

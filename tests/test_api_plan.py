@@ -13,6 +13,7 @@ import io
 import json
 import math
 import re
+import struct
 from collections.abc import Iterator
 from typing import Any, get_args
 
@@ -25,7 +26,7 @@ from api.limits import MAX_SAMPLES, MAX_WAYPOINTS, RETRY_AFTER
 from api.main import create_app
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.render import CSV_COLUMNS, csv_header
-from api.routes.plan import prefers_csv
+from api.routes.plan import preferred_output, prefers_csv
 from api.schemas import JointTrajectory, ModelName, PlanResponse
 from api.settings import Settings
 from planner import MODEL_NAMES
@@ -507,3 +508,35 @@ def test_concurrent_requests_get_the_serial_answers() -> None:
     together, serial = asyncio.run(run())
     assert [s for s, _ in answers(serial)] == [200] * 5 + [422]
     assert answers(together) == answers(serial)
+
+
+# -- pictures ----------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("accept", "output"),
+    [
+        ("image/png", "png"),
+        ("text/csv", "csv"),
+        ("application/json, image/png;q=0.5", "json"),
+        ("image/png, text/csv;q=0.9", "png"),
+        ("image/*", "png"),
+        (None, "json"),
+    ],
+)
+def test_the_accept_header_chooses_the_output(accept: str | None, output: str) -> None:
+    assert preferred_output(accept, "default") == output
+
+
+def test_a_plan_as_a_picture(client: TestClient) -> None:
+    response = client.post(
+        "/v1/plan", json=body(EQ29_WAYPOINTS, sample_period=0.01), headers={"Accept": "image/png"}
+    )
+    assert response.status_code == 200, response.text
+    assert response.headers["content-type"] == "image/png"
+    assert response.content[:8] == b"\x89PNG\r\n\x1a\n"
+    width, height = struct.unpack(">II", response.content[16:24])
+    assert (width, height) == (1200, 900)
+    bad = client.post("/v1/plan", json=body([[0.0, 0.0]]), headers={"Accept": "image/png"})
+    assert bad.status_code == 422  # errors stay problem+json
+    assert bad.headers["content-type"] == "application/problem+json"

@@ -29,6 +29,7 @@ README_RTOL = 1e-6  # outputs are shown to 10 significant digits
 README_ATOL = 1e-9  # a shown 0.0 may be 1e-16 on another machine
 HTTP_TIMEOUT = 30.0  # [s]
 ELIDED = "..."  # a member's value left out of the README
+BINARY = {"image/png": b"\x89PNG\r\n\x1a\n"}  # media types shown without output: signature
 
 BLOCK = re.compile(r"```(\w*)\n(.*?)```", re.DOTALL)
 
@@ -60,6 +61,8 @@ def parse_curl(command: str) -> tuple[str, str, dict[str, str], str | None]:
             headers[name.strip()] = value.strip()
         elif word in {"-d", "--data", "--data-raw", "--data-binary"}:
             data = next(it)
+        elif word in {"-o", "--output"}:
+            next(it)  # a binary body saved to a file: checked by its signature
         elif word.startswith("http://") and url is None:
             url = word
         else:
@@ -74,10 +77,13 @@ def examples() -> list[Example]:
     for k, (lang, text) in enumerate(blocks):
         if lang != "sh" or not text.lstrip().startswith("curl "):
             continue
+        method, url, headers, data = parse_curl(text.strip())
+        if headers.get("Accept") in BINARY:
+            found.append(Example(text.strip(), method, url, headers, data, None))
+            continue
         assert k + 1 < len(blocks) and blocks[k + 1][0] == "json", (
             f"the curl example {text!r} is not followed by a json block"
         )
-        method, url, headers, data = parse_curl(text.strip())
         found.append(
             Example(text.strip(), method, url, headers, data, json.loads(blocks[k + 1][1]))
         )
@@ -144,4 +150,10 @@ def test_readme_example(live_server: str, example: Example) -> None:
         content=example.data.encode() if example.data is not None else None,
         timeout=HTTP_TIMEOUT,
     )
+    if example.expected is None:
+        assert response.status_code == 200, response.text
+        media_type = example.headers["Accept"]
+        assert response.headers["content-type"] == media_type
+        assert response.content.startswith(BINARY[media_type])
+        return
     assert_same(response.json(), example.expected)

@@ -2,8 +2,8 @@
 
 The request is checked and converted to SI on the event loop (api.convert), then planned,
 sampled, verified and rendered in a solver process (api.solve, through api.pool), awaited
-without blocking the loop. ``Accept: text/csv`` gets CSV, otherwise JSON in the request's
-``format``.
+without blocking the loop. ``Accept: text/csv`` gets CSV, ``Accept: image/png`` a picture
+(planner.plotting), otherwise JSON in the request's ``format``.
 """
 
 from __future__ import annotations
@@ -14,18 +14,21 @@ from api import convert, solve
 from api.deps import PoolDep, SettingsDep
 from api.pool import WorkerTimeout
 from api.problems import PLAN_PROBLEM_RESPONSES
-from api.render import CSV_MEDIA_TYPE, csv_header
+from api.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
 from planner.errors import SolverTimeout
 
-__all__ = ["prefers_csv", "router"]
+__all__ = ["preferred_output", "prefers_csv", "router"]
 
 router = APIRouter(prefix="/v1", tags=["plan"])
 
 _OK = {
     "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
     f"joint_trajectory), or CSV with Accept: text/csv (header: {csv_header('rad')}, ...)",
-    "content": {CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}}},
+    "content": {
+        CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}},
+        PNG_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
+    },
 }
 
 
@@ -59,6 +62,16 @@ def prefers_csv(accept: str | None) -> bool:
     return csv > 0 and csv > _quality(accept, "application/json")
 
 
+def preferred_output(accept: str | None, json_format: str) -> convert.Output:
+    """CSV or PNG where the Accept header prefers it to JSON, else ``json_format``'s JSON."""
+    if accept:
+        json_q = _quality(accept, "application/json")
+        csv_q, png_q = _quality(accept, "text/csv"), _quality(accept, PNG_MEDIA_TYPE)
+        if max(csv_q, png_q) > json_q:
+            return "csv" if csv_q >= png_q else "png"
+    return "joint_trajectory" if json_format == "joint_trajectory" else "json"
+
+
 @router.post(
     "/plan",
     response_model=PlanResponse | JointTrajectory,
@@ -68,7 +81,7 @@ async def plan(
     body: PlanRequest, request: Request, settings: SettingsDep, pool: PoolDep
 ) -> Response:
     """A time-optimal, minimum-torque or minimum-effort trajectory through the waypoints,
-    verified against the limits.
+    verified against the limits. With ``Accept: image/png``, a picture of it.
 
     Defaults: method toppra, objective time, model rigid_body, path spline, sample_period
     0.001 s, gravity on, rest to rest. Limits on velocity, acceleration and jerk and the path
@@ -77,13 +90,7 @@ async def plan(
     (field sample_period). An infeasible plan is a 422 whose detail says which limit binds;
     a solve past its time_limit is a 503.
     """
-    output: convert.Output = (
-        "csv"
-        if prefers_csv(request.headers.get("accept"))
-        else "joint_trajectory"
-        if body.format == "joint_trajectory"
-        else "json"
-    )
+    output = preferred_output(request.headers.get("accept"), body.format)
     job = convert.plan_job(body, settings, output)
     try:
         rendered = await pool.run(solve.render_plan, job, job.time_limit + settings.solve_margin)
