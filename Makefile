@@ -29,5 +29,13 @@ lint: $(VENV)/.installed-dev
 test: lint
 	$(BIN)/python -m pytest
 
+# The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.
+BENCH_OUT ?= out/bench
+bench: $(VENV)/.installed-dev
+	$(BIN)/python -m benchmarks.paper --out $(BENCH_OUT)
+	$(BIN)/python -m benchmarks.planners --out $(BENCH_OUT)
+	$(BIN)/python -m benchmarks.perf --out $(BENCH_OUT)
+	$(BIN)/python -m benchmarks.readme --results $(BENCH_OUT) --readme README.md
+
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache .hypothesis
