@@ -32,6 +32,7 @@ test: lint
 # The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.
 BENCH_OUT ?= out/bench
 bench: $(VENV)/.installed-dev
+	$(BIN)/python -m benchmarks.model_checks --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.paper --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.planners --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.perf --out $(BENCH_OUT)
