@@ -83,9 +83,7 @@ SOCP_GRIDPOINTS = GRIDPOINTS
 QUICK_SOCP_GRIDPOINTS = (100, 200)
 PER_SEGMENT = (10, 20, 40, 80)  # collocation intervals of the 2-waypoint problem
 QUICK_PER_SEGMENT = (5, 10)
-# of eq. 30's 73 waypoints: K = 5, 7, 13, 25, 37, 73 (K = 3, stride 36, is degenerate: its
-# spline is a closed loop through two points)
-RUCKIG_STRIDES = (18, 12, 6, 3, 2, 1)
+RUCKIG_STRIDES = (36, 18, 12, 6, 3, 2, 1)  # of eq. 30's 73 waypoints: K = 3, 5, 7, 13, 25, 37, 73
 QUICK_RUCKIG_STRIDES = (18, 12)
 MIN_REPEATS = 3  # timed repeats of each size at the least
 MAX_REPEATS = 15  # and at the most
