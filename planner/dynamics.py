@@ -43,6 +43,7 @@ __all__ = [
     "PaperModel",
     "PathTorqueCoefficients",
     "RigidBodyModel",
+    "actuator_forces",
     "actuator_torque",
     "dynamics_model",
     "generalized_forces",
@@ -173,7 +174,7 @@ def generalized_forces(
     return q
 
 
-def _to_actuators(state: KinematicState, q: FloatArray) -> FloatArray:
+def actuator_forces(state: KinematicState, q: FloatArray) -> FloatArray:
     """``tau = G^T Q`` [N m], shape (N, 2), for generalized forces Q (N, 2)."""
     g = inverse_jacobian(state.jacobian)
     return np.einsum("nji,nj->ni", g, q)
@@ -201,7 +202,7 @@ def actuator_torque(
             )
     state = differential_kinematics(phi, mech, mode, field="phi")
     q = generalized_forces(dynamics_model(model, mech), phi, rates[0], rates[1], gravity)
-    return _to_actuators(state, q)
+    return actuator_forces(state, q)
 
 
 @dataclass(frozen=True)
@@ -237,5 +238,5 @@ def path_torque_coefficients(
     b = np.einsum("nij,nj->ni", mass, ddphi) + dyn.velocity_terms(phi, dphi)
     c = dyn.gravity_terms(phi) if gravity else np.zeros_like(phi)
     return PathTorqueCoefficients(
-        a=_to_actuators(state, a), b=_to_actuators(state, b), c=_to_actuators(state, c)
+        a=actuator_forces(state, a), b=actuator_forces(state, b), c=actuator_forces(state, c)
     )

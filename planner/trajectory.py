@@ -13,9 +13,9 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.dynamics import dynamics_model, generalized_forces
+from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import InvalidInput
-from planner.kinematics import actuator_rates, differential_kinematics, inverse_jacobian
+from planner.kinematics import actuator_rates, differential_kinematics
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 
 __all__ = [
@@ -204,7 +204,7 @@ class Trajectory:
         q = generalized_forces(
             dynamics_model(self.model, self.mech), phi, phi_dot, phi_ddot, self.gravity
         )
-        torque = np.einsum("nji,nj->ni", inverse_jacobian(state.jacobian), q)
+        torque = actuator_forces(state, q)
         return TrajectorySample(
             t, phi, phi_dot, phi_ddot, state.theta, theta_dot, theta_ddot, torque
         )
