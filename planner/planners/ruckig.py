@@ -93,7 +93,7 @@ from ruckig import Trajectory as RuckigTrajectory
 from scipy.interpolate import CubicSpline
 
 from planner.dynamics import actuator_torque
-from planner.errors import Infeasible, InvalidInput, SolverFailed, Unreachable
+from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout, Unreachable
 from planner.kinematics import (
     differential_kinematics,
     forward_kinematics,
@@ -842,9 +842,11 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
             passing = _torque_feasible(
                 problem, theta, search.states, limits, deadline, "pass_through"
             )
-        except Unreachable:
-            if chaining == "pass_through":
+        except (Unreachable, SolverFailed) as error:
+            # in "auto", a pass-through chain that cannot be made feasible leaves stopping
+            if chaining == "pass_through" or isinstance(error, SolverTimeout):
                 raise
+            extras["pass_through_failure"] = error.message
     # Slowing never makes a chain faster: the stop chain needs planning to the end only if,
     # unscaled, it beats the pass-through chain's torque-feasible duration.
     stopping: _Planned | None = None
