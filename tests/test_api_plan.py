@@ -29,9 +29,9 @@ from api.render import CSV_COLUMNS, csv_header
 from api.routes.plan import preferred_output, prefers_csv
 from api.schemas import JointTrajectory, ModelName, PlanResponse
 from api.settings import Settings
-from planner import MODEL_NAMES
+from planner import MODEL_NAMES, InvalidInput, inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
-from planner.path import PATH_KINDS
+from planner.path import PATH_KINDS, make_path
 from planner.plan import METHODS, OBJECTIVES, plan
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
@@ -540,3 +540,41 @@ def test_a_plan_as_a_picture(client: TestClient) -> None:
     bad = client.post("/v1/plan", json=body([[0.0, 0.0]]), headers={"Accept": "image/png"})
     assert bad.status_code == 422  # errors stay problem+json
     assert bad.headers["content-type"] == "application/problem+json"
+
+
+# -- every method on the paper's circle and on seeded random waypoint lists --------------------
+
+KINEMATIC_JSON = {**LIMITS_JSON, "acceleration": [20.0, 20.0], "jerk": [200.0, 200.0]}
+
+
+def test_collocation_on_the_circle(client: TestClient) -> None:
+    result = ok(
+        client, body(EQ30_WAYPOINTS, method="collocation", objective="time", time_limit=60.0)
+    )
+    assert result["verification"]["ok"] is True
+    assert result["duration"] <= reference("eq30", "toppra").duration * (1 + 1e-6)
+    assert len(result["waypoint_times"]) == len(EQ30_WAYPOINTS)
+
+
+def seeded_waypoints(seed: int) -> np.ndarray:
+    """3 to 5 reachable waypoints in a 12 deg box (gravity alone stays below the limit there)."""
+    rng = np.random.default_rng(seed)
+    while True:
+        points = np.radians(rng.uniform(-12.0, 12.0, (int(rng.integers(3, 6)), 2)))
+        try:
+            make_path(points)
+            return points
+        except InvalidInput:
+            continue
+
+
+@pytest.mark.parametrize("seed", [11, 12])
+@pytest.mark.parametrize("method", ["toppra", "socp", "collocation", "ruckig"])
+def test_every_method_on_random_waypoints(client: TestClient, method: str, seed: int) -> None:
+    waypoints = seeded_waypoints(seed)
+    limits = KINEMATIC_JSON if method == "ruckig" else LIMITS_JSON
+    result = ok(client, body(waypoints, method=method, limits=limits, time_limit=60.0))
+    assert result["verification"]["ok"] is True
+    position = np.asarray(result["actuators"]["position"])
+    np.testing.assert_allclose(position[0], inverse_kinematics(waypoints[:1])[0], atol=1e-9)
+    np.testing.assert_allclose(position[-1], inverse_kinematics(waypoints[-1:])[0], atol=1e-9)
