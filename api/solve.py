@@ -11,7 +11,6 @@ a large response reaches the event loop. What comes back is bytes and a media ty
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -21,11 +20,12 @@ from numpy.typing import NDArray
 from api import render
 from api.convert import PlanJob, require_sample_count
 from planner.errors import InvalidInput
+from planner.plain import plain
 from planner.plan import plan
 from planner.plotting import plot_trajectory
 from planner.trajectory import JerkMotion, TrajectorySample, Verification
 
-__all__ = ["PlanResult", "Rendered", "json_safe", "render_plan", "solve"]
+__all__ = ["PlanResult", "Rendered", "render_plan", "solve"]
 
 FloatArray = NDArray[np.float64]
 
@@ -50,24 +50,6 @@ class PlanResult:
 class Rendered:
     body: bytes
     media_type: str
-
-
-def json_safe(value: Any) -> Any:
-    """``value`` as plain JSON: numpy scalars and arrays as numbers and lists, tuples as lists,
-    non-finite floats as null, keys as strings, anything else as its text."""
-    if isinstance(value, dict):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return json_safe(value.tolist())
-    if isinstance(value, np.generic):
-        return json_safe(value.item())
-    if isinstance(value, bool) or value is None or isinstance(value, str | int):
-        return value
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    return str(value)
 
 
 def solve(job: PlanJob) -> PlanResult:
@@ -108,7 +90,7 @@ def solve(job: PlanJob) -> PlanResult:
         sample_period=job.sample_period,
         sample=trajectory.resample(job.sample_period),
         verification=verification,
-        stats=json_safe(trajectory.stats),
+        stats=plain(trajectory.stats),
         effort=float(trajectory.effort()),
     )
 

@@ -57,6 +57,7 @@ from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import ActuatorPath, make_path
 from planner.path_timing import PathTiming
+from planner.plain import plain
 from planner.problem import Deadline, PlanProblem
 from planner.trajectory import Limits
 
@@ -922,18 +923,6 @@ def write_plots(results: dict[str, Any], out: Path) -> dict[str, str]:
 # -- entry point -------------------------------------------------------------------------------
 
 
-def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.generic):
-        return _plain(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def run(
     out: Path, quick: bool = False, sections: Sequence[str] = SECTIONS, progress: bool = True
 ) -> dict[str, Any]:
@@ -979,7 +968,7 @@ def run(
         )
     results["figures"] = write_plots(results, out)
     results["runtime"] = time.perf_counter() - started
-    results = _plain(results)
+    results = plain(results)
     (out / "perf.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "perf.md").write_text(render_markdown(results))
     return results

@@ -60,6 +60,7 @@ from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import ActuatorPath, make_path
 from planner.path_timing import PathTiming
+from planner.plain import plain
 from planner.trajectory import Limits, Motion, MotionSequence, Trajectory
 
 __all__ = [
@@ -235,23 +236,6 @@ def _measure(trajectory: Trajectory, limits: Limits) -> dict[str, Any]:
     }
 
 
-def _plain(value: Any) -> Any:
-    """JSON-ready copy: numpy scalars and arrays to Python, non-finite floats to None."""
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return _plain(value.item())
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if value is None or isinstance(value, bool | int | float | str):
-        return value
-    return str(value)
-
-
 _KEYS = ("problem", "limit_set", "method", "objective", "run", "duration_target")  # of a result
 _FALLBACK_MODULES = {
     "collocation": "planner.planners.collocation",
@@ -298,7 +282,7 @@ def run_task(spec: dict[str, Any]) -> dict[str, Any]:
                 "index": error.index,
             },
         )
-        return _plain(result)
+        return plain(result)
     stats = trajectory.stats
     result.update(_measure(trajectory, limits))
     result.update(
@@ -323,7 +307,7 @@ def run_task(spec: dict[str, Any]) -> dict[str, Any]:
         )
         result["slowed"] = _measure(slow, limits)
     result["wall_time"] = time.perf_counter() - started
-    return _plain(result)
+    return plain(result)
 
 
 # -- the batch ---------------------------------------------------------------------------------
@@ -971,7 +955,7 @@ def run(
     }
     results["figures"] = write_plots(results, out)
     results["runtime"] = time.perf_counter() - started
-    results = _plain(results)
+    results = plain(results)
     (out / "planners.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "planners.md").write_text(render_markdown(results))
     return results
