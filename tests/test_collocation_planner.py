@@ -39,6 +39,12 @@ def test_effort_optimum_converges_as_the_grid_refines() -> None:
     errors = [abs(t.effort() - finest.effort()) for t in (coarse, fine)]
     assert errors[1] < errors[0] / 4  # at least second order
     assert errors[1] < 1e-4 * finest.effort()
+    # the torques at the ends of the motion converge at second order too (no trapezoidal
+    # zig-zag there): each halving of the intervals cuts their change by about 4
+    ends = [t.at([0.0, 1.0]).torque for t in (coarse, fine, finest)]
+    first, second = np.abs(ends[1] - ends[0]).max(), np.abs(ends[2] - ends[1]).max()
+    assert second < first / 3
+    assert second < 2e-3 * np.abs(ends[2]).max()
     # the solver's own Simpson objective agrees with the dense integral of the returned motion
     assert fine.stats["objective_value"] == pytest.approx(fine.effort(), rel=1e-5)
     for t in (coarse, fine):
