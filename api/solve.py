@@ -19,11 +19,10 @@ from numpy.typing import NDArray
 
 from api import render
 from api.convert import PlanJob, require_sample_count
-from planner.errors import InvalidInput
 from planner.plain import plain
 from planner.plan import plan
 from planner.plotting import plot_trajectory
-from planner.trajectory import JerkMotion, TrajectorySample, Verification
+from planner.trajectory import TrajectorySample, Verification
 
 __all__ = ["PlanResult", "Rendered", "render_plan", "solve"]
 
@@ -71,15 +70,6 @@ def solve(job: PlanJob) -> PlanResult:
         time_limit=job.time_limit,
     )
     require_sample_count(trajectory.duration, job.sample_period, "the planned trajectory")
-    if job.limits.jerk is not None and not isinstance(trajectory.motion, JerkMotion):
-        # verify() checks jerk only for motions that know it; returning this one would break
-        # the promise that a returned trajectory keeps every limit of the request.
-        raise InvalidInput(
-            f"method {job.method!r} does not bound jerk (its trajectories do not know their "
-            "jerk), so limits.jerk cannot be kept: leave it out or choose a method that "
-            "bounds jerk",
-            field="limits.jerk",
-        )
     verification = trajectory.verify(job.limits)
     return PlanResult(
         method=trajectory.method,

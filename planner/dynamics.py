@@ -222,16 +222,19 @@ def path_torque_coefficients(
     mech: Mechanism = Mechanism(),
     mode: WorkingMode = DEFAULT_WORKING_MODE,
     gravity: bool = True,
+    state: KinematicState | None = None,
 ) -> PathTorqueCoefficients:
     """Torque coefficients along a path phi(s) [rad], phi'(s), phi''(s), each (N, 2).
 
     With ``phi_dot = phi' s_dot`` and ``phi_ddot = phi' s_ddot + phi'' s_dot^2``:
-    ``A = G^T M phi'``, ``B = G^T (M phi'' + c(phi, phi'))``, ``C = G^T g``.
+    ``A = G^T M phi'``, ``B = G^T (M phi'' + c(phi, phi'))``, ``C = G^T g``. ``state``: the
+    kinematics at phi, when the caller has it already.
     """
     phi = np.atleast_2d(np.asarray(phi, dtype=float))
     dphi = np.atleast_2d(np.asarray(dphi, dtype=float))
     ddphi = np.atleast_2d(np.asarray(ddphi, dtype=float))
-    state = differential_kinematics(phi, mech, mode, field="path")
+    if state is None:
+        state = differential_kinematics(phi, mech, mode, field="path")
     dyn = dynamics_model(model, mech)
     mass = dyn.mass_matrix(phi)
     a = np.einsum("nij,nj->ni", mass, dphi)

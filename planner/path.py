@@ -17,7 +17,14 @@ from scipy.interpolate import CubicSpline
 
 from planner.dynamics import PathTorqueCoefficients, path_torque_coefficients
 from planner.errors import InvalidInput, Unreachable
-from planner.kinematics import actuator_path, as_poses, inverse_kinematics, reachable
+from planner.kinematics import (
+    actuator_path,
+    actuator_rates,
+    as_poses,
+    differential_kinematics,
+    inverse_kinematics,
+    reachable,
+)
 from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 
 __all__ = ["PATH_KINDS", "ActuatorPath", "Path", "PathKind", "PathPiece", "make_path"]
@@ -163,3 +170,14 @@ class ActuatorPath:
         return path_torque_coefficients(
             *self.piece.evaluate(s), self.model, self.mech, self.mode, self.gravity
         )
+
+    def coefficients(self, s: FloatArray) -> tuple[PathTorqueCoefficients, FloatArray, FloatArray]:
+        """Torque coefficients, theta'(s) and theta''(s), from one evaluation of the path and
+        its kinematics."""
+        phi, dphi, ddphi = self.piece.evaluate(s)
+        state = differential_kinematics(phi, self.mech, self.mode, field="path")
+        dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
+        coeff = path_torque_coefficients(
+            phi, dphi, ddphi, self.model, self.mech, self.mode, self.gravity, state
+        )
+        return coeff, dtheta, ddtheta

@@ -227,7 +227,11 @@ class Trajectory:
         )
 
     def verify(self, limits: Limits, period: float = VERIFY_PERIOD) -> Verification:
-        """Check every limit at every knot (both one-sided limits) and every ``period`` [s]."""
+        """Check every limit at every knot (both one-sided limits) and every ``period`` [s].
+
+        A jerk limit is checked for motions that know their jerk (``JerkMotion``); for any
+        other, asking for one raises InvalidInput rather than passing unchecked.
+        """
         t = self.dense_times(period)
         right, left = self.at(t), self.at(t, left=True)
 
@@ -242,7 +246,13 @@ class Trajectory:
         vel = ratio("theta_dot", limits.velocity)
         acc = ratio("theta_ddot", limits.acceleration)
         jerk = None
-        if limits.jerk is not None and isinstance(self.motion, JerkMotion):
+        if limits.jerk is not None:
+            if not isinstance(self.motion, JerkMotion):
+                raise InvalidInput(
+                    f"this {self.method} trajectory does not know its jerk, so limits.jerk "
+                    "cannot be checked: leave it out or plan with a method that bounds jerk",
+                    field="limits.jerk",
+                )
             values = np.maximum(
                 np.abs(self.motion.actuator_jerk(t)), np.abs(self.motion.actuator_jerk(t, True))
             ).max(axis=0) / np.asarray(limits.jerk)

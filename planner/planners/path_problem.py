@@ -67,8 +67,7 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
-    coeff = actuator_path.torque_coefficients(grid)
-    _, dtheta, ddtheta = actuator_path.actuators(grid)
+    coeff, dtheta, ddtheta = actuator_path.coefficients(grid)
     return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta)
 
 
