@@ -1,4 +1,5 @@
-"""Fixtures of the API tests: an in-process client, and a real uvicorn on a loopback port.
+"""The suite's Hypothesis profile, and the fixtures of the API tests: an in-process client, and
+a real uvicorn on a loopback port.
 
 ``live_server`` starts ``python -m uvicorn api.main:app`` as a subprocess on a free port of
 127.0.0.1 (nothing listens elsewhere), waits for ``/healthz`` (bounded) and stops it at the end
@@ -19,6 +20,8 @@ from pathlib import Path
 
 import httpx
 import pytest
+from hypothesis import HealthCheck, settings
+
 
 from api.main import create_app
 from api.settings import ENV_PREFIX, Settings
@@ -27,6 +30,20 @@ with warnings.catch_warnings():
     # Starlette 1.x prefers httpx2 to the declared dev dependency httpx; both work the same.
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
     from fastapi.testclient import TestClient
+
+# Hypothesis: under CI (CI is set) every run draws the same examples, so a run's outcome depends
+# on the code alone; elsewhere examples vary between runs and failures are kept in the local
+# database and replayed first. Both print the blob that reproduces a failure (@reproduce_failure).
+settings.register_profile(
+    "ci",
+    derandomize=True,
+    database=None,
+    print_blob=True,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow],
+)
+settings.register_profile("dev", print_blob=True, deadline=None)
+settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 LOOPBACK = "127.0.0.1"

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import cumulative_simpson
-from workspace import EX, EY, EZ, TABLE1, inner_poses, random_workspace_poses, rot_x, rot_y
+from workspace import EX, EY, EZ, TABLE1, interior_poses, random_workspace_poses, rot_x, rot_y
 
 from planner import (
     InvalidInput,
@@ -121,7 +121,7 @@ def lagrangian_forces(phi: np.ndarray, dphi: np.ndarray, ddphi: np.ndarray) -> n
 
 @settings(max_examples=40, deadline=None)
 @given(
-    inner_poses,
+    interior_poses,
     st.tuples(st.floats(-3, 3), st.floats(-3, 3)),
     st.tuples(st.floats(-9, 9), st.floats(-9, 9)),
 )

@@ -3,12 +3,25 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from scipy.optimize import brentq, fsolve
-from workspace import TABLE1, closure, inner_poses, poses, random_workspace_poses, rot_x, rot_y
+from finite_differences import derivative
+from workspace import (
+    INTERIOR_COND,
+    INTERIOR_DEG,
+    TABLE1,
+    closure,
+    interior_margin,
+    interior_poses,
+    poses,
+    random_workspace_poses,
+    rot_x,
+    rot_y,
+)
 
 from planner import (
     InvalidInput,
@@ -27,8 +40,7 @@ from planner.kinematics import actuator_rates, closure_residuals, platform_rates
 
 ROUND_TRIP_TOL = 1e-10  # [rad] FK(IK(phi)) = phi over the workspace (issue 2)
 NUMERIC_TOL = 1e-10  # [rad] closed form vs a bracketing root finder
-FD_STEP = 1e-6  # [rad] central-difference step
-FD_TOL = 1e-7  # relative error allowed of a central difference with FD_STEP
+FD_STEPS = (1e-3, 1e-4, 1e-5)  # [rad] coarsest finite-difference steps, tried in order
 MODES = [WorkingMode(1, 1), WorkingMode(-1, -1), WorkingMode(1, -1), WorkingMode(-1, 1)]
 
 
@@ -97,7 +109,7 @@ def test_fk_round_trip_on_a_dense_seeded_sample() -> None:
 
 
 @settings(max_examples=100, deadline=None)
-@given(inner_poses)
+@given(interior_poses)
 def test_fk_matches_newton_solution_of_the_closures(phi: np.ndarray) -> None:
     theta = inverse_kinematics(phi)[0]
 
@@ -126,50 +138,77 @@ def test_theta2_is_smooth_where_p2_crosses_the_oyz_plane() -> None:
     assert second_difference.max() < 5.0  # [rad/s^2]: a kink would give ~1e3 here
 
 
-@settings(max_examples=150, deadline=None)
-@given(inner_poses)
+def test_interior_square_is_well_inside() -> None:
+    # the premise of interior_poses: a 0.05 deg grid of the square, reachable and well
+    # conditioned, with cond(J) far from INTERIOR_COND so that no pose between grid points
+    # can exceed it (cond changes by < 0.01 per 0.05 deg there)
+    grid = np.radians(np.linspace(-INTERIOR_DEG, INTERIOR_DEG, 601))
+    phi = np.stack(np.meshgrid(grid, grid), axis=-1).reshape(-1, 2)
+    inside, worst_cond = interior_margin(phi)
+    assert inside
+    assert worst_cond < 0.8 * INTERIOR_COND
+
+
+def fd_step(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> float:
+    """The largest of FD_STEPS at which every probe of ``derivative`` is in f's domain."""
+    for step in FD_STEPS:
+        try:
+            for probe in x + step * np.array([[1, 0], [-1, 0], [0, 1], [0, -1]]):
+                f(probe)
+        except Unreachable:
+            continue
+        return step
+    raise AssertionError(f"{x} is within {FD_STEPS[-1]} of the workspace edge")
+
+
+def assert_matches_finite_differences(
+    exact: np.ndarray, f: Callable[[np.ndarray], np.ndarray], x: np.ndarray
+) -> None:
+    estimate, bound = derivative(f, x, fd_step(f, x))
+    error = np.abs(exact - estimate)
+    assert (error <= bound).all(), (exact, estimate, bound)
+
+
+# the pinned pose: 3e-7 relative miss of the old fixed tolerance, 0.1 deg from the edge (issue 10)
+EDGE_POSE = np.array([-0.2094, -0.4320])
+
+
+@settings(max_examples=150)
+@given(interior_poses)
+@example(EDGE_POSE)
 def test_jacobian_matches_finite_differences_of_ik(phi: np.ndarray) -> None:
-    jac = differential_kinematics(phi).jacobian[0]
-    fd = np.empty((2, 2))
-    for j in range(2):
-        step = np.zeros(2)
-        step[j] = FD_STEP
-        fd[:, j] = (inverse_kinematics(phi + step) - inverse_kinematics(phi - step))[0] / (
-            2 * FD_STEP
-        )
-    np.testing.assert_allclose(jac, fd, rtol=0, atol=FD_TOL * max(1.0, np.abs(fd).max()))
+    assert_matches_finite_differences(
+        differential_kinematics(phi).jacobian[0], lambda p: inverse_kinematics(p)[0], phi
+    )
 
 
-@settings(max_examples=100, deadline=None)
-@given(inner_poses)
+@settings(max_examples=100)
+@given(interior_poses)
+@example(EDGE_POSE)
 def test_inverse_jacobian_matches_finite_differences_of_fk(phi: np.ndarray) -> None:
     state = differential_kinematics(phi)
-    theta = state.theta[0]
-    fd = np.empty((2, 2))
-    for j in range(2):
-        step = np.zeros(2)
-        step[j] = FD_STEP
-        fd[:, j] = (forward_kinematics(theta + step) - forward_kinematics(theta - step))[0] / (
-            2 * FD_STEP
-        )
     g = inverse_jacobian(state.jacobian)[0]
-    np.testing.assert_allclose(g, fd, rtol=0, atol=FD_TOL * max(1.0, np.abs(fd).max()))
+    assert_matches_finite_differences(g, lambda t: forward_kinematics(t)[0], state.theta[0])
 
 
-@settings(max_examples=100, deadline=None)
-@given(inner_poses)
+@settings(max_examples=100)
+@given(interior_poses)
+@example(EDGE_POSE)
 def test_hessian_matches_finite_differences_of_the_jacobian(phi: np.ndarray) -> None:
     hess = differential_kinematics(phi).hessian[0]
-    step = FD_STEP
-    for k in range(2):
-        d = np.zeros(2)
-        d[k] = step
-        fd = (
-            differential_kinematics(phi + d).jacobian[0]
-            - differential_kinematics(phi - d).jacobian[0]
-        ) / (2 * step)
-        np.testing.assert_allclose(hess[:, :, k], fd, rtol=0, atol=FD_TOL * max(1, abs(fd).max()))
+    assert_matches_finite_differences(
+        hess, lambda p: differential_kinematics(p).jacobian[0], phi
+    )
     np.testing.assert_allclose(hess, np.swapaxes(hess, 1, 2), atol=1e-12)
+
+
+def test_finite_difference_bound_catches_a_small_error() -> None:
+    # the bound is tight enough to see a 1e-8 relative error of the Jacobian in the interior
+    phi = np.radians([7.0, -4.0])
+    jac = differential_kinematics(phi).jacobian[0]
+    estimate, bound = derivative(lambda p: inverse_kinematics(p)[0], phi)
+    assert (np.abs(jac - estimate) <= bound).all()
+    assert (np.abs(jac * (1 + 1e-8) - estimate) > bound).any()
 
 
 def test_paper_eq19_gives_the_inverse_jacobian() -> None:

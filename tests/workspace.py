@@ -6,6 +6,8 @@ tests compare the library's closed forms with a second, independent statement of
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from hypothesis import strategies as st
 
@@ -14,7 +16,6 @@ from planner.kinematics import differential_kinematics
 
 TABLE1 = Mechanism()
 BOX_DEG = 25.0  # poses are drawn from this square [deg] and kept where reachable
-WELL_INSIDE_COND = 50.0  # condition number below which a pose is well inside the workspace
 
 
 def rot_x(a: float) -> np.ndarray:
@@ -42,22 +43,26 @@ def closure(leg: int, theta: float, phi: np.ndarray, mech: Mechanism = TABLE1) -
     return float(t @ p - np.cos(mech.alpha2))
 
 
-def well_inside(phi: np.ndarray, mode: WorkingMode = WorkingMode()) -> bool:
-    """Reachable, and far enough from the boundary that finite differences are meaningful."""
+def interior_margin(phi: np.ndarray, mode: WorkingMode = WorkingMode()) -> tuple[bool, float]:
+    """Whether every pose of ``phi`` (N, 2) [rad] is reachable, and their largest cond(J)."""
     phi = np.atleast_2d(phi)
     if not reachable(phi, TABLE1, mode).all():
-        return False
-    # a small step in every direction must stay reachable too
-    steps = phi + np.radians(0.2) * np.array([[1, 1], [1, -1], [-1, 1], [-1, -1]])
-    if not reachable(steps, TABLE1, mode).all():
-        return False
-    jac = differential_kinematics(phi, TABLE1, mode).jacobian
-    return bool(condition_number(jac).max() < WELL_INSIDE_COND)
+        return False, math.inf
+    return True, float(condition_number(differential_kinematics(phi, TABLE1, mode).jacobian).max())
 
+
+# The interior is a square proven by test_kinematics.test_interior_square_is_well_inside: every
+# pose of it is reachable with cond(J) < INTERIOR_COND, so finite differences with steps up to
+# 1e-3 rad are meaningful at every pose drawn from it; no filter, nothing rejected by chance.
+INTERIOR_DEG = 15.0  # [deg] half-width of the interior square of the default working mode
+INTERIOR_COND = 10.0  # cond(J) bound over the interior square (measured 7.06)
 
 angles_deg = st.floats(-BOX_DEG, BOX_DEG, allow_nan=False)
 poses = st.tuples(angles_deg, angles_deg).map(lambda p: np.radians(np.array(p)))
-inner_poses = poses.filter(well_inside)
+interior_angles_deg = st.floats(-INTERIOR_DEG, INTERIOR_DEG, allow_nan=False)
+interior_poses = st.tuples(interior_angles_deg, interior_angles_deg).map(
+    lambda p: np.radians(np.array(p))
+)
 
 
 def random_workspace_poses(
