@@ -22,7 +22,6 @@ import httpx
 import pytest
 from hypothesis import HealthCheck, settings
 
-
 from api.main import create_app
 from api.settings import ENV_PREFIX, Settings
 

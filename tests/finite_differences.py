@@ -29,7 +29,9 @@ ROUNDING_ULPS = 64.0  # relative rounding error of one function value, in units 
 TRUNCATION_SAFETY = 1.0  # times the difference of the two extrapolations (~15x the error)
 
 
-def _central(f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, e: np.ndarray, h: float) -> np.ndarray:
+def _central(
+    f: Callable[[np.ndarray], np.ndarray], x: np.ndarray, e: np.ndarray, h: float
+) -> np.ndarray:
     return (np.asarray(f(x + h * e), dtype=float) - np.asarray(f(x - h * e), dtype=float)) / (2 * h)
 
 

@@ -7,9 +7,9 @@ from collections.abc import Callable
 
 import numpy as np
 import pytest
+from finite_differences import derivative
 from hypothesis import example, given, settings
 from scipy.optimize import brentq, fsolve
-from finite_differences import derivative
 from workspace import (
     INTERIOR_COND,
     INTERIOR_DEG,
@@ -196,9 +196,7 @@ def test_inverse_jacobian_matches_finite_differences_of_fk(phi: np.ndarray) -> N
 @example(EDGE_POSE)
 def test_hessian_matches_finite_differences_of_the_jacobian(phi: np.ndarray) -> None:
     hess = differential_kinematics(phi).hessian[0]
-    assert_matches_finite_differences(
-        hess, lambda p: differential_kinematics(p).jacobian[0], phi
-    )
+    assert_matches_finite_differences(hess, lambda p: differential_kinematics(p).jacobian[0], phi)
     np.testing.assert_allclose(hess, np.swapaxes(hess, 1, 2), atol=1e-12)
 
 
