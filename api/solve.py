@@ -24,7 +24,7 @@ from planner.plan import plan
 from planner.plotting import plot_trajectory
 from planner.trajectory import TrajectorySample, Verification
 
-__all__ = ["PlanResult", "Rendered", "render_plan", "solve"]
+__all__ = ["PlanResult", "Rendered", "render_plan", "render_result", "solve"]
 
 FloatArray = NDArray[np.float64]
 
@@ -87,7 +87,11 @@ def solve(job: PlanJob) -> PlanResult:
 
 def render_plan(job: PlanJob) -> Rendered:
     """``solve(job)`` rendered as ``job.output``: the worker's task."""
-    result = solve(job)
+    return render_result(solve(job), job)
+
+
+def render_result(result: PlanResult, job: PlanJob) -> Rendered:
+    """A solved plan's body as ``job.output`` (the CLI's batch renders its own results)."""
     if job.output == "csv":
         return Rendered(render.as_csv(result, job.angle_unit).encode(), render.CSV_MEDIA_TYPE)
     if job.output == "png":
