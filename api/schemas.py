@@ -56,6 +56,8 @@ __all__ = [
     "PlanResponse",
     "Problem",
     "WorkingModeName",
+    "WorkspaceRequest",
+    "WorkspaceResponse",
 ]
 
 AngleUnit = Literal["rad", "deg"]
@@ -132,8 +134,16 @@ class _BranchRequest(_MechanismRequest):
     )
 
 
+OnUnreachable = Literal["error", "null"]
+_ON_UNREACHABLE = (
+    "error: an unreachable pose is a 422 for the whole batch; null: its row is null and the "
+    "response's reachable mask says which rows are"
+)
+
+
 class IKRequest(_BranchRequest):
     orientations: Pairs = Field(description="[angle_unit] platform orientations (phi_y, phi_x)")
+    on_unreachable: OnUnreachable = Field("error", description=_ON_UNREACHABLE)
 
 
 class FKRequest(_MechanismRequest):
@@ -144,6 +154,16 @@ class FKRequest(_MechanismRequest):
 
 class JacobianRequest(_BranchRequest):
     orientations: Pairs = Field(description="[angle_unit] platform orientations (phi_y, phi_x)")
+    on_unreachable: OnUnreachable = Field("error", description=_ON_UNREACHABLE)
+
+
+class WorkspaceRequest(_BranchRequest):
+    """A grid of platform orientations: phi_y from phi_y[0] to phi_y[1] every step, the same
+    for phi_x (the upper bound included when it falls on a step)."""
+
+    phi_y: Pair = Field(description="[angle_unit] (low, high) of phi_y")
+    phi_x: Pair = Field(description="[angle_unit] (low, high) of phi_x")
+    step: Annotated[Number, Field(gt=0)] = Field(description="[angle_unit] grid spacing")
 
 
 class DynamicsRequest(_BranchRequest):
@@ -241,8 +261,14 @@ class PlanRequest(_BranchRequest):
 
 
 class IKResponse(BaseModel):
-    actuators: list[OutPair] = Field(description="[angle_unit] (theta1, theta2) of each pose")
+    actuators: list[OutPair | None] = Field(
+        description="[angle_unit] (theta1, theta2) of each pose; null where unreachable "
+        "(on_unreachable null)"
+    )
     angle_unit: AngleUnit
+    reachable: list[bool] | None = Field(
+        None, description="with on_unreachable null: whether each pose is reachable"
+    )
 
 
 class FKResponse(BaseModel):
@@ -251,10 +277,41 @@ class FKResponse(BaseModel):
 
 
 class JacobianResponse(BaseModel):
-    jacobian: list[OutMatrix] = Field(
-        description="[-] J[n][i][j] = d theta_i / d phi_j, the same in rad and deg"
+    jacobian: list[OutMatrix | None] = Field(
+        description="[-] J[n][i][j] = d theta_i / d phi_j, the same in rad and deg; null where "
+        "unreachable (on_unreachable null)"
     )
-    condition_number: list[float] = Field(description="[-] 2-norm condition number of each J")
+    condition_number: list[float | None] = Field(
+        description="[-] 2-norm condition number of each J"
+    )
+    reachable: list[bool] | None = Field(
+        None, description="with on_unreachable null: whether each pose is reachable"
+    )
+
+
+class WorkspaceResponse(BaseModel):
+    """The grid's poses, row j and column i being (phi_y[i], phi_x[j])."""
+
+    angle_unit: AngleUnit
+    working_mode: WorkingModeName
+    phi_y: list[float] = Field(description="[angle_unit] the grid's phi_y, (M,)")
+    phi_x: list[float] = Field(description="[angle_unit] the grid's phi_x, (L,)")
+    reachable: list[list[bool]] = Field(description="(L, M) whether each pose is reachable")
+    condition_number: list[list[float | None]] = Field(
+        description="[-] (L, M) 2-norm condition number of J; null where unreachable"
+    )
+    reason: list[list[str | None]] = Field(
+        description="(L, M) why each pose is unreachable (a key of reasons); null where reachable"
+    )
+    reasons: dict[str, str] = Field(description="what each reason means")
+    boundary: list[list[OutPair]] = Field(
+        description="[angle_unit] closed rings of (phi_y, phi_x) around the reachable region, "
+        "clipped to the grid's box; a hole is a ring of its own (fill them even-odd)"
+    )
+    reachable_fraction: float = Field(description="[-] share of the grid's poses reachable")
+    condition_range: OutPair | None = Field(
+        description="[-] least and largest condition number on the grid; null if none reachable"
+    )
 
 
 class DynamicsResponse(BaseModel):

@@ -43,10 +43,12 @@ from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 __all__ = [
     "MAX_GRID_CELLS",
     "REASONS",
+    "REASON_TEXT",
     "WorkspaceGrid",
     "boundary_polygons",
     "classify",
     "grid_axis",
+    "grid_size",
     "workspace_grid",
 ]
 
@@ -55,6 +57,15 @@ ReasonArray = NDArray[np.int8]
 
 REASONS = ("reachable", "closure1", "closure2", "closures", "assembly_mode", "singular")
 REACHABLE, CLOSURE1, CLOSURE2, CLOSURES, ASSEMBLY_MODE, SINGULAR = range(len(REASONS))
+REASON_TEXT = {
+    "reachable": "in the workspace, J finite",
+    "closure1": "leg 1's closure T1 . P1 = cos(alpha2) has no real solution",
+    "closure2": "leg 2's closure T2 . P2 = cos(alpha2) has no real solution",
+    "closures": "neither leg's closure has a real solution",
+    "assembly_mode": "both closures are real, but the pose lies beyond a forward-kinematic "
+    "singularity: the platform would have to switch assembly mode",
+    "singular": "on the boundary: a leg is singular (d closure / d theta_i = 0, J unbounded)",
+}
 MAX_GRID_CELLS = 4_000_000  # [-] poses of one grid: beyond this a grid is surely a mistake
 AXIS_TOL = 1e-9  # relative slack of a grid axis: an upper bound this close to a step is on it
 OUTSIDE = -1.0  # value of the boundary field outside the grid (any negative number)
@@ -98,14 +109,32 @@ def _boundary_field(phi: FloatArray, mech: Mechanism, mode: WorkingMode) -> Floa
     return np.minimum(closure.min(axis=1), margins.min(axis=1))
 
 
-def grid_axis(low: float, high: float, step: float, field: str) -> FloatArray:
-    """``low, low + step, ...`` up to ``high`` [rad] (``high`` included when it is on a step)."""
+def grid_size(low: float, high: float, step: float, field: str) -> int:
+    """How many poses ``grid_axis`` puts on ``[low, high]`` [rad] every ``step`` [rad].
+
+    Raises InvalidInput naming ``field`` when low > high, and ``step`` when it is not > 0 or
+    gives more than MAX_GRID_CELLS poses on this axis alone.
+    """
     if not (math.isfinite(low) and math.isfinite(high) and low <= high):
-        raise InvalidInput(f"{field} must be [low, high] with low <= high", field=field)
+        raise InvalidInput(
+            f"{field} must be [low, high] with low <= high, got [{low:.6g}, {high:.6g}] rad",
+            field=field,
+        )
     if not (math.isfinite(step) and step > 0):
         raise InvalidInput(f"the grid step must be finite and > 0, got {step!r}", field="step")
-    count = math.floor((high - low) / step + AXIS_TOL) + 1
-    return low + step * np.arange(count, dtype=float)
+    count = (high - low) / step + AXIS_TOL
+    if not count < MAX_GRID_CELLS:
+        raise InvalidInput(
+            f"a step of {step:.6g} rad puts more than {MAX_GRID_CELLS} poses on {field}: "
+            "choose a larger step",
+            field="step",
+        )
+    return math.floor(count) + 1
+
+
+def grid_axis(low: float, high: float, step: float, field: str) -> FloatArray:
+    """``low, low + step, ...`` up to ``high`` [rad] (``high`` included when it is on a step)."""
+    return low + step * np.arange(grid_size(low, high, step, field), dtype=float)
 
 
 @dataclass(frozen=True)

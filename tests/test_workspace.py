@@ -163,6 +163,12 @@ def test_grid_axis_and_its_errors() -> None:
         grid_axis(1.0, 0.0, 0.1, "phi_x")
     assert info.value.field == "phi_x"
     with pytest.raises(InvalidInput) as info:
+        grid_axis(0.0, 1.0, 1e-300, "phi_x")  # refused before anything is allocated
+    assert info.value.field == "step"
+    with pytest.raises(InvalidInput) as info:
+        grid_axis(1.0, 0.0, 0.1, "phi_x")
+    assert info.value.field == "phi_x"
+    with pytest.raises(InvalidInput) as info:
         grid_axis(0.0, 1.0, 0.0, "phi_x")
     assert info.value.field == "step"
     side = math.isqrt(MAX_GRID_CELLS) + 1

@@ -2,7 +2,7 @@
 
 from fastapi import APIRouter
 
-from api.routes import health, model, plan
+from api.routes import health, model, plan, playground, workspace
 
 __all__ = ["api_router"]
 
@@ -10,3 +10,5 @@ api_router = APIRouter()
 api_router.include_router(health.router)
 api_router.include_router(model.router)
 api_router.include_router(plan.router)
+api_router.include_router(workspace.router)
+api_router.include_router(playground.router)

@@ -6,10 +6,11 @@ converts the result back (api.convert); errors become problems (api.problems).
 from __future__ import annotations
 
 import math
-from typing import get_args
+from typing import TypeVar, get_args
 
 import numpy as np
 from fastapi import APIRouter
+from numpy.typing import NDArray
 
 from api import convert
 from api.deps import SettingsDep
@@ -48,11 +49,14 @@ from planner import (
     forward_kinematics,
     inverse_kinematics,
 )
+from planner.kinematics import reachable
 from planner.mechanism import PARAMETERS
+from planner.workspace import classify
 
 __all__ = ["router"]
 
 router = APIRouter(prefix="/v1", tags=["model"])
+T = TypeVar("T")
 
 # The service's own maxima of the parameters the library leaves unbounded above.
 _SERVICE_MAXIMA = {
@@ -127,13 +131,28 @@ def mechanism_info(settings: SettingsDep) -> MechanismInfo:
     )
 
 
-@router.post("/ik", responses=PROBLEM_RESPONSES)
+def _scatter(mask: NDArray[np.bool_], rows: list[T]) -> list[T | None]:
+    """``rows`` (one per True of ``mask``) in their places of ``mask``, None elsewhere."""
+    out: list[T | None] = [None] * len(mask)
+    for i, row in zip(np.flatnonzero(mask).tolist(), rows, strict=True):
+        out[i] = row
+    return out
+
+
+@router.post("/ik", responses=PROBLEM_RESPONSES, response_model_exclude_none=True)
 def ik(body: IKRequest) -> IKResponse:
-    """Inverse kinematics: actuator angles of platform orientations."""
+    """Inverse kinematics: actuator angles of platform orientations. With ``on_unreachable:
+    null``, an unreachable pose gets a null row and ``reachable`` says which rows are."""
     unit = body.angle_unit
     mech = convert.mechanism(body.mechanism, unit)
+    mode = convert.working_mode(body.working_mode)
     phi = convert.pairs_to_si(body.orientations, unit, "orientations", MAX_ABS_ANGLE, "rad")
-    theta = inverse_kinematics(phi, mech, convert.working_mode(body.working_mode), "orientations")
+    if body.on_unreachable == "null":
+        ok = reachable(phi, mech, mode)
+        theta = inverse_kinematics(phi[ok], mech, mode, "orientations") if ok.any() else phi[ok]
+        rows = _scatter(ok, convert.angles_from_si(theta, unit))
+        return IKResponse(actuators=rows, angle_unit=unit, reachable=ok.tolist())
+    theta = inverse_kinematics(phi, mech, mode, "orientations")
     return IKResponse(actuators=convert.angles_from_si(theta, unit), angle_unit=unit)
 
 
@@ -147,12 +166,31 @@ def fk(body: FKRequest) -> FKResponse:
     return FKResponse(orientations=convert.angles_from_si(phi, unit), angle_unit=unit)
 
 
-@router.post("/jacobian", responses=PROBLEM_RESPONSES)
+@router.post("/jacobian", responses=PROBLEM_RESPONSES, response_model_exclude_none=True)
 def jacobian(body: JacobianRequest) -> JacobianResponse:
-    """``J = d theta / d phi`` and its condition number at each orientation."""
+    """``J = d theta / d phi`` and its condition number at each orientation. With
+    ``on_unreachable: null``, a pose outside the workspace or on its boundary (J unbounded)
+    gets null rows and ``reachable`` says which rows are."""
     unit = body.angle_unit
     mech = convert.mechanism(body.mechanism, unit)
     phi = convert.pairs_to_si(body.orientations, unit, "orientations", MAX_ABS_ANGLE, "rad")
+    if body.on_unreachable == "null":
+        mode = convert.working_mode(body.working_mode)
+        ok = classify(phi, mech, mode) == 0
+        jac = (
+            differential_kinematics(phi[ok], mech, mode).jacobian
+            if ok.any()
+            else np.empty((0, 2, 2))
+        )
+        cond = condition_number(jac) if ok.any() else np.empty(0)
+        finite = np.isfinite(cond) & np.isfinite(jac.reshape(len(cond), 4)).all(axis=1)
+        ok[ok] = finite
+        matrices = [((a, b), (c, d)) for (a, b), (c, d) in jac[finite].tolist()]
+        return JacobianResponse(
+            jacobian=_scatter(ok, matrices),
+            condition_number=_scatter(ok, [float(x) for x in cond[finite]]),
+            reachable=ok.tolist(),
+        )
     state = differential_kinematics(
         phi, mech, convert.working_mode(body.working_mode), "orientations"
     )

@@ -1,0 +1,637 @@
+// spm-planner playground: the workspace map (POST /v1/workspace), waypoints, the plan request
+// (POST /v1/plan) and its plots, in plain SVG and canvas. Everything comes from this service.
+"use strict";
+
+(() => {
+  const $ = (id) => document.getElementById(id);
+  const SVG_NS = $("map-svg").namespaceURI; // the SVG namespace, without writing it out
+  const TABLE1 = { alpha1: 25, alpha2: 30, beta: 36.87 }; // [deg] the paper's mechanism
+  const FALLBACK_METHODS = ["toppra", "socp", "collocation", "ruckig"];
+  const FALLBACK_OBJECTIVES = ["time", "time_effort", "peak_torque", "effort"];
+  const COND_MAX = 100; // the colour scale saturates at this condition number
+  const VIRIDIS = [[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]];
+  const UNREACHABLE_COLOURS = {
+    closure1: [205, 205, 205],
+    closure2: [185, 185, 185],
+    closures: [160, 160, 160],
+    assembly_mode: [240, 170, 170],
+    singular: [110, 110, 110],
+  };
+  const BINDING_RATIO = 0.99; // a limit used to at least this ratio is shown as binding
+
+  const state = { waypoints: [], map: null, plan: null, request: null, drag: null };
+
+  // ---------------------------------------------------------------- page state and problems
+
+  function setState(name, text) {
+    document.body.dataset.state = name;
+    $("status").textContent = text || name;
+  }
+
+  function clearErrors() {
+    for (const el of document.querySelectorAll(".field-error")) el.textContent = "";
+    for (const el of document.querySelectorAll(".has-error")) el.classList.remove("has-error");
+    for (const el of document.querySelectorAll("#waypoints tr.bad")) el.classList.remove("bad");
+    const box = $("problem");
+    box.hidden = true;
+    box.textContent = "";
+    renderWaypoints(null);
+  }
+
+  function fieldOf(pointer) {
+    // "/limits/velocity/0" -> ["limits.velocity", 0]; "/waypoints/3/1" -> ["waypoints", 3]
+    const parts = pointer.split("/").slice(1);
+    const names = parts.filter((p) => !/^\d+$/.test(p));
+    const index = parts.find((p) => /^\d+$/.test(p));
+    return [names.join("."), index === undefined ? null : Number(index)];
+  }
+
+  function markField(field, index, message) {
+    // The message goes next to the field the problem names (or its closest named parent).
+    let name = field || "";
+    let slot = null;
+    while (name && !(slot = document.querySelector(`[data-error-for="${name}"]`))) {
+      name = name.includes(".") ? name.slice(0, name.lastIndexOf(".")) : "";
+    }
+    if (!slot) return false;
+    const shown = index === null || index === undefined ? message : `[${index}] ${message}`;
+    slot.textContent = slot.textContent ? `${slot.textContent}; ${shown}` : shown;
+    const owner = slot.closest("[data-field]");
+    if (owner) owner.classList.add("has-error");
+    if (name === "waypoints" && index !== null && index !== undefined) {
+      const row = document.querySelectorAll("#waypoints tbody tr")[index];
+      if (row) row.classList.add("bad");
+      renderWaypoints(index);
+    }
+    return true;
+  }
+
+  function showProblem(problem) {
+    const box = $("problem");
+    const where = problem.field
+      ? ` (field ${problem.field}${problem.index === null || problem.index === undefined ? "" : `, index ${problem.index}`})`
+      : "";
+    box.textContent = `${problem.status || ""} ${problem.title || "Error"}: ${problem.detail || ""}${where}`;
+    box.hidden = false;
+    box.dataset.field = problem.field || "";
+    const issues = problem.errors || [];
+    if (issues.length) {
+      for (const issue of issues) {
+        const [field, index] = fieldOf(issue.pointer || "");
+        markField(field, index, issue.msg);
+      }
+    } else {
+      markField(problem.field, problem.index, problem.detail || problem.title);
+    }
+  }
+
+  // ---------------------------------------------------------------------- the request
+
+  function num(id) {
+    const value = $(id).value.trim();
+    return value === "" ? null : Number(value);
+  }
+
+  function pair(a, b) {
+    const x = num(a);
+    const y = num(b);
+    return x === null && y === null ? null : [x, y];
+  }
+
+  function mechanism() {
+    const out = {};
+    for (const name of Object.keys(TABLE1)) {
+      const value = num(name);
+      if (value !== TABLE1[name]) out[name] = value;
+    }
+    return Object.keys(out).length ? out : null;
+  }
+
+  function buildRequest() {
+    const request = {
+      waypoints: state.waypoints.map((w) => [w[0], w[1]]),
+      angle_unit: "deg",
+      method: $("method").value,
+      objective: $("objective").value,
+      model: $("model").value,
+      path: $("path").value,
+      limits: { torque: pair("torque1", "torque2"), velocity: pair("velocity1", "velocity2") },
+      sample_period: num("sample_period"),
+      gravity: $("gravity").checked,
+      working_mode: $("working_mode").value,
+    };
+    const acceleration = pair("acceleration1", "acceleration2");
+    if (acceleration) request.limits.acceleration = acceleration;
+    const duration = num("duration");
+    if (duration !== null) request.duration = duration;
+    const mech = mechanism();
+    if (mech) request.mechanism = mech;
+    return request;
+  }
+
+  function setSelect(id, value) {
+    const select = $(id);
+    if (![...select.options].some((o) => o.value === value)) {
+      select.add(new Option(value, value));
+    }
+    select.value = value;
+  }
+
+  function applyRequest(request) {
+    // Fill the form from a plan request in deg (an example, or a downloaded request).
+    state.waypoints = request.waypoints.map((w) => [w[0], w[1]]);
+    for (const key of ["method", "objective", "model", "path", "working_mode"]) {
+      if (request[key] !== undefined) setSelect(key, request[key]);
+    }
+    const limits = request.limits || {};
+    for (const [name, ids] of Object.entries({
+      torque: ["torque1", "torque2"],
+      velocity: ["velocity1", "velocity2"],
+      acceleration: ["acceleration1", "acceleration2"],
+    })) {
+      const values = limits[name] || ["", ""];
+      $(ids[0]).value = values[0];
+      $(ids[1]).value = values[1];
+    }
+    $("duration").value = request.duration ?? "";
+    $("sample_period").value = request.sample_period ?? 0.001;
+    $("gravity").checked = request.gravity ?? true;
+    const mech = request.mechanism || {};
+    for (const name of Object.keys(TABLE1)) $(name).value = mech[name] ?? TABLE1[name];
+    renderWaypoints(null);
+  }
+
+  async function post(path, body, accept) {
+    const response = await fetch(path, {
+      method: "POST",
+      headers: { "Content-Type": "application/json", Accept: accept || "application/json" },
+      body: JSON.stringify(body),
+    });
+    return response;
+  }
+
+  // ---------------------------------------------------------------------- the map
+
+  function mapExtent() {
+    const m = state.map;
+    const step = m.phi_y.length > 1 ? m.phi_y[1] - m.phi_y[0] : 1;
+    return {
+      y0: m.phi_y[0] - step / 2,
+      y1: m.phi_y[m.phi_y.length - 1] + step / 2,
+      x0: m.phi_x[0] - step / 2,
+      x1: m.phi_x[m.phi_x.length - 1] + step / 2,
+    };
+  }
+
+  function toPx(pose) {
+    const e = mapExtent();
+    const size = $("map-svg").viewBox.baseVal;
+    return [
+      ((pose[0] - e.y0) / (e.y1 - e.y0)) * size.width,
+      size.height - ((pose[1] - e.x0) / (e.x1 - e.x0)) * size.height,
+    ];
+  }
+
+  function fromPx(px, py) {
+    const e = mapExtent();
+    const size = $("map-svg").viewBox.baseVal;
+    return [e.y0 + (px / size.width) * (e.y1 - e.y0), e.x0 + ((size.height - py) / size.height) * (e.x1 - e.x0)];
+  }
+
+  function colour(cond) {
+    const t = Math.min(1, Math.max(0, Math.log10(cond) / Math.log10(COND_MAX)));
+    const k = Math.min(VIRIDIS.length - 2, Math.floor(t * (VIRIDIS.length - 1)));
+    const f = t * (VIRIDIS.length - 1) - k;
+    return VIRIDIS[k].map((c, i) => Math.round(c + f * (VIRIDIS[k + 1][i] - c)));
+  }
+
+  function drawMap() {
+    const m = state.map;
+    const canvas = $("map-canvas");
+    const cols = m.phi_y.length;
+    const rows = m.phi_x.length;
+    canvas.width = cols;
+    canvas.height = rows;
+    canvas.style.width = "440px";
+    canvas.style.height = "440px";
+    const ctx = canvas.getContext("2d");
+    const image = ctx.createImageData(cols, rows);
+    for (let j = 0; j < rows; j++) {
+      for (let i = 0; i < cols; i++) {
+        const reason = m.reason[j][i];
+        const rgb = reason ? UNREACHABLE_COLOURS[reason] || [128, 128, 128] : colour(m.condition_number[j][i]);
+        const k = ((rows - 1 - j) * cols + i) * 4;
+        image.data.set([rgb[0], rgb[1], rgb[2], 255], k);
+      }
+    }
+    ctx.putImageData(image, 0, 0);
+    const d = m.boundary
+      .map((ring) => "M" + ring.map((p) => toPx(p).map((v) => v.toFixed(1)).join(",")).join("L") + "Z")
+      .join(" ");
+    $("map-boundary").setAttribute("d", d);
+    $("map-boundary").setAttribute("fill-rule", "evenodd");
+    drawAxes();
+    drawLegend();
+    renderWaypoints(null);
+    drawPath();
+  }
+
+  function drawAxes() {
+    const g = $("map-axes");
+    g.replaceChildren();
+    const e = mapExtent();
+    const [cx, cy] = toPx([0, 0]);
+    if (e.y0 < 0 && e.y1 > 0) g.append(svg("line", { x1: cx, x2: cx, y1: 0, y2: 440, stroke: "#fff", "stroke-opacity": 0.6 }));
+    if (e.x0 < 0 && e.x1 > 0) g.append(svg("line", { x1: 0, x2: 440, y1: cy, y2: cy, stroke: "#fff", "stroke-opacity": 0.6 }));
+    for (const v of ticks(e.y0, e.y1, 5)) {
+      const [px] = toPx([v, 0]);
+      g.append(svg("text", { x: px + 2, y: 436, "font-size": 10, fill: "#fff" }, `${v}`));
+    }
+    for (const v of ticks(e.x0, e.x1, 5)) {
+      const [, py] = toPx([0, v]);
+      g.append(svg("text", { x: 2, y: py - 2, "font-size": 10, fill: "#fff" }, `${v}`));
+    }
+  }
+
+  function drawLegend() {
+    const m = state.map;
+    const stops = VIRIDIS.map((c) => `rgb(${c.join(",")})`).join(",");
+    const range = m.condition_range ? `cond(J) ${m.condition_range[0].toFixed(2)}–${m.condition_range[1].toFixed(1)}` : "";
+    const reasons = Object.entries(UNREACHABLE_COLOURS)
+      .map(([name, c]) => `<span class="swatch" style="background: rgb(${c.join(",")})" title="${m.reasons[name] || name}"></span>${name}`)
+      .join(" ");
+    $("map-legend").innerHTML =
+      `<span>1</span><span class="bar" style="background: linear-gradient(to right, ${stops})"></span>` +
+      `<span>≥${COND_MAX}</span> <span>${range}; reachable ${(100 * m.reachable_fraction).toFixed(1)} %</span>`;
+    $("map-legend").insertAdjacentHTML("beforeend", `<div>unreachable: ${reasons}</div>`);
+  }
+
+  async function loadMap() {
+    const half = num("map_half") || 25;
+    const step = num("map_step") || 0.5;
+    const body = {
+      angle_unit: "deg",
+      working_mode: $("working_mode").value,
+      phi_y: [-half, half],
+      phi_x: [-half, half],
+      step,
+    };
+    const mech = mechanism();
+    if (mech) body.mechanism = mech;
+    $("map-error").textContent = "";
+    try {
+      const response = await post("/v1/workspace", body);
+      const data = await response.json();
+      if (!response.ok) {
+        clearErrors();
+        showProblem(data);
+        setState("error", "map failed");
+        return false;
+      }
+      state.map = data;
+      drawMap();
+      return true;
+    } catch (err) {
+      $("map-error").textContent = `the map could not be loaded: ${err}`;
+      return false;
+    }
+  }
+
+  function cellAt(pose) {
+    const m = state.map;
+    if (!m) return null;
+    const step = m.phi_y.length > 1 ? m.phi_y[1] - m.phi_y[0] : 1;
+    const i = Math.round((pose[0] - m.phi_y[0]) / step);
+    const j = Math.round((pose[1] - m.phi_x[0]) / step);
+    if (i < 0 || j < 0 || i >= m.phi_y.length || j >= m.phi_x.length) return null;
+    return { cond: m.condition_number[j][i], reason: m.reason[j][i] };
+  }
+
+  function svgPoint(event) {
+    const el = $("map-svg");
+    const rect = el.getBoundingClientRect();
+    const size = el.viewBox.baseVal;
+    return [((event.clientX - rect.left) / rect.width) * size.width, ((event.clientY - rect.top) / rect.height) * size.height];
+  }
+
+  const round2 = (v) => Math.round(v * 100) / 100;
+
+  function renderWaypoints(badIndex) {
+    const body = document.querySelector("#waypoints tbody");
+    const badRows = new Set([...body.querySelectorAll("tr.bad")].map((r) => Number(r.dataset.index)));
+    if (badIndex !== null && badIndex !== undefined) badRows.add(badIndex);
+    if (badIndex === null) badRows.clear();
+    body.replaceChildren();
+    state.waypoints.forEach((w, k) => {
+      const row = document.createElement("tr");
+      row.dataset.index = String(k);
+      if (badRows.has(k)) row.classList.add("bad");
+      row.innerHTML = `<td>${k}</td><td><input type="number" step="any" data-axis="0"></td>` +
+        `<td><input type="number" step="any" data-axis="1"></td><td><button type="button" title="remove">✕</button></td>`;
+      const inputs = row.querySelectorAll("input");
+      inputs[0].value = w[0];
+      inputs[1].value = w[1];
+      for (const input of inputs) {
+        input.addEventListener("change", () => {
+          const value = input.value.trim() === "" ? null : Number(input.value);
+          state.waypoints[k][Number(input.dataset.axis)] = value;
+          renderWaypoints(undefined);
+        });
+      }
+      row.querySelector("button").addEventListener("click", () => {
+        state.waypoints.splice(k, 1);
+        renderWaypoints(null);
+      });
+      body.append(row);
+    });
+    const g = $("map-waypoints");
+    g.replaceChildren();
+    if (!state.map) return;
+    state.waypoints.forEach((w, k) => {
+      if (w[0] === null || w[1] === null) return;
+      const [px, py] = toPx(w);
+      const circle = svg("circle", { cx: px, cy: py, r: 6, class: badRows.has(k) ? "waypoint bad" : "waypoint" });
+      circle.dataset.index = String(k);
+      g.append(circle, svg("text", { x: px + 7, y: py - 6, class: "waypoint-label" }, String(k)));
+    });
+  }
+
+  function setUpMapEvents() {
+    const el = $("map-svg");
+    let moved = false;
+    el.addEventListener("pointerdown", (event) => {
+      const target = event.target;
+      if (target.classList && target.classList.contains("waypoint")) {
+        state.drag = Number(target.dataset.index);
+        moved = false;
+        el.setPointerCapture(event.pointerId);
+        event.preventDefault();
+      }
+    });
+    el.addEventListener("pointermove", (event) => {
+      if (!state.map) return;
+      const pose = fromPx(...svgPoint(event));
+      if (state.drag !== null) {
+        state.waypoints[state.drag] = [round2(pose[0]), round2(pose[1])];
+        moved = true;
+        renderWaypoints(undefined);
+      }
+      const cell = cellAt(pose);
+      const tip = $("map-tip");
+      if (cell) {
+        const [px, py] = svgPoint(event);
+        tip.hidden = false;
+        tip.style.left = `${px + 12}px`;
+        tip.style.top = `${py + 12}px`;
+        tip.textContent = `(${pose[0].toFixed(2)}, ${pose[1].toFixed(2)}) deg: ` +
+          (cell.reason ? `unreachable (${cell.reason})` : `cond ${cell.cond.toFixed(3)}`);
+      } else {
+        tip.hidden = true;
+      }
+    });
+    el.addEventListener("pointerleave", () => { $("map-tip").hidden = true; });
+    el.addEventListener("pointerup", () => {
+      if (state.drag !== null) {
+        state.drag = null;
+        if (moved) el.dataset.dragged = "1";
+      }
+    });
+    el.addEventListener("click", (event) => {
+      if (el.dataset.dragged) {
+        delete el.dataset.dragged;
+        return;
+      }
+      if (!state.map || (event.target.classList && event.target.classList.contains("waypoint"))) return;
+      const pose = fromPx(...svgPoint(event));
+      state.waypoints.push([round2(pose[0]), round2(pose[1])]);
+      renderWaypoints(undefined);
+    });
+    el.addEventListener("dblclick", (event) => {
+      const target = event.target;
+      if (target.classList && target.classList.contains("waypoint")) {
+        state.waypoints.splice(Number(target.dataset.index), 1);
+        renderWaypoints(null);
+      }
+    });
+  }
+
+  // ---------------------------------------------------------------------- plots
+
+  function svg(name, attrs, text) {
+    const el = document.createElementNS(SVG_NS, name);
+    for (const [k, v] of Object.entries(attrs || {})) el.setAttribute(k, String(v));
+    if (text !== undefined) el.textContent = text;
+    return el;
+  }
+
+  function ticks(lo, hi, count) {
+    const span = hi - lo;
+    if (!(span > 0)) return [lo];
+    const raw = span / count;
+    const mag = 10 ** Math.floor(Math.log10(raw));
+    const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw) || raw;
+    const out = [];
+    for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) out.push(Number(v.toPrecision(12)));
+    return out;
+  }
+
+  function drawPath() {
+    const line = $("map-path");
+    if (!state.plan || !state.map) {
+      line.setAttribute("points", "");
+      return;
+    }
+    const points = state.plan.platform.orientation.map((p) => toPx(p).map((v) => v.toFixed(1)).join(","));
+    line.setAttribute("points", points.join(" "));
+  }
+
+  function plot(id, time, values, limits, binding) {
+    // values: (N, 2); limits: [l1, l2] or null; binding: actuator index of the binding limit or -1
+    const el = $(id);
+    el.replaceChildren();
+    const W = 560, H = 200, L = 48, R = 10, T = 10, B = 24;
+    const ys = values.flat();
+    if (limits) ys.push(...limits, ...limits.map((v) => -v));
+    let lo = Math.min(...ys);
+    let hi = Math.max(...ys);
+    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
+    const padding = 0.05 * (hi - lo);
+    lo -= padding;
+    hi += padding;
+    const t0 = time[0];
+    const t1 = time[time.length - 1] > t0 ? time[time.length - 1] : t0 + 1;
+    const X = (t) => L + ((t - t0) / (t1 - t0)) * (W - L - R);
+    const Y = (v) => T + (1 - (v - lo) / (hi - lo)) * (H - T - B);
+    for (const v of ticks(lo, hi, 5)) {
+      el.append(svg("line", { x1: L, x2: W - R, y1: Y(v), y2: Y(v), class: "grid" }));
+      el.append(svg("text", { x: L - 4, y: Y(v) + 3, "text-anchor": "end" }, `${v}`));
+    }
+    for (const t of ticks(t0, t1, 8)) {
+      el.append(svg("text", { x: X(t), y: H - 8, "text-anchor": "middle" }, `${t}`));
+    }
+    el.append(svg("text", { x: W - R, y: H - 8, "text-anchor": "end" }, "t [s]"));
+    el.append(svg("line", { x1: L, x2: L, y1: T, y2: H - B, class: "axis" }));
+    el.append(svg("line", { x1: L, x2: W - R, y1: H - B, y2: H - B, class: "axis" }));
+    if (limits) {
+      limits.forEach((limit, i) => {
+        for (const sign of [1, -1]) {
+          const cls = `limit series${i + 1}` + (i === binding ? " binding" : "");
+          el.append(svg("line", { x1: L, x2: W - R, y1: Y(sign * limit), y2: Y(sign * limit), class: cls, fill: "none" }));
+        }
+      });
+      if (binding >= 0) {
+        el.append(svg("text", { x: L + 6, y: Y(limits[binding]) - 4, class: "binding-label" }, `binding: actuator ${binding + 1}`));
+      }
+    }
+    [0, 1].forEach((i) => {
+      const points = values.map((v, k) => `${X(time[k]).toFixed(2)},${Y(v[i]).toFixed(2)}`).join(" ");
+      el.append(svg("polyline", { points, class: `series series${i + 1}`, fill: "none", "stroke-width": 1.6 }));
+      el.append(svg("text", { x: W - R - 70 + 35 * i, y: T + 10, class: `series${i + 1}`, fill: i ? "#ff7f0e" : "#1f77b4" }, `act. ${i + 1}`));
+    });
+    el.dataset.samples = String(time.length);
+  }
+
+  function bindingLimit(verification) {
+    // The limit used most: [quantity, actuator index, ratio].
+    let best = ["", -1, -Infinity];
+    for (const quantity of ["torque", "velocity", "acceleration", "jerk"]) {
+      const ratios = verification[`max_${quantity}_ratio`];
+      if (!ratios) continue;
+      ratios.forEach((r, i) => { if (r > best[2]) best = [quantity, i, r]; });
+    }
+    return best;
+  }
+
+  function drawPlan(data) {
+    const request = state.request;
+    const v = data.verification;
+    const [quantity, actuator, ratio] = bindingLimit(v);
+    const binds = ratio >= BINDING_RATIO;
+    plot("plot-position", data.time, data.actuators.position, null, -1);
+    plot("plot-velocity", data.time, data.actuators.velocity, request.limits.velocity, binds && quantity === "velocity" ? actuator : -1);
+    plot("plot-torque", data.time, data.actuators.torque, request.limits.torque, binds && quantity === "torque" ? actuator : -1);
+    drawPath();
+    const fmt = (pairValue) => (pairValue ? pairValue.map((x) => x.toFixed(4)).join(", ") : "–");
+    const solve = data.stats.solve_time === null || data.stats.solve_time === undefined ? "–" : `${data.stats.solve_time.toFixed(3)} s`;
+    $("summary").innerHTML =
+      `<table><tr><td>method</td><td>${data.method} (${data.objective}, ${data.model})</td></tr>` +
+      `<tr><td>duration</td><td id="summary-duration">${data.duration.toFixed(4)} s</td></tr>` +
+      `<tr><td>waypoints</td><td>${data.waypoint_times.length}</td></tr>` +
+      `<tr><td>torque / limit</td><td>${fmt(v.max_torque_ratio)}</td></tr>` +
+      `<tr><td>velocity / limit</td><td>${fmt(v.max_velocity_ratio)}</td></tr>` +
+      `<tr><td>verified</td><td>${v.ok ? "yes" : "no"}</td></tr>` +
+      `<tr><td>solve time</td><td>${solve}</td></tr>` +
+      `<tr><td>binding</td><td class="binding" id="summary-binding">${binds ? `${quantity}, actuator ${actuator + 1} (${ratio.toFixed(4)})` : "none"}</td></tr></table>`;
+  }
+
+  // ---------------------------------------------------------------------- plan, downloads
+
+  async function plan() {
+    clearErrors();
+    const request = buildRequest();
+    setState("loading", "planning…");
+    let response;
+    let data;
+    try {
+      response = await post("/v1/plan", request);
+      data = await response.json();
+    } catch (err) {
+      showProblem({ title: "Network error", detail: String(err) });
+      setState("error");
+      return;
+    }
+    if (!response.ok) {
+      state.plan = null;
+      drawPath();
+      showProblem(data);
+      setState("error", `error ${response.status}`);
+      return;
+    }
+    state.plan = data;
+    state.request = request;
+    drawPlan(data);
+    $("download-csv").disabled = false;
+    $("download-jt").disabled = false;
+    setState("planned", `planned: ${data.duration.toFixed(3)} s`);
+  }
+
+  function save(blob, name) {
+    const a = document.createElement("a");
+    a.href = URL.createObjectURL(blob);
+    a.download = name;
+    document.body.append(a);
+    a.click();
+    a.remove();
+    setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+  }
+
+  async function download(kind) {
+    if (!state.request) return;
+    const request = kind === "jt" ? { ...state.request, format: "joint_trajectory" } : state.request;
+    const response = await post("/v1/plan", request, kind === "csv" ? "text/csv" : "application/json");
+    if (!response.ok) {
+      showProblem(await response.json());
+      return;
+    }
+    save(await response.blob(), kind === "csv" ? "plan.csv" : "plan.joint_trajectory.json");
+  }
+
+  // ---------------------------------------------------------------------- start
+
+  async function loadEnums() {
+    let methods = FALLBACK_METHODS;
+    let objectives = FALLBACK_OBJECTIVES;
+    try {
+      const schema = await (await fetch("/openapi.json")).json();
+      const props = schema.components.schemas.PlanRequest.properties;
+      methods = props.method.enum || methods;
+      objectives = props.objective.enum || objectives;
+    } catch (err) {
+      // the fallbacks above are the service's names too
+    }
+    for (const [id, names] of [["method", methods], ["objective", objectives]]) {
+      const select = $(id);
+      select.replaceChildren(...names.map((n) => new Option(n, n)));
+    }
+  }
+
+  async function start() {
+    setUpMapEvents();
+    $("plan-form").addEventListener("submit", (event) => { event.preventDefault(); plan(); });
+    $("update-map").addEventListener("click", () => loadMap());
+    $("working_mode").addEventListener("change", () => loadMap());
+    $("add-waypoint").addEventListener("click", () => { state.waypoints.push([0, 0]); renderWaypoints(undefined); });
+    $("clear-waypoints").addEventListener("click", () => { state.waypoints = []; renderWaypoints(null); });
+    $("download-csv").addEventListener("click", () => download("csv"));
+    $("download-jt").addEventListener("click", () => download("jt"));
+    $("download-request").addEventListener("click", () => {
+      save(new Blob([JSON.stringify(buildRequest(), null, 2) + "\n"], { type: "application/json" }), "request.json");
+    });
+    await loadEnums();
+    const example = new URLSearchParams(window.location.search).get("example");
+    let request = null;
+    if (example) {
+      const response = await fetch(`/playground/examples/${encodeURIComponent(example)}`);
+      if (response.ok) {
+        request = await response.json();
+        applyRequest(request);
+      } else {
+        showProblem(await response.json());
+        setState("error");
+        return;
+      }
+    } else {
+      setSelect("method", "toppra");
+      setSelect("objective", "time");
+    }
+    const mapped = await loadMap();
+    if (request && mapped) {
+      await plan();
+    } else if (mapped) {
+      setState("ready");
+    }
+  }
+
+  window.spmPlayground = { buildRequest, applyRequest, plan, loadMap, state };
+  start();
+})();
