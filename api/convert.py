@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from decimal import Decimal
+from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -30,12 +32,16 @@ from planner.plan import OBJECTIVES
 from planner.trajectory import Limits
 
 FloatArray = NDArray[np.float64]
-Output = Literal["json", "joint_trajectory", "csv", "png"]  # how a plan's response is rendered
+# How a plan's response is rendered; the ROS-shaped ones (ROS_OUTPUTS) are SI whatever the unit.
+Output = Literal["json", "joint_trajectory", "csv", "png", "mcap"]
+ROS_OUTPUTS: tuple[Output, ...] = ("joint_trajectory", "mcap")  # REP 103: rad, rad/s, N m
 SAMPLE_TOL = 1e-9  # relative slack of resample(): a last sample this close to the end is it
+EXACT_INTEGER = 2**53  # [-] integers up to this are exact doubles
 
 __all__ = [
     "ANGLE_PARAMETERS",
     "RAD_PER_UNIT",
+    "ROS_OUTPUTS",
     "WORKING_MODES",
     "Output",
     "PlanJob",
@@ -48,6 +54,7 @@ __all__ = [
     "require_finite",
     "require_sample_count",
     "sample_count",
+    "sample_times",
     "scalar_to_si",
     "working_mode",
 ]
@@ -187,6 +194,7 @@ class PlanJob:
     sample_period: float  # [s]
     angle_unit: Literal["rad", "deg"]
     output: Output
+    joint_names: tuple[str, str] = ("actuator1", "actuator2")  # of the ROS-shaped outputs
 
 
 def sample_count(duration: float, period: float) -> int:
@@ -196,6 +204,26 @@ def sample_count(duration: float, period: float) -> int:
     if duration - (count - 1) * period > SAMPLE_TOL * max(1.0, duration):
         count += 1
     return count
+
+
+def sample_times(duration: float, period: float) -> FloatArray:
+    """The sample times (N,) [s] of a plan of ``duration`` [s]: k x ``period`` for k = 0, 1, ...
+    and, last, ``duration`` itself (N = ``sample_count``).
+
+    k x period is the double nearest the exact decimal product of k and the period as written
+    (its shortest repr): 3 x 0.1 is 0.3, not the 0.30000000000000004 of float multiplication,
+    so every time prints shortest-exact. A period whose decimal numerator or denominator is
+    too long for exact double arithmetic is multiplied out in rationals instead.
+    """
+    count = sample_count(duration, period)
+    numerator, denominator = Decimal(repr(float(period))).as_integer_ratio()
+    k = np.arange(count - 1, dtype=float)
+    if count * numerator < EXACT_INTEGER and denominator < EXACT_INTEGER:
+        grid = k * numerator / denominator  # exact product, one correctly rounded division
+    else:
+        exact = Fraction(numerator, denominator)
+        grid = np.array([float(i * exact) for i in range(count - 1)], dtype=float)
+    return np.append(grid, float(duration))
 
 
 def require_sample_count(duration: float, period: float, what: str) -> None:
@@ -214,8 +242,9 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
     """The SI job of a plan request, after the checks that need no solve.
 
     Checked here: the method's objectives (``planner.plan.OBJECTIVES``), ``time_limit`` against
-    the service's setting, a requested duration's sample count, every angle-based number
-    against the service's limits (after conversion), the limits and the mechanism.
+    the service's setting, a requested duration's sample count, distinct joint names, every
+    angle-based number against the service's limits (after conversion), the limits and the
+    mechanism.
     """
     allowed = OBJECTIVES[body.method]
     if body.objective not in allowed:
@@ -233,6 +262,13 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         )
     if body.duration is not None:
         require_sample_count(body.duration, body.sample_period, "the requested duration")
+    if body.joint_names[0] == body.joint_names[1]:
+        raise InvalidInput(
+            f"joint_names[1] = {body.joint_names[1]!r} repeats joint_names[0]: the two "
+            "actuators need distinct joint names",
+            field="joint_names",
+            index=1,
+        )
     unit = body.angle_unit
     lim = body.limits
     limits = Limits(
@@ -265,4 +301,5 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         sample_period=body.sample_period,
         angle_unit=unit,
         output=output,
+        joint_names=body.joint_names,
     )

@@ -38,6 +38,7 @@ from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from api.limits import RETRY_AFTER
+from api.messages import in_unit, request_angle_unit
 from api.pool import PoolBusy
 from planner.errors import (
     Infeasible,
@@ -165,7 +166,8 @@ def _problem_type(exc: PlannerError) -> ProblemType:
 async def planner_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """A library error: its kind's status, its message, field and index."""
     assert isinstance(exc, PlannerError)
-    return _typed_problem(_problem_type(exc), exc.message, {"field": exc.field, "index": exc.index})
+    detail = in_unit(exc.message, request_angle_unit(request))  # one unit per response
+    return _typed_problem(_problem_type(exc), detail, {"field": exc.field, "index": exc.index})
 
 
 async def busy_handler(request: Request, exc: Exception) -> JSONResponse:

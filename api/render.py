@@ -1,14 +1,21 @@
 """A plan's result (``api.solve.PlanResult``, SI) as the bodies of ``POST /v1/plan``.
 
-Three shapes: ``as_json`` (the default, ``api.schemas.PlanResponse``), ``as_joint_trajectory``
-(ROS 2 ``trajectory_msgs/msg/JointTrajectory``, ``api.schemas.JointTrajectory``) and ``as_csv``
-(``Accept: text/csv``: one row per sample, a header naming each column and its unit). Angles,
-rates and angular accelerations are converted to the request's ``angle_unit`` here; time [s],
-torque [N m] and effort [N^2 m^2 s] are SI in every unit.
+Three shapes here: ``as_json`` (the default, ``api.schemas.PlanResponse``),
+``as_joint_trajectory`` (ROS 2 ``trajectory_msgs/msg/JointTrajectory``,
+``api.schemas.JointTrajectory``) and ``as_csv`` (``Accept: text/csv``: one row per sample, a
+header naming each column and its unit); the ROS 2 bag is api.rosbag's ``as_mcap``.
+
+Units: the JSON and the CSV give every angle, rate and angular acceleration in the request's
+``angle_unit``, statistics included (ANGLE_STATS); time [s], torque [N m] and effort
+[N^2 m^2 s] are SI in every unit. ROS-shaped outputs (JointTrajectory, the bag) are SI whatever
+the request's unit (REP 103): rad, rad/s, rad/s^2, N m. Numbers print shortest-exact (repr):
+sample k's time is k x sample_period exactly (api.convert.sample_times), the last the duration.
 """
 
 from __future__ import annotations
 
+import copy
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -21,6 +28,7 @@ if TYPE_CHECKING:
     from api.solve import PlanResult
 
 __all__ = [
+    "ANGLE_STATS",
     "CSV_COLUMNS",
     "CSV_MEDIA_TYPE",
     "JOINT_NAMES",
@@ -31,6 +39,7 @@ __all__ = [
     "as_joint_trajectory",
     "as_json",
     "csv_header",
+    "ros_times",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -40,6 +49,14 @@ JOINT_NAMES = ("actuator1", "actuator2")
 NANOSECONDS = 1_000_000_000  # per second
 STATS_KEYS = ("solve_time", "gridpoints", "iterations", "objective_value", "solver_status")
 _INTEGER_STATS = ("gridpoints", "iterations")
+# The statistics that are angle-based, by key path, and their SI unit: in the request's unit in
+# the JSON like every other angle ("rad" becomes angle_unit).
+ANGLE_STATS: tuple[tuple[tuple[str, ...], str], ...] = (
+    (("grid_step",), "rad"),  # path-parameter step, s being chord length in phi
+    (("kinematic_limits", "velocity"), "rad/s"),  # ruckig's, after torque scaling
+    (("kinematic_limits", "acceleration"), "rad/s^2"),
+    (("kinematic_limits", "jerk"), "rad/s^3"),
+)
 
 # (column name, TrajectorySample field, its column or None, SI unit; "rad" becomes angle_unit)
 CSV_COLUMNS: tuple[tuple[str, str, int | None, str], ...] = (
@@ -76,8 +93,23 @@ def _pair(values: tuple[float, float] | None) -> list[float] | None:
     return None if values is None else [float(values[0]), float(values[1])]
 
 
-def _stats(stats: dict[str, Any]) -> dict[str, Any]:
-    """The library's stats with the common keys always present (null when a method has none)."""
+def _stats_in_unit(stats: dict[str, Any], unit: AngleUnit) -> None:
+    """Convert, in place, the ANGLE_STATS present in ``stats`` from SI to ``unit``."""
+    for path, _ in ANGLE_STATS:
+        holder: Any = stats
+        for key in path[:-1]:
+            holder = holder.get(key) if isinstance(holder, dict) else None
+        if not isinstance(holder, dict) or holder.get(path[-1]) is None:
+            continue
+        value = _angles(np.asarray(holder[path[-1]], dtype=float), unit)
+        holder[path[-1]] = value.tolist()
+
+
+def _stats(stats: dict[str, Any], unit: AngleUnit) -> dict[str, Any]:
+    """The library's stats with the common keys always present (null when a method has none),
+    angle-based ones in ``unit``."""
+    stats = copy.deepcopy(stats)
+    _stats_in_unit(stats, unit)
     out = {key: stats.get(key) for key in STATS_KEYS}
     for key in _INTEGER_STATS:
         value = out[key]
@@ -121,35 +153,37 @@ def as_json(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
             "sample_period": float(v.sample_period),
             "samples": int(v.samples),
         },
-        "stats": _stats(result.stats),
+        "stats": _stats(result.stats, unit),
         "effort": result.effort,
     }
 
 
-def _ros_time(seconds: FloatArray) -> tuple[list[int], list[int]]:
-    """builtin_interfaces/Time (sec, nanosec) of times [s], rounded to the nanosecond."""
-    total = np.rint(np.asarray(seconds, dtype=float) * NANOSECONDS).astype(np.int64)
-    sec, nanosec = np.divmod(total, NANOSECONDS)
-    return sec.tolist(), nanosec.tolist()
+def ros_times(seconds: FloatArray) -> NDArray[np.int64]:
+    """Times (N,) [s] as integer nanoseconds (N,), rounded to the nearest: ROS time's
+    resolution (builtin_interfaces Time and Duration: sec + nanosec)."""
+    return np.rint(np.asarray(seconds, dtype=float) * NANOSECONDS).astype(np.int64)
 
 
-def as_joint_trajectory(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
-    """``format: joint_trajectory``: the samples as a JointTrajectory message, angles in
-    ``unit`` (ROS itself uses rad), effort [N m]."""
+def as_joint_trajectory(
+    result: PlanResult, joint_names: Sequence[str] = JOINT_NAMES
+) -> dict[str, Any]:
+    """``format: joint_trajectory``: the samples as a trajectory_msgs/msg/JointTrajectory, SI
+    whatever the request's unit (REP 103): positions [rad], velocities [rad/s], accelerations
+    [rad/s^2], effort [N m], ``time_from_start`` the sample's time in sec + nanosec; stamp 0."""
     s = result.sample
-    sec, nanosec = _ros_time(s.time)
+    sec, nanosec = np.divmod(ros_times(s.time), NANOSECONDS)
     columns = zip(
-        _pairs(s.theta, unit),
-        _pairs(s.theta_dot, unit),
-        _pairs(s.theta_ddot, unit),
+        _pairs(s.theta),
+        _pairs(s.theta_dot),
+        _pairs(s.theta_ddot),
         _pairs(s.torque),
-        sec,
-        nanosec,
+        sec.tolist(),
+        nanosec.tolist(),
         strict=True,
     )
     return {
         "header": {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""},
-        "joint_names": list(JOINT_NAMES),
+        "joint_names": list(joint_names),
         "points": [
             {
                 "positions": p,

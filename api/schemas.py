@@ -63,7 +63,7 @@ __all__ = [
 AngleUnit = Literal["rad", "deg"]
 WorkingModeName = Literal["positive", "negative"]  # both legs +1, or both legs -1
 ModelName = Literal["rigid_body", "paper"]  # = planner.MODEL_NAMES (tested)
-PlanFormat = Literal["default", "joint_trajectory"]
+PlanFormat = Literal["default", "joint_trajectory", "mcap"]
 # The planning methods and objectives are the library's: a method registered in
 # planner.plan.METHODS is served without a change here (pydantic reads the Literal at runtime).
 ALL_OBJECTIVES = tuple(dict.fromkeys(o for objs in OBJECTIVES.values() for o in objs))
@@ -175,6 +175,10 @@ class DynamicsRequest(_BranchRequest):
 
 
 PositiveNumber = Annotated[Number, Field(gt=0)]
+# A ROS joint name as URDF and ros2_control write them.
+JointName = Annotated[
+    str, Field(strict=True, min_length=1, max_length=128, pattern=r"^[A-Za-z_][A-Za-z0-9_./-]*$")
+]
 PositivePair = tuple[PositiveNumber, PositiveNumber]
 TorqueLimit = Annotated[Number, Field(gt=0, le=MAX_TORQUE)]
 
@@ -256,7 +260,16 @@ class PlanRequest(_BranchRequest):
         "(see GET /v1/mechanism)",
     )
     format: PlanFormat = Field(
-        "default", description="default, or joint_trajectory (ROS trajectory_msgs shape)"
+        "default",
+        description="default (PlanResponse JSON); joint_trajectory (ROS 2 "
+        "trajectory_msgs/msg/JointTrajectory JSON) or mcap (a ROS 2 bag, as with Accept: "
+        "application/x-mcap): both always SI (REP 103: rad, rad/s, rad/s^2, N m) whatever "
+        "angle_unit, the response's Angle-Unit header says rad",
+    )
+    joint_names: tuple[JointName, JointName] = Field(
+        ("actuator1", "actuator2"),
+        description="joint names of actuators 1 and 2 in the ROS-shaped outputs "
+        "(JointTrajectory, the bag's /joint_trajectory and /joint_states); distinct",
     )
 
 
@@ -344,7 +357,8 @@ class PlanVerification(BaseModel):
 
 
 class PlanStats(BaseModel):
-    """The solver's statistics, SI, as the method reports them, and the method's extras."""
+    """The solver's statistics as the method reports them, and the method's extras: times in s,
+    angle-based ones (grid_step, ruckig's kinematic_limits) in the request's angle_unit."""
 
     model_config = ConfigDict(extra="allow")
 
@@ -386,15 +400,16 @@ class Header(BaseModel):
 
 
 class JointTrajectoryPoint(BaseModel):
-    positions: OutPair = Field(description="[angle_unit] (theta1, theta2)")
-    velocities: OutPair = Field(description="[angle_unit/s]")
-    accelerations: OutPair = Field(description="[angle_unit/s^2]")
-    effort: OutPair = Field(description="[N m]")
-    time_from_start: Time
+    positions: OutPair = Field(description="[rad] (theta1, theta2), always SI (REP 103)")
+    velocities: OutPair = Field(description="[rad/s], always SI")
+    accelerations: OutPair = Field(description="[rad/s^2], always SI")
+    effort: OutPair = Field(description="[N m] actuator torques")
+    time_from_start: Time = Field(description="the sample's time, to the nanosecond")
 
 
 class JointTrajectory(BaseModel):
-    """The plan as ROS 2 trajectory_msgs/msg/JointTrajectory (stamp 0: start on receipt)."""
+    """The plan as ROS 2 trajectory_msgs/msg/JointTrajectory (stamp 0: start on receipt),
+    always SI (REP 103) whatever the request's angle_unit."""
 
     header: Header
     joint_names: list[str]

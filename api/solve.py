@@ -17,8 +17,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from api import render
-from api.convert import PlanJob, require_sample_count
+from api import render, rosbag
+from api.convert import PlanJob, require_sample_count, sample_times
 from planner.plain import plain
 from planner.plan import plan
 from planner.plotting import plot_trajectory
@@ -78,7 +78,7 @@ def solve(job: PlanJob) -> PlanResult:
         duration=float(trajectory.duration),
         waypoint_times=np.asarray(trajectory.waypoint_times, dtype=float),
         sample_period=job.sample_period,
-        sample=trajectory.resample(job.sample_period),
+        sample=trajectory.at(sample_times(trajectory.duration, job.sample_period)),
         verification=verification,
         stats=plain(trajectory.stats),
         effort=float(trajectory.effort()),
@@ -94,6 +94,8 @@ def render_result(result: PlanResult, job: PlanJob) -> Rendered:
     """A solved plan's body as ``job.output`` (the CLI's batch renders its own results)."""
     if job.output == "csv":
         return Rendered(render.as_csv(result, job.angle_unit).encode(), render.CSV_MEDIA_TYPE)
+    if job.output == "mcap":
+        return Rendered(rosbag.as_mcap(result, job.joint_names), rosbag.MCAP_MEDIA_TYPE)
     if job.output == "png":
         picture = plot_trajectory(
             result.sample,
@@ -105,7 +107,7 @@ def render_result(result: PlanResult, job: PlanJob) -> Rendered:
         )
         return Rendered(picture, render.PNG_MEDIA_TYPE)
     body = (
-        render.as_joint_trajectory(result, job.angle_unit)
+        render.as_joint_trajectory(result, job.joint_names)
         if job.output == "joint_trajectory"
         else render.as_json(result, job.angle_unit)
     )

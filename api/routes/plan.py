@@ -3,7 +3,8 @@
 The request is checked and converted to SI on the event loop (api.convert), then planned,
 sampled, verified and rendered in a solver process (api.solve, through api.pool), awaited
 without blocking the loop. ``Accept: text/csv`` gets CSV, ``Accept: image/png`` a picture
-(planner.plotting), otherwise JSON in the request's ``format``.
+(planner.plotting), ``Accept: application/x-mcap`` a ROS 2 bag (api.rosbag), otherwise the
+request's ``format``.
 """
 
 from __future__ import annotations
@@ -15,19 +16,36 @@ from api.deps import PoolDep, SettingsDep
 from api.pool import WorkerTimeout
 from api.problems import PLAN_PROBLEM_RESPONSES
 from api.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
+from api.rosbag import MCAP_MEDIA_TYPE
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
 from planner.errors import SolverTimeout
 
-__all__ = ["preferred_output", "prefers_csv", "router"]
+__all__ = ["ANGLE_UNIT_HEADER", "MCAP_FILENAME", "preferred_output", "prefers_csv", "router"]
 
 router = APIRouter(prefix="/v1", tags=["plan"])
+# The unit of every angle of a plan's body: the request's angle_unit, except for the ROS-shaped
+# outputs (format joint_trajectory, the MCAP bag), which are SI by REP 103 and say rad.
+ANGLE_UNIT_HEADER = "Angle-Unit"
+MCAP_FILENAME = "plan.mcap"
 
 _OK = {
     "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
-    f"joint_trajectory), or CSV with Accept: text/csv (header: {csv_header('rad')}, ...)",
+    f"joint_trajectory), CSV with Accept: text/csv (header: {csv_header('rad')}, ...), a "
+    f"picture with Accept: {PNG_MEDIA_TYPE}, or a ROS 2 bag (MCAP: /joint_trajectory, "
+    f"/joint_states, /tf) with Accept: {MCAP_MEDIA_TYPE} or format mcap. The "
+    f"{ANGLE_UNIT_HEADER} header names the unit of the body's angles: rad for the ROS-shaped "
+    "ones (REP 103) whatever the request's angle_unit",
+    "headers": {
+        ANGLE_UNIT_HEADER: {
+            "description": "rad or deg: the unit of every angle, rate and angular acceleration "
+            "of the body",
+            "schema": {"type": "string", "enum": ["rad", "deg"]},
+        }
+    },
     "content": {
         CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}},
         PNG_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
+        MCAP_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
     },
 }
 
@@ -63,13 +81,21 @@ def prefers_csv(accept: str | None) -> bool:
 
 
 def preferred_output(accept: str | None, json_format: str) -> convert.Output:
-    """CSV or PNG where the Accept header prefers it to JSON, else ``json_format``'s JSON."""
+    """CSV, PNG or the MCAP bag where the Accept header prefers it to JSON (on a tie, in that
+    order), else the request's ``format``."""
     if accept:
         json_q = _quality(accept, "application/json")
-        csv_q, png_q = _quality(accept, "text/csv"), _quality(accept, PNG_MEDIA_TYPE)
-        if max(csv_q, png_q) > json_q:
-            return "csv" if csv_q >= png_q else "png"
-    return "joint_trajectory" if json_format == "joint_trajectory" else "json"
+        offers: list[tuple[convert.Output, float]] = [
+            ("csv", _quality(accept, "text/csv")),
+            ("png", _quality(accept, PNG_MEDIA_TYPE)),
+            ("mcap", _quality(accept, MCAP_MEDIA_TYPE)),
+        ]
+        best, best_q = max(offers, key=lambda offer: offer[1])  # the first of equal ones
+        if best_q > json_q:
+            return best
+    return "mcap" if json_format == "mcap" else (
+        "joint_trajectory" if json_format == "joint_trajectory" else "json"
+    )
 
 
 @router.post(
@@ -101,4 +127,8 @@ async def plan(
             "and replaced",
             field="time_limit",
         ) from None
-    return Response(rendered.body, media_type=rendered.media_type)
+    unit = "rad" if output in convert.ROS_OUTPUTS else body.angle_unit
+    headers: dict[str, str] = {ANGLE_UNIT_HEADER: unit}
+    if output == "mcap":
+        headers["Content-Disposition"] = f'attachment; filename="{MCAP_FILENAME}"'
+    return Response(rendered.body, media_type=rendered.media_type, headers=headers)
