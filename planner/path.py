@@ -125,27 +125,36 @@ def make_path(
 
 
 def _check_inside_workspace(path: Path, mech: Mechanism, mode: WorkingMode) -> None:
+    """Raise Unreachable, naming the first segment that leaves the workspace: every segment is
+    sampled every DENSE_CHECK_STEP of length (at least MIN_CHECKS_PER_SEGMENT times), all
+    segments of a piece in one vectorised reachability check."""
     for piece in path.pieces:
-        for k in range(len(piece.knots) - 1):
-            start, end = piece.knots[k], piece.knots[k + 1]
-            count = max(MIN_CHECKS_PER_SEGMENT, int(np.ceil((end - start) / DENSE_CHECK_STEP)))
-            phi, _, _ = piece.evaluate(np.linspace(start, end, count + 1))
-            inside = reachable(phi, mech, mode)
-            if not inside.all():
-                segment = piece.first_waypoint + k
-                j = int(np.flatnonzero(~inside)[0])
-                try:
-                    inverse_kinematics(phi[j : j + 1], mech, mode, field="path")
-                    why = ""
-                except Unreachable as error:
-                    why = ": " + error.message.split("unreachable: ", 1)[-1]
-                raise Unreachable(
-                    f"path segment {segment} (waypoints {segment} to {segment + 1}) leaves the "
-                    f"workspace at phi = ({np.degrees(phi[j, 0]):.4g}, "
-                    f"{np.degrees(phi[j, 1]):.4g}) deg{why}",
-                    field="waypoints",
-                    index=segment,
-                )
+        starts, ends = piece.knots[:-1], piece.knots[1:]
+        counts = np.maximum(
+            MIN_CHECKS_PER_SEGMENT, np.ceil((ends - starts) / DENSE_CHECK_STEP).astype(int)
+        )
+        segment_of = np.repeat(np.arange(len(starts)), counts + 1)
+        first = np.concatenate([[0], np.cumsum(counts + 1)[:-1]])
+        fraction = (np.arange(len(segment_of)) - first[segment_of]) / counts[segment_of]
+        s = starts[segment_of] + fraction * (ends - starts)[segment_of]
+        phi, _, _ = piece.evaluate(s)
+        inside = reachable(phi, mech, mode)
+        if inside.all():
+            continue
+        j = int(np.flatnonzero(~inside)[0])
+        segment = piece.first_waypoint + int(segment_of[j])
+        try:
+            inverse_kinematics(phi[j : j + 1], mech, mode, field="path")
+            why = ""
+        except Unreachable as error:
+            why = ": " + error.message.split("unreachable: ", 1)[-1]
+        raise Unreachable(
+            f"path segment {segment} (waypoints {segment} to {segment + 1}) leaves the "
+            f"workspace at phi = ({np.degrees(phi[j, 0]):.4g}, "
+            f"{np.degrees(phi[j, 1]):.4g}) deg{why}",
+            field="waypoints",
+            index=segment,
+        )
 
 
 @dataclass(frozen=True)

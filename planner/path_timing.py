@@ -18,6 +18,8 @@ __all__ = ["PathTiming"]
 
 FloatArray = NDArray[np.float64]
 
+KNOT_SNAP = 1e-12  # [s] per s of duration: a waypoint passed this close to a gridpoint is that one
+
 
 @dataclass(frozen=True)
 class PathTiming:
@@ -46,7 +48,17 @@ class PathTiming:
         return float(self.times[-1])
 
     def knots(self) -> FloatArray:
-        return self.times
+        """Gridpoint times, where the path acceleration jumps, and the times the path passes its
+        waypoints, where the spline's third derivative jumps (a kink in the torque)."""
+        passes = self.time_at(self.piece.knots)
+        nearest = np.clip(np.searchsorted(self.times, passes), 1, len(self.times) - 1)
+        nearest = np.where(
+            np.abs(self.times[nearest - 1] - passes) < np.abs(self.times[nearest] - passes),
+            nearest - 1,
+            nearest,
+        )
+        same = np.abs(self.times[nearest] - passes) <= KNOT_SNAP * max(1.0, self.duration)
+        return np.union1d(self.times, passes[~same])
 
     def path_state(self, t: FloatArray, left: bool = False) -> tuple[FloatArray, ...]:
         """s [rad], s_dot [rad/s], s_ddot [rad/s^2] at times t (N,) [s]."""

@@ -23,12 +23,10 @@ from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
-from planner.problem import PlanProblem
+from planner.problem import DEFAULT_TIME_LIMIT, DEFAULT_TOLERANCE, PlanProblem
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["DEFAULT_TIME_LIMIT", "JERK_METHODS", "METHODS", "OBJECTIVES", "plan"]
-
-DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 
 
 def _method(module: str, name: str) -> Callable[[PlanProblem], Trajectory]:
@@ -70,6 +68,18 @@ def _positive(value: float | None, name: str, allow_zero: bool = False) -> float
     return float(value)
 
 
+TOLERANCE_RANGE = (1e-6, 0.1)  # the relative accuracies a plan may ask for
+
+
+def _tolerance(value: float) -> float:
+    low, high = TOLERANCE_RANGE
+    if not (math.isfinite(value) and low <= value <= high):
+        raise InvalidInput(
+            f"tolerance must be between {low:g} and {high:g}, got {value!r}", field="tolerance"
+        )
+    return float(value)
+
+
 def plan(
     waypoints: object,
     limits: Limits,
@@ -85,12 +95,14 @@ def plan(
     end_speed: float = 0.0,
     gravity: bool = True,
     time_limit: float = DEFAULT_TIME_LIMIT,
+    tolerance: float = DEFAULT_TOLERANCE,
 ) -> Trajectory:
     """Plan through ``waypoints`` (K, 2) [rad] under ``limits`` with ``method``.
 
     ``duration`` [s] for ``peak_torque`` and ``effort`` (and only those); ``effort_weight``
     [1/(N^2 m^2)] for ``time_effort``; ``start_speed``/``end_speed`` [rad/s] of the platform
-    along the path at its two ends (path methods). Raises InvalidInput, Unreachable,
+    along the path at its two ends (path methods); ``tolerance`` the relative accuracy of a
+    path method's duration against its grid limit (toppra, socp). Raises InvalidInput, Unreachable,
     Infeasible or SolverFailed (planner.errors).
     """
     if method not in METHODS:
@@ -129,5 +141,6 @@ def plan(
         start_speed=_positive(start_speed, "start_speed", allow_zero=True) or 0.0,
         end_speed=_positive(end_speed, "end_speed", allow_zero=True) or 0.0,
         time_limit=_positive(time_limit, "time_limit") or DEFAULT_TIME_LIMIT,
+        tolerance=_tolerance(tolerance),
     )
     return METHODS[method](problem)

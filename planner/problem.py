@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -13,7 +13,17 @@ from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMo
 from planner.path import ActuatorPath, Path
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
-__all__ = ["Deadline", "PlanProblem", "validate_objective"]
+__all__ = [
+    "DEFAULT_TIME_LIMIT",
+    "DEFAULT_TOLERANCE",
+    "Deadline",
+    "PlanProblem",
+    "solve_verified",
+    "validate_objective",
+]
+
+DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
+DEFAULT_TOLERANCE = 1e-3  # relative accuracy of a path method's duration
 
 
 @dataclass(frozen=True)
@@ -23,6 +33,8 @@ class PlanProblem:
     ``start_speed``/``end_speed``: path speed |d phi/dt| [rad/s] at the first and last waypoint
     (interior waypoints of a linear path are always passed at rest). ``duration`` [s] is required
     by ``peak_torque`` and optional otherwise. ``time_limit`` [s] bounds the whole solve.
+    ``tolerance``: how close the duration of a path method's plan must come to its grid limit
+    (relative), the accuracy asked of the discretisation.
     """
 
     path: Path
@@ -36,7 +48,8 @@ class PlanProblem:
     effort_weight: float = 0.0
     start_speed: float = 0.0
     end_speed: float = 0.0
-    time_limit: float = 30.0
+    time_limit: float = DEFAULT_TIME_LIMIT
+    tolerance: float = DEFAULT_TOLERANCE
 
     def actuator_paths(self) -> list[ActuatorPath]:
         """The model's view of each path piece."""
@@ -81,7 +94,7 @@ def validate_objective(problem: PlanProblem, allowed: tuple[str, ...], method: s
         )
 
 
-MAX_TIGHTENINGS = 8  # re-solves with tightened limits before giving up
+MAX_TIGHTENINGS = 8  # re-solves with tightened limits before the fallback
 TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
@@ -90,24 +103,28 @@ def solve_verified(
     solve: Callable[[Limits], Trajectory],
     method: str,
     deadline: Deadline,
+    factors: np.ndarray | None = None,
+    fallback: Callable[[Trajectory], Trajectory | None] | None = None,
 ) -> Trajectory:
     """Solve, verify densely, and tighten-and-resolve until every limit holds.
 
-    A discretised method imposes its limits at gridpoints only; ``solve(limits)`` is called
-    again with the limits that were exceeded between them divided by the measured ratio.
-
-    Each round divides a violated limit by its measured ratio (times 1 + TIGHTEN_MARGIN).
+    A discretised method imposes its limits at gridpoints only. ``solve`` is first called with
+    the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
+    where the verified trajectory still exceeds a limit, that limit's factor is divided by the
+    measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
+    MAX_TIGHTENINGS rounds, ``fallback(last)`` may give a trajectory that is certainly within
+    the limits (a uniformly slowed timing); it is verified too and ``stats["fallback"]`` says so.
+    The returned trajectory carries its check (``Trajectory.verification``).
     """
-    limits = problem.limits
-    factors = np.ones((4, 2))
+    factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
+    trajectory: Trajectory | None = None
     for round_ in range(MAX_TIGHTENINGS + 1):
         deadline.check(f"{method} planner")
-        trajectory = solve(limits)
+        trajectory = solve(problem.limits.scaled(factors))
         check = trajectory.verify(problem.limits)
         if check.ok:
-            trajectory.stats["tightenings"] = round_
-            trajectory.stats["limit_scale"] = factors.tolist()
-            return trajectory
+            trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
+            return replace(trajectory, verification=check)
         ratios = [
             check.max_torque_ratio,
             check.max_velocity_ratio,
@@ -120,7 +137,16 @@ def solve_verified(
             for i in range(2):
                 if ratio[i] > 1.0 + LIMIT_TOLERANCE:
                     factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
-        limits = problem.limits.scaled(factors)
+    slowed = None if fallback is None or trajectory is None else fallback(trajectory)
+    if slowed is not None:
+        check = slowed.verify(problem.limits)
+        if check.ok:
+            slowed.stats.update(
+                tightenings=MAX_TIGHTENINGS,
+                limit_scale=factors.tolist(),
+                fallback="uniform_slowdown",
+            )
+            return replace(slowed, verification=check)
     raise SolverFailed(
         f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
         f"{MAX_TIGHTENINGS} tightenings",

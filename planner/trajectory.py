@@ -7,7 +7,7 @@ verifies every limit on a dense grid.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
@@ -84,7 +84,9 @@ class Motion(Protocol):
         ...
 
     def knots(self) -> FloatArray:
-        """Times [s] where the motion's acceleration may jump (interval ends), shape (K,)."""
+        """Times [s] where the motion is not smooth, shape (K,): where its acceleration may jump
+        (interval ends) or a higher derivative does (a spline's waypoints). Between two knots
+        every quantity is smooth in t, which is what ``Trajectory.verify`` relies on."""
         ...
 
     def platform_state(
@@ -161,7 +163,8 @@ class TrajectorySample:
 
 @dataclass(frozen=True)
 class Verification:
-    """Largest |value| / limit per actuator on a dense resampling; ok when all <= 1 + tol."""
+    """Largest |value| / limit per actuator over the whole trajectory (``Trajectory.verify``);
+    ok when all <= 1 + LIMIT_TOLERANCE."""
 
     ok: bool
     max_torque_ratio: tuple[float, float]
@@ -169,7 +172,35 @@ class Verification:
     max_acceleration_ratio: tuple[float, float] | None
     max_jerk_ratio: tuple[float, float] | None  # only for motions that know their jerk
     sample_period: float  # [s] of the uniform part of the check (every knot is checked too)
-    samples: int
+    samples: int  # evaluations of the trajectory the check made
+    returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
+
+    def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
+        """This check extended to ``sample``, the states a caller returns: each ratio is the
+        larger of the two, so what is returned is within what the check reports."""
+
+        def worst(
+            ratio: tuple[float, float] | None, values: FloatArray, bound: Any
+        ) -> tuple[float, float] | None:
+            if ratio is None or bound is None or len(values) == 0:
+                return ratio
+            peak = np.abs(values).max(axis=0) / np.asarray(bound, dtype=float)
+            return float(max(ratio[0], peak[0])), float(max(ratio[1], peak[1]))
+
+        tau = worst(self.max_torque_ratio, sample.torque, limits.torque)
+        vel = worst(self.max_velocity_ratio, sample.theta_dot, limits.velocity)
+        acc = worst(self.max_acceleration_ratio, sample.theta_ddot, limits.acceleration)
+        assert tau is not None and vel is not None
+        largest = max(*tau, *vel, *(acc or (0.0, 0.0)), *(self.max_jerk_ratio or (0.0, 0.0)))
+        return replace(
+            self,
+            ok=largest <= 1.0 + LIMIT_TOLERANCE,
+            max_torque_ratio=tau,
+            max_velocity_ratio=vel,
+            max_acceleration_ratio=acc,
+            samples=self.samples + len(sample.time),
+            returned_samples=len(sample.time),
+        )
 
 
 @dataclass(frozen=True)
@@ -178,6 +209,8 @@ class Trajectory:
 
     ``waypoint_times``: (K,) [s]; ``stats``: solver statistics (``solve_time`` [s],
     ``gridpoints``, ``iterations``, ``objective_value``, ``solver_status`` and method extras).
+    ``verification``: the dense check the planner made of this trajectory against the
+    problem's limits (``verify``), so that nobody needs to make it again.
     """
 
     motion: Motion
@@ -189,6 +222,7 @@ class Trajectory:
     mode: WorkingMode = DEFAULT_WORKING_MODE
     gravity: bool = True
     stats: dict[str, Any] = field(default_factory=dict)
+    verification: Verification | None = None  # the planner's own dense check, when it made one
 
     @property
     def duration(self) -> float:
@@ -220,54 +254,73 @@ class Trajectory:
         return self.at(t)
 
     def dense_times(self, period: float = VERIFY_PERIOD) -> FloatArray:
-        """Every knot and a uniform grid of at most ``period`` [s], sorted, shape (M,)."""
-        count = max(2, int(np.ceil(self.duration / period)) + 1)
-        return np.unique(
-            np.concatenate([np.linspace(0, self.duration, count), self.motion.knots()])
-        )
+        """Every knot, and between two knots further apart than ``period`` [s] equally spaced
+        times at most ``period`` apart: sorted, shape (M,), no gap above ``period``."""
+        knots = np.unique(np.concatenate([[0.0, self.duration], self.motion.knots()]))
+        knots = knots[(knots >= 0.0) & (knots <= self.duration)]
+        gaps = np.diff(knots)
+        cuts = np.ceil(gaps / period * (1.0 - 1e-12)).astype(int)
+        wide = np.flatnonzero(cuts > 1)
+        inner = [knots[j] + gaps[j] * np.arange(1, cuts[j]) / cuts[j] for j in wide]
+        return np.unique(np.concatenate([knots, *inner])) if inner else knots
 
-    def verify(self, limits: Limits, period: float = VERIFY_PERIOD) -> Verification:
-        """Check every limit at every knot (both one-sided limits) and every ``period`` [s].
+    def verify(
+        self,
+        limits: Limits,
+        period: float = VERIFY_PERIOD,
+        include: ArrayLike | None = None,
+    ) -> Verification:
+        """The largest ratio of every limited quantity over the whole of [0, duration].
+
+        The check points are every knot (both one-sided values), a uniform grid of ``period``
+        [s] and the times ``include`` (the samples a caller returns). Between two neighbouring
+        check points no knot lies, so every quantity is smooth there: its peak on that segment
+        is located by the parabola through the segment's two ends and its midpoint, and the
+        quantity is evaluated again at that vertex (``_segment_peaks``). A peak between samples,
+        where the samples themselves stay below the limit, is therefore found, not missed.
 
         A jerk limit is checked for motions that know their jerk (``JerkMotion``); for any
         other, asking for one raises InvalidInput rather than passing unchecked.
         """
         t = self.dense_times(period)
-        right, left = self.at(t), self.at(t, left=True)
-
-        def ratio(name: str, bound: tuple[float, float] | None) -> tuple[float, float] | None:
-            if bound is None:
-                return None
-            values = np.maximum(np.abs(getattr(right, name)), np.abs(getattr(left, name)))
-            worst = values.max(axis=0) / np.asarray(bound)
-            return float(worst[0]), float(worst[1])
-
-        tau = ratio("torque", limits.torque)
-        vel = ratio("theta_dot", limits.velocity)
-        acc = ratio("theta_ddot", limits.acceleration)
-        jerk = None
-        if limits.jerk is not None:
-            if not isinstance(self.motion, JerkMotion):
-                raise InvalidInput(
-                    f"this {self.method} trajectory does not know its jerk, so limits.jerk "
-                    "cannot be checked: leave it out or plan with a method that bounds jerk",
-                    field="limits.jerk",
-                )
-            values = np.maximum(
-                np.abs(self.motion.actuator_jerk(t)), np.abs(self.motion.actuator_jerk(t, True))
-            ).max(axis=0) / np.asarray(limits.jerk)
-            jerk = (float(values[0]), float(values[1]))
-        assert tau is not None and vel is not None
-        worst = max(*tau, *vel, *(acc or (0.0, 0.0)), *(jerk or (0.0, 0.0)))
+        if include is not None:
+            extra = np.clip(np.asarray(include, dtype=float).ravel(), 0.0, self.duration)
+            t = np.unique(np.concatenate([t, extra]))
+        if limits.jerk is not None and not isinstance(self.motion, JerkMotion):
+            raise InvalidInput(
+                f"this {self.method} trajectory does not know its jerk, so limits.jerk "
+                "cannot be checked: leave it out or plan with a method that bounds jerk",
+                field="limits.jerk",
+            )
+        bounds = {
+            "torque": limits.torque,
+            "theta_dot": limits.velocity,
+            "theta_ddot": limits.acceleration,
+            "jerk": limits.jerk,
+        }
+        checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
+        is_knot = np.isin(t, self.motion.knots())
+        worst, evaluations = _segment_peaks(self._limited_values, t, is_knot, checked)
+        ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
+        largest = max(max(r) for r in ratios.values())
         return Verification(
-            ok=worst <= 1.0 + LIMIT_TOLERANCE,
-            max_torque_ratio=tau,
-            max_velocity_ratio=vel,
-            max_acceleration_ratio=acc,
-            max_jerk_ratio=jerk,
+            ok=largest <= 1.0 + LIMIT_TOLERANCE,
+            max_torque_ratio=ratios["torque"],
+            max_velocity_ratio=ratios["theta_dot"],
+            max_acceleration_ratio=ratios.get("theta_ddot"),
+            max_jerk_ratio=ratios.get("jerk"),
             sample_period=period,
-            samples=2 * len(t),
+            samples=evaluations,
         )
+
+    def _limited_values(self, t: FloatArray, left: bool, names: Any) -> dict[str, FloatArray]:
+        """|value| (N, 2) of each limited quantity in ``names`` at times t (N,) [s]."""
+        sample = self.at(t, left)
+        out = {name: np.abs(getattr(sample, name)) for name in names if name != "jerk"}
+        if "jerk" in names:
+            assert isinstance(self.motion, JerkMotion)
+            out["jerk"] = np.abs(self.motion.actuator_jerk(t, left))
+        return out
 
     def effort(self, period: float = VERIFY_PERIOD / 4) -> float:
         """Integral of |tau|^2 dt [N^2 m^2 s]: trapezoidal rule between the dense times, each
@@ -276,3 +329,56 @@ class Trajectory:
         start = np.sum(self.at(t[:-1]).torque ** 2, axis=1)
         end = np.sum(self.at(t[1:], left=True).torque ** 2, axis=1)
         return float(np.sum(np.diff(t) * (start + end) / 2))
+
+
+PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit are evaluated there
+
+
+def _segment_peaks(
+    values: Any, t: FloatArray, is_knot: NDArray[np.bool_], bounds: dict[str, FloatArray]
+) -> tuple[dict[str, FloatArray], int]:
+    """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], and the evaluations.
+
+    ``values(times, left, names)`` gives |value| (N, 2) per name; ``t`` (M,) are sorted check
+    points with every knot among them, ``is_knot`` (M,) marks those (only there do the left
+    values differ from the right ones). Each segment [t_j, t_j+1] is smooth: its right value at
+    t_j, its left value at t_j+1 and its midpoint define a parabola; where the parabola's vertex
+    lies inside the segment and above (1 - PEAK_BAND) of the bound, the quantity is evaluated at
+    the vertex too. The result is the largest of every value computed.
+    """
+    names = tuple(bounds)
+    right = values(t, False, names)
+    end = {name: v[1:].copy() for name, v in right.items()}
+    knots = np.flatnonzero(is_knot[1:])
+    if knots.size:
+        at_left = values(t[1:][knots], True, names)
+        for name in names:
+            end[name][knots] = at_left[name]
+    start = {name: v[:-1] for name, v in right.items()}
+    mid_t = 0.5 * (t[:-1] + t[1:])
+    mid = values(mid_t, False, names)
+    worst = {}
+    vertex_t: list[FloatArray] = []
+    vertex_of: list[tuple[str, NDArray[np.intp]]] = []  # quantity and actuator of each vertex
+    for name in names:
+        a, m, b = (v[name] / bounds[name] for v in (start, mid, end))
+        worst[name] = np.maximum(np.maximum(a.max(axis=0), b.max(axis=0)), m.max(axis=0))
+        # parabola through (0, a), (1/2, m), (1, b): vertex at w = (3a - 4m + b) / (4(a - 2m + b))
+        curvature = a - 2.0 * m + b
+        with np.errstate(divide="ignore", invalid="ignore"):
+            w = (3.0 * a - 4.0 * m + b) / (4.0 * curvature)
+            peak = m - (b - a) ** 2 / (8.0 * curvature)
+        inside = (curvature < 0) & (w > 0) & (w < 1) & (peak > 1.0 - PEAK_BAND)
+        j, i = np.nonzero(inside)
+        vertex_t.append(t[j] + w[j, i] * (t[j + 1] - t[j]))
+        vertex_of.append((name, i))
+    times = np.concatenate(vertex_t)
+    if times.size:
+        at_vertex = values(times, False, names)
+        row = 0
+        for name, actuator in vertex_of:
+            rows = np.arange(row, row + len(actuator))
+            ratio = at_vertex[name][rows, actuator] / bounds[name][actuator]
+            np.maximum.at(worst[name], actuator, ratio)
+            row += len(actuator)
+    return worst, 2 * len(t) - 1 + int(knots.size) + int(times.size)

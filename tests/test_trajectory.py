@@ -10,7 +10,7 @@ from planner.mechanism import TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS
 from planner.path import make_path
 from planner.path_timing import PathTiming
-from planner.trajectory import Limits, MotionSequence, Trajectory
+from planner.trajectory import LIMIT_TOLERANCE, Limits, MotionSequence, Trajectory
 
 
 def timing() -> PathTiming:
@@ -94,21 +94,53 @@ def test_resample_rejects_a_bad_period() -> None:
         make_trajectory(timing()).resample(0.0)
 
 
+def dense_peaks(trajectory: Trajectory, count: int = 400_001) -> tuple[np.ndarray, np.ndarray]:
+    """Largest |torque| and |theta_dot| (2,) on ``count`` equally spaced times and every knot,
+    both one-sided values: an independent reference ~400 times denser than verify's grid."""
+    uniform = np.linspace(0, trajectory.duration, count)
+    t = np.unique(np.concatenate([uniform, trajectory.motion.knots()]))
+    right, left = trajectory.at(t), trajectory.at(t, left=True)
+    tau = np.maximum(np.abs(right.torque), np.abs(left.torque)).max(axis=0)
+    return tau, np.abs(right.theta_dot).max(axis=0)
+
+
 def test_verify_reports_the_largest_ratio_and_fails_beyond_the_limit() -> None:
     trajectory = make_trajectory(timing())
     t = trajectory.dense_times()
     assert np.diff(t).max() <= 1e-3
     assert np.isin(trajectory.motion.knots(), t).all()
-    right, left = trajectory.at(t), trajectory.at(t, left=True)
-    peak_tau = np.maximum(np.abs(right.torque), np.abs(left.torque)).max(axis=0)
-    peak_vel = np.abs(right.theta_dot).max(axis=0)
+    peak_tau, peak_vel = dense_peaks(trajectory)
     check = trajectory.verify(Limits(tuple(peak_tau), tuple(2 * peak_vel)))  # type: ignore[arg-type]
-    np.testing.assert_allclose(check.max_torque_ratio, 1.0, rtol=1e-12)
-    np.testing.assert_allclose(check.max_velocity_ratio, 0.5, rtol=1e-12)
+    # the true peaks, found between check points, to far better than the 1e-6 tolerance
+    np.testing.assert_allclose(check.max_torque_ratio, 1.0, rtol=1e-9)
+    np.testing.assert_allclose(check.max_velocity_ratio, 0.5, rtol=1e-9)
     assert check.ok
     low = trajectory.verify(Limits(tuple(0.9 * peak_tau), tuple(2 * peak_vel)))  # type: ignore[arg-type]
     assert not low.ok
     assert min(low.max_torque_ratio) > 1.1
+
+
+def test_verify_finds_a_peak_between_its_samples() -> None:
+    # the samples alone (knots and the 1 kHz grid) miss the true velocity peak by 3e-6,
+    # beyond LIMIT_TOLERANCE: a limit set at the sampled peak must fail
+    trajectory = make_trajectory(timing())
+    t = trajectory.dense_times()
+    sampled_vel = np.abs(trajectory.at(t).theta_dot).max(axis=0)
+    peak_tau, peak_vel = dense_peaks(trajectory)
+    assert (peak_vel / sampled_vel - 1).max() > 2 * LIMIT_TOLERANCE
+    check = trajectory.verify(Limits(tuple(2 * peak_tau), tuple(sampled_vel)))  # type: ignore[arg-type]
+    assert not check.ok
+    np.testing.assert_allclose(check.max_velocity_ratio, peak_vel / sampled_vel, rtol=1e-9)
+
+
+def test_verify_covers_the_times_it_is_given() -> None:
+    trajectory = make_trajectory(timing())
+    extra = np.linspace(0, trajectory.duration, 7)[1:-1] + 1.234e-4
+    peak_tau, peak_vel = dense_peaks(trajectory)
+    limits = Limits(tuple(2 * peak_tau), tuple(2 * peak_vel))  # type: ignore[arg-type]
+    plain, more = trajectory.verify(limits), trajectory.verify(limits, include=extra)
+    assert more.samples > plain.samples
+    np.testing.assert_allclose(more.max_torque_ratio, plain.max_torque_ratio, rtol=1e-9)
 
 
 def test_a_sequence_plays_its_parts_in_turn() -> None:

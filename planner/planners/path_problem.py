@@ -11,12 +11,15 @@ the problem is solved again (``problem.solve_verified``).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import Infeasible
+from planner.kinematics import differential_kinematics
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
 from planner.problem import PlanProblem
@@ -28,6 +31,7 @@ __all__ = [
     "assemble",
     "check_rest_points",
     "grid_data",
+    "slowed_uniformly",
     "static_torque_excess",
     "uniform_grid",
 ]
@@ -60,9 +64,18 @@ class GridData:
 
 
 def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
-    """Gridpoints 0 .. length [rad] of at most ``step``, at least MIN_INTERVALS intervals."""
-    count = max(MIN_INTERVALS, int(np.ceil(piece.length / step)))
-    return np.linspace(0.0, piece.length, count + 1)
+    """Gridpoints 0 .. length [rad]: every waypoint of the piece, and each stretch between two
+    waypoints cut into equal intervals of at most ``step``; at least MIN_INTERVALS in all.
+
+    The waypoints must be gridpoints: there the spline's third derivative jumps, so the
+    torque has a kink that a constraint imposed only on either side would cut off.
+    """
+    lengths = np.diff(piece.knots)
+    step = min(step, piece.length / MIN_INTERVALS)
+    counts = np.maximum(1, np.ceil(lengths / step * (1.0 - 1e-12)).astype(int))
+    fractions = [np.arange(n) / n for n in counts]
+    inner = [k0 + f * d for k0, f, d in zip(piece.knots[:-1], fractions, lengths, strict=True)]
+    return np.concatenate([*inner, [piece.length]])
 
 
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
@@ -148,3 +161,68 @@ def assemble(
         gravity=problem.gravity,
         stats=dict(stats),
     )
+
+
+SLOWDOWN_MARGIN = 1e-4  # the uniform slow-down's factor is this much above what the samples need
+SLOWDOWN_ROUNDS = 4  # times the margin is multiplied by 10 when the slowed plan still exceeds
+
+
+def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory | None]:
+    """The fallback of ``solve_verified`` for the path methods: ``trajectory`` played k times
+    slower, with the smallest k its dense samples allow, or None where slowing cannot help.
+
+    Slowing by k (t -> k t) divides the velocities by k and the accelerations by k^2, and the
+    torque's dynamic part ``tau - tau_static`` by k^2 (it is A u + B x, both scaled by 1/k^2),
+    while the static part stays: every limit then holds for a large enough k wherever the
+    static torque is inside its limit. A path that must start or end moving keeps no boundary
+    speed under a slow-down, so there is no fallback for it.
+    """
+
+    def fallback(trajectory: Trajectory) -> Trajectory | None:
+        if problem.start_speed or problem.end_speed:
+            return None
+        motion = trajectory.motion
+        parts = motion.parts if isinstance(motion, MotionSequence) else (motion,)
+        if not all(isinstance(part, PathTiming) for part in parts):
+            return None
+        limits = problem.limits
+        t = trajectory.dense_times()
+        need = 1.0
+        for left in (False, True):
+            sample = trajectory.at(t, left)
+            static = static_torque(problem, sample.phi)
+            tau_max = np.asarray(limits.torque)
+            if np.any(np.abs(static) >= tau_max):
+                return None
+            dynamic = sample.torque - static
+            room = np.where(dynamic > 0, tau_max - static, tau_max + static)
+            need = max(need, float(np.max(np.abs(dynamic) / room)))
+            need = max(need, float(np.max(np.abs(sample.theta_dot) / limits.velocity)) ** 2)
+            if limits.acceleration is not None:
+                need = max(need, float(np.max(np.abs(sample.theta_ddot) / limits.acceleration)))
+        margin = SLOWDOWN_MARGIN
+        for _ in range(SLOWDOWN_ROUNDS):
+            squared = need * (1.0 + margin) ** 2
+            timings = [
+                PathTiming(part.piece, part.grid, part.x / squared)
+                for part in parts
+                if isinstance(part, PathTiming)
+            ]
+            slowed = assemble(problem, timings, trajectory.method, dict(trajectory.stats))
+            slowed.stats["slowdown_factor"] = float(np.sqrt(squared))
+            if slowed.verify(limits).ok:
+                return slowed
+            margin *= 10.0
+        return None
+
+    return fallback
+
+
+def static_torque(problem: PlanProblem, phi: FloatArray) -> FloatArray:
+    """Actuator torque [N m] (N, 2) that holds the platform still at poses phi (N, 2) [rad]."""
+    state = differential_kinematics(phi, problem.mech, problem.mode, field="path")
+    zero = np.zeros_like(phi)
+    q = generalized_forces(
+        dynamics_model(problem.model, problem.mech), phi, zero, zero, problem.gravity
+    )
+    return actuator_forces(state, q)

@@ -33,6 +33,7 @@ from planner.planners.path_problem import (
     assemble,
     check_rest_points,
     grid_data,
+    slowed_uniformly,
     static_torque_excess,
     uniform_grid,
 )
@@ -43,10 +44,11 @@ __all__ = ["SpmPathConstraint", "ToppraActuatorPath", "plan_toppra", "solve_on_g
 
 FloatArray = NDArray[np.float64]
 
-CONVERGED = 2e-4  # relative change of the duration between two grid halvings that ends refinement
-SELECT = 8e-4  # the returned grid's duration is within this of the extrapolated optimum
-MAX_GRIDPOINTS = 40_000  # per path piece: refinement stops here
-NEXT_LEVEL_COST = 2.5  # a grid halving costs about this many times the previous level
+TOLERANCE_SHARE = 0.5  # of the tolerance the predicted grid aims at (the rest: the estimate's own)
+MARGIN_SAFETY = 2.0  # limits tightened by this times the predicted rise between gridpoints
+MAX_REFINEMENTS = 3  # predicted grids solved at the most (the first nearly always suffices)
+MIN_STEP = 1e-5  # [rad] the finest grid step
+ORDER_MIN, ORDER_MAX = 0.5, 3.0  # range of the observed convergence order
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 
 logging.getLogger("toppra").setLevel(logging.ERROR)
@@ -110,6 +112,7 @@ class SpmPathConstraint(LinearConstraint):  # type: ignore[misc]
 
 FORWARD_RETRIES = 10  # times a numerically failed forward step is retried with x_i reduced
 FORWARD_REDUCTION = 1e-7  # relative reduction of x_i per retry
+NO_BOUND = 1e300  # a row that does not bound u
 
 
 def solve_piece(
@@ -117,10 +120,8 @@ def solve_piece(
 ) -> PathTiming | None:
     """TOPP-RA on one piece; the squared path speeds, or None when no timing exists.
 
-    toppra computes the controllable sets; the forward pass is ours. toppra's own pass lowers
-    every x_{i+1} by 0.01% to absorb rounding, and on long accelerating stretches those losses
-    compound (0.1% on a fine grid of the paper's eq. 29); here x_{i+1} is only clamped into the
-    controllable set, and x_i is lowered by FORWARD_REDUCTION only where a step fails.
+    toppra computes the controllable sets (its backward pass, the core of the method); the
+    forward pass is ours (``forward_pass``).
     """
     constraint = SpmPathConstraint(actuator_path, limits)
     algo = ta_algorithm.TOPPRA(
@@ -129,24 +130,78 @@ def solve_piece(
     sets = algo.compute_controllable_sets(np.sqrt(x1), np.sqrt(x1))
     if not np.all(np.isfinite(sets)) or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] + SLACK:
         return None
-    deltas = algo.solver_wrapper.get_deltas()
-    x = np.empty(len(grid))
-    x[0] = min(max(x0, sets[0, 0]), sets[0, 1])
-    algo.solver_wrapper.setup_solver()
-    try:
-        for i in range(len(grid) - 1):
-            for _ in range(FORWARD_RETRIES):
-                step = algo._forward_step(i, x[i], sets[i + 1])
-                if np.isfinite(step[0]):
-                    break
-                x[i] *= 1.0 - FORWARD_REDUCTION
-            else:
-                return None
-            x[i + 1] = min(max(x[i] + 2.0 * deltas[i] * step[0], sets[i + 1, 0]), sets[i + 1, 1])
-    finally:
-        algo.solver_wrapper.close_solver()
+    assert constraint.last_data is not None
+    x = forward_pass(constraint.last_data, limits, sets, min(max(x0, sets[0, 0]), sets[0, 1]))
+    if x is None:
+        return None
     x[0], x[-1] = x0, x1
     return PathTiming(actuator_path.piece, grid, x)
+
+
+def u_bound_rows(
+    data: GridData, limits: Limits
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Every limit of interval i as bounds on u linear in x_i: ``lo_p - lo_q x <= u <= up_p -
+    up_q x``; arrays (N, R), a row that does not bound u holds -/+NO_BOUND and 0.
+
+    Rows: each limited quantity at both ends of the interval with the interval's u, as in the
+    interpolation discretisation (at the far end x = x_i + 2 delta_i u).
+    """
+    a, b, c = data.a, data.b, data.c
+    bound = np.asarray(limits.torque, dtype=float)
+    if limits.acceleration is not None:
+        a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
+        c = np.hstack([c, np.zeros_like(c)])
+        bound = np.concatenate([bound, np.asarray(limits.acceleration, dtype=float)])
+    delta = np.diff(data.grid)[:, None]
+    alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])
+    beta = np.hstack([b[:-1], b[1:]])
+    gamma = np.hstack([c[:-1], c[1:]])
+    limit = np.concatenate([bound, bound])
+    bounding = np.abs(alpha) > 1e-12 * (np.abs(beta) + np.abs(gamma) + limit)
+    safe = np.where(bounding, alpha, 1.0)
+    sign = np.sign(safe)
+    up_p = np.where(bounding, (sign * limit - gamma) / safe, NO_BOUND)
+    lo_p = np.where(bounding, (-sign * limit - gamma) / safe, -NO_BOUND)
+    q = np.where(bounding, beta / safe, 0.0)
+    return lo_p, q, up_p, q
+
+
+def forward_pass(data: GridData, limits: Limits, sets: FloatArray, x0: float) -> FloatArray | None:
+    """The greedy forward pass of TOPP-RA: from x0, the largest u at each gridpoint that keeps
+    every limit and lands in the next controllable set; x (N + 1,) or None.
+
+    The bounds on u are computed for the whole grid at once (``u_bound_rows``); what remains
+    is a scan (x_{i+1} depends on x_i) over a few rows per step, which runs as plain Python on
+    lists: measured on the eq. 30 circle (N = 937) 1.2 ms, against 14 ms for toppra's
+    ``_forward_step`` (an LP per gridpoint) and 9 ms for the same scan on numpy rows, whose
+    per-call overhead dominates arrays of 4 to 8 entries. Where rounding leaves no admissible
+    u, x_i is lowered by FORWARD_REDUCTION and the step retried; toppra's own pass lowers every
+    x_{i+1} by 0.01% instead, and on long accelerating stretches those losses compound.
+    """
+    lo_p, lo_q, up_p, up_q = (m.tolist() for m in u_bound_rows(data, limits))
+    two_delta = (2.0 * np.diff(data.grid)).tolist()
+    k_lo, k_hi = sets[:, 0].tolist(), sets[:, 1].tolist()
+    x = [0.0] * len(k_lo)
+    x[0] = x0
+    xi = x0
+    for i, d in enumerate(two_delta):
+        for _ in range(FORWARD_RETRIES):
+            u_max = (k_hi[i + 1] - xi) / d
+            for p, q in zip(up_p[i], up_q[i]):  # noqa: B905 - equal lengths by construction
+                u_max = min(u_max, p - q * xi)
+            u_min = (k_lo[i + 1] - xi) / d
+            for p, q in zip(lo_p[i], lo_q[i]):  # noqa: B905
+                u_min = max(u_min, p - q * xi)
+            if u_max >= u_min - 1e-12 * (abs(u_max) + 1.0):
+                break
+            xi *= 1.0 - FORWARD_REDUCTION
+            x[i] = xi
+        else:
+            return None
+        xi = min(max(xi + d * u_max, k_lo[i + 1]), k_hi[i + 1])
+        x[i + 1] = xi
+    return np.array(x)
 
 
 def solve_on_grids(
@@ -184,71 +239,139 @@ def _explain_failure(problem: PlanProblem, piece: int) -> Infeasible:
     )
 
 
-def extrapolated_duration(durations: list[float]) -> float:
-    """The grid limit of durations on successively halved grids (Richardson, observed order)."""
-    if len(durations) < 3:
-        return durations[-1]
-    d1, d2 = durations[-2] - durations[-3], durations[-1] - durations[-2]
-    if d1 == 0.0 or d2 / d1 <= 0.0:
-        return durations[-1]
-    ratio = float(np.clip(d1 / d2, 1.5, 4.0))  # 2 for first order, 4 for second
-    return durations[-1] + d2 / (ratio - 1.0)
+def grids_of(problem: PlanProblem, step: float) -> list[FloatArray]:
+    """The grid of every path piece for a largest interval of ``step`` [rad]."""
+    return [uniform_grid(piece, step) for piece in problem.path.pieces]
+
+
+def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
+    """How far each limited quantity exceeds its limit between gridpoints, relative, (4, 2).
+
+    The discretisation imposes the limits at both ends of each interval only. On an interval
+    every quantity is smooth, so where both ends sit at a limit the quantity overshoots it most
+    near the midpoint, by an amount that shrinks with the square of the interval: evaluated
+    there, once, for the whole grid. Rows: torque, velocity, acceleration, jerk (always 0).
+    """
+    limits = problem.limits
+    excess = np.zeros((4, 2))
+    for apath, timing in zip(problem.actuator_paths(), timings, strict=True):
+        grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
+        mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
+        x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
+        values = [
+            (0, mid.a * u + mid.b * x_mid + mid.c, limits.torque),
+            (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
+        ]
+        if limits.acceleration is not None:
+            values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
+        for row, value, bound in values:
+            over = np.abs(value).max(axis=0) / np.asarray(bound, dtype=float) - 1.0
+            excess[row] = np.maximum(excess[row], over)
+    return excess
+
+
+def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
+    """The grid limit T* [s] and the convergence order p of durations T(h) = T* + c h^p.
+
+    ``levels``: (step [rad], duration [s]) of the last three solves, coarsest first. The order
+    is solved for from the three (steps need not halve), clipped to [ORDER_MIN, ORDER_MAX];
+    with fewer levels, or durations that do not decrease monotonically, the order is taken as
+    1 (TOPP-RA's interpolation discretisation converges at first order) and T* as the finest.
+    """
+    if len(levels) < 3:
+        return levels[-1][1], 1.0
+    (h0, t0), (h1, t1), (h2, t2) = levels[-3:]
+    d01, d12 = t0 - t1, t1 - t2
+    if not (d01 > 0 and d12 > 0):
+        return t2, 1.0
+
+    def mismatch(p: float) -> float:
+        return d01 / d12 - (h0**p - h1**p) / (h1**p - h2**p)
+
+    lo, hi = ORDER_MIN, ORDER_MAX
+    if mismatch(lo) * mismatch(hi) > 0:
+        order = lo if abs(mismatch(lo)) < abs(mismatch(hi)) else hi
+    else:
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if mismatch(lo) * mismatch(mid) > 0 else (lo, mid)
+        order = 0.5 * (lo + hi)
+    c = d12 / (h1**order - h2**order)
+    return t2 - c * h2**order, order
+
+
+def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
+    """The largest step [rad] whose duration is predicted within TOLERANCE_SHARE * tolerance of
+    the grid limit, from the convergence seen in ``levels`` (step, duration), coarsest first."""
+    (h1, t1), (h2, t2) = levels[-2:]
+    limit, order = duration_model(levels)
+    error = max(t2 - limit, (t1 - t2) * h2**order / (h1**order - h2**order), 0.0)
+    if error <= TOLERANCE_SHARE * tolerance * limit:
+        return h2
+    return h2 * (TOLERANCE_SHARE * tolerance * limit / error) ** (1.0 / order)
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
-    """The time-optimal trajectory along ``problem.path``, verified against its limits.
+    """The time-optimal trajectory along ``problem.path``, within ``problem.tolerance`` of the
+    grid limit of its duration, verified against its limits.
 
-    If the time budget ends before the grid has converged, the finest verified trajectory is
-    returned with ``stats["grid_converged"] = False``.
+    Each thing once: two coarse solves (GRID_STEP and half of it) show how the duration
+    converges; the grid predicted to meet the tolerance is solved once, with the limits
+    tightened by the predicted rise between its gridpoints (``between_gridpoint_excess`` on the
+    finer coarse grid, scaled by the square of the step); that solution is verified once, densely.
+    Only if it still exceeds a limit is it tightened and solved again (``solve_verified``), and
+    only if the three durations then say the tolerance is missed is a finer grid solved. The
+    finest verified solution is the one returned. ``stats`` report the estimate.
     """
     validate_objective(problem, ("time",), "toppra")
     check_rest_points(problem)
     deadline = Deadline(problem.time_limit)
     started = time.perf_counter()
-    step = GRID_STEP
-    history: list[tuple[float, Trajectory]] = []
-    grid_converged = False
-    while True:
-        grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
+    levels: list[tuple[float, float]] = []
+    timings: list[PathTiming] = []
+    coarse_step = GRID_STEP
+    for step in (GRID_STEP, GRID_STEP / 2):
+        deadline.check("toppra's coarse grids")
+        timings = solve_on_grids(problem, grids_of(problem, step), problem.limits)
+        levels.append((step, sum(t.duration for t in timings)))
+        coarse_step = step
+    excess = between_gridpoint_excess(problem, timings)
+    chosen: Trajectory | None = None
+    for _ in range(MAX_REFINEMENTS):
+        step = max(next_step(levels, problem.tolerance), MIN_STEP)
+        if chosen is not None and step >= levels[-1][0] * (1 - 1e-9):
+            break
+        grids = grids_of(problem, step)
+        predicted = excess * (step / coarse_step) ** 2
+        factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
-        level_started = time.perf_counter()
-        trajectory = solve_verified(problem, solve, "toppra", deadline)
-        level_time = time.perf_counter() - level_started
-        history.append((step, trajectory))
-        points = max(len(g) for g in grids)
-        if len(history) >= 2:
-            previous, latest = history[-2][1].duration, history[-1][1].duration
-            if abs(previous - latest) <= CONVERGED * latest:
-                grid_converged = True
-                break
-        if 2 * points > MAX_GRIDPOINTS:
+        chosen = solve_verified(
+            problem, solve, "toppra", deadline, factors, slowed_uniformly(problem)
+        )
+        levels.append((step, chosen.duration))
+        chosen.stats["grid_step"] = step
+        limit, order = duration_model(levels)
+        if (chosen.duration - limit) <= problem.tolerance * limit:
             break
-        # a level costs about twice the one before: stop refining rather than overrun the budget
-        if deadline.remaining() < NEXT_LEVEL_COST * level_time:
-            break  # return the verified finest grid; stats say it has not converged
-        step /= 2
-    converged = extrapolated_duration([t.duration for _, t in history])
-    close = [(s, t) for s, t in history if abs(t.duration - converged) <= SELECT * converged]
-    chosen_step, chosen = close[0] if close else history[-1]
-    gridpoints = sum(len(uniform_grid(p, chosen_step)) for p in problem.path.pieces)
+    assert chosen is not None
+    limit, order = duration_model(levels)
     chosen.stats.update(
         solve_time=time.perf_counter() - started,
-        gridpoints=gridpoints,
-        iterations=len(history),
+        gridpoints=sum(len(g) for g in grids_of(problem, chosen.stats["grid_step"])),
+        iterations=len(levels),
         objective_value=chosen.duration,
         solver_status="optimal",
-        converged_duration=converged,
-        grid_converged=grid_converged,
-        grid_step=chosen_step,
+        tolerance=problem.tolerance,
+        converged_duration=limit,
+        duration_error_estimate=max(chosen.duration - limit, 0.0) / limit,
+        convergence_order=order,
+        grid_converged=chosen.duration - limit <= problem.tolerance * limit,
         refinement=[
-            {
-                "gridpoints": sum(len(uniform_grid(p, s)) for p in problem.path.pieces),
-                "duration": t.duration,
-            }
-            for s, t in history
+            {"gridpoints": sum(len(g) for g in grids_of(problem, h)), "duration": t}
+            for h, t in levels
         ],
     )
     return chosen
