@@ -23,10 +23,13 @@ Every joint's ``ref`` is its value at the home pose ``phi = 0`` of the working m
 model's reference configuration ``qpos0`` is assembled, and ``qpos`` of ``theta_i`` and
 ``phi_y, phi_x`` are the library's angles [rad].
 
-Solver settings (see docs/simulation.md): ``solref = (2 timestep, 1)``, the stiffest critically
-damped reference MuJoCo integrates stably (its ``refsafe`` clamps a time constant below
-``2 timestep``), and ``solimp = (0.9999, 0.9999, ...)``, the largest impedance MuJoCo allows
-(``mjMAXIMP``), so the soft constraint force reaches 99.99 % of the rigid one.
+Solver settings (docs/simulation.md): ``solimp = (0.9999, 0.9999, ...)``, the largest
+impedance MuJoCo allows (``mjMAXIMP``), so the soft constraint force reaches 99.99 % of the rigid
+one; ``solref = (10 timestep, 1)``, a critically damped reference whose 10 ms time constant the
+RK4 integrator resolves (at MuJoCo's minimum, 2 time steps, the stabilisation acceleration it
+adds is 100 times larger and the loops drift 3 times more). MuJoCo sizes the regulariser by the
+bodies' inverse inertia, which for massless links is huge: ``planner.simulation.stiffen_loops``
+rescales it after compiling (a model field, not an MJCF attribute).
 """
 
 from __future__ import annotations
@@ -61,7 +64,7 @@ LINK_MASS_NEGLIGIBLE = 1e-6  # [kg] of each link and of the yoke when the model'
 LINK_GYRATION = 1e-2  # [m] radius of gyration of a link's (point-like) mass about its centre
 IMPEDANCE = 0.9999  # [-] solimp dmin = dmax: MuJoCo's largest (mjMAXIMP)
 IMPEDANCE_WIDTH = 1e-3  # [m] solimp width (irrelevant when dmin = dmax)
-REFERENCE_STEPS = 2.0  # solref time constant in time steps: MuJoCo's stable minimum
+REFERENCE_STEPS = 10.0  # solref time constant in time steps (MuJoCo's minimum is 2)
 DAMPING_RATIO = 1.0  # solref damping ratio: critically damped
 PLATFORM_JOINTS = ("phi_y", "phi_x")  # qpos of these = phi [rad]
 ACTUATOR_JOINTS = ("theta1", "theta2")  # qpos of these = theta [rad]

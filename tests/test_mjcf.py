@@ -32,7 +32,7 @@ def test_the_text_is_mjcf_with_the_loops_motors_and_solver_settings() -> None:
     assert [(c.get("site1"), c.get("site2")) for c in connects] == list(LOOP_SITES)
     for c in connects:
         timeconst, ratio = (float(x) for x in (c.get("solref") or "").split())
-        assert timeconst == pytest.approx(2 * DEFAULT_TIMESTEP) and ratio == 1.0
+        assert timeconst == pytest.approx(10 * DEFAULT_TIMESTEP) and ratio == 1.0
         assert [float(x) for x in (c.get("solimp") or "").split()][:2] == [0.9999, 0.9999]
     motors = [m.get("joint") for m in root.iter("motor")]
     assert motors == list(ACTUATOR_JOINTS)
