@@ -1,23 +1,48 @@
-# Two commands: `make serve` and `make test`. Each creates .venv when it is missing.
+# Two commands: `make serve` and `make test`. Each creates .venv when it is missing and installs
+# the exact, hashed versions of the lock files (requirements.lock: run time; requirements-dev.lock:
+# run time and every extra), then the project itself without dependencies.
+# `make lock` regenerates both lock files from pyproject.toml (keeping the versions already
+# pinned); `make lock-upgrade` moves every pin to the newest release the ranges allow.
 PYTHON ?= python3
 VENV ?= .venv
 HOST ?= 127.0.0.1
 PORT ?= 8000
 BIN := $(VENV)/bin
 
-.PHONY: serve test lint bench clean
+LOCK := requirements.lock
+DEV_LOCK := requirements-dev.lock
+UV_VERSION := uv>=0.5,<1
+# One universal resolution (every platform, Python 3.11 and up), hashed, from the default index.
+UV_COMPILE = $(BIN)/uv pip compile pyproject.toml --quiet --generate-hashes --universal \
+	--python-version 3.11 --custom-compile-command "make lock"
+
+.PHONY: serve test lint bench clean lock lock-upgrade
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e .
+$(VENV)/.installed: $(LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $@
 
-$(VENV)/.installed-dev: pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[dev]"
+$(VENV)/.installed-dev: $(DEV_LOCK) | $(BIN)/python
+	$(BIN)/python -m pip install --quiet --require-hashes -r $(DEV_LOCK)
+	$(BIN)/python -m pip install --quiet --no-deps -e .
 	touch $@ $(VENV)/.installed
+
+$(BIN)/uv: | $(BIN)/python
+	$(BIN)/python -m pip install --quiet "$(UV_VERSION)"
+
+# The lock files: run after changing a dependency in pyproject.toml, commit both files.
+lock: | $(BIN)/uv
+	$(UV_COMPILE) -o $(LOCK)
+	$(UV_COMPILE) --all-extras -c $(LOCK) -o $(DEV_LOCK)
+
+lock-upgrade: | $(BIN)/uv
+	$(UV_COMPILE) --upgrade -o $(LOCK)
+	$(UV_COMPILE) --all-extras --upgrade -c $(LOCK) -o $(DEV_LOCK)
 
 serve: $(VENV)/.installed
 	$(BIN)/python -m uvicorn api.main:app --host $(HOST) --port $(PORT)

@@ -6,10 +6,18 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
+from api.answer import PlanService
 from api.pool import SolverPool
 from api.settings import Settings
 
-__all__ = ["PoolDep", "SettingsDep", "get_pool", "get_settings"]
+__all__ = [
+    "PlanServiceDep",
+    "PoolDep",
+    "SettingsDep",
+    "get_plan_service",
+    "get_pool",
+    "get_settings",
+]
 
 
 def get_settings(request: Request) -> Settings:
@@ -18,13 +26,19 @@ def get_settings(request: Request) -> Settings:
     return settings
 
 
+def get_plan_service(request: Request) -> PlanService:
+    """What answers the plans of the running app (created by its lifespan)."""
+    service: PlanService | None = getattr(request.app.state, "plans", None)
+    if service is None:
+        raise RuntimeError("the app's solver pool is not running: serve the app with its lifespan")
+    return service
+
+
 def get_pool(request: Request) -> SolverPool:
     """The solver processes of the running app (created by its lifespan)."""
-    pool: SolverPool | None = getattr(request.app.state, "pool", None)
-    if pool is None:
-        raise RuntimeError("the app's solver pool is not running: serve the app with its lifespan")
-    return pool
+    return get_plan_service(request).pool
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
+PlanServiceDep = Annotated[PlanService, Depends(get_plan_service)]
 PoolDep = Annotated[SolverPool, Depends(get_pool)]

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 
 __all__ = [
+    "DEFAULT_CACHE_BYTES",
     "DEFAULT_MAX_BODY_BYTES",
     "DEFAULT_MAX_TIME_LIMIT",
     "DEFAULT_QUEUE_TIMEOUT",
@@ -20,6 +21,7 @@ __all__ = [
     "MAX_ABS_JERK",
     "MAX_ABS_RATE",
     "MAX_COG_HEIGHT",
+    "MAX_DEFAULT_DRAIN_TIMEOUT",
     "MAX_DURATION",
     "MAX_EFFORT_WEIGHT",
     "MAX_GRAVITY",
@@ -66,3 +68,6 @@ DEFAULT_SOLVE_MARGIN = 10.0  # [s] a plan may run this long past its time_limit 
 DEFAULT_WORKERS = 2  # [-] solver processes
 DEFAULT_QUEUE_TIMEOUT = 30.0  # [s] a plan waits this long at most for a free solver process
 RETRY_AFTER = 5  # [s] Retry-After of a 503
+MAX_DEFAULT_DRAIN_TIMEOUT = 25.0  # [s] cap of the default grace after SIGTERM: within the 30 s
+# that Kubernetes gives by default (docker stop gives 10 s: run it with --time 30, see docs)
+DEFAULT_CACHE_BYTES = 256 * 1024 * 1024  # [B] of recent plan results kept in memory

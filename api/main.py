@@ -1,27 +1,46 @@
 """The service: ``app`` for ``uvicorn api.main:app``, built by ``create_app``.
 
 Settings come from ``SPM_*`` environment variables (api.settings); tests build their own app
-with ``create_app(Settings(...))``. The app's lifespan owns the solver processes of
-``POST /v1/plan`` (api.pool): created at startup (each process starts on its first plan),
-killed at shutdown.
+with ``create_app(Settings(...))``. The app's lifespan owns what answers the plans
+(api.answer.PlanService): the solver processes (api.pool), spawned and warmed up in the
+background at start-up while ``/healthz`` already answers and ``/readyz`` says "starting"; the
+result cache (api.cache); the graceful stop on SIGTERM (api.drain). At shutdown the solver
+processes are stopped.
+
+Around the routes, outermost first: the request id (api.request_id), the body size limit
+(api.body_limit), the JSON media type (api.media_type). ``/docs`` and ``/redoc`` serve Swagger
+UI and ReDoc from the package ``fastapi-offline`` (nothing from another host).
 """
 
 from __future__ import annotations
 
+import asyncio
+import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 from typing import Any
 
 from fastapi import FastAPI
+from fastapi_offline import FastAPIOffline
 
+from api.answer import PlanService
 from api.body_limit import BodySizeLimit
+from api.cache import PlanCache
+from api.drain import Drain
+from api.logs import LogFormat, configure_logging
+from api.media_type import RequireJson
+from api.metrics import PLAN_QUEUE, WORKER_RESTARTS
 from api.pool import SolverPool
 from api.problems import add_problem_handlers
+from api.request_id import RequestId
 from api.routes import api_router
 from api.schemas import problem_schemas
 from api.settings import Settings
+from api.tasks import warm_up
 
 __all__ = ["app", "create_app"]
+
+log = logging.getLogger(__name__)
 
 DESCRIPTION = (
     "Kinematics and dynamics of the paper's 2-DOF spherical parallel manipulator. "
@@ -29,6 +48,8 @@ DESCRIPTION = (
     'SI units (rad); every angle, rate and acceleration in deg with "angle_unit": "deg". '
     "Errors are RFC 9457 application/problem+json."
 )
+# Swagger UI must not call its online validator (validator.swagger.io): nothing leaves the host.
+SWAGGER_UI_PARAMETERS = {"validatorUrl": None}
 
 
 def create_app(settings: Settings | None = None) -> FastAPI:
@@ -37,18 +58,41 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
-        app.state.pool = SolverPool(settings.workers, settings.queue_timeout)
+        log_format: LogFormat = "json" if settings.log_format == "json" else "text"
+        configure_logging(log_format)
+        pool = SolverPool(
+            settings.workers,
+            settings.queue_timeout,
+            warm_up=warm_up,
+            on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
+            on_queue=PLAN_QUEUE.observe,
+        )
+        drain = Drain(settings.grace_period)
+        app.state.plans = PlanService(settings, pool, PlanCache(settings.cache_bytes), drain)
+        drain.install()
+        starting = asyncio.ensure_future(_start(pool))
         try:
             yield
         finally:
-            app.state.pool.close()
-            app.state.pool = None
+            drain.uninstall()
+            starting.cancel()
+            pool.close()
+            app.state.plans = None
 
-    app = FastAPI(title="spm-planner", version="0.1.0", description=DESCRIPTION, lifespan=lifespan)
+    app = FastAPIOffline(
+        title="spm-planner",
+        version="0.1.0",
+        description=DESCRIPTION,
+        lifespan=lifespan,
+        swagger_ui_parameters=SWAGGER_UI_PARAMETERS,
+    )
     app.state.settings = settings
+    app.state.plans = None
     app.include_router(api_router)
     add_problem_handlers(app)
+    app.add_middleware(RequireJson)
     app.add_middleware(BodySizeLimit, max_body_bytes=settings.max_body_bytes)
+    app.add_middleware(RequestId)  # added last: outermost, so every answer carries the id
 
     def openapi() -> dict[str, Any]:
         if app.openapi_schema is None:
@@ -61,6 +105,18 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.openapi = openapi  # type: ignore[method-assign]
     return app
+
+
+async def _start(pool: SolverPool) -> None:
+    """Spawn and warm up the solver processes; log how long it took, or why it failed."""
+    loop = asyncio.get_running_loop()
+    started = loop.time()
+    try:
+        await pool.start()
+    except Exception:
+        log.exception("the solver processes did not start; /readyz stays 503")
+        return
+    log.info("%d solver processes ready in %.2f s", pool.size, loop.time() - started)
 
 
 def _state_time_limit(plan_request: dict[str, Any], settings: Settings) -> None:

@@ -6,23 +6,30 @@ its own pool, never on the event loop or in a thread. The pool is ``size`` worke
 one executor of ``size`` processes: a solve that overruns its bound can then be stopped by
 killing its own process, without breaking the solves of the other requests.
 
+Start-up (``SolverPool.start``): every worker's process is spawned, its initializer imports the
+planner, and it runs the pool's ``warm_up`` call (one small plan), all before ``ready`` turns
+true; so the first user's plan pays none of it. A worker that replaces a dead one is started
+the same way at once, in the background.
+
 The life of a plan (``SolverPool.run``):
 
 1. It takes an idle worker, waiting at most ``queue_timeout`` [s]; if none frees up in time, it
-   raises ``PoolBusy`` (the service answers 503 with Retry-After).
-2. A worker whose process has not started yet starts it first (spawn, then the initializer
-   imports the planner, a second or two), bounded by WORKER_START_TIMEOUT; this is not counted
-   in the plan's own bound.
+   raises ``PoolBusy`` (the service answers 503 with Retry-After). ``on_queue`` gets the wait.
+2. A worker whose process is found dead (killed while idle) is replaced before the plan is
+   handed to it; a worker still starting is awaited (bounded by WORKER_START_TIMEOUT, not
+   counted in the plan's bound).
 3. The plan runs in the worker, awaited without blocking the loop, at most ``timeout`` [s] (the
-   route passes ``time_limit + solve_margin``; the planners check their own ``time_limit`` only
-   between steps, so they may overrun it a little). Past that bound the worker's process is
-   killed (SIGKILL), its executor shut down and a new worker, whose process starts on first
-   use, takes its place; it raises ``WorkerTimeout`` (the service answers 503 solver-timeout
-   with Retry-After). A worker whose process dies (a crash, an out-of-memory kill) is replaced
-   the same way and the caller gets the ``BrokenProcessPool`` (a 500, logged).
-4. Otherwise, also when the call raised in the worker (a planner error), the worker goes back
-   to the idle queue. Workers live as long as the app, so what a
-   planner caches per process (CasADi functions) is reused by later requests.
+   route passes ``time_limit + solve_margin``). Past that bound the worker's process is killed
+   (SIGKILL) and replaced, and ``WorkerTimeout`` is raised.
+4. A worker whose process dies during the plan (a crash of a native solver, an out-of-memory
+   kill) is replaced and the plan runs once more on the new worker (plans are deterministic and
+   free of side effects); if that one dies too, ``WorkerFailed`` is raised (503 worker-failed).
+5. Otherwise, also when the call raised in the worker (a planner error), the worker goes back
+   to the idle queue. Workers live as long as the app, so what a planner caches per process
+   (CasADi functions) is reused by later requests.
+
+Every replacement is counted in ``restarts`` by cause (``timeout``, ``crash``, ``cancelled``)
+and reported to ``on_restart``.
 
 BLAS threads: each worker sets BLAS_THREAD_VARIABLES to 1 in its initializer, before it imports
 numpy. That holds because this module, which a spawned process imports to find the initializer,
@@ -38,8 +45,10 @@ import multiprocessing
 import os
 import signal
 import sys
+import time
+from collections import Counter
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, TypeVar
@@ -49,6 +58,7 @@ __all__ = [
     "WORKER_START_TIMEOUT",
     "PoolBusy",
     "SolverPool",
+    "WorkerFailed",
     "WorkerTimeout",
     "initialize_worker",
     "worker_info",
@@ -65,8 +75,9 @@ BLAS_THREAD_VARIABLES = (
     "VECLIB_MAXIMUM_THREADS",
     "NUMEXPR_NUM_THREADS",
 )
-WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn and import the planner
+WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn, import the planner and warm up
 START_METHOD = "spawn"  # no fork: the server's threads and event loop stay out of the workers
+ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if its process died
 
 _numpy_before_initializer: bool | None = None  # set in a worker by initialize_worker
 
@@ -101,12 +112,24 @@ class WorkerTimeout(Exception):
     """A call ran past its bound; its worker process was stopped and replaced."""
 
 
+class WorkerFailed(Exception):
+    """A call's worker process died, and so did the fresh one it was run on again."""
+
+
 @dataclass(eq=False)  # hashed by identity: the pool keeps a set of them
 class _Worker:
     """One solver process, behind an executor of its own."""
 
     executor: ProcessPoolExecutor
     pid: int | None = None  # known once the process has started
+    starting: asyncio.Task[None] | None = None  # its start-up, once begun
+
+    def alive(self) -> bool:
+        """Whether the process is running (True before it has been spawned)."""
+        processes = getattr(self.executor, "_processes", None) or {}
+        if getattr(self.executor, "_broken", False):
+            return False
+        return all(p.is_alive() for p in processes.values())
 
     def stop(self) -> None:
         """Kill the process, whatever it is doing, and drop the executor."""
@@ -117,25 +140,50 @@ class _Worker:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(pid, signal.SIGKILL)
         self.executor.shutdown(wait=False, cancel_futures=True)
+        if self.starting is not None:
+            self.starting.cancel()
 
 
 class SolverPool:
     """``size`` worker processes and a queue of the idle ones (see the module's docstring).
 
-    Build it, and call ``run`` and ``close``, on the event loop that serves the requests.
+    Build it, and call ``start``, ``run`` and ``close``, on the event loop that serves the
+    requests. ``warm_up`` (picklable, no argument) runs once in every new worker process;
+    ``on_restart(cause)`` and ``on_queue(seconds)`` are told of replacements and waits.
     """
 
-    def __init__(self, size: int, queue_timeout: float) -> None:
+    def __init__(
+        self,
+        size: int,
+        queue_timeout: float,
+        warm_up: Callable[[], object] | None = None,
+        on_restart: Callable[[str], None] | None = None,
+        on_queue: Callable[[float], None] | None = None,
+    ) -> None:
         if size < 1:
             raise ValueError(f"a solver pool needs at least 1 worker, got {size}")
         self.size = size
         self.queue_timeout = queue_timeout  # [s]
+        self.warm_up = warm_up
+        self.on_restart = on_restart
+        self.on_queue = on_queue
         self._context = multiprocessing.get_context(START_METHOD)
         self._idle: asyncio.Queue[_Worker] = asyncio.Queue()
         self._workers: set[_Worker] = set()
-        self.replaced = 0  # workers stopped and replaced so far (a timeout or a crash)
+        self.restarts: Counter[str] = Counter()  # workers stopped and replaced, by cause
+        self.started = False  # every first worker has started and warmed up (``start``)
         for _ in range(size):
             self._idle.put_nowait(self._new_worker())
+
+    @property
+    def replaced(self) -> int:
+        """Workers stopped and replaced so far, for any cause."""
+        return sum(self.restarts.values())
+
+    @property
+    def pids(self) -> list[int]:
+        """The pids of the worker processes that have started."""
+        return sorted(w.pid for w in self._workers if w.pid is not None)
 
     def _new_worker(self) -> _Worker:
         executor = ProcessPoolExecutor(
@@ -145,11 +193,21 @@ class SolverPool:
         self._workers.add(worker)
         return worker
 
-    def _replace(self, worker: _Worker) -> _Worker:
+    def _replace(self, worker: _Worker, cause: str) -> _Worker:
+        """Stop ``worker`` and return a new one, already starting in the background."""
         worker.stop()
         self._workers.discard(worker)
-        self.replaced += 1
-        return self._new_worker()
+        self.restarts[cause] += 1
+        if self.on_restart is not None:
+            self.on_restart(cause)
+        new = self._new_worker()
+        self._begin_start(new)
+        return new
+
+    async def start(self) -> None:
+        """Spawn and warm up every worker; ``started`` is true once all have."""
+        await asyncio.gather(*(self._ensure_started(w) for w in list(self._workers)))
+        self.started = True
 
     async def _acquire(self) -> _Worker:
         try:
@@ -159,44 +217,88 @@ class SolverPool:
                 f"all {self.size} solver processes stayed busy for {self.queue_timeout:g} s"
             ) from None
 
+    def _begin_start(self, worker: _Worker) -> asyncio.Task[None]:
+        if worker.starting is None:
+            worker.starting = asyncio.ensure_future(self._start(worker))
+            # A start nobody awaits (a replacement) must not log "exception never retrieved".
+            worker.starting.add_done_callback(
+                lambda task: task.cancelled() or task.exception()
+            )
+        return worker.starting
+
+    async def _ensure_started(self, worker: _Worker) -> None:
+        await asyncio.shield(self._begin_start(worker))
+
     async def _start(self, worker: _Worker) -> None:
-        if worker.pid is not None:
-            return
-        started = asyncio.wrap_future(worker.executor.submit(worker_info))
+        async def call(fn: Callable[..., Any], *args: Any) -> Any:
+            return await asyncio.wrap_future(worker.executor.submit(fn, *args))
+
+        async def start() -> None:
+            info = await call(worker_info)
+            worker.pid = int(info["pid"])
+            if self.warm_up is not None:
+                await call(self.warm_up)
+
         try:
-            info = await asyncio.wait_for(started, WORKER_START_TIMEOUT)
+            await asyncio.wait_for(start(), WORKER_START_TIMEOUT)
         except TimeoutError:
             raise PoolBusy(
                 f"a solver process did not start within {WORKER_START_TIMEOUT:g} s"
             ) from None
-        worker.pid = int(info["pid"])
+
+    async def _ready_worker(self, worker: _Worker) -> _Worker:
+        """``worker``, or its replacement if its process is found dead, once started."""
+        for _ in range(ATTEMPTS):
+            if not worker.alive():
+                worker = self._replace(worker, "crash")
+            try:
+                await self._ensure_started(worker)
+                return worker
+            except BrokenProcessPool:  # died while starting
+                worker = self._replace(worker, "crash")
+        raise WorkerFailed("new solver processes died while starting")
 
     async def run(self, fn: Callable[[A], R], arg: A, timeout: float) -> R:
         """``fn(arg)`` in a worker process, at most ``timeout`` [s] once the process has started.
 
         ``fn``, ``arg`` and the result must be picklable; what ``fn`` raises is raised here.
-        Raises PoolBusy or WorkerTimeout (see the module's docstring).
+        Raises PoolBusy, WorkerTimeout or WorkerFailed (see the module's docstring).
         """
+        queued = time.perf_counter()
         worker = await self._acquire()
-        idle = False  # whether the worker's process is free again when this ends
+        if self.on_queue is not None:
+            self.on_queue(time.perf_counter() - queued)
         try:
-            await self._start(worker)
-            future = worker.executor.submit(fn, arg)
-            try:
-                return await asyncio.wait_for(asyncio.wrap_future(future), timeout)
-            except TimeoutError:
-                raise WorkerTimeout(f"the call did not finish within {timeout:g} s") from None
-            finally:
-                # Free: the call never ran, or it returned or raised in the worker (a planner
-                # error, say). Busy or dead: past the bound, cancelled while running, crashed.
-                idle = future.cancelled() or (
-                    future.done() and not isinstance(future.exception(), BrokenProcessPool)
-                )
+            for attempt in range(1, ATTEMPTS + 1):
+                worker = await self._ready_worker(worker)
+                try:
+                    future: Future[R] = worker.executor.submit(fn, arg)
+                except BrokenProcessPool:  # died between the check and the hand-over
+                    worker = self._replace(worker, "crash")
+                    continue
+                try:
+                    return await asyncio.wait_for(asyncio.wrap_future(future), timeout)
+                except TimeoutError:
+                    worker = self._replace(worker, "timeout")
+                    raise WorkerTimeout(f"the call did not finish within {timeout:g} s") from None
+                except BrokenProcessPool:
+                    worker = self._replace(worker, "crash")
+                    if attempt == ATTEMPTS:
+                        raise WorkerFailed(
+                            f"the solver process died during the call, {ATTEMPTS} times in a row"
+                        ) from None
+                except asyncio.CancelledError:
+                    # Not yet running: the worker is free. Running: it is busy; replace it.
+                    if not future.cancel():
+                        worker = self._replace(worker, "cancelled")
+                    raise
+            raise WorkerFailed("the solver processes died before the call was handed over")
         finally:
-            self._idle.put_nowait(worker if idle else self._replace(worker))
+            self._idle.put_nowait(worker)
 
     def close(self) -> None:
         """Stop every worker process, idle or busy."""
         for worker in list(self._workers):
             worker.stop()
         self._workers.clear()
+        self.started = False

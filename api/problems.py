@@ -13,15 +13,19 @@ Which status each error gets:
     │   └── Unreachable       422  unreachable
     ├── Infeasible            422  infeasible
     └── SolverFailed          422  solver-failed
-        └── SolverTimeout     503  solver-timeout
+        └── SolverTimeout     422  time-limit      (the request's own time_limit ran out)
     api.pool.PoolBusy         503  busy            (no solver process free in time)
+    api.pool.WorkerFailed     503  worker-failed   (its solver process died, twice)
+    api.drain.Draining        503  draining        (the service is stopping)
     RequestValidationError    422  invalid-input   (the request does not match its schema)
     body over the limit       413  body-too-large  (api.body_limit)
+    body not declared JSON    415  unsupported-media-type (api.media_type)
     HTTPException             its status, type about:blank (404, 405, 400 ...)
     anything else             500  about:blank     (a bug of the service; logged)
 
-Every 503 carries ``Retry-After`` (RETRY_AFTER seconds). Problem types other than
-``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
+A 503 is only where waiting helps, and carries ``Retry-After`` (RETRY_AFTER seconds). Every 5xx
+carries ``request_id`` (the response's X-Request-ID, on every log line of the request). Problem
+types other than ``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
 """
 
 from __future__ import annotations
@@ -37,9 +41,11 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
+from api.drain import Draining
 from api.limits import RETRY_AFTER
 from api.messages import in_unit, request_angle_unit
-from api.pool import PoolBusy
+from api.pool import PoolBusy, WorkerFailed
+from api.request_id import current_request_id
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -56,9 +62,11 @@ __all__ = [
     "PLAN_PROBLEM_RESPONSES",
     "PROBLEM_MEDIA_TYPE",
     "PROBLEM_RESPONSES",
+    "UNSUPPORTED_MEDIA_TYPE",
     "ProblemType",
     "add_problem_handlers",
     "problem_response",
+    "status_of",
 ]
 
 PROBLEM_MEDIA_TYPE = "application/problem+json"
@@ -87,9 +95,12 @@ INVALID_INPUT = ProblemType("invalid-input", 422, "Invalid input")
 UNREACHABLE = ProblemType("unreachable", 422, "Unreachable pose")
 INFEASIBLE = ProblemType("infeasible", 422, "Infeasible motion")
 SOLVER_FAILED = ProblemType("solver-failed", 422, "Solver failed")
-SOLVER_TIMEOUT = ProblemType("solver-timeout", 503, "Solver timed out")
+TIME_LIMIT = ProblemType("time-limit", 422, "Time limit reached")
 BUSY = ProblemType("busy", 503, "Service busy")
+WORKER_FAILED = ProblemType("worker-failed", 503, "Solver process failed")
+DRAINING = ProblemType("draining", 503, "Service stopping")
 BODY_TOO_LARGE = ProblemType("body-too-large", 413, "Content too large")
+UNSUPPORTED_MEDIA_TYPE = ProblemType("unsupported-media-type", 415, "Unsupported media type")
 
 # Most specific class first is not needed: the lookup walks each error's MRO.
 _PLANNER_PROBLEMS: dict[type[PlannerError], ProblemType] = {
@@ -98,7 +109,13 @@ _PLANNER_PROBLEMS: dict[type[PlannerError], ProblemType] = {
     Unreachable: UNREACHABLE,
     Infeasible: INFEASIBLE,
     SolverFailed: SOLVER_FAILED,
-    SolverTimeout: SOLVER_TIMEOUT,
+    SolverTimeout: TIME_LIMIT,
+}
+# Errors of the service itself, each one kind (all 503: waiting helps).
+_SERVICE_PROBLEMS: dict[type[Exception], ProblemType] = {
+    PoolBusy: BUSY,
+    WorkerFailed: WORKER_FAILED,
+    Draining: DRAINING,
 }
 
 _PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
@@ -108,6 +125,7 @@ PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
     for status, text in (
         (400, "The request body cannot be read as JSON at all (not UTF-8, nested too deeply)"),
         (413, "The request body is larger than the documented limit"),
+        (415, "The request body is not declared as JSON (send Content-Type: application/json)"),
         (422, "Invalid or unreachable input; `field` and `index` name it"),
     )
 }
@@ -127,8 +145,8 @@ PLAN_PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
         "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}},
     },
     503: {
-        "description": "The solver ran out of its time budget (solver-timeout), or no solver "
-        "process was free in time (busy)",
+        "description": "No solver process was free in time (busy), a solver process died "
+        "twice (worker-failed), or the service is stopping (draining): try again later",
         "headers": _RETRY_AFTER_HEADER,
         "content": {PROBLEM_MEDIA_TYPE: {"schema": _PROBLEM_REF}},
     },
@@ -146,6 +164,8 @@ def problem_response(
     """A problem+json response; ``extensions`` are added as top-level members."""
     body: dict[str, Any] = {"type": type_uri, "title": title, "status": status, "detail": detail}
     body.update(extensions or {})
+    if status >= 500:
+        body["request_id"] = current_request_id()
     return JSONResponse(body, status_code=status, media_type=PROBLEM_MEDIA_TYPE, headers=headers)
 
 
@@ -170,10 +190,33 @@ async def planner_error_handler(request: Request, exc: Exception) -> JSONRespons
     return _typed_problem(_problem_type(exc), detail, {"field": exc.field, "index": exc.index})
 
 
-async def busy_handler(request: Request, exc: Exception) -> JSONResponse:
-    """No solver process became free in time: 503, try again later."""
-    assert isinstance(exc, PoolBusy)
-    return _typed_problem(BUSY, f"the service is busy: {exc}", {"field": None, "index": None})
+def status_of(exc: Exception) -> int:
+    """The HTTP status the handlers below answer ``exc`` with."""
+    if isinstance(exc, PlannerError):
+        return _problem_type(exc).status
+    for cls, kind in _SERVICE_PROBLEMS.items():
+        if isinstance(exc, cls):
+            return kind.status
+    if isinstance(exc, RequestValidationError):
+        return INVALID_INPUT.status
+    if isinstance(exc, StarletteHTTPException):
+        return exc.status_code
+    return 500
+
+
+_SERVICE_DETAILS = {
+    BUSY: "the service is busy: {}",
+    WORKER_FAILED: "the plan's solver process died, and so did the fresh one it was run on "
+    "again ({}); the plan is not at fault, try again later",
+    DRAINING: "{}: send the plan to another replica, or again after the restart",
+}
+
+
+async def service_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """The service cannot take the plan now (busy, its solver process died, stopping): 503."""
+    kind = next(k for cls, k in _SERVICE_PROBLEMS.items() if isinstance(exc, cls))
+    detail = _SERVICE_DETAILS[kind].format(exc)
+    return _typed_problem(kind, detail, {"field": None, "index": None})
 
 
 def _pointer(parts: Sequence[str | int]) -> str:
@@ -267,7 +310,8 @@ async def internal_error_handler(request: Request, exc: Exception) -> JSONRespon
 def add_problem_handlers(app: FastAPI) -> None:
     """Route every error of ``app`` through the handlers above."""
     app.add_exception_handler(PlannerError, planner_error_handler)
-    app.add_exception_handler(PoolBusy, busy_handler)
+    for service_error in _SERVICE_PROBLEMS:
+        app.add_exception_handler(service_error, service_error_handler)
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(StarletteHTTPException, http_error_handler)
     app.add_exception_handler(Exception, internal_error_handler)

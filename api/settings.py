@@ -10,6 +10,11 @@ variable                     default                 meaning
 ``SPM_SOLVE_MARGIN``         10                      [s] a plan may overrun its ``time_limit``
                                                      by this much before its process is stopped
 ``SPM_QUEUE_TIMEOUT``        30                      [s] longest wait for a free solver process
+``SPM_DRAIN_TIMEOUT``        max time_limit + margin [s] after SIGTERM, how long the plans in
+                             capped at 25            flight may take to finish (api.drain)
+``SPM_CACHE_BYTES``          268435456               [B] recent plan results kept (api.cache);
+                                                     0 turns the cache off
+``SPM_LOG_FORMAT``           text                    ``json``: one JSON object per log line
 ===========================  ======================  ==========================================
 
 The defaults are in ``api.limits``.
@@ -24,18 +29,22 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from api.limits import (
+    DEFAULT_CACHE_BYTES,
     DEFAULT_MAX_BODY_BYTES,
     DEFAULT_MAX_TIME_LIMIT,
     DEFAULT_QUEUE_TIMEOUT,
     DEFAULT_SOLVE_MARGIN,
     DEFAULT_WORKERS,
+    MAX_DEFAULT_DRAIN_TIMEOUT,
     MAX_TIME_LIMIT,
 )
+from api.logs import LOG_FORMATS
 from planner.plan import DEFAULT_TIME_LIMIT
 
 __all__ = ["ENV_PREFIX", "Settings"]
 
 ENV_PREFIX = "SPM_"
+_PARSERS: dict[str, Callable[[str], Any]] = {"int": int, "str": str.strip}  # else float
 
 
 @dataclass(frozen=True)
@@ -47,6 +56,9 @@ class Settings:
     max_time_limit: float = DEFAULT_MAX_TIME_LIMIT  # [s] largest time_limit of a plan
     solve_margin: float = DEFAULT_SOLVE_MARGIN  # [s] past time_limit before a worker is stopped
     queue_timeout: float = DEFAULT_QUEUE_TIMEOUT  # [s] longest wait for a free worker
+    drain_timeout: float | None = None  # [s] grace after SIGTERM; None: see grace_period
+    cache_bytes: int = DEFAULT_CACHE_BYTES  # [B] of recent plan results kept; 0: no cache
+    log_format: str = "text"  # "text" or "json" (api.logs)
 
     def __post_init__(self) -> None:
         if self.max_body_bytes <= 0:
@@ -61,6 +73,24 @@ class Settings:
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name} must be finite and > 0 s, got {value}")
+        if self.drain_timeout is not None and not (
+            math.isfinite(self.drain_timeout) and self.drain_timeout >= 0
+        ):
+            raise ValueError(f"drain_timeout must be finite and >= 0 s, got {self.drain_timeout}")
+        if self.cache_bytes < 0:
+            raise ValueError(f"cache_bytes must be >= 0, got {self.cache_bytes}")
+        if self.log_format not in LOG_FORMATS:
+            raise ValueError(
+                f"log_format must be one of {', '.join(LOG_FORMATS)}, got {self.log_format!r}"
+            )
+
+    @property
+    def grace_period(self) -> float:
+        """[s] after SIGTERM for the plans in flight: ``drain_timeout``, by default the longest
+        plan (max_time_limit + solve_margin) capped at MAX_DEFAULT_DRAIN_TIMEOUT."""
+        if self.drain_timeout is not None:
+            return self.drain_timeout
+        return min(self.max_time_limit + self.solve_margin, MAX_DEFAULT_DRAIN_TIMEOUT)
 
     @property
     def default_time_limit(self) -> float:
@@ -77,7 +107,7 @@ class Settings:
             raw = env.get(name)
             if raw is None:
                 continue
-            parse: Callable[[str], Any] = int if f.type == "int" else float
+            parse: Callable[[str], Any] = _PARSERS.get(str(f.type), float)
             try:
                 values[f.name] = parse(raw)
             except ValueError:

@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 from fastapi.testclient import TestClient
 
-from api.limits import MAX_SAMPLES, MAX_WAYPOINTS, RETRY_AFTER
+from api.limits import MAX_SAMPLES, MAX_WAYPOINTS
 from api.main import create_app
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.render import CSV_COLUMNS, csv_header
@@ -383,12 +383,13 @@ def test_time_limit_above_the_setting(client: TestClient) -> None:
     assert "60 s" in p["detail"]
 
 
-def test_tiny_time_limit_is_503(client: TestClient) -> None:
+def test_tiny_time_limit_is_422(client: TestClient) -> None:
+    """The request's own time_limit: retrying cannot help, so no 503 and no Retry-After."""
     request = body(EQ30_WAYPOINTS, method="socp", time_limit=1e-3)
     response = client.post("/v1/plan", json=request)
-    p = problem(response, 503, "time_limit", "solver-timeout")
-    assert response.headers["retry-after"] == str(RETRY_AFTER)
-    assert "time budget" in p["detail"]
+    p = problem(response, 422, "time_limit", "time-limit")
+    assert "retry-after" not in response.headers
+    assert "'socp'" in p["detail"] and "time budget" in p["detail"]
     assert ok(client, body(EQ29_WAYPOINTS))["verification"]["ok"] is True  # still serving
 
 
@@ -399,8 +400,8 @@ def test_a_solve_past_its_margin_is_stopped() -> None:
     with TestClient(create_app(settings)) as small:
         request = body(EQ30_WAYPOINTS, limits=slow, time_limit=0.2, sample_period=1.0)
         response = small.post("/v1/plan", json=request)
-        p = problem(response, 503, "time_limit", "solver-timeout")
-        assert response.headers["retry-after"] == str(RETRY_AFTER)
+        p = problem(response, 422, "time_limit", "time-limit")
+        assert "retry-after" not in response.headers
         assert "stopped" in p["detail"] or "time budget" in p["detail"]
         assert ok(small, body(EQ29_WAYPOINTS))["verification"]["ok"] is True
 

@@ -1,7 +1,9 @@
-"""The solver processes (api.pool): BLAS pinned, errors passed on, stuck workers replaced.
+"""The solver processes (api.pool): BLAS pinned, errors passed on, stuck workers replaced,
+dead workers replaced and their call run once more.
 
 The calls sent to the workers are standard-library functions (picklable, importable anywhere):
-``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash.
+``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash; the tests
+also kill worker processes with SIGKILL, idle and in the middle of a call.
 """
 
 from __future__ import annotations
@@ -9,14 +11,21 @@ from __future__ import annotations
 import asyncio
 import math
 import os
+import signal
 import time
 from collections.abc import Awaitable, Callable
-from concurrent.futures.process import BrokenProcessPool
 from typing import TypeVar
 
 import pytest
 
-from api.pool import BLAS_THREAD_VARIABLES, PoolBusy, SolverPool, WorkerTimeout, worker_info
+from api.pool import (
+    BLAS_THREAD_VARIABLES,
+    PoolBusy,
+    SolverPool,
+    WorkerFailed,
+    WorkerTimeout,
+    worker_info,
+)
 
 T = TypeVar("T")
 BOUND = 0.5  # [s] the bound of a call that overruns
@@ -111,14 +120,65 @@ def test_busy_pool() -> None:
     with_pool(1, test, queue=0.2)
 
 
-def test_a_crashed_worker_is_replaced() -> None:
+def test_a_call_that_kills_every_worker_fails_after_one_retry() -> None:
     async def test(pool: SolverPool) -> None:
-        with pytest.raises(BrokenProcessPool):
+        with pytest.raises(WorkerFailed, match="2 times"):
             await pool.run(os._exit, 3, 60.0)
-        assert pool.replaced == 1
+        assert pool.restarts == {"crash": 2}
         assert await pool.run(math.sqrt, 16.0, 60.0) == 4.0
 
     with_pool(1, test)
+
+
+def test_a_worker_killed_while_idle_is_replaced_before_the_next_call() -> None:
+    restarts: list[str] = []
+
+    async def test(pool: SolverPool) -> None:
+        pool.on_restart = restarts.append
+        await pool.start()
+        assert pool.started
+        (old,) = pool.pids
+        os.kill(old, signal.SIGKILL)
+        deadline = time.monotonic() + PROMPT
+        while alive(old) and time.monotonic() < deadline:
+            await asyncio.sleep(0.01)
+        info = await pool.run(worker_info, None, 60.0)
+        assert info["pid"] not in (old, os.getpid())
+        assert pool.restarts == {"crash": 1}
+
+    with_pool(1, test)
+    assert restarts == ["crash"]
+
+
+def test_a_worker_killed_mid_call_is_replaced_and_the_call_run_again() -> None:
+    async def test(pool: SolverPool) -> float:
+        await pool.start()
+        (old,) = pool.pids
+        started = time.monotonic()
+        call = asyncio.ensure_future(pool.run(time.sleep, 1.0, 60.0))
+        await asyncio.sleep(0.3)  # the call is running in ``old``
+        os.kill(old, signal.SIGKILL)
+        assert await call is None  # time.sleep's result, from the second run
+        assert pool.restarts == {"crash": 1}
+        assert pool.pids and pool.pids[0] != old
+        return time.monotonic() - started
+
+    elapsed = with_pool(1, test)
+    assert elapsed >= 1.3  # 0.3 s of the first run, then the whole second one
+
+
+def test_queue_waits_are_reported() -> None:
+    waits: list[float] = []
+
+    async def test(pool: SolverPool) -> None:
+        pool.on_queue = waits.append
+        stuck = asyncio.ensure_future(pool.run(time.sleep, 0.5, 60.0))
+        await asyncio.sleep(0.05)
+        await pool.run(math.sqrt, 1.0, 60.0)
+        await stuck
+
+    with_pool(1, test)
+    assert len(waits) == 2 and min(waits) < 0.1 and 0.3 < max(waits) < 5.0
 
 
 def test_close_stops_every_process() -> None:

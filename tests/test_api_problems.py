@@ -239,7 +239,6 @@ def test_invalid_json(client: TestClient, text: str) -> None:
         (b"[]", "application/json"),
         (b"42", "application/json"),
         (b'"text"', "application/json"),
-        (b'{"orientations": [[0, 0]]}', "text/plain"),
     ],
 )
 def test_bodies_that_are_not_objects(client: TestClient, content: bytes, content_type: str) -> None:

@@ -12,9 +12,9 @@ Two default checks are configured, not switched off:
   pose, an infeasible plan, lists of unequal lengths). The added check ``refused_by_the_physics``
   makes that precise: such a 422 must be a problem of the library naming its field, never a
   schema violation (``errors``), which would mean that the schema and the validator disagree.
-- ``not_a_server_error`` takes 503, the documented answer of a plan that runs out of its time
-  budget; the added check ``unavailable_as_documented`` requires a solver-timeout or busy problem
-  with ``Retry-After``.
+- ``not_a_server_error`` takes 503, the documented answer of a service that cannot take the
+  plan now; the added check ``unavailable_as_documented`` requires a busy, worker-failed or
+  draining problem with ``Retry-After``.
 """
 
 from __future__ import annotations
@@ -70,11 +70,12 @@ def refused_by_the_physics(ctx: Any, response: Any, case: Any) -> bool | None:
 
 
 def unavailable_as_documented(ctx: Any, response: Any, case: Any) -> bool | None:
-    """A 503 is a solver timeout or a busy service, and says when to come back."""
+    """A 503 is a busy, failed-worker or stopping service, and says when to come back."""
     if response.status_code != 503:
         return None
     problem = _problem(response)
-    assert problem["type"] in {TYPE_PREFIX + "solver-timeout", TYPE_PREFIX + "busy"}, problem
+    kinds = {TYPE_PREFIX + kind for kind in ("busy", "worker-failed", "draining")}
+    assert problem["type"] in kinds, problem
     assert int(response.headers["retry-after"][0]) > 0
     return None
 

@@ -177,8 +177,10 @@ def test_the_event_loop_answers_while_the_workers_solve(live_server: str) -> Non
     }
     with httpx.Client(base_url=live_server, timeout=HTTP_TIMEOUT) as client:
         with ThreadPoolExecutor(max_workers=2) as threads:
-            plans = [threads.submit(client.post, "/v1/plan", json=heavy) for _ in range(2)]
-            time.sleep(0.3)
+            # Two different plans: the same one twice would be solved once (api.cache).
+            requests = [{**heavy, "sample_period": 0.1 + 0.01 * i} for i in range(2)]
+            plans = [threads.submit(client.post, "/v1/plan", json=r) for r in requests]
+            time.sleep(0.05)
             latencies = []
             while not all(p.done() for p in plans):
                 started = time.monotonic()

@@ -11,22 +11,28 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Request, Response
 
-from api import convert, solve
-from api.deps import PoolDep, SettingsDep
-from api.pool import WorkerTimeout
+from api import convert
+from api.deps import PlanServiceDep, SettingsDep
 from api.problems import PLAN_PROBLEM_RESPONSES
 from api.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
 from api.rosbag import MCAP_MEDIA_TYPE
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
-from planner.errors import SolverTimeout
 
-__all__ = ["ANGLE_UNIT_HEADER", "MCAP_FILENAME", "preferred_output", "prefers_csv", "router"]
+__all__ = [
+    "ANGLE_UNIT_HEADER",
+    "CACHE_HEADER",
+    "MCAP_FILENAME",
+    "preferred_output",
+    "prefers_csv",
+    "router",
+]
 
 router = APIRouter(prefix="/v1", tags=["plan"])
 # The unit of every angle of a plan's body: the request's angle_unit, except for the ROS-shaped
 # outputs (format joint_trajectory, the MCAP bag), which are SI by REP 103 and say rad.
 ANGLE_UNIT_HEADER = "Angle-Unit"
 MCAP_FILENAME = "plan.mcap"
+CACHE_HEADER = "X-Plan-Cache"  # hit: answered from a plan solved before (api.cache); else miss
 
 _OK = {
     "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
@@ -104,7 +110,7 @@ def preferred_output(accept: str | None, json_format: str) -> convert.Output:
     responses={200: _OK, **PLAN_PROBLEM_RESPONSES},
 )
 async def plan(
-    body: PlanRequest, request: Request, settings: SettingsDep, pool: PoolDep
+    body: PlanRequest, request: Request, settings: SettingsDep, plans: PlanServiceDep
 ) -> Response:
     """A time-optimal, minimum-torque or minimum-effort trajectory through the waypoints,
     verified against the limits. With ``Accept: image/png``, a picture of it.
@@ -114,21 +120,16 @@ async def plan(
     speeds are in the request's angle_unit per s, s^2, s^3; torque is N m. Samples are every
     sample_period from 0, plus the end; a plan of more than 100000 samples is refused
     (field sample_period). An infeasible plan is a 422 whose detail says which limit binds;
-    a solve past its time_limit is a 503.
+    a plan that does not finish within its own time_limit is a 422 naming time_limit. A 503
+    (with Retry-After) means: try again later (busy, a solver process failed, stopping).
+    The same plan asked again, in any format, is not solved again (``X-Plan-Cache: hit``).
     """
     output = preferred_output(request.headers.get("accept"), body.format)
     job = convert.plan_job(body, settings, output)
-    try:
-        rendered = await pool.run(solve.render_plan, job, job.time_limit + settings.solve_margin)
-    except WorkerTimeout:
-        raise SolverTimeout(
-            f"the plan did not finish within its time_limit of {job.time_limit:g} s and the "
-            f"service's margin of {settings.solve_margin:g} s: its solver process was stopped "
-            "and replaced",
-            field="time_limit",
-        ) from None
+    answer = await plans.answer(job)
+    rendered = answer.rendered
     unit = "rad" if output in convert.ROS_OUTPUTS else body.angle_unit
-    headers: dict[str, str] = {ANGLE_UNIT_HEADER: unit}
+    headers = {ANGLE_UNIT_HEADER: unit, CACHE_HEADER: "hit" if answer.cached else "miss"}
     if output == "mcap":
         headers["Content-Disposition"] = f'attachment; filename="{MCAP_FILENAME}"'
     return Response(rendered.body, media_type=rendered.media_type, headers=headers)

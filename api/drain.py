@@ -1,0 +1,119 @@
+"""Graceful stop: on SIGTERM, refuse new plans, let the plans in flight finish, then stop.
+
+``Drain.install`` (called by the app's lifespan, on the server's main thread) puts a SIGTERM
+handler in front of uvicorn's own. On the first SIGTERM the service starts draining: ``/readyz``
+answers 503 (a load balancer takes it out), a new plan gets 503 ``draining`` with Retry-After,
+every other route still answers, and the plans in flight run on. Once none is left, or when the
+grace period (``Settings.grace_period``) is over, uvicorn's handler is called: uvicorn stops
+listening, finishes its connections and runs the lifespan's shutdown, which stops the solver
+processes. A second SIGTERM stops at once. Under a TestClient (not the main thread) nothing is
+installed and ``begin`` can be called directly.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from types import FrameType
+from typing import Any
+
+from api.metrics import PLANS_IN_FLIGHT
+
+__all__ = ["Drain", "Draining"]
+
+log = logging.getLogger(__name__)
+
+
+class Draining(Exception):
+    """The service is stopping and takes no new plans."""
+
+
+class Drain:
+    """The plans in flight and the draining state of one app."""
+
+    def __init__(self, grace: float) -> None:
+        self.grace = grace  # [s] longest wait for the plans in flight after SIGTERM
+        self.draining = False
+        self.in_flight = 0
+        self._idle = asyncio.Event()
+        self._idle.set()
+        self._previous: Any = None  # the SIGTERM handler before ours (uvicorn's)
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._stopping: asyncio.Task[None] | None = None
+
+    @contextlib.contextmanager
+    def plan(self) -> Iterator[None]:
+        """Count one plan in flight for the block; raise Draining if the service is stopping."""
+        if self.draining:
+            raise Draining("the service is stopping and takes no new plans")
+        self.in_flight += 1
+        self._idle.clear()
+        PLANS_IN_FLIGHT.inc()
+        try:
+            yield
+        finally:
+            self.in_flight -= 1
+            PLANS_IN_FLIGHT.dec()
+            if self.in_flight == 0:
+                self._idle.set()
+
+    def begin(self) -> None:
+        """Start draining: no new plans from now on."""
+        if not self.draining:
+            self.draining = True
+            log.info(
+                "draining: %d plans in flight, grace period %g s", self.in_flight, self.grace
+            )
+
+    async def wait(self) -> bool:
+        """Wait for the plans in flight, at most ``grace`` [s]; whether all finished."""
+        started = time.monotonic()
+        try:
+            await asyncio.wait_for(self._idle.wait(), self.grace)
+        except TimeoutError:
+            log.warning("grace period over with %d plans in flight", self.in_flight)
+            return False
+        log.info("drained in %.3f s", time.monotonic() - started)
+        return True
+
+    def install(self) -> None:
+        """Put the SIGTERM handler in front of the current one (on the main thread only)."""
+        if threading.current_thread() is not threading.main_thread():
+            return
+        self._loop = asyncio.get_running_loop()
+        self._previous = signal.getsignal(signal.SIGTERM)
+        signal.signal(signal.SIGTERM, self._on_signal)
+
+    def uninstall(self) -> None:
+        """Give SIGTERM back to the handler that was there before ``install``."""
+        if self._loop is not None and signal.getsignal(signal.SIGTERM) == self._on_signal:
+            signal.signal(signal.SIGTERM, self._previous)
+        self._loop = None
+
+    def _on_signal(self, signum: int, frame: FrameType | None) -> None:
+        if self.draining or self._loop is None:  # a second SIGTERM: stop now
+            self._pass_on(signum, frame)
+            return
+        self._loop.call_soon_threadsafe(self._start_stopping, signum, frame)
+
+    def _start_stopping(self, signum: int, frame: FrameType | None) -> None:
+        self.begin()
+
+        async def stop() -> None:
+            await self.wait()
+            self._pass_on(signum, frame)
+
+        self._stopping = asyncio.ensure_future(stop())
+
+    def _pass_on(self, signum: int, frame: FrameType | None) -> None:
+        previous = self._previous
+        if callable(previous):
+            previous(signum, frame)
+        else:  # no handler of uvicorn's: the default action
+            self.uninstall()
+            signal.raise_signal(signum)
