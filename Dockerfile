@@ -8,17 +8,25 @@ ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1
 
-# Sources go to /src only to be installed as a package; they are not kept in the image.
-COPY pyproject.toml README.md /src/
+# Sources go to /src only to be installed as a package; they are not kept in the image. The
+# dependencies are the exact, hashed versions of requirements.lock (`make lock` writes it); the
+# project itself is then installed without dependencies.
+COPY pyproject.toml README.md requirements.lock /src/
 COPY planner /src/planner
 COPY api /src/api
-RUN python -m pip install --no-cache-dir /src && rm -rf /src
+RUN python -m pip install --no-cache-dir --require-hashes -r /src/requirements.lock && python -m pip install --no-cache-dir --no-deps /src && rm -rf /src
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin spm
 USER spm
 WORKDIR /home/spm
 
 EXPOSE 8000
-HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
-    CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status != 200)"]
+# Ready (200) once every solver process has started and run its warm-up plan; 503 while
+# starting and while draining after SIGTERM (urlopen raises on a 503: the check fails).
+HEALTHCHECK --interval=30s --timeout=5s --start-period=30s --retries=3 \
+    CMD ["python", "-c", "import sys, urllib.request; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/readyz', timeout=4).status != 200)"]
+# Exec form: uvicorn is PID 1 and gets docker stop's SIGTERM itself. The service then drains for
+# up to SPM_DRAIN_TIMEOUT (default 25 s), longer than docker stop's default 10 s: stop it with
+# `docker stop --time 30` (compose: stop_grace_period: 30s; Kubernetes' default 30 s is enough).
+STOPSIGNAL SIGTERM
 CMD ["python", "-m", "uvicorn", "api.main:app", "--host", "0.0.0.0", "--port", "8000"]

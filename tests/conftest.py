@@ -2,8 +2,10 @@
 a real uvicorn on a loopback port.
 
 ``live_server`` starts ``python -m uvicorn api.main:app`` as a subprocess on a free port of
-127.0.0.1 (nothing listens elsewhere), waits for ``/healthz`` (bounded) and stops it at the end
-of the session. The server runs with the default settings, as ``make serve`` does.
+127.0.0.1 (nothing listens elsewhere), waits for ``/readyz`` (bounded: its solver processes are
+warm) and stops it at the end of the session. ``server_process`` starts one of a test's own
+(other settings, or to kill its processes). ``live_server`` runs with the default settings, as
+``make serve`` does.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import sys
 import time
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import httpx
@@ -71,19 +74,22 @@ def clean_env() -> dict[str, str]:
     return {k: v for k, v in os.environ.items() if not k.startswith(ENV_PREFIX)}
 
 
-def wait_for_health(base_url: str, process: subprocess.Popen[bytes], log: Path) -> None:
-    """Poll ``/healthz`` until it answers 200; fail with the server's log if it never does."""
+def wait_for_health(
+    base_url: str, process: subprocess.Popen[bytes], log: Path, path: str = "/readyz"
+) -> None:
+    """Poll ``path`` (readiness: the solver processes are warm) until it answers 200; fail with
+    the server's log if it never does."""
     deadline = time.monotonic() + STARTUP_TIMEOUT
     while time.monotonic() < deadline:
         if process.poll() is not None:
             pytest.fail(f"server exited with {process.returncode}:\n{log.read_text()}")
         try:
-            if httpx.get(f"{base_url}/healthz", timeout=2.0).status_code == 200:
+            if httpx.get(f"{base_url}{path}", timeout=2.0).status_code == 200:
                 return
         except httpx.TransportError:
             pass
         time.sleep(POLL_INTERVAL)
-    pytest.fail(f"server did not answer /healthz within {STARTUP_TIMEOUT} s:\n{log.read_text()}")
+    pytest.fail(f"server did not answer {path} within {STARTUP_TIMEOUT} s:\n{log.read_text()}")
 
 
 def stop(process: subprocess.Popen[bytes]) -> None:
@@ -96,13 +102,22 @@ def stop(process: subprocess.Popen[bytes]) -> None:
         process.wait()
 
 
+@dataclass(frozen=True)
+class Server:
+    """A server subprocess started by ``server_process``."""
+
+    url: str  # http://127.0.0.1:<port>
+    process: subprocess.Popen[bytes]
+    log: Path  # its stdout and stderr
+
+
 @contextlib.contextmanager
-def running_server(
+def server_process(
     command: Sequence[str], port: int, cwd: Path, env: Mapping[str, str], log: Path
-) -> Iterator[str]:
+) -> Iterator[Server]:
     """Run ``command`` (a server listening on 127.0.0.1:``port``) until the block ends.
 
-    Yields the base URL once ``/healthz`` answers 200; the server's output goes to ``log``.
+    Yields it once ``/readyz`` answers 200; the server's output goes to ``log``.
     """
     with log.open("wb") as out:
         process = subprocess.Popen(
@@ -111,9 +126,24 @@ def running_server(
     try:
         base_url = f"http://{LOOPBACK}:{port}"
         wait_for_health(base_url, process, log)
-        yield base_url
+        yield Server(base_url, process, log)
     finally:
         stop(process)
+
+
+@contextlib.contextmanager
+def running_server(
+    command: Sequence[str], port: int, cwd: Path, env: Mapping[str, str], log: Path
+) -> Iterator[str]:
+    """``server_process``, yielding only the base URL."""
+    with server_process(command, port, cwd, env, log) as server:
+        yield server.url
+
+
+def uvicorn_command(port: int) -> list[str]:
+    """``python -m uvicorn api.main:app`` on 127.0.0.1:``port``, as ``make serve`` runs it."""
+    command = [sys.executable, "-m", "uvicorn", "api.main:app", "--host", LOOPBACK]
+    return [*command, "--port", str(port)]
 
 
 ServerRunner = Callable[
@@ -131,7 +161,6 @@ def server_runner() -> ServerRunner:
 def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     """Base URL (``http://127.0.0.1:<port>``) of a real uvicorn serving ``api.main:app``."""
     port = free_port()
-    command = [sys.executable, "-m", "uvicorn", "api.main:app", "--host", LOOPBACK]
     log = tmp_path_factory.mktemp("live_server") / "uvicorn.log"
-    with running_server([*command, "--port", str(port)], port, REPO_ROOT, clean_env(), log) as url:
+    with running_server(uvicorn_command(port), port, REPO_ROOT, clean_env(), log) as url:
         yield url

@@ -1,7 +1,8 @@
 """What the Docker image would do, proven without a Docker engine.
 
-The static tests read the Dockerfile: a pinned slim Python base, a non-root user, a HEALTHCHECK
-on /healthz, an exec-form CMD running uvicorn. The slow test replays the Dockerfile in a temporary
+The static tests read the Dockerfile: a pinned slim Python base, a non-root user, the dependencies
+from the hashed lock file and the project without dependencies, a HEALTHCHECK on /readyz, an
+exec-form CMD running uvicorn. The slow test replays the Dockerfile in a temporary
 directory that stands for the image's file system: it copies what the COPY lines copy, creates a
 fresh virtual environment in place of the base image's Python, runs the RUN lines (pip install
 and rm; ``useradd`` is skipped, the test runs as the current user), and starts the server with
@@ -115,11 +116,25 @@ def test_installs_the_project_without_extras(dockerfile: list[Instruction]) -> N
     assert not any(w in {"-e", "--editable"} for w in words)
 
 
-def test_healthcheck_probes_healthz_with_python(dockerfile: list[Instruction]) -> None:
+def test_installs_the_hashed_run_time_lock_then_the_project_alone(
+    dockerfile: list[Instruction],
+) -> None:
+    (install,) = [r.args for r in the("RUN", dockerfile) if "pip install" in r.args]
+    steps = [shlex.split(part) for part in install.split("&&") if "pip install" in part]
+    assert len(steps) == 2
+    locked, project = steps
+    assert "--require-hashes" in locked
+    assert locked[locked.index("-r") + 1] == "/src/requirements.lock"
+    assert "--no-deps" in project and project[-1] == "/src"
+    copied = [shlex.split(c.args) for c in the("COPY", dockerfile)]
+    assert any("requirements.lock" in c[:-1] and c[-1] == "/src/" for c in copied)
+
+
+def test_healthcheck_probes_readyz_with_python(dockerfile: list[Instruction]) -> None:
     (check,) = the("HEALTHCHECK", dockerfile)
     command = healthcheck_command(check)
     assert command[:2] == ["python", "-c"], "slim images have no curl: probe with python"
-    assert f"http://127.0.0.1:{IMAGE_PORT}/healthz" in command[2]
+    assert f"http://127.0.0.1:{IMAGE_PORT}/readyz" in command[2]
 
 
 def test_cmd_runs_uvicorn_on_all_interfaces(dockerfile: list[Instruction]) -> None:
