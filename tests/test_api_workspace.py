@@ -164,7 +164,9 @@ def test_the_page_and_its_assets(client: TestClient) -> None:
         asset = client.get(f"/static/{name}")
         assert asset.status_code == 200 and asset.headers["content-type"] == media_type
         texts.append(asset.text)
-    for url in referenced:  # every reference is a path of this service
+    for url in referenced:  # every reference is a path of this service (or inline data)
+        if url.startswith("data:"):
+            continue
         assert url.startswith("/"), url
         assert client.get(url).status_code == 200, url
     for text in texts:

@@ -18,6 +18,7 @@
     singular: [110, 110, 110],
   };
   const BINDING_RATIO = 0.99; // a limit used to at least this ratio is shown as binding
+  const MANY_WAYPOINTS = 20; // beyond this many, waypoints are drawn small and unlabelled
 
   const state = { waypoints: [], map: null, plan: null, request: null, drag: null };
 
@@ -35,7 +36,7 @@
     const box = $("problem");
     box.hidden = true;
     box.textContent = "";
-    renderWaypoints(null);
+    renderMarkers(new Set());
   }
 
   function fieldOf(pointer) {
@@ -61,7 +62,7 @@
     if (name === "waypoints" && index !== null && index !== undefined) {
       const row = document.querySelectorAll("#waypoints tbody tr")[index];
       if (row) row.classList.add("bad");
-      renderWaypoints(index);
+      renderMarkers(new Set([...document.querySelectorAll("#waypoints tbody tr.bad")].map((r) => Number(r.dataset.index))));
     }
     return true;
   }
@@ -317,10 +318,16 @@
   const round2 = (v) => Math.round(v * 100) / 100;
 
   function renderWaypoints(badIndex) {
+    // The table and the map's markers; badIndex: a row to mark, null to clear the marks.
     const body = document.querySelector("#waypoints tbody");
     const badRows = new Set([...body.querySelectorAll("tr.bad")].map((r) => Number(r.dataset.index)));
     if (badIndex !== null && badIndex !== undefined) badRows.add(badIndex);
     if (badIndex === null) badRows.clear();
+    renderTable(body, badRows);
+    renderMarkers(badRows);
+  }
+
+  function renderTable(body, badRows) {
     body.replaceChildren();
     state.waypoints.forEach((w, k) => {
       const row = document.createElement("tr");
@@ -329,13 +336,13 @@
       row.innerHTML = `<td>${k}</td><td><input type="number" step="any" data-axis="0"></td>` +
         `<td><input type="number" step="any" data-axis="1"></td><td><button type="button" title="remove">✕</button></td>`;
       const inputs = row.querySelectorAll("input");
-      inputs[0].value = w[0];
-      inputs[1].value = w[1];
+      inputs[0].value = w[0] === null ? "" : Number(w[0].toPrecision(7));
+      inputs[1].value = w[1] === null ? "" : Number(w[1].toPrecision(7));
       for (const input of inputs) {
         input.addEventListener("change", () => {
           const value = input.value.trim() === "" ? null : Number(input.value);
           state.waypoints[k][Number(input.dataset.axis)] = value;
-          renderWaypoints(undefined);
+          renderMarkers(new Set([...body.querySelectorAll("tr.bad")].map((r) => Number(r.dataset.index))));
         });
       }
       row.querySelector("button").addEventListener("click", () => {
@@ -344,36 +351,50 @@
       });
       body.append(row);
     });
+  }
+
+  function renderMarkers(badRows) {
     const g = $("map-waypoints");
     g.replaceChildren();
     if (!state.map) return;
     state.waypoints.forEach((w, k) => {
       if (w[0] === null || w[1] === null) return;
       const [px, py] = toPx(w);
-      const circle = svg("circle", { cx: px, cy: py, r: 6, class: badRows.has(k) ? "waypoint bad" : "waypoint" });
+      const many = state.waypoints.length > MANY_WAYPOINTS;
+      const circle = svg("circle", { cx: px, cy: py, r: many ? 3 : 6, class: badRows.has(k) ? "waypoint bad" : "waypoint" });
       circle.dataset.index = String(k);
-      g.append(circle, svg("text", { x: px + 7, y: py - 6, class: "waypoint-label" }, String(k)));
+      g.append(circle);
+      if (!many || badRows.has(k)) g.append(svg("text", { x: px + 7, y: py - 6, class: "waypoint-label" }, String(k)));
     });
   }
 
   function setUpMapEvents() {
+    // A press on a waypoint drags it (the pointer is captured once it moves) and never adds
+    // one; a click elsewhere adds one; a double-click on a waypoint removes it.
     const el = $("map-svg");
+    let pressed = null; // index of the waypoint pressed, until the pointer is released
+    let lastPressed = null; // ... and of the last one pressed, for a double-click
     let moved = false;
+    let suppressClick = false;
+    const isWaypoint = (target) => target.classList && target.classList.contains("waypoint");
     el.addEventListener("pointerdown", (event) => {
-      const target = event.target;
-      if (target.classList && target.classList.contains("waypoint")) {
-        state.drag = Number(target.dataset.index);
+      if (isWaypoint(event.target)) {
+        pressed = Number(event.target.dataset.index);
+        lastPressed = pressed;
         moved = false;
-        el.setPointerCapture(event.pointerId);
         event.preventDefault();
+      } else {
+        pressed = null;
+        lastPressed = null;
       }
     });
     el.addEventListener("pointermove", (event) => {
       if (!state.map) return;
       const pose = fromPx(...svgPoint(event));
-      if (state.drag !== null) {
-        state.waypoints[state.drag] = [round2(pose[0]), round2(pose[1])];
+      if (pressed !== null && event.buttons & 1) {
+        if (!moved) el.setPointerCapture(event.pointerId);
         moved = true;
+        state.waypoints[pressed] = [round2(pose[0]), round2(pose[1])];
         renderWaypoints(undefined);
       }
       const cell = cellAt(pose);
@@ -390,26 +411,26 @@
       }
     });
     el.addEventListener("pointerleave", () => { $("map-tip").hidden = true; });
-    el.addEventListener("pointerup", () => {
-      if (state.drag !== null) {
-        state.drag = null;
-        if (moved) el.dataset.dragged = "1";
-      }
+    el.addEventListener("pointerup", (event) => {
+      if (pressed !== null) suppressClick = true;
+      if (moved && el.hasPointerCapture(event.pointerId)) el.releasePointerCapture(event.pointerId);
+      pressed = null;
+      moved = false;
     });
     el.addEventListener("click", (event) => {
-      if (el.dataset.dragged) {
-        delete el.dataset.dragged;
+      if (suppressClick || isWaypoint(event.target)) {
+        suppressClick = false;
         return;
       }
-      if (!state.map || (event.target.classList && event.target.classList.contains("waypoint"))) return;
+      if (!state.map) return;
       const pose = fromPx(...svgPoint(event));
       state.waypoints.push([round2(pose[0]), round2(pose[1])]);
       renderWaypoints(undefined);
     });
-    el.addEventListener("dblclick", (event) => {
-      const target = event.target;
-      if (target.classList && target.classList.contains("waypoint")) {
-        state.waypoints.splice(Number(target.dataset.index), 1);
+    el.addEventListener("dblclick", () => {
+      if (lastPressed !== null && lastPressed < state.waypoints.length) {
+        state.waypoints.splice(lastPressed, 1);
+        lastPressed = null;
         renderWaypoints(null);
       }
     });
@@ -449,7 +470,7 @@
     // values: (N, 2); limits: [l1, l2] or null; binding: actuator index of the binding limit or -1
     const el = $(id);
     el.replaceChildren();
-    const W = 560, H = 200, L = 48, R = 10, T = 10, B = 24;
+    const W = 560, H = 200, L = 48, R = 10, T = 10, B = 34;
     const ys = values.flat();
     if (limits) ys.push(...limits, ...limits.map((v) => -v));
     let lo = Math.min(...ys);
@@ -467,9 +488,9 @@
       el.append(svg("text", { x: L - 4, y: Y(v) + 3, "text-anchor": "end" }, `${v}`));
     }
     for (const t of ticks(t0, t1, 8)) {
-      el.append(svg("text", { x: X(t), y: H - 8, "text-anchor": "middle" }, `${t}`));
+      el.append(svg("text", { x: X(t), y: H - B + 12, "text-anchor": "middle" }, `${t}`));
     }
-    el.append(svg("text", { x: W - R, y: H - 8, "text-anchor": "end" }, "t [s]"));
+    el.append(svg("text", { x: W - R, y: H - 3, "text-anchor": "end" }, "t [s]"));
     el.append(svg("line", { x1: L, x2: L, y1: T, y2: H - B, class: "axis" }));
     el.append(svg("line", { x1: L, x2: W - R, y1: H - B, y2: H - B, class: "axis" }));
     if (limits) {
@@ -486,7 +507,9 @@
     [0, 1].forEach((i) => {
       const points = values.map((v, k) => `${X(time[k]).toFixed(2)},${Y(v[i]).toFixed(2)}`).join(" ");
       el.append(svg("polyline", { points, class: `series series${i + 1}`, fill: "none", "stroke-width": 1.6 }));
-      el.append(svg("text", { x: W - R - 70 + 35 * i, y: T + 10, class: `series${i + 1}`, fill: i ? "#ff7f0e" : "#1f77b4" }, `act. ${i + 1}`));
+      const colour = i ? "#ff7f0e" : "#1f77b4";
+      el.append(svg("line", { x1: L + 90 * i, x2: L + 90 * i + 18, y1: H - 6, y2: H - 6, stroke: colour, "stroke-width": 2 }));
+      el.append(svg("text", { x: L + 90 * i + 22, y: H - 3 }, `actuator ${i + 1}`));
     });
     el.dataset.samples = String(time.length);
   }
