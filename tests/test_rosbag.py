@@ -136,11 +136,22 @@ def test_tf_is_the_platform_orientation(result: PlanResult, bag: dict[str, Any])
     poses = [t[0] for t in transforms]
     assert {(p.header.frame_id, p.child_frame_id) for p in poses} == {(BASE_FRAME, PLATFORM_FRAME)}
     np.testing.assert_array_equal([stamp_ns(p.header.stamp) for p in poses], ros_times(s.time))
-    q = np.array([[p.transform.rotation.x, p.transform.rotation.y, p.transform.rotation.z,
-                   p.transform.rotation.w] for p in poses])  # fmt: skip
+    q = np.array(
+        [
+            [
+                p.transform.rotation.x,
+                p.transform.rotation.y,
+                p.transform.rotation.z,
+                p.transform.rotation.w,
+            ]
+            for p in poses
+        ]
+    )
     np.testing.assert_allclose(q, platform_quaternions(s.phi), rtol=0, atol=SAME)
-    translation = [(p.transform.translation.x, p.transform.translation.y,
-                    p.transform.translation.z) for p in poses]  # fmt: skip
+    translation = [
+        (p.transform.translation.x, p.transform.translation.y, p.transform.translation.z)
+        for p in poses
+    ]
     assert set(translation) == {(0.0, 0.0, 0.0)}
     expected = axis_rotation(AXIS_Y, s.phi[:, 0]) @ axis_rotation(AXIS_X, s.phi[:, 1])
     np.testing.assert_allclose(rotation_matrices(q), expected, rtol=0, atol=SAME)
