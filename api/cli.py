@@ -52,9 +52,19 @@ EXIT_INVALID = 2  # the request is invalid or unreachable (also click's usage er
 EXIT_SOLVER = 3  # the solver failed: infeasible, solver-failed, time limit
 SUFFIX_OUTPUTS: dict[str, str] = {".csv": "csv", ".png": "png", ".mcap": "mcap"}  # else JSON
 EXTENSIONS = {"json": ".json", "joint_trajectory": ".json", "csv": ".csv", "png": ".png"}
+SUMMARY_WIDTH = 110  # [characters] of the summary table at least, also when piped
 BATCH_QUEUE_TIMEOUT = 7 * 24 * 3600.0  # [s] a batch's request waits for a solver process
 BENCHMARKS = ("paper", "planners", "perf")
 R = TypeVar("R")
+SUMMARY_COLUMNS = (
+    "request",
+    "status",
+    "duration [s]",
+    "torque ratio",
+    "velocity ratio",
+    "solve [s]",
+    "output",
+)
 
 
 class RequestFailed(Exception):
@@ -498,6 +508,7 @@ def batch(requests: tuple[Path, ...], out: Path, workers: int, fmt: str) -> None
       spm-planner batch requests/ -o plans/ --workers 2
     """
     from rich.console import Console
+    from rich.markup import escape
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
     from rich.table import Table
 
@@ -516,18 +527,10 @@ def batch(requests: tuple[Path, ...], out: Path, workers: int, fmt: str) -> None
     rows = [item.row() for item in items]
     (out / "summary.json").write_text(json.dumps(rows, indent=2, allow_nan=False) + "\n")
     table = Table(title=f"{len(items)} requests in {elapsed:.1f} s ({workers} workers)")
-    for name in (
-        "request",
-        "status",
-        "duration [s]",
-        "torque ratio",
-        "velocity ratio",
-        "solve [s]",
-        "output",
-    ):
-        table.add_column(name)
+    for name in SUMMARY_COLUMNS:
+        table.add_column(escape(name))  # "[s]" would be rich markup
     for item in items:
-        table.add_row(
+        cells = (
             item.name,
             item.status,
             _number(item.duration),
@@ -536,7 +539,8 @@ def batch(requests: tuple[Path, ...], out: Path, workers: int, fmt: str) -> None
             _number(item.solve_time, 3),
             item.output or (item.detail or ""),
         )
-    Console(width=max(100, err.width)).print(table)
+        table.add_row(*(escape(cell) for cell in cells))
+    Console(width=max(SUMMARY_WIDTH, err.width)).print(table)
     if any(item.status != "ok" for item in items):
         raise SystemExit(EXIT_SOME_FAILED)
 

@@ -192,7 +192,7 @@ def test_batch_plans_a_directory_with_a_summary(tmp_path: Path) -> None:
     problem = json.loads((out / "unreachable.problem.json").read_text())
     assert (problem["field"], problem["index"]) == ("waypoints", 1)
     # the summary table on stdout, the progress bar on stderr
-    for name in ("eq29", "more-3", "unreachable", "invalid-input", "0.5018"):
+    for name in ("eq29", "more-3", "unreachable", "invalid-input", "0.5018", "duration [s]"):
         assert name in result.stdout
     assert "5/5" in result.stderr
 
