@@ -2,7 +2,7 @@
 
 from fastapi import APIRouter
 
-from api.routes import health, model, plan, playground, workspace
+from api.routes import health, model, plan, playground, sim, workspace
 
 __all__ = ["api_router"]
 
@@ -12,3 +12,4 @@ api_router.include_router(model.router)
 api_router.include_router(plan.router)
 api_router.include_router(workspace.router)
 api_router.include_router(playground.router)
+api_router.include_router(sim.router)
