@@ -61,6 +61,7 @@ bench: $(VENV)/.installed-dev
 	$(BIN)/python -m benchmarks.paper --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.planners --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.perf --out $(BENCH_OUT)
+	$(BIN)/python -m benchmarks.simulate --out $(BENCH_OUT)
 	$(BIN)/python -m benchmarks.readme --results $(BENCH_OUT) --readme README.md
 
 clean:
