@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import logging
 import multiprocessing
 import os
 import signal
@@ -80,6 +81,7 @@ START_METHOD = "spawn"  # no fork: the server's threads and event loop stay out 
 ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if its process died
 
 _numpy_before_initializer: bool | None = None  # set in a worker by initialize_worker
+log = logging.getLogger(__name__)
 
 
 def initialize_worker() -> None:
@@ -198,6 +200,7 @@ class SolverPool:
         worker.stop()
         self._workers.discard(worker)
         self.restarts[cause] += 1
+        log.warning("solver process %s stopped and replaced (%s)", worker.pid, cause)
         if self.on_restart is not None:
             self.on_restart(cause)
         new = self._new_worker()
@@ -234,10 +237,14 @@ class SolverPool:
             return await asyncio.wrap_future(worker.executor.submit(fn, *args))
 
         async def start() -> None:
+            began = time.perf_counter()
             info = await call(worker_info)
             worker.pid = int(info["pid"])
             if self.warm_up is not None:
                 await call(self.warm_up)
+            log.info(
+                "solver process %d ready in %.2f s", worker.pid, time.perf_counter() - began
+            )
 
         try:
             await asyncio.wait_for(start(), WORKER_START_TIMEOUT)
