@@ -186,6 +186,9 @@ def boundary_polygons(
     rings = []
     for line in lines:
         ring = np.clip(np.asarray(line, dtype=float), box_lo, box_hi)
+        keep = np.ones(len(ring), dtype=bool)
+        keep[1:] = np.any(ring[1:] != ring[:-1], axis=1)  # clipping repeats corner points
+        ring = ring[keep]
         if len(ring) >= 3:
             if not np.array_equal(ring[0], ring[-1]):
                 ring = np.vstack([ring, ring[:1]])

@@ -119,6 +119,7 @@ def test_boundary_rings_enclose_the_reachable_area() -> None:
     assert len(grid.boundary) == 1
     ring = grid.boundary[0]
     np.testing.assert_array_equal(ring[0], ring[-1])
+    assert np.all(np.any(np.diff(ring, axis=0) != 0, axis=1))  # no point repeated
     assert (np.abs(ring) <= 20 * DEG + 1e-15).all()
     # the ring's area is the reachable cells' area, within half a cell along the perimeter
     area = abs(shoelace(ring))
