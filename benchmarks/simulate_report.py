@@ -29,7 +29,8 @@ def _cell(value: Any, fmt: str) -> str:
 
 def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1) -> str:
     """The results as markdown: headline figures against their thresholds, then one row per
-    motion; with ``detail``, the settings and how to read each column."""
+    motion; with ``detail``, how to read each column, the motions and the figures' links
+    (relative to the results folder: a caller that copies figures links them itself)."""
     h = "#" * level
     s, t, ok = results["settings"], results["thresholds"], results["passed"]
 
@@ -77,7 +78,7 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
         ]
         for name, m in results["motions"].items():
             lines.append(f"- {name}: {m['source']}, {m['duration']:g} s, {m['samples']} samples")
-    figures = results.get("figures", {})
+    figures = results.get("figures", {}) if detail else {}
     if figures:
         lines.append("")
         lines += [f"![{caption}]({name})" for name, caption in figures.items()]
