@@ -16,6 +16,7 @@ from click.testing import CliRunner, Result
 
 from api.cli import EXIT_INVALID, EXIT_SOLVER, EXIT_SOME_FAILED, cli
 from api.main import create_app
+from api.rosbag import MCAP_MEDIA_TYPE
 from api.settings import Settings
 
 with warnings.catch_warnings():
@@ -95,6 +96,13 @@ def test_plan_csv_and_png_by_suffix(tmp_path: Path, service: TestClient) -> None
     assert result.stdout_bytes == expected.content
     result = run("plan", str(request), "-o", str(tmp_path / "plan.txt"))
     assert result.exit_code == 2 and "suffix" in result.output
+    # the ROS 2 bag, where the service renders one
+    result = run("plan", str(request), "-o", str(tmp_path / "plan.mcap"))
+    assert result.exit_code == 0, result.stderr
+    bag = service.post("/v1/plan", json=THREE, headers={"Accept": MCAP_MEDIA_TYPE})
+    assert bag.status_code == 200
+    assert (tmp_path / "plan.mcap").read_bytes() == bag.content
+    assert bag.content.startswith(b"\x89MCAP0\r\n")
 
 
 @pytest.mark.parametrize(
