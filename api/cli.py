@@ -34,7 +34,7 @@ import click
 if TYPE_CHECKING:
     from api.convert import Output, PlanJob
     from api.schemas import PlanRequest
-    from api.solve import PlanResult, Rendered
+    from api.solve import Rendered
 
 __all__ = [
     "EXIT_INVALID",
@@ -168,14 +168,6 @@ def _plan_request_model() -> type[PlanRequest]:
     from api.schemas import PlanRequest
 
     return PlanRequest
-
-
-def solve_and_render(job: PlanJob) -> tuple[PlanResult, Rendered]:
-    """Plan ``job`` and render it as ``job.output``: what a solver process of ``batch`` runs."""
-    from api.solve import render_result, solve
-
-    result = solve(job)
-    return result, render_result(result, job)
 
 
 def _output_for(path: Path | None, fmt: str | None) -> str | None:
@@ -414,6 +406,7 @@ async def _run_batch(
 ) -> None:
     from api.pool import SolverPool, WorkerTimeout
     from api.settings import Settings
+    from api.tasks import solve_and_render  # what the service's solver processes run
     from planner.errors import PlannerError, SolverTimeout
 
     settings = Settings.from_env()
