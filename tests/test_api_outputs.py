@@ -486,3 +486,14 @@ def test_doc_example(client: TestClient, index: int, tmp_path: Path) -> None:
         )
         # the grid's times exactly as shown (the last, the duration, is a solver's number)
         assert [row[0] for row in got[:-1]] == [row[0] for row in expected[:-1]]
+
+
+def test_openapi_documents_the_outputs(client: TestClient) -> None:
+    schema = client.get("/openapi.json").json()
+    ok = schema["paths"]["/v1/plan"]["post"]["responses"]["200"]
+    assert MCAP_MEDIA_TYPE in ok["content"] and ANGLE_UNIT_HEADER in ok["headers"]
+    request = schema["components"]["schemas"]["PlanRequest"]["properties"]
+    assert "mcap" in request["format"]["enum"] and "REP 103" in request["format"]["description"]
+    assert request["joint_names"]["default"] == ["actuator1", "actuator2"]
+    point = schema["components"]["schemas"]["JointTrajectoryPoint"]["properties"]
+    assert point["positions"]["description"].startswith("[rad]")
