@@ -5,6 +5,8 @@ plans a directory in solver processes with a summary, ``ik``/``fk`` answer as th
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 import tomllib
 import warnings
 from collections.abc import Iterator
@@ -246,6 +248,14 @@ def test_serve_and_bench_hand_over(monkeypatch: pytest.MonkeyPatch, tmp_path: Pa
 def test_every_command_has_help(command: str) -> None:
     result = run(command, "--help")
     assert result.exit_code == 0 and "Usage: " in result.output
+
+
+def test_the_cli_imports_no_numpy_at_its_top() -> None:
+    """A solver process of batch, spawned from the console script, imports this module before
+    its initializer pins the BLAS threads (api.pool): numpy must not come with it."""
+    code = "import sys, api.cli; print(sorted({'numpy', 'planner'} & set(sys.modules)))"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0 and result.stdout.strip() == "[]", result.stderr
 
 
 def test_the_console_script_is_declared() -> None:

@@ -149,6 +149,8 @@ def waypoints(browser: WebDriver) -> list[list[float]]:
 def test_waypoints_by_mouse_then_plan(browser: WebDriver, live_server: str) -> None:
     assert open_page(browser, f"{live_server}/", "ready") == "ready"
     assert waypoints(browser) == []
+    methods = js(browser, "return [...document.getElementById('method').options].map(o => o.value)")
+    assert methods == PlanRequest.model_json_schema()["properties"]["method"]["enum"]
     for pose in ((0.0, 0.0), (8.0, 5.0), (-6.0, -6.0), (5.0, -8.0)):
         click_map(browser, pose)
     added = waypoints(browser)
