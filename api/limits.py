@@ -70,4 +70,4 @@ DEFAULT_QUEUE_TIMEOUT = 30.0  # [s] a plan waits this long at most for a free so
 RETRY_AFTER = 5  # [s] Retry-After of a 503
 MAX_DEFAULT_DRAIN_TIMEOUT = 25.0  # [s] cap of the default grace after SIGTERM: within the 30 s
 # that Kubernetes gives by default (docker stop gives 10 s: run it with --time 30, see docs)
-DEFAULT_CACHE_BYTES = 256 * 1024 * 1024  # [B] of recent plan results kept in memory
+DEFAULT_CACHE_BYTES = 64 * 1024 * 1024  # [B] of recent plan results kept in memory (~100 plans)

@@ -13,7 +13,8 @@ given to the functions), with threads of one httpx client each:
 - **soak**: ``SOAK_PLANS`` (2000) plans at 16 clients, and the resident memory of the server
   and of each solver process at the start and at the end, read from the server's own
   ``/metrics`` (``process_resident_memory_bytes``, ``spm_worker_resident_memory_bytes``): the
-  growth must stay under 10 %.
+  growth must stay under 10 %. The soak starts after the load levels, whose different plans
+  have filled the result cache (api.cache) to its bound: what grows after that is a leak.
 
 ``run(base_url, ...)`` returns every figure as a dict (``benchmarks.perf`` can call it with a
 server of its own); ``main`` writes ``DIR/load.json``. Request loops are bounded in count and in
@@ -225,8 +226,11 @@ def run(
 
 
 @contextmanager
-def serve(env: dict[str, str] | None = None) -> Iterator[str]:
-    """The real server with its default settings on a free loopback port, until ready."""
+def serve(
+    env: dict[str, str] | None = None, cwd: Path = REPO_ROOT, ready_path: str = "/readyz"
+) -> Iterator[str]:
+    """The real server of the tree at ``cwd`` with its default settings on a free loopback
+    port, once ``ready_path`` answers 200 (``/healthz`` for a tree without ``/readyz``)."""
     import socket
 
     with socket.socket() as sock:
@@ -235,7 +239,7 @@ def serve(env: dict[str, str] | None = None) -> Iterator[str]:
     command = [sys.executable, "-m", "uvicorn", "api.main:app", "--host", LOOPBACK]
     process = subprocess.Popen(
         [*command, "--port", str(port), "--log-level", "warning"],
-        cwd=REPO_ROOT,
+        cwd=cwd,
         env=env,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
@@ -247,7 +251,7 @@ def serve(env: dict[str, str] | None = None) -> Iterator[str]:
             if process.poll() is not None:
                 raise RuntimeError(f"the server exited with {process.returncode} at start")
             try:
-                if httpx.get(f"{base_url}/readyz", timeout=2.0).status_code == 200:
+                if httpx.get(f"{base_url}{ready_path}", timeout=2.0).status_code == 200:
                     break
             except httpx.TransportError:
                 pass

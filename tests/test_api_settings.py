@@ -5,9 +5,11 @@ from __future__ import annotations
 import pytest
 
 from api.limits import (
+    DEFAULT_CACHE_BYTES,
     DEFAULT_MAX_BODY_BYTES,
     DEFAULT_MAX_TIME_LIMIT,
     DEFAULT_WORKERS,
+    MAX_DEFAULT_DRAIN_TIMEOUT,
     MAX_TIME_LIMIT,
 )
 from api.settings import Settings
@@ -70,6 +72,38 @@ def test_plan_setting_defaults() -> None:
     ],
 )
 def test_invalid_plan_settings(name: str, raw: str) -> None:
+    field = name.removeprefix("SPM_").lower()
+    with pytest.raises(ValueError, match=f"{field}|{name}"):
+        Settings.from_env({name: raw})
+
+
+def test_operation_settings_from_the_environment() -> None:
+    settings = Settings.from_env(
+        {"SPM_DRAIN_TIMEOUT": "12", "SPM_CACHE_BYTES": "0", "SPM_LOG_FORMAT": " json "}
+    )
+    assert (settings.drain_timeout, settings.grace_period) == (12.0, 12.0)
+    assert (settings.cache_bytes, settings.log_format) == (0, "json")
+
+
+def test_operation_setting_defaults() -> None:
+    settings = Settings()
+    assert settings.cache_bytes == DEFAULT_CACHE_BYTES and settings.log_format == "text"
+    # the longest plan (time_limit + margin) capped: Kubernetes' default 30 s still covers it
+    expected = min(DEFAULT_MAX_TIME_LIMIT + settings.solve_margin, MAX_DEFAULT_DRAIN_TIMEOUT)
+    assert settings.drain_timeout is None and settings.grace_period == expected
+
+
+@pytest.mark.parametrize(
+    ("name", "raw"),
+    [
+        ("SPM_DRAIN_TIMEOUT", "-1"),
+        ("SPM_DRAIN_TIMEOUT", "inf"),
+        ("SPM_CACHE_BYTES", "-5"),
+        ("SPM_CACHE_BYTES", "1e6"),
+        ("SPM_LOG_FORMAT", "yaml"),
+    ],
+)
+def test_invalid_operation_settings(name: str, raw: str) -> None:
     field = name.removeprefix("SPM_").lower()
     with pytest.raises(ValueError, match=f"{field}|{name}"):
         Settings.from_env({name: raw})
