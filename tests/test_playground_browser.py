@@ -124,9 +124,30 @@ def test_paper_examples_plan_on_load(browser: WebDriver, live_server: str, examp
     assert (browser.find_element(By.ID, "map-boundary").get_attribute("d") or "").startswith("M")
     rows = browser.find_elements(By.CSS_SELECTOR, "#waypoints tbody tr")
     assert len(rows) == len(request["waypoints"])
+    # the downloads: the plan as CSV and as a JointTrajectory, the request as JSON
+    if example == "eq29":
+        csv = blob_text(browser, "downloadBlob('csv')")
+        service_csv = httpx.post(
+            f"{live_server}/v1/plan", json=request, headers={"Accept": "text/csv"}, timeout=60
+        )
+        assert csv == service_csv.text
+        joint = json.loads(blob_text(browser, "downloadBlob('jt')"))
+        assert joint["joint_names"] == ["actuator1", "actuator2"]
+        assert len(joint["points"]) == samples
+        sent = PlanRequest.model_validate_json(blob_text(browser, "requestBlob()"))
+        assert sent == PlanRequest.model_validate(request)
     target = os.environ.get(SCREENSHOT_VARIABLE)
     if example == "eq30" and target:
         browser.save_screenshot(target)
+
+
+def blob_text(browser: WebDriver, call: str) -> str:
+    """The text of the Blob that ``window.spmPlayground.<call>`` gives (or resolves to)."""
+    script = (
+        "const done = arguments[arguments.length - 1];"
+        f"Promise.resolve(window.spmPlayground.{call}).then(b => b.text()).then(done);"
+    )
+    return str(browser.execute_async_script(script))
 
 
 def click_map(browser: WebDriver, pose: tuple[float, float]) -> None:

@@ -588,15 +588,31 @@
     setTimeout(() => URL.revokeObjectURL(a.href), 1000);
   }
 
-  async function download(kind) {
-    if (!state.request) return;
-    const request = kind === "jt" ? { ...state.request, format: "joint_trajectory" } : state.request;
-    const response = await post("/v1/plan", request, kind === "csv" ? "text/csv" : "application/json");
+  const DOWNLOADS = {
+    csv: { name: "plan.csv", accept: "text/csv", format: null },
+    jt: { name: "plan.joint_trajectory.json", accept: "application/json", format: "joint_trajectory" },
+  };
+
+  async function downloadBlob(kind) {
+    // The last plan's request again, as CSV or as a JointTrajectory; null after a problem.
+    const spec = DOWNLOADS[kind];
+    const request = spec.format ? { ...state.request, format: spec.format } : state.request;
+    const response = await post("/v1/plan", request, spec.accept);
     if (!response.ok) {
       showProblem(await response.json());
-      return;
+      return null;
     }
-    save(await response.blob(), kind === "csv" ? "plan.csv" : "plan.joint_trajectory.json");
+    return response.blob();
+  }
+
+  function requestBlob() {
+    return new Blob([JSON.stringify(buildRequest(), null, 2) + "\n"], { type: "application/json" });
+  }
+
+  async function download(kind) {
+    if (!state.request) return;
+    const blob = await downloadBlob(kind);
+    if (blob) save(blob, DOWNLOADS[kind].name);
   }
 
   // ---------------------------------------------------------------------- start
@@ -627,9 +643,7 @@
     $("clear-waypoints").addEventListener("click", () => { state.waypoints = []; renderWaypoints(null); });
     $("download-csv").addEventListener("click", () => download("csv"));
     $("download-jt").addEventListener("click", () => download("jt"));
-    $("download-request").addEventListener("click", () => {
-      save(new Blob([JSON.stringify(buildRequest(), null, 2) + "\n"], { type: "application/json" }), "request.json");
-    });
+    $("download-request").addEventListener("click", () => save(requestBlob(), "request.json"));
     await loadEnums();
     const example = new URLSearchParams(window.location.search).get("example");
     let request = null;
@@ -655,6 +669,6 @@
     }
   }
 
-  window.spmPlayground = { buildRequest, applyRequest, plan, loadMap, state };
+  window.spmPlayground = { buildRequest, applyRequest, plan, loadMap, downloadBlob, requestBlob, state };
   start();
 })();
