@@ -639,17 +639,31 @@ def bench(name: str, out: Path, extra: tuple[str, ...]) -> None:
     from rich.console import Console
     from rich.progress import Progress, SpinnerColumn, TimeElapsedColumn
 
+    _find_benchmarks()
     try:
         module = importlib.import_module(f"benchmarks.{name}")
     except ImportError as exc:
         raise click.ClickException(
-            f"the benchmarks are not installed ({exc}): run from a checkout of the project"
+            f"the benchmarks are not importable ({exc}): they live in the project's checkout, "
+            "not in the installed package; run from the checkout"
         ) from None
     columns = (SpinnerColumn(), "{task.description}", TimeElapsedColumn())
     with Progress(*columns, console=Console(stderr=True), transient=True) as progress:
         progress.add_task(f"benchmarks.{name}", total=None)
         code = int(module.main(["--out", str(out), *extra]) or 0)
     raise SystemExit(code)
+
+
+def _find_benchmarks() -> None:
+    """Put the checkout holding ``benchmarks/`` on sys.path: the working directory, or the one
+    this (editable) package was installed from. The console script's sys.path has neither."""
+    import api
+
+    for root in (Path.cwd(), Path(api.__file__).resolve().parent.parent):
+        if (root / "benchmarks" / "__init__.py").is_file():
+            if str(root) not in sys.path:
+                sys.path.insert(0, str(root))
+            return
 
 
 def main() -> None:
