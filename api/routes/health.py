@@ -50,14 +50,10 @@ def readyz(service: PlanServiceDep) -> JSONResponse:
     return JSONResponse(body, status_code=503, headers={"Retry-After": str(RETRY_AFTER)})
 
 
-@router.get(
-    "/metrics",
-    response_class=Response,
-    responses={200: {"content": {CONTENT_TYPE.split(";")[0]: {"schema": {"type": "string"}}}}},
-)
+@router.get("/metrics", response_class=Response, include_in_schema=False)  # for Prometheus
 def metrics(request: Request) -> Response:
     """Prometheus text format: plan durations, queue waits, plans in flight, worker restarts,
-    plan sizes, cache hits, worker memory and the process metrics."""
+    plan sizes, cache hits, worker memory and the process metrics (docs/operations.md)."""
     service = getattr(request.app.state, "plans", None)
     workers = None if service is None else WorkerMemory(lambda: service.pool.pids)
     return Response(exposition(workers), media_type=CONTENT_TYPE)
