@@ -93,6 +93,7 @@ def test_plan_csv_and_png_by_suffix(tmp_path: Path, service: TestClient) -> None
     assert result.exit_code == 0, result.stderr
     picture = (tmp_path / "plan.png").read_bytes()
     assert picture[:8] == b"\x89PNG\r\n\x1a\n" and len(picture) > 20_000
+    assert picture == service.post("/v1/plan", json=THREE, headers={"Accept": "image/png"}).content
     # to stdout, in the format asked for
     result = run("plan", str(request), "--format", "csv")
     assert result.stdout_bytes == expected.content
