@@ -1,0 +1,15 @@
+"""The command line, ``spm-planner`` (the console script ``api.cli:main``).
+
+- ``api.cli.commands``: the click commands, plan, batch, ik, fk, serve, bench;
+- ``api.cli.request``: a body validated, converted and refused exactly as the service does it;
+- ``api.cli.batch``: many requests in the service's solver processes, and their summary.
+
+Heavy imports (numpy, the planner) happen inside the commands: a solver process of ``batch``
+spawned from the console script imports this package before its initializer pins the BLAS
+threads (api.pool), so numpy must not come with it.
+"""
+
+from api.cli.commands import cli, main
+from api.cli.request import EXIT_INVALID, EXIT_OK, EXIT_SOLVER, EXIT_SOME_FAILED
+
+__all__ = ["EXIT_INVALID", "EXIT_OK", "EXIT_SOLVER", "EXIT_SOME_FAILED", "cli", "main"]

@@ -1,0 +1,230 @@
+"""The request side of ``spm-planner``: a body validated, converted and refused exactly as the
+service does it.
+
+``validate`` parses and validates a JSON body as FastAPI does (``json.loads``, then the model in
+python mode, locations under ``body``); ``plan_job`` converts a plan request with
+``api.convert.plan_job``; every refusal is rendered by the service's own problem handlers
+(``api.problems``) into a ``RequestFailed`` carrying the service's status and bytes, and the
+exit status: EXIT_INVALID for invalid input, EXIT_SOLVER for a plan the solver could not make.
+``build_request`` applies the ``plan`` command's convenience flags to a request body.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Coroutine
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import click
+
+if TYPE_CHECKING:
+    from api.convert import Output, PlanJob
+    from api.schemas import PlanRequest
+
+__all__ = [
+    "EXIT_INVALID",
+    "EXIT_OK",
+    "EXIT_SOLVER",
+    "EXIT_SOME_FAILED",
+    "SUFFIX_OUTPUTS",
+    "RequestFailed",
+    "build_request",
+    "output_for",
+    "outputs",
+    "pair",
+    "plan_job",
+    "problem",
+    "validate",
+]
+
+EXIT_OK = 0
+EXIT_SOME_FAILED = 1  # batch: at least one request failed (each is in the summary)
+EXIT_INVALID = 2  # the request is invalid or unreachable (also click's usage errors)
+EXIT_SOLVER = 3  # the solver failed: infeasible, solver-failed, time limit
+SUFFIX_OUTPUTS: dict[str, str] = {".csv": "csv", ".png": "png", ".mcap": "mcap"}  # else JSON
+R = TypeVar("R")
+
+
+class RequestFailed(Exception):
+    """A request the service would answer with a problem: its status, body and exit code."""
+
+    def __init__(self, status: int, body: bytes, exit_code: int) -> None:
+        super().__init__(body.decode(errors="replace"))
+        self.status = status
+        self.body = body
+        self.exit_code = exit_code
+
+    @property
+    def problem(self) -> dict[str, Any]:
+        parsed: dict[str, Any] = json.loads(self.body)
+        return parsed
+
+
+def problem(exc: Exception, raw: bytes, path: str) -> RequestFailed:
+    """``exc`` as the service answers it, through the service's own handlers."""
+    from fastapi.exceptions import RequestValidationError
+    from starlette.requests import Request
+
+    from api.problems import planner_error_handler, validation_error_handler
+    from planner.errors import InvalidInput
+
+    scope = {"type": "http", "method": "POST", "path": path, "headers": [], "query_string": b""}
+    request = Request(scope)
+    request._body = raw  # the handlers read the request's angle_unit from its body
+    invalid = isinstance(exc, RequestValidationError | InvalidInput)
+    handler = (
+        validation_error_handler
+        if isinstance(exc, RequestValidationError)
+        else planner_error_handler
+    )
+    response = _completed(handler(request, exc))
+    return RequestFailed(
+        response.status_code, bytes(response.body), EXIT_INVALID if invalid else EXIT_SOLVER
+    )
+
+
+def _completed(coroutine: Coroutine[Any, Any, R]) -> R:
+    """The value of a coroutine that never suspends (the problem handlers), on any thread and
+    inside or outside a running event loop."""
+    try:
+        coroutine.send(None)
+    except StopIteration as done:
+        value: R = done.value
+        return value
+    coroutine.close()
+    raise RuntimeError("a problem handler suspended: it cannot be run synchronously")
+
+
+def validate(model: type[Any], raw: bytes, path: str) -> Any:
+    """``raw`` (a JSON body) as ``model``, as FastAPI validates a body; else RequestFailed."""
+    from fastapi.exceptions import RequestValidationError
+    from pydantic import ValidationError
+
+    try:
+        data = json.loads(raw)
+    except ValueError as exc:  # JSONDecodeError, or bytes that are not UTF-8
+        position = getattr(exc, "pos", 0)
+        error = {
+            "type": "json_invalid",
+            "loc": ("body", position),
+            "msg": "JSON decode error",
+            "input": {},
+            "ctx": {"error": getattr(exc, "msg", str(exc))},
+        }
+        raise problem(RequestValidationError([error]), raw, path) from None
+    try:
+        return model.model_validate(data, from_attributes=True)
+    except ValidationError as exc:
+        errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False)]
+        raise problem(RequestValidationError(errors, body=data), raw, path) from None
+
+
+def plan_job(raw: bytes, output: str | None) -> PlanJob:
+    """The SI job of a plan request body, checked as ``POST /v1/plan`` checks it.
+
+    ``output``: csv, png, mcap, or None for the request's own JSON ``format``.
+    """
+    from api import convert
+    from api.routes.plan import preferred_output
+    from api.settings import Settings
+    from planner.errors import PlannerError
+
+    body: PlanRequest = validate(_plan_request_model(), raw, "/v1/plan")
+    chosen: Output = preferred_output(None, body.format)
+    if output is not None:
+        chosen = output  # type: ignore[assignment]
+    try:
+        return convert.plan_job(body, Settings.from_env(), chosen)
+    except PlannerError as exc:
+        raise problem(exc, raw, "/v1/plan") from None
+
+
+def _plan_request_model() -> type[PlanRequest]:
+    from api.schemas import PlanRequest
+
+    return PlanRequest
+
+
+def output_for(path: Path | None, fmt: str | None) -> str | None:
+    """The output a file name's suffix (or ``--format``) asks for; None for the JSON format."""
+    if fmt is not None:
+        return None if fmt == "json" else fmt
+    if path is None:
+        return None
+    suffix = path.suffix.lower()
+    if suffix in SUFFIX_OUTPUTS:
+        output = SUFFIX_OUTPUTS[suffix]
+        if output not in outputs():
+            raise click.BadParameter(f"{suffix} is not an output of this version", param_hint="-o")
+        return output
+    if suffix != ".json":
+        raise click.BadParameter(
+            f"the suffix of {path} picks the format: .json, {', '.join(SUFFIX_OUTPUTS)}",
+            param_hint="-o",
+        )
+    return None
+
+
+def outputs() -> tuple[str, ...]:
+    from typing import get_args
+
+    from api.convert import Output
+
+    return get_args(Output)
+
+
+def pair(text: str | None, name: str) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 2:
+        raise click.BadParameter(f"expected two numbers a,b, got {text!r}", param_hint=name)
+    return values
+
+
+def _read_waypoints(path: Path) -> list[list[float]]:
+    """Waypoints (K, 2) from a CSV file of two columns (phi_y, phi_x); a header is skipped."""
+    rows: list[list[float]] = []
+    for number, line in enumerate(path.read_text().splitlines(), start=1):
+        cells = [c.strip() for c in line.replace(";", ",").split(",") if c.strip()]
+        if not cells or line.lstrip().startswith("#"):
+            continue
+        try:
+            rows.append([float(cells[0]), float(cells[1])])
+        except (ValueError, IndexError):
+            if rows or number > 1:
+                raise click.BadParameter(
+                    f"line {number} of {path} is not two numbers phi_y,phi_x: {line!r}",
+                    param_hint="--waypoints",
+                ) from None
+    return rows
+
+
+def build_request(request: Path | None, flags: dict[str, Any], waypoints: Path | None) -> bytes:
+    """The request body: REQUEST's bytes as they are, or with the convenience flags applied."""
+    given = {k: v for k, v in flags.items() if v is not None and v is not False}
+    if request is not None and not given and waypoints is None:
+        return request.read_bytes()
+    if request is None and waypoints is None:
+        raise click.UsageError("give a REQUEST.json, or --waypoints FILE.csv")
+    body: dict[str, Any] = {}
+    if request is not None:
+        loaded = json.loads(request.read_text())
+        if not isinstance(loaded, dict):
+            raise click.BadParameter(f"{request} is not a JSON object", param_hint="REQUEST")
+        body = loaded
+    if waypoints is not None:
+        body["waypoints"] = _read_waypoints(waypoints)
+    if given.pop("deg", False):
+        body["angle_unit"] = "deg"
+    limits = body.setdefault("limits", {})
+    for name in ("torque", "velocity", "acceleration"):
+        value = pair(given.pop(name, None), f"--{name}")
+        if value is not None:
+            limits[name] = value
+    body.update(given)
+    return json.dumps(body).encode()
