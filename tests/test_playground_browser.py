@@ -256,8 +256,11 @@ def test_a_422_is_shown_next_to_its_field(browser: WebDriver, live_server: str) 
 
 
 def test_nothing_comes_from_another_host(browser: WebDriver, live_server: str) -> None:
+    browser.get_log("browser")  # drop the earlier tests' entries (their 422s)
     assert open_page(browser, f"{live_server}/?example=eq29", "planned") == "planned"
     loaded = js(browser, "return performance.getEntriesByType('resource').map(e => e.name)")
     loaded.append(browser.current_url)
     assert len(loaded) >= 5  # the css, the js, the schema, the example, the map, the plan
     assert all(url.startswith(live_server + "/") for url in loaded), loaded
+    errors = [entry for entry in browser.get_log("browser") if entry["level"] == "SEVERE"]
+    assert not errors, errors  # no script error, no failed request

@@ -24,6 +24,7 @@ router = APIRouter(include_in_schema=False)
 # The files of api/static that are served, and their media types.
 ASSETS = {
     "playground.js": "text/javascript; charset=utf-8",
+    "plots.js": "text/javascript; charset=utf-8",
     "playground.css": "text/css; charset=utf-8",
 }
 PAGE = "index.html"

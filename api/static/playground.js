@@ -1,10 +1,9 @@
 // spm-planner playground: the workspace map (POST /v1/workspace), waypoints, the plan request
 // (POST /v1/plan) and its plots, in plain SVG and canvas. Everything comes from this service.
-"use strict";
+import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
 
-(() => {
+{
   const $ = (id) => document.getElementById(id);
-  const SVG_NS = $("map-svg").namespaceURI; // the SVG namespace, without writing it out
   const TABLE1 = { alpha1: 25, alpha2: 30, beta: 36.87 }; // [deg] the paper's mechanism
   const FALLBACK_METHODS = ["toppra", "socp", "collocation", "ruckig"];
   const FALLBACK_OBJECTIVES = ["time", "time_effort", "peak_torque", "effort"];
@@ -438,24 +437,6 @@
 
   // ---------------------------------------------------------------------- plots
 
-  function svg(name, attrs, text) {
-    const el = document.createElementNS(SVG_NS, name);
-    for (const [k, v] of Object.entries(attrs || {})) el.setAttribute(k, String(v));
-    if (text !== undefined) el.textContent = text;
-    return el;
-  }
-
-  function ticks(lo, hi, count) {
-    const span = hi - lo;
-    if (!(span > 0)) return [lo];
-    const raw = span / count;
-    const mag = 10 ** Math.floor(Math.log10(raw));
-    const step = [1, 2, 5, 10].map((m) => m * mag).find((s) => s >= raw) || raw;
-    const out = [];
-    for (let v = Math.ceil(lo / step) * step; v <= hi + 1e-9 * span; v += step) out.push(Number(v.toPrecision(12)));
-    return out;
-  }
-
   function drawPath() {
     const line = $("map-path");
     if (!state.plan || !state.map) {
@@ -464,65 +445,6 @@
     }
     const points = state.plan.platform.orientation.map((p) => toPx(p).map((v) => v.toFixed(1)).join(","));
     line.setAttribute("points", points.join(" "));
-  }
-
-  function plot(id, time, values, limits, binding) {
-    // values: (N, 2); limits: [l1, l2] or null; binding: actuator index of the binding limit or -1
-    const el = $(id);
-    el.replaceChildren();
-    const W = 560, H = 200, L = 48, R = 10, T = 10, B = 34;
-    const ys = values.flat();
-    if (limits) ys.push(...limits, ...limits.map((v) => -v));
-    let lo = Math.min(...ys);
-    let hi = Math.max(...ys);
-    if (hi - lo < 1e-12) { lo -= 1; hi += 1; }
-    const padding = 0.05 * (hi - lo);
-    lo -= padding;
-    hi += padding;
-    const t0 = time[0];
-    const t1 = time[time.length - 1] > t0 ? time[time.length - 1] : t0 + 1;
-    const X = (t) => L + ((t - t0) / (t1 - t0)) * (W - L - R);
-    const Y = (v) => T + (1 - (v - lo) / (hi - lo)) * (H - T - B);
-    for (const v of ticks(lo, hi, 5)) {
-      el.append(svg("line", { x1: L, x2: W - R, y1: Y(v), y2: Y(v), class: "grid" }));
-      el.append(svg("text", { x: L - 4, y: Y(v) + 3, "text-anchor": "end" }, `${v}`));
-    }
-    for (const t of ticks(t0, t1, 8)) {
-      el.append(svg("text", { x: X(t), y: H - B + 12, "text-anchor": "middle" }, `${t}`));
-    }
-    el.append(svg("text", { x: W - R, y: H - 3, "text-anchor": "end" }, "t [s]"));
-    el.append(svg("line", { x1: L, x2: L, y1: T, y2: H - B, class: "axis" }));
-    el.append(svg("line", { x1: L, x2: W - R, y1: H - B, y2: H - B, class: "axis" }));
-    if (limits) {
-      limits.forEach((limit, i) => {
-        for (const sign of [1, -1]) {
-          const cls = `limit series${i + 1}` + (i === binding ? " binding" : "");
-          el.append(svg("line", { x1: L, x2: W - R, y1: Y(sign * limit), y2: Y(sign * limit), class: cls, fill: "none" }));
-        }
-      });
-      if (binding >= 0) {
-        el.append(svg("text", { x: L + 6, y: Y(limits[binding]) - 4, class: "binding-label" }, `binding: actuator ${binding + 1}`));
-      }
-    }
-    [0, 1].forEach((i) => {
-      const points = values.map((v, k) => `${X(time[k]).toFixed(2)},${Y(v[i]).toFixed(2)}`).join(" ");
-      el.append(svg("polyline", { points, class: `series series${i + 1}`, fill: "none", "stroke-width": 1.6 }));
-      const colour = i ? "#ff7f0e" : "#1f77b4";
-      el.append(svg("line", { x1: L + 90 * i, x2: L + 90 * i + 18, y1: H - 6, y2: H - 6, stroke: colour, "stroke-width": 2 }));
-      el.append(svg("text", { x: L + 90 * i + 22, y: H - 3 }, `actuator ${i + 1}`));
-    });
-    el.dataset.samples = String(time.length);
-  }
-
-  function bindingLimit(verification) {
-    // The limit used most: [quantity, actuator index, ratio].
-    let best = ["", -1, -Infinity];
-    for (const quantity of ["torque", "velocity", "acceleration", "jerk"]) {
-      const ratios = verification[`max_${quantity}_ratio`];
-      if (!ratios) continue;
-      ratios.forEach((r, i) => { if (r > best[2]) best = [quantity, i, r]; });
-    }
-    return best;
   }
 
   function drawPlan(data) {
@@ -671,4 +593,4 @@
 
   window.spmPlayground = { buildRequest, applyRequest, plan, loadMap, downloadBlob, requestBlob, state };
   start();
-})();
+}
