@@ -6,8 +6,10 @@ answers 503 (a load balancer takes it out), a new plan gets 503 ``draining`` wit
 every other route still answers, and the plans in flight run on. Once none is left, or when the
 grace period (``Settings.grace_period``) is over, uvicorn's handler is called: uvicorn stops
 listening, finishes its connections and runs the lifespan's shutdown, which stops the solver
-processes. A second SIGTERM stops at once. Under a TestClient (not the main thread) nothing is
-installed and ``begin`` can be called directly.
+processes. If the grace period ran out, ``on_grace_over`` (the pool's ``close``) is called first,
+so that the plans still running end at once (503) instead of holding uvicorn's shutdown. A
+second SIGTERM stops at once. Under a TestClient (not the main thread) nothing is installed and
+``begin`` can be called directly.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import logging
 import signal
 import threading
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from types import FrameType
 from typing import Any
 
@@ -36,8 +38,9 @@ class Draining(Exception):
 class Drain:
     """The plans in flight and the draining state of one app."""
 
-    def __init__(self, grace: float) -> None:
+    def __init__(self, grace: float, on_grace_over: Callable[[], None] | None = None) -> None:
         self.grace = grace  # [s] longest wait for the plans in flight after SIGTERM
+        self.on_grace_over = on_grace_over
         self.draining = False
         self.in_flight = 0
         self._idle = asyncio.Event()
@@ -105,7 +108,8 @@ class Drain:
         self.begin()
 
         async def stop() -> None:
-            await self.wait()
+            if not await self.wait() and self.on_grace_over is not None:
+                self.on_grace_over()
             self._pass_on(signum, frame)
 
         self._stopping = asyncio.ensure_future(stop())

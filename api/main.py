@@ -67,7 +67,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
             on_queue=PLAN_QUEUE.observe,
         )
-        drain = Drain(settings.grace_period)
+        drain = Drain(settings.grace_period, on_grace_over=pool.close)
         app.state.plans = PlanService(settings, pool, PlanCache(settings.cache_bytes), drain)
         drain.install()
         starting = asyncio.ensure_future(_start(pool))

@@ -174,6 +174,7 @@ class SolverPool:
         self._workers: set[_Worker] = set()
         self.restarts: Counter[str] = Counter()  # workers stopped and replaced, by cause
         self.started = False  # every first worker has started and warmed up (``start``)
+        self.closed = False  # ``close`` was called: no new workers, calls fail at once
         for _ in range(size):
             self._idle.put_nowait(self._new_worker())
 
@@ -198,6 +199,8 @@ class SolverPool:
     def _replace(self, worker: _Worker, cause: str) -> _Worker:
         """Stop ``worker`` and return a new one, already starting in the background."""
         worker.stop()
+        if self.closed:
+            raise WorkerFailed("the service stopped its solver processes before the call ended")
         self._workers.discard(worker)
         self.restarts[cause] += 1
         log.warning("solver process %s stopped and replaced (%s)", worker.pid, cause)
@@ -263,14 +266,22 @@ class SolverPool:
                 return worker
             except BrokenProcessPool:  # died while starting
                 worker = self._replace(worker, "crash")
+            except asyncio.CancelledError:
+                starting = worker.starting
+                if self.closed and starting is not None and starting.cancelled():
+                    raise WorkerFailed("the service stopped its solver processes") from None
+                raise
         raise WorkerFailed("new solver processes died while starting")
 
     async def run(self, fn: Callable[[A], R], arg: A, timeout: float) -> R:
         """``fn(arg)`` in a worker process, at most ``timeout`` [s] once the process has started.
 
         ``fn``, ``arg`` and the result must be picklable; what ``fn`` raises is raised here.
-        Raises PoolBusy, WorkerTimeout or WorkerFailed (see the module's docstring).
+        Raises PoolBusy, WorkerTimeout or WorkerFailed (see the module's docstring; also
+        WorkerFailed once the pool is closed).
         """
+        if self.closed:
+            raise WorkerFailed("the service has stopped its solver processes")
         queued = time.perf_counter()
         worker = await self._acquire()
         if self.on_queue is not None:
@@ -304,7 +315,8 @@ class SolverPool:
             self._idle.put_nowait(worker)
 
     def close(self) -> None:
-        """Stop every worker process, idle or busy."""
+        """Stop every worker process, idle or busy; calls still running raise WorkerFailed."""
+        self.closed = True
         for worker in list(self._workers):
             worker.stop()
         self._workers.clear()

@@ -18,6 +18,7 @@ from typing import TypeVar
 
 import pytest
 
+from api.drain import Drain, Draining
 from api.pool import (
     BLAS_THREAD_VARIABLES,
     PoolBusy,
@@ -196,3 +197,58 @@ def test_close_stops_every_process() -> None:
 def test_a_pool_needs_a_worker() -> None:
     with pytest.raises(ValueError, match="at least 1"):
         SolverPool(0, 1.0)
+
+
+@pytest.mark.parametrize("warm", [True, False], ids=["running", "starting"])
+def test_close_ends_the_calls_still_running_at_once(warm: bool) -> None:
+    async def test(pool: SolverPool) -> float:
+        if warm:
+            await pool.start()
+        running = asyncio.ensure_future(pool.run(time.sleep, SLOW, SLOW + 60.0))
+        await asyncio.sleep(0.5)
+        closed = time.monotonic()
+        pool.close()
+        with pytest.raises(WorkerFailed, match="stopped"):
+            await running
+        with pytest.raises(WorkerFailed):
+            await pool.run(math.sqrt, 4.0, 60.0)
+        return time.monotonic() - closed
+
+    assert with_pool(1, test) < PROMPT
+
+
+def test_the_drain_stops_the_pool_when_its_grace_period_is_over() -> None:
+    """SIGTERM's path without a signal: begin draining, wait out the grace, close, pass on."""
+    passed_on: list[int] = []
+    closed: list[bool] = []
+
+    async def test() -> None:
+        drain = Drain(0.3, on_grace_over=lambda: closed.append(True))
+        drain._previous = lambda signum, frame: passed_on.append(signum)
+        with drain.plan():  # a plan that outlives the grace period
+            drain._start_stopping(15, None)
+            assert drain.draining
+            with pytest.raises(Draining), drain.plan():
+                pass
+            await asyncio.sleep(0.6)
+        assert (closed, passed_on) == ([True], [15])
+
+    asyncio.run(test())
+
+
+def test_the_drain_passes_on_as_soon_as_the_plans_in_flight_end() -> None:
+    passed_on: list[int] = []
+
+    async def test() -> float:
+        drain = Drain(30.0, on_grace_over=lambda: pytest.fail("the grace period is not over"))
+        drain._previous = lambda signum, frame: passed_on.append(signum)
+        started = time.monotonic()
+        with drain.plan():
+            drain._start_stopping(15, None)
+            await asyncio.sleep(0.1)
+        while not passed_on and time.monotonic() - started < PROMPT:
+            await asyncio.sleep(0.01)
+        return time.monotonic() - started
+
+    assert asyncio.run(test()) < 1.0
+    assert passed_on == [15]
