@@ -36,7 +36,8 @@ pytestmark = pytest.mark.server
 HTTP_TIMEOUT = 60.0  # [s] per request
 PROMPT = 10.0  # [s] for a killed process to be gone, a new one to be ready, a server to exit
 KILL_AFTER = 0.4  # [s] after a plan is sent (or its process is ready) before its process dies
-WAYPOINTS = 400  # [-] of the slow plan (api.limits.MAX_WAYPOINTS: 1000)
+WAYPOINTS = 300  # [-] of the slow plan (api.limits.MAX_WAYPOINTS: 1000)
+SAMPLE_PERIOD = 1e-4  # [s] of the slow plan: the service's smallest (api.limits)
 READY = re.compile(r"solver process (\d+) ready")
 SMALL_PLAN = {
     "waypoints": [[0.0, 0.0], [8.0, -6.0], [-4.0, 7.0]],
@@ -47,8 +48,9 @@ SMALL_PLAN = {
 
 
 def slow_plan(variant: int) -> dict[str, object]:
-    """A toppra plan through WAYPOINTS waypoints of a spiral (a second or more here); ``variant``
-    makes each one a different plan, so that none comes from the cache."""
+    """A toppra plan through WAYPOINTS waypoints of a spiral, sampled at 10 kHz: about 4 s of
+    motion, 40,000 samples, so seconds of solving, sampling, verifying and rendering however
+    fast the planner itself gets; ``variant`` makes each one a different plan (no cache)."""
     k = WAYPOINTS
     s = np.linspace(0.0, 2.0 * np.pi * k / 73.0, k)
     radius = 10.0 * np.linspace(0.3, 1.0, k)  # [deg]
@@ -57,7 +59,7 @@ def slow_plan(variant: int) -> dict[str, object]:
         "waypoints": waypoints.tolist(),
         "angle_unit": "deg",
         "limits": {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]},
-        "sample_period": 0.001 + 1e-6 * variant,
+        "sample_period": SAMPLE_PERIOD + 1e-9 * variant,
     }
 
 
