@@ -75,11 +75,14 @@ def make_path(
     kind: str = "spline",
     mech: Mechanism = Mechanism(),
     mode: WorkingMode = DEFAULT_WORKING_MODE,
+    check_workspace: bool = True,
 ) -> Path:
     """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
 
-    Rejects fewer than 2 waypoints, non-finite values, consecutive duplicates, and a path that
-    leaves the workspace anywhere (checked every DENSE_CHECK_STEP of length), naming the segment.
+    Rejects fewer than 2 waypoints, non-finite values, waypoints outside the workspace,
+    consecutive duplicates, and (with ``check_workspace``) a path that leaves the workspace
+    between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment. A method
+    that does not follow the path (ruckig) checks its own motion instead.
     """
     if kind not in PATH_KINDS:
         raise InvalidInput(
@@ -120,7 +123,8 @@ def make_path(
             for i in range(len(chords))
         )
     path = Path(waypoints=points, kind=kind, pieces=pieces)
-    _check_inside_workspace(path, mech, mode)
+    if check_workspace:
+        _check_inside_workspace(path, mech, mode)
     return path
 
 

@@ -26,7 +26,14 @@ from planner.path import make_path
 from planner.problem import DEFAULT_TIME_LIMIT, DEFAULT_TOLERANCE, PlanProblem
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["DEFAULT_TIME_LIMIT", "JERK_METHODS", "METHODS", "OBJECTIVES", "plan"]
+__all__ = [
+    "DEFAULT_TIME_LIMIT",
+    "JERK_METHODS",
+    "METHODS",
+    "OBJECTIVES",
+    "PATH_METHODS",
+    "plan",
+]
 
 
 def _method(module: str, name: str) -> Callable[[PlanProblem], Trajectory]:
@@ -55,6 +62,10 @@ OBJECTIVES: dict[str, tuple[str, ...]] = {
     "ruckig": ("time",),
 }
 JERK_METHODS = ("collocation", "ruckig")  # the methods whose trajectories keep jerk limits
+# The methods whose motion, or whose initial guess (collocation), runs along the platform-space
+# path: for them the path must stay in the workspace. ruckig moves in actuator space and checks
+# the workspace along its own motion, by forward kinematics (planner.planners.ruckig).
+PATH_METHODS = ("toppra", "socp", "collocation")
 DURATION_OBJECTIVES = ("peak_torque", "effort")  # the objectives that take a duration
 
 
@@ -129,7 +140,7 @@ def plan(
         )
     dynamics_model(model, mech)  # rejects an unknown model name before any work
     problem = PlanProblem(
-        path=make_path(waypoints, path, mech, mode),
+        path=make_path(waypoints, path, mech, mode, check_workspace=method in PATH_METHODS),
         limits=limits,
         model=model,
         mech=mech,

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout, Unreachable
 from planner.mechanism import Mechanism, WorkingMode
+from planner.planners.path_problem import assemble, stretched_to, timings_of
 from planner.planners.toppra import plan_toppra
 from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
 from planner.symbolic import actuator_state_function, closure_ratio_function
@@ -411,7 +412,12 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
                 f"the shortest feasible duration found is {shortest:.6g} s",
                 field="duration",
             )
-    trajectory = _solve_verified(problem, guide, problem.objective, duration, per_segment, deadline)
+    try:
+        trajectory = _solve_verified(
+            problem, guide, problem.objective, duration, per_segment, deadline
+        )
+    except SolverFailed as error:
+        trajectory = _fallback(problem, guide, duration, error)
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         finer = 2 * int(trajectory.stats["intervals_per_segment"])
@@ -430,6 +436,29 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
             trajectory.verify(problem.limits).max_torque_ratio
         )
     return trajectory
+
+
+def _fallback(
+    problem: PlanProblem, guide: Trajectory, duration: float | None, error: SolverFailed
+) -> Trajectory:
+    """What a feasible request gets when Ipopt fails: the verified toppra motion along the
+    path (time), or that motion slowed uniformly to ``duration`` (effort, peak torque: slowing
+    a motion within the torque limits keeps it within them, ``stretched_to``), with
+    ``stats["fallback"]`` and the reason. Without a jerk limit only: toppra's path acceleration
+    jumps, so under one there is nothing to fall back to and the error stands.
+    """
+    timings = timings_of(guide)
+    if problem.limits.jerk is not None or timings is None:
+        raise error
+    stats = {**guide.stats, "fallback": "toppra", "fallback_reason": error.message}
+    if duration is None:
+        return replace(guide, method="collocation", stats=stats)
+    slowed = assemble(problem, stretched_to(timings, duration), "collocation", stats)
+    check = slowed.verify(problem.limits)
+    if not check.ok:
+        raise error
+    slowed.stats["fallback"] = "toppra_slowed"
+    return replace(slowed, verification=check)
 
 
 def _solve_verified(

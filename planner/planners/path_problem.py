@@ -33,6 +33,8 @@ __all__ = [
     "grid_data",
     "slowed_uniformly",
     "static_torque_excess",
+    "stretched_to",
+    "timings_of",
     "uniform_grid",
 ]
 
@@ -181,9 +183,8 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
     def fallback(trajectory: Trajectory) -> Trajectory | None:
         if problem.start_speed or problem.end_speed:
             return None
-        motion = trajectory.motion
-        parts = motion.parts if isinstance(motion, MotionSequence) else (motion,)
-        if not all(isinstance(part, PathTiming) for part in parts):
+        parts = timings_of(trajectory)
+        if parts is None:
             return None
         limits = problem.limits
         t = trajectory.dense_times()
@@ -203,11 +204,7 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
         margin = SLOWDOWN_MARGIN
         for _ in range(SLOWDOWN_ROUNDS):
             squared = need * (1.0 + margin) ** 2
-            timings = [
-                PathTiming(part.piece, part.grid, part.x / squared)
-                for part in parts
-                if isinstance(part, PathTiming)
-            ]
+            timings = [PathTiming(part.piece, part.grid, part.x / squared) for part in parts]
             slowed = assemble(problem, timings, trajectory.method, dict(trajectory.stats))
             slowed.stats["slowdown_factor"] = float(np.sqrt(squared))
             if slowed.verify(limits).ok:
@@ -226,3 +223,18 @@ def static_torque(problem: PlanProblem, phi: FloatArray) -> FloatArray:
         dynamics_model(problem.model, problem.mech), phi, zero, zero, problem.gravity
     )
     return actuator_forces(state, q)
+
+
+def timings_of(trajectory: Trajectory) -> list[PathTiming] | None:
+    """The path timings a path method's trajectory plays, or None for any other motion."""
+    motion = trajectory.motion
+    parts = motion.parts if isinstance(motion, MotionSequence) else (motion,)
+    timings = [part for part in parts if isinstance(part, PathTiming)]
+    return timings if len(timings) == len(parts) else None
+
+
+def stretched_to(timings: list[PathTiming], duration: float) -> list[PathTiming]:
+    """The timings rescaled uniformly (x times (T / duration)^2) to last ``duration`` [s]."""
+    total = sum(t.duration for t in timings)
+    factor = (total / duration) ** 2
+    return [PathTiming(t.piece, t.grid, t.x * factor) for t in timings]

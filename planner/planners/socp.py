@@ -37,6 +37,8 @@ from planner.planners.path_problem import (
     assemble,
     check_rest_points,
     grid_data,
+    slowed_uniformly,
+    stretched_to,
     uniform_grid,
 )
 from planner.planners.toppra import plan_toppra
@@ -49,6 +51,7 @@ FloatArray = NDArray[np.float64]
 Entry = tuple[NDArray[Any], NDArray[Any], FloatArray]  # (row, column, value) of sparse entries
 OBJECTIVES = ("time", "time_effort", "peak_torque")
 
+CLARABEL_TOLERANCE = 1e-7  # Clarabel's gap and feasibility tolerances
 SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
 
 
@@ -180,6 +183,10 @@ def solve_socp(
     a_mat, b_vec = program.matrices()
     settings = clarabel.DefaultSettings()
     settings.verbose = False
+    # 1e-7 instead of Clarabel's 1e-8: 30 interior-point iterations instead of 45 on the
+    # eq. 30 circle (N = 937, 88 ms against 153 ms), the duration unchanged to 1e-8 relative,
+    # far inside any tolerance a plan asks for and the toppra certificate's 1e-4
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOLERANCE
     settings.time_limit = max(deadline.remaining(), 1e-3)
     solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings)
     solution = solver.solve()
@@ -340,7 +347,7 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
     grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
     scale = np.asarray(reference.stats["limit_scale"])
     toppra_limits = problem.limits.scaled(scale)
-    same_grid, _ = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
+    same_grid, same_stats = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
     socp_time = sum(t.duration for t in same_grid)
     certificate = {
         "toppra_duration": reference.duration,
@@ -359,14 +366,17 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
             )
 
     def solve(limits: Limits) -> Trajectory:
-        timings, stats = solve_socp(
-            problem, grids, limits, problem.objective, problem.duration, deadline
-        )
+        if problem.objective == "time" and limits == toppra_limits:
+            timings, stats = same_grid, same_stats  # the certificate's solve: the same program
+        else:
+            timings, stats = solve_socp(
+                problem, grids, limits, problem.objective, problem.duration, deadline
+            )
         if problem.objective == "peak_torque":
-            timings = _stretch_to(timings, float(problem.duration or 0.0))
+            timings = stretched_to(timings, float(problem.duration or 0.0))
         return assemble(problem, timings, "socp", stats)
 
-    trajectory = solve_verified(problem, solve, "socp", deadline)
+    trajectory = solve_verified(problem, solve, "socp", deadline, scale, slowed_uniformly(problem))
     if (
         problem.objective == "peak_torque"
         and trajectory.stats.get("peak_torque_ratio", 0.0) > 1.0 + 1e-6
@@ -384,10 +394,3 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
         grid_step=step,
     )
     return trajectory
-
-
-def _stretch_to(timings: list[PathTiming], duration: float) -> list[PathTiming]:
-    """Rescale the timing uniformly (x times (T / duration)^2) to last ``duration`` [s]."""
-    total = sum(t.duration for t in timings)
-    factor = (total / duration) ** 2
-    return [PathTiming(t.piece, t.grid, t.x * factor) for t in timings]

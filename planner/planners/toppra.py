@@ -48,6 +48,8 @@ TOLERANCE_SHARE = 0.5  # of the tolerance the predicted grid aims at (the rest: 
 MARGIN_SAFETY = 2.0  # limits tightened by this times the predicted rise between gridpoints
 MAX_REFINEMENTS = 3  # predicted grids solved at the most (the first nearly always suffices)
 MIN_STEP = 1e-5  # [rad] the finest grid step
+MAX_GROWTH = 8.0  # a predicted grid has at most this many times the intervals of the last one
+GRID_SEARCH_ROUNDS = 6  # rescalings of the nominal step towards a mean interval
 ORDER_MIN, ORDER_MAX = 0.5, 3.0  # range of the observed convergence order
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 
@@ -110,8 +112,14 @@ class SpmPathConstraint(LinearConstraint):  # type: ignore[misc]
         return a, b, c, f, g, None, xbound
 
 
-FORWARD_RETRIES = 10  # times a numerically failed forward step is retried with x_i reduced
-FORWARD_REDUCTION = 1e-7  # relative reduction of x_i per retry
+# Relative disagreement of the bounds on u that counts as the controllable sets' rounding
+# (toppra's LP tolerance leaves x up to ~1e-8 relative outside the exact set): there u is the
+# midpoint, an excess of that order, far inside LIMIT_TOLERANCE and caught by verify if not.
+CROSSING_TOL = 1e-7
+# The forward pass aims this far (relative) inside the upper boundary of the controllable sets,
+# which toppra's rounding can place slightly outside the exact set: from outside, a fine grid
+# needs decelerations beyond the limits to get back (a gap of dx needs du = dx / (2 delta)).
+SET_SHRINK = 1e-7
 NO_BOUND = 1e300  # a row that does not bound u
 
 
@@ -168,38 +176,38 @@ def u_bound_rows(
 
 
 def forward_pass(data: GridData, limits: Limits, sets: FloatArray, x0: float) -> FloatArray | None:
-    """The greedy forward pass of TOPP-RA: from x0, the largest u at each gridpoint that keeps
-    every limit and lands in the next controllable set; x (N + 1,) or None.
+    """The greedy forward pass of TOPP-RA: from x0, at each gridpoint the largest u that keeps
+    every limit and does not leave the next controllable set; x (N + 1,) or None.
+
+    The limits are hard, the controllable sets' boundaries only as exact as toppra's rounding:
+    where the two disagree by a hair (x_i a rounding above its set), u keeps the limits and x
+    runs along the boundary a rounding outside it. x_{i+1} is always x_i + 2 delta_i u: never
+    clamped or lowered after the fact, since on a fine grid a change of x by 1e-7 changes the
+    neighbouring intervals' u by 1e-7 / (2 delta), a torque excess of 1e-3 at delta = 2e-5 rad
+    (toppra's own pass lowers every x_{i+1} by 0.01%, and on long accelerating stretches those
+    losses also compound). Where the limits themselves leave no u beyond rounding
+    (CROSSING_TOL), there is no timing from x0: None.
 
     The bounds on u are computed for the whole grid at once (``u_bound_rows``); what remains
-    is a scan (x_{i+1} depends on x_i) over a few rows per step, which runs as plain Python on
-    lists: measured on the eq. 30 circle (N = 937) 1.2 ms, against 14 ms for toppra's
-    ``_forward_step`` (an LP per gridpoint) and 9 ms for the same scan on numpy rows, whose
-    per-call overhead dominates arrays of 4 to 8 entries. Where rounding leaves no admissible
-    u, x_i is lowered by FORWARD_REDUCTION and the step retried; toppra's own pass lowers every
-    x_{i+1} by 0.01% instead, and on long accelerating stretches those losses compound.
+    is a scan (x_{i+1} depends on x_i) over 4 to 8 rows per step, run as plain Python on lists,
+    where numpy's per-call overhead would dominate: on the eq. 30 circle (N = 937) about 4 ms,
+    against about 9 ms for toppra's ``_forward_step`` (a small LP per gridpoint).
     """
     lo_p, lo_q, up_p, up_q = (m.tolist() for m in u_bound_rows(data, limits))
     two_delta = (2.0 * np.diff(data.grid)).tolist()
-    k_lo, k_hi = sets[:, 0].tolist(), sets[:, 1].tolist()
-    x = [0.0] * len(k_lo)
-    x[0] = x0
-    xi = x0
+    k_hi = (sets[:, 1] * (1.0 - SET_SHRINK)).tolist()
+    x = [0.0] * len(k_hi)
+    x[0] = xi = x0
     for i, d in enumerate(two_delta):
-        for _ in range(FORWARD_RETRIES):
-            u_max = (k_hi[i + 1] - xi) / d
-            for p, q in zip(up_p[i], up_q[i]):  # noqa: B905 - equal lengths by construction
-                u_max = min(u_max, p - q * xi)
-            u_min = (k_lo[i + 1] - xi) / d
-            for p, q in zip(lo_p[i], lo_q[i]):  # noqa: B905
-                u_min = max(u_min, p - q * xi)
-            if u_max >= u_min - 1e-12 * (abs(u_max) + 1.0):
-                break
-            xi *= 1.0 - FORWARD_REDUCTION
-            x[i] = xi
+        u_hi = min(p - q * xi for p, q in zip(up_p[i], up_q[i]))  # noqa: B905 - same lengths
+        u_lo = max(p - q * xi for p, q in zip(lo_p[i], lo_q[i]))  # noqa: B905
+        if u_hi < u_lo:
+            if u_lo - u_hi > CROSSING_TOL * (abs(u_lo) + abs(u_hi) + 1.0):
+                return None
+            u = 0.5 * (u_lo + u_hi)
         else:
-            return None
-        xi = min(max(xi + d * u_max, k_lo[i + 1]), k_hi[i + 1])
+            u = min(max((k_hi[i + 1] - xi) / d, u_lo), u_hi)
+        xi = max(xi + d * u, 0.0)
         x[i + 1] = xi
     return np.array(x)
 
@@ -244,6 +252,26 @@ def grids_of(problem: PlanProblem, step: float) -> list[FloatArray]:
     return [uniform_grid(piece, step) for piece in problem.path.pieces]
 
 
+def mean_interval(grids: list[FloatArray]) -> float:
+    """Path length per grid interval [rad], over every piece: the step the error follows."""
+    return float(sum(g[-1] - g[0] for g in grids) / sum(len(g) - 1 for g in grids))
+
+
+def grids_for_interval(problem: PlanProblem, target: float) -> tuple[float, list[FloatArray]]:
+    """The largest nominal step [rad] whose grids' mean interval is at most ``target`` [rad],
+    and those grids. Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the mean
+    interval is below the nominal step; a few rescalings find it."""
+    step = target
+    grids = grids_of(problem, step)
+    for _ in range(GRID_SEARCH_ROUNDS):
+        mean = mean_interval(grids)
+        if mean <= target * (1 + 1e-9):
+            break
+        step *= target / mean
+        grids = grids_of(problem, step)
+    return step, grids
+
+
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
     """How far each limited quantity exceeds its limit between gridpoints, relative, (4, 2).
 
@@ -273,8 +301,8 @@ def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) ->
 def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
     """The grid limit T* [s] and the convergence order p of durations T(h) = T* + c h^p.
 
-    ``levels``: (step [rad], duration [s]) of the last three solves, coarsest first. The order
-    is solved for from the three (steps need not halve), clipped to [ORDER_MIN, ORDER_MAX];
+    ``levels``: (mean interval [rad], duration [s]) of the last three solves, coarsest first.
+    The order is solved for from the three (steps need not halve), clipped to [ORDER_MIN, ORDER_MAX];
     with fewer levels, or durations that do not decrease monotonically, the order is taken as
     1 (TOPP-RA's interpolation discretisation converges at first order) and T* as the finest.
     """
@@ -327,22 +355,24 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     check_rest_points(problem)
     deadline = Deadline(problem.time_limit)
     started = time.perf_counter()
-    levels: list[tuple[float, float]] = []
+    levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
-    coarse_step = GRID_STEP
+    coarse = GRID_STEP
     for step in (GRID_STEP, GRID_STEP / 2):
         deadline.check("toppra's coarse grids")
-        timings = solve_on_grids(problem, grids_of(problem, step), problem.limits)
-        levels.append((step, sum(t.duration for t in timings)))
-        coarse_step = step
+        grids = grids_of(problem, step)
+        timings = solve_on_grids(problem, grids, problem.limits)
+        coarse = mean_interval(grids)
+        levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
     chosen: Trajectory | None = None
     for _ in range(MAX_REFINEMENTS):
-        step = max(next_step(levels, problem.tolerance), MIN_STEP)
-        if chosen is not None and step >= levels[-1][0] * (1 - 1e-9):
+        target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
+        if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
-        grids = grids_of(problem, step)
-        predicted = excess * (step / coarse_step) ** 2
+        step, grids = grids_for_interval(problem, target)
+        interval = mean_interval(grids)
+        predicted = excess * (interval / coarse) ** 2
         factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
@@ -351,8 +381,8 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         chosen = solve_verified(
             problem, solve, "toppra", deadline, factors, slowed_uniformly(problem)
         )
-        levels.append((step, chosen.duration))
-        chosen.stats["grid_step"] = step
+        levels.append((interval, chosen.duration))
+        chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
         limit, order = duration_model(levels)
         if (chosen.duration - limit) <= problem.tolerance * limit:
             break
@@ -360,7 +390,6 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     limit, order = duration_model(levels)
     chosen.stats.update(
         solve_time=time.perf_counter() - started,
-        gridpoints=sum(len(g) for g in grids_of(problem, chosen.stats["grid_step"])),
         iterations=len(levels),
         objective_value=chosen.duration,
         solver_status="optimal",
@@ -369,9 +398,6 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         duration_error_estimate=max(chosen.duration - limit, 0.0) / limit,
         convergence_order=order,
         grid_converged=chosen.duration - limit <= problem.tolerance * limit,
-        refinement=[
-            {"gridpoints": sum(len(g) for g in grids_of(problem, h)), "duration": t}
-            for h, t in levels
-        ],
+        refinement=[{"mean_interval": h, "duration": t} for h, t in levels],
     )
     return chosen

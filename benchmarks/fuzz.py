@@ -1,0 +1,387 @@
+"""Seeded random plan requests, each response audited independently of the planner's ``verify``.
+
+``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]`` draws N
+requests per method (waypoints in a +-12 deg square, both models, both path kinds, torque limits
+from barely feasible to loose, velocity limits, with and without acceleration and jerk limits,
+random sample periods), plans each as the service does (``api.convert.plan_job`` then
+``api.solve.solve``, in a process pool), and audits the returned samples:
+
+- torques recomputed from the returned platform states by ``planner.dynamics.actuator_torque``
+  (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
+- inverse kinematics of the returned orientations must give the returned actuator angles;
+- the returned actuator velocities must agree with differences of the returned positions, and
+  keep the velocity limits; accelerations and jerk (differences of accelerations) their limits;
+- ``verification`` must cover every returned sample (its ratios at least the samples' own).
+
+Feasibility is known by construction: every limit but torque can be met by slowing down, and the
+torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
+the motion's route (the platform path for the path methods; for ruckig every pose its actuators
+can pass between two waypoints, a box in actuator space), so a slowed plan always exists. A
+request so drawn that is answered with an error is a refusal of a feasible request. The bar is 0
+violations and 0 refusals. ``DIR/fuzz.json`` holds the settings, the counts, the worst ratios
+and every failure with its request, so that any one can be replayed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.dynamics import actuator_torque
+from planner.errors import PlannerError
+from planner.kinematics import forward_kinematics, inverse_kinematics, reachable
+from planner.path import make_path
+from planner.planners.path_problem import static_torque
+from planner.problem import PlanProblem
+from planner.trajectory import LIMIT_TOLERANCE, Limits
+
+__all__ = ["ISSUE_13_REQUESTS", "audit", "main", "random_request", "run"]
+
+FloatArray = NDArray[np.float64]
+
+METHODS = ("toppra", "socp", "collocation", "ruckig")
+BOX_DEG = 12.0  # [deg] waypoints are drawn from this square
+FEASIBLE_MARGIN = 1.02  # torque limits are at least this times the route's static torque
+LOOSE_FACTOR = 4.0  # and at most this times it (or the dynamic scale below)
+RATIO_TOL = 1.0 + LIMIT_TOLERANCE  # the guarantee: |value| / limit <= this
+SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned states
+IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
+TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
+
+# The three requests of issue 13, replayed in every run (and in the tests).
+ISSUE_13_REQUESTS: list[dict[str, Any]] = [
+    {
+        "waypoints": [
+            [-3.198, -3.964],
+            [7.18, 0.516],
+            [-4.996, 3.781],
+            [-10.271, 9.499],
+            [9.16, -11.116],
+        ],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "sample_period": 0.002,
+        "limits": {"torque": [3.913342122364414, 3.913342122364414], "velocity": [208.8, 208.8]},
+    },
+    {
+        "waypoints": [
+            [-9.148, -1.942],
+            [1.143, 6.31],
+            [-1.869, -7.31],
+            [6.122, -10.205],
+            [-0.953, 1.203],
+        ],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "sample_period": 0.002,
+        "limits": {
+            "torque": [1.3831484248852082, 1.3831484248852082],
+            "velocity": [math.degrees(3.214002293789769)] * 2,
+        },
+    },
+    {
+        "waypoints": [
+            [-3.198, -3.964],
+            [7.18, 0.516],
+            [-4.996, 3.781],
+            [-10.271, 9.499],
+            [9.16, -11.116],
+        ],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "sample_period": 0.002,
+        "limits": {"torque": [3.91, 3.91], "velocity": [208.55, 208.55]},
+    },
+    {
+        "waypoints": [
+            [-3.198, -3.964],
+            [7.18, 0.516],
+            [-4.996, 3.781],
+            [-10.271, 9.499],
+            [9.16, -11.116],
+        ],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "sample_period": 0.002,
+        "limits": {"torque": [3.91, 3.91], "velocity": [208.55, 208.55]},
+    },
+    {
+        "waypoints": [[12, -44], [-6, -34]],
+        "angle_unit": "deg",
+        "method": "ruckig",
+        "mechanism": {
+            "alpha1": 30,
+            "alpha2": 35,
+            "beta": 40,
+            "mass": 5,
+            "radius": 0.15,
+            "cog_height": 0.01,
+        },
+        "limits": {
+            "torque": [0.8, 0.8],
+            "velocity": [171.887, 171.887],
+            "acceleration": [2000, 2000],
+            "jerk": [50000, 50000],
+        },
+    },
+]
+
+
+def _route_static_torque(waypoints: FloatArray, method: str, model: str, kind: str) -> float:
+    """Largest |static torque| [N m] of either actuator along what ``method`` may pass."""
+    if method == "ruckig":
+        theta = inverse_kinematics(waypoints)
+        poses = []
+        for a, b in itertools.pairwise(theta):
+            g = np.linspace(0.0, 1.0, 21)
+            t1, t2 = np.meshgrid(a[0] + g * (b[0] - a[0]), a[1] + g * (b[1] - a[1]))
+            box = np.column_stack([t1.ravel(), t2.ravel()])
+            for theta_k in box:  # one at a time: FK raises where a pose is unreachable
+                try:
+                    poses.append(forward_kinematics(theta_k[None])[0])
+                except PlannerError:
+                    continue
+        phi = np.array(poses)
+        phi = phi[reachable(phi)]
+    else:
+        path = make_path(waypoints, kind)
+        phi = np.vstack([p.evaluate(np.linspace(0.0, p.length, 400))[0] for p in path.pieces])
+    problem = PlanProblem(
+        make_path(waypoints, kind, check_workspace=False), Limits((1, 1), (1, 1)), model=model
+    )
+    return float(np.abs(static_torque(problem, phi)).max())
+
+
+def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | None:
+    """A request for ``method`` that is feasible by construction, or None where the drawn
+    waypoints leave the workspace (drawn again by the caller)."""
+    count = int(rng.integers(2, 6))
+    waypoints = np.round(rng.uniform(-BOX_DEG, BOX_DEG, (count, 2)), 3)
+    model = str(rng.choice(["rigid_body", "paper"]))
+    kind = str(rng.choice(["spline", "linear"]))
+    try:
+        static = _route_static_torque(np.radians(waypoints), method, model, kind)
+    except Exception:
+        return None
+    # barely feasible (log-uniform from FEASIBLE_MARGIN) to loose
+    factor = float(np.exp(rng.uniform(math.log(FEASIBLE_MARGIN), math.log(LOOSE_FACTOR))))
+    torque = [float(static * factor * rng.uniform(1.0, 1.05)) for _ in range(2)]
+    velocity = [float(rng.uniform(60.0, 250.0))] * 2  # [deg/s]
+    limits: dict[str, Any] = {"torque": torque, "velocity": velocity}
+    jerky = method == "ruckig" or (method == "collocation" and rng.uniform() < 0.5)
+    if jerky or rng.uniform() < 0.3:
+        limits["acceleration"] = [float(rng.uniform(500.0, 5000.0))] * 2  # [deg/s^2]
+    if jerky:
+        limits["jerk"] = [float(rng.uniform(2e4, 2e5))] * 2  # [deg/s^3]
+    return {
+        "waypoints": waypoints.tolist(),
+        "angle_unit": "deg",
+        "method": method,
+        "objective": "time",
+        "model": model,
+        "path": kind,
+        "limits": limits,
+        "sample_period": float(rng.choice([0.001, 0.002, 0.005, 0.01])),
+        "time_limit": TIME_LIMIT,
+    }
+
+
+@dataclass(frozen=True)
+class Audit:
+    """What the audit of one response found."""
+
+    status: str  # "ok", "violation", "refused" (a feasible request answered with an error),
+    # or "crashed" (an exception outside the planner's error tree: a 500)
+    worst: dict[str, float]  # largest |value| / limit of each audited quantity
+    problems: list[str]
+
+
+def audit(request: dict[str, Any]) -> dict[str, Any]:
+    """Plan ``request`` as the service does and audit the returned samples (module docstring)."""
+    from api.convert import plan_job
+    from api.schemas import PlanRequest
+    from api.settings import Settings
+    from api.solve import solve
+
+    body = PlanRequest.model_validate(request)
+    settings = Settings(max_time_limit=TIME_LIMIT)
+    job = plan_job(body, settings, "json")
+    started = time.perf_counter()
+    try:
+        result = solve(job)
+    except PlannerError as error:
+        return {
+            "status": "refused",
+            "error": f"{type(error).__name__}: {error}",
+            "wall": time.perf_counter() - started,
+        }
+    except Exception as error:  # noqa: BLE001 - a bug: the service would answer 500
+        return {
+            "status": "crashed",
+            "error": f"{type(error).__name__}: {error}",
+            "wall": time.perf_counter() - started,
+        }
+    wall = time.perf_counter() - started
+    s, limits, problems = result.sample, job.limits, []
+    worst: dict[str, float] = {}
+
+    def keep(name: str, values: FloatArray, bound: Any) -> None:
+        if bound is None or len(values) == 0:
+            return
+        ratio = float((np.abs(values) / np.asarray(bound)).max())
+        worst[name] = ratio
+        if ratio > RATIO_TOL:
+            k = int(np.argmax((np.abs(values) / np.asarray(bound)).max(axis=1)))
+            problems.append(f"{name} reaches {ratio:.9g} x its limit at t = {s.time[k]:.6g} s")
+
+    tau = actuator_torque(s.phi, s.phi_dot, s.phi_ddot, job.model, job.mech, job.mode, job.gravity)
+    if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
+        problems.append(
+            f"returned torque differs from the states' by {np.abs(tau - s.torque).max():.3g}"
+        )
+    keep("torque", tau, limits.torque)
+    theta = inverse_kinematics(s.phi, job.mech, job.mode)
+    if np.abs(theta - s.theta).max() > IK_TOL:
+        problems.append(f"IK of the orientations differs by {np.abs(theta - s.theta).max():.3g}")
+    keep("velocity", s.theta_dot, limits.velocity)
+    keep("acceleration", s.theta_ddot, limits.acceleration)
+    dt = np.diff(s.time)
+    if len(dt) > 2 and limits.jerk is not None:
+        jerk = np.diff(s.theta_ddot, axis=0) / dt[:, None]
+        keep("jerk", jerk, limits.jerk)
+    if len(dt) > 2:
+        # velocity against differences of positions: the mean velocity over each step lies
+        # between the sampled velocities at its ends, up to the acceleration's variation
+        mean = np.diff(s.theta, axis=0) / dt[:, None]
+        low = np.minimum(s.theta_dot[:-1], s.theta_dot[1:])
+        high = np.maximum(s.theta_dot[:-1], s.theta_dot[1:])
+        slack = 0.25 * np.abs(np.diff(s.theta_ddot, axis=0)) * dt[:, None] + 1e-9
+        slack += np.maximum(np.abs(s.theta_ddot[:-1]), np.abs(s.theta_ddot[1:])) * dt[:, None]
+        if ((mean < low - slack) | (mean > high + slack)).any():
+            problems.append("velocities disagree with differences of positions")
+    v = result.verification
+    covered = [
+        ("torque", v.max_torque_ratio),
+        ("velocity", v.max_velocity_ratio),
+        ("acceleration", v.max_acceleration_ratio),
+    ]
+    for name, ratio in covered:
+        if ratio is not None and name in worst and worst[name] > max(ratio) * (1 + 1e-9):
+            problems.append(
+                f"verification reports {max(ratio):.9g} for {name}, samples reach {worst[name]:.9g}"
+            )
+    if not v.ok:
+        problems.append("verification.ok is false")
+    return {
+        "status": "violation" if problems else "ok",
+        "worst": worst,
+        "problems": problems,
+        "duration": result.duration,
+        "wall": wall,
+        "fallback": result.stats.get("fallback"),
+        "tightenings": result.stats.get("tightenings"),
+    }
+
+
+def requests_for(seed: int, count: int, methods: tuple[str, ...]) -> list[dict[str, Any]]:
+    """``count`` feasible requests per method, seeded, then the issue-13 requests."""
+    rng = np.random.default_rng(seed)
+    out: list[dict[str, Any]] = []
+    for method in methods:
+        made = 0
+        while made < count:
+            request = random_request(rng, method)
+            if request is not None:
+                out.append(request)
+                made += 1
+    return out + [r for r in ISSUE_13_REQUESTS if r["method"] in methods]
+
+
+def run(seed: int, count: int, methods: tuple[str, ...], workers: int) -> dict[str, Any]:
+    """Plan and audit every request; the report (plain data)."""
+    requests = requests_for(seed, count, methods)
+    started = time.perf_counter()
+    if workers > 1:
+        with ProcessPoolExecutor(workers) as pool:
+            audits = list(pool.map(audit, requests, chunksize=4))
+    else:
+        audits = [audit(r) for r in requests]
+    summary: dict[str, Any] = {}
+    for method in methods:
+        mine = [a for r, a in zip(requests, audits, strict=True) if r["method"] == method]
+        worst: dict[str, float] = {}
+        for a in mine:
+            for name, ratio in a.get("worst", {}).items():
+                worst[name] = max(worst.get(name, 0.0), ratio)
+        summary[method] = {
+            "requests": len(mine),
+            "ok": sum(a["status"] == "ok" for a in mine),
+            "violations": sum(a["status"] == "violation" for a in mine),
+            "refused": sum(a["status"] == "refused" for a in mine),
+            "crashed": sum(a["status"] == "crashed" for a in mine),
+            "fallbacks": sum(bool(a.get("fallback")) for a in mine),
+            "worst_ratio": worst,
+            "median_wall": float(np.median([a["wall"] for a in mine])) if mine else None,
+        }
+    failures = [
+        {"request": r, "audit": a}
+        for r, a in zip(requests, audits, strict=True)
+        if a["status"] != "ok"
+    ]
+    return {
+        "settings": {
+            "seed": seed,
+            "count": count,
+            "methods": list(methods),
+            "box_deg": BOX_DEG,
+            "feasible_margin": FEASIBLE_MARGIN,
+            "ratio_tol": RATIO_TOL,
+        },
+        "summary": summary,
+        "failures": failures,
+        "runtime": time.perf_counter() - started,
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--seed", type=int, default=13)
+    parser.add_argument("--count", type=int, default=1000, help="requests per method")
+    parser.add_argument("--methods", default=",".join(METHODS))
+    parser.add_argument("--workers", type=int, default=2)
+    args = parser.parse_args(argv)
+    methods = tuple(m for m in args.methods.split(",") if m)
+    report = run(args.seed, args.count, methods, args.workers)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
+    for method, s in report["summary"].items():
+        print(
+            f"{method}: {s['requests']} requests, {s['violations']} violations, "
+            f"{s['refused']} refused, {s['fallbacks']} fallbacks, worst {s['worst_ratio']}"
+        )
+    bad = sum(s["violations"] + s["refused"] + s["crashed"] for s in report["summary"].values())
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

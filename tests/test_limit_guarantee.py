@@ -1,0 +1,131 @@
+"""The limit guarantee (issue 13): every returned sample within every limit, no feasible request
+refused, each method checked along the motion it returns; and toppra's requested accuracy.
+
+The seeded audit is ``benchmarks.fuzz`` at a small size, with the issue's own requests.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from benchmarks.fuzz import ISSUE_13_REQUESTS, audit, requests_for
+from planner import InvalidInput, Mechanism, SolverFailed, Unreachable
+from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.path import make_path
+from planner.plan import plan
+from planner.planners import collocation
+from planner.planners.path_problem import slowed_uniformly
+from planner.problem import PlanProblem
+from planner.trajectory import LIMIT_TOLERANCE, Limits
+
+LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
+
+
+@pytest.mark.parametrize("request_body", ISSUE_13_REQUESTS, ids=lambda r: r["method"])
+def test_the_issue_requests_are_planned_within_their_limits(request_body: dict[str, Any]) -> None:
+    result = audit(request_body)
+    assert result["status"] == "ok", result
+    assert max(result["worst"]["torque"], result["worst"]["velocity"]) <= 1 + LIMIT_TOLERANCE
+    # time-optimal: a limit is reached, so the check is not vacuous
+    assert max(result["worst"].values()) > 0.99
+
+
+# seeded random requests, feasible by construction, for every method (collocation once: slow)
+SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig"))[:9] + (
+    requests_for(seed=7, count=1, methods=("collocation",))
+)
+
+
+@pytest.mark.parametrize("request_body", SMALL_FUZZ, ids=lambda r: r["method"])
+def test_seeded_random_requests_pass_the_audit(request_body: dict[str, Any]) -> None:
+    result = audit(request_body)
+    assert result["status"] == "ok", result
+
+
+def test_toppra_meets_the_requested_tolerance() -> None:
+    fine = plan(EQ29_WAYPOINTS, LIMITS, tolerance=1e-5)
+    for tolerance in (1e-2, 1e-3):
+        coarse = plan(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance)
+        assert coarse.stats["tolerance"] == tolerance
+        assert coarse.stats["duration_error_estimate"] <= tolerance
+        # against a 100x finer solution: within the tolerance, and not slower than needed
+        assert 0.0 <= coarse.duration / fine.duration - 1.0 <= tolerance
+    assert fine.stats["gridpoints"] > coarse.stats["gridpoints"]
+
+
+def test_the_circle_is_within_the_tolerance_of_its_converged_duration() -> None:
+    # issue 9: the converged time-optimal duration of the circle on our spline is ~1.22511 s
+    circle = plan(EQ30_WAYPOINTS, LIMITS)
+    assert 1.22511 * (1 - 2e-4) <= circle.duration <= 1.22511 * (1 + 1e-3)
+    assert circle.stats["tightenings"] == 0  # the built-in margin sufficed
+    assert circle.verification is not None and circle.verification.ok
+
+
+@pytest.mark.parametrize("tolerance", [0.0, 1e-9, 0.5, float("nan")])
+def test_tolerance_out_of_range_is_rejected(tolerance: float) -> None:
+    with pytest.raises(InvalidInput, match="tolerance") as caught:
+        plan(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance)
+    assert caught.value.field == "tolerance"
+
+
+def test_the_fallback_slows_a_plan_until_it_is_within_the_limits() -> None:
+    fast = plan(EQ29_WAYPOINTS, LIMITS)
+    tighter = Limits(torque=(2.0, 2.0), velocity=(1.5, 1.5))
+    assert not fast.verify(tighter).ok
+    problem = PlanProblem(make_path(EQ29_WAYPOINTS), tighter)
+    slowed = slowed_uniformly(problem)(fast)
+    assert slowed is not None
+    check = slowed.verify(tighter)
+    assert check.ok
+    assert slowed.duration == pytest.approx(fast.duration * slowed.stats["slowdown_factor"])
+    # the smallest slow-down: some limit is reached within the margin
+    assert max(*check.max_torque_ratio, *check.max_velocity_ratio) > 1 - 1e-3
+    np.testing.assert_allclose(slowed.at([slowed.duration]).phi[0], EQ29_WAYPOINTS[-1], atol=1e-9)
+
+
+def test_no_fallback_where_gravity_alone_exceeds_a_limit() -> None:
+    fast = plan(EQ29_WAYPOINTS, LIMITS)
+    static = Limits(torque=(0.05, 0.05), velocity=(2.0, 2.0))
+    assert slowed_uniformly(PlanProblem(make_path(EQ29_WAYPOINTS), static))(fast) is None
+
+
+def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def failing(*args: Any, **kwargs: Any) -> Any:
+        raise SolverFailed("collocation: Ipopt ended with Restoration_Failed", field="method")
+
+    monkeypatch.setattr(collocation, "_solve", failing)
+    waypoints = np.radians([[0.0, 0.0], [10.0, -10.0]])
+    fastest = plan(waypoints, LIMITS, method="collocation")
+    assert fastest.stats["fallback"] == "toppra"
+    assert "Restoration_Failed" in fastest.stats["fallback_reason"]
+    assert fastest.verify(LIMITS).ok
+    effort = plan(waypoints, LIMITS, method="collocation", objective="effort", duration=1.0)
+    assert effort.stats["fallback"] == "toppra_slowed"
+    assert effort.duration == pytest.approx(1.0, rel=1e-12)
+    assert effort.verify(LIMITS).ok
+    jerky = Limits((2.5, 2.5), (2.0, 2.0), (50.0, 50.0), (500.0, 500.0))
+    with pytest.raises(SolverFailed, match="Restoration_Failed"):
+        plan(waypoints, jerky, method="collocation")
+
+
+def test_ruckig_is_not_refused_for_a_platform_path_it_does_not_follow() -> None:
+    # issue 13, request 3: the platform-space line leaves the workspace, ruckig's motion does not
+    body = ISSUE_13_REQUESTS[-1]
+    m = body["mechanism"]
+    mech = Mechanism(
+        alpha1=np.radians(m["alpha1"]),
+        alpha2=np.radians(m["alpha2"]),
+        beta=np.radians(m["beta"]),
+        mass=m["mass"],
+        radius=m["radius"],
+        cog_height=m["cog_height"],
+    )
+    with pytest.raises(Unreachable, match="leaves the workspace"):
+        make_path(np.radians(body["waypoints"]), "linear", mech)
+    result = audit(body)
+    assert result["status"] == "ok", result
