@@ -234,7 +234,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
             "error": f"{type(error).__name__}: {error}",
             "wall": time.perf_counter() - started,
         }
-    except Exception as error:  # noqa: BLE001 - a bug: the service would answer 500
+    except Exception as error:
         return {
             "status": "crashed",
             "error": f"{type(error).__name__}: {error}",

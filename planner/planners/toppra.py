@@ -302,9 +302,10 @@ def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
     """The grid limit T* [s] and the convergence order p of durations T(h) = T* + c h^p.
 
     ``levels``: (mean interval [rad], duration [s]) of the last three solves, coarsest first.
-    The order is solved for from the three (steps need not halve), clipped to [ORDER_MIN, ORDER_MAX];
-    with fewer levels, or durations that do not decrease monotonically, the order is taken as
-    1 (TOPP-RA's interpolation discretisation converges at first order) and T* as the finest.
+    The order is solved for from the three (steps need not halve), clipped to
+    [ORDER_MIN, ORDER_MAX]; with fewer levels, or durations that do not decrease
+    monotonically, the order is taken as 1 (TOPP-RA's interpolation discretisation converges
+    at first order) and T* as the finest.
     """
     if len(levels) < 3:
         return levels[-1][1], 1.0
