@@ -17,7 +17,8 @@ given to the functions), with threads of one httpx client each:
   have filled the result cache (api.cache) to its bound: what grows after that is a leak.
 
 ``run(base_url, ...)`` returns every figure as a dict (``benchmarks.perf`` can call it with a
-server of its own); ``main`` writes ``DIR/load.json``. Request loops are bounded in count and in
+server of its own) and ``render_markdown`` makes its tables; ``main`` writes ``DIR/load.json``
+and ``DIR/load.md``. Request loops are bounded in count and in
 time and only ever address the loopback server.
 """
 
@@ -46,6 +47,7 @@ __all__ = [
     "measure_latency",
     "measure_load",
     "memory",
+    "render_markdown",
     "run",
     "serve",
     "three_waypoint_plan",
@@ -225,6 +227,58 @@ def run(
     }
 
 
+def _ms(value: float | None) -> str:
+    return "-" if value is None else f"{value:.0f}" if value >= 10 else f"{value:.1f}"
+
+
+def render_markdown(results: dict[str, Any]) -> str:
+    """The figures of ``run`` as Markdown tables (for the README's Speed section)."""
+    solved = results["latency"]["solved"]
+    lines = [
+        f"Request: {results['request']}; every plan different (solved) unless said.",
+        "",
+        "| clients | plans/s | p50 [ms] | p99 [ms] | 503s | other errors |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: |",
+        f"| 1 | {solved['throughput']:.1f} | {_ms(solved['p50_ms'])} | {_ms(solved['p99_ms'])} "
+        f"| {solved['share_503']:.1%} | {solved['errors']} |",
+    ]
+    for level in results["load"]:
+        lines.append(
+            f"| {level['clients']} | {level['throughput']:.1f} | {_ms(level['p50_ms'])} | "
+            f"{_ms(level['p99_ms'])} | {level['share_503']:.1%} | {level['errors']} |"
+        )
+    lines += [
+        "",
+        f"The same plan again (from the cache), 1 client: p50 "
+        f"{_ms(results['latency']['cached_p50_ms'])} ms.",
+    ]
+    soaked = results.get("soak")
+    if soaked:
+        level = soaked["load"]
+        lines += [
+            "",
+            f"Soak: {level['plans']} plans at {level['clients']} clients in "
+            f"{level['seconds']:.0f} s ({level['throughput']:.1f} plans/s, p99 "
+            f"{_ms(level['p99_ms'])} ms, 503s {level['share_503']:.1%}, other errors "
+            f"{level['errors']}). Resident memory [MB], start -> end:",
+            "",
+            "| process | start | end | growth |",
+            "| --- | ---: | ---: | ---: |",
+        ]
+        before, after = soaked["memory_before"], soaked["memory_after"]
+        rows = [("server", before["server"], after["server"])]
+        rows += [
+            (f"worker {w}", before["workers"][w], rss)
+            for w, rss in after["workers"].items()
+            if w in before["workers"]
+        ]
+        for name, start, end in rows:
+            lines.append(
+                f"| {name} | {start / 1e6:.1f} | {end / 1e6:.1f} | {end / start - 1:+.1%} |"
+            )
+    return "\n".join(lines) + "\n"
+
+
 @contextmanager
 def serve(
     env: dict[str, str] | None = None, cwd: Path = REPO_ROOT, ready_path: str = "/readyz"
@@ -278,6 +332,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         results = run(base_url, **counts)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "load.json").write_text(json.dumps(results, indent=2) + "\n")
+    (args.out / "load.md").write_text(render_markdown(results))
     latency, cached = results["latency"]["solved"], results["latency"]["cached_p50_ms"]
     print(f"1 client: p50 {latency['p50_ms']:.1f} ms, answered from the cache {cached:.1f} ms")
     for level in results["load"]:

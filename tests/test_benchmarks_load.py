@@ -46,3 +46,10 @@ def test_a_small_soak_reads_the_memory_of_every_process(live_server: str) -> Non
     assert all(math.isfinite(g) for g in result["growth"].values())
     assert result["load"]["errors"] == 0
     assert result["max_growth"] == max(result["growth"].values())
+
+
+def test_the_markdown_tables(live_server: str) -> None:
+    results = load.run(live_server, latency_plans=3, levels=(2,), plans_per_level=4, soak_plans=6)
+    text = load.render_markdown(results)
+    assert "| 1 |" in text and "| 2 |" in text and "| server |" in text
+    assert text.count("| worker ") == len(results["soak"]["memory_after"]["workers"])
