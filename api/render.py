@@ -1,4 +1,4 @@
-"""A plan's result (``api.solve.PlanResult``, SI) as the bodies of ``POST /v1/plan``.
+"""A plan's result (``api.result.PlanResult``, SI) as the bodies of ``POST /v1/plan``.
 
 Three shapes here: ``as_json`` (the default, ``api.schemas.PlanResponse``),
 ``as_joint_trajectory`` (ROS 2 ``trajectory_msgs/msg/JointTrajectory``,
@@ -16,16 +16,14 @@ from __future__ import annotations
 
 import copy
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from api.convert import RAD_PER_UNIT
+from api.result import PlanResult
 from api.schemas import AngleUnit
-
-if TYPE_CHECKING:
-    from api.solve import PlanResult
 
 __all__ = [
     "ANGLE_STATS",

@@ -20,7 +20,7 @@ from __future__ import annotations
 import tempfile
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,9 +30,7 @@ from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
 from api.render import JOINT_NAMES, NANOSECONDS, ros_times
-
-if TYPE_CHECKING:
-    from api.solve import PlanResult
+from api.result import PlanResult
 
 __all__ = [
     "BASE_FRAME",

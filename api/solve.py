@@ -11,44 +11,18 @@ a large response reaches the event loop. What comes back is bytes and a media ty
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from api import render, rosbag
 from api.convert import PlanJob, require_sample_count, sample_times
+from api.result import PlanResult, Rendered
 from planner.plain import plain
 from planner.plan import plan
 from planner.plotting import plot_trajectory
-from planner.trajectory import TrajectorySample, Verification
 
+# PlanResult and Rendered live in api.result (re-exported here for the callers of solve)
 __all__ = ["PlanResult", "Rendered", "render_plan", "render_result", "solve"]
-
-FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class PlanResult:
-    """A plan's numbers, SI, in plain arrays: what crosses back from the worker, rendered."""
-
-    method: str
-    objective: str
-    model: str
-    duration: float  # [s]
-    waypoint_times: FloatArray  # (K,) [s]
-    sample_period: float  # [s]
-    sample: TrajectorySample  # (N,) and (N, 2) arrays
-    verification: Verification
-    stats: dict[str, Any]  # JSON-safe
-    effort: float  # [N^2 m^2 s]
-
-
-@dataclass(frozen=True)
-class Rendered:
-    body: bytes
-    media_type: str
 
 
 def solve(job: PlanJob) -> PlanResult:
