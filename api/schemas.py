@@ -256,8 +256,8 @@ class PlanRequest(_BranchRequest):
     )
     time_limit: Annotated[Number, Field(gt=0, le=MAX_TIME_LIMIT)] | None = Field(
         None,
-        description="[s] solver budget; default and largest value are the service's settings "
-        "(see GET /v1/mechanism)",
+        description="[s] solver budget; default min(30, SPM_MAX_TIME_LIMIT), largest "
+        "SPM_MAX_TIME_LIMIT (a server setting, 60 by default: see docs/operations.md)",
     )
     format: PlanFormat = Field(
         "default",
@@ -438,8 +438,9 @@ class WorkingModeInfo(BaseModel):
     leg2: int
 
 
-class Limits(BaseModel):
-    """The documented limits of one request (angles, rates, accelerations in SI)."""
+class ServiceMaxima(BaseModel):
+    """The service's maxima for one request (angles, rates, accelerations in SI): not the
+    mechanism's physical limits (``planner.trajectory.Limits``, given in a plan request)."""
 
     max_list_length: int = Field(description="[-] items in each list")
     max_body_bytes: int = Field(description="[B] request body; larger gets 413")
@@ -458,7 +459,7 @@ class MechanismInfo(BaseModel):
     default_model: str
     working_modes: dict[str, WorkingModeInfo]
     default_working_mode: WorkingModeName
-    limits: Limits
+    limits: ServiceMaxima
 
 
 class ValidationIssue(BaseModel):

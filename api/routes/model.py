@@ -35,9 +35,9 @@ from api.schemas import (
     IKResponse,
     JacobianRequest,
     JacobianResponse,
-    Limits,
     MechanismInfo,
     ParameterInfo,
+    ServiceMaxima,
     WorkingModeInfo,
 )
 from planner import (
@@ -120,7 +120,7 @@ def mechanism_info(settings: SettingsDep) -> MechanismInfo:
             for name, mode in convert.WORKING_MODES.items()
         },
         default_working_mode="positive",
-        limits=Limits(
+        limits=ServiceMaxima(
             max_list_length=MAX_LIST_LENGTH,
             max_body_bytes=settings.max_body_bytes,
             max_abs_angle=MAX_ABS_ANGLE,
