@@ -16,17 +16,16 @@ from typing import Any
 import numpy as np
 import pytest
 
-from benchmarks.planners import (
+from benchmarks.planners import main
+from benchmarks.planners_execute import execute
+from benchmarks.planners_setup import (
     EQUAL_DURATION_FACTOR,
     LIMIT_SETS,
     RANDOM_BOX_DEG,
-    execute,
-    main,
-    method_unavailable,
     paper_problems,
     random_problems,
-    run_task,
 )
+from benchmarks.planners_task import method_unavailable, run_task
 from planner.path import make_path
 
 pytestmark = pytest.mark.slow
@@ -76,9 +75,6 @@ def test_every_method_ran_and_verifies(small: tuple[Path, dict[str, Any]]) -> No
     for problem in ("eq29", "random00"):
         assert {(m, r) for p, m, r in runs if p == problem} == expected
     for r in results["runs"]:
-        if r["status"] == "skipped":  # a method not in this tree yet
-            assert method_unavailable(r["method"]) is not None, r
-            continue
         assert r["status"] == "ok", r
         assert r["verify_ok"] is True
         assert r["peak_torque_ratio"] <= 1 + 1e-6 and r["peak_velocity_ratio"] <= 1 + 1e-6
@@ -90,8 +86,8 @@ def test_summaries(small: tuple[Path, dict[str, Any]]) -> None:
     _, results = small
     runs = _runs(results)
     s = results["summary"]["default"]
-    assert s["failures"]["count"] == 0 and s["runs"] == 14
-    assert s["succeeded"] + s["skipped"]["count"] == s["runs"]
+    assert s["failures"]["count"] == 0 and s["skipped"]["count"] == 0
+    assert s["runs"] == s["succeeded"] == 14
     assert s["certificate"]["max_abs_relative_gap"] < GAP_TOL
     for problem in ("eq29", "random00"):
         top = runs[(problem, "toppra", "time")]
@@ -153,6 +149,8 @@ def test_an_unavailable_method_is_skipped_with_its_reason() -> None:
         ("no_such_method", "skipped"),
     ]
     assert "not in planner.plan.METHODS" in runs[1]["error"]["message"]
+    assert method_unavailable("no_such_method") == runs[1]["error"]["message"]
+    assert method_unavailable("ruckig") is None
 
 
 def test_dask_cluster(tmp_path: Path) -> None:
