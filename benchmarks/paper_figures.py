@@ -13,16 +13,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from benchmarks.paper import (
+from benchmarks.paper_replay import (
     FD_STEPS,
     MOTIONS,
     PAPER_PEAK_ACCELERATION,
     QUICK_FD_STEPS,
     Replay,
-    WorkspaceMap,
     time_grid,
     unsigned_theta2,
 )
+from benchmarks.paper_workspace import WorkspaceMap
 from planner.dynamics import MODEL_NAMES
 from planner.kinematics import forward_kinematics
 from planner.mechanism import TABLE1, Mechanism

@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from benchmarks.paper import (
-    PAPER_TORQUE_BOUND,
+from benchmarks.paper import main
+from benchmarks.paper_figures import QUICK_FIGURES
+from benchmarks.paper_plans import PAPER_TORQUE_BOUND
+from benchmarks.paper_replay import (
     QUICK_GRID_PERIOD,
-    main,
     printed_eq28_torque,
     time_grid,
     unsigned_theta2,
 )
-from benchmarks.paper_figures import QUICK_FIGURES
 from planner.dynamics import MODEL_NAMES, actuator_torque
 from planner.kinematics import actuator_rates, differential_kinematics, reachable
 from planner.mechanism import TABLE1
