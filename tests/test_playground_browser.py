@@ -13,6 +13,7 @@ import json
 import os
 import shutil
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -256,11 +257,16 @@ def test_a_422_is_shown_next_to_its_field(browser: WebDriver, live_server: str) 
 
 
 def test_nothing_comes_from_another_host(browser: WebDriver, live_server: str) -> None:
-    browser.get_log("browser")  # drop the earlier tests' entries (their 422s)
+    browser.get_log("browser")  # drop the earlier tests' entries (their 422s) ...
+    started = 1000 * time.time()  # [ms] ... and any that arrive late
     assert open_page(browser, f"{live_server}/?example=eq29", "planned") == "planned"
     loaded = js(browser, "return performance.getEntriesByType('resource').map(e => e.name)")
     loaded.append(browser.current_url)
     assert len(loaded) >= 5  # the css, the js, the schema, the example, the map, the plan
     assert all(url.startswith(live_server + "/") for url in loaded), loaded
-    errors = [entry for entry in browser.get_log("browser") if entry["level"] == "SEVERE"]
+    errors = [
+        entry
+        for entry in browser.get_log("browser")
+        if entry["level"] == "SEVERE" and entry["timestamp"] >= started
+    ]
     assert not errors, errors  # no script error, no failed request
