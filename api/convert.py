@@ -28,7 +28,7 @@ from api.schemas import AngleUnit, MechanismOverrides, PlanRequest, WorkingModeN
 from api.settings import Settings
 from planner import InvalidInput, Mechanism, WorkingMode
 from planner.mechanism import PARAMETERS
-from planner.plan import OBJECTIVES
+from planner.problem import validate_objective
 from planner.trajectory import Limits
 
 FloatArray = NDArray[np.float64]
@@ -241,18 +241,12 @@ def require_sample_count(duration: float, period: float, what: str) -> None:
 def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
     """The SI job of a plan request, after the checks that need no solve.
 
-    Checked here: the method's objectives (``planner.plan.OBJECTIVES``), ``time_limit`` against
-    the service's setting, a requested duration's sample count, distinct joint names, every
-    angle-based number against the service's limits (after conversion), the limits and the
-    mechanism.
+    Checked here: the method's objectives (``planner.problem.validate_objective``),
+    ``time_limit`` against the service's setting, a requested duration's sample count, distinct
+    joint names, every angle-based number against the service's limits (after conversion), the
+    limits and the mechanism.
     """
-    allowed = OBJECTIVES[body.method]
-    if body.objective not in allowed:
-        raise InvalidInput(
-            f"method {body.method!r} does not support objective {body.objective!r}: "
-            f"choose one of {', '.join(allowed)}",
-            field="objective",
-        )
+    validate_objective(body.objective, body.method)
     time_limit = settings.default_time_limit if body.time_limit is None else body.time_limit
     if time_limit > settings.max_time_limit:
         raise InvalidInput(

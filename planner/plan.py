@@ -23,7 +23,13 @@ from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
-from planner.problem import DEFAULT_TIME_LIMIT, DEFAULT_TOLERANCE, PlanProblem
+from planner.problem import (
+    DEFAULT_TIME_LIMIT,
+    DEFAULT_TOLERANCE,
+    OBJECTIVES,
+    PlanProblem,
+    validate_objective,
+)
 from planner.trajectory import Limits, Trajectory
 
 __all__ = [
@@ -55,12 +61,6 @@ METHODS: dict[str, Callable[[PlanProblem], Trajectory]] = {
     "collocation": _method("collocation", "plan_collocation"),
     "ruckig": _method("ruckig", "plan_ruckig"),
 }
-OBJECTIVES: dict[str, tuple[str, ...]] = {
-    "toppra": ("time",),
-    "socp": ("time", "time_effort", "peak_torque"),
-    "collocation": ("effort", "time", "peak_torque"),
-    "ruckig": ("time",),
-}
 JERK_METHODS = ("collocation", "ruckig")  # the methods whose trajectories keep jerk limits
 # The methods whose motion, or whose initial guess (collocation), runs along the platform-space
 # path: for them the path must stay in the workspace. ruckig moves in actuator space and checks
@@ -69,9 +69,7 @@ PATH_METHODS = ("toppra", "socp", "collocation")
 DURATION_OBJECTIVES = ("peak_torque", "effort")  # the objectives that take a duration
 
 
-def _positive(value: float | None, name: str, allow_zero: bool = False) -> float | None:
-    if value is None:
-        return None
+def _positive(value: float, name: str, allow_zero: bool = False) -> float:
     ok = math.isfinite(value) and (value >= 0 if allow_zero else value > 0)
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
@@ -120,12 +118,7 @@ def plan(
         raise InvalidInput(
             f"unknown method {method!r}: choose one of {', '.join(METHODS)}", field="method"
         )
-    if objective not in OBJECTIVES[method]:
-        raise InvalidInput(
-            f"method {method!r} does not support objective {objective!r}: "
-            f"choose one of {', '.join(OBJECTIVES[method])}",
-            field="objective",
-        )
+    validate_objective(objective, method)
     if limits.jerk is not None and method not in JERK_METHODS:
         raise InvalidInput(
             f"method {method!r} cannot keep jerk limits (its path acceleration jumps between "
@@ -147,11 +140,11 @@ def plan(
         mode=mode,
         gravity=gravity,
         objective=objective,
-        duration=_positive(duration, "duration"),
-        effort_weight=_positive(effort_weight, "effort_weight", allow_zero=True) or 0.0,
-        start_speed=_positive(start_speed, "start_speed", allow_zero=True) or 0.0,
-        end_speed=_positive(end_speed, "end_speed", allow_zero=True) or 0.0,
-        time_limit=_positive(time_limit, "time_limit") or DEFAULT_TIME_LIMIT,
+        duration=None if duration is None else _positive(duration, "duration"),
+        effort_weight=_positive(effort_weight, "effort_weight", allow_zero=True),
+        start_speed=_positive(start_speed, "start_speed", allow_zero=True),
+        end_speed=_positive(end_speed, "end_speed", allow_zero=True),
+        time_limit=_positive(time_limit, "time_limit"),
         tolerance=_tolerance(tolerance),
     )
     return METHODS[method](problem)

@@ -16,6 +16,7 @@ from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 __all__ = [
     "DEFAULT_TIME_LIMIT",
     "DEFAULT_TOLERANCE",
+    "OBJECTIVES",
     "Deadline",
     "PlanProblem",
     "solve_verified",
@@ -24,6 +25,13 @@ __all__ = [
 
 DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 DEFAULT_TOLERANCE = 1e-3  # relative accuracy of a path method's duration
+# The objectives each method takes (``validate_objective``, the one check of them)
+OBJECTIVES: dict[str, tuple[str, ...]] = {
+    "toppra": ("time",),
+    "socp": ("time", "time_effort", "peak_torque"),
+    "collocation": ("effort", "time", "peak_torque"),
+    "ruckig": ("time",),
+}
 
 
 @dataclass(frozen=True)
@@ -84,11 +92,13 @@ class Deadline:
             )
 
 
-def validate_objective(problem: PlanProblem, allowed: tuple[str, ...], method: str) -> None:
-    """Raise InvalidInput unless ``problem.objective`` is one of ``allowed`` for ``method``."""
-    if problem.objective not in allowed:
+def validate_objective(objective: str, method: str) -> None:
+    """Raise InvalidInput unless ``objective`` is one of ``OBJECTIVES[method]``: the check of
+    planner.plan, of every planner's entry point and of the service (api.convert)."""
+    allowed = OBJECTIVES[method]
+    if objective not in allowed:
         raise InvalidInput(
-            f"method {method!r} does not support objective {problem.objective!r}: "
+            f"method {method!r} does not support objective {objective!r}: "
             f"choose one of {', '.join(allowed)}",
             field="objective",
         )

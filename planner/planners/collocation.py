@@ -394,7 +394,7 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     on the spline path (a feasible free path): if the verified optimum were, the grid is refined
     once, and failing that the toppra motion is returned with ``stats["fallback"] = "toppra"``.
     """
-    validate_objective(problem, OBJECTIVES, "collocation")
+    validate_objective(problem.objective, "collocation")
     if problem.objective != "time" and problem.duration is None:
         raise InvalidInput(
             f"objective {problem.objective!r} needs a duration [s]", field="duration"

@@ -815,7 +815,7 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     SolverFailed or SolverTimeout.
     """
     started = time.perf_counter()
-    validate_objective(problem, OBJECTIVES, "ruckig")
+    validate_objective(problem.objective, "ruckig")
     if chaining not in CHAININGS:
         raise InvalidInput(
             f"unknown chaining {chaining!r}: choose one of {', '.join(CHAININGS)}",

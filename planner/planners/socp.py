@@ -331,7 +331,7 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
 
     ``stats["certificate"]`` compares the two methods' minimum times on that grid.
     """
-    validate_objective(problem, OBJECTIVES, "socp")
+    validate_objective(problem.objective, "socp")
     if problem.objective == "peak_torque" and problem.duration is None:
         raise InvalidInput("objective 'peak_torque' needs a duration [s]", field="duration")
     if problem.objective == "time_effort" and not problem.effort_weight > 0:

@@ -352,7 +352,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     only if the three durations then say the tolerance is missed is a finer grid solved. The
     finest verified solution is the one returned. ``stats`` report the estimate.
     """
-    validate_objective(problem, ("time",), "toppra")
+    validate_objective(problem.objective, "toppra")
     check_rest_points(problem)
     deadline = Deadline(problem.time_limit)
     started = time.perf_counter()
