@@ -17,6 +17,7 @@ Which status each error gets:
     api.pool.PoolBusy         503  busy            (no solver process free in time)
     api.pool.WorkerFailed     503  worker-failed   (its solver process died, twice)
     api.drain.Draining        503  draining        (the service is stopping)
+    GET /readyz, not ready    503  starting or draining (api.routes.health)
     RequestValidationError    422  invalid-input   (the request does not match its schema)
     body over the limit       413  body-too-large  (api.body_limit)
     body not declared JSON    415  unsupported-media-type (api.media_type)
@@ -57,11 +58,13 @@ from planner.errors import (
 
 __all__ = [
     "BODY_TOO_LARGE",
+    "DRAINING",
     "INVALID_INPUT",
     "MAX_REPORTED_ERRORS",
     "PLAN_PROBLEM_RESPONSES",
     "PROBLEM_MEDIA_TYPE",
     "PROBLEM_RESPONSES",
+    "STARTING",
     "UNSUPPORTED_MEDIA_TYPE",
     "ProblemType",
     "add_problem_handlers",
@@ -99,6 +102,7 @@ TIME_LIMIT = ProblemType("time-limit", 422, "Time limit reached")
 BUSY = ProblemType("busy", 503, "Service busy")
 WORKER_FAILED = ProblemType("worker-failed", 503, "Solver process failed")
 DRAINING = ProblemType("draining", 503, "Service stopping")
+STARTING = ProblemType("starting", 503, "Service starting")  # GET /readyz before it is ready
 BODY_TOO_LARGE = ProblemType("body-too-large", 413, "Content too large")
 UNSUPPORTED_MEDIA_TYPE = ProblemType("unsupported-media-type", 415, "Unsupported media type")
 

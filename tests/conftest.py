@@ -49,7 +49,7 @@ settings.load_profile("ci" if os.environ.get("CI") else "dev")
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 LOOPBACK = "127.0.0.1"
-STARTUP_TIMEOUT = 60.0  # [s] for the server to answer /healthz
+STARTUP_TIMEOUT = 120.0  # [s] for the server to be ready (its solver processes warm)
 SHUTDOWN_TIMEOUT = 10.0  # [s] after SIGTERM before the server is killed
 POLL_INTERVAL = 0.1  # [s] between /healthz polls
 

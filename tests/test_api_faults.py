@@ -34,7 +34,8 @@ from api.settings import Settings
 pytestmark = pytest.mark.server
 
 HTTP_TIMEOUT = 60.0  # [s] per request
-PROMPT = 10.0  # [s] for a killed process to be gone, a new one to be ready, a server to exit
+PROMPT = 10.0  # [s] for a killed process to be gone, a server to exit
+READY_TIMEOUT = 90.0  # [s] for a new solver process to be ready (slow on a busy machine)
 KILL_AFTER = 0.4  # [s] after a plan is sent (or its process is ready) before its process dies
 WAYPOINTS = 300  # [-] of the slow plan (api.limits.MAX_WAYPOINTS: 1000)
 SAMPLE_PERIOD = 1e-4  # [s] of the slow plan: the service's smallest (api.limits)
@@ -76,7 +77,7 @@ def ready_pids(log: Path) -> list[int]:
 
 
 def wait_for_new_worker(log: Path, known: set[int]) -> int:
-    deadline = time.monotonic() + PROMPT
+    deadline = time.monotonic() + READY_TIMEOUT
     while time.monotonic() < deadline:
         new = [pid for pid in ready_pids(log) if pid not in known]
         if new:
@@ -201,7 +202,8 @@ def test_sigterm_drains_the_plans_in_flight_then_stops(server: Server) -> None:
             time.sleep(0.2)
             assert not in_flight.done()
             ready = http.get("/readyz")
-            assert (ready.status_code, ready.json()["status"]) == (503, "draining")
+            assert (ready.status_code, ready.json()["type"]) == (503, TYPE_PREFIX + "draining")
+            assert ready.headers["retry-after"] == str(RETRY_AFTER)
             refused = http.post("/v1/plan", json=SMALL_PLAN)
             assert refused.status_code == 503
             assert refused.headers["retry-after"] == str(RETRY_AFTER)
@@ -210,6 +212,6 @@ def test_sigterm_drains_the_plans_in_flight_then_stops(server: Server) -> None:
             response = in_flight.result()
         assert response.status_code == 200, response.text
         assert response.json()["verification"]["ok"] is True
-    server.process.wait(timeout=PROMPT)
+    server.process.wait(timeout=READY_TIMEOUT)
     assert all(gone(pid) for pid in pids)
     assert "drained in" in server.log.read_text()

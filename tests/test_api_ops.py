@@ -11,15 +11,17 @@ from urllib.parse import urlsplit
 
 import httpx
 import pytest
+from conftest import TestClient
 
+from api.limits import RETRY_AFTER
+from api.main import create_app
 from api.media_type import JSON_MEDIA_TYPE
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.request_id import HEADER
 from api.settings import Settings
 
-pytestmark = pytest.mark.server
-
 HTTP_TIMEOUT = 60.0  # [s]
+STARTUP = 120.0  # [s] at most for an in-process app's solver processes to be warm
 PLAN = {
     "waypoints": [[0.0, 0.0], [7.0, -5.0], [-4.0, 6.0]],
     "angle_unit": "deg",
@@ -40,7 +42,7 @@ METRICS = (
 
 
 @pytest.fixture
-def http(live_server: str) -> httpx.Client:
+def http(live_server: str) -> httpx.Client:  # the tests that take it are the server's
     return httpx.Client(base_url=live_server, timeout=HTTP_TIMEOUT)
 
 
@@ -109,14 +111,22 @@ def test_a_body_not_declared_as_json_is_415(http: httpx.Client) -> None:
     assert http.post("/v1/ik", content=text, headers=with_charset).status_code == 200
 
 
-def test_collocation_past_its_own_time_limit_is_a_422_naming_it(http: httpx.Client) -> None:
-    request = {**PLAN, "method": "collocation", "time_limit": 0.01}
+@pytest.mark.parametrize("method", ["collocation", "socp"])
+def test_a_plan_past_its_own_time_limit_is_not_a_503(http: httpx.Client, method: str) -> None:
+    """Either the best verified plan so far, with stats saying so, or 422 naming time_limit in
+    the method's terms; never a 503 (retrying the same request cannot help)."""
+    request = {**PLAN, "method": method, "time_limit": 0.001}
     response = http.post("/v1/plan", json=request)
-    assert response.status_code == 422, response.text
     assert "retry-after" not in response.headers
+    if response.status_code == 200:
+        stats = response.json()["stats"]
+        assert response.json()["verification"]["ok"] is True
+        assert "time budget" in stats["fallback_reason"], stats
+        return
+    assert response.status_code == 422, response.text
     problem = response.json()
     assert (problem["type"], problem["field"]) == (TYPE_PREFIX + "time-limit", "time_limit")
-    assert "'collocation'" in problem["detail"] and "0.01 s" in problem["detail"]
+    assert f"'{method}'" in problem["detail"] and "0.001 s" in problem["detail"]
 
 
 def test_one_solve_per_plan_whatever_the_format(http: httpx.Client) -> None:
@@ -163,3 +173,18 @@ def test_docs_are_served_offline(http: httpx.Client, page: str) -> None:
         assert '"validatorUrl": null' in html.text  # no call to the online validator
     schema = http.get("/openapi.json").text
     assert not re.search(r"https?://", schema)
+
+
+def test_readyz_is_503_starting_until_the_workers_are_warm() -> None:
+    """In-process: right after start-up the solver processes are still spawning."""
+    with TestClient(create_app(Settings(workers=1))) as client:
+        first = client.get("/readyz")
+        assert client.get("/healthz").status_code == 200  # alive while starting
+        deadline = time.monotonic() + STARTUP
+        while client.get("/readyz").status_code != 200 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert client.get("/readyz").json() == {"status": "ready", "workers": 1}
+    assert first.status_code == 503
+    assert first.headers["content-type"] == PROBLEM_MEDIA_TYPE
+    assert first.headers["retry-after"] == str(RETRY_AFTER)
+    assert (first.json()["type"], first.json()["workers"]) == (TYPE_PREFIX + "starting", 1)

@@ -13,8 +13,8 @@ Two default checks are configured, not switched off:
   makes that precise: such a 422 must be a problem of the library naming its field, never a
   schema violation (``errors``), which would mean that the schema and the validator disagree.
 - ``not_a_server_error`` takes 503, the documented answer of a service that cannot take the
-  plan now; the added check ``unavailable_as_documented`` requires a busy, worker-failed or
-  draining problem with ``Retry-After``.
+  plan now (or, for ``/readyz``, is not ready yet); the added check ``unavailable_as_documented``
+  requires a busy, worker-failed, draining or starting problem with ``Retry-After``.
 """
 
 from __future__ import annotations
@@ -74,7 +74,7 @@ def unavailable_as_documented(ctx: Any, response: Any, case: Any) -> bool | None
     if response.status_code != 503:
         return None
     problem = _problem(response)
-    kinds = {TYPE_PREFIX + kind for kind in ("busy", "worker-failed", "draining")}
+    kinds = {TYPE_PREFIX + kind for kind in ("busy", "worker-failed", "draining", "starting")}
     assert problem["type"] in kinds, problem
     assert int(response.headers["retry-after"][0]) > 0
     return None

@@ -12,6 +12,7 @@ from pydantic import BaseModel, Field
 from api.deps import PlanServiceDep
 from api.limits import RETRY_AFTER
 from api.metrics import CONTENT_TYPE, WorkerMemory, exposition
+from api.problems import DRAINING, PROBLEM_MEDIA_TYPE, STARTING, problem_response
 from api.schemas import Health
 
 __all__ = ["Readiness", "router"]
@@ -20,9 +21,9 @@ router = APIRouter(tags=["health"])
 
 
 class Readiness(BaseModel):
-    status: Literal["ready", "starting", "draining"] = Field(
-        description="ready: every solver process has started, imported the planners and run a "
-        "warm-up plan; starting: not yet; draining: stopping after SIGTERM"
+    status: Literal["ready"] = Field(
+        description="every solver process has started, imported the planners and run a "
+        "warm-up plan"
     )
     workers: int = Field(description="[-] solver processes of the service")
 
@@ -35,19 +36,34 @@ def healthz() -> Health:
 
 @router.get(
     "/readyz",
-    responses={503: {"model": Readiness, "description": "starting or draining"}},
+    responses={
+        503: {
+            "description": "Not ready: starting (the solver processes are not all warm yet) "
+            "or draining (stopping after SIGTERM); the problem's type says which",
+            "headers": {"Retry-After": {"schema": {"type": "integer"}, "required": True}},
+            "content": {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}},
+        }
+    },
 )
-def readyz(service: PlanServiceDep) -> JSONResponse:
+def readyz(service: PlanServiceDep) -> Response:
     """200 once every solver process is warm, 503 before that and while draining
     (readiness: send plans here only while this is 200)."""
-    if service.drain.draining:
-        status: Literal["ready", "starting", "draining"] = "draining"
-    else:
-        status = "ready" if service.pool.started else "starting"
-    body = Readiness(status=status, workers=service.pool.size).model_dump()
-    if status == "ready":
-        return JSONResponse(body)
-    return JSONResponse(body, status_code=503, headers={"Retry-After": str(RETRY_AFTER)})
+    workers = service.pool.size
+    if service.pool.started and not service.drain.draining:
+        return JSONResponse(Readiness(status="ready", workers=workers).model_dump())
+    kind, detail = (
+        (DRAINING, "the service is stopping (SIGTERM) and takes no new plans")
+        if service.drain.draining
+        else (STARTING, f"the {workers} solver processes are starting and warming up")
+    )
+    return problem_response(
+        kind.status,
+        kind.title,
+        detail,
+        kind.uri,
+        {"workers": workers},
+        headers={"Retry-After": str(RETRY_AFTER)},
+    )
 
 
 @router.get("/metrics", response_class=Response, include_in_schema=False)  # for Prometheus
