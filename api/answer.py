@@ -16,6 +16,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import time
 from dataclasses import dataclass
@@ -36,6 +37,7 @@ __all__ = ["RENDER_TIMEOUT", "Answer", "PlanService"]
 log = logging.getLogger(__name__)
 RENDER_TIMEOUT = 60.0  # [s] for a solver process to render a cached plan (a PNG: ~1 s)
 SIZE_STATS = ("gridpoints", "intervals")  # stats keys that give a plan's size, first found
+CLIENT_CLOSED = 499  # status label of a plan whose request was cancelled (nginx's convention)
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,9 @@ class PlanService:
             return answer
         except Exception as exc:
             status = status_of(exc)
+            raise
+        except asyncio.CancelledError:
+            status = CLIENT_CLOSED  # the request was abandoned (its client went away)
             raise
         finally:
             seconds = time.perf_counter() - started

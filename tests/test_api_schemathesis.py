@@ -34,11 +34,15 @@ pytestmark = pytest.mark.slow
 MAX_EXAMPLES = 100  # generated examples per operation (schemathesis's default)
 PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
 PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
+REQUEST_TIMEOUT = 120.0  # [s] per request
 EXPECTED_STATUSES = ["2xx", "3xx", "401", "403", "404", "409", "422", "429", "5xx"]
 
 CONFIG = SchemathesisConfig.from_dict(
     {
         "generation": {"max-examples": MAX_EXAMPLES},
+        # The first plans wait for the app's solver processes to warm up (seconds, more on a
+        # busy machine): schemathesis's default 10 s would cut them off.
+        "request-timeout": REQUEST_TIMEOUT,
         "checks": {
             "positive_data_acceptance": {"expected-statuses": EXPECTED_STATUSES},
             "not_a_server_error": {"expected-statuses": ["2xx", "3xx", "4xx", "503"]},
