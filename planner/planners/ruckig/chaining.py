@@ -1,0 +1,164 @@
+"""``plan_ruckig``: the entry point, which chains ruckig segments as ``chaining`` says.
+
+``"stop"`` rests at every waypoint; ``"pass_through"`` searches the waypoint states
+(``planner.planners.ruckig.search``); ``"auto"`` returns the faster of the two once both are
+torque-feasible (``planner.planners.ruckig.torque``). The whole method: docs/ruckig.md.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import (
+    InvalidInput,
+    PlannerError,
+    SolverFailed,
+    SolverTimeout,
+    Unreachable,
+)
+from planner.kinematics import inverse_kinematics
+from planner.planners.ruckig.motion import ActuatorMotion, RuckigSegment
+from planner.planners.ruckig.search import pass_through_states
+from planner.planners.ruckig.segment import (
+    Chain,
+    KinematicLimits,
+    SegmentPlanner,
+    WaypointStates,
+    kinematic_limits,
+)
+from planner.planners.ruckig.torque import Planned, check_static_torque, torque_feasible
+from planner.problem import Deadline, PlanProblem, validate_objective
+from planner.trajectory import Trajectory
+
+__all__ = ["CHAININGS", "Chaining", "plan_ruckig"]
+
+FloatArray = NDArray[np.float64]
+Chaining = Literal["auto", "pass_through", "stop"]
+CHAININGS: tuple[Chaining, ...] = ("auto", "pass_through", "stop")
+
+
+def _chain_motion(
+    problem: PlanProblem, theta: FloatArray, states: WaypointStates, limits: KinematicLimits
+) -> ActuatorMotion:
+    """The ruckig segments through theta (K, 2) [rad] with ``states`` at the waypoints."""
+    planner, chain = SegmentPlanner(limits), Chain(theta, states)
+    segments = []
+    for k in range(len(theta) - 1):
+        trajectory = planner.plan(*chain.ends(k), keep=True)
+        if trajectory is None:
+            raise SolverFailed(
+                f"ruckig planner: segment {k} (waypoint {k} to {k + 1}) is not admissible",
+                field="waypoints",
+                index=k,
+            )
+        segments.append(RuckigSegment.from_ruckig(trajectory))
+    return ActuatorMotion(tuple(segments), problem.mech, problem.mode)
+
+
+def _check_rest_to_rest(problem: PlanProblem) -> None:
+    for name in ("start_speed", "end_speed"):
+        value = getattr(problem, name)
+        if value != 0.0:
+            raise InvalidInput(
+                f"method 'ruckig' plans rest to rest: {name} must be 0, got {value!r} rad/s",
+                field=name,
+            )
+
+
+def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory:
+    """The jerk-limited chain of time-optimal ruckig segments through ``problem``'s waypoints,
+    chained as ``chaining`` says and slowed until the torque limits hold (docs/ruckig.md).
+
+    Raises InvalidInput (missing acceleration or jerk limit, nonzero start or end speed),
+    Unreachable (the chain leaves the workspace), Infeasible (static torque over a limit),
+    SolverFailed or SolverTimeout. ``stats``: docs/ruckig.md.
+    """
+    started = time.perf_counter()
+    validate_objective(problem.objective, "ruckig")
+    if chaining not in CHAININGS:
+        raise InvalidInput(
+            f"unknown chaining {chaining!r}: choose one of {', '.join(CHAININGS)}",
+            field="chaining",
+        )
+    limits = kinematic_limits(problem.limits)
+    _check_rest_to_rest(problem)
+    deadline = Deadline(problem.time_limit)
+    theta = inverse_kinematics(problem.path.waypoints, problem.mech, problem.mode, "waypoints")
+    check_static_torque(problem)
+    rest = WaypointStates.rest(len(theta))
+    stop_unit = _chain_motion(problem, theta, rest, limits)
+    passing: Planned | None = None
+    extras: dict[str, Any] = {}
+    if chaining != "stop" and len(theta) > 2:
+        planner = SegmentPlanner(limits)
+        search = pass_through_states(theta, limits, planner, deadline)
+        extras.update(
+            reference_duration=search.reference_duration,
+            search_sweeps=search.sweeps,
+            search_segments=planner.calls,
+        )
+        failure: PlannerError | None = None
+        for states, unscaled in zip(search.states, search.durations, strict=True):
+            if passing is not None and unscaled >= passing.duration:
+                continue  # slowing never makes a chain faster
+            try:
+                unit = _chain_motion(problem, theta, states, limits)
+                found = torque_feasible(problem, unit, deadline, "pass_through")
+            except (Unreachable, SolverFailed) as error:
+                if isinstance(error, SolverTimeout):
+                    raise
+                failure = failure or error
+                continue
+            if passing is None or found.duration < passing.duration:
+                passing = found
+        if passing is None and failure is not None:
+            # in "auto", a pass-through chain that cannot be made feasible leaves stopping
+            if chaining == "pass_through":
+                raise failure
+            extras["pass_through_failure"] = failure.message
+    # Slowing never makes a chain faster: the stop chain needs planning to the end only if,
+    # unscaled, it beats the pass-through chain's torque-feasible duration.
+    stopping: Planned | None = None
+    if chaining == "stop" or passing is None or stop_unit.duration < passing.duration:
+        try:
+            stopping = torque_feasible(problem, stop_unit, deadline, "stop")
+        except Unreachable:
+            if chaining == "stop" or passing is None:
+                raise
+    candidates = {"pass_through": passing, "stop": stopping}
+    planned = {name: p for name, p in candidates.items() if p is not None}
+    if chaining == "auto":
+        name = min(planned, key=lambda n: (planned[n].duration, n != "stop"))
+    else:
+        name = chaining if chaining in planned else "stop"  # two waypoints: the same motion
+    chosen = planned[name]
+    used = limits.scaled(chosen.scale)
+    single = SegmentPlanner(used).plan(
+        (theta[0].tolist(), [0.0, 0.0], [0.0, 0.0]), (theta[-1].tolist(), [0.0, 0.0], [0.0, 0.0])
+    )
+    single_duration = None if single is None else float(single.duration)
+    trajectory = chosen.trajectory
+    duration = trajectory.duration
+    trajectory.stats.update(
+        solve_time=time.perf_counter() - started,
+        gridpoints=len(theta) - 1,
+        iterations=chosen.steps,
+        objective_value=duration,
+        solver_status="time_optimal_segments",
+        chaining=name,
+        chained_duration=duration,
+        stop_duration=stop_unit.duration / math.sqrt(chosen.scale),
+        single_segment_duration=single_duration,
+        chaining_cost=duration / single_duration if single_duration else None,
+        torque_feasible_durations={n: p.duration for n, p in planned.items()},
+        limit_scale=chosen.scale,
+        torque_scaled=chosen.scale < 1.0,
+        kinematic_limits=used.as_stats(),
+        **extras,
+    )
+    return trajectory

@@ -1,0 +1,212 @@
+"""Exact evaluation of chained ruckig segments: each actuator's constant-jerk phases, vectorised.
+
+A ruckig segment is, per actuator, at most 7 phases of constant jerk (docs/ruckig.md). This
+module holds them as arrays, evaluates them as ruckig's ``at_time`` does, and plays a chain of
+segments as one ``JerkMotion`` whose platform state follows by forward kinematics.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from planner.errors import InvalidInput, Unreachable
+from planner.kinematics import differential_kinematics, forward_kinematics, platform_rates
+from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.trajectory import Trajectory
+
+__all__ = [
+    "BRANCH_TOL",
+    "ActuatorMotion",
+    "Phases",
+    "RuckigSegment",
+    "actuator_jerk",
+    "evaluate_phases",
+    "phase_arrays",
+    "select_phases",
+    "stack_phases",
+]
+
+FloatArray = NDArray[np.float64]
+
+BRANCH_TOL = 1e-9  # [rad] |IK(FK(theta)) - theta| beyond this: the motion left the working mode
+
+Phases = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
+
+
+def phase_arrays(trajectory: Any) -> Phases:
+    """Phase start [s] (the 8th is the end), and position [rad], velocity [rad/s], acceleration
+    [rad/s^2] at each phase start and jerk [rad/s^3] in each phase (the 8th, after the end, 0)
+    of every DoF of a ruckig trajectory; each (D, 8)."""
+    profiles = trajectory.profiles[0]
+    return (
+        np.array([np.concatenate([[0.0], np.cumsum(p.t)]) for p in profiles]),
+        np.array([p.p for p in profiles], dtype=float),
+        np.array([p.v for p in profiles], dtype=float),
+        np.array([p.a for p in profiles], dtype=float),
+        np.array([[*p.j, 0.0] for p in profiles], dtype=float),
+    )
+
+
+def stack_phases(parts: list[Phases]) -> Phases:
+    """The phases of several trajectories (each (D, 8)) stacked, each (S, D, 8)."""
+    start, position, velocity, acceleration, jerk = (
+        np.stack([p[n] for p in parts]) for n in range(5)
+    )
+    return start, position, velocity, acceleration, jerk
+
+
+def select_phases(phases: Phases, index: NDArray[np.intp]) -> Phases:
+    """Rows ``index`` (N,) of stacked phases (each (S, D, 8)), each (N, D, 8)."""
+    start, position, velocity, acceleration, jerk = phases
+    return start[index], position[index], velocity[index], acceleration[index], jerk[index]
+
+
+def evaluate_phases(
+    phases: Phases, local: FloatArray, left: bool
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Position, velocity, acceleration and jerk, each (N, D), at times ``local`` (N,) [s] into
+    ``phases`` (each (N, D, 8)), integrated as ruckig's ``at_time`` does; at a switch the right
+    (``left=False``) or left phase; past the end the final state goes on with zero jerk."""
+    start, position, velocity, acceleration, jerk = phases
+    t = local[:, None, None]
+    ends = start[..., 1:]
+    phase = np.sum(ends < t if left else ends <= t, axis=2)[..., None]  # (N, D, 1) in 0 .. 7
+
+    def pick(values: FloatArray) -> FloatArray:
+        return np.take_along_axis(values, phase, axis=2)[..., 0]
+
+    dt = local[:, None] - pick(start)
+    p, v, a, j = pick(position), pick(velocity), pick(acceleration), pick(jerk)
+    return p + dt * (v + dt * (a / 2 + dt * j / 6)), v + dt * (a + dt * j / 2), a + dt * j, j
+
+
+@dataclass(frozen=True)
+class RuckigSegment:
+    """One ruckig segment as both actuators' constant-jerk phases.
+
+    ``phases``: phase start [s] from the segment's start, and position [rad], velocity [rad/s],
+    acceleration [rad/s^2] at each phase start and jerk [rad/s^3] in each phase, each (2, 8)
+    (see ``phase_arrays``). ``trajectory`` is the ``ruckig.Trajectory`` they come from, or None
+    for a time-scaled copy; it cannot be pickled, so a pickled segment drops it.
+    """
+
+    duration: float  # [s]
+    phases: Phases
+    trajectory: Any = None
+
+    def __reduce__(self) -> tuple[type[RuckigSegment], tuple[float, Phases]]:
+        return RuckigSegment, (self.duration, self.phases)
+
+    @staticmethod
+    def from_ruckig(trajectory: Any) -> RuckigSegment:
+        return RuckigSegment(float(trajectory.duration), phase_arrays(trajectory), trajectory)
+
+    def time_scaled(self, s: float) -> RuckigSegment:
+        """This segment played 1/sqrt(s) times slower: ruckig's answer for the limits and
+        boundary states scaled by s (docs/ruckig.md)."""
+        r = math.sqrt(s)
+        start, position, velocity, acceleration, jerk = self.phases
+        return RuckigSegment(
+            self.duration / r, (start / r, position, velocity * r, acceleration * s, jerk * s * r)
+        )
+
+
+class ActuatorMotion:
+    """A ``JerkMotion``: ruckig segments played one after the other.
+
+    theta, its rates and jerk are evaluated exactly from the segments' phases (as ruckig's
+    ``at_time`` does, vectorised over t); the platform state follows by forward kinematics and
+    ``platform_rates``.
+    """
+
+    def __init__(
+        self,
+        segments: tuple[RuckigSegment, ...],
+        mech: Mechanism = TABLE1,
+        mode: WorkingMode = DEFAULT_WORKING_MODE,
+    ) -> None:
+        if not segments:
+            raise ValueError("an ActuatorMotion needs at least one segment")
+        self.segments = segments
+        self.mech = mech
+        self.mode = mode
+        durations = np.array([s.duration for s in segments])
+        self.starts: FloatArray = np.concatenate([[0.0], np.cumsum(durations)[:-1]])  # (S,) [s]
+        self._duration = float(np.sum(durations))
+        self._phases = stack_phases([s.phases for s in segments])  # each (S, 2, 8)
+
+    @property
+    def duration(self) -> float:
+        return self._duration
+
+    def time_scaled(self, s: float) -> ActuatorMotion:
+        """This motion played 1/sqrt(s) times slower."""
+        return ActuatorMotion(tuple(x.time_scaled(s) for x in self.segments), self.mech, self.mode)
+
+    def boundaries(self) -> FloatArray:
+        """Time [s] at each waypoint: the segment starts and the end, shape (S + 1,)."""
+        return np.append(self.starts, self._duration)
+
+    def knots(self) -> FloatArray:
+        """The segment boundaries and every jerk switch of either actuator, shape (M,)."""
+        switches = (self.starts[:, None, None] + self._phases[0]).ravel()
+        times = np.concatenate([self.boundaries(), switches])
+        return np.unique(np.clip(times, 0.0, self._duration))
+
+    def actuator_state(
+        self, t: ArrayLike, left: bool = False
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2] and jerk [rad/s^3], each (N, 2),
+        at times t (N,) [s] clipped to [0, duration]; one-sided like ``platform_state``."""
+        times: FloatArray = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self._duration)
+        side: Literal["left", "right"] = "left" if left else "right"
+        segment = np.searchsorted(self.starts, times, side=side) - 1
+        segment = np.clip(segment, 0, len(self.starts) - 1)
+        phases = select_phases(self._phases, segment)
+        return evaluate_phases(phases, times - self.starts[segment], left)
+
+    def actuator_jerk(self, t: FloatArray, left: bool = False) -> FloatArray:
+        """d^3 theta / dt^3 [rad/s^3], shape (N, 2), at times t (N,) [s]."""
+        return self.actuator_state(t, left)[3]
+
+    def platform_state(
+        self, t: FloatArray, left: bool = False
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        theta, theta_dot, theta_ddot, _ = self.actuator_state(t, left)
+        phi = forward_kinematics(theta, self.mech, field="trajectory")
+        state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
+        branch = np.abs(np.angle(np.exp(1j * (state.theta - theta)))).max(axis=1)
+        if branch.max() > BRANCH_TOL:
+            n = int(np.argmax(branch))
+            raise Unreachable(
+                f"trajectory[{n}]: theta = ({np.degrees(theta[n, 0]):.6g}, "
+                f"{np.degrees(theta[n, 1]):.6g}) deg is outside the working mode (its inverse "
+                f"kinematics differs by {branch[n]:.3g} rad)",
+                field="trajectory",
+                index=n,
+            )
+        phi_dot, phi_ddot = platform_rates(state, theta_dot, theta_ddot)
+        return phi, phi_dot, phi_ddot
+
+
+def actuator_jerk(
+    source: Trajectory | ActuatorMotion, t: ArrayLike, left: bool = False
+) -> FloatArray:
+    """Exact actuator jerk [rad/s^3], shape (N, 2), of a ruckig trajectory at times t (N,) [s].
+
+    Ruckig's profiles have constant jerk in each phase; at a switch the right-hand value is
+    returned, the left-hand one with ``left=True``.
+    """
+    motion = source.motion if isinstance(source, Trajectory) else source
+    if not isinstance(motion, ActuatorMotion):
+        raise InvalidInput(
+            f"actuator_jerk needs a ruckig trajectory, got a motion of type "
+            f"{type(motion).__name__}",
+            field="trajectory",
+        )
+    return motion.actuator_jerk(np.atleast_1d(np.asarray(t, dtype=float)), left)

@@ -1,0 +1,165 @@
+"""The pass-through chain's starting states: a reference motion, and the fastest chain of its
+slowed states (dynamic programming over segments); docs/ruckig.md, steps 1 and 2.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+from ruckig import InputParameter, Ruckig
+from ruckig import Trajectory as RuckigTrajectory
+from scipy.interpolate import CubicSpline
+
+from planner.errors import SolverFailed
+from planner.planners.ruckig.motion import (
+    evaluate_phases,
+    phase_arrays,
+    select_phases,
+    stack_phases,
+)
+from planner.planners.ruckig.segment import (
+    Candidate,
+    KinematicLimits,
+    SegmentPlanner,
+    StateBounds,
+    WaypointStates,
+)
+from planner.problem import Deadline
+
+__all__ = [
+    "DP_SLOWDOWNS",
+    "REFERENCE_SAMPLES",
+    "REFERENCE_SHAPES",
+    "best_candidates",
+    "candidates",
+    "reference_states",
+]
+
+FloatArray = NDArray[np.float64]
+
+REFERENCE_SAMPLES = 2001  # samples of the reference motion when fitting it to the limits
+REFERENCE_SHAPES = (0.25, 0.5, 1.0)  # trial acceleration and jerk ratios of the reference's u(t)
+DP_SLOWDOWNS = (1.0, 0.95, 0.85, 0.7, 0.5, 0.25, 0.0)  # slowed reference states tried
+
+
+def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStates:
+    """Waypoint states of a fast jerk-limited reference motion through theta (K, 2) [rad].
+
+    The reference runs along a natural cubic spline through theta in its chord length u [rad],
+    u(t) being a rest-to-rest 1-DoF ruckig motion. For each trial ratio of that motion's limits
+    (REFERENCE_SHAPES) it is slowed uniformly until the actuators' velocity, acceleration and
+    jerk hold on REFERENCE_SAMPLES points; the fastest is kept.
+    """
+    chords = np.linalg.norm(np.diff(theta, axis=0), axis=1)
+    knots = np.concatenate([[0.0], np.cumsum(chords)])
+    spline = CubicSpline(knots, theta, axis=0, bc_type="natural")
+    speed = np.max(np.abs(spline(np.linspace(0.0, knots[-1], REFERENCE_SAMPLES), 1)), axis=0)
+    actuator = (limits.velocity, limits.acceleration, limits.jerk)
+    moving = speed > 0  # an actuator may keep still throughout
+    base = [float(np.min(x[moving] / speed[moving])) for x in actuator]
+    otg, inp, timing = Ruckig(1), InputParameter(1), RuckigTrajectory(1)
+    inp.current_position, inp.target_position = [0.0], [float(knots[-1])]
+
+    def path_state(t: FloatArray) -> tuple[FloatArray, ...]:
+        """u [rad] and its first three time derivatives at t (N,) [s], each (N,)."""
+        rows = np.zeros(len(t), dtype=np.intp)
+        phases = select_phases(stack_phases([phase_arrays(timing)]), rows)
+        return tuple(x[:, 0] for x in evaluate_phases(phases, t, left=False))
+
+    def slowdown(u_limits: tuple[float, float, float]) -> float:
+        """How many times slower the reference must run for the actuators' limits to hold."""
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([x] for x in u_limits)
+        otg.calculate(inp, timing)
+        u, ud, udd, uddd = path_state(np.linspace(0.0, timing.duration, REFERENCE_SAMPLES))
+        d1, d2, d3 = (spline(u, n) for n in (1, 2, 3))
+        rates = (
+            d1 * ud[:, None],
+            d1 * udd[:, None] + d2 * (ud**2)[:, None],
+            d1 * uddd[:, None] + 3.0 * d2 * (ud * udd)[:, None] + d3 * (ud**3)[:, None],
+        )
+        return max(
+            float(np.max(np.abs(x) / bound)) ** (1.0 / n)
+            for n, (x, bound) in enumerate(zip(rates, actuator, strict=True), start=1)
+        )
+
+    best: tuple[float, tuple[float, float, float]] | None = None
+    for shape_a, shape_j in itertools.product(REFERENCE_SHAPES, repeat=2):
+        v, a, j = base[0], base[1] * shape_a, base[2] * shape_j
+        r = slowdown((v, a, j))
+        if best is None or timing.duration * r < best[0]:
+            best = (timing.duration * r, (v / r, a / r**2, j / r**3))
+    assert best is not None
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([x] for x in best[1])
+    otg.calculate(inp, timing)
+    t = np.linspace(0.0, timing.duration, REFERENCE_SAMPLES)
+    _, ud, udd, _ = path_state(np.interp(knots, path_state(t)[0], t))
+    velocity = spline(knots, 1) * ud[:, None]
+    acceleration = spline(knots, 1) * udd[:, None] + spline(knots, 2) * (ud**2)[:, None]
+    velocity[[0, -1]] = 0.0
+    acceleration[[0, -1]] = 0.0
+    return WaypointStates(velocity, acceleration)
+
+
+def candidates(reference: WaypointStates, bounds: StateBounds) -> list[list[Candidate]]:
+    """Admissible states at each waypoint: the reference's slowed by each of DP_SLOWDOWNS, with
+    and without its acceleration; f = 0 is rest."""
+    out: list[list[Candidate]] = []
+    for k in range(bounds.count):
+        seen: dict[Candidate, None] = {}  # an ordered set
+        for f, keep in itertools.product(DP_SLOWDOWNS, (1.0, 0.0)):
+            v = f * reference.velocity[k]
+            a = keep * f**2 * reference.acceleration[k]
+            (v0, a0), (v1, a1) = (bounds.project(k, i, float(v[i]), float(a[i])) for i in (0, 1))
+            seen[((v0, v1), (a0, a1))] = None
+        out.append(list(seen))
+    return out
+
+
+def best_candidates(
+    theta: FloatArray,
+    options: list[list[Candidate]],
+    planner: SegmentPlanner,
+    deadline: Deadline,
+) -> tuple[WaypointStates, list[float]]:
+    """The fastest chain of one candidate per waypoint (dynamic programming over segments),
+    and its segment durations [s]."""
+    points: list[list[float]] = theta.tolist()
+    cost = [0.0]  # fastest time [s] to each candidate of the current waypoint
+    choices: list[list[int]] = []  # best predecessor of each candidate, per waypoint from 1
+    durations: list[list[list[float]]] = []  # [segment][candidate][predecessor] [s]
+    for k in range(len(points) - 1):
+        deadline.check("ruckig planner (choosing the pass-through states)")
+        step_cost, step_choice, step_durations = [], [], []
+        for v1, a1 in options[k + 1]:
+            target = (points[k + 1], list(v1), list(a1))
+            row = [
+                planner.duration((points[k], list(v0), list(a0)), target)
+                if math.isfinite(c0)
+                else math.inf
+                for (v0, a0), c0 in zip(options[k], cost, strict=True)
+            ]
+            totals = [c0 + d for c0, d in zip(cost, row, strict=True)]
+            j = int(np.argmin(totals))
+            step_cost.append(totals[j])
+            step_choice.append(j)
+            step_durations.append(row)
+        cost = step_cost
+        choices.append(step_choice)
+        durations.append(step_durations)
+    if not math.isfinite(cost[0]):
+        raise SolverFailed(
+            "ruckig planner: no admissible chain of segments through the waypoints, not even "
+            "with rest at every waypoint",
+            field="waypoints",
+        )
+    picks = [0]
+    for k in range(len(points) - 2, -1, -1):
+        picks.append(choices[k][picks[-1]])
+    picks.reverse()
+    chosen = [options[k][c] for k, c in enumerate(picks)]
+    segment = [durations[k][picks[k + 1]][picks[k]] for k in range(len(points) - 1)]
+    states = WaypointStates(np.array([c[0] for c in chosen]), np.array([c[1] for c in chosen]))
+    return states, segment

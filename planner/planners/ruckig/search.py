@@ -1,0 +1,214 @@
+"""The pass-through chain's waypoint states: a local search from the reference chain.
+
+Why it is built as it is (measured on eq. 30's 73 waypoints, velocity 2 rad/s, acceleration
+20 rad/s^2, jerk 200 rad/s^3, about 12-17 us per ruckig segment):
+
+- The chain is stiff: with both end states prescribed, a short segment's duration lies in a
+  narrow window, so a waypoint's state can change only as far as its neighbours' allow. Steps
+  in one actuator's velocity or acceleration alone (the first design: a pattern search from
+  steps of half a limit) crept forward: 104,816 segments for a 1.3668 s chain, 8.6% faster
+  than the reference's 1.4947 s.
+- The direction that does move is the reference's own one, a local time scaling: velocity
+  times f and acceleration times f^2 at one waypoint (both actuators), the state of the same
+  motion played f times faster there. Sweeps of that one variable reach 1.3668 s in about
+  16,000 segments and 1.3805 s (1% slower) in about 12,000; block moves (several waypoints
+  scaled together, 2 to 16 wide) and a dynamic programme over scaled states did no better.
+- Then the per-actuator steps (small, SEARCH_START_STEP of each limit) polish what scaling
+  cannot: an actuator that keeps still, accelerations the reference got wrong.
+
+Every step is kept only when it shortens the two segments it touches, so the chain found is
+never slower than the dynamic-programming chain it starts from (which is never slower than
+stopping). The search minimises the kinematic duration only; torque limits come after.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.planners.ruckig.reference import best_candidates, candidates, reference_states
+from planner.planners.ruckig.segment import (
+    Chain,
+    KinematicLimits,
+    SegmentPlanner,
+    StateBounds,
+    WaypointStates,
+)
+from planner.problem import Deadline
+
+__all__ = [
+    "SCALING_MIN_STEP",
+    "SCALING_RTOL",
+    "SCALING_START_STEP",
+    "SEARCH_BUDGET",
+    "SEARCH_GAIN",
+    "SEARCH_MAX_SWEEPS",
+    "SEARCH_MIN_STEP",
+    "SEARCH_RTOL",
+    "SEARCH_SEGMENTS",
+    "SEARCH_SEGMENTS_PER_WAYPOINT",
+    "SEARCH_START_STEP",
+    "SEARCH_WINDOW",
+    "Search",
+    "pass_through_states",
+]
+
+FloatArray = NDArray[np.float64]
+
+SCALING_START_STEP = 0.01  # first relative step of a waypoint's time scaling f (1 +- step)
+SCALING_MIN_STEP = 1e-3  # the scaling sweeps end when their step falls below this
+SCALING_RTOL = 1e-3  # a scaling sweep that shortens the chain less than this halves the step
+SEARCH_START_STEP = 0.5  # largest per-actuator step, as a fraction of each limit
+SEARCH_MIN_STEP = 1e-6  # a variable's step below this fraction of its limit: it is done
+SEARCH_RTOL = 1e-3  # the per-actuator sweeps stop when SEARCH_WINDOW shorten it less than this
+SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is judged
+SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
+SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
+SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
+SEARCH_SEGMENTS_PER_WAYPOINT = 150  # ... ruckig segments per waypoint
+SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
+
+
+@dataclass(frozen=True)
+class Search:
+    """The chains found: ``states`` of each, the kinematically fastest first. Under torque
+    limits another may end faster (a faster chain may need more slowing), so each is a
+    candidate for the torque scaling."""
+
+    states: tuple[WaypointStates, ...]
+    durations: tuple[float, ...]  # [s] of each chain, unscaled
+    reference_duration: float  # [s] of the dynamic-programming chain
+    sweeps: int
+
+
+class _Walk:
+    """The chain being improved: its states (changed in place) and segment durations [s]."""
+
+    def __init__(
+        self, theta: FloatArray, states: WaypointStates, cost: list[float], bounds: StateBounds
+    ) -> None:
+        self.chain = Chain(theta, states)
+        self.cost = cost
+        self.bounds = bounds
+
+    def total(self) -> float:
+        return float(sum(self.cost))
+
+    def attempt(self, planner: SegmentPlanner, k: int, v: list[float], a: list[float]) -> bool:
+        """Set waypoint k to (v, a) per actuator, projected onto the admissible states; keep it
+        if its two segments get shorter, else restore. Whether it was kept."""
+        chain, cost = self.chain, self.cost
+        v0, a0 = chain.velocity[k], chain.acceleration[k]
+        (v1, a1), (v2, a2) = (self.bounds.project(k, i, v[i], a[i]) for i in (0, 1))
+        if [v1, v2] == v0 and [a1, a2] == a0:
+            return False
+        chain.velocity[k], chain.acceleration[k] = [v1, v2], [a1, a2]
+        before = planner.duration(*chain.ends(k - 1))
+        after = planner.duration(*chain.ends(k))
+        if before + after < cost[k - 1] + cost[k] - SEARCH_GAIN:
+            cost[k - 1], cost[k] = before, after
+            return True
+        chain.velocity[k], chain.acceleration[k] = v0, a0
+        return False
+
+
+@dataclass(frozen=True)
+class _Budget:
+    """What the search may spend: until ``end`` (time.perf_counter [s]) and up to ``segments``
+    ruckig segments planned in all (``SegmentPlanner.calls``)."""
+
+    end: float
+    segments: int
+
+    def left(self, planner: SegmentPlanner) -> bool:
+        return planner.calls < self.segments and time.perf_counter() < self.end
+
+
+def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> int:
+    """Sweeps of one move per interior waypoint, its state played faster or slower, (f v, f^2 a)
+    with f = 1 +- step; the step halves after a sweep that gains less than SCALING_RTOL."""
+    count = len(walk.cost) + 1
+    step, sweeps = SCALING_START_STEP, 0
+    while step >= SCALING_MIN_STEP and sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
+        sweeps += 1
+        before = walk.total()
+        for k in range(1, count - 1):
+            v, a = walk.chain.velocity[k], walk.chain.acceleration[k]
+            for f in (1.0 + step, 1.0 - step):
+                if walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a]):
+                    break
+        if before - walk.total() < SCALING_RTOL * before:
+            step /= 2
+    return sweeps
+
+
+def _actuator_sweeps(
+    walk: _Walk, planner: SegmentPlanner, limits: KinematicLimits, budget: _Budget
+) -> int:
+    """A pattern search: a step up or down in one actuator's velocity or acceleration at one
+    waypoint; each step doubles (up to SEARCH_START_STEP) after a success and halves after a
+    failure, down to SEARCH_MIN_STEP; until SEARCH_WINDOW sweeps gain less than SEARCH_RTOL."""
+    count = len(walk.cost) + 1
+    scale = (limits.velocity.tolist(), limits.acceleration.tolist())  # [variable][actuator]
+    steps = [[[SEARCH_START_STEP] * 2 for _ in range(2)] for _ in range(count)]  # [k][i][var]
+    sweeps = 0
+    totals = [walk.total()]  # after each sweep [s]
+    while sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
+        sweeps += 1
+        active = False
+        for k in range(1, count - 1):
+            for i in range(2):
+                for var in range(2):
+                    step = steps[k][i][var]
+                    if step < SEARCH_MIN_STEP:
+                        continue
+                    active = True
+                    for sign in (1.0, -1.0):
+                        v, a = list(walk.chain.velocity[k]), list(walk.chain.acceleration[k])
+                        (v if var == 0 else a)[i] += sign * step * scale[var][i]
+                        if walk.attempt(planner, k, v, a):
+                            steps[k][i][var] = min(2.0 * step, SEARCH_START_STEP)
+                            break
+                    else:
+                        steps[k][i][var] = step / 2
+        totals.append(walk.total())
+        if not active:
+            break
+        if len(totals) > SEARCH_WINDOW:
+            window = totals[-SEARCH_WINDOW - 1]
+            if window - totals[-1] < SEARCH_RTOL * window:
+                break
+    return sweeps
+
+
+def pass_through_states(
+    theta: FloatArray, limits: KinematicLimits, planner: SegmentPlanner, deadline: Deadline
+) -> Search:
+    """The fastest admissible waypoint states found (docs/ruckig.md, steps 1 to 3): from the
+    dynamic-programming chain, (a) scaling sweeps then per-actuator sweeps, and (b) per-actuator
+    sweeps alone, in that order under one budget."""
+    bounds = StateBounds(limits, len(theta))
+    start, cost = best_candidates(
+        theta, candidates(reference_states(theta, limits), bounds), planner, deadline
+    )
+    reference_duration = float(sum(cost))
+    budget = _Budget(
+        time.perf_counter() + SEARCH_BUDGET * max(deadline.remaining(), 0.0),
+        planner.calls + SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT * len(theta),
+    )
+    scaled = _Walk(theta, start, list(cost), bounds)
+    sweeps = _scaling_sweeps(scaled, planner, budget)
+    sweeps += _actuator_sweeps(scaled, planner, limits, budget)
+    plain = _Walk(theta, start, list(cost), bounds)
+    plain_sweeps = _actuator_sweeps(plain, planner, limits, budget)
+    walks = [scaled, plain] if plain_sweeps else [scaled]  # an unsearched chain is the start
+    walks.sort(key=lambda walk: walk.total())  # stable: scaled first on a tie
+    return Search(
+        tuple(walk.chain.states() for walk in walks),
+        tuple(walk.total() for walk in walks),
+        reference_duration,
+        sweeps + plain_sweeps,
+    )

@@ -1,0 +1,176 @@
+"""One ruckig segment between two waypoint states, and whether the chain may use it.
+
+Ruckig (free edition) plans a segment from a current to a target state (position, velocity,
+acceleration of each actuator) in minimum time under per-actuator velocity, acceleration and
+jerk limits, both actuators arriving together. A segment is admissible (docs/ruckig.md) when it
+makes no detour, ends on its target and needs no brake pre-trajectory.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from ruckig import InputParameter, Result, Ruckig, RuckigError
+from ruckig import Trajectory as RuckigTrajectory
+
+from planner.errors import InvalidInput
+from planner.trajectory import Limits
+
+__all__ = [
+    "OVERSHOOT",
+    "POSITION_TOL",
+    "Candidate",
+    "Chain",
+    "KinematicLimits",
+    "SegmentPlanner",
+    "State",
+    "StateBounds",
+    "WaypointStates",
+    "kinematic_limits",
+]
+
+FloatArray = NDArray[np.float64]
+
+POSITION_TOL = 1e-12  # [rad] a segment ends this close to its target
+OVERSHOOT = 0.05  # an actuator may pass its waypoints' range by this times the segment's move
+
+
+@dataclass(frozen=True)
+class KinematicLimits:
+    """Per-actuator limits given to ruckig: velocity [rad/s], acceleration [rad/s^2] and jerk
+    [rad/s^3], each (2,)."""
+
+    velocity: FloatArray
+    acceleration: FloatArray
+    jerk: FloatArray
+
+    def scaled(self, s: float) -> KinematicLimits:
+        """The limits of the same motion played 1/sqrt(s) times slower."""
+        return KinematicLimits(self.velocity * s**0.5, self.acceleration * s, self.jerk * s**1.5)
+
+    def as_stats(self) -> dict[str, list[float]]:
+        return {
+            "velocity": self.velocity.tolist(),
+            "acceleration": self.acceleration.tolist(),
+            "jerk": self.jerk.tolist(),
+        }
+
+
+def kinematic_limits(limits: Limits) -> KinematicLimits:
+    """The ruckig limits of ``limits``; acceleration and jerk are required (InvalidInput)."""
+    for name in ("acceleration", "jerk"):
+        if getattr(limits, name) is None:
+            raise InvalidInput(
+                f"method 'ruckig' needs limits.{name} (two values > 0, one per actuator)",
+                field=f"limits.{name}",
+            )
+    assert limits.acceleration is not None and limits.jerk is not None
+    return KinematicLimits(
+        np.asarray(limits.velocity, dtype=float),
+        np.asarray(limits.acceleration, dtype=float),
+        np.asarray(limits.jerk, dtype=float),
+    )
+
+
+@dataclass(frozen=True)
+class WaypointStates:
+    """Actuator velocity [rad/s] and acceleration [rad/s^2] at each waypoint, each (K, 2)."""
+
+    velocity: FloatArray
+    acceleration: FloatArray
+
+    @staticmethod
+    def rest(count: int) -> WaypointStates:
+        return WaypointStates(np.zeros((count, 2)), np.zeros((count, 2)))
+
+
+State = tuple[list[float], list[float], list[float]]  # position, velocity, acceleration, each (2,)
+Candidate = tuple[tuple[float, float], tuple[float, float]]  # (velocity, acceleration) pair
+
+
+class SegmentPlanner:
+    """One ruckig instance planning segments under fixed kinematic limits."""
+
+    def __init__(self, limits: KinematicLimits) -> None:
+        self.otg = Ruckig(2)
+        self.inp = InputParameter(2)
+        self.inp.max_velocity = limits.velocity.tolist()
+        self.inp.max_acceleration = limits.acceleration.tolist()
+        self.inp.max_jerk = limits.jerk.tolist()
+        self.scratch = RuckigTrajectory(2)
+        self.calls = 0  # segments planned
+
+    def plan(self, start: State, target: State, keep: bool = False) -> Any | None:
+        """The ruckig trajectory from ``start`` to ``target``, or None if it is not admissible
+        (it detours, misses its target or needs a brake pre-trajectory: docs/ruckig.md)."""
+        self.calls += 1
+        inp = self.inp
+        inp.current_position, inp.current_velocity, inp.current_acceleration = start
+        inp.target_position, inp.target_velocity, inp.target_acceleration = target
+        trajectory = RuckigTrajectory(2) if keep else self.scratch
+        try:
+            result = self.otg.calculate(inp, trajectory)
+        except RuckigError:
+            return None
+        if result != Result.Working:
+            return None
+        p0, p1 = start[0], target[0]
+        slack = POSITION_TOL + OVERSHOOT * max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
+        for a, b, extrema in zip(p0, p1, trajectory.position_extrema, strict=True):
+            if extrema.min < min(a, b) - slack or extrema.max > max(a, b) + slack:
+                return None
+        end = trajectory.at_time(trajectory.duration)[0]
+        if abs(end[0] - p1[0]) > POSITION_TOL or abs(end[1] - p1[1]) > POSITION_TOL:
+            return None
+        for profile in trajectory.profiles[0]:
+            extra = (profile.brake, getattr(profile, "accel", profile.brake))  # before, after
+            if extra[0].duration > 0 or extra[1].duration > 0:
+                return None
+        return trajectory
+
+    def duration(self, start: State, target: State) -> float:
+        """The segment's duration [s], inf if it is not admissible."""
+        trajectory = self.plan(start, target)
+        return math.inf if trajectory is None else float(trajectory.duration)
+
+
+class Chain:
+    """Waypoints and their states as plain lists (ruckig reads lists fastest)."""
+
+    def __init__(self, theta: FloatArray, states: WaypointStates) -> None:
+        self.theta: list[list[float]] = theta.tolist()
+        self.velocity: list[list[float]] = states.velocity.tolist()
+        self.acceleration: list[list[float]] = states.acceleration.tolist()
+
+    def ends(self, k: int) -> tuple[State, State]:
+        """Start and target state of segment k."""
+        return (
+            (self.theta[k], self.velocity[k], self.acceleration[k]),
+            (self.theta[k + 1], self.velocity[k + 1], self.acceleration[k + 1]),
+        )
+
+    def states(self) -> WaypointStates:
+        return WaypointStates(np.array(self.velocity), np.array(self.acceleration))
+
+
+@dataclass(frozen=True)
+class StateBounds:
+    """Admissible waypoint states: rest at both ends, within the limits in between, and
+    ``|v| + a^2 / (2 jerk) <= velocity`` (else ruckig must brake first)."""
+
+    limits: KinematicLimits
+    count: int
+
+    def project(self, k: int, i: int, v: float, a: float) -> tuple[float, float]:
+        """The admissible (v, a) nearest to (v, a) at waypoint k for actuator i."""
+        if k in (0, self.count - 1):
+            return 0.0, 0.0
+        vmax = float(self.limits.velocity[i])
+        amax = float(self.limits.acceleration[i])
+        v = min(max(v, -vmax), vmax)
+        cap = min(amax, math.sqrt(max(0.0, 2.0 * float(self.limits.jerk[i]) * (vmax - abs(v)))))
+        return float(v), float(min(max(a, -cap), cap))

@@ -1,0 +1,193 @@
+"""Torque limits of a ruckig chain: the chain played slower, uniformly, until they hold.
+
+Played 1/sqrt(s) times slower (0 < s <= 1) a chain keeps its curve in actuator space and every
+torque becomes ``tau = s tau_dynamic + tau_static`` (no friction in the models), so the dense
+samples of the unscaled chain bound the largest s that can hold the limits; probes near that
+bound are verified densely (docs/ruckig.md, "Torque limits"). The static part never scales away:
+where gravity alone exceeds a limit the problem is Infeasible.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import Infeasible, SolverFailed, Unreachable
+from planner.planners.path_problem import static_torque
+from planner.planners.ruckig.motion import ActuatorMotion
+from planner.problem import Deadline, PlanProblem
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+
+__all__ = [
+    "MAX_SCALE_STEPS",
+    "SCALE_RTOL",
+    "Planned",
+    "check_static_torque",
+    "ruckig_trajectory",
+    "torque_feasible",
+]
+
+FloatArray = NDArray[np.float64]
+
+MAX_SCALE_STEPS = 16  # torque-scaling probes at the most
+SCALE_RTOL = 1e-4  # the largest passing s is known this closely (relative) when scaling stops
+
+
+def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajectory:
+    """``motion`` as the Trajectory every planner returns."""
+    return Trajectory(
+        motion=motion,
+        method="ruckig",
+        objective=problem.objective,
+        model=problem.model,
+        waypoint_times=motion.boundaries(),
+        mech=problem.mech,
+        mode=problem.mode,
+        gravity=problem.gravity,
+    )
+
+
+def _static_excess(problem: PlanProblem, phi: FloatArray) -> tuple[int, int, FloatArray] | None:
+    """The pose index and actuator (n, i) where the static gravity torque [N m] at poses phi
+    (N, 2) [rad] exceeds its limit the most, and those torques (N, 2); None where none does.
+    The one static-torque test of this planner, with the tolerance of ``Trajectory.verify``."""
+    static = static_torque(problem, phi)
+    excess = np.abs(static) / np.asarray(problem.limits.torque, dtype=float)
+    n, i = (int(x) for x in np.unravel_index(int(np.argmax(excess)), excess.shape))
+    return (n, i, static) if excess[n, i] > 1.0 + LIMIT_TOLERANCE else None
+
+
+def _static_error(problem: PlanProblem, where: str, value: float, i: int) -> Infeasible:
+    limit = float(problem.limits.torque[i])
+    return Infeasible(
+        f"the static gravity torque of actuator {i + 1} {where} is {abs(value):.4g} N m, "
+        f"above its {limit:.4g} N m limit: slowing the motion down cannot bring it under",
+        field="limits.torque",
+        index=i,
+    )
+
+
+def check_static_torque(problem: PlanProblem) -> None:
+    """Raise Infeasible if gravity alone exceeds a torque limit at a waypoint."""
+    waypoints = problem.path.waypoints
+    found = _static_excess(problem, waypoints)
+    if found is not None:
+        k, i, static = found
+        phi = np.degrees(waypoints[k])
+        where = f"at waypoint {k} ({phi[0]:.4g}, {phi[1]:.4g}) deg"
+        raise _static_error(problem, where, float(static[k, i]), i)
+
+
+def _segment_at(trajectory: Trajectory, t: float) -> int:
+    """Index of the segment (= of its first waypoint) that holds time t [s]."""
+    times = trajectory.waypoint_times
+    return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
+
+
+def _verify(trajectory: Trajectory, limits: Limits, name: str) -> Verification:
+    """``trajectory.verify(limits)``; Unreachable, naming the segment, where the chain leaves
+    the workspace."""
+    try:
+        return trajectory.verify(limits)
+    except Unreachable as error:
+        t = trajectory.dense_times()
+        n = min(error.index or 0, len(t) - 1)
+        k = _segment_at(trajectory, float(t[n]))
+        raise Unreachable(
+            f"the {name} chain of ruckig segments leaves the workspace between waypoints {k} "
+            f"and {k + 1} (near t = {t[n]:.4g} s): {error.message}",
+            field="waypoints",
+            index=k,
+        ) from error
+
+
+def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:
+    """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the dense samples
+    of ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
+    sample is a point of the curve. Infeasible where the static torque alone is over. A chain's
+    acceleration is continuous, so one-sided samples suffice."""
+    t = trajectory.dense_times()
+    try:
+        sample = trajectory.at(t)
+    except Unreachable:
+        _verify(trajectory, problem.limits, name)  # names the segment that leaves the workspace
+        raise
+    found = _static_excess(problem, sample.phi)
+    if found is not None:
+        n, i, static = found
+        k = _segment_at(trajectory, float(t[n]))
+        phi = np.degrees(sample.phi[n])
+        where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
+        raise _static_error(problem, where, float(static[n, i]), i)
+    static = static_torque(problem, sample.phi)
+    limit = np.asarray(problem.limits.torque, dtype=float)
+    dynamic = sample.torque - static
+    headroom = np.where(dynamic > 0, limit - static, limit + static)
+    ratio = np.divide(
+        headroom, np.abs(dynamic), out=np.full_like(headroom, np.inf), where=dynamic != 0
+    )
+    return s * float(np.min(ratio))
+
+
+@dataclass(frozen=True)
+class Planned:
+    trajectory: Trajectory  # carries its passing verification
+    scale: float  # s of the kinematic limits
+    steps: int  # torque-scaling probes
+
+    @property
+    def duration(self) -> float:
+        return self.trajectory.duration
+
+
+def torque_feasible(
+    problem: PlanProblem, unit: ActuatorMotion, deadline: Deadline, name: str
+) -> Planned:
+    """The chain ``unit`` (planned under the unscaled limits) slowed until it passes ``verify``.
+
+    The unscaled chain's samples bound s from above (``_largest_scale``); the first probe sits
+    SCALE_RTOL / 2 below that bound, so one dense verification usually ends the search (on
+    eq. 30 under 2.5 N m: 1 probe, where bracketing from the unscaled chain's own verification
+    took 3 verifications of ~40 ms). A failing probe falls back to bracketing and bisection.
+    """
+    trajectory = ruckig_trajectory(problem, unit)
+    bound = _largest_scale(problem, trajectory, 1.0, name)
+    low, high = 0.0, 1.0  # the largest passing s lies in [low, high]
+    if bound >= 1.0:
+        check = _verify(trajectory, problem.limits, name)
+        if check.ok:
+            return Planned(replace(trajectory, verification=check), 1.0, 0)
+        probe = 1.0 - SCALE_RTOL
+    else:
+        high = bound
+        probe = bound * (1.0 - SCALE_RTOL / 2)
+    best: Trajectory | None = None
+    width = SCALE_RTOL  # relative step from the last probe while s is not bracketed
+    steps = 0
+    while steps < MAX_SCALE_STEPS:
+        steps += 1
+        deadline.check(f"ruckig planner (torque scaling of the {name} chain)")
+        candidate = ruckig_trajectory(problem, unit.time_scaled(probe))
+        check = _verify(candidate, problem.limits, name)
+        if check.ok:
+            low, best = probe, replace(candidate, verification=check)
+        else:
+            high = probe
+        if best is not None and high - low <= SCALE_RTOL * high:
+            break
+        if best is None:  # down to the failing probe's own estimate, or in growing steps
+            estimate = _largest_scale(problem, candidate, probe, name)
+            probe = min(estimate, probe * (1.0 - min(width, 0.5)))
+        else:  # up from the passing probe in growing steps, or bisect
+            probe = min(low * (1.0 + width), (low + high) / 2)
+        width *= 4
+    if best is None:
+        raise SolverFailed(
+            f"ruckig planner: no slowing of the {name} chain met the torque limits "
+            f"{list(problem.limits.torque)} N m in {MAX_SCALE_STEPS} steps (smallest scale "
+            f"tried {high:.3g})",
+            field="limits.torque",
+        )
+    return Planned(best, low, steps)
