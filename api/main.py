@@ -63,14 +63,15 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         pool = SolverPool(
             settings.workers,
             settings.queue_timeout,
-            warm_up=warm_up,
+            warm_up=warm_up if settings.warm_up else None,
             on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
             on_queue=PLAN_QUEUE.observe,
         )
         drain = Drain(settings.grace_period, on_grace_over=pool.close)
         app.state.plans = PlanService(settings, pool, PlanCache(settings.cache_bytes), drain)
         drain.install()
-        starting = asyncio.ensure_future(_start(pool))
+        # Without warm-up (tests) each process starts on its first plan, as it is needed.
+        starting = asyncio.ensure_future(_start(pool) if settings.warm_up else asyncio.sleep(0))
         try:
             yield
         finally:

@@ -15,6 +15,8 @@ variable                     default                 meaning
 ``SPM_CACHE_BYTES``          67108864                [B] recent plan results kept (api.cache);
                                                      0 turns the cache off
 ``SPM_LOG_FORMAT``           text                    ``json``: one JSON object per log line
+``SPM_WARM_UP``              1                       0: start the solver processes on the first
+                                                     plan, unwarmed, and be ready at once (tests)
 ===========================  ======================  ==========================================
 
 The defaults are in ``api.limits``.
@@ -44,7 +46,17 @@ from planner.plan import DEFAULT_TIME_LIMIT
 __all__ = ["ENV_PREFIX", "Settings"]
 
 ENV_PREFIX = "SPM_"
-_PARSERS: dict[str, Callable[[str], Any]] = {"int": int, "str": str.strip}  # else float
+_BOOLEANS = {"1": True, "true": True, "yes": True, "0": False, "false": False, "no": False}
+
+
+def _boolean(raw: str) -> bool:
+    try:
+        return _BOOLEANS[raw.strip().lower()]
+    except KeyError:
+        raise ValueError(raw) from None
+
+
+_PARSERS: dict[str, Callable[[str], Any]] = {"int": int, "str": str.strip, "bool": _boolean}
 
 
 @dataclass(frozen=True)
@@ -59,6 +71,7 @@ class Settings:
     drain_timeout: float | None = None  # [s] grace after SIGTERM; None: see grace_period
     cache_bytes: int = DEFAULT_CACHE_BYTES  # [B] of recent plan results kept; 0: no cache
     log_format: str = "text"  # "text" or "json" (api.logs)
+    warm_up: bool = True  # start and warm the solver processes at start-up (api.tasks.warm_up)
 
     def __post_init__(self) -> None:
         if self.max_body_bytes <= 0:
@@ -111,6 +124,6 @@ class Settings:
             try:
                 values[f.name] = parse(raw)
             except ValueError:
-                kind = "an integer" if parse is int else "a number"
+                kind = {"int": "an integer", "bool": "1 or 0"}.get(str(f.type), "a number")
                 raise ValueError(f"{name} must be {kind}, got {raw!r}") from None
         return cls(**values)

@@ -56,8 +56,10 @@ POLL_INTERVAL = 0.1  # [s] between /healthz polls
 
 @pytest.fixture
 def client() -> Iterator[TestClient]:
-    """A TestClient on a fresh app with the default settings; a server error fails the test."""
-    with TestClient(create_app(Settings())) as test_client:
+    """A TestClient on a fresh app with the default settings but no warm-up (its solver
+    processes start on its first plan, so a test without plans spawns none); a server error
+    fails the test."""
+    with TestClient(create_app(Settings(warm_up=False))) as test_client:
         yield test_client
 
 

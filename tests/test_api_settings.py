@@ -83,11 +83,14 @@ def test_operation_settings_from_the_environment() -> None:
     )
     assert (settings.drain_timeout, settings.grace_period) == (12.0, 12.0)
     assert (settings.cache_bytes, settings.log_format) == (0, "json")
+    assert Settings.from_env({"SPM_WARM_UP": "0"}).warm_up is False
+    assert Settings.from_env({"SPM_WARM_UP": "yes"}).warm_up is True
 
 
 def test_operation_setting_defaults() -> None:
     settings = Settings()
     assert settings.cache_bytes == DEFAULT_CACHE_BYTES and settings.log_format == "text"
+    assert settings.warm_up is True
     # the longest plan (time_limit + margin) capped: Kubernetes' default 30 s still covers it
     expected = min(DEFAULT_MAX_TIME_LIMIT + settings.solve_margin, MAX_DEFAULT_DRAIN_TIMEOUT)
     assert settings.drain_timeout is None and settings.grace_period == expected
@@ -101,6 +104,7 @@ def test_operation_setting_defaults() -> None:
         ("SPM_CACHE_BYTES", "-5"),
         ("SPM_CACHE_BYTES", "1e6"),
         ("SPM_LOG_FORMAT", "yaml"),
+        ("SPM_WARM_UP", "maybe"),
     ],
 )
 def test_invalid_operation_settings(name: str, raw: str) -> None:

@@ -49,7 +49,8 @@ def readyz(service: PlanServiceDep) -> Response:
     """200 once every solver process is warm, 503 before that and while draining
     (readiness: send plans here only while this is 200)."""
     workers = service.pool.size
-    if service.pool.started and not service.drain.draining:
+    warm = service.pool.started or not service.settings.warm_up
+    if warm and not service.drain.draining:
         return JSONResponse(Readiness(status="ready", workers=workers).model_dump())
     kind, detail = (
         (DRAINING, "the service is stopping (SIGTERM) and takes no new plans")
