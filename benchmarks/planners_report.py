@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["render_markdown"]
+__all__ = ["render_markdown", "summary_table"]
 
 
 def _num(value: float | None, digits: int = 4) -> str:
@@ -51,27 +51,7 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             f"{lim['acceleration']} rad/s², jerk {lim['jerk']} rad/s³. "
             f"{summary['succeeded']} of {summary['runs']} runs succeeded.",
             "",
-            "| Summary | Value |",
-            "|---|---|",
-            "| toppra vs socp on the same grid, largest relative gap | "
-            f"{_num(summary['certificate']['max_abs_relative_gap'], 3)} |",
-            "| time the free path saves, 1 − T_collocation / T_toppra | "
-            f"{_spread_text(summary['free_path_saving'])} |",
-            "| ruckig (jerk-limited) time / toppra time | "
-            f"{_spread_text(summary['ruckig_over_toppra'], pct=False)} |",
-            f"| effort saved at T_eq by collocation effort vs toppra slowed to T_eq | "
-            f"{_spread_text(summary['equal_duration']['saving_vs_slowed'])} |",
-            f"| effort saved at T_eq by collocation effort vs socp peak_torque | "
-            f"{_spread_text(summary['equal_duration']['saving_vs_peak_torque'])} |",
-            f"| socp time_effort (w = {summary['time_effort']['effort_weight']:g}): "
-            "time / toppra time | "
-            f"{_spread_text(summary['time_effort']['duration_over_toppra'], pct=False)} |",
-            "| socp time_effort: effort / toppra effort | "
-            f"{_spread_text(summary['time_effort']['effort_over_toppra'], pct=False)} |",
-            f"| failures | {summary['failures']['count']} "
-            f"{_counts(summary['failures']['by_reason'])} |",
-            f"| skipped | {summary['skipped']['count']} "
-            f"{'; '.join(summary['skipped']['reasons'])} |",
+            *summary_table(summary),
             "",
         ]
         lines += _time_table(results, name) + _equal_table(summary) + _solve_table(summary)
@@ -90,6 +70,33 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
         lines += [f"![{caption}]({name})" for name, caption in figures.items()]
         lines.append("")
     return "\n".join(lines)
+
+
+def summary_table(summary: dict[str, Any]) -> list[str]:
+    """The comparisons of one limit set's ``summary`` (benchmarks.planners_summary) as a
+    markdown table: planners.md's, and the README's headline (benchmarks.readme)."""
+    return [
+        "| Summary | Value |",
+        "|---|---|",
+        "| toppra vs socp on the same grid, largest relative gap | "
+        f"{_num(summary['certificate']['max_abs_relative_gap'], 3)} |",
+        "| time the free path saves, 1 − T_collocation / T_toppra | "
+        f"{_spread_text(summary['free_path_saving'])} |",
+        "| ruckig (jerk-limited) time / toppra time | "
+        f"{_spread_text(summary['ruckig_over_toppra'], pct=False)} |",
+        f"| effort saved at T_eq by collocation effort vs toppra slowed to T_eq | "
+        f"{_spread_text(summary['equal_duration']['saving_vs_slowed'])} |",
+        f"| effort saved at T_eq by collocation effort vs socp peak_torque | "
+        f"{_spread_text(summary['equal_duration']['saving_vs_peak_torque'])} |",
+        f"| socp time_effort (w = {summary['time_effort']['effort_weight']:g}): "
+        "time / toppra time | "
+        f"{_spread_text(summary['time_effort']['duration_over_toppra'], pct=False)} |",
+        "| socp time_effort: effort / toppra effort | "
+        f"{_spread_text(summary['time_effort']['effort_over_toppra'], pct=False)} |",
+        f"| failures | {summary['failures']['count']} "
+        f"{_counts(summary['failures']['by_reason'])} |",
+        f"| skipped | {summary['skipped']['count']} {'; '.join(summary['skipped']['reasons'])} |",
+    ]
 
 
 def _counts(counter: dict[str, int]) -> str:

@@ -1,5 +1,6 @@
-"""benchmarks.readme on a temporary README: the section between the markers is generated from
-small real runs of benchmarks.planners and benchmarks.perf and a stand-in paper.md."""
+"""benchmarks.readme on a temporary README: docs/benchmarks.md and the headline between the
+README's markers are generated from small real runs of benchmarks.planners and benchmarks.perf,
+a stand-in paper.md and a stand-in simulate.json."""
 
 from __future__ import annotations
 
@@ -9,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from benchmarks import perf, planners
-from benchmarks.readme import DOCS_DIR, END, START, main, replace_section
+from benchmarks.readme import DOCS_DIR, DOCS_PAGE, END, START, main, replace_section
 
 pytestmark = pytest.mark.slow
 
@@ -30,6 +31,19 @@ PAPER_FIGURES = {
     "fig18_condition_number.png": "Fig. 18",
 }
 PNG = b"\x89PNG\r\n\x1a\n" + b"\0" * 16  # copied, never decoded
+SIMULATE = {  # the members benchmarks.simulate_report reads, for one motion
+    "settings": {
+        "mujoco": "3.2.0", "timestep": 1e-4, "integrator": "implicitfast", "solref": [0.002, 1.0],
+        "solimp_d": 0.9999, "kp": [400.0, 400.0], "kd": [40.0, 40.0], "link_mass_real": 0.5,
+    },
+    "thresholds": {"kinematics_max_error": 1e-9, "torque_agreement_max_abs": 1e-3,
+                   "tracking_ratio": 10.0},
+    "passed": {"kinematics": True, "inverse_dynamics": True, "tracking": True},
+    "kinematics_max_error": 1.5e-12, "torque_agreement_max_abs": 6e-6,
+    "tracking_error_max_feedforward": 1e-5, "tracking_error_max_pd_only": 4e-3,
+    "tracking_ratio_min": 400.0, "open_loop_drift_max": 0.02,
+    "motions": {"eq29 toppra": {"kinematics_max_error": 1.5e-12, "tracking_ratio": 400.0}},
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -42,10 +56,11 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (out / "paper.json").write_text(json.dumps({"figures": PAPER_FIGURES}))
     for name in PAPER_FIGURES:
         (out / name).write_bytes(PNG)
+    (out / "simulate.json").write_text(json.dumps(SIMULATE))
     return out
 
 
-def test_section_between_the_markers(results: Path, tmp_path: Path) -> None:
+def test_page_and_headline(results: Path, tmp_path: Path) -> None:
     readme = tmp_path / "README.md"
     readme.write_text(f"# Project\n\nintro\n\n{START}\nold text\n{END}\n\n## After\n\noutro\n")
     assert main(["--results", str(results), "--readme", str(readme)]) == 0
@@ -53,30 +68,37 @@ def test_section_between_the_markers(results: Path, tmp_path: Path) -> None:
     assert "old text" not in text and text.count(START) == text.count(END) == 1
     assert text.startswith("# Project\n\nintro\n\n" + START)
     assert text.endswith(END + "\n\n## After\n\noutro\n")
-    section = text[text.index(START) : text.index(END)]
-    for heading in (
-        "## Benchmarks",
-        "### The paper replayed",
-        "#### Section 5, statement by statement",  # paper.md's headings moved down
-        "### The planners compared",
-        "### Speed",
-    ):
-        assert f"\n{heading}\n" in section, heading
-    # the numbers come from the results
+    headline = text[text.index(START) : text.index(END)]
     compared = json.loads((results / "planners.json").read_text())
+    gap = compared["summary"]["default"]["certificate"]["max_abs_relative_gap"]
+    assert "\n## Benchmarks\n" in headline and f"]({DOCS_PAGE.as_posix()})" in headline
+    assert f"| toppra vs socp on the same grid, largest relative gap | {gap:.3g} |" in headline
+    assert "### " not in headline  # the tables are on the page, not in the README
+    page = (tmp_path / DOCS_PAGE).read_text()
+    assert page.startswith("# Benchmarks\n")
+    for heading in (
+        "## The paper replayed",
+        "### Section 5, statement by statement",  # paper.md's headings moved down
+        "## The planners compared",
+        "## Speed",
+        "## The plans replayed in MuJoCo",
+    ):
+        assert f"\n{heading}\n" in page, heading
+    # the numbers come from the results
     toppra = next(r for r in compared["runs"] if r["method"] == "toppra")
-    assert f"| eq29 | 2 | {toppra['duration']:.4f} |" in section
+    assert f"| eq29 | 2 | {toppra['duration']:.4f} |" in page
     speed = json.loads((results / "perf.json").read_text())
     row = speed["toppra"]["rows"][0]
-    assert f"| {row['gridpoints']} | {row['ours_median'] * 1e3:.1f} |" in section
-    # every figure linked is copied beside the README
+    assert f"| {row['gridpoints']} | {row['ours_median'] * 1e3:.1f} |" in page
+    assert "| eq29 toppra | 1.5e-12 |" in page
+    # every figure linked is copied beside the page, and linked relative to it
     docs = tmp_path / DOCS_DIR
     for name in [*PAPER_FIGURES, "planners_durations_default.png", "perf_toppra.png"]:
         assert (docs / name).is_file(), name
-        assert f"]({(DOCS_DIR / name).as_posix()})" in section, name
-    # regenerating gives the same README
+        assert f"](benchmarks/{name})" in page, name
+    # regenerating gives the same files
     assert main(["--results", str(results), "--readme", str(readme)]) == 0
-    assert readme.read_text() == text
+    assert readme.read_text() == text and (tmp_path / DOCS_PAGE).read_text() == page
 
 
 def test_without_markers_the_section_is_appended(results: Path, tmp_path: Path) -> None:
@@ -86,6 +108,7 @@ def test_without_markers_the_section_is_appended(results: Path, tmp_path: Path) 
     text = readme.read_text()
     assert text.startswith("# Project\n\nintro\n\n" + START + "\n## Benchmarks\n")
     assert text.endswith(END + "\n")
+    assert (tmp_path / DOCS_PAGE).is_file()
 
 
 def test_replace_section_rejects_an_end_before_a_start() -> None:
