@@ -75,12 +75,11 @@ PLANS: dict[str, tuple[str, float | None]] = {  # method: (objective, duration [
     "collocation": ("effort", 2.0),
     "ruckig": ("time", None),
 }
-JERK_METHODS = ("collocation", "ruckig")
 PHI_X_ZERO = 1e-12  # [rad] samples with |phi_x| below this are where the paper model is exact
 
 
 @dataclass(frozen=True)
-class Motion:
+class ReferenceMotion:
     """A named reference, sampled at the simulation's time step."""
 
     name: str
@@ -88,8 +87,8 @@ class Motion:
     ref: TrajectorySample
 
 
-def _plan(method: str, period: float) -> Motion:
-    from planner.plan import plan
+def _plan(method: str, period: float) -> ReferenceMotion:
+    from planner.plan import JERK_METHODS, plan
 
     objective, duration = PLANS[method]
     limits = PLAN_LIMITS
@@ -99,14 +98,14 @@ def _plan(method: str, period: float) -> Motion:
         np.radians(PLAN_WAYPOINTS_DEG), limits, method=method, objective=objective,
         duration=duration,
     )  # fmt: skip
-    return Motion(
+    return ReferenceMotion(
         f"plan_{method}",
         f"{method} ({objective}) through {list(PLAN_WAYPOINTS_DEG)} deg",
         reference(trajectory, period),
     )
 
 
-def motions(quick: bool, period: float) -> list[Motion]:
+def motions(quick: bool, period: float) -> list[ReferenceMotion]:
     """The motions checked: eq. 29, eq. 30 and a plan of every method (quick: eq. 30 and the
     toppra plan)."""
     paper: dict[str, tuple[Callable[..., Any], str]] = {
@@ -115,7 +114,8 @@ def motions(quick: bool, period: float) -> list[Motion]:
     }
     names = ("eq30",) if quick else ("eq29", "eq30")
     out = [
-        Motion(n, paper[n][1], motion_reference(paper[n][0], PAPER_DURATION, period)) for n in names
+        ReferenceMotion(n, paper[n][1], motion_reference(paper[n][0], PAPER_DURATION, period))
+        for n in names
     ]
     methods = ("toppra",) if quick else tuple(PLANS)
     return out + [_plan(m, period) for m in methods]
@@ -126,7 +126,7 @@ def _max(values: np.ndarray) -> float:
 
 
 def measure_motion(
-    motion: Motion, sim: Simulation, heavy: Simulation, stride: int
+    motion: ReferenceMotion, sim: Simulation, heavy: Simulation, stride: int
 ) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """The checks on one motion: its figures, and the series the plots draw."""
     ref = motion.ref

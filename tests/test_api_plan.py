@@ -26,7 +26,7 @@ from api.limits import MAX_SAMPLES, MAX_WAYPOINTS
 from api.main import create_app
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.render import CSV_COLUMNS, csv_header
-from api.routes.plan import preferred_output, prefers_csv
+from api.routes.plan import preferred_output
 from api.schemas import JointTrajectory, ModelName, PlanResponse
 from api.settings import Settings
 from planner import MODEL_NAMES, InvalidInput, inverse_kinematics
@@ -256,7 +256,7 @@ def test_csv(client: TestClient, unit: str) -> None:
     ],
 )
 def test_accept_negotiation(accept: str | None, csv_wanted: bool) -> None:
-    assert prefers_csv(accept) is csv_wanted
+    assert (preferred_output(accept, "default") == "csv") is csv_wanted
 
 
 # -- errors ------------------------------------------------------------------------------------

@@ -23,7 +23,6 @@ __all__ = [
     "CACHE_HEADER",
     "MCAP_FILENAME",
     "preferred_output",
-    "prefers_csv",
     "router",
 ]
 
@@ -76,14 +75,6 @@ def _quality(accept: str, media_type: str) -> float:
                     q = 0.0
         best, quality = rank, q
     return quality
-
-
-def prefers_csv(accept: str | None) -> bool:
-    """Whether an Accept header asks for text/csv rather than application/json."""
-    if not accept:
-        return False
-    csv = _quality(accept, "text/csv")
-    return csv > 0 and csv > _quality(accept, "application/json")
 
 
 def preferred_output(accept: str | None, json_format: str) -> convert.Output:
