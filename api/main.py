@@ -31,7 +31,7 @@ from api.logs import LogFormat, configure_logging
 from api.media_type import RequireJson
 from api.metrics import PLAN_QUEUE, WORKER_RESTARTS
 from api.pool import SolverPool
-from api.problems import add_problem_handlers
+from api.problems import add_problem_handlers, internal_error_handler
 from api.request_id import RequestId
 from api.routes import api_router
 from api.schemas import problem_schemas
@@ -93,7 +93,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     add_problem_handlers(app)
     app.add_middleware(RequireJson)
     app.add_middleware(BodySizeLimit, max_body_bytes=settings.max_body_bytes)
-    app.add_middleware(RequestId)  # added last: outermost, so every answer carries the id
+    # Added last: outermost, so every answer carries the id, a 500 included.
+    app.add_middleware(RequestId, on_error=internal_error_handler)
 
     def openapi() -> dict[str, Any]:
         if app.openapi_schema is None:

@@ -68,6 +68,7 @@ __all__ = [
     "UNSUPPORTED_MEDIA_TYPE",
     "ProblemType",
     "add_problem_handlers",
+    "internal_error_handler",
     "problem_response",
     "status_of",
 ]

@@ -188,3 +188,19 @@ def test_readyz_is_503_starting_until_the_workers_are_warm() -> None:
     assert first.headers["content-type"] == PROBLEM_MEDIA_TYPE
     assert first.headers["retry-after"] == str(RETRY_AFTER)
     assert (first.json()["type"], first.json()["workers"]) == (TYPE_PREFIX + "starting", 1)
+
+
+def test_a_500_carries_the_request_id_in_its_header_and_body() -> None:
+    app = create_app(Settings(warm_up=False))
+
+    @app.get("/boom")
+    def boom() -> None:
+        raise RuntimeError("a bug")
+
+    with TestClient(app, raise_server_exceptions=False) as client:
+        response = client.get("/boom", headers={HEADER: "req-500"})
+    assert response.status_code == 500
+    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
+    assert response.headers[HEADER] == "req-500"
+    assert response.json()["request_id"] == "req-500"
+    assert "a bug" not in response.text  # says nothing about the bug; the log has it
