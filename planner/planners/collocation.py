@@ -184,9 +184,10 @@ def _polynomial(u0: T, u1: T, h: T) -> tuple[T, T]:
     return u0, (u1 - u0) / h
 
 
-@lru_cache(maxsize=16)
-def _build(structure: _Structure) -> _Nlp:
-    """The Ipopt solver of ``structure`` and its variable layout (cached per process)."""
+@lru_cache(maxsize=32)
+def _build(structure: _Structure, warm: bool = False) -> _Nlp:
+    """The Ipopt solver of ``structure`` and its variable layout (cached per process); with
+    ``warm``, the solver that starts from a previous solution's multipliers (``_solve``)."""
     k, s, n = structure.intervals, structure.segments, structure.per_segment
     layout = _Layout(k, s)
     x = ca.MX.sym("x", layout.size)
@@ -219,6 +220,11 @@ def _build(structure: _Structure) -> _Nlp:
 
     def bounded(values: ca.MX, column: int, top: ca.MX | float) -> None:
         scaled = values / ca.repmat(limits[:, column], 1, 3 * k)
+        if isinstance(top, float):  # one two-sided row: half the rows of the KKT system
+            g.append(ca.vec(scaled))
+            lbg.append(-top * np.ones(6 * k))
+            ubg.append(top * np.ones(6 * k))
+            return
         g.extend([ca.vec(scaled - top), ca.vec(-scaled - top)])
         lbg.append(-np.inf * np.ones(12 * k))
         ubg.append(np.zeros(12 * k))
@@ -254,6 +260,7 @@ def _build(structure: _Structure) -> _Nlp:
         "ipopt.acceptable_tol": 1e-6,
         "error_on_fail": False,
         "expand": True,
+        **_ipopt_options(structure.objective, warm),
     }
     problem: Any = {"x": x, "p": params, "f": objective, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
@@ -334,6 +341,36 @@ def _structure(problem: PlanProblem, objective: str, per_segment: int | None) ->
     )
 
 
+def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
+    """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement.
+
+    Minimum time: a limited-memory (L-BFGS) Hessian and the adaptive barrier update. The exact
+    Hessian of the torques (inverse kinematics and dynamics at every check point) costs more
+    than all else of an iteration; without it the 4-waypoint problem of issue 9 takes 24
+    iterations and no Hessian instead of 39 with one, and the seven problems measured (the
+    paper's eq. 29, four and three waypoints) 0.5-0.8 s instead of 0.8-1.2 s each, the same
+    optimum to 2e-6. Effort and peak torque: the exact Hessian (9 and 14 iterations on eq. 29
+    and eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the re-solve after a
+    tightening, ``solve_verified``): from the previous primal-dual point, with small bound pushes,
+    so the few changed constraints are repaired in a few iterations, not solved anew.
+    """
+    options: dict[str, object] = {}
+    if objective == "time":
+        options.update(
+            {"ipopt.hessian_approximation": "limited-memory", "ipopt.mu_strategy": "adaptive"}
+        )
+    if warm:
+        options.update(
+            {
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_mult_bound_push": 1e-9,
+                "ipopt.mu_init": 1e-6,
+            }
+        )
+    return options
+
+
 def _solve(
     problem: PlanProblem,
     structure: _Structure,
@@ -341,10 +378,12 @@ def _solve(
     duration: float | None,
     x0: FloatArray,
     deadline: Deadline,
-) -> tuple[FloatArray, dict[str, object]]:
-    """One Ipopt solve; the solution vector and its statistics."""
+    multipliers: tuple[FloatArray, FloatArray] | None = None,
+) -> tuple[FloatArray, dict[str, object], tuple[FloatArray, FloatArray]]:
+    """One Ipopt solve from ``x0`` (and, warm, the previous solve's ``multipliers`` of the
+    bounds and constraints): the solution, its statistics and its multipliers."""
     deadline.check("collocation planner")
-    nlp = _build(structure)
+    nlp = _build(structure, warm=multipliers is not None)
     layout = nlp.layout
     lbx = np.full(layout.size, -np.inf)
     ubx = np.full(layout.size, np.inf)
@@ -363,7 +402,15 @@ def _solve(
         [problem.path.waypoints.ravel(), table.ravel(order="F"), [duration or 0.0]]
     )
     started = time.perf_counter()
-    result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg)
+    start: dict[str, Any] = (
+        {}
+        if multipliers is None
+        else {
+            "lam_x0": multipliers[0],
+            "lam_g0": multipliers[1],
+        }
+    )
+    result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
     stats = nlp.solver.stats()
     status = str(stats.get("return_status", "unknown"))
     info: dict[str, object] = {
@@ -384,7 +431,8 @@ def _solve(
         )
     if status not in SUCCESS:
         raise SolverFailed(f"collocation: Ipopt ended with {status}", field="method")
-    return np.asarray(result["x"]).ravel(), info
+    lam = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
+    return np.asarray(result["x"]).ravel(), info, lam
 
 
 def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Trajectory:
@@ -472,11 +520,13 @@ def _solve_verified(
     """Collocation for ``objective`` from ``guide``, tightened until it verifies."""
     structure = _structure(problem, objective, per_segment)
     layout = _build(structure).layout
-    last = {"x": _initial_guess(guide, structure, duration)}
+    last: dict[str, Any] = {"x": _initial_guess(guide, structure, duration), "lam": None}
 
     def solve(limits: Limits) -> Trajectory:
-        x, info = _solve(problem, structure, limits, duration, last["x"], deadline)
-        last["x"] = x
+        x, info, lam = _solve(
+            problem, structure, limits, duration, last["x"], deadline, last["lam"]
+        )
+        last.update(x=x, lam=lam)
         info.update(gridpoints=structure.intervals + 1, intervals_per_segment=structure.per_segment)
         return Trajectory(
             motion=_motion(problem, layout, structure.per_segment, x),
