@@ -269,14 +269,18 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
         jerk = np.diff(s.theta_ddot, axis=0) / dt[:, None]
         keep("jerk", jerk, limits.jerk)
     if len(dt) > 2:
-        # velocity against differences of positions: the mean velocity over each step lies
-        # between the sampled velocities at its ends, up to the acceleration's variation
+        # velocity against differences of positions: the mean velocity over a step differs
+        # from the mean of its end velocities by at most the step times the acceleration seen
+        # there (the largest sampled |acceleration| of the step and its neighbours: a bang-bang
+        # switch between two samples is not itself sampled)
         mean = np.diff(s.theta, axis=0) / dt[:, None]
-        low = np.minimum(s.theta_dot[:-1], s.theta_dot[1:])
-        high = np.maximum(s.theta_dot[:-1], s.theta_dot[1:])
-        slack = 0.25 * np.abs(np.diff(s.theta_ddot, axis=0)) * dt[:, None] + 1e-9
-        slack += np.maximum(np.abs(s.theta_ddot[:-1]), np.abs(s.theta_ddot[1:])) * dt[:, None]
-        if ((mean < low - slack) | (mean > high + slack)).any():
+        ends = 0.5 * (s.theta_dot[:-1] + s.theta_dot[1:])
+        acc = np.abs(s.theta_ddot)
+        near = np.maximum.reduce(
+            [acc[:-1], acc[1:], np.roll(acc, 1, 0)[:-1], np.roll(acc, -1, 0)[1:]]
+        )
+        slack = near * dt[:, None] + 1e-9
+        if (np.abs(mean - ends) > slack).any():
             problems.append("velocities disagree with differences of positions")
     v = result.verification
     covered = [

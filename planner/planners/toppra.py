@@ -311,7 +311,7 @@ def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
         return levels[-1][1], 1.0
     (h0, t0), (h1, t1), (h2, t2) = levels[-3:]
     d01, d12 = t0 - t1, t1 - t2
-    if not (d01 > 0 and d12 > 0):
+    if not (d01 > 0 and d12 > 0 and h0 > h1 > h2):
         return t2, 1.0
 
     def mismatch(p: float) -> float:
@@ -333,6 +333,8 @@ def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
     """The largest step [rad] whose duration is predicted within TOLERANCE_SHARE * tolerance of
     the grid limit, from the convergence seen in ``levels`` (step, duration), coarsest first."""
     (h1, t1), (h2, t2) = levels[-2:]
+    if not h2 < h1:
+        return 0.5 * h2  # no convergence seen between two equal grids: halve
     limit, order = duration_model(levels)
     error = max(t2 - limit, (t1 - t2) * h2**order / (h1**order - h2**order), 0.0)
     if error <= TOLERANCE_SHARE * tolerance * limit:
@@ -359,9 +361,10 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
     coarse = GRID_STEP
-    for step in (GRID_STEP, GRID_STEP / 2):
+    for target in (GRID_STEP, GRID_STEP / 2):
         deadline.check("toppra's coarse grids")
-        grids = grids_of(problem, step)
+        # the second level halves the mean interval, whatever short pieces do to the step
+        _, grids = grids_for_interval(problem, min(target, 0.5 * coarse) if levels else target)
         timings = solve_on_grids(problem, grids, problem.limits)
         coarse = mean_interval(grids)
         levels.append((coarse, sum(t.duration for t in timings)))
