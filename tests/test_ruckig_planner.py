@@ -120,6 +120,9 @@ def assert_valid(trajectory: Trajectory, waypoints: np.ndarray, limits: Limits) 
     ratios = [*check.max_torque_ratio, *check.max_velocity_ratio]
     ratios += [*(check.max_acceleration_ratio or ()), *(check.max_jerk_ratio or ())]
     assert max(ratios) > 0.999
+    # the planner's own passing check travels with the trajectory (the service reuses it)
+    assert trajectory.verification is not None and trajectory.verification.ok
+    assert trajectory.verification.max_torque_ratio == check.max_torque_ratio
     stats = trajectory.stats
     assert stats["gridpoints"] == len(waypoints) - 1
     assert stats["objective_value"] == trajectory.duration == stats["chained_duration"]
@@ -193,6 +196,8 @@ def test_pass_through_is_no_slower_than_stop(name: str) -> None:
     assert_valid(stopping, waypoints, KINEMATIC)
     assert passing.duration <= stopping.duration
     assert passing.stats["stop_duration"] == pytest.approx(stopping.duration, rel=1e-12)
+    # the search keeps only shortening steps: never slower than the chain it starts from
+    assert passing.duration <= passing.stats["reference_duration"] * (1 + 1e-12)
     if name == "eq30":  # 72 short segments: passing through is many times faster
         assert passing.duration < 0.2 * stopping.duration
     # stopping really stops at every waypoint
@@ -349,3 +354,29 @@ def test_other_inputs_are_rejected() -> None:
 def test_registered_as_a_method() -> None:
     assert METHODS["ruckig"].__name__ == plan_ruckig.__name__  # imported on first use
     assert OBJECTIVES["ruckig"] == ("time",)
+
+
+# Durations of the pattern search this package replaced (104,816 segments on eq. 30), kept as
+# data: the faster search may be at most 1% slower (issue 9).
+PATTERN_SEARCH_DURATIONS = {"LIMITS": 1.601580, "KINEMATIC": 1.366819}  # [s] eq. 30, auto
+SEARCH_SEGMENTS_EQ30 = 30_000  # ruckig segments the eq. 30 search plans at the most (today 23,146)
+
+
+@pytest.mark.parametrize("name", ["LIMITS", "KINEMATIC"])
+def test_eq30_search_is_cheaper_and_as_fast(name: str) -> None:
+    limits = LIMITS if name == "LIMITS" else KINEMATIC
+    trajectory = planned(EQ30_WAYPOINTS, limits)
+    stats = trajectory.stats
+    assert stats["chaining"] == "pass_through"
+    assert trajectory.duration <= PATTERN_SEARCH_DURATIONS[name] * 1.01
+    assert stats["search_segments"] < SEARCH_SEGMENTS_EQ30
+    # the torque scaling starts at its samples' bound: one or two dense verifications
+    assert stats["iterations"] <= (2 if name == "LIMITS" else 0)
+
+
+def test_package_exports_its_public_names() -> None:
+    import planner.planners.ruckig as package
+
+    for name in package.__all__:
+        assert getattr(package, name) is not None
+    assert package.plan_ruckig is plan_ruckig and package.ActuatorMotion is ActuatorMotion

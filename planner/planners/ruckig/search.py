@@ -1,23 +1,33 @@
 """The pass-through chain's waypoint states: a local search from the reference chain.
 
 Why it is built as it is (measured on eq. 30's 73 waypoints, velocity 2 rad/s, acceleration
-20 rad/s^2, jerk 200 rad/s^3, about 12-17 us per ruckig segment):
+20 rad/s^2, jerk 200 rad/s^3; a ruckig segment costs 8-17 us from Python, its admissibility
+checks included, so the number of segments planned is the cost; scripts and figures in the
+closing note of issue 9):
 
 - The chain is stiff: with both end states prescribed, a short segment's duration lies in a
   narrow window, so a waypoint's state can change only as far as its neighbours' allow. Steps
-  in one actuator's velocity or acceleration alone (the first design: a pattern search from
+  in one actuator's velocity or acceleration alone (the first design, a pattern search from
   steps of half a limit) crept forward: 104,816 segments for a 1.3668 s chain, 8.6% faster
-  than the reference's 1.4947 s.
+  than the dynamic-programming chain's 1.4947 s, and still far from converged.
 - The direction that does move is the reference's own one, a local time scaling: velocity
   times f and acceleration times f^2 at one waypoint (both actuators), the state of the same
-  motion played f times faster there. Sweeps of that one variable reach 1.3668 s in about
-  16,000 segments and 1.3805 s (1% slower) in about 12,000; block moves (several waypoints
-  scaled together, 2 to 16 wide) and a dynamic programme over scaled states did no better.
-- Then the per-actuator steps (small, SEARCH_START_STEP of each limit) polish what scaling
-  cannot: an actuator that keeps still, accelerations the reference got wrong.
+  motion played f times faster there. Sweeps of that one variable reach 1.3805 s (1% above
+  the old result) in about 12,000 segments; block moves (2 to 16 waypoints scaled together)
+  and a dynamic programme over scaled states did no better. A slower f (1 - step) was never
+  kept in 1,576 tries, so the sweeps only speed up, and cost half as much.
+- The per-actuator pattern search then polishes what scaling cannot (an actuator that keeps
+  still, accelerations the reference got wrong), after the scaling sweeps and, separately,
+  from the dynamic-programming chain: on few waypoints that one finds the better chain (the
+  seeded 3-6 waypoint problems of the tests: up to 2% faster), on many it gets no budget.
+- Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint (checked
+  before each sweep): on eq. 30 17,855 segments in all (5,843 of them the dynamic programme)
+  for 1.3734 s, 0.5% above the old search; under 2.5 N m the torque-feasible chain is 0.9%
+  faster than the old one (1.5880 s against 1.6016 s). Each chain found goes to the torque
+  scaling (``Search.states``): a kinematically faster chain can need more slowing.
 
-Every step is kept only when it shortens the two segments it touches, so the chain found is
-never slower than the dynamic-programming chain it starts from (which is never slower than
+Every step is kept only when it shortens the two segments it touches, so the chains found are
+never slower than the dynamic-programming chain they start from (which is never slower than
 stopping). The search minimises the kinematic duration only; torque limits come after.
 """
 
@@ -58,7 +68,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-SCALING_START_STEP = 0.01  # first relative step of a waypoint's time scaling f (1 +- step)
+SCALING_START_STEP = 0.01  # first relative step of a waypoint's time scaling f = 1 + step
 SCALING_MIN_STEP = 1e-3  # the scaling sweeps end when their step falls below this
 SCALING_RTOL = 1e-3  # a scaling sweep that shortens the chain less than this halves the step
 SEARCH_START_STEP = 0.5  # largest per-actuator step, as a fraction of each limit
@@ -68,7 +78,7 @@ SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is ju
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
 SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
 SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
-SEARCH_SEGMENTS_PER_WAYPOINT = 150  # ... ruckig segments per waypoint
+SEARCH_SEGMENTS_PER_WAYPOINT = 100  # ... ruckig segments per waypoint
 SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
 
 
@@ -128,8 +138,8 @@ class _Budget:
 
 
 def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> int:
-    """Sweeps of one move per interior waypoint, its state played faster or slower, (f v, f^2 a)
-    with f = 1 +- step; the step halves after a sweep that gains less than SCALING_RTOL."""
+    """Sweeps of one move per interior waypoint, its state played faster, (f v, f^2 a) with
+    f = 1 + step; the step halves after a sweep that gains less than SCALING_RTOL."""
     count = len(walk.cost) + 1
     step, sweeps = SCALING_START_STEP, 0
     while step >= SCALING_MIN_STEP and sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
@@ -137,9 +147,8 @@ def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> in
         before = walk.total()
         for k in range(1, count - 1):
             v, a = walk.chain.velocity[k], walk.chain.acceleration[k]
-            for f in (1.0 + step, 1.0 - step):
-                if walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a]):
-                    break
+            f = 1.0 + step
+            walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a])
         if before - walk.total() < SCALING_RTOL * before:
             step /= 2
     return sweeps

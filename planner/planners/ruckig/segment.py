@@ -96,6 +96,7 @@ class SegmentPlanner:
     """One ruckig instance planning segments under fixed kinematic limits."""
 
     def __init__(self, limits: KinematicLimits) -> None:
+        self.limits = limits
         self.otg = Ruckig(2)
         self.inp = InputParameter(2)
         self.inp.max_velocity = limits.velocity.tolist()
@@ -157,20 +158,24 @@ class Chain:
         return WaypointStates(np.array(self.velocity), np.array(self.acceleration))
 
 
-@dataclass(frozen=True)
 class StateBounds:
     """Admissible waypoint states: rest at both ends, within the limits in between, and
     ``|v| + a^2 / (2 jerk) <= velocity`` (else ruckig must brake first)."""
 
-    limits: KinematicLimits
-    count: int
+    def __init__(self, limits: KinematicLimits, count: int) -> None:
+        self.count = count  # waypoints
+        self.velocity: list[float] = limits.velocity.tolist()  # [rad/s] per actuator
+        self.acceleration: list[float] = limits.acceleration.tolist()  # [rad/s^2]
+        self.jerk: list[float] = limits.jerk.tolist()  # [rad/s^3]
 
     def project(self, k: int, i: int, v: float, a: float) -> tuple[float, float]:
-        """The admissible (v, a) nearest to (v, a) at waypoint k for actuator i."""
-        if k in (0, self.count - 1):
+        """The admissible (v, a) nearest to (v, a) at waypoint k for actuator i (plain float
+        arithmetic: the search calls this twice per step)."""
+        if k == 0 or k == self.count - 1:
             return 0.0, 0.0
-        vmax = float(self.limits.velocity[i])
-        amax = float(self.limits.acceleration[i])
-        v = min(max(v, -vmax), vmax)
-        cap = min(amax, math.sqrt(max(0.0, 2.0 * float(self.limits.jerk[i]) * (vmax - abs(v)))))
-        return float(v), float(min(max(a, -cap), cap))
+        vmax = self.velocity[i]
+        v = vmax if v > vmax else -vmax if v < -vmax else v
+        room = 2.0 * self.jerk[i] * (vmax - abs(v))
+        cap = min(self.acceleration[i], math.sqrt(room) if room > 0.0 else 0.0)
+        a = cap if a > cap else -cap if a < -cap else a
+        return float(v), float(a)
