@@ -28,8 +28,6 @@ import argparse
 import json
 import re
 import statistics
-import subprocess
-import sys
 import threading
 import time
 from collections import Counter
@@ -40,6 +38,8 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+
+from benchmarks import server
 
 __all__ = [
     "LoadLevel",
@@ -54,9 +54,7 @@ __all__ = [
 ]
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
-LOOPBACK = "127.0.0.1"
 HTTP_TIMEOUT = 120.0  # [s] of one request
-START_TIMEOUT = 120.0  # [s] for the server to be ready
 LATENCY_PLANS = 60  # [-] plans of the one-client latency figure
 LEVELS = (16, 64)  # [-] clients of the load figures
 PLANS_PER_LEVEL = 400  # [-] at most, per load level
@@ -284,42 +282,10 @@ def serve(
     env: dict[str, str] | None = None, cwd: Path = REPO_ROOT, ready_path: str = "/readyz"
 ) -> Iterator[str]:
     """The real server of the tree at ``cwd`` with its default settings on a free loopback
-    port, once ``ready_path`` answers 200 (``/healthz`` for a tree without ``/readyz``)."""
-    import socket
-
-    with socket.socket() as sock:
-        sock.bind((LOOPBACK, 0))
-        port = sock.getsockname()[1]
-    command = [sys.executable, "-m", "uvicorn", "api.main:app", "--host", LOOPBACK]
-    process = subprocess.Popen(
-        [*command, "--port", str(port), "--log-level", "warning"],
-        cwd=cwd,
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    base_url = f"http://{LOOPBACK}:{port}"
-    try:
-        deadline = time.monotonic() + START_TIMEOUT
-        while True:
-            if process.poll() is not None:
-                raise RuntimeError(f"the server exited with {process.returncode} at start")
-            try:
-                if httpx.get(f"{base_url}{ready_path}", timeout=2.0).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"the server was not ready within {START_TIMEOUT:g} s")
-            time.sleep(0.1)
-        yield base_url
-    finally:
-        process.terminate()
-        try:
-            process.wait(30)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+    port, once ``ready_path`` answers 200 (``/healthz`` for a tree without ``/readyz``): the
+    harness of benchmarks.server."""
+    with server.serve(env, cwd, ready_path) as running:
+        yield running.url
 
 
 def main(argv: Sequence[str] | None = None) -> int:

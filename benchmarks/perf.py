@@ -35,11 +35,8 @@ import itertools
 import json
 import math
 import os
-import socket
 import statistics
-import subprocess
 import sys
-import tempfile
 import threading
 import time
 from collections.abc import Callable, Sequence
@@ -50,6 +47,7 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from benchmarks.server import serve
 from planner.dynamics import actuator_torque
 from planner.errors import PlannerError
 from planner.kinematics import differential_kinematics, forward_kinematics, platform_rates
@@ -99,8 +97,6 @@ WARM_UP_ROUNDS = 2  # unmeasured passes over the request mix before the levels
 LEVEL_SECONDS = 60.0  # [s] a level stops sending after this
 QUICK_LEVEL_SECONDS = 20.0
 REQUEST_TIMEOUT = 120.0  # [s] of one HTTP request
-SERVER_START_TIMEOUT = 60.0  # [s] for the server to answer /healthz
-SERVER_STOP_TIMEOUT = 15.0  # [s] after SIGTERM before SIGKILL
 SAMPLE_PERIOD = 0.05  # [s] of the trajectories the load test asks for (small responses)
 DEFAULT_TIME_LIMIT = 60.0  # [s] budget of each timed plan
 
@@ -430,69 +426,6 @@ def bench_ruckig(
 # -- 3. the service under load -------------------------------------------------------------
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
-class _Server:
-    """The real service in a subprocess on a loopback port; stopped on exit."""
-
-    def __init__(self) -> None:
-        self.port = _free_port()
-        self.base = f"http://127.0.0.1:{self.port}"
-        self.log = tempfile.TemporaryFile()
-        self.process: subprocess.Popen[bytes] | None = None
-
-    def __enter__(self) -> _Server:
-        import httpx
-
-        self.process = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "uvicorn",
-                "api.main:app",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(self.port),
-                "--log-level",
-                "warning",
-            ],
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-            cwd=Path(__file__).resolve().parent.parent,
-        )
-        deadline = time.monotonic() + SERVER_START_TIMEOUT
-        while time.monotonic() < deadline:
-            if self.process.poll() is not None:
-                raise RuntimeError(f"the server exited at start:\n{self.output()}")
-            try:
-                if httpx.get(f"{self.base}/healthz", timeout=2.0).status_code == 200:
-                    return self
-            except httpx.TransportError:
-                pass
-            time.sleep(0.2)
-        self.__exit__()
-        raise RuntimeError(f"the server did not answer in {SERVER_START_TIMEOUT} s")
-
-    def output(self) -> str:
-        self.log.seek(0)
-        return self.log.read().decode(errors="replace")[-4000:]
-
-    def __exit__(self, *exc: object) -> None:
-        if self.process is not None and self.process.poll() is None:
-            self.process.terminate()
-            try:
-                self.process.wait(SERVER_STOP_TIMEOUT)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
-        self.log.close()
-
-
 def _plan_requests(methods: Sequence[str]) -> list[tuple[str, str, dict[str, Any]]]:
     """(label, path, body) of the mix: every offered method on the paper's eq. 29 segment and a
     3-waypoint path."""
@@ -629,7 +562,11 @@ def bench_service(
     """The load test of the module docstring."""
     import httpx
 
-    with _Server() as server, httpx.Client(base_url=server.base, timeout=REQUEST_TIMEOUT) as c:
+    # the environment as it is (SPM_WORKERS included, reported below); ready at /healthz
+    with (
+        serve(env=dict(os.environ), ready_path="/healthz") as server,
+        httpx.Client(base_url=server.url, timeout=REQUEST_TIMEOUT) as c,
+    ):
         methods = _offered_methods(c)
         mix = _plan_requests(methods)
         probe = c.post(mix[0][1], json=mix[0][2])
@@ -641,12 +578,12 @@ def bench_service(
             log(note)
         warm_up_requests = warm_up_rounds * len(mix)
         warm_started = time.perf_counter()
-        _load_level(server.base, mix, WARM_UP_CLIENTS, warm_up_requests, seconds)
+        _load_level(server.url, mix, WARM_UP_CLIENTS, warm_up_requests, seconds)
         warm_up = time.perf_counter() - warm_started
         log(f"service: warm-up of {warm_up_requests} requests in {warm_up:.1f} s")
         levels = []
         for n in clients:
-            level = _load_level(server.base, mix, n, max(max_requests, n), seconds)
+            level = _load_level(server.url, mix, n, max(max_requests, n), seconds)
             levels.append(level)
             log(
                 f"service, {n} clients: {level['requests']} requests, "
