@@ -10,8 +10,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from decimal import Decimal
-from fractions import Fraction
 from typing import Literal
 
 import numpy as np
@@ -29,14 +27,13 @@ from api.settings import Settings
 from planner import InvalidInput, Mechanism, WorkingMode
 from planner.mechanism import PARAMETERS
 from planner.problem import validate_objective
+from planner.sampling import sample_count, sample_times  # re-exported: api.solve, render
 from planner.trajectory import Limits
 
 FloatArray = NDArray[np.float64]
 # How a plan's response is rendered; the ROS-shaped ones (ROS_OUTPUTS) are SI whatever the unit.
 Output = Literal["json", "joint_trajectory", "csv", "png", "mcap"]
 ROS_OUTPUTS: tuple[Output, ...] = ("joint_trajectory", "mcap")  # REP 103: rad, rad/s, N m
-SAMPLE_TOL = 1e-9  # relative slack of resample(): a last sample this close to the end is it
-EXACT_INTEGER = 2**53  # [-] integers up to this are exact doubles
 
 __all__ = [
     "ANGLE_PARAMETERS",
@@ -195,35 +192,6 @@ class PlanJob:
     angle_unit: Literal["rad", "deg"]
     output: Output
     joint_names: tuple[str, str] = ("actuator1", "actuator2")  # of the ROS-shaped outputs
-
-
-def sample_count(duration: float, period: float) -> int:
-    """Samples of ``Trajectory.resample(period)`` over ``duration`` [s]: 0, period, ... and the
-    end."""
-    count = math.floor(duration / period + SAMPLE_TOL) + 1
-    if duration - (count - 1) * period > SAMPLE_TOL * max(1.0, duration):
-        count += 1
-    return count
-
-
-def sample_times(duration: float, period: float) -> FloatArray:
-    """The sample times (N,) [s] of a plan of ``duration`` [s]: k x ``period`` for k = 0, 1, ...
-    and, last, ``duration`` itself (N = ``sample_count``).
-
-    k x period is the double nearest the exact decimal product of k and the period as written
-    (its shortest repr): 3 x 0.1 is 0.3, not the 0.30000000000000004 of float multiplication,
-    so every time prints shortest-exact. A period whose decimal numerator or denominator is
-    too long for exact double arithmetic is multiplied out in rationals instead.
-    """
-    count = sample_count(duration, period)
-    numerator, denominator = Decimal(repr(float(period))).as_integer_ratio()
-    k = np.arange(count - 1, dtype=float)
-    if count * numerator < EXACT_INTEGER and denominator < EXACT_INTEGER:
-        grid = k * numerator / denominator  # exact product, one correctly rounded division
-    else:
-        exact = Fraction(numerator, denominator)
-        grid = np.array([float(i * exact) for i in range(count - 1)], dtype=float)
-    return np.append(grid, float(duration))
 
 
 def require_sample_count(duration: float, period: float, what: str) -> None:

@@ -17,6 +17,7 @@ from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import InvalidInput
 from planner.kinematics import actuator_rates, differential_kinematics
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.sampling import sample_times
 
 __all__ = [
     "LIMIT_TOLERANCE",
@@ -244,14 +245,10 @@ class Trajectory:
         )
 
     def resample(self, period: float) -> TrajectorySample:
-        """Samples every ``period`` [s] from 0, and at the final time."""
+        """Samples every ``period`` [s] from 0, and at the final time (planner.sampling)."""
         if not (np.isfinite(period) and period > 0):
             raise InvalidInput(f"sample period must be > 0 s, got {period}", field="sample_period")
-        count = int(np.floor(self.duration / period + 1e-9))
-        t = np.arange(count + 1) * period
-        if self.duration - t[-1] > 1e-9 * max(1.0, self.duration):
-            t = np.append(t, self.duration)
-        return self.at(t)
+        return self.at(sample_times(self.duration, period))
 
     def dense_times(self, period: float = VERIFY_PERIOD) -> FloatArray:
         """Every knot, and between two knots further apart than ``period`` [s] equally spaced
