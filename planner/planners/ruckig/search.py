@@ -2,8 +2,7 @@
 
 Why it is built as it is (measured on eq. 30's 73 waypoints, velocity 2 rad/s, acceleration
 20 rad/s^2, jerk 200 rad/s^3; a ruckig segment costs 8-17 us from Python, its admissibility
-checks included, so the number of segments planned is the cost; scripts and figures in the
-closing note of issue 9):
+checks included, so the number of segments planned is the cost):
 
 - The chain is stiff: with both end states prescribed, a short segment's duration lies in a
   narrow window, so a waypoint's state can change only as far as its neighbours' allow. Steps
@@ -21,10 +20,13 @@ closing note of issue 9):
   from the dynamic-programming chain: on few waypoints that one finds the better chain (the
   seeded 3-6 waypoint problems of the tests: up to 2% faster), on many it gets no budget.
 - Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint (checked
-  before each sweep): on eq. 30 17,855 segments in all (5,843 of them the dynamic programme)
-  for 1.3734 s, 0.5% above the old search; under 2.5 N m the torque-feasible chain is 0.9%
-  faster than the old one (1.5880 s against 1.6016 s). Each chain found goes to the torque
-  scaling (``Search.states``): a kinematically faster chain can need more slowing.
+  before each sweep); a scaling step that failed is not retried until its neighbourhood
+  changed. On eq. 30: 15,481 segments in all (5,843 of them the dynamic programme) for
+  1.3734 s, 0.5% above the old search; under 2.5 N m the torque-feasible chain is 0.9% faster
+  than the old one (1.5880 s against 1.6016 s). Budgets of 50, 75 and 100 segments per
+  waypoint gave 1.3760, 1.3734 and 1.3714 s (14,379, 15,481 and 17,695 segments). Each
+  chain found goes to the torque scaling (``Search.states``): a kinematically faster chain can
+  need more slowing.
 
 Every step is kept only when it shortens the two segments it touches, so the chains found are
 never slower than the dynamic-programming chain they start from (which is never slower than
@@ -78,7 +80,7 @@ SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is ju
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
 SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
 SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
-SEARCH_SEGMENTS_PER_WAYPOINT = 100  # ... ruckig segments per waypoint
+SEARCH_SEGMENTS_PER_WAYPOINT = 75  # ... ruckig segments per waypoint
 SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
 
 
@@ -142,13 +144,24 @@ def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> in
     f = 1 + step; the step halves after a sweep that gains less than SCALING_RTOL."""
     count = len(walk.cost) + 1
     step, sweeps = SCALING_START_STEP, 0
+    # A step's outcome depends only on the step and the states of waypoints k - 1, k, k + 1:
+    # one that failed is not planned again until one of them changed (on eq. 30 that skips
+    # 1,187 of 3,195 scaling steps, the result unchanged).
+    changes = [0] * count  # times each waypoint's state changed
+    failed: dict[int, tuple[float, int, int, int]] = {}  # [k] the last failure's step, changes
     while step >= SCALING_MIN_STEP and sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
         sweeps += 1
         before = walk.total()
         for k in range(1, count - 1):
+            key = (step, changes[k - 1], changes[k], changes[k + 1])
+            if failed.get(k) == key:
+                continue
             v, a = walk.chain.velocity[k], walk.chain.acceleration[k]
             f = 1.0 + step
-            walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a])
+            if walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a]):
+                changes[k] += 1
+            else:
+                failed[k] = key
         if before - walk.total() < SCALING_RTOL * before:
             step /= 2
     return sweeps
