@@ -30,7 +30,6 @@ Writes ``DIR/perf.json``, ``DIR/perf.md`` and log-log scaling plots. ``--quick``
 from __future__ import annotations
 
 import argparse
-import importlib.util
 import itertools
 import json
 import math
@@ -98,7 +97,7 @@ LEVEL_SECONDS = 60.0  # [s] a level stops sending after this
 QUICK_LEVEL_SECONDS = 20.0
 REQUEST_TIMEOUT = 120.0  # [s] of one HTTP request
 SAMPLE_PERIOD = 0.05  # [s] of the trajectories the load test asks for (small responses)
-DEFAULT_TIME_LIMIT = 60.0  # [s] budget of each timed plan
+PLAN_TIME_LIMIT = 60.0  # [s] budget of each timed plan: 2 x planner.problem.PLAN_TIME_LIMIT
 
 
 def growth_exponent(sizes: Sequence[float], times: Sequence[float]) -> float | None:
@@ -279,7 +278,7 @@ def bench_socp(sizes: Sequence[int], budget: float, log: Callable[[str], None]) 
     def solve(n: int) -> float:
         grid = np.linspace(0.0, top.length, n)
         timings, _ = solve_socp(
-            top.problem, [grid], TOPP_LIMITS, "time", None, Deadline(DEFAULT_TIME_LIMIT)
+            top.problem, [grid], TOPP_LIMITS, "time", None, Deadline(PLAN_TIME_LIMIT)
         )
         return timings[0].duration
 
@@ -316,7 +315,7 @@ def bench_collocation(per_segment: Sequence[int], log: Callable[[str], None]) ->
         limits=COLLOCATION_LIMITS,
         objective="effort",
         duration=COLLOCATION_DURATION,
-        time_limit=DEFAULT_TIME_LIMIT,
+        time_limit=PLAN_TIME_LIMIT,
     )
     rows: list[dict[str, Any]] = []
     failures: list[dict[str, Any]] = []
@@ -359,21 +358,10 @@ def bench_ruckig(
     strides: Sequence[int], budget: float, log: Callable[[str], None]
 ) -> dict[str, Any]:
     """``ruckig`` through K waypoints of the eq. 30 circle: time per segment against K."""
-    from planner.plan import METHODS, plan
-
-    if "ruckig" not in METHODS and importlib.util.find_spec("planner.planners.ruckig") is None:
-        reason = "method 'ruckig' is not in planner.plan.METHODS and has no importable module"
-        log(f"ruckig skipped: {reason}")
-        return {"rows": [], "failures": [], "exponent": None, "skipped": reason}
+    from planner.plan import plan
 
     def solve(waypoints: FloatArray) -> Any:
-        if "ruckig" in METHODS:
-            return plan(waypoints, RUCKIG_LIMITS, method="ruckig", time_limit=DEFAULT_TIME_LIMIT)
-        from planner.planners.ruckig import plan_ruckig
-
-        return plan_ruckig(
-            PlanProblem(path=make_path(waypoints), limits=RUCKIG_LIMITS, time_limit=60.0)
-        )
+        return plan(waypoints, RUCKIG_LIMITS, method="ruckig", time_limit=PLAN_TIME_LIMIT)
 
     solve(EQ29_WAYPOINTS)  # first-call costs, untimed
     rows: list[dict[str, Any]] = []
@@ -680,9 +668,7 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             )
         )
     ruck = results.get("ruckig")
-    if ruck and ruck.get("skipped"):
-        scaling.append(("ruckig", f"skipped: {ruck['skipped']}", "–"))
-    elif ruck:
+    if ruck:
         scaling.append(
             (
                 "ruckig (eq. 30 circle, K waypoints, chaining auto): whole plan per segment "

@@ -64,7 +64,7 @@ def test_scaling_of_the_other_methods(quick: tuple[Path, dict[str, Any]]) -> Non
     assert [r["per_segment"] for r in col] == list(QUICK_PER_SEGMENT)
     assert all(r["effort"] > 0 and r["warm_median"] > 0 for r in col)
     ruckig = results["ruckig"]
-    assert ruckig["rows"] or ruckig.get("skipped")  # skipped only where ruckig is missing
+    assert ruckig["rows"] and "skipped" not in ruckig
     for r in ruckig["rows"]:
         assert r["per_segment"] == pytest.approx(r["median"] / r["segments"])
         assert r["duration"] > 0
