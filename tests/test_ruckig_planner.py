@@ -359,7 +359,7 @@ def test_registered_as_a_method() -> None:
 # Durations of the pattern search this package replaced (104,816 segments on eq. 30), kept as
 # data: the faster search may be at most 1% slower (issue 9).
 PATTERN_SEARCH_DURATIONS = {"LIMITS": 1.601580, "KINEMATIC": 1.366819}  # [s] eq. 30, auto
-SEARCH_SEGMENTS_EQ30 = 20_000  # ruckig segments the eq. 30 search plans at the most (today 15,481)
+SEARCH_SEGMENTS_EQ30 = 15_000  # ruckig segments the eq. 30 search plans at the most (today 11,685)
 
 
 @pytest.mark.parametrize("name", ["LIMITS", "KINEMATIC"])

@@ -43,6 +43,9 @@ FloatArray = NDArray[np.float64]
 REFERENCE_SAMPLES = 2001  # samples of the reference motion when fitting it to the limits
 REFERENCE_SHAPES = (0.25, 0.5, 1.0)  # trial acceleration and jerk ratios of the reference's u(t)
 DP_SLOWDOWNS = (1.0, 0.95, 0.85, 0.7, 0.5, 0.25, 0.0)  # slowed reference states tried
+# ... each with its acceleration kept (1.0); dropping it too (0.0), at 4x the dynamic
+# programme's cost, changed one duration of the tests' problems, by 0.05%, for the worse
+DP_ACCELERATIONS = (1.0,)
 
 
 def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStates:
@@ -104,12 +107,12 @@ def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStat
 
 
 def candidates(reference: WaypointStates, bounds: StateBounds) -> list[list[Candidate]]:
-    """Admissible states at each waypoint: the reference's slowed by each of DP_SLOWDOWNS, with
-    and without its acceleration; f = 0 is rest."""
+    """Admissible states at each waypoint: the reference's slowed by each of DP_SLOWDOWNS, its
+    acceleration times each of DP_ACCELERATIONS; f = 0 is rest."""
     out: list[list[Candidate]] = []
     for k in range(bounds.count):
         seen: dict[Candidate, None] = {}  # an ordered set
-        for f, keep in itertools.product(DP_SLOWDOWNS, (1.0, 0.0)):
+        for f, keep in itertools.product(DP_SLOWDOWNS, DP_ACCELERATIONS):
             v = f * reference.velocity[k]
             a = keep * f**2 * reference.acceleration[k]
             (v0, a0), (v1, a1) = (bounds.project(k, i, float(v[i]), float(a[i])) for i in (0, 1))
@@ -135,7 +138,7 @@ def best_candidates(
         deadline.check("ruckig planner (choosing the pass-through states)")
         # Branch and bound: no segment is shorter than its largest actuator move at full
         # velocity, so predecessors (cheapest first) whose cost plus that bound cannot beat the
-        # best found are not planned (on eq. 30 that skips 2,139 of 7,982 segments).
+        # best found are not planned (on eq. 30 that skips 1,397 of 3,444 segments).
         moves = zip(points[k], points[k + 1], vmax, strict=True)
         shortest = max(abs(b - a) / v for a, b, v in moves)  # [s]
         order = sorted(range(len(cost)), key=cost.__getitem__)

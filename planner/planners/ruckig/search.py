@@ -21,10 +21,10 @@ checks included, so the number of segments planned is the cost):
   seeded 3-6 waypoint problems of the tests: up to 2% faster), on many it gets no budget.
 - Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint (checked
   before each sweep); a scaling step that failed is not retried until its neighbourhood
-  changed. On eq. 30: 15,481 segments in all (5,843 of them the dynamic programme) for
+  changed. On eq. 30: 11,685 segments in all (2,047 of them the dynamic programme) for
   1.3734 s, 0.5% above the old search; under 2.5 N m the torque-feasible chain is 0.9% faster
   than the old one (1.5880 s against 1.6016 s). Budgets of 50, 75 and 100 segments per
-  waypoint gave 1.3760, 1.3734 and 1.3714 s (14,379, 15,481 and 17,695 segments). Each
+  waypoint gave 1.3760, 1.3734 and 1.3714 s (10,583, 11,685 and 13,899 segments). Each
   chain found goes to the torque scaling (``Search.states``): a kinematically faster chain can
   need more slowing.
 
