@@ -30,10 +30,10 @@ from urllib.parse import urlsplit, urlunsplit
 
 import httpx
 import pytest
-from conftest import REPO_ROOT
 
 from api.main import create_app
 
+REPO_ROOT = Path(__file__).resolve().parent.parent  # (no conftest: this file runs as a script)
 README = REPO_ROOT / "README.md"
 PAGES = (README, *sorted((REPO_ROOT / "docs").glob("*.md")))  # where the examples live
 README_RTOL = 1e-6  # outputs are shown to 10 significant digits
