@@ -36,7 +36,7 @@ def test_every_module_declares_what_it_exports() -> None:
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("planner", "api", "benchmarks")
 MAX_MODULE_LINES = 600  # [lines] a module is one concern, roughly a screen of contents
-BEING_SPLIT = {"planner/planners/ruckig.py", "benchmarks/perf.py"}  # issue 10, by their owners
+BEING_SPLIT = {"benchmarks/perf.py"}  # issue 10: the lead splits it
 
 
 def _modules() -> dict[str, Path]:
