@@ -123,7 +123,7 @@ def printed_eq28_torque(
     mech: Mechanism = TABLE1,
     gravity: bool = True,
 ) -> FloatArray:
-    """Torques (N, 2) [N m] of eq. 28 exactly as printed (ERRATA.md 2-4 left in).
+    """Torques (N, 2) [N m] of eq. 28 exactly as printed (errata 2-4 of docs/model.md left in).
 
     ``tau = G^T Ic phi_ddot + m G^T Gv^T (a + g)``, ``g = (0, 0, -g0)``, with Gv of eq. 25 and
     ``a = dGv/dt phi_dot + Gv phi_ddot`` of eq. 27 as printed. G = J^-1 (eq. 19, correct).
@@ -165,7 +165,7 @@ def unsigned_theta2(
 
     theta21 from eqs. 12-13; theta22 as eq. 14 defines it, the angle between the planes
     O-B2-P2 and O-YZ, ``arccos((B2 x P2) . (B2 x j) / (|B2 x P2| |B2 x j|))``, normalised but
-    unsigned (ERRATA.md 1). Returns (theta2, theta21, theta22).
+    unsigned (docs/model.md, errata 1). Returns (theta2, theta21, theta22).
     """
     a1, a2, beta = mech.alpha1, mech.alpha2, mech.beta
     p2 = _platform_p2(phi)
@@ -183,7 +183,7 @@ def unsigned_theta2(
 
 
 def printed_eq14_theta22(phi: FloatArray, mech: Mechanism = TABLE1) -> FloatArray:
-    """theta22 [rad] (N,) of eq. 14's right-hand side as printed (ERRATA.md 1)."""
+    """theta22 [rad] (N,) of eq. 14's right-hand side as printed (docs/model.md, errata 1)."""
     b = mech.beta
     cy, cx, sx = np.cos(phi[:, 0]), np.cos(phi[:, 1]), np.sin(phi[:, 1])
     value = -math.sin(b) * (math.cos(b) * cy * sx - math.sin(b) * cx)

@@ -55,7 +55,7 @@ def workspace_map(
 
     Closure i has a real solution iff the angle alpha3i between B_i and P_i (eqs. 10, 12) lies in
     ``[|alpha1 - alpha2|, alpha1 + alpha2]``; ``reachable`` also excludes the poses beyond the
-    forward-kinematic singularity (ERRATA.md, last paragraph).
+    forward-kinematic singularity (docs/model.md, the errata's last note).
     """
     axis = np.linspace(-half_width, half_width, round(2 * half_width / step) + 1)
     phi_y, phi_x = np.meshgrid(axis, axis, indexing="xy")
