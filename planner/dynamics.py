@@ -5,8 +5,8 @@ Both models are written in the platform coordinates ``phi = (phi_y, phi_x)`` as
 ``phi_dot``), and mapped to actuator torques by virtual work, ``tau . theta_dot = Q . phi_dot``,
 so ``tau = G^T Q`` with ``G = J^-1 = d phi / d theta`` (paper eq. 28). Links are massless.
 
-- ``paper``: eq. 28 with ERRATA.md 2-4 corrected: ``Ic = diag(m r^2/4, m r^2/4)`` times the
-  Euler-angle accelerations, plus a point mass m at the centre of gravity ``h R e_z``, and
+- ``paper``: eq. 28, errata 2-4 of docs/model.md corrected: ``Ic = diag(m r^2/4, m r^2/4)``
+  times the Euler-angle accelerations, plus a point mass m at the centre of gravity ``h R e_z``, and
   ``(a - g)``. It omits the disk's spin inertia and gyroscopic terms, so it is not
   energy-consistent.
 - ``rigid_body``: the exact Lagrangian of a thin disk (mass m, radius r) whose centre of gravity
@@ -88,7 +88,7 @@ def _gravity_terms(phi: FloatArray, mech: Mechanism) -> FloatArray:
 
 @dataclass(frozen=True)
 class PaperModel:
-    """Paper eq. 28, corrected (ERRATA.md 2-4)."""
+    """Paper eq. 28, corrected (docs/model.md, errata 2-4)."""
 
     mech: Mechanism
 

@@ -8,7 +8,7 @@ Each leg's distal joint is linear in (cos, sin) of its actuator angle,
 ``T_i(theta_i) = u_i + v_i cos(theta_i) + w_i sin(theta_i)``, so closure i,
 ``T_i . P_i(phi) = cos(alpha2)``, reads ``a cos(theta_i) + b sin(theta_i) = c`` with
 ``a = v_i . P_i``, ``b = w_i . P_i``, ``c = cos(alpha2) - u_i . P_i`` and is solved by atan2
-(paper eqs. 11-14 corrected: ERRATA.md 1). Forward kinematics solves closure 1 for phi_y, then
+(paper eqs. 11-14 corrected: errata 1). Forward kinematics solves closure 1 for phi_y, then
 closure 2 for phi_x, in the same way (paper eqs. 16 and 18, with atan2).
 """
 

@@ -1,6 +1,6 @@
 """Mechanism parameters of the 2-DOF SPM (paper Table 1) and the working mode.
 
-Geometry (paper eqs. 4-9, ERRATA.md): with ``R = Ry(phi_y) Rx(phi_x)``,
+Geometry (paper eqs. 4-9, docs/model.md): with ``R = Ry(phi_y) Rx(phi_x)``,
 ``P1 = R e_x``, ``P2 = R e_y``, ``T1 = Ry(beta) Rx(theta1) Ry(-alpha1) e_x``,
 ``T2 = Rx(-beta) Ry(-theta2) Rx(alpha1) e_y``; the closures are ``T_i . P_i = cos(alpha2)``.
 """

@@ -283,7 +283,7 @@ def test_dynamics_negative_working_mode_matches_library(client: TestClient) -> N
 
 
 def test_dynamics_models_agree_in_the_phi_x_zero_plane(client: TestClient) -> None:
-    """ERRATA.md: the paper's model is exact for motions with phi_x = 0."""
+    """docs/model.md's errata: the paper's model is exact for motions with phi_x = 0."""
     body = {
         "angle_unit": "deg",
         "phi": [[10.0, 0.0], [-12.0, 0.0]],

@@ -1,7 +1,8 @@
 """Shared test helpers: an independent statement of the geometry and workspace samplers.
 
-The closures here are written straight from ERRATA.md with explicit rotation matrices, so that
-tests compare the library's closed forms with a second, independent statement of the geometry.
+The closures here are written from the errata of docs/model.md, with explicit rotation
+matrices, so that tests compare the library's closed forms with a second, independent
+statement of the geometry.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ EX, EY, EZ = np.eye(3)
 
 
 def closure(leg: int, theta: float, phi: np.ndarray, mech: Mechanism = TABLE1) -> float:
-    """``T_i . P_i - cos(alpha2)`` of one leg, straight from ERRATA.md."""
+    """``T_i . P_i - cos(alpha2)`` of one leg, straight from the errata."""
     r = rot_y(phi[0]) @ rot_x(phi[1])
     if leg == 0:
         t = rot_y(mech.beta) @ rot_x(theta) @ rot_y(-mech.alpha1) @ EX
