@@ -42,9 +42,13 @@ def solve(job: PlanJob) -> PlanResult:
         end_speed=job.end_speed,
         gravity=job.gravity,
         time_limit=job.time_limit,
+        tolerance=job.tolerance,
     )
     require_sample_count(trajectory.duration, job.sample_period, "the planned trajectory")
-    verification = trajectory.verify(job.limits)
+    sample = trajectory.at(sample_times(trajectory.duration, job.sample_period))
+    # the planner's own dense check (made once, in the worker), extended to the samples returned
+    checked = trajectory.verification or trajectory.verify(job.limits)
+    verification = checked.covering(sample, job.limits)
     return PlanResult(
         method=trajectory.method,
         objective=trajectory.objective,
@@ -52,10 +56,10 @@ def solve(job: PlanJob) -> PlanResult:
         duration=float(trajectory.duration),
         waypoint_times=np.asarray(trajectory.waypoint_times, dtype=float),
         sample_period=job.sample_period,
-        sample=trajectory.at(sample_times(trajectory.duration, job.sample_period)),
+        sample=sample,
         verification=verification,
         stats=plain(trajectory.stats),
-        effort=float(trajectory.effort()),
+        effort=float(trajectory.effort() if checked.effort is None else checked.effort),
     )
 
 

@@ -175,6 +175,7 @@ class Verification:
     sample_period: float  # [s] of the uniform part of the check (every knot is checked too)
     samples: int  # evaluations of the trajectory the check made
     returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
+    effort: float | None = None  # [N^2 m^2 s] integral of |tau|^2 dt from the same samples
 
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         """This check extended to ``sample``, the states a caller returns: each ratio is the
@@ -297,7 +298,7 @@ class Trajectory:
         }
         checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
         is_knot = np.isin(t, self.motion.knots())
-        worst, evaluations = _segment_peaks(self._limited_values, t, is_knot, checked)
+        worst, evaluations, effort = _segment_peaks(self._limited_values, t, is_knot, checked)
         ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
         largest = max(max(r) for r in ratios.values())
         return Verification(
@@ -308,6 +309,7 @@ class Trajectory:
             max_jerk_ratio=ratios.get("jerk"),
             sample_period=period,
             samples=evaluations,
+            effort=effort,
         )
 
     def _limited_values(self, t: FloatArray, left: bool, names: Any) -> dict[str, FloatArray]:
@@ -319,13 +321,17 @@ class Trajectory:
             out["jerk"] = np.abs(self.motion.actuator_jerk(t, left))
         return out
 
-    def effort(self, period: float = VERIFY_PERIOD / 4) -> float:
-        """Integral of |tau|^2 dt [N^2 m^2 s]: trapezoidal rule between the dense times, each
-        interval with its own one-sided values, so jumps at knots cost no accuracy."""
+    def effort(self, period: float = VERIFY_PERIOD) -> float:
+        """Integral of |tau|^2 dt [N^2 m^2 s]: Simpson's rule on the segments between every knot
+        and a grid of ``period`` [s], each with its own one-sided values, so jumps at knots cost
+        no accuracy. ``verify`` computes the same from its own samples (``Verification.effort``).
+        """
         t = self.dense_times(period)
-        start = np.sum(self.at(t[:-1]).torque ** 2, axis=1)
-        end = np.sum(self.at(t[1:], left=True).torque ** 2, axis=1)
-        return float(np.sum(np.diff(t) * (start + end) / 2))
+        unbounded = {"torque": np.full(2, np.inf)}
+        is_knot = np.isin(t, self.motion.knots())
+        effort = _segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
+        assert effort is not None  # torque is among the quantities
+        return effort
 
 
 PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit are evaluated there
@@ -333,8 +339,9 @@ PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit a
 
 def _segment_peaks(
     values: Any, t: FloatArray, is_knot: NDArray[np.bool_], bounds: dict[str, FloatArray]
-) -> tuple[dict[str, FloatArray], int]:
-    """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], and the evaluations.
+) -> tuple[dict[str, FloatArray], int, float | None]:
+    """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], the evaluations made,
+    and (with "torque" among the quantities) Simpson's rule of |tau|^2 over the segments.
 
     ``values(times, left, names)`` gives |value| (N, 2) per name; ``t`` (M,) are sorted check
     points with every knot among them, ``is_knot`` (M,) marks those (only there do the left
@@ -378,4 +385,8 @@ def _segment_peaks(
             ratio = at_vertex[name][rows, actuator] / bounds[name][actuator]
             np.maximum.at(worst[name], actuator, ratio)
             row += len(actuator)
-    return worst, 2 * len(t) - 1 + int(knots.size) + int(times.size)
+    effort = None
+    if "torque" in start:
+        squares = [np.sum(v["torque"] ** 2, axis=1) for v in (start, mid, end)]
+        effort = float(np.sum(np.diff(t) / 6.0 * (squares[0] + 4.0 * squares[1] + squares[2])))
+    return worst, 2 * len(t) - 1 + int(knots.size) + int(times.size), effort
