@@ -270,26 +270,20 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
         keep("jerk", jerk, limits.jerk)
     if len(dt) > 2:
         # velocity against differences of positions: the mean velocity over a step differs
-        # from the mean of its end velocities by at most the step times the oscillation of the
-        # acceleration there, bounded by the largest sampled |acceleration| and |change of
-        # acceleration| of the step and its neighbours (a bang-bang switch between two samples
-        # is not itself sampled, nor is the acceleration's turn under a jerk limit)
+        # from the mean of its end velocities by at most the step times the acceleration's
+        # oscillation within it. Samples need not see that oscillation (a bang-bang switch, or
+        # a phase of a jerk-limited profile shorter than the period), so it is bounded by what
+        # is known for the whole motion: the acceleration limit, else twice the largest sampled
+        # |acceleration|, plus the jerk limit times the step where there is one
         mean = np.diff(s.theta, axis=0) / dt[:, None]
         ends = 0.5 * (s.theta_dot[:-1] + s.theta_dot[1:])
-        acc = np.abs(s.theta_ddot)
-        step = np.abs(np.diff(s.theta_ddot, axis=0))
-        near = np.maximum.reduce(
-            [
-                acc[:-1],
-                acc[1:],
-                np.roll(acc, 1, 0)[:-1],
-                np.roll(acc, -1, 0)[1:],
-                step,
-                np.roll(step, 1, 0),
-                np.roll(step, -1, 0),
-            ]
+        bound = (
+            np.asarray(limits.acceleration)
+            if limits.acceleration is not None
+            else 2.0 * np.abs(s.theta_ddot).max(axis=0)
         )
-        slack = near * dt[:, None] + 1e-9
+        turn = np.asarray(limits.jerk) * dt[:, None] if limits.jerk is not None else 0.0
+        slack = (bound + turn) * dt[:, None] + 1e-9
         if (np.abs(mean - ends) > slack).any():
             problems.append("velocities disagree with differences of positions")
     v = result.verification
