@@ -189,6 +189,7 @@ class PlanJob:
     gravity: bool
     time_limit: float  # [s]
     sample_period: float  # [s]
+    tolerance: float  # [-] relative accuracy of a path method's duration
     angle_unit: Literal["rad", "deg"]
     output: Output
     joint_names: tuple[str, str] = ("actuator1", "actuator2")  # of the ROS-shaped outputs
@@ -260,6 +261,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         end_speed=scalar_to_si(body.end_speed, unit, "end_speed", MAX_ABS_RATE, "rad/s"),
         gravity=body.gravity,
         time_limit=time_limit,
+        tolerance=float(body.tolerance),
         sample_period=body.sample_period,
         angle_unit=unit,
         output=output,

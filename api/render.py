@@ -150,6 +150,7 @@ def as_json(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
             "max_jerk_ratio": _pair(v.max_jerk_ratio),
             "sample_period": float(v.sample_period),
             "samples": int(v.samples),
+            "returned_samples": int(v.returned_samples),
         },
         "stats": _stats(result.stats, unit),
         "effort": result.effort,

@@ -254,6 +254,12 @@ class PlanRequest(_BranchRequest):
     end_speed: Annotated[Number, Field(ge=0)] = Field(
         0.0, description="[angle_unit/s] path speed at the last waypoint"
     )
+    tolerance: Annotated[Number, Field(ge=1e-6, le=0.1)] = Field(
+        1e-3,
+        description="[-] toppra and socp: the returned duration is within this (relative) of "
+        "the grid limit of the time-optimal duration along the path; stats.converged_duration "
+        "and stats.duration_error_estimate report what was reached",
+    )
     time_limit: Annotated[Number, Field(gt=0, le=MAX_TIME_LIMIT)] | None = Field(
         None,
         description="[s] solver budget; default min(30, SPM_MAX_TIME_LIMIT), largest "
@@ -345,15 +351,21 @@ class PlatformSamples(BaseModel):
 
 
 class PlanVerification(BaseModel):
-    """The returned trajectory checked against the request's limits, densely."""
+    """The returned trajectory checked against the request's limits over its whole duration,
+    the response's own samples included: every returned value is within these ratios."""
 
     ok: bool = Field(description="every ratio <= 1 + 1e-6")
     max_torque_ratio: OutPair = Field(description="[-] largest |tau_i| / torque limit_i")
     max_velocity_ratio: OutPair = Field(description="[-] largest |theta_dot_i| / limit_i")
     max_acceleration_ratio: OutPair | None = Field(description="[-] null without the limit")
     max_jerk_ratio: OutPair | None = Field(description="[-] null without the limit")
-    sample_period: float = Field(description="[s] of the check's uniform grid (plus every knot)")
-    samples: int = Field(description="[-] states checked")
+    sample_period: float = Field(
+        description="[s] largest gap of the check's grid: every knot (both one-sided values), "
+        "times at most this far apart between them, each interval's midpoint and the peak of "
+        "the parabola through those three, and every returned sample"
+    )
+    samples: int = Field(description="[-] states checked, the returned samples included")
+    returned_samples: int = Field(description="[-] of those, the samples of this response")
 
 
 class PlanStats(BaseModel):
