@@ -43,11 +43,10 @@ from planner.problem import Deadline, PlanProblem, solve_verified, validate_obje
 from planner.symbolic import actuator_state_function, closure_ratio_function
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["OBJECTIVES", "CollocationMotion", "plan_collocation"]
+__all__ = ["CollocationMotion", "plan_collocation"]
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T", ca.MX, NDArray[np.float64])
-OBJECTIVES = ("effort", "time", "peak_torque")
 
 MIN_INTERVALS = 40  # collocation intervals over the whole trajectory, at the least
 MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, at the least

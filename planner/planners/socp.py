@@ -45,11 +45,10 @@ from planner.planners.toppra import plan_toppra
 from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["OBJECTIVES", "plan_socp", "solve_socp"]
+__all__ = ["plan_socp", "solve_socp"]
 
 FloatArray = NDArray[np.float64]
 Entry = tuple[NDArray[Any], NDArray[Any], FloatArray]  # (row, column, value) of sparse entries
-OBJECTIVES = ("time", "time_effort", "peak_torque")
 
 CLARABEL_TOLERANCE = 1e-7  # Clarabel's gap and feasibility tolerances
 SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
