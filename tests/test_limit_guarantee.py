@@ -108,7 +108,7 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
     assert effort.stats["fallback"] == "toppra_slowed"
     assert effort.duration == pytest.approx(1.0, rel=1e-12)
     assert effort.verify(LIMITS).ok
-    jerky = Limits((2.5, 2.5), (2.0, 2.0), (50.0, 50.0), (500.0, 500.0))
+    jerky = Limits((2.5, 2.5), (2.0, 2.0), None, (500.0, 500.0))  # no acceleration: no ruckig
     with pytest.raises(SolverFailed, match="Restoration_Failed"):
         plan(waypoints, jerky, method="collocation")
 
@@ -129,3 +129,24 @@ def test_ruckig_is_not_refused_for_a_platform_path_it_does_not_follow() -> None:
         make_path(np.radians(body["waypoints"]), "linear", mech)
     result = audit(body)
     assert result["status"] == "ok", result
+
+
+def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    def failing(*args: Any, **kwargs: Any) -> Any:
+        raise SolverFailed("collocation: Ipopt ended with Maximum_WallTime_Exceeded", field="x")
+
+    monkeypatch.setattr(collocation, "_solve", failing)
+    waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
+    jerky = Limits((2.5, 2.5), (2.0, 2.0), (20.0, 20.0), (200.0, 200.0))
+    fastest = plan(waypoints, jerky, method="collocation")
+    assert fastest.stats["fallback"] == "ruckig"
+    assert fastest.method == "collocation"
+    assert fastest.verify(jerky).ok
+    effort = plan(waypoints, jerky, method="collocation", objective="effort", duration=3.0)
+    assert effort.stats["fallback"] == "ruckig_slowed"
+    assert effort.duration == pytest.approx(3.0, rel=1e-9)
+    check = effort.verify(jerky)
+    assert check.ok and check.max_jerk_ratio is not None
+    np.testing.assert_allclose(effort.at([3.0]).phi[0], waypoints[-1], atol=1e-7)

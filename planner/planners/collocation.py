@@ -35,7 +35,14 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout, Unreachable
+from planner.errors import (
+    Infeasible,
+    InvalidInput,
+    PlannerError,
+    SolverFailed,
+    SolverTimeout,
+    Unreachable,
+)
 from planner.mechanism import Mechanism, WorkingMode
 from planner.planners.path_problem import assemble, stretched_to, timings_of
 from planner.planners.toppra import plan_toppra
@@ -53,6 +60,7 @@ MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, a
 MIN_SEGMENT_TIME = 1e-3  # [s] lower bound of a segment's duration
 CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics real
 IPOPT_MAX_ITER = 3000
+IPOPT_BUDGET_SHARE = 0.7  # of the time budget Ipopt may use; the rest is for the fallback
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_Iterations_Exceeded")
 INFEASIBLE = ("Infeasible_Problem_Detected",)
@@ -254,7 +262,7 @@ def _build(structure: _Structure, warm: bool = False) -> _Nlp:
         "ipopt.sb": "yes",
         "print_time": False,
         "ipopt.max_iter": IPOPT_MAX_ITER,
-        "ipopt.max_wall_time": structure.time_limit,
+        "ipopt.max_wall_time": IPOPT_BUDGET_SHARE * structure.time_limit,
         "ipopt.tol": 1e-9,
         "ipopt.acceptable_tol": 1e-6,
         "error_on_fail": False,
@@ -464,7 +472,7 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
             problem, guide, problem.objective, duration, per_segment, deadline
         )
     except SolverFailed as error:
-        trajectory = _fallback(problem, guide, duration, error)
+        trajectory = _fallback(problem, guide, duration, error, deadline)
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         finer = 2 * int(trajectory.stats["intervals_per_segment"])
@@ -486,25 +494,68 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
 
 
 def _fallback(
-    problem: PlanProblem, guide: Trajectory, duration: float | None, error: SolverFailed
+    problem: PlanProblem,
+    guide: Trajectory,
+    duration: float | None,
+    error: SolverFailed,
+    deadline: Deadline,
 ) -> Trajectory:
-    """What a feasible request gets when Ipopt fails: the verified toppra motion along the
-    path (time), or that motion slowed uniformly to ``duration`` (effort, peak torque: slowing
-    a motion within the torque limits keeps it within them, ``stretched_to``), with
-    ``stats["fallback"]`` and the reason. Without a jerk limit only: toppra's path acceleration
-    jumps, so under one there is nothing to fall back to and the error stands.
+    """What a feasible request gets when Ipopt fails, with ``stats["fallback"]`` and the reason:
+
+    - without a jerk limit, the verified toppra motion along the path (time), or that motion
+      slowed uniformly to ``duration`` (effort, peak torque: slowing a motion that keeps the
+      torque limits keeps them, ``stretched_to``);
+    - with a jerk limit (toppra's path acceleration jumps), the ruckig chain through the same
+      waypoints (which needs an acceleration limit too), played slower to ``duration`` if one
+      is asked for.
+
+    Ipopt gets IPOPT_BUDGET_SHARE of the time budget so that this has the rest. Where neither
+    applies, or the result does not verify, the error stands.
     """
-    timings = timings_of(guide)
-    if problem.limits.jerk is not None or timings is None:
-        raise error
-    stats = {**guide.stats, "fallback": "toppra", "fallback_reason": error.message}
-    if duration is None:
-        return replace(guide, method="collocation", stats=stats)
-    slowed = assemble(problem, stretched_to(timings, duration), "collocation", stats)
+    stats = {"fallback_reason": error.message}
+    if problem.limits.jerk is None:
+        timings = timings_of(guide)
+        if timings is None:
+            raise error
+        if duration is None:
+            return replace(
+                guide, method="collocation", stats={**guide.stats, **stats, "fallback": "toppra"}
+            )
+        slowed = assemble(
+            problem,
+            stretched_to(timings, duration),
+            "collocation",
+            {**guide.stats, **stats, "fallback": "toppra_slowed"},
+        )
+    else:
+        if problem.limits.acceleration is None:
+            raise error
+        from planner.planners.ruckig import ActuatorMotion, plan_ruckig
+
+        try:
+            chain = plan_ruckig(
+                replace(problem, objective="time", time_limit=max(deadline.remaining(), 1e-3))
+            )
+        except PlannerError:
+            raise error from None
+        stats = {**chain.stats, **stats, "fallback": "ruckig"}
+        if duration is None:
+            return replace(chain, method="collocation", objective=problem.objective, stats=stats)
+        motion = chain.motion
+        if not isinstance(motion, ActuatorMotion) or duration < motion.duration:
+            raise error
+        scaled = motion.time_scaled((motion.duration / duration) ** 2)
+        slowed = replace(
+            chain,
+            motion=scaled,
+            waypoint_times=scaled.boundaries(),
+            method="collocation",
+            objective=problem.objective,
+            stats={**stats, "fallback": "ruckig_slowed"},
+        )
     check = slowed.verify(problem.limits)
     if not check.ok:
         raise error
-    slowed.stats["fallback"] = "toppra_slowed"
     return replace(slowed, verification=check)
 
 
