@@ -46,10 +46,20 @@ MAX_SIZE = 8000  # [pixel] largest width or height accepted
 ACTUATOR_COLORS = ("tab:blue", "tab:orange")  # actuator 1, actuator 2
 LIMIT_STYLE: dict[str, Any] = {"linestyle": "--", "linewidth": 1.0, "alpha": 0.8}
 WAYPOINT_STYLE: dict[str, Any] = {"color": "0.5", "linestyle": ":", "linewidth": 0.8}
+# figure fractions of plot_trajectory's margins and gaps
+FIXED_MARGINS = {
+    "left": 0.08,
+    "right": 0.98,
+    "bottom": 0.07,
+    "top": 0.93,
+    "wspace": 0.25,
+    "hspace": 0.12,
+}
 
 
-def new_figure(size: tuple[int, int] = DEFAULT_SIZE) -> Figure:
-    """An empty figure of ``size`` (width, height) [pixel] on its own Agg canvas."""
+def new_figure(size: tuple[int, int] = DEFAULT_SIZE, constrained: bool = True) -> Figure:
+    """An empty figure of ``size`` (width, height) [pixel] on its own Agg canvas; laid out by
+    matplotlib's constrained layout unless the caller places its axes itself."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
@@ -60,7 +70,8 @@ def new_figure(size: tuple[int, int] = DEFAULT_SIZE) -> Figure:
                 f"figure {name} must be an integer in (0, {MAX_SIZE}] pixels, got {value!r}",
                 field="size",
             )
-    figure = Figure(figsize=(width / DPI, height / DPI), dpi=DPI, layout="constrained")
+    layout = "constrained" if constrained else None
+    figure = Figure(figsize=(width / DPI, height / DPI), dpi=DPI, layout=layout)
     FigureCanvasAgg(figure)
     return figure
 
@@ -68,7 +79,8 @@ def new_figure(size: tuple[int, int] = DEFAULT_SIZE) -> Figure:
 def figure_png(figure: Figure) -> bytes:
     """The figure rendered as PNG, at exactly its pixel size."""
     buffer = io.BytesIO()
-    figure.savefig(buffer, format="png", dpi=DPI)
+    # zlib level 1: a third of the encoding time of the default 6, files ~20% larger
+    figure.savefig(buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
     return buffer.getvalue()
 
 
@@ -136,8 +148,11 @@ def plot_trajectory(
                 f"waypoints must have shape (K, 2), got {points.shape}", field="waypoints"
             )
 
-    figure = new_figure(size)
-    grid = figure.add_gridspec(4, 2, width_ratios=(1.6, 1.0))
+    # Fixed margins instead of the constrained layout, which draws the whole figure once more
+    # to measure it (measured: half of a 1.2 s picture); legends at fixed corners for the same
+    # reason ("best" searches every plotted point).
+    figure = new_figure(size, constrained=False)
+    grid = figure.add_gridspec(4, 2, width_ratios=(1.6, 1.0), **FIXED_MARGINS)
     bounds = (
         (None, None, None)
         if limits is None
@@ -166,7 +181,7 @@ def plot_trajectory(
         axes.set_ylabel(label)
         axes.grid(True, alpha=0.3)
         if k == 0 or (k == len(rows) - 1 and bound is not None):
-            axes.legend(loc="best", fontsize="small")
+            axes.legend(loc="upper right", fontsize="small")
         if k < len(rows) - 1:
             axes.tick_params(labelbottom=False)
     assert first is not None
@@ -189,7 +204,7 @@ def plot_trajectory(
     path.set_ylabel(rf"$\varphi_x$ [{angle_unit}]")
     path.set_aspect("equal", adjustable="datalim")
     path.grid(True, alpha=0.3)
-    path.legend(loc="best", fontsize="small")
+    path.legend(loc="upper right", fontsize="small")
     path.set_title("platform path")
     if title:
         figure.suptitle(title)
