@@ -5,13 +5,15 @@
 - the paper replayed: ``DIR/paper.md`` (its title dropped, its headings moved under the
   page's), and the key figures of ``DIR/paper.json``;
 - the planners compared: the summary of ``DIR/planners.json`` (``benchmarks.planners``);
-- speed: the tables of ``DIR/perf.json`` (``benchmarks.perf``);
+- speed: the tables of ``DIR/perf.json`` (``benchmarks.perf``), the targets of issue 9 first;
 - the plans in MuJoCo: the summary of ``DIR/simulate.json`` (``benchmarks.simulate``).
 Every figure it shows is copied from DIR into ``docs/benchmarks/`` and linked from the page.
 
 The README's text between ``<!-- benchmarks:start -->`` and ``<!-- benchmarks:end -->`` (the
 markers are kept; without them the section is appended at the end, markers included) becomes
-the headline: the planners' summary table of the first limit set, and a link to the page. No
+the headline: the planners' summary table of the first limit set, the speed targets (each
+figure with a target of ``DIR/perf.json``'s "targets": measured, its ratio to the floor, met or
+not), and a link to the page. No
 number in either is typed by hand, and regenerating both is one command.
 """
 
@@ -27,7 +29,16 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-__all__ = ["DOCS_PAGE", "END", "START", "main", "render_headline", "render_page", "replace_section"]
+__all__ = [
+    "DOCS_PAGE",
+    "END",
+    "START",
+    "main",
+    "render_headline",
+    "render_page",
+    "replace_section",
+    "speed_headline",
+]
 
 START = "<!-- benchmarks:start -->"
 END = "<!-- benchmarks:end -->"
@@ -98,7 +109,7 @@ def _key(figures: dict[str, str], prefixes: Sequence[str], fallback: int = 0) ->
 
 def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
     """docs/benchmarks.md's markdown and the figures it copied into ``docs``."""
-    from benchmarks import perf, simulate_report
+    from benchmarks import perf_report, simulate_report
     from benchmarks import planners_report as planners
 
     figures = _Figures(results, docs, page)
@@ -135,7 +146,7 @@ def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
     speed = _load(results / "perf.json")
     if speed is not None:
         found.append("perf")
-        parts += [perf.render_markdown(speed, detail=False, level=PAGE_LEVEL + 1), ""]
+        parts += [perf_report.render_markdown(speed, detail=False, level=PAGE_LEVEL + 1), ""]
         fig = speed.get("figures", {})
         parts += figures.block(fig, [n for n in KEY_PERF_FIGURES if n in fig])
     simulated = _load(results / "simulate.json")
@@ -154,7 +165,7 @@ def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
 
 def render_headline(results: Path) -> str:
     """The README's section (markers excluded): the planners' summary table of the first limit
-    set of ``DIR/planners.json``, and where the rest is."""
+    set of ``DIR/planners.json``, the speed targets of ``DIR/perf.json``, and where the rest is."""
     from benchmarks.planners_report import summary_table
 
     h = "#" * SECTION_LEVEL
@@ -181,7 +192,40 @@ def render_headline(results: Path) -> str:
             *summary_table(summary),
             "",
         ]
+    speed = _load(results / "perf.json")
+    parts += speed_headline((speed or {}).get("targets") or {})
     return _tidy(parts)
+
+
+def speed_headline(targets: dict[str, Any]) -> list[str]:
+    """The figures of perf.json's "targets" section that have a target, as a table (markdown
+    lines; none when the section is missing or was skipped)."""
+    rows = [f for f in targets.get("figures", []) if f.get("met") is not None]
+    if not rows:
+        return []
+    floor = targets["floor"]["circle"]
+    lines = [
+        "Speed against the targets of issue 9, each also as a ratio to toppra's bare core on the "
+        f"circle's {floor['gridpoints']}-point grid ({1e3 * floor['seconds']:.1f} ms in the same "
+        "run):",
+        "",
+        "| figure | measured [ms] | / floor | target | met |",
+        "|---|---|---|---|---|",
+    ]
+    for f in rows:
+        lines.append(
+            f"| {f['name']} | {1e3 * f['seconds']:.1f} | {f['ratio_to_floor']:.2f} | "
+            f"{f['target']} | {'yes' if f['met'] else '**no**'} |"
+        )
+    load = targets.get("load")
+    if load:
+        lines += [
+            "",
+            f"At {load['clients']} clients: {load['plans_per_second']:.1f} plans/s of distinct "
+            f"3-waypoint toppra plans (target >= 40: "
+            f"{'met' if targets.get('load_target_met') else '**not met**'}).",
+        ]
+    return [*lines, ""]
 
 
 def _tidy(parts: list[str]) -> str:

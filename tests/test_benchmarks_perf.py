@@ -1,22 +1,29 @@
-"""benchmarks.perf at --quick size (the real server included), and its pieces."""
+"""benchmarks.perf at --quick size (the real server included), and its pieces.
+
+The "targets" section (benchmarks.perf_targets, which starts servers of its own) is left out of
+the quick run; its wiring is tested with a stand-in module and with the module missing."""
 
 from __future__ import annotations
 
 import json
+import math
+import sys
+import types
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
 
-from benchmarks.perf import (
-    CLIENTS,
+from benchmarks import perf
+from benchmarks.perf import SECTIONS, main
+from benchmarks.perf_methods import (
     QUICK_GRIDPOINTS,
     QUICK_PER_SEGMENT,
     growth_exponent,
-    main,
     make_inverse_dynamics,
 )
+from benchmarks.perf_service import CLIENTS, QUICK_LOAD_COUNTS
 from planner.dynamics import actuator_torque
 from planner.kinematics import actuator_rates, differential_kinematics, inverse_kinematics
 
@@ -25,12 +32,13 @@ pytestmark = pytest.mark.slow
 DURATION_RTOL = 1e-2  # ours and the baseline find the same duration, to 1 % at the least
 SOCP_GAP = 1e-3  # socp's time on the same grid as toppra's, relative
 FILES = ("perf.json", "perf.md", "perf_toppra.png", "perf_scaling.png", "perf_service.png")
+QUICK_SECTIONS = [s for s in SECTIONS if s != "targets"]
 
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
     out = tmp_path_factory.mktemp("perf")
-    assert main(["--out", str(out), "--quick"]) == 0
+    assert main(["--out", str(out), "--quick", "--sections", *QUICK_SECTIONS]) == 0
     return out, json.loads((out / "perf.json").read_text())
 
 
@@ -39,8 +47,15 @@ def test_files(quick: tuple[Path, dict[str, Any]]) -> None:
     for name in FILES:
         assert (out / name).stat().st_size > 0, name
     assert set(results["figures"]) == set(FILES[2:])
+    assert results["sections"] == QUICK_SECTIONS and "targets" not in results
     md = (out / "perf.md").read_text()
     assert "ours against the toppra-package baseline" in md and "under load" in md
+    # the load tables come under the service's section
+    assert (
+        md.index("## The service under load")
+        < md.index("### Load and soak")
+        < md.index("## Figures")
+    )
 
 
 def test_toppra_against_the_baseline(quick: tuple[Path, dict[str, Any]]) -> None:
@@ -74,15 +89,72 @@ def test_service_under_load(quick: tuple[Path, dict[str, Any]]) -> None:
     _, results = quick
     svc = results["service"]
     assert [lv["clients"] for lv in svc["levels"]] == list(CLIENTS)
-    if svc["plan_available"]:
-        assert {"toppra", "socp"} <= set(svc["methods"])
-        assert any(label.startswith("socp") for label in svc["mix"])
-    else:
-        assert "404" in svc["note"]
+    assert {"toppra", "socp", "collocation", "ruckig"} <= set(svc["methods"])
+    assert any(label.startswith("socp") for label in svc["mix"])
     for lv in svc["levels"]:
         assert lv["errors"] == 0, lv["error_kinds"]
         assert lv["requests"] >= lv["clients"] and lv["throughput"] > 0
         assert 0 < lv["p50"] <= lv["p99"] <= lv["max"]
+
+
+def test_load_and_soak_on_the_same_server(quick: tuple[Path, dict[str, Any]]) -> None:
+    out, results = quick
+    loaded = results["load"]
+    assert loaded["counts"] == {**QUICK_LOAD_COUNTS, "levels": list(QUICK_LOAD_COUNTS["levels"])}
+    solved = loaded["latency"]["solved"]
+    assert solved["plans"] == QUICK_LOAD_COUNTS["latency_plans"] and solved["errors"] == 0
+    assert [lv["clients"] for lv in loaded["load"]] == [16, 64]
+    for lv in [solved, *loaded["load"], loaded["soak"]["load"]]:
+        assert lv["errors"] == 0, lv["statuses"]
+        assert set(lv["statuses"]) <= {"200", "503"}
+        assert lv["p50_ms"] is not None and 0 < lv["p50_ms"] <= lv["p99_ms"]
+    assert loaded["soak"]["load"]["plans"] == QUICK_LOAD_COUNTS["soak_plans"]
+    before, after = loaded["soak"]["memory_before"], loaded["soak"]["memory_after"]
+    assert len(before["workers"]) == len(after["workers"]) >= 1
+    assert all(math.isfinite(g) for g in loaded["soak"]["growth"].values())
+    md = (out / "perf.md").read_text()
+    assert f"| 1 | {solved['throughput']:.1f} |" in md and "| server |" in md
+
+
+def _stand_in_targets(monkeypatch: pytest.MonkeyPatch) -> list[bool]:
+    """A benchmarks.perf_targets of measure and render_markdown; what measure was called with."""
+    quick_calls: list[bool] = []
+
+    def measure(quick: bool, log: Any) -> dict[str, Any]:
+        quick_calls.append(quick)
+        return {"figures": [{"name": "circle over HTTP", "seconds": 0.0625}]}
+
+    def render_markdown(results: dict[str, Any], level: int) -> str:
+        (f,) = results["figures"]
+        return f"{'#' * level} Stand-in targets\n\n| {f['name']} | {f['seconds'] * 1e3:.1f} |\n"
+
+    module = types.ModuleType("benchmarks.perf_targets")
+    module.measure = measure  # type: ignore[attr-defined]
+    module.render_markdown = render_markdown  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "benchmarks.perf_targets", module)
+    return quick_calls
+
+
+def test_targets_come_first(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    calls = _stand_in_targets(monkeypatch)
+    results = perf.run(tmp_path, quick=True, sections=["ruckig", "targets"], progress=False)
+    assert calls == [True] and results["sections"] == ["targets", "ruckig"]
+    assert results["targets"]["figures"][0]["seconds"] == 0.0625
+    md = (tmp_path / "perf.md").read_text()
+    assert "\n## Stand-in targets\n\n| circle over HTTP | 62.5 |\n" in md
+    assert md.index("## Stand-in targets") < md.index("## Scaling of the other methods")
+    assert json.loads((tmp_path / "perf.json").read_text())["targets"] == results["targets"]
+
+
+def test_targets_skipped_when_the_module_is_missing(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    monkeypatch.setattr(perf, "TARGETS_MODULE", "benchmarks.perf_targets_not_here")
+    targets = perf.measure_targets(quick=True, log=lambda message: None)
+    assert "benchmarks.perf_targets_not_here is not in this tree" in targets["skipped"]
+    from benchmarks.perf_report import render_targets
+
+    assert render_targets(targets, 2).startswith("## Targets\n\nSkipped: benchmarks.")
 
 
 def test_inverse_dynamics_callback_is_the_model() -> None:

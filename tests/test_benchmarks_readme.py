@@ -1,6 +1,7 @@
 """benchmarks.readme on a temporary README: docs/benchmarks.md and the headline between the
 README's markers are generated from small real runs of benchmarks.planners and benchmarks.perf,
-a stand-in paper.md and a stand-in simulate.json."""
+a stand-in paper.md, a stand-in simulate.json and stand-in speed targets (the members
+benchmarks.perf_targets.measure returns, which start servers of their own)."""
 
 from __future__ import annotations
 
@@ -44,6 +45,24 @@ SIMULATE = {  # the members benchmarks.simulate_report reads, for one motion
     "tracking_ratio_min": 400.0, "open_loop_drift_max": 0.02,
     "motions": {"eq29 toppra": {"kinematics_max_error": 1.5e-12, "tracking_ratio": 400.0}},
 }  # fmt: skip
+TARGETS = {  # the members benchmarks.perf_targets.render_markdown and readme.speed_headline read
+    "floor": {"circle": {"gridpoints": 879, "seconds": 0.05},
+              "n1000": {"gridpoints": 1000, "seconds": 0.1}},
+    "figures": [
+        {"name": "toppra, eq. 30 circle, over HTTP", "seconds": 0.08, "ratio_to_floor": 1.6,
+         "target": "ratio to the floor on the same grid <= 2", "met": True},
+        {"name": "toppra, eq. 30 circle, in-process", "seconds": 0.07, "ratio_to_floor": 1.4,
+         "target": "-", "met": None},
+        {"name": "ruckig, eq. 30 (73 waypoints), in-process", "seconds": 0.125,
+         "ratio_to_floor": 2.5, "target": "<= 100 ms", "met": False},
+    ],
+    "load": {"clients": 16, "plans_per_second": 41.5, "p50_ms": 300.0, "p99_ms": 700.0,
+             "statuses": {"200": 160}, "errors": 0},
+    "load_target_met": True,
+    "socp_over_toppra": [1.5, 1.25],
+    "growth_floor_exponent": 1.0, "growth_waypoints_exponent": 0.5,
+    "growth_waypoints": [{"waypoints": 19, "seconds": 0.05}, {"waypoints": 73, "seconds": 0.1}],
+}  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +71,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     args = ["--out", str(out), "--paper-paths", "eq29", "--count", "0"]
     assert planners.main([*args, "--methods", "toppra", "socp", "--workers", "1"]) == 0
     assert perf.main(["--out", str(out), "--quick", "--sections", "toppra"]) == 0
+    speed = json.loads((out / "perf.json").read_text())
+    (out / "perf.json").write_text(json.dumps({**speed, "targets": TARGETS}))
     (out / "paper.md").write_text(PAPER_MD)
     (out / "paper.json").write_text(json.dumps({"figures": PAPER_FIGURES}))
     for name in PAPER_FIGURES:
@@ -74,6 +95,12 @@ def test_page_and_headline(results: Path, tmp_path: Path) -> None:
     assert "\n## Benchmarks\n" in headline and f"]({DOCS_PAGE.as_posix()})" in headline
     assert f"| toppra vs socp on the same grid, largest relative gap | {gap:.3g} |" in headline
     assert "### " not in headline  # the tables are on the page, not in the README
+    # the speed targets' rows that have a target, and the load figure
+    assert "| toppra, eq. 30 circle, over HTTP | 80.0 | 1.60 | ratio to the floor" in headline
+    assert "| ruckig, eq. 30 (73 waypoints), in-process | 125.0 | 2.50 | <= 100 ms | **no** |" in (
+        headline
+    )
+    assert "in-process | 70.0" not in headline and "41.5 plans/s" in headline
     page = (tmp_path / DOCS_PAGE).read_text()
     assert page.startswith("# Benchmarks\n")
     for heading in (
@@ -90,6 +117,12 @@ def test_page_and_headline(results: Path, tmp_path: Path) -> None:
     speed = json.loads((results / "perf.json").read_text())
     row = speed["toppra"]["rows"][0]
     assert f"| {row['gridpoints']} | {row['ours_median'] * 1e3:.1f} |" in page
+    # the targets' table first in the Speed part, under it
+    speed_part = page[page.index("\n## Speed\n") :]
+    assert speed_part.index("\n### Speed against the floor (issue 9)\n") < speed_part.index(
+        "\n### toppra: ours against"
+    )
+    assert "| toppra, eq. 30 circle, in-process | 70.0 | 1.40 | - | - |" in speed_part
     assert "| eq29 toppra | 1.5e-12 |" in page
     # every figure linked is copied beside the page, and linked relative to it
     docs = tmp_path / DOCS_DIR

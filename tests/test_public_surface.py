@@ -36,7 +36,7 @@ def test_every_module_declares_what_it_exports() -> None:
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("planner", "api", "benchmarks")
 MAX_MODULE_LINES = 600  # [lines] a module is one concern, roughly a screen of contents
-BEING_SPLIT = {"benchmarks/perf.py"}  # issue 10: the lead splits it
+BEING_SPLIT: set[str] = set()  # issue 10: every oversized module is split (perf.py last)
 
 
 def _modules() -> dict[str, Path]:
