@@ -13,7 +13,7 @@ The README's text between ``<!-- benchmarks:start -->`` and ``<!-- benchmarks:en
 markers are kept; without them the section is appended at the end, markers included) becomes
 the headline: the planners' summary table of the first limit set, the speed targets (each
 figure with a target of ``DIR/perf.json``'s "targets": measured, its ratio to the floor, met or
-not), and a link to the page. No
+not), a line of the load test and soak, and a link to the page. No
 number in either is typed by hand, and regenerating both is one command.
 """
 
@@ -37,6 +37,7 @@ __all__ = [
     "render_headline",
     "render_page",
     "replace_section",
+    "soak_headline",
     "speed_headline",
 ]
 
@@ -165,7 +166,8 @@ def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
 
 def render_headline(results: Path) -> str:
     """The README's section (markers excluded): the planners' summary table of the first limit
-    set of ``DIR/planners.json``, the speed targets of ``DIR/perf.json``, and where the rest is."""
+    set of ``DIR/planners.json``, the speed targets and the soak of ``DIR/perf.json``, and where
+    the rest is."""
     from benchmarks.planners_report import summary_table
 
     h = "#" * SECTION_LEVEL
@@ -194,7 +196,28 @@ def render_headline(results: Path) -> str:
         ]
     speed = _load(results / "perf.json")
     parts += speed_headline((speed or {}).get("targets") or {})
+    parts += soak_headline((speed or {}).get("load") or {})
     return _tidy(parts)
+
+
+def soak_headline(loaded: dict[str, Any]) -> list[str]:
+    """One line of perf.json's "load" section (``benchmarks.load``): the largest load level and
+    the soak with its largest memory growth (none when the section is missing)."""
+    if not loaded.get("load"):
+        return []
+    top = max(loaded["load"], key=lambda lv: lv["clients"])
+    text = (
+        f"The service on loopback (`benchmarks.load`): at {top['clients']} clients "
+        f"{top['throughput']:.1f} plans/s, {top['share_503']:.1%} answered 503"
+    )
+    soaked = loaded.get("soak")
+    if soaked:
+        level = soaked["load"]
+        text += (
+            f"; a soak of {level['plans']} plans at {level['clients']} clients, resident memory "
+            f"grown by {soaked['max_growth']:.1%} at the most"
+        )
+    return [text + ".", ""]
 
 
 def speed_headline(targets: dict[str, Any]) -> list[str]:

@@ -11,7 +11,16 @@ from pathlib import Path
 import pytest
 
 from benchmarks import perf, planners
-from benchmarks.readme import DOCS_DIR, DOCS_PAGE, END, START, main, replace_section
+from benchmarks.readme import (
+    DOCS_DIR,
+    DOCS_PAGE,
+    END,
+    START,
+    main,
+    replace_section,
+    soak_headline,
+    speed_headline,
+)
 
 pytestmark = pytest.mark.slow
 
@@ -147,3 +156,21 @@ def test_without_markers_the_section_is_appended(results: Path, tmp_path: Path) 
 def test_replace_section_rejects_an_end_before_a_start() -> None:
     with pytest.raises(ValueError, match="without"):
         replace_section(f"{END}\n{START}\n", "x\n")
+
+
+def test_the_soak_line_and_sections_left_out() -> None:
+    loaded = {
+        "load": [
+            {"clients": 16, "throughput": 42.25, "share_503": 0.0},
+            {"clients": 64, "throughput": 40.5, "share_503": 0.125},
+        ],
+        "soak": {"load": {"plans": 2000, "clients": 16}, "max_growth": 0.034},
+    }
+    assert soak_headline(loaded) == [
+        "The service on loopback (`benchmarks.load`): at 64 clients 40.5 plans/s, 12.5% "
+        "answered 503; a soak of 2000 plans at 16 clients, resident memory grown by 3.4% at "
+        "the most.",
+        "",
+    ]
+    assert soak_headline({}) == [] and speed_headline({}) == []
+    assert speed_headline({"skipped": "benchmarks.perf_targets is not in this tree"}) == []
