@@ -32,12 +32,12 @@ _exp = exponent_text
 
 def render_targets(targets: dict[str, Any], level: int) -> str:
     """The "targets" section: ``benchmarks.perf_targets.render_markdown`` at heading ``level``,
-    or why the section was skipped."""
+    or why the section was skipped (markdown, no trailing newline)."""
     if "skipped" in targets:
-        return f"{'#' * level} Targets\n\nSkipped: {targets['skipped']}\n"
+        return f"{'#' * level} Targets\n\nSkipped: {targets['skipped']}"
     perf_targets = importlib.import_module(TARGETS_MODULE)  # measured, so it is there
     text: str = perf_targets.render_markdown(targets, level)
-    return text.strip() + "\n"
+    return text.strip()
 
 
 def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1) -> str:
