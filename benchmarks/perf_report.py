@@ -147,7 +147,12 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             f"{svc['server']}; request mix: {', '.join(svc['mix'])}, every request a plan of "
             "its own (a waypoint moved by a micro-degree: solved, not answered from the cache); "
             f"at most {svc['max_requests_per_level']} requests and {svc['level_time_limit']:g} s "
-            f"per level, after a warm-up of {svc['warm_up_time']:.1f} s.",
+            f"per level, after a warm-up of {svc['warm_up_time']:.1f} s."
+            + (
+                f" Left out of this run's mix: {', '.join(svc['left_out'])}."
+                if svc.get("left_out")
+                else ""
+            ),
             "",
             "| clients | requests | errors | throughput [req/s] | p50 [s] | p99 [s] | max [s] |",
             "|---|---|---|---|---|---|---|",

@@ -8,7 +8,8 @@ answers 200, that is once its solver processes are warm):
   ``POST /v1/plan`` requests (every method the server offers, on eq. 29 and on 3 waypoints,
   each request's last waypoint moved by a micro-degree more, so that every one solves rather
   than being answered from the result cache), each level bounded in requests and in time,
-  after an unmeasured warm-up;
+  after an unmeasured warm-up (``--quick`` leaves collocation out of the mix: each solver
+  process builds its NLP once per structure, seconds a smoke run need not spend);
 - "load": ``benchmarks.load.run`` against the same server (one-client latency, 16 and 64
   clients, a soak with the resident memory of every process), smaller counts with ``--quick``.
 """
@@ -46,6 +47,7 @@ QUICK_LEVEL_REQUESTS = 8
 WARM_UP_CLIENTS = 2  # concurrent warm-up clients: every solver process of the server warms up
 WARM_UP_ROUNDS = 2  # unmeasured passes over the request mix before the levels
 QUICK_WARM_UP_ROUNDS = 1
+QUICK_LEFT_OUT = ("collocation",)  # --quick: its NLP is built per worker and structure (seconds)
 LEVEL_SECONDS = 60.0  # [s] a level stops sending after this
 QUICK_LEVEL_SECONDS = 20.0
 REQUEST_TIMEOUT = 120.0  # [s] of one HTTP request
@@ -54,10 +56,10 @@ PLAN_TIME_LIMIT = 30.0  # [s] the time_limit of every request of the mix
 LEVEL_VARIANTS = 10_000  # [-] request variants kept apart per level (> any level's requests)
 LOAD_COUNTS: dict[str, Any] = {}  # benchmarks.load.run's own defaults: 64 clients, 2000-plan soak
 QUICK_LOAD_COUNTS: dict[str, Any] = {  # --quick: the same figures, a smoke run's counts
-    "latency_plans": 10,
+    "latency_plans": 5,
     "levels": (16, 64),
     "plans_per_level": 64,  # one plan per client of the 64-client level at the least
-    "soak_plans": 64,
+    "soak_plans": 32,  # two plans a client of the soak
 }
 
 
@@ -195,12 +197,15 @@ def bench_service(
     seconds: float,
     warm_up_rounds: int,
     log: Callable[[str], None],
+    left_out: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """The mixed-request levels of the module docstring against the server at ``base_url``."""
+    """The mixed-request levels of the module docstring against the server at ``base_url``,
+    every offered method but those ``left_out`` in the mix."""
     import httpx
 
     with httpx.Client(base_url=base_url, timeout=REQUEST_TIMEOUT) as c:
-        methods = _offered_methods(c)
+        offered = _offered_methods(c)
+    methods = [m for m in offered if m not in left_out]
     mix = _plan_requests(methods)
     warm_up_requests = warm_up_rounds * len(mix)
     warm_started = time.perf_counter()
@@ -221,6 +226,7 @@ def bench_service(
         "server": "python -m uvicorn api.main:app (loopback, default settings)",
         "server_workers": os.environ.get("SPM_WORKERS", "default"),
         "methods": methods,
+        "left_out": [m for m in offered if m in left_out],
         "mix": [label for label, _, _ in mix],
         "max_requests_per_level": max_requests,
         "warm_up_requests": warm_up_requests,
@@ -262,6 +268,7 @@ def bench_server(
                 QUICK_LEVEL_SECONDS if quick else LEVEL_SECONDS,
                 QUICK_WARM_UP_ROUNDS if quick else WARM_UP_ROUNDS,
                 log,
+                QUICK_LEFT_OUT if quick else (),
             )
         if "load" in sections:
             out["load"] = bench_load(server.url, quick, log)

@@ -89,7 +89,9 @@ def test_service_under_load(quick: tuple[Path, dict[str, Any]]) -> None:
     _, results = quick
     svc = results["service"]
     assert [lv["clients"] for lv in svc["levels"]] == list(CLIENTS)
-    assert {"toppra", "socp", "collocation", "ruckig"} <= set(svc["methods"])
+    assert {"toppra", "socp", "ruckig"} <= set(svc["methods"])
+    assert svc["left_out"] == ["collocation"]  # --quick: no NLP builds in the workers
+    assert not any(label.startswith("collocation") for label in svc["mix"])
     assert any(label.startswith("socp") for label in svc["mix"])
     for lv in svc["levels"]:
         assert lv["errors"] == 0, lv["error_kinds"]
