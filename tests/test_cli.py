@@ -4,6 +4,7 @@ plans a directory in solver processes with a summary, ``ik``/``fk`` answer as th
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -13,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from click.testing import CliRunner, Result
 
@@ -82,6 +84,16 @@ def test_plan_json_is_the_services_response(tmp_path: Path, service: TestClient)
     assert text == expected.content
 
 
+def same_picture(a: bytes, b: bytes, share: float = 1e-3) -> bool:
+    """Two PNGs of the same size whose pixels differ in at most ``share`` of the picture."""
+    from PIL import Image
+
+    first, second = (np.asarray(Image.open(io.BytesIO(x)).convert("RGB")) for x in (a, b))
+    if first.shape != second.shape:
+        return False
+    return bool(np.mean(np.any(first != second, axis=-1)) <= share)
+
+
 def test_plan_csv_and_png_by_suffix(tmp_path: Path, service: TestClient) -> None:
     request = write(tmp_path, "three.json", THREE)
     result = run("plan", str(request), "-o", str(tmp_path / "plan.csv"))
@@ -93,7 +105,10 @@ def test_plan_csv_and_png_by_suffix(tmp_path: Path, service: TestClient) -> None
     assert result.exit_code == 0, result.stderr
     picture = (tmp_path / "plan.png").read_bytes()
     assert picture[:8] == b"\x89PNG\r\n\x1a\n" and len(picture) > 20_000
-    assert picture == service.post("/v1/plan", json=THREE, headers={"Accept": "image/png"}).content
+    served = service.post("/v1/plan", json=THREE, headers={"Accept": "image/png"}).content
+    # the same picture: the numbers are the same bytes (above); the rendering of a worker and of
+    # this process may differ in a few antialiased pixels (font state is per process)
+    assert same_picture(picture, served)
     # to stdout, in the format asked for
     result = run("plan", str(request), "--format", "csv")
     assert result.stdout_bytes == expected.content
