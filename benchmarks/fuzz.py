@@ -46,7 +46,7 @@ from planner.planners.path_problem import static_torque
 from planner.problem import PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
-__all__ = ["ISSUE_13_REQUESTS", "audit", "main", "random_request", "run"]
+__all__ = ["ISSUE_13_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_request", "run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -142,6 +142,71 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
             "acceleration": [2000, 2000],
             "jerk": [50000, 50000],
         },
+    },
+]
+
+
+# Requests the 1,000-per-method run refused before their fixes (Clarabel InsufficientProgress
+# three times: socp now falls back to the verified toppra plan; a pass-through ruckig chain over
+# a static-torque limit where the stop chain is not: ruckig now tries the stop chain).
+REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    {
+        "waypoints": [[1.05, -6.622], [-6.673, -10.463], [2.532, 3.397], [-4.954, 7.268]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [1.0957567204826542, 1.0677940958155476],
+            "velocity": [66.68889026287907, 66.68889026287907],
+        },
+        "sample_period": 0.005,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[3.35, 5.903], [-5.014, 4.782]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.3673451627766385, 0.37338475774449653],
+            "velocity": [248.95712752503613, 248.95712752503613],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[-3.33, 4.283], [-1.493, -3.59]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [0.3708994411259365, 0.37176786070686085],
+            "velocity": [218.1745082003537, 218.1745082003537],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[-6.213, -4.828], [9.458, -4.04], [-11.994, -8.11], [1.355, 2.458]],
+        "angle_unit": "deg",
+        "method": "ruckig",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.9723853236502322, 0.9681908476014409],
+            "velocity": [204.89660069735407, 204.89660069735407],
+            "acceleration": [3962.7113183179863, 3962.7113183179863],
+            "jerk": [80073.63908334507, 80073.63908334507],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
     },
 ]
 

@@ -70,8 +70,9 @@ def new_figure(size: tuple[int, int] = DEFAULT_SIZE, constrained: bool = True) -
                 f"figure {name} must be an integer in (0, {MAX_SIZE}] pixels, got {value!r}",
                 field="size",
             )
-    layout = "constrained" if constrained else None
-    figure = Figure(figsize=(width / DPI, height / DPI), dpi=DPI, layout=layout)
+    figure = Figure(
+        figsize=(width / DPI, height / DPI), dpi=DPI, layout="constrained" if constrained else None
+    )
     FigureCanvasAgg(figure)
     return figure
 

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from benchmarks.fuzz import ISSUE_13_REQUESTS, audit, requests_for
+from benchmarks.fuzz import ISSUE_13_REQUESTS, REGRESSION_REQUESTS, audit, requests_for
 from planner import InvalidInput, Mechanism, SolverFailed, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
@@ -39,7 +39,9 @@ SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig
 )
 
 
-@pytest.mark.parametrize("request_body", SMALL_FUZZ, ids=lambda r: r["method"])
+@pytest.mark.parametrize(
+    "request_body", SMALL_FUZZ + REGRESSION_REQUESTS, ids=lambda r: r["method"]
+)
 def test_seeded_random_requests_pass_the_audit(request_body: dict[str, Any]) -> None:
     result = audit(request_body)
     assert result["status"] == "ok", result
@@ -150,3 +152,22 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
     check = effort.verify(jerky)
     assert check.ok and check.max_jerk_ratio is not None
     np.testing.assert_allclose(effort.at([3.0]).phi[0], waypoints[-1], atol=1e-7)
+
+
+def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from planner.planners import socp
+
+    def failing(*args: Any, **kwargs: Any) -> Any:
+        raise SolverFailed("Clarabel ended with status InsufficientProgress", field="method")
+
+    monkeypatch.setattr(socp, "solve_socp", failing)
+    fastest = plan(EQ29_WAYPOINTS, LIMITS, method="socp")
+    assert fastest.stats["fallback"] == "toppra" and fastest.method == "socp"
+    assert fastest.duration == pytest.approx(plan(EQ29_WAYPOINTS, LIMITS).duration, rel=1e-12)
+    assert fastest.verify(LIMITS).ok
+    slow = plan(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=1.5)
+    assert slow.stats["fallback"] == "toppra_slowed"
+    assert slow.duration == pytest.approx(1.5, rel=1e-12)
+    assert slow.verify(LIMITS).ok

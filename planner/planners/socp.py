@@ -39,6 +39,7 @@ from planner.planners.path_problem import (
     grid_data,
     slowed_uniformly,
     stretched_to,
+    timings_of,
     uniform_grid,
 )
 from planner.planners.toppra import plan_toppra
@@ -346,14 +347,6 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
     grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
     scale = np.asarray(reference.stats["limit_scale"])
     toppra_limits = problem.limits.scaled(scale)
-    same_grid, same_stats = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
-    socp_time = sum(t.duration for t in same_grid)
-    certificate = {
-        "toppra_duration": reference.duration,
-        "socp_duration": socp_time,
-        "relative_gap": (reference.duration - socp_time) / socp_time,
-        "gridpoints": sum(len(g) for g in grids),
-    }
     if problem.objective == "peak_torque":
         assert problem.duration is not None
         if problem.duration < reference.duration * (1 - 1e-9):
@@ -363,6 +356,18 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
                 f"{reference.duration:.6g} s (toppra)",
                 field="duration",
             )
+
+    try:
+        same_grid, same_stats = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
+    except SolverFailed as error:
+        return _fallback(problem, reference, error, started)
+    socp_time = sum(t.duration for t in same_grid)
+    certificate = {
+        "toppra_duration": reference.duration,
+        "socp_duration": socp_time,
+        "relative_gap": (reference.duration - socp_time) / socp_time,
+        "gridpoints": sum(len(g) for g in grids),
+    }
 
     def solve(limits: Limits) -> Trajectory:
         if problem.objective == "time" and limits == toppra_limits:
@@ -375,7 +380,12 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
             timings = stretched_to(timings, float(problem.duration or 0.0))
         return assemble(problem, timings, "socp", stats)
 
-    trajectory = solve_verified(problem, solve, "socp", deadline, scale, slowed_uniformly(problem))
+    try:
+        trajectory = solve_verified(
+            problem, solve, "socp", deadline, scale, slowed_uniformly(problem)
+        )
+    except SolverFailed as error:
+        return _fallback(problem, reference, error, started)
     if (
         problem.objective == "peak_torque"
         and trajectory.stats.get("peak_torque_ratio", 0.0) > 1.0 + 1e-6
@@ -393,3 +403,30 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
         grid_step=step,
     )
     return trajectory
+
+
+def _fallback(
+    problem: PlanProblem, reference: Trajectory, error: SolverFailed, started: float
+) -> Trajectory:
+    """What a feasible request gets when Clarabel fails (InsufficientProgress, seen on 3 of
+    1,000 random requests): the verified toppra plan of the same path and grid (time, and a
+    feasible if not optimal answer to time_effort), or that plan slowed uniformly to the
+    duration (peak_torque; slowing keeps the torque limits), with ``stats["fallback"]``."""
+    stats = {
+        **reference.stats,
+        "fallback": "toppra",
+        "fallback_reason": error.message,
+        "certificate": None,
+        "solve_time": time.perf_counter() - started,
+    }
+    if problem.objective != "peak_torque":
+        return replace(reference, method="socp", objective=problem.objective, stats=stats)
+    timings = timings_of(reference)
+    if timings is None:
+        raise error
+    slowed = assemble(problem, stretched_to(timings, float(problem.duration or 0.0)), "socp", stats)
+    check = slowed.verify(problem.limits)
+    if not check.ok:
+        raise error
+    slowed.stats["fallback"] = "toppra_slowed"
+    return replace(slowed, verification=check)

@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import (
+    Infeasible,
     InvalidInput,
     PlannerError,
     SolverFailed,
@@ -109,7 +110,10 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
             try:
                 unit = _chain_motion(problem, theta, states, limits)
                 found = torque_feasible(problem, unit, deadline, "pass_through")
-            except (Unreachable, SolverFailed) as error:
+            except (Unreachable, Infeasible, SolverFailed) as error:
+                # a pass-through chain may swing through a pose whose static torque is over a
+                # limit, or out of the workspace, where the stop chain (straight between the
+                # waypoints' actuator angles) does not: only that chain's failure is final
                 if isinstance(error, SolverTimeout):
                     raise
                 failure = failure or error
