@@ -100,7 +100,7 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
     def failing(*args: Any, **kwargs: Any) -> Any:
         raise SolverFailed("collocation: Ipopt ended with Restoration_Failed", field="method")
 
-    monkeypatch.setattr(collocation, "_solve", failing)
+    monkeypatch.setattr(collocation, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0]])
     fastest = plan(waypoints, LIMITS, method="collocation")
     assert fastest.stats["fallback"] == "toppra"
@@ -139,7 +139,8 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
     def failing(*args: Any, **kwargs: Any) -> Any:
         raise SolverFailed("collocation: Ipopt ended with Maximum_WallTime_Exceeded", field="x")
 
-    monkeypatch.setattr(collocation, "_solve", failing)
+    # the whole Ipopt stage fails (not only its solve): no jerk-limited NLP is built for nothing
+    monkeypatch.setattr(collocation, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
     jerky = Limits((2.5, 2.5), (2.0, 2.0), (20.0, 20.0), (200.0, 200.0))
     fastest = plan(waypoints, jerky, method="collocation")
