@@ -60,70 +60,44 @@ IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientatio
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
 
 # The three requests of issue 13, replayed in every run (and in the tests).
+ISSUE_13_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
+    [-3.198, -3.964],
+    [7.18, 0.516],
+    [-4.996, 3.781],
+    [-10.271, 9.499],
+    [9.16, -11.116],
+]
+
+
+def _time_optimal(
+    method: str, model: str, waypoints: list[list[float]], torque: float, velocity: float
+) -> dict[str, Any]:
+    """A time-optimal request in degrees: ``torque`` [N m] and ``velocity`` [rad/s] limits."""
+    return {
+        "waypoints": waypoints,
+        "angle_unit": "deg",
+        "method": method,
+        "objective": "time",
+        "model": model,
+        "sample_period": 0.002,
+        "limits": {"torque": [torque] * 2, "velocity": [math.degrees(velocity)] * 2},
+    }
+
+
 ISSUE_13_REQUESTS: list[dict[str, Any]] = [
-    {
-        "waypoints": [
-            [-3.198, -3.964],
-            [7.18, 0.516],
-            [-4.996, 3.781],
-            [-10.271, 9.499],
-            [9.16, -11.116],
-        ],
-        "angle_unit": "deg",
-        "method": "toppra",
-        "objective": "time",
-        "model": "rigid_body",
-        "sample_period": 0.002,
-        "limits": {"torque": [3.913342122364414, 3.913342122364414], "velocity": [208.8, 208.8]},
-    },
-    {
-        "waypoints": [
-            [-9.148, -1.942],
-            [1.143, 6.31],
-            [-1.869, -7.31],
-            [6.122, -10.205],
-            [-0.953, 1.203],
-        ],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "paper",
-        "sample_period": 0.002,
-        "limits": {
-            "torque": [1.3831484248852082, 1.3831484248852082],
-            "velocity": [math.degrees(3.214002293789769)] * 2,
-        },
-    },
-    {
-        "waypoints": [
-            [-3.198, -3.964],
-            [7.18, 0.516],
-            [-4.996, 3.781],
-            [-10.271, 9.499],
-            [9.16, -11.116],
-        ],
-        "angle_unit": "deg",
-        "method": "toppra",
-        "objective": "time",
-        "model": "rigid_body",
-        "sample_period": 0.002,
-        "limits": {"torque": [3.91, 3.91], "velocity": [208.55, 208.55]},
-    },
-    {
-        "waypoints": [
-            [-3.198, -3.964],
-            [7.18, 0.516],
-            [-4.996, 3.781],
-            [-10.271, 9.499],
-            [9.16, -11.116],
-        ],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "rigid_body",
-        "sample_period": 0.002,
-        "limits": {"torque": [3.91, 3.91], "velocity": [208.55, 208.55]},
-    },
+    # 1: samples above the limit while verification said ok (0.002 s samples, deg)
+    _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.913342122364414, 3.644272582848976),
+    _time_optimal(
+        "socp",
+        "paper",
+        [[-9.148, -1.942], [1.143, 6.31], [-1.869, -7.31], [6.122, -10.205], [-0.953, 1.203]],
+        1.3831484248852082,
+        3.214002293789769,
+    ),
+    # 2: the first with the limits rounded, refused after 8 tightenings, by both methods
+    _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
+    _time_optimal("socp", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
+    # 3: ruckig refused for the platform-space line it does not follow
     {
         "waypoints": [[12, -44], [-6, -34]],
         "angle_unit": "deg",
@@ -144,7 +118,6 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
         },
     },
 ]
-
 
 # Requests the 1,000-per-method run refused before their fixes (Clarabel InsufficientProgress
 # three times: socp now falls back to the verified toppra plan; a pass-through ruckig chain over

@@ -12,6 +12,7 @@ import importlib
 from typing import Any
 
 from benchmarks import load
+from benchmarks.markdown import figures_section
 
 TARGETS_MODULE = "benchmarks.perf_targets"  # measure(quick, log) and render_markdown(r, level)
 
@@ -170,9 +171,6 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             "",
             load.render_markdown(loaded),
         ]
-    figures = results.get("figures", {})
-    if figures and detail:
-        lines += [f"{h}# Figures", ""]
-        lines += [f"![{caption}]({name})" for name, caption in figures.items()]
-        lines.append("")
+    if detail:
+        lines += figures_section(results, f"{h}#")
     return "\n".join(lines)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from benchmarks.markdown import figures_section
+
 __all__ = ["render_markdown", "summary_table"]
 
 
@@ -64,11 +66,8 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
             lines.append("")
     if detail:
         lines += _detail_table(results, level)
-    figures = results.get("figures", {})
-    if figures and detail:
-        lines += [f"{h}# Figures", ""]
-        lines += [f"![{caption}]({name})" for name, caption in figures.items()]
-        lines.append("")
+    if detail:
+        lines += figures_section(results, f"{h}#")
     return "\n".join(lines)
 
 
