@@ -37,7 +37,7 @@ from planner.paper_motions import EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
 from planner.planners.path_problem import grid_data
-from planner.planners.toppra import SpmPathConstraint, ToppraActuatorPath, grids_for_interval
+from planner.planners.toppra import SpmPathConstraint, ToppraActuatorPath, grids_of
 from planner.problem import PlanProblem
 from planner.trajectory import Limits
 
@@ -74,7 +74,7 @@ def floor_seconds(waypoints: np.ndarray, gridpoints: int | None, repeats: int) -
     problem = PlanProblem(make_path(waypoints), LIMITS)
     if gridpoints is None:
         step = float(plan(waypoints, LIMITS).stats["grid_step"])
-        grid = grids_for_interval(problem, step)[1][0]
+        grid = grids_of(problem, step)[0]  # the very grid the planner solved on
     else:
         grid = np.linspace(0.0, problem.path.pieces[0].length, gridpoints)
     apath = problem.actuator_paths()[0]
