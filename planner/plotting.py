@@ -1,7 +1,12 @@
 """Pictures of trajectories, as PNG bytes. matplotlib is imported only when a picture is drawn.
 
-Every function builds its own ``matplotlib.figure.Figure`` on an Agg canvas (no pyplot, no
-global backend state), so it is safe in a server thread and leaves nothing behind.
+Figures are ``matplotlib.figure.Figure`` on their own Agg canvas (no pyplot, no global backend
+state). ``plot_trajectory`` keeps, per thread, the figure of each picture structure it drew last
+(at most CACHED_LAYOUTS, none above CACHED_PIXELS) and replaces only the data on the next
+picture: building the axes, ticks and legends was two thirds of a picture's time (measured on
+the eq. 30 circle: 0.6 s of 0.9 s before, 14 ms now). A reused figure draws the same bytes as
+one built anew (tests/test_plotting.py), and threads never share one, so it is safe in a
+server thread; ``clear_layouts`` drops this thread's figures.
 
 ``plot_trajectory`` draws what a user checks first: actuator angle, velocity, acceleration and
 torque against time (one row each, both actuators, limits dashed, waypoint times dotted) and the
@@ -12,7 +17,11 @@ platform's path in the (phi_y, phi_x) plane with its waypoints. ``new_figure`` a
 
 from __future__ import annotations
 
-import io
+import struct
+import threading
+import zlib
+from collections import OrderedDict
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -23,7 +32,10 @@ from planner.trajectory import Limits, TrajectorySample
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
+    from matplotlib.collections import LineCollection
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.text import Text
 
 __all__ = [
     "ACTUATOR_COLORS",
@@ -31,6 +43,8 @@ __all__ = [
     "DEFAULT_SIZE",
     "DPI",
     "AngleUnit",
+    "clear_layouts",
+    "encode_png",
     "figure_png",
     "new_figure",
     "plot_trajectory",
@@ -42,6 +56,7 @@ ANGLE_UNITS: tuple[AngleUnit, ...] = ("rad", "deg")
 
 DPI = 100  # [pixel/inch] figure resolution: sizes are given in pixels
 DEFAULT_SIZE = (1200, 900)  # [pixel] (width, height) of plot_trajectory's picture
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MAX_SIZE = 8000  # [pixel] largest width or height accepted
 ACTUATOR_COLORS = ("tab:blue", "tab:orange")  # actuator 1, actuator 2
 LIMIT_STYLE: dict[str, Any] = {"linestyle": "--", "linewidth": 1.0, "alpha": 0.8}
@@ -55,6 +70,9 @@ FIXED_MARGINS = {
     "wspace": 0.25,
     "hspace": 0.12,
 }
+CACHED_LAYOUTS = 4  # plot_trajectory's figures kept per thread (one per structure)
+CACHED_PIXELS = 2 * DEFAULT_SIZE[0] * DEFAULT_SIZE[1]  # [pixel] largest picture kept
+_CACHE = threading.local()  # .layouts: OrderedDict[_Structure, _Layout]
 
 
 def new_figure(size: tuple[int, int] = DEFAULT_SIZE, constrained: bool = True) -> Figure:
@@ -63,13 +81,8 @@ def new_figure(size: tuple[int, int] = DEFAULT_SIZE, constrained: bool = True) -
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    _check_size(size)
     width, height = size
-    for name, value in (("width", width), ("height", height)):
-        if not (isinstance(value, int | np.integer) and 0 < value <= MAX_SIZE):
-            raise InvalidInput(
-                f"figure {name} must be an integer in (0, {MAX_SIZE}] pixels, got {value!r}",
-                field="size",
-            )
     figure = Figure(
         figsize=(width / DPI, height / DPI), dpi=DPI, layout="constrained" if constrained else None
     )
@@ -77,12 +90,59 @@ def new_figure(size: tuple[int, int] = DEFAULT_SIZE, constrained: bool = True) -
     return figure
 
 
+def _check_size(size: tuple[int, int]) -> None:
+    for name, value in zip(("width", "height"), size, strict=True):
+        if not (isinstance(value, int | np.integer) and 0 < value <= MAX_SIZE):
+            raise InvalidInput(
+                f"figure {name} must be an integer in (0, {MAX_SIZE}] pixels, got {value!r}",
+                field="size",
+            )
+
+
 def figure_png(figure: Figure) -> bytes:
-    """The figure rendered as PNG, at exactly its pixel size."""
-    buffer = io.BytesIO()
-    # zlib level 1: a third of the encoding time of the default 6, files ~20% larger
-    figure.savefig(buffer, format="png", dpi=DPI, pil_kwargs={"compress_level": 1})
-    return buffer.getvalue()
+    """The figure rendered as PNG, at exactly its pixel size (its own dpi)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = figure.canvas
+    if not isinstance(canvas, FigureCanvasAgg):
+        canvas = FigureCanvasAgg(figure)
+    canvas.draw()  # type: ignore[no-untyped-call]
+    pixels = np.asarray(canvas.buffer_rgba())  # type: ignore[no-untyped-call]
+    return encode_png(pixels, figure.dpi)
+
+
+def _png_chunk(kind: bytes, data: bytes) -> bytes:
+    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
+
+def encode_png(rgba: NDArray[np.uint8], dpi: float = DPI) -> bytes:
+    """(height, width, 4) 8-bit RGBA pixels as PNG bytes, ``dpi`` [pixel/inch] recorded.
+
+    Written here rather than by Pillow (savefig's path): Pillow tries five row filters on
+    every row, which is most of its encoding time; these rows are filtered "up" (each row minus
+    the one above, one numpy subtraction) and deflated at zlib level 1. Measured on the
+    1200 x 900 plan picture: 21 ms instead of Pillow's 51 ms at compress_level 1, the file about
+    the same size (256 kB against 248 kB); the pixels are the same (lossless).
+    """
+    height, width, channels = rgba.shape
+    if channels != 4 or rgba.dtype != np.uint8:
+        raise InvalidInput(f"expected (h, w, 4) uint8 pixels, got {rgba.shape} {rgba.dtype}")
+    flat = rgba.reshape(height, 4 * width)
+    rows = np.empty((height, 1 + 4 * width), dtype=np.uint8)
+    rows[:, 0] = 2  # PNG filter type 2, "up"
+    rows[0, 1:] = flat[0]
+    np.subtract(flat[1:], flat[:-1], out=rows[1:, 1:])  # modulo 256, as the filter defines
+    per_metre = round(dpi / 0.0254)
+    return b"".join(
+        (
+            PNG_SIGNATURE,
+            # 8 bits per channel, colour type 6 (RGBA), deflate, adaptive filters, no interlace
+            _png_chunk(b"IHDR", struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)),
+            _png_chunk(b"pHYs", struct.pack(">IIB", per_metre, per_metre, 1)),
+            _png_chunk(b"IDAT", zlib.compress(rows.tobytes(), 1)),
+            _png_chunk(b"IEND", b""),
+        )
+    )
 
 
 def _check_sample(sample: TrajectorySample) -> int:
@@ -99,17 +159,120 @@ def _check_sample(sample: TrajectorySample) -> int:
     return n
 
 
-def _limit_lines(axes: Axes, bound: tuple[float, float] | None, scale: float) -> None:
-    if bound is None:
-        return
-    for i, value in enumerate(bound):
-        for sign in (1.0, -1.0):
-            axes.axhline(
-                sign * value * scale,
-                color=ACTUATOR_COLORS[i],
-                label=f"limit {i + 1}" if sign > 0 else None,
-                **LIMIT_STYLE,
-            )
+@dataclass(frozen=True)
+class _Layout:
+    """plot_trajectory's figure with every artist in place, to be given a trajectory's data.
+
+    ``curves[k]``: row k's two actuator lines; ``limit_lines[k]``: row k's dashed limits, (+1,
+    -1) for actuator 1 then actuator 2 (empty when the row has no bound); ``marks[k]``: row k's
+    waypoint-time lines, one LineCollection (one draw call for every waypoint).
+    """
+
+    figure: Figure
+    rows: tuple[Axes, ...]
+    curves: tuple[tuple[Line2D, Line2D], ...]
+    limit_lines: tuple[tuple[Line2D, ...], ...]
+    marks: tuple[LineCollection, ...]
+    path_axes: Axes
+    path_line: Line2D
+    points_line: Line2D | None
+    start_line: Line2D
+    title: Text
+
+
+# What fixes a layout's artists: the size [pixel], which of velocity, acceleration and torque
+# have limit lines, and whether the path has waypoint markers. Everything else is data.
+_Structure = tuple[tuple[int, int], tuple[bool, bool, bool], bool]
+
+
+def _build(structure: _Structure) -> _Layout:
+    """An empty layout of ``structure``, laid out with fixed margins (the constrained layout
+    draws the whole figure once more to measure it: measured, half of a 1.2 s picture) and
+    legends at fixed corners ("best" searches every plotted point)."""
+    from matplotlib.collections import LineCollection
+
+    size, has_bound, has_points = structure
+    figure = new_figure(size, constrained=False)
+    grid = figure.add_gridspec(4, 2, width_ratios=(1.6, 1.0), **FIXED_MARGINS)
+    rows: list[Axes] = []
+    curves: list[tuple[Line2D, Line2D]] = []
+    limit_lines: list[tuple[Line2D, ...]] = []
+    marks: list[LineCollection] = []
+    for k, bounded in enumerate((False, *has_bound)):
+        axes = figure.add_subplot(grid[k, 0], sharex=rows[0] if rows else None)
+        (first,) = axes.plot([], [], color=ACTUATOR_COLORS[0], label="actuator 1")
+        (second,) = axes.plot([], [], color=ACTUATOR_COLORS[1], label="actuator 2")
+        curves.append((first, second))
+        lines = []
+        if bounded:
+            for i in range(2):
+                for sign in (1.0, -1.0):
+                    lines.append(
+                        axes.axhline(
+                            0.0,
+                            color=ACTUATOR_COLORS[i],
+                            label=f"limit {i + 1}" if sign > 0 else None,
+                            **LIMIT_STYLE,
+                        )
+                    )
+        limit_lines.append(tuple(lines))
+        collection = LineCollection([], transform=axes.get_xaxis_transform(), **WAYPOINT_STYLE)
+        axes.add_collection(collection, autolim=False)
+        marks.append(collection)
+        axes.grid(True, alpha=0.3)
+        if k == 0 or (k == len(has_bound) and bounded):
+            axes.legend(loc="upper right", fontsize="small")
+        if k < len(has_bound):
+            axes.tick_params(labelbottom=False)
+        rows.append(axes)
+    rows[-1].set_xlabel("time [s]")
+
+    path = figure.add_subplot(grid[:, 1])
+    (path_line,) = path.plot([], [], color="k", linewidth=1.2, label="path")
+    points_line = None
+    if has_points:
+        (points_line,) = path.plot([], [], "o", color="tab:red", markersize=4, label="waypoints")
+    (start_line,) = path.plot([], [], ">", color="tab:green", markersize=8, label="start")
+    path.set_aspect("equal", adjustable="datalim")
+    path.grid(True, alpha=0.3)
+    path.legend(loc="upper right", fontsize="small")
+    path.set_title("platform path")
+    title = figure.suptitle("")
+    return _Layout(
+        figure,
+        tuple(rows),
+        tuple(curves),
+        tuple(limit_lines),
+        tuple(marks),
+        path,
+        path_line,
+        points_line,
+        start_line,
+        title,
+    )
+
+
+def _layout(structure: _Structure) -> _Layout:
+    """This thread's layout of ``structure``, built on first use (at most CACHED_LAYOUTS per
+    thread, least recently used dropped; pictures above CACHED_PIXELS are never kept)."""
+    width, height = structure[0]
+    if width * height > CACHED_PIXELS:
+        return _build(structure)
+    layouts: OrderedDict[_Structure, _Layout] | None = getattr(_CACHE, "layouts", None)
+    if layouts is None:
+        layouts = _CACHE.layouts = OrderedDict()
+    layout = layouts.get(structure)
+    if layout is None:
+        layout = layouts[structure] = _build(structure)
+        while len(layouts) > CACHED_LAYOUTS:
+            layouts.popitem(last=False)
+    layouts.move_to_end(structure)
+    return layout
+
+
+def clear_layouts() -> None:
+    """Forget this thread's cached layouts: the next picture builds its figure anew."""
+    _CACHE.layouts = OrderedDict()
 
 
 def plot_trajectory(
@@ -128,6 +291,9 @@ def plot_trajectory(
     lines; ``angle_unit``: "rad" or "deg" for angles and their rates (torque stays in N m);
     ``waypoints`` (K, 2) [rad]: marked on the path (default: the sampled poses at
     ``waypoint_times``); ``size``: (width, height) [pixel] of the picture.
+
+    The figure is this thread's cached layout for the picture's structure (_layout) with only
+    the data replaced: the same pixels as a figure built anew, at a fraction of the cost.
     """
     if angle_unit not in ANGLE_UNITS:
         raise InvalidInput(
@@ -135,6 +301,7 @@ def plot_trajectory(
             field="angle_unit",
         )
     _check_sample(sample)
+    _check_size(size)
     scale = 180.0 / np.pi if angle_unit == "deg" else 1.0
     t = np.asarray(sample.time, dtype=float)
     marks = np.empty(0) if waypoint_times is None else np.asarray(waypoint_times, dtype=float)
@@ -148,19 +315,17 @@ def plot_trajectory(
             raise InvalidInput(
                 f"waypoints must have shape (K, 2), got {points.shape}", field="waypoints"
             )
-
-    # Fixed margins instead of the constrained layout, which draws the whole figure once more
-    # to measure it (measured: half of a 1.2 s picture); legends at fixed corners for the same
-    # reason ("best" searches every plotted point).
-    figure = new_figure(size, constrained=False)
-    grid = figure.add_gridspec(4, 2, width_ratios=(1.6, 1.0), **FIXED_MARGINS)
     bounds = (
         (None, None, None)
         if limits is None
-        else (
-            limits.velocity,
-            limits.acceleration,
-            limits.torque,
+        else (limits.velocity, limits.acceleration, limits.torque)
+    )
+    size = (int(size[0]), int(size[1]))
+    layout = _layout(
+        (
+            size,
+            (bounds[0] is not None, bounds[1] is not None, bounds[2] is not None),
+            len(points) > 0,
         )
     )
     rows = (
@@ -169,44 +334,39 @@ def plot_trajectory(
         ("theta_ddot", f"acceleration [{angle_unit}/s²]", scale, bounds[1]),
         ("torque", "torque [N m]", 1.0, bounds[2]),
     )
-    first: Axes | None = None
+    segments = np.zeros((len(marks), 2, 2))
+    segments[:, :, 0] = marks[:, None]
+    segments[:, 1, 1] = 1.0  # from the bottom (0) to the top (1) of the axes
     for k, (name, label, factor, bound) in enumerate(rows):
-        axes = figure.add_subplot(grid[k, 0], sharex=first)
-        first = first or axes
+        axes = layout.rows[k]
         values = np.asarray(getattr(sample, name), dtype=float) * factor
         for i in range(2):
-            axes.plot(t, values[:, i], color=ACTUATOR_COLORS[i], label=f"actuator {i + 1}")
-        _limit_lines(axes, bound, factor)
-        for mark in marks:
-            axes.axvline(mark, **WAYPOINT_STYLE)
+            layout.curves[k][i].set_data(t, values[:, i])
+        if bound is not None:
+            levels = [sign * value * factor for value in bound for sign in (1.0, -1.0)]
+            for line, level in zip(layout.limit_lines[k], levels, strict=True):
+                line.set_ydata([level, level])
+        layout.marks[k].set_segments(list(segments))
         axes.set_ylabel(label)
-        axes.grid(True, alpha=0.3)
-        if k == 0 or (k == len(rows) - 1 and bound is not None):
-            axes.legend(loc="upper right", fontsize="small")
-        if k < len(rows) - 1:
-            axes.tick_params(labelbottom=False)
-    assert first is not None
-    figure.axes[-1].set_xlabel("time [s]")
+        _rescale(axes, marks)
 
-    path = figure.add_subplot(grid[:, 1])
+    path = layout.path_axes
     phi = np.asarray(sample.phi, dtype=float) * scale
-    path.plot(phi[:, 0], phi[:, 1], color="k", linewidth=1.2, label="path")
-    if len(points):
-        path.plot(
-            points[:, 0] * scale,
-            points[:, 1] * scale,
-            "o",
-            color="tab:red",
-            markersize=4,
-            label="waypoints",
-        )
-    path.plot(phi[0, 0], phi[0, 1], ">", color="tab:green", markersize=8, label="start")
+    layout.path_line.set_data(phi[:, 0], phi[:, 1])
+    if layout.points_line is not None:
+        layout.points_line.set_data(points[:, 0] * scale, points[:, 1] * scale)
+    layout.start_line.set_data(phi[:1, 0], phi[:1, 1])
     path.set_xlabel(rf"$\varphi_y$ [{angle_unit}]")
     path.set_ylabel(rf"$\varphi_x$ [{angle_unit}]")
-    path.set_aspect("equal", adjustable="datalim")
-    path.grid(True, alpha=0.3)
-    path.legend(loc="upper right", fontsize="small")
-    path.set_title("platform path")
-    if title:
-        figure.suptitle(title)
-    return figure_png(figure)
+    _rescale(path, np.empty(0))
+    layout.title.set_text(title or "")
+    return figure_png(layout.figure)
+
+
+def _rescale(axes: Axes, marks: FloatArray) -> None:
+    """Data limits from the axes' lines (and the waypoint times [s], as axvline would have
+    counted them), the view autoscaled from them when next drawn."""
+    axes.relim()
+    if len(marks):
+        axes.update_datalim(np.column_stack([marks, np.zeros_like(marks)]), updatey=False)
+    axes.autoscale()

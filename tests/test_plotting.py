@@ -5,17 +5,26 @@ from __future__ import annotations
 import io
 import subprocess
 import sys
+import threading
 
 import numpy as np
 import pytest
 from PIL import Image
 
-from planner import InvalidInput
+from planner import InvalidInput, plotting
 from planner.dynamics import actuator_torque
 from planner.kinematics import actuator_rates, differential_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS, eq30
 from planner.plan import plan
-from planner.plotting import DEFAULT_SIZE, AngleUnit, figure_png, new_figure, plot_trajectory
+from planner.plotting import (
+    DEFAULT_SIZE,
+    AngleUnit,
+    clear_layouts,
+    encode_png,
+    figure_png,
+    new_figure,
+    plot_trajectory,
+)
 from planner.trajectory import Limits, TrajectorySample
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -75,6 +84,69 @@ def test_figure_helpers_keep_the_pixel_size() -> None:
     figure = new_figure((300, 200))
     figure.add_subplot().plot([0, 1], [1, 0])
     assert decode(figure_png(figure)).shape == (200, 300, 3)
+
+
+def test_a_reused_layout_draws_what_a_new_figure_draws() -> None:
+    """The cached figure, after a different picture (other unit, limits, waypoints, title),
+    gives the very bytes of a figure built anew for the same trajectory."""
+    sample = eq30_sample()
+    other = eq30_sample(57)
+    picture = {
+        "limits": LIMITS,
+        "waypoint_times": [0.0, 0.7, 2.0],
+        "angle_unit": "deg",
+        "title": "eq. 30",
+    }
+    clear_layouts()
+    fresh = plot_trajectory(sample, **picture)  # type: ignore[arg-type]
+    plot_trajectory(
+        other, Limits((3.0, 3.0), (5.0, 5.0), (50.0, 50.0)), [0.1, 0.2, 0.3, 1.9],
+        angle_unit="rad", title="other",
+    )  # fmt: skip
+    assert plot_trajectory(sample, **picture) == fresh  # type: ignore[arg-type]
+
+
+def test_layouts_per_structure_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    """One layout per (size, bounds present, waypoints present), at most CACHED_LAYOUTS kept
+    per thread; pictures of other structures in between leave a picture's bytes unchanged."""
+    monkeypatch.setattr(plotting, "CACHED_LAYOUTS", 1)
+    monkeypatch.setattr(plotting, "CACHED_PIXELS", 300 * 200)
+    sample = eq30_sample(41)
+    clear_layouts()
+    first = plot_trajectory(sample, LIMITS, [1.0], size=(300, 200))
+    plot_trajectory(sample, None, None, size=(300, 200))
+    assert len(plotting._CACHE.layouts) == 1
+    assert plot_trajectory(sample, LIMITS, [1.0], size=(300, 200)) == first
+    plot_trajectory(sample, LIMITS, [1.0], size=(301, 200))  # too large to keep
+    assert len(plotting._CACHE.layouts) == 1
+
+
+def test_threads_draw_their_own_figures() -> None:
+    samples = [eq30_sample(count) for count in (61, 83)]
+    clear_layouts()
+    alone = [plot_trajectory(s, LIMITS, [0.5], size=(300, 200)) for s in samples]
+    together: list[bytes] = [b"", b""]
+
+    def draw(k: int) -> None:
+        together[k] = plot_trajectory(samples[k], LIMITS, [0.5], size=(300, 200))
+
+    threads = [threading.Thread(target=draw, args=(k,)) for k in range(2)]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join()
+    assert together == alone
+
+
+def test_encode_png_is_lossless() -> None:
+    pixels = np.random.default_rng(9).integers(0, 256, (37, 53, 4), dtype=np.uint8)
+    png = encode_png(pixels, dpi=100)
+    with Image.open(io.BytesIO(png)) as image:
+        assert image.mode == "RGBA"
+        assert image.info["dpi"] == pytest.approx((100, 100), abs=0.01)
+        np.testing.assert_array_equal(np.asarray(image), pixels)
+    with pytest.raises(InvalidInput):
+        encode_png(pixels[..., :3])
 
 
 @pytest.mark.parametrize(
