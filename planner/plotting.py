@@ -3,8 +3,8 @@
 Figures are ``matplotlib.figure.Figure`` on their own Agg canvas (no pyplot, no global backend
 state). ``plot_trajectory`` keeps, per thread, the figure of each picture structure it drew last
 (at most CACHED_LAYOUTS, none above CACHED_PIXELS) and replaces only the data on the next
-picture: building the axes, ticks and legends was two thirds of a picture's time (measured on
-the eq. 30 circle: 0.6 s of 0.9 s before, 14 ms now). A reused figure draws the same bytes as
+picture: building the axes, ticks, legends and 4 x 73 waypoint lines was a third of the eq. 30
+circle's picture (measured on a loaded machine: 282 ms of 825 ms; 14 ms reused). A reused figure draws the same bytes as
 one built anew (tests/test_plotting.py), and threads never share one, so it is safe in a
 server thread; ``clear_layouts`` drops this thread's figures.
 
