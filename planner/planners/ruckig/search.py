@@ -48,6 +48,7 @@ from planner.planners.ruckig.segment import (
     SegmentPlanner,
     StateBounds,
     WaypointStates,
+    shortest_durations,
 )
 from planner.problem import Deadline
 
@@ -79,8 +80,8 @@ SEARCH_RTOL = 1e-3  # the per-actuator sweeps stop when SEARCH_WINDOW shorten it
 SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is judged
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
 SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
-SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
-SEARCH_SEGMENTS_PER_WAYPOINT = 75  # ... ruckig segments per waypoint
+SEARCH_SEGMENTS = 3000  # ruckig segments the search may plan, besides the next
+SEARCH_SEGMENTS_PER_WAYPOINT = 15  # ... ruckig segments per waypoint
 SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
 
 
@@ -105,6 +106,8 @@ class _Walk:
         self.chain = Chain(theta, states)
         self.cost = cost
         self.bounds = bounds
+        # [s] no segment k is shorter than its largest actuator move at full velocity
+        self.shortest: list[float] = shortest_durations(theta, bounds)
 
     def total(self) -> float:
         return float(sum(self.cost))
@@ -118,11 +121,16 @@ class _Walk:
         if [v1, v2] == v0 and [a1, a2] == a0:
             return False
         chain.velocity[k], chain.acceleration[k] = [v1, v2], [a1, a2]
+        target = cost[k - 1] + cost[k] - SEARCH_GAIN  # [s] the two segments must beat this
+        # The arriving segment first: it is the one a faster state breaks (on eq. 30, 2,732
+        # of 2,819 failures); when it alone, plus the leaving segment's bound, cannot beat
+        # the target, the leaving segment is not planned.
         before = planner.duration(*chain.ends(k - 1))
-        after = planner.duration(*chain.ends(k))
-        if before + after < cost[k - 1] + cost[k] - SEARCH_GAIN:
-            cost[k - 1], cost[k] = before, after
-            return True
+        if before + self.shortest[k] < target:
+            after = planner.duration(*chain.ends(k))
+            if before + after < target:
+                cost[k - 1], cost[k] = before, after
+                return True
         chain.velocity[k], chain.acceleration[k] = v0, a0
         return False
 
@@ -182,6 +190,8 @@ def _actuator_sweeps(
         sweeps += 1
         active = False
         for k in range(1, count - 1):
+            if planner.calls >= budget.segments:  # a sweep of eq. 30 plans ~1,000 segments
+                break
             for i in range(2):
                 for var in range(2):
                     step = steps[k][i][var]

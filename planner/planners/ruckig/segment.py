@@ -31,6 +31,7 @@ __all__ = [
     "StateBounds",
     "WaypointStates",
     "kinematic_limits",
+    "shortest_durations",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -179,3 +180,10 @@ class StateBounds:
         cap = min(self.acceleration[i], math.sqrt(room) if room > 0.0 else 0.0)
         a = cap if a > cap else -cap if a < -cap else a
         return float(v), float(a)
+
+
+def shortest_durations(theta: FloatArray, bounds: StateBounds) -> list[float]:
+    """A lower bound [s] on each segment's duration, whatever its end states: its largest
+    actuator move at full velocity; (K - 1,) for theta (K, 2) [rad]."""
+    moves = np.abs(np.diff(theta, axis=0)) / np.asarray(bounds.velocity)
+    return [float(x) for x in np.max(moves, axis=1)]

@@ -107,7 +107,9 @@ def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name:
     """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the dense samples
     of ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
     sample is a point of the curve. Infeasible where the static torque alone is over. A chain's
-    acceleration is continuous, so one-sided samples suffice."""
+    acceleration is continuous, so one-sided samples suffice. (Samples 2 or 4 ms apart between
+    the knots cost 40% or 60% less here but overestimate s: on 42 seeded problems, 4 and 14
+    more probes of ~30 ms each, so the bound keeps verify's 1 ms.)"""
     t = trajectory.dense_times()
     try:
         sample = trajectory.at(t)
