@@ -29,10 +29,19 @@ from rosbags.typesys.store import Typestore
 from test_readme_examples import assert_same, parse_curl
 from test_rosbag import read_bag, rotation_matrices, stamp_ns
 
-from api.convert import sample_count, sample_times
+from api.convert import RAD_PER_UNIT, sample_count, sample_times
 from api.main import create_app
 from api.messages import in_unit
-from api.render import CSV_COLUMNS, csv_header, ros_times
+from api.render import (
+    CSV_COLUMNS,
+    as_csv,
+    as_joint_trajectory,
+    as_json,
+    csv_header,
+    json_bytes,
+    ros_times,
+)
+from api.result import PlanResult
 from api.rosbag import (
     BASE_FRAME,
     JOINT_STATES_TOPIC,
@@ -43,8 +52,10 @@ from api.rosbag import (
     typestore,
 )
 from api.routes.plan import ANGLE_UNIT_HEADER, preferred_output
+from api.schemas import AngleUnit
 from api.settings import Settings
 from planner.rotations import AXIS_X, AXIS_Y, axis_rotation
+from planner.trajectory import TrajectorySample, Verification
 
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
@@ -328,6 +339,121 @@ def test_sample_times_are_k_times_the_period(period: float, duration: float) -> 
     assert times.tolist()[:-1] == [exact_time(k, period) for k in range(len(times) - 1)]
     assert times[-1] == duration and (np.diff(times) > 0).all()
     assert duration - times[-2] <= period * (1 + 1e-9)
+
+
+# -- exact numbers: the JSON and the CSV parse back to the very doubles ------------------------
+
+
+def awkward_doubles(count: int, seed: int) -> np.ndarray:
+    """(count,) seeded finite doubles of every kind: any bit pattern (all binades, subnormals),
+    the extremes, -0.0, and |x| < 1e-4, where orjson's text differs from repr's (0.00001 for
+    1e-05) though both parse to the same double."""
+    rng = np.random.default_rng(seed)
+    bits = rng.integers(0, 2**64, count, dtype=np.uint64, endpoint=False).view(np.float64)
+    special = [0.0, -0.0, 5e-324, -5e-324, 2.2250738585072014e-308, 1.7976931348623157e308]
+    special += [1e-05, -3e-07, 0.1, 1 / 3, 1e16, 9007199254740993.0, 123456.789e-10]
+    small = rng.standard_normal(count) * 10.0 ** rng.integers(-12, -3, count)
+    values = np.concatenate([special, bits[np.isfinite(bits)], small, rng.random(count)])
+    return values[:count]
+
+
+def same_doubles(parsed: Any, expected: np.ndarray) -> None:
+    """Bit for bit (so -0.0 is not 0.0)."""
+    got = np.asarray(parsed, dtype=np.float64)
+    assert got.shape == expected.shape
+    np.testing.assert_array_equal(got.view(np.uint64), expected.view(np.uint64))
+
+
+def awkward_result(n: int, seed: int, scale: float = 1.0) -> PlanResult:
+    """A PlanResult whose every sample array holds awkward doubles (times too), times ``scale``
+    (the deg conversion of a full-range angle would overflow)."""
+    fields = [awkward_doubles(n * 2, seed + k).reshape(n, 2) * scale for k in range(7)]
+    time = awkward_doubles(n, seed + 7)
+    sample = TrajectorySample(time, *fields)
+    verification = Verification(True, (0.5, 1.0), (0.25, 1e-05), None, None, 0.001, 2 * n, n)
+    return PlanResult(
+        "toppra", "time", "rigid_body", float(time[-1]), time[[0, -1]], 0.001, sample,
+        verification, {"gridpoints": 3, "grid_step": 1e-05}, 3e-07,
+    )  # fmt: skip
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_json_bytes_round_trips_every_double(seed: int) -> None:
+    values = awkward_doubles(20_000, seed)
+    body = {"values": values.tolist(), "pairs": values.reshape(-1, 2).tolist()}
+    parsed = json.loads(json_bytes(body))
+    same_doubles(parsed["values"], values)
+    same_doubles(parsed["pairs"], values.reshape(-1, 2))
+    # the same document as the standard library's, which printed every float by repr
+    assert parsed == json.loads(json.dumps(body, allow_nan=False, separators=(",", ":")))
+
+
+@pytest.mark.parametrize(("unit", "scale"), [("rad", 1.0), ("deg", 1e-300)])
+def test_json_body_round_trips_every_double(unit: AngleUnit, scale: float) -> None:
+    result = awkward_result(500, 11, scale)
+    body = json.loads(json_bytes(as_json(result, unit)))
+    s = result.sample
+    per_unit = RAD_PER_UNIT[unit]
+    same_doubles(body["time"], s.time)
+    same_doubles(body["actuators"]["position"], s.theta / per_unit)
+    same_doubles(body["actuators"]["velocity"], s.theta_dot / per_unit)
+    same_doubles(body["actuators"]["acceleration"], s.theta_ddot / per_unit)
+    same_doubles(body["actuators"]["torque"], s.torque)
+    same_doubles(body["platform"]["orientation"], s.phi / per_unit)
+    same_doubles(body["platform"]["velocity"], s.phi_dot / per_unit)
+    same_doubles(body["platform"]["acceleration"], s.phi_ddot / per_unit)
+    assert body["verification"]["max_velocity_ratio"] == [0.25, 1e-05]
+    assert body["effort"] == 3e-07 and body["duration"] == s.time[-1]
+    assert body["stats"]["grid_step"] == 1e-05 / per_unit
+
+
+@pytest.mark.parametrize(("unit", "scale"), [("rad", 1.0), ("deg", 1e-300)])
+def test_csv_round_trips_every_double(unit: AngleUnit, scale: float) -> None:
+    result = awkward_result(500, 21, scale)
+    rows = list(csv.reader(io.StringIO(as_csv(result, unit))))
+    assert ",".join(rows[0]) == csv_header(unit) and len(rows) == 501
+    table = [[float(x) for x in row] for row in rows[1:]]
+    for k, (_, field, index, si) in enumerate(CSV_COLUMNS):
+        values = getattr(result.sample, field)
+        column = values if index is None else values[:, index]
+        expected = column / RAD_PER_UNIT[unit] if "rad" in si else column
+        same_doubles([row[k] for row in table], expected)
+
+
+def test_non_finite_numbers() -> None:
+    """JSON has no NaN: refused as json.dumps(allow_nan=False) refused it (orjson would write
+    null); the CSV writes nan and inf as before."""
+    result = awkward_result(20, 31, 1e-300)
+    result.sample.time[:] = np.arange(20) * 0.001
+    result.sample.torque[3, 1] = math.nan
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        as_json(result, "rad")
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        as_joint_trajectory(result)
+    result.sample.torque[3, 1] = 0.0
+    result.sample.theta[0, 0] = 1.7e308  # finite in rad, inf in deg
+    as_json(result, "rad")
+    with np.errstate(over="ignore"), pytest.raises(ValueError, match="not JSON compliant"):
+        as_json(result, "deg")
+    result.sample.time[0] = math.inf
+    with pytest.raises(ValueError, match="not JSON compliant"):
+        as_json(result, "rad")
+    result.sample.torque[3, 1] = math.nan
+    lines = as_csv(result, "rad").splitlines()
+    assert lines[1].split(",")[0] == "inf" and lines[4].split(",")[8] == "nan"
+
+
+def test_service_json_and_csv_are_the_renderers(client: TestClient) -> None:
+    """Over HTTP, the JSON and the CSV of one plan carry the same doubles (a deg plan at 1 kHz,
+    whose samples include |x| < 1e-4, the case where the two texts of a float differ)."""
+    request = {**DEG_REQUEST, "sample_period": 0.001}
+    body = post(client, request).json()
+    data = np.loadtxt(io.StringIO(post(client, request, accept="text/csv").text), delimiter=",",
+                      skiprows=1)  # fmt: skip
+    same_doubles(data[:, 0], np.asarray(body["time"]))
+    same_doubles(data[:, 7:9], np.asarray(body["actuators"]["torque"]))
+    same_doubles(data[:, 11:13], np.asarray(body["platform"]["velocity"]))
+    assert (np.abs(data[1:, 1:]) < 1e-4).any()
 
 
 # -- one unit per response ---------------------------------------------------------------------
