@@ -61,6 +61,13 @@ def _chain_motion(
     return ActuatorMotion(tuple(segments), problem.mech, problem.mode)
 
 
+def _chain_duration(theta: FloatArray, states: WaypointStates, limits: KinematicLimits) -> float:
+    """The duration [s] of ``_chain_motion``'s chain (summed as it sums), inf if a segment is
+    not admissible."""
+    planner, chain = SegmentPlanner(limits), Chain(theta, states)
+    return float(np.sum([planner.duration(*chain.ends(k)) for k in range(len(theta) - 1)]))
+
+
 def _check_rest_to_rest(problem: PlanProblem) -> None:
     for name in ("start_speed", "end_speed"):
         value = getattr(problem, name)
@@ -92,7 +99,10 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     theta = inverse_kinematics(problem.path.waypoints, problem.mech, problem.mode, "waypoints")
     check_static_torque(problem)
     rest = WaypointStates.rest(len(theta))
-    stop_unit = _chain_motion(problem, theta, rest, limits)
+    # the stop chain's duration [s], unscaled; its motion is built only if it is torque-scaled
+    stop_duration = _chain_duration(theta, rest, limits)
+    if not math.isfinite(stop_duration):
+        _chain_motion(problem, theta, rest, limits)  # raises, naming the segment
     passing: Planned | None = None
     extras: dict[str, Any] = {}
     if chaining != "stop" and len(theta) > 2:
@@ -128,8 +138,9 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     # Slowing never makes a chain faster: the stop chain needs planning to the end only if,
     # unscaled, it beats the pass-through chain's torque-feasible duration.
     stopping: Planned | None = None
-    if chaining == "stop" or passing is None or stop_unit.duration < passing.duration:
+    if chaining == "stop" or passing is None or stop_duration < passing.duration:
         try:
+            stop_unit = _chain_motion(problem, theta, rest, limits)
             stopping = torque_feasible(problem, stop_unit, deadline, "stop")
         except Unreachable:
             if chaining == "stop" or passing is None:
@@ -156,7 +167,7 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
         solver_status="time_optimal_segments",
         chaining=name,
         chained_duration=duration,
-        stop_duration=stop_unit.duration / math.sqrt(chosen.scale),
+        stop_duration=stop_duration / math.sqrt(chosen.scale),
         single_segment_duration=single_duration,
         chaining_cost=duration / single_duration if single_duration else None,
         torque_feasible_durations={n: p.duration for n, p in planned.items()},

@@ -7,6 +7,7 @@ segments as one ``JerkMotion`` whose platform state follows by forward kinematic
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any, Literal
@@ -42,14 +43,14 @@ def phase_arrays(trajectory: Any) -> Phases:
     """Phase start [s] (the 8th is the end), and position [rad], velocity [rad/s], acceleration
     [rad/s^2] at each phase start and jerk [rad/s^3] in each phase (the 8th, after the end, 0)
     of every DoF of a ruckig trajectory; each (D, 8)."""
-    profiles = trajectory.profiles[0]
-    return (
-        np.array([np.concatenate([[0.0], np.cumsum(p.t)]) for p in profiles]),
-        np.array([p.p for p in profiles], dtype=float),
-        np.array([p.v for p in profiles], dtype=float),
-        np.array([p.a for p in profiles], dtype=float),
-        np.array([[*p.j, 0.0] for p in profiles], dtype=float),
-    )
+    # one array built from plain lists (half the cost of five): the phase starts summed in
+    # order, as np.cumsum would
+    rows = [
+        [0.0, *itertools.accumulate(p.t), *p.p, *p.v, *p.a, *p.j, 0.0]
+        for p in trajectory.profiles[0]
+    ]
+    table = np.array(rows, dtype=float).reshape(len(rows), 5, 8)
+    return table[:, 0], table[:, 1], table[:, 2], table[:, 3], table[:, 4]
 
 
 def stack_phases(parts: list[Phases]) -> Phases:

@@ -17,8 +17,6 @@ from planner.errors import SolverFailed
 from planner.planners.ruckig.motion import (
     evaluate_phases,
     phase_arrays,
-    select_phases,
-    stack_phases,
 )
 from planner.planners.ruckig.segment import (
     Candidate,
@@ -76,8 +74,11 @@ def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStat
 
     def path_state(t: FloatArray) -> tuple[FloatArray, ...]:
         """u [rad] and its first three time derivatives at t (N,) [s], each (N,)."""
-        rows = np.zeros(len(t), dtype=np.intp)
-        phases = select_phases(stack_phases([phase_arrays(timing)]), rows)
+        # one trajectory's phases broadcast to every t (selecting copies cost 40% of this)
+        start, position, velocity, acceleration, jerk = (
+            np.broadcast_to(x, (len(t), *x.shape)) for x in phase_arrays(timing)
+        )
+        phases = (start, position, velocity, acceleration, jerk)
         return tuple(x[:, 0] for x in evaluate_phases(phases, t, left=False))
 
     def slowdown(u_limits: tuple[float, float, float]) -> float:

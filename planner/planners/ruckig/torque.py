@@ -49,11 +49,10 @@ def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajector
     )
 
 
-def _static_excess(problem: PlanProblem, phi: FloatArray) -> tuple[int, int, FloatArray] | None:
-    """The pose index and actuator (n, i) where the static gravity torque [N m] at poses phi
-    (N, 2) [rad] exceeds its limit the most, and those torques (N, 2); None where none does.
-    The one static-torque test of this planner, with the tolerance of ``Trajectory.verify``."""
-    static = static_torque(problem, phi)
+def _static_excess(problem: PlanProblem, static: FloatArray) -> tuple[int, int, FloatArray] | None:
+    """The pose index and actuator (n, i) where the static gravity torques ``static`` (N, 2)
+    [N m] exceed their limit the most, and those torques; None where none does. The one
+    static-torque test of this planner, with the tolerance of ``Trajectory.verify``."""
     excess = np.abs(static) / np.asarray(problem.limits.torque, dtype=float)
     n, i = (int(x) for x in np.unravel_index(int(np.argmax(excess)), excess.shape))
     return (n, i, static) if excess[n, i] > 1.0 + LIMIT_TOLERANCE else None
@@ -72,7 +71,7 @@ def _static_error(problem: PlanProblem, where: str, value: float, i: int) -> Inf
 def check_static_torque(problem: PlanProblem) -> None:
     """Raise Infeasible if gravity alone exceeds a torque limit at a waypoint."""
     waypoints = problem.path.waypoints
-    found = _static_excess(problem, waypoints)
+    found = _static_excess(problem, static_torque(problem, waypoints))
     if found is not None:
         k, i, static = found
         phi = np.degrees(waypoints[k])
@@ -116,14 +115,14 @@ def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name:
     except Unreachable:
         _verify(trajectory, problem.limits, name)  # names the segment that leaves the workspace
         raise
-    found = _static_excess(problem, sample.phi)
+    static = static_torque(problem, sample.phi)
+    found = _static_excess(problem, static)
     if found is not None:
         n, i, static = found
         k = _segment_at(trajectory, float(t[n]))
         phi = np.degrees(sample.phi[n])
         where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
         raise _static_error(problem, where, float(static[n, i]), i)
-    static = static_torque(problem, sample.phi)
     limit = np.asarray(problem.limits.torque, dtype=float)
     dynamic = sample.torque - static
     headroom = np.where(dynamic > 0, limit - static, limit + static)
