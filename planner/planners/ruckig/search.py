@@ -115,19 +115,22 @@ class _Walk:
     def attempt(self, planner: SegmentPlanner, k: int, v: list[float], a: list[float]) -> bool:
         """Set waypoint k to (v, a) per actuator, projected onto the admissible states; keep it
         if its two segments get shorter, else restore. Whether it was kept."""
-        chain, cost = self.chain, self.cost
+        # plain scalar code: the search makes thousands of these steps
+        chain, cost, project = self.chain, self.cost, self.bounds.project
         v0, a0 = chain.velocity[k], chain.acceleration[k]
-        (v1, a1), (v2, a2) = (self.bounds.project(k, i, v[i], a[i]) for i in (0, 1))
-        if [v1, v2] == v0 and [a1, a2] == a0:
+        v1, a1 = project(k, 0, v[0], a[0])
+        v2, a2 = project(k, 1, v[1], a[1])
+        if v1 == v0[0] and v2 == v0[1] and a1 == a0[0] and a2 == a0[1]:
             return False
         chain.velocity[k], chain.acceleration[k] = [v1, v2], [a1, a2]
         target = cost[k - 1] + cost[k] - SEARCH_GAIN  # [s] the two segments must beat this
         # The arriving segment first: it is the one a faster state breaks (on eq. 30, 2,732
         # of 2,819 failures); when it alone, plus the leaving segment's bound, cannot beat
         # the target, the leaving segment is not planned.
-        before = planner.duration(*chain.ends(k - 1))
+        duration = planner.duration
+        before = duration(*chain.ends(k - 1))
         if before + self.shortest[k] < target:
-            after = planner.duration(*chain.ends(k))
+            after = duration(*chain.ends(k))
             if before + after < target:
                 cost[k - 1], cost[k] = before, after
                 return True

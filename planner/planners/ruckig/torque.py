@@ -14,7 +14,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import Infeasible, SolverFailed, Unreachable
+from planner.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import Deadline, PlanProblem
@@ -102,6 +104,22 @@ def _verify(trajectory: Trajectory, limits: Limits, name: str) -> Verification:
         ) from error
 
 
+def _torques(
+    problem: PlanProblem, trajectory: Trajectory, t: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Poses phi [rad], ``trajectory.at(t).torque`` and ``static_torque`` at phi [N m], each
+    (N, 2), at times t (N,) [s] within the motion, from one kinematic state (``at`` and
+    ``static_torque`` each solve their own: 3 differential-kinematics passes become 1 + 1,
+    the numbers the same). Unreachable where the motion leaves the working mode."""
+    phi, phi_dot, phi_ddot = trajectory.motion.platform_state(t)
+    state = differential_kinematics(phi, trajectory.mech, trajectory.mode, field="trajectory")
+    model = dynamics_model(trajectory.model, trajectory.mech)
+    zero = np.zeros_like(phi)
+    q = generalized_forces(model, phi, phi_dot, phi_ddot, trajectory.gravity)
+    q_static = generalized_forces(model, phi, zero, zero, trajectory.gravity)
+    return phi, actuator_forces(state, q), actuator_forces(state, q_static)
+
+
 def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:
     """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the dense samples
     of ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
@@ -111,20 +129,19 @@ def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name:
     more probes of ~30 ms each, so the bound keeps verify's 1 ms.)"""
     t = trajectory.dense_times()
     try:
-        sample = trajectory.at(t)
+        poses, torque, static = _torques(problem, trajectory, t)
     except Unreachable:
         _verify(trajectory, problem.limits, name)  # names the segment that leaves the workspace
         raise
-    static = static_torque(problem, sample.phi)
     found = _static_excess(problem, static)
     if found is not None:
         n, i, static = found
         k = _segment_at(trajectory, float(t[n]))
-        phi = np.degrees(sample.phi[n])
+        phi = np.degrees(poses[n])
         where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
         raise _static_error(problem, where, float(static[n, i]), i)
     limit = np.asarray(problem.limits.torque, dtype=float)
-    dynamic = sample.torque - static
+    dynamic = torque - static
     headroom = np.where(dynamic > 0, limit - static, limit + static)
     ratio = np.divide(
         headroom, np.abs(dynamic), out=np.full_like(headroom, np.inf), where=dynamic != 0
