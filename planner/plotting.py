@@ -4,9 +4,10 @@ Figures are ``matplotlib.figure.Figure`` on their own Agg canvas (no pyplot, no 
 state). ``plot_trajectory`` keeps, per thread, the figure of each picture structure it drew last
 (at most CACHED_LAYOUTS, none above CACHED_PIXELS) and replaces only the data on the next
 picture: building the axes, ticks, legends and 4 x 73 waypoint lines was a third of the eq. 30
-circle's picture (measured on a loaded machine: 282 ms of 825 ms; 14 ms reused). A reused figure draws the same bytes as
-one built anew (tests/test_plotting.py), and threads never share one, so it is safe in a
-server thread; ``clear_layouts`` drops this thread's figures.
+circle's picture (measured on a loaded machine: 282 ms of 825 ms; 14 ms reused). A reused
+figure draws the same bytes as one built anew (tests/test_plotting.py), holds no trajectory
+data between pictures, and threads never share one, so it is safe in a server thread;
+``clear_layouts`` drops this thread's figures.
 
 ``plot_trajectory`` draws what a user checks first: actuator angle, velocity, acceleration and
 torque against time (one row each, both actuators, limits dashed, waypoint times dotted) and the
@@ -360,7 +361,21 @@ def plot_trajectory(
     path.set_ylabel(rf"$\varphi_x$ [{angle_unit}]")
     _rescale(path, np.empty(0))
     layout.title.set_text(title or "")
-    return figure_png(layout.figure)
+    try:
+        return figure_png(layout.figure)
+    finally:
+        _release(layout)
+
+
+def _release(layout: _Layout) -> None:
+    """Drop the trajectory's arrays from a kept layout (at MAX_SAMPLES samples its lines and
+    their cached paths would hold some 20 MB until the next picture)."""
+    lines = [*(line for pair in layout.curves for line in pair), layout.path_line]
+    lines += [layout.start_line] + ([layout.points_line] if layout.points_line else [])
+    for line in lines:
+        line.set_data([], [])
+    for marks in layout.marks:
+        marks.set_segments([])
 
 
 def _rescale(axes: Axes, marks: FloatArray) -> None:
