@@ -80,7 +80,7 @@ SEARCH_RTOL = 1e-3  # the per-actuator sweeps stop when SEARCH_WINDOW shorten it
 SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is judged
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
 SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
-SEARCH_SEGMENTS = 3000  # ruckig segments the search may plan, besides the next
+SEARCH_SEGMENTS = 2700  # ruckig segments the search may plan, besides the next
 SEARCH_SEGMENTS_PER_WAYPOINT = 15  # ... ruckig segments per waypoint
 SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
 

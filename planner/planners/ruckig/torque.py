@@ -23,6 +23,8 @@ from planner.problem import Deadline, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
+    "BOUND_BAND",
+    "BOUND_PERIOD",
     "MAX_SCALE_STEPS",
     "SCALE_RTOL",
     "Planned",
@@ -35,6 +37,8 @@ FloatArray = NDArray[np.float64]
 
 MAX_SCALE_STEPS = 16  # torque-scaling probes at the most
 SCALE_RTOL = 1e-4  # the largest passing s is known this closely (relative) when scaling stops
+BOUND_PERIOD = 2e-3  # [s] largest spacing of the samples that bound s, between knots
+BOUND_BAND = 1e-3  # ... and those within this (relative) of the smallest ratio are refined
 
 
 def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajectory:
@@ -120,16 +124,44 @@ def _torques(
     return phi, actuator_forces(state, q), actuator_forces(state, q_static)
 
 
+def _scale_ratios(problem: PlanProblem, torque: FloatArray, static: FloatArray) -> FloatArray:
+    """The largest factor (N,) on each sample's dynamic torque that keeps both actuators'
+    ``tau = s tau_dynamic + tau_static`` within the torque limits (inf where it is 0)."""
+    limit = np.asarray(problem.limits.torque, dtype=float)
+    dynamic = torque - static
+    headroom = np.where(dynamic > 0, limit - static, limit + static)
+    ratio = np.divide(
+        headroom, np.abs(dynamic), out=np.full_like(headroom, np.inf), where=dynamic != 0
+    )
+    return np.min(ratio, axis=1)
+
+
 def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:
-    """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the dense samples
-    of ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
+    """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the samples of
+    ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
     sample is a point of the curve. Infeasible where the static torque alone is over. A chain's
-    acceleration is continuous, so one-sided samples suffice. (Samples 2 or 4 ms apart between
-    the knots cost 40% or 60% less here but overestimate s: on 42 seeded problems, 4 and 14
-    more probes of ~30 ms each, so the bound keeps verify's 1 ms.)"""
-    t = trajectory.dense_times()
+    acceleration is continuous, so one-sided samples suffice.
+
+    The samples: every knot and BOUND_PERIOD apart between, then the midpoints beside every
+    sample within BOUND_BAND of the smallest ratio, so near the peak the spacing is verify's
+    1 ms. (Plain 2 ms or 4 ms samples overestimate s: on 42 seeded problems, 4 and 14 more
+    probes of ~30 ms each. Refined 2 ms samples cost 35% less than 1 ms ones with the same
+    probes: one on each of the 42; on eq. 30 the same bound to 16 digits.)"""
+    t = trajectory.dense_times(BOUND_PERIOD)
     try:
         poses, torque, static = _torques(problem, trajectory, t)
+        ratio = _scale_ratios(problem, torque, static)
+        near = np.flatnonzero(ratio <= np.min(ratio) * (1.0 + BOUND_BAND))
+        before, after = near[near > 0], near[near < len(t) - 1]
+        pairs = np.concatenate([t[before - 1] + t[before], t[after] + t[after + 1]])
+        extra = np.unique(0.5 * pairs)  # [s] midpoints beside the samples near the peak
+        if extra.size:
+            more = _torques(problem, trajectory, extra)
+            t = np.concatenate([t, extra])
+            poses, torque, static = (
+                np.concatenate([x, y]) for x, y in zip((poses, torque, static), more, strict=True)
+            )
+            ratio = np.concatenate([ratio, _scale_ratios(problem, more[1], more[2])])
     except Unreachable:
         _verify(trajectory, problem.limits, name)  # names the segment that leaves the workspace
         raise
@@ -140,12 +172,6 @@ def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name:
         phi = np.degrees(poses[n])
         where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
         raise _static_error(problem, where, float(static[n, i]), i)
-    limit = np.asarray(problem.limits.torque, dtype=float)
-    dynamic = torque - static
-    headroom = np.where(dynamic > 0, limit - static, limit + static)
-    ratio = np.divide(
-        headroom, np.abs(dynamic), out=np.full_like(headroom, np.inf), where=dynamic != 0
-    )
     return s * float(np.min(ratio))
 
 
