@@ -121,12 +121,14 @@ def candidates(reference: WaypointStates, bounds: StateBounds) -> list[list[Cand
     DP_ACCELERATIONS; f = 0 is rest."""
     out: list[list[Candidate]] = []
     slowdowns = DP_SLOWDOWNS if bounds.count <= DP_FULL_WAYPOINTS else DP_SLOWDOWNS_MANY
+    velocity: list[list[float]] = reference.velocity.tolist()  # plain floats: 5x faster here
+    acceleration: list[list[float]] = reference.acceleration.tolist()
     for k in range(bounds.count):
         seen: dict[Candidate, None] = {}  # an ordered set
         for f, keep in itertools.product(slowdowns, DP_ACCELERATIONS):
-            v = f * reference.velocity[k]
-            a = keep * f**2 * reference.acceleration[k]
-            (v0, a0), (v1, a1) = (bounds.project(k, i, float(v[i]), float(a[i])) for i in (0, 1))
+            v = [f * x for x in velocity[k]]
+            a = [keep * f**2 * x for x in acceleration[k]]
+            (v0, a0), (v1, a1) = (bounds.project(k, i, v[i], a[i]) for i in (0, 1))
             seen[((v0, v1), (a0, a1))] = None
         out.append(list(seen))
     return out

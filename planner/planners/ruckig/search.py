@@ -163,13 +163,13 @@ def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> in
     while step >= SCALING_MIN_STEP and sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
         sweeps += 1
         before = walk.total()
+        f = 1.0 + step
         for k in range(1, count - 1):
             key = (step, changes[k - 1], changes[k], changes[k + 1])
             if failed.get(k) == key:
                 continue
-            v, a = walk.chain.velocity[k], walk.chain.acceleration[k]
-            f = 1.0 + step
-            if walk.attempt(planner, k, [x * f for x in v], [x * f * f for x in a]):
+            (v0, v1), (a0, a1) = walk.chain.velocity[k], walk.chain.acceleration[k]
+            if walk.attempt(planner, k, [v0 * f, v1 * f], [a0 * f * f, a1 * f * f]):
                 changes[k] += 1
             else:
                 failed[k] = key
