@@ -359,7 +359,7 @@ def test_registered_as_a_method() -> None:
 # Durations of the pattern search this package replaced (104,816 segments on eq. 30), kept as
 # data: the faster search may be at most 1% slower (issue 9).
 PATTERN_SEARCH_DURATIONS = {"LIMITS": 1.601580, "KINEMATIC": 1.366819}  # [s] eq. 30, auto
-SEARCH_SEGMENTS_EQ30 = 15_000  # ruckig segments the eq. 30 search plans at the most (today 11,685)
+SEARCH_SEGMENTS_EQ30 = 5_000  # ruckig segments the eq. 30 search plans at the most (today 4,260)
 
 
 @pytest.mark.parametrize("name", ["LIMITS", "KINEMATIC"])
@@ -372,6 +372,30 @@ def test_eq30_search_is_cheaper_and_as_fast(name: str) -> None:
     assert stats["search_segments"] < SEARCH_SEGMENTS_EQ30
     # the torque scaling starts at its samples' bound: one or two dense verifications
     assert stats["iterations"] <= (2 if name == "LIMITS" else 0)
+
+
+@pytest.mark.parametrize("name", ["eq30", "random"])
+def test_torque_bound_on_refined_samples_is_the_dense_one(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The bound on s from 2 ms samples refined beside their peak is the one 1 ms samples
+    give, to well within the first probe's margin (SCALE_RTOL / 2)."""
+    from planner.planners.ruckig import torque
+
+    waypoints = EQ30_WAYPOINTS if name == "eq30" else random_waypoints(3)
+    trajectory = planned(waypoints)
+    motion = trajectory.motion
+    assert isinstance(motion, ActuatorMotion)
+    problem = PlanProblem(make_path(waypoints), LIMITS)
+    unit = torque.ruckig_trajectory(
+        problem, motion.time_scaled(1 / trajectory.stats["limit_scale"])
+    )
+    refined = torque._largest_scale(problem, unit, 1.0, "test")
+    monkeypatch.setattr(torque, "BOUND_PERIOD", VERIFY_PERIOD)
+    monkeypatch.setattr(torque, "BOUND_BAND", 0.0)
+    dense = torque._largest_scale(problem, unit, 1.0, "test")
+    assert refined == pytest.approx(dense, rel=SCALE_RTOL / 20)
+    assert refined == pytest.approx(trajectory.stats["limit_scale"], rel=SCALE_RTOL)
 
 
 def test_package_exports_its_public_names() -> None:

@@ -1,8 +1,8 @@
 """The pass-through chain's waypoint states: a local search from the reference chain.
 
 Why it is built as it is (measured on eq. 30's 73 waypoints, velocity 2 rad/s, acceleration
-20 rad/s^2, jerk 200 rad/s^3; a ruckig segment costs 8-17 us from Python, its admissibility
-checks included, so the number of segments planned is the cost):
+20 rad/s^2, jerk 200 rad/s^3; a ruckig segment costs about 10 us from Python, its
+admissibility checks included, so the number of segments planned is the cost):
 
 - The chain is stiff: with both end states prescribed, a short segment's duration lies in a
   narrow window, so a waypoint's state can change only as far as its neighbours' allow. Steps
@@ -19,14 +19,26 @@ checks included, so the number of segments planned is the cost):
   still, accelerations the reference got wrong), after the scaling sweeps and, separately,
   from the dynamic-programming chain: on few waypoints that one finds the better chain (the
   seeded 3-6 waypoint problems of the tests: up to 2% faster), on many it gets no budget.
-- Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint (checked
-  before each sweep); a scaling step that failed is not retried until its neighbourhood
-  changed. On eq. 30: 11,685 segments in all (2,047 of them the dynamic programme) for
-  1.3734 s, 0.5% above the old search; under 2.5 N m the torque-feasible chain is 0.9% faster
-  than the old one (1.5880 s against 1.6016 s). Budgets of 50, 75 and 100 segments per
-  waypoint gave 1.3760, 1.3734 and 1.3714 s (10,583, 11,685 and 13,899 segments). Each
-  chain found goes to the torque scaling (``Search.states``): a kinematically faster chain can
-  need more slowing.
+- Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint, planned
+  after the dynamic programme (checked before each scaling sweep and before each waypoint of
+  a per-actuator sweep); a scaling step that failed is not retried until its neighbourhood
+  changed, and a step whose arriving segment, plus the leaving one's lower bound, cannot gain
+  does not plan the leaving segment (the arriving segment is the one a faster state breaks:
+  2,732 of 2,819 failures on eq. 30).
+- Issue 9 (at most 100 ms through eq. 30): the search was 11,685 segments (2,047 of them the
+  dynamic programme) for 1.3734 s kinematic, 1.5880 s under 2.5 N m, 197 ms a plan. The
+  scaling sweeps alone reach 1.3789 s in 3,835 segments; the per-actuator polish after them
+  gained 0.4% for 5,600 more. Total segments against the two durations (kinematic, 2.5 N m):
+  3,450: 1.3934, 1.5896 s; 3,962: 1.3831, 1.5902 s; 4,260: 1.3789, 1.5943 s (the scaling
+  sweeps run to their end, the budget of today, 0.40% above the old search on both). On more
+  than 12 waypoints the dynamic programme tries 3 slowed states, not 7 (425 segments, the same
+  chain on eq. 30). Tried and dropped: a per-waypoint scaling step (doubling on success) is
+  slower at first (1.3967 s at 6,052 segments) and, run long, kinematically faster (1.3511 s)
+  but slower under torque limits (1.627 s: a faster chain can need more slowing); alternate
+  sweep directions (1.3778 s at 4,414), retrying a waypoint at once after a success (1.3879 s
+  at 4,524), chord lengths in the 4-, 8- or max-norm for the reference (1.49 to 2.18 s). The
+  small problems of the tests keep their durations exactly (their search converges within the
+  budget). A segment costs ~10 us from Python (ruckig's calculate 4 us; ``SegmentPlanner``).
 
 Every step is kept only when it shortens the two segments it touches, so the chains found are
 never slower than the dynamic-programming chain they start from (which is never slower than
