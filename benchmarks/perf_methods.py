@@ -152,7 +152,7 @@ def _baseline(top: _TopProblem, grid: FloatArray) -> float:
         JointVelocityConstraint,
     )
 
-    from planner.planners.toppra import ToppraActuatorPath
+    from planner.planners.toppra_reference import ToppraActuatorPath
 
     tau, vel = np.asarray(TOPP_LIMITS.torque), np.asarray(TOPP_LIMITS.velocity)
     torque = JointTorqueConstraint(

@@ -37,7 +37,8 @@ from planner.paper_motions import EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
 from planner.planners.path_problem import grid_data
-from planner.planners.toppra import SpmPathConstraint, ToppraActuatorPath, grids_of
+from planner.planners.toppra import grids_of
+from planner.planners.toppra_reference import SpmPathConstraint, ToppraActuatorPath
 from planner.problem import PlanProblem
 from planner.trajectory import Limits
 

@@ -123,18 +123,44 @@ def platform_axes(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 def _platform_points(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``P_i`` (N, 2, 3), ``dP_i/dphi_j`` (N, 2, 2, 3), ``d2P_i/dphi_j dphi_k`` (N, 2, 2, 2, 3)."""
-    axes, first, second = platform_axes(phi)
-    return axes[:, :2], first[:, :2], second[:, :2]
+    """``P_i`` (N, 2, 3), ``dP_i/dphi_j`` (N, 2, 2, 3), ``d2P_i/dphi_j dphi_k`` (N, 2, 2, 2, 3).
+
+    ``P_1 = R e_x`` and ``P_2 = R e_y`` of ``platform_axes``, written out: only the two axes the
+    closures use, without its third axis and its temporaries (the hot path of every plan).
+    """
+    n = len(phi)
+    cy, sy = np.cos(phi[:, 0]), np.sin(phi[:, 0])
+    cx, sx = np.cos(phi[:, 1]), np.sin(phi[:, 1])
+    sysx, cysx, sycx, cycx = sy * sx, cy * sx, sy * cx, cy * cx
+    p = np.zeros((n, 2, 3))
+    p[:, 0, 0], p[:, 0, 2] = cy, -sy
+    p[:, 1, 0], p[:, 1, 1], p[:, 1, 2] = sysx, cx, cysx
+    dp = np.zeros((n, 2, 2, 3))
+    dp[:, 0, 0, 0], dp[:, 0, 0, 2] = -sy, -cy  # d P1 / d phi_y (P1 does not depend on phi_x)
+    dp[:, 1, 0, 0], dp[:, 1, 0, 2] = cysx, -sysx  # d P2 / d phi_y
+    dp[:, 1, 1, 0], dp[:, 1, 1, 1], dp[:, 1, 1, 2] = sycx, -sx, cycx  # d P2 / d phi_x = R e_z
+    ddp = np.zeros((n, 2, 2, 2, 3))
+    ddp[:, 0, 0, 0, 0], ddp[:, 0, 0, 0, 2] = -cy, sy
+    ddp[:, 1, 0, 0, 0], ddp[:, 1, 0, 0, 2] = -sysx, -cysx
+    ddp[:, 1, 0, 1, 0], ddp[:, 1, 0, 1, 2] = cycx, -sycx
+    ddp[:, 1, 1, 0] = ddp[:, 1, 0, 1]
+    ddp[:, 1, 1, 1] = -p[:, 1]
+    return p, dp, ddp
+
+
+def _dot(x: FloatArray, y: FloatArray) -> FloatArray:
+    """Dot products over the last axis (of length 3), broadcast over the others: three
+    products and two sums, several times faster than ``einsum`` on these small axes."""
+    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
 
 
 def _closure_terms(p: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``a, b, c`` of each closure ``a cos(theta_i) + b sin(theta_i) = c``, each shape (N, 2),
     for the platform points P_i (N, 2, 3)."""
     u, v, w = _leg_coefficients(mech)
-    a = np.einsum("nia,ia->ni", p, v)
-    b = np.einsum("nia,ia->ni", p, w)
-    c = np.cos(mech.alpha2) - np.einsum("nia,ia->ni", p, u)
+    a = _dot(p, v[None])
+    b = _dot(p, w[None])
+    c = np.cos(mech.alpha2) - _dot(p, u[None])
     return a, b, c
 
 
@@ -178,6 +204,17 @@ def _actuator_points(theta: FloatArray, mech: Mechanism, order: int = 0) -> Floa
     return -v[None] * cos - w[None] * sin
 
 
+def _actuator_frames(
+    theta: FloatArray, mech: Mechanism
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``T_i`` and its first and second derivatives in theta_i, each (N, 2, 3), from one cos
+    and sin: ``T = u + v cos + w sin``, ``T' = w cos - v sin``, ``T'' = u - T``."""
+    u, v, w = _leg_coefficients(mech)
+    cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
+    t = u[None] + v[None] * cos + w[None] * sin
+    return t, w[None] * cos - v[None] * sin, u[None] - t
+
+
 def _assembly_margins(dp: FloatArray, theta: FloatArray, mech: Mechanism) -> FloatArray:
     """``(dF1/dphi_y, -dF2/dphi_x)`` with ``F_i = T_i . P_i - cos(alpha2)``, shape (N, 2).
 
@@ -187,7 +224,7 @@ def _assembly_margins(dp: FloatArray, theta: FloatArray, mech: Mechanism) -> Flo
     """
     t = _actuator_points(theta, mech)
     return np.stack(
-        [np.einsum("na,na->n", t[:, 0], dp[:, 0, 0]), -np.einsum("na,na->n", t[:, 1], dp[:, 1, 1])],
+        [_dot(t[:, 0], dp[:, 0, 0]), -_dot(t[:, 1], dp[:, 1, 1])],
         axis=1,
     )
 
@@ -281,7 +318,7 @@ def closure_residuals(
     phi, theta = np.atleast_2d(phi), np.atleast_2d(theta)
     t = _actuator_points(theta, mech)
     p, _, _ = _platform_points(phi)
-    return np.einsum("nia,nia->ni", t, p) - np.cos(mech.alpha2)
+    return _dot(t, p) - np.cos(mech.alpha2)
 
 
 @dataclass(frozen=True)
@@ -311,12 +348,12 @@ def differential_kinematics(
     """
     phi = as_poses(phi, field)
     theta, (p, dp, ddp) = _solve(phi, mech, mode, field)
-    t, dt, ddt = (_actuator_points(theta, mech, order) for order in range(3))
-    f_t = np.einsum("nia,nia->ni", dt, p)  # (N, 2)
-    f_tt = np.einsum("nia,nia->ni", ddt, p)
-    f_p = np.einsum("nia,nija->nij", t, dp)  # (N, 2, 2)
-    f_tp = np.einsum("nia,nija->nij", dt, dp)
-    f_pp = np.einsum("nia,nijka->nijk", t, ddp)  # (N, 2, 2, 2)
+    t, dt, ddt = _actuator_frames(theta, mech)
+    f_t = _dot(dt, p)  # (N, 2)
+    f_tt = _dot(ddt, p)
+    f_p = _dot(t[:, :, None], dp)  # (N, 2, 2)
+    f_tp = _dot(dt[:, :, None], dp)
+    f_pp = _dot(t[:, :, None, None], ddp)  # (N, 2, 2, 2)
     _check_singular(f_t, phi, field)
     jac = -f_p / f_t[..., None]
     hess = (
@@ -351,8 +388,19 @@ def jacobian(
 
 
 def inverse_jacobian(jac: FloatArray) -> FloatArray:
-    """``G = J^-1 = d phi / d theta`` (the paper's G_phi, eq. 20), shape (N, 2, 2)."""
-    return np.asarray(np.linalg.inv(jac), dtype=float)
+    """``G = J^-1 = d phi / d theta`` (the paper's G_phi, eq. 20), shape (N, 2, 2).
+
+    The 2x2 inverse in closed form, ``[[d, -b], [-c, a]] / (a d - b c)``: about ten times
+    faster than ``np.linalg.inv`` on a stack, the same to rounding (J is well conditioned in
+    the workspace, cond < 10 in the interior, and singular only at its Type II boundary, where
+    ``inverse_kinematics`` has refused the pose already)."""
+    jac = np.asarray(jac, dtype=float)
+    a, b, c, d = jac[..., 0, 0], jac[..., 0, 1], jac[..., 1, 0], jac[..., 1, 1]
+    det = a * d - b * c
+    inv = np.empty_like(jac)
+    inv[..., 0, 0], inv[..., 0, 1] = d / det, -b / det
+    inv[..., 1, 0], inv[..., 1, 1] = -c / det, a / det
+    return inv
 
 
 def condition_number(jac: FloatArray) -> FloatArray:

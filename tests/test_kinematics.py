@@ -191,6 +191,17 @@ def test_inverse_jacobian_matches_finite_differences_of_fk(phi: np.ndarray) -> N
     assert_matches_finite_differences(g, lambda t: forward_kinematics(t)[0], state.theta[0])
 
 
+def test_inverse_jacobian_is_the_inverse_on_a_stack() -> None:
+    """The closed-form 2x2 inverse on a stack of poses: G J = J G = I to rounding."""
+    phi = np.radians(np.stack(np.meshgrid(np.linspace(-15, 15, 31), np.linspace(-15, 15, 31)), -1))
+    jac = differential_kinematics(phi.reshape(-1, 2)).jacobian
+    g = inverse_jacobian(jac)
+    eye = np.broadcast_to(np.eye(2), jac.shape)
+    np.testing.assert_allclose(g @ jac, eye, atol=1e-12)
+    np.testing.assert_allclose(jac @ g, eye, atol=1e-12)
+    np.testing.assert_allclose(g, np.linalg.inv(jac), rtol=1e-12, atol=1e-13)
+
+
 @settings(max_examples=100)
 @given(interior_poses)
 @example(EDGE_POSE)

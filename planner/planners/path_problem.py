@@ -60,7 +60,7 @@ class GridData:
 
     def max_x(self, limits: Limits) -> FloatArray:
         """Largest x [rad^2/s^2] the velocity limits allow at each gridpoint, (N + 1,)."""
-        with np.errstate(divide="ignore"):
+        with np.errstate(divide="ignore", over="ignore"):  # theta' ~ 0: no bound (inf)
             bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
         return bound.min(axis=1)
 

@@ -1,35 +1,28 @@
-"""``toppra``: time-optimal motion along the path with TOPP-RA (the ``toppra`` package).
+"""``toppra``: time-optimal motion along the path with TOPP-RA.
 
-The limits enter as one ``LinearConstraint`` of our own whose ``compute_constraint_params``
-evaluates the whole grid's coefficients at once (no per-gridpoint inverse-dynamics callback),
-in toppra's interpolation discretisation; the seidel solver wrapper solves it. The result
-(squared path speeds on the grid) is evaluated exactly by ``PathTiming``.
+TOPP-RA's two passes are ``planner.planners.reachability``'s: the controllable sets in closed
+form and the greedy forward pass, on the limits' coefficients of the whole grid at once. The
+``toppra`` package solves the same problem (``planner.planners.toppra_reference``) with an LP
+per gridpoint; it is the reference the tests hold both passes to, and the floor of the
+benchmarks. The result (squared path speeds on the grid) is evaluated exactly by ``PathTiming``.
 
-Grid: the path length per interval is halved from GRID_STEP until the verified duration changes
-by less than CONVERGED. The grid limit is estimated by Richardson extrapolation of the last three
-durations (TOPP-RA converges at first order here), and the coarsest grid whose duration is
-within SELECT of that estimate is returned.
+Grid: every waypoint is a gridpoint. Two coarse solves show how the duration converges with the
+grid interval; the grid predicted to meet the requested ``tolerance`` is then solved once, with
+the limits tightened by the predicted rise between its gridpoints (``plan_toppra``).
 """
 
 from __future__ import annotations
 
-import logging
 import time
-from typing import Any
 
 import numpy as np
-import toppra.algorithm as ta_algorithm
 from numpy.typing import NDArray
-from toppra.constraint import DiscretizationType, LinearConstraint
-from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
-from toppra.interpolator import AbstractGeometricPath
 
 from planner.errors import Infeasible
 from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
     GRID_STEP,
-    GridData,
     assemble,
     check_rest_points,
     grid_data,
@@ -37,10 +30,11 @@ from planner.planners.path_problem import (
     static_torque_excess,
     uniform_grid,
 )
+from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
 from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["SpmPathConstraint", "ToppraActuatorPath", "plan_toppra", "solve_on_grids"]
+__all__ = ["plan_toppra", "solve_on_grids"]
 
 FloatArray = NDArray[np.float64]
 
@@ -53,163 +47,25 @@ GRID_SEARCH_ROUNDS = 6  # rescalings of the nominal step towards a mean interval
 ORDER_MIN, ORDER_MAX = 0.5, 3.0  # range of the observed convergence order
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 
-logging.getLogger("toppra").setLevel(logging.ERROR)
-
-
-class ToppraActuatorPath(AbstractGeometricPath):  # type: ignore[misc]
-    """toppra's view of a path piece: theta(s) and its s-derivatives, vectorised."""
-
-    def __init__(self, actuator_path: ActuatorPath) -> None:
-        self.actuator_path = actuator_path
-
-    def __call__(self, path_positions: Any, order: int = 0) -> FloatArray:
-        s = np.atleast_1d(np.asarray(path_positions, dtype=float))
-        values = self.actuator_path.actuators(s)[order]
-        return values if np.ndim(path_positions) else values[0]
-
-    @property
-    def dof(self) -> int:
-        return 2
-
-    @property
-    def path_interval(self) -> FloatArray:
-        return np.array([0.0, self.actuator_path.piece.length])
-
-
-class SpmPathConstraint(LinearConstraint):  # type: ignore[misc]
-    """|tau_i| <= torque_i, |theta_ddot_i| <= acceleration_i (rows of ``F v <= g``) and
-    |theta_dot_i| <= velocity_i (as an upper bound on x), for the whole grid at once."""
-
-    def __init__(self, actuator_path: ActuatorPath, limits: Limits) -> None:
-        super().__init__()
-        self.actuator_path = actuator_path
-        self.limits = limits
-        self.identical = True
-        self.set_discretization_type(DiscretizationType.Interpolation)
-        self.last_data: GridData | None = None
-
-    def compute_constraint_params(
-        self, path: Any, gridpoints: FloatArray, *args: Any, **kwargs: Any
-    ) -> tuple[Any, ...]:
-        data = grid_data(self.actuator_path, np.asarray(gridpoints, dtype=float))
-        self.last_data = data
-        a, b, c = data.a, data.b, data.c
-        bound = np.asarray(self.limits.torque, dtype=float)
-        if self.limits.acceleration is not None:
-            a = np.hstack([a, data.dtheta])
-            b = np.hstack([b, data.ddtheta])
-            c = np.hstack([c, np.zeros_like(c)])
-            bound = np.concatenate([bound, np.asarray(self.limits.acceleration, dtype=float)])
-        m = len(bound)
-        f = np.vstack([np.eye(m), -np.eye(m)])
-        g = np.concatenate([bound, bound])
-        xbound = np.column_stack([np.zeros(len(gridpoints)), data.max_x(self.limits)])
-        # The helper returns (..., xbound, ubound) while toppra reads (..., ubound, xbound):
-        # convert only the linear rows with it and return the bounds in toppra's order.
-        a, b, c, f, g, _, _ = canlinear_colloc_to_interpolate(
-            a, b, c, f, g, None, None, gridpoints, identical=True
-        )
-        return a, b, c, f, g, None, xbound
-
-
-# Relative disagreement of the bounds on u that counts as the controllable sets' rounding
-# (toppra's LP tolerance leaves x up to ~1e-8 relative outside the exact set): there u is the
-# midpoint, an excess of that order, far inside LIMIT_TOLERANCE and caught by verify if not.
-CROSSING_TOL = 1e-7
-# The forward pass aims this far (relative) inside the upper boundary of the controllable sets,
-# which toppra's rounding can place slightly outside the exact set: from outside, a fine grid
-# needs decelerations beyond the limits to get back (a gap of dx needs du = dx / (2 delta)).
-SET_SHRINK = 1e-7
-NO_BOUND = 1e300  # a row that does not bound u
-
 
 def solve_piece(
     actuator_path: ActuatorPath, grid: FloatArray, limits: Limits, x0: float, x1: float
 ) -> PathTiming | None:
     """TOPP-RA on one piece; the squared path speeds, or None when no timing exists.
 
-    toppra computes the controllable sets (its backward pass, the core of the method); the
-    forward pass is ours (``forward_pass``).
+    Both passes are ``planner.planners.reachability``'s: the controllable sets in closed form
+    (toppra's seidel LPs, solved exactly) and the greedy forward pass.
     """
-    constraint = SpmPathConstraint(actuator_path, limits)
-    algo = ta_algorithm.TOPPRA(
-        [constraint], ToppraActuatorPath(actuator_path), gridpoints=grid, solver_wrapper="seidel"
-    )
-    sets = algo.compute_controllable_sets(np.sqrt(x1), np.sqrt(x1))
-    if not np.all(np.isfinite(sets)) or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] + SLACK:
+    data = grid_data(actuator_path, grid)
+    rows = u_bound_rows(data, limits)
+    sets = controllable_sets(data, limits, x1, rows)
+    if sets is None or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] + SLACK:
         return None
-    assert constraint.last_data is not None
-    x = forward_pass(constraint.last_data, limits, sets, min(max(x0, sets[0, 0]), sets[0, 1]))
+    x = forward_pass(data, limits, sets, min(max(x0, sets[0, 0]), sets[0, 1]), rows)
     if x is None:
         return None
     x[0], x[-1] = x0, x1
     return PathTiming(actuator_path.piece, grid, x)
-
-
-def u_bound_rows(
-    data: GridData, limits: Limits
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """Every limit of interval i as bounds on u linear in x_i: ``lo_p - lo_q x <= u <= up_p -
-    up_q x``; arrays (N, R), a row that does not bound u holds -/+NO_BOUND and 0.
-
-    Rows: each limited quantity at both ends of the interval with the interval's u, as in the
-    interpolation discretisation (at the far end x = x_i + 2 delta_i u).
-    """
-    a, b, c = data.a, data.b, data.c
-    bound = np.asarray(limits.torque, dtype=float)
-    if limits.acceleration is not None:
-        a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
-        c = np.hstack([c, np.zeros_like(c)])
-        bound = np.concatenate([bound, np.asarray(limits.acceleration, dtype=float)])
-    delta = np.diff(data.grid)[:, None]
-    alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])
-    beta = np.hstack([b[:-1], b[1:]])
-    gamma = np.hstack([c[:-1], c[1:]])
-    limit = np.concatenate([bound, bound])
-    bounding = np.abs(alpha) > 1e-12 * (np.abs(beta) + np.abs(gamma) + limit)
-    safe = np.where(bounding, alpha, 1.0)
-    sign = np.sign(safe)
-    up_p = np.where(bounding, (sign * limit - gamma) / safe, NO_BOUND)
-    lo_p = np.where(bounding, (-sign * limit - gamma) / safe, -NO_BOUND)
-    q = np.where(bounding, beta / safe, 0.0)
-    return lo_p, q, up_p, q
-
-
-def forward_pass(data: GridData, limits: Limits, sets: FloatArray, x0: float) -> FloatArray | None:
-    """The greedy forward pass of TOPP-RA: from x0, at each gridpoint the largest u that keeps
-    every limit and does not leave the next controllable set; x (N + 1,) or None.
-
-    The limits are hard, the controllable sets' boundaries only as exact as toppra's rounding:
-    where the two disagree by a hair (x_i a rounding above its set), u keeps the limits and x
-    runs along the boundary a rounding outside it. x_{i+1} is always x_i + 2 delta_i u: never
-    clamped or lowered after the fact, since on a fine grid a change of x by 1e-7 changes the
-    neighbouring intervals' u by 1e-7 / (2 delta), a torque excess of 1e-3 at delta = 2e-5 rad
-    (toppra's own pass lowers every x_{i+1} by 0.01%, and on long accelerating stretches those
-    losses also compound). Where the limits themselves leave no u beyond rounding
-    (CROSSING_TOL), there is no timing from x0: None.
-
-    The bounds on u are computed for the whole grid at once (``u_bound_rows``); what remains
-    is a scan (x_{i+1} depends on x_i) over 4 to 8 rows per step, run as plain Python on lists,
-    where numpy's per-call overhead would dominate: on the eq. 30 circle (N = 937) about 4 ms,
-    against about 9 ms for toppra's ``_forward_step`` (a small LP per gridpoint).
-    """
-    lo_p, lo_q, up_p, up_q = (m.tolist() for m in u_bound_rows(data, limits))
-    two_delta = (2.0 * np.diff(data.grid)).tolist()
-    k_hi = (sets[:, 1] * (1.0 - SET_SHRINK)).tolist()
-    x = [0.0] * len(k_hi)
-    x[0] = xi = x0
-    for i, d in enumerate(two_delta):
-        u_hi = min(p - q * xi for p, q in zip(up_p[i], up_q[i]))  # noqa: B905 - same lengths
-        u_lo = max(p - q * xi for p, q in zip(lo_p[i], lo_q[i]))  # noqa: B905
-        if u_hi < u_lo:
-            if u_lo - u_hi > CROSSING_TOL * (abs(u_lo) + abs(u_hi) + 1.0):
-                return None
-            u = 0.5 * (u_lo + u_hi)
-        else:
-            u = min(max((k_hi[i + 1] - xi) / d, u_lo), u_hi)
-        xi = max(xi + d * u, 0.0)
-        x[i + 1] = xi
-    return np.array(x)
 
 
 def solve_on_grids(

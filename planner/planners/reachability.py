@@ -1,0 +1,206 @@
+"""TOPP-RA's two passes on one path piece: the controllable sets, then the greedy forward pass.
+
+In toppra's interpolation discretisation, interval i has one control u_i (the path
+acceleration) and the state x_i (the squared path speed) at its start, x_{i+1} = x_i + 2 delta_i
+u_i, and every limited quantity is imposed at both ends of the interval. Each such row reads
+``-limit <= alpha u + beta x + gamma <= limit`` (``limit_rows``), and the velocity limits bound x.
+
+The controllable set K_i is the set of x_i from which some u_i keeps every row and lands in
+K_{i+1}. TOPP-RA finds its two ends with two small LPs in (u, x) per gridpoint; toppra's
+``compute_controllable_sets`` runs them with its seidel solver, from Python, about 15 us of
+interpreter work per gridpoint (the circle's 1153 points: 20-25 ms). With a single control the
+LP has an exact closed form: eliminate u (Fourier-Motzkin). Every row is a lower and an upper
+bound on u linear in x; K_{i+1} adds one of each, ``(K_lo - x) / 2 delta <= u <= (K_hi - x) /
+2 delta``. x is feasible iff every lower bound is below every upper bound, each pair a linear
+inequality in x. The pairs among the rows do not depend on K_{i+1}: they are computed for the
+whole grid at once (``stage_bounds``). What remains per gridpoint is one lower and one upper
+bound per row (``controllable_sets``): on the circle about 4 us per gridpoint, 4-5 times
+faster than toppra's loop, and equal to its sets to rounding (1e-14 absolute, shown by the
+tests against toppra's seidel solver on the same coefficients). The toppra package stays the
+reference of both passes in the tests and the floor of the benchmarks.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.planners.path_problem import GridData
+from planner.trajectory import Limits
+
+__all__ = ["controllable_sets", "forward_pass", "limit_rows", "stage_bounds", "u_bound_rows"]
+
+FloatArray = NDArray[np.float64]
+URows = tuple[FloatArray, FloatArray, FloatArray]  # lo_p, q, up_p of ``u_bound_rows``
+
+NO_BOUND = 1e300  # a row that does not bound u
+PARALLEL = 1e-9  # |1 - 2 delta q| below this: a row parallel to K_{i+1}'s bounds on u
+SET_TOL = 1e-9  # relative: an empty set by this much is a point set by rounding
+# Relative disagreement of the bounds on u that counts as rounding in the forward pass: there u
+# is the midpoint, an excess of that order, far inside LIMIT_TOLERANCE and caught by verify if not.
+CROSSING_TOL = 1e-7
+# The forward pass aims this far (relative) inside the upper boundary of the controllable sets,
+# which rounding can place slightly outside the exact set: from outside, a fine grid needs
+# decelerations beyond the limits to get back (a gap of dx needs du = dx / (2 delta)).
+SET_SHRINK = 1e-7
+
+
+def limit_rows(
+    data: GridData, limits: Limits
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Every limit of interval i as ``-limit <= alpha u + beta x_i + gamma <= limit``: arrays
+    alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends) or 8 (and
+    acceleration). At the far end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
+    a, b, c = data.a, data.b, data.c
+    bound = np.asarray(limits.torque, dtype=float)
+    if limits.acceleration is not None:
+        a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
+        c = np.hstack([c, np.zeros_like(c)])
+        bound = np.concatenate([bound, np.asarray(limits.acceleration, dtype=float)])
+    delta = np.diff(data.grid)[:, None]
+    alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])
+    beta = np.hstack([b[:-1], b[1:]])
+    gamma = np.hstack([c[:-1], c[1:]])
+    limit = np.broadcast_to(np.concatenate([bound, bound]), alpha.shape)
+    return alpha, beta, gamma, limit
+
+
+def u_bound_rows(data: GridData, limits: Limits) -> URows:
+    """Every limit of interval i as bounds on u linear in x_i: ``lo_p - q x <= u <= up_p - q x``;
+    arrays (N, R). A row that does not bound u (alpha ~ 0: it bounds x alone, ``stage_bounds``)
+    holds -/+NO_BOUND and q = 0. The passes take them as ``rows``, computed once per grid."""
+    alpha, beta, gamma, limit = limit_rows(data, limits)
+    bounding = np.abs(alpha) > 1e-12 * (np.abs(beta) + np.abs(gamma) + limit)
+    safe = np.where(bounding, alpha, 1.0)
+    sign = np.sign(safe)
+    up_p = np.where(bounding, (sign * limit - gamma) / safe, NO_BOUND)
+    lo_p = np.where(bounding, (-sign * limit - gamma) / safe, -NO_BOUND)
+    q = np.where(bounding, beta / safe, 0.0)
+    return lo_p, q, up_p
+
+
+def stage_bounds(data: GridData, limits: Limits, rows: URows | None = None) -> FloatArray:
+    """The x_i that the limits of interval i alone allow, whatever K_{i+1}: (N, 2) [rad^2/s^2].
+
+    The velocity limit at gridpoint i; each row that does not bound u, as a bound on x; and
+    every pair of one row's lower and another's upper bound on u, ``(q_m - q_l) x <= up_m -
+    lo_l``. An empty interval has lo > hi.
+    """
+    _, beta, gamma, limit = limit_rows(data, limits)
+    lo_p, q, up_p = rows or u_bound_rows(data, limits)
+    free = (lo_p == -NO_BOUND) & (beta != 0.0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # beta ~ 0: no bound
+        ends = np.stack([(-limit - gamma) / beta, (limit - gamma) / beta])  # (2, N, R)
+    ends.sort(axis=0)
+    hi = np.minimum(data.max_x(limits)[:-1], np.where(free, ends[1], np.inf).min(axis=1))
+    lo = np.maximum(0.0, np.where(free, ends[0], -np.inf).max(axis=1))
+    unmet = (lo_p == -NO_BOUND) & (beta == 0.0) & (np.abs(gamma) > limit)
+    dq = q[:, None, :] - q[:, :, None]  # [i, l, m] = q_m - q_l
+    dp = up_p[:, None, :] - lo_p[:, :, None]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        pair = dp / dq
+    hi = np.minimum(hi, np.where(dq > 0, pair, np.inf).min(axis=(1, 2)))
+    lo = np.maximum(lo, np.where(dq < 0, pair, -np.inf).max(axis=(1, 2)))
+    empty = unmet.any(axis=1) | ((dq == 0) & (dp < 0)).any(axis=(1, 2))
+    hi[empty] = -np.inf
+    return np.column_stack([lo, hi])
+
+
+def controllable_sets(
+    data: GridData, limits: Limits, x_end: float, rows: URows | None = None
+) -> FloatArray | None:
+    """K_i = [lo, hi] for every gridpoint, (N + 1, 2) [rad^2/s^2], K_N = [x_end, x_end]; None
+    when some K_i is empty (no timing reaches x_end).
+
+    Per gridpoint, each row r bounds x through K_{i+1}: with c = 1 - 2 delta q_r and
+    A = 2 delta p_r, its lower bound on u against K_hi gives ``c x <= K_hi - A_lo`` and its upper
+    bound against K_lo gives ``c x >= K_lo - A_up``. A row with c ~ 0 (parallel to K's own
+    bounds) bounds x_{i+1} alone, which K_{i+1} already respects; checked, not divided by.
+    """
+    lo_p, q, up_p = rows = rows or u_bound_rows(data, limits)
+    two_delta = 2.0 * np.diff(data.grid)[:, None]
+    c = 1.0 - two_delta * q
+    parallel = np.abs(c) < PARALLEL
+    inv = np.where(parallel, 0.0, 1.0 / np.where(parallel, 1.0, c))
+    stage = stage_bounds(data, limits, rows)
+    n = len(data.grid) - 1
+    sets = np.empty((n + 1, 2))
+    k_lo = k_hi = float(x_end)
+    sets[n] = k_lo, k_hi
+    stages = zip(  # noqa: B905 - one entry per interval in each
+        inv.tolist(),
+        (two_delta * lo_p).tolist(),
+        (two_delta * up_p).tolist(),
+        parallel.tolist(),
+        stage.tolist(),
+    )
+    for i, (inv_i, a_lo_i, a_up_i, par_i, (lo, hi)) in reversed(list(enumerate(stages))):
+        for iv, a_lo, a_up, par in zip(inv_i, a_lo_i, a_up_i, par_i):  # noqa: B905
+            if par:
+                scale = SET_TOL * (1.0 + abs(a_lo) + abs(a_up))
+                if k_hi < a_lo - scale or k_lo > a_up + scale:
+                    return None
+                continue
+            first, second = (k_hi - a_lo) * iv, (k_lo - a_up) * iv
+            if iv < 0.0:
+                first, second = second, first
+            if first < hi:
+                hi = first
+            if second > lo:
+                lo = second
+        if lo > hi:  # empty, unless by rounding (then the point hi)
+            if not (math.isfinite(hi) and lo - hi <= SET_TOL * (1.0 + abs(hi))):
+                return None
+            lo = hi
+        sets[i] = lo, hi
+        k_lo, k_hi = lo, hi
+    return sets
+
+
+def forward_pass(
+    data: GridData, limits: Limits, sets: FloatArray, x0: float, rows: URows | None = None
+) -> FloatArray | None:
+    """The greedy forward pass of TOPP-RA: from x0, at each gridpoint the largest u that keeps
+    every limit and does not leave the next controllable set; x (N + 1,) or None.
+
+    The limits are hard, the controllable sets' boundaries only as exact as rounding: where the
+    two disagree by a hair (x_i a rounding above its set), u keeps the limits and x runs along
+    the boundary a rounding outside it. x_{i+1} is always x_i + 2 delta_i u: never clamped or
+    lowered after the fact, since on a fine grid a change of x by 1e-7 changes the neighbouring
+    intervals' u by 1e-7 / (2 delta), a torque excess of 1e-3 at delta = 2e-5 rad (toppra's own
+    pass lowers every x_{i+1} by 0.01%, and on long accelerating stretches those losses also
+    compound). Where the limits themselves leave no u beyond rounding (CROSSING_TOL), there is
+    no timing from x0: None.
+
+    The bounds on u are computed for the whole grid at once (``u_bound_rows``); what remains
+    is a scan (x_{i+1} depends on x_i) over 4 to 8 rows per step, run as plain Python on lists,
+    where numpy's per-call overhead would dominate: on the eq. 30 circle (N = 937) about 4 ms,
+    against about 9 ms for toppra's ``_forward_step`` (a small LP per gridpoint).
+    """
+    lo_p, q, up_p = rows or u_bound_rows(data, limits)
+    k_hi = (sets[1:, 1] * (1.0 - SET_SHRINK)).tolist()
+    x = [0.0] * len(sets)
+    x[0] = xi = x0
+    steps = zip(  # noqa: B905 - one entry per interval in each
+        (2.0 * np.diff(data.grid)).tolist(), lo_p.tolist(), q.tolist(), up_p.tolist(), k_hi
+    )
+    for i, (d, lo_i, q_i, up_i, k_next) in enumerate(steps, start=1):
+        u_lo, u_hi = -math.inf, math.inf
+        for p_lo, r, p_up in zip(lo_i, q_i, up_i):  # noqa: B905
+            bound = p_up - r * xi
+            if bound < u_hi:
+                u_hi = bound
+            bound = p_lo - r * xi
+            if bound > u_lo:
+                u_lo = bound
+        if u_hi < u_lo:
+            if u_lo - u_hi > CROSSING_TOL * (abs(u_lo) + abs(u_hi) + 1.0):
+                return None
+            u = 0.5 * (u_lo + u_hi)
+        else:
+            u = min(max((k_next - xi) / d, u_lo), u_hi)
+        xi = max(xi + d * u, 0.0)
+        x[i] = xi
+    return np.array(x)

@@ -1,0 +1,118 @@
+"""TOPP-RA's passes in closed form (planner.planners.reachability) against the toppra package.
+
+The toppra package solves the same discretised problem with its seidel LP per gridpoint
+(``planner.planners.toppra_reference``): the controllable sets must be equal to rounding and the
+timings as long, on the paper's paths (table) and over random paths and limits (property).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import toppra.algorithm as ta
+from hypothesis import given
+from hypothesis import strategies as st
+
+from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.path import make_path
+from planner.path_timing import PathTiming
+from planner.planners.path_problem import grid_data
+from planner.planners.reachability import controllable_sets, stage_bounds
+from planner.planners.toppra import grids_of, solve_piece
+from planner.planners.toppra_reference import SpmPathConstraint, ToppraActuatorPath
+from planner.problem import PlanProblem
+from planner.trajectory import Limits
+
+SET_TOL = 1e-9  # relative: toppra's LPs and the closed form agree to rounding (seen: 6e-15)
+DURATION_TOL = 1e-6  # relative: toppra's forward pass lowers x by up to 1e-7 per step
+PAPER = {"eq29": EQ29_WAYPOINTS, "eq30": EQ30_WAYPOINTS}
+PLAIN = Limits((2.5, 2.5), (2.0, 2.0))
+ACCELERATION = Limits((2.5, 2.5), (2.0, 2.0), (6.0, 6.0))
+
+
+def toppra_algorithm(problem: PlanProblem, piece: int, grid: np.ndarray) -> ta.TOPPRA:
+    apath = problem.actuator_paths()[piece]
+    constraint = SpmPathConstraint(apath, problem.limits)
+    return ta.TOPPRA(
+        [constraint], ToppraActuatorPath(apath), gridpoints=grid, solver_wrapper="seidel"
+    )
+
+
+def assert_sets_match(problem: PlanProblem, step: float, x_end: float = 0.0) -> bool:
+    """Our sets equal toppra's on every piece (or both empty); whether all were non-empty."""
+    feasible = True
+    for k, grid in enumerate(grids_of(problem, step)):
+        apath = problem.actuator_paths()[k]
+        ours = controllable_sets(grid_data(apath, grid), problem.limits, x_end)
+        theirs = toppra_algorithm(problem, k, grid).compute_controllable_sets(
+            np.sqrt(x_end), np.sqrt(x_end)
+        )
+        if ours is None:
+            assert np.isnan(theirs).any(), "toppra finds a set where the closed form finds none"
+            feasible = False
+            continue
+        assert not np.isnan(theirs).any(), "the closed form finds a set where toppra finds none"
+        np.testing.assert_allclose(ours, theirs, rtol=SET_TOL, atol=SET_TOL)
+    return feasible
+
+
+@pytest.mark.parametrize("name", ["eq29", "eq30"])
+@pytest.mark.parametrize("limits", [PLAIN, ACCELERATION], ids=["torque", "acceleration"])
+@pytest.mark.parametrize("step", [0.02, 0.004])
+def test_sets_and_timing_equal_toppra_on_the_paper_paths(
+    name: str, limits: Limits, step: float
+) -> None:
+    problem = PlanProblem(make_path(np.asarray(PAPER[name])), limits)
+    assert assert_sets_match(problem, step)
+    for k, grid in enumerate(grids_of(problem, step)):
+        apath = problem.actuator_paths()[k]
+        _, sd, _ = toppra_algorithm(problem, k, grid).compute_parameterization(0.0, 0.0)
+        theirs = PathTiming(apath.piece, grid, sd**2)
+        ours = solve_piece(apath, grid, limits, 0.0, 0.0)
+        assert ours is not None
+        assert ours.duration == pytest.approx(theirs.duration, rel=DURATION_TOL)
+        # the greedy pass from the exact sets is never slower than toppra's anywhere
+        assert np.all(ours.x[1:-1] >= sd[1:-1] ** 2 * (1 - DURATION_TOL))
+
+
+def test_rows_that_do_not_bound_u_bound_x() -> None:
+    """eq. 30 at rest: tau_1 does not depend on the path acceleration at s = 0 (a = 0), so its
+    limit bounds x alone there, and on the 0.02 rad grid a far-end row is exactly parallel to
+    K's own bounds on u (1 - 2 delta q = 0): both cases of the closed form, checked against
+    toppra's sets above; here the first bound itself, |b x + c| <= limit."""
+    problem = PlanProblem(make_path(np.asarray(EQ30_WAYPOINTS)), PLAIN)
+    grid = grids_of(problem, 0.02)[0]
+    data = grid_data(problem.actuator_paths()[0], grid)
+    assert abs(data.a[0, 0]) < 1e-12 * abs(data.b[0, 0])
+    x_top = (2.5 - abs(data.c[0, 0])) / abs(data.b[0, 0])
+    assert stage_bounds(data, PLAIN)[0, 1] == pytest.approx(x_top, rel=1e-12)
+    assert assert_sets_match(problem, 0.02)
+
+
+@given(
+    waypoints=st.lists(
+        st.tuples(st.floats(-0.15, 0.15), st.floats(-0.15, 0.15)), min_size=2, max_size=4
+    ),
+    torque=st.floats(0.3, 5.0),
+    velocity=st.floats(0.3, 4.0),
+    acceleration=st.one_of(st.none(), st.floats(1.0, 40.0)),
+    model=st.sampled_from(["rigid_body", "paper"]),
+    kind=st.sampled_from(["spline", "linear"]),
+    step=st.sampled_from([0.03, 0.008]),
+)
+def test_sets_equal_toppra_over_random_paths_and_limits(
+    waypoints: list[tuple[float, float]],
+    torque: float,
+    velocity: float,
+    acceleration: float | None,
+    model: str,
+    kind: str,
+    step: float,
+) -> None:
+    phi = np.asarray(waypoints)
+    if np.min(np.linalg.norm(np.diff(phi, axis=0), axis=1)) < 1e-3:
+        phi = phi + np.arange(len(phi))[:, None] * np.array([1e-2, -7e-3])
+    accel = None if acceleration is None else (acceleration, acceleration)
+    limits = Limits((torque, torque), (velocity, velocity), accel)
+    problem = PlanProblem(make_path(phi, kind=kind), limits, model=model)
+    assert_sets_match(problem, step)
