@@ -28,9 +28,9 @@ from planner.planners.ruckig.segment import (
 from planner.problem import Deadline
 
 __all__ = [
-    "DP_FULL_WAYPOINTS",
     "DP_SLOWDOWNS",
     "DP_SLOWDOWNS_MANY",
+    "FEW_WAYPOINTS",
     "REFERENCE_SAMPLES",
     "REFERENCE_SHAPES",
     "best_candidates",
@@ -43,11 +43,11 @@ FloatArray = NDArray[np.float64]
 REFERENCE_SAMPLES = 2001  # samples of the reference motion when fitting it to the limits
 REFERENCE_SHAPES = (0.25, 0.5, 1.0)  # trial acceleration and jerk ratios of the reference's u(t)
 DP_SLOWDOWNS = (1.0, 0.95, 0.85, 0.7, 0.5, 0.25, 0.0)  # slowed reference states tried
-# ... on up to DP_FULL_WAYPOINTS waypoints; on more, DP_SLOWDOWNS_MANY. The programme costs
+# ... on up to FEW_WAYPOINTS waypoints; on more, DP_SLOWDOWNS_MANY. The programme costs
 # about K n^2 segments for n candidates: on eq. 30 (73 waypoints) 2,047 segments with 7, 425
 # with 3, the chain chosen the same (the reference's own states); on few waypoints it is cheap
 # and its choice matters (the tests' seeded 3-6 waypoint problems: up to 4% with 4 or 5)
-DP_FULL_WAYPOINTS = 12
+FEW_WAYPOINTS = 12  # up to this many waypoints are few (the search: a second walk)
 DP_SLOWDOWNS_MANY = (1.0, 0.7, 0.0)
 # ... each with its acceleration kept (1.0); dropping it too (0.0), at 4x the dynamic
 # programme's cost, changed one duration of the tests' problems, by 0.05%, for the worse
@@ -117,10 +117,10 @@ def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStat
 
 def candidates(reference: WaypointStates, bounds: StateBounds) -> list[list[Candidate]]:
     """Admissible states at each waypoint: the reference's slowed by each of DP_SLOWDOWNS (on
-    more than DP_FULL_WAYPOINTS waypoints, DP_SLOWDOWNS_MANY), its acceleration times each of
+    more than FEW_WAYPOINTS waypoints, DP_SLOWDOWNS_MANY), its acceleration times each of
     DP_ACCELERATIONS; f = 0 is rest."""
     out: list[list[Candidate]] = []
-    slowdowns = DP_SLOWDOWNS if bounds.count <= DP_FULL_WAYPOINTS else DP_SLOWDOWNS_MANY
+    slowdowns = DP_SLOWDOWNS if bounds.count <= FEW_WAYPOINTS else DP_SLOWDOWNS_MANY
     velocity: list[list[float]] = reference.velocity.tolist()  # plain floats: 5x faster here
     acceleration: list[list[float]] = reference.acceleration.tolist()
     for k in range(bounds.count):

@@ -53,7 +53,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.planners.ruckig.reference import best_candidates, candidates, reference_states
+from planner.planners.ruckig.reference import (
+    FEW_WAYPOINTS,
+    best_candidates,
+    candidates,
+    reference_states,
+)
 from planner.planners.ruckig.segment import (
     Chain,
     KinematicLimits,
@@ -72,6 +77,7 @@ __all__ = [
     "SEARCH_GAIN",
     "SEARCH_MAX_SWEEPS",
     "SEARCH_MIN_STEP",
+    "SEARCH_PROBE_SEGMENTS",
     "SEARCH_RTOL",
     "SEARCH_SEGMENTS",
     "SEARCH_SEGMENTS_PER_WAYPOINT",
@@ -92,8 +98,9 @@ SEARCH_RTOL = 1e-3  # the per-actuator sweeps stop when SEARCH_WINDOW shorten it
 SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is judged
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
 SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
-SEARCH_SEGMENTS = 2700  # ruckig segments the search may plan, besides the next
-SEARCH_SEGMENTS_PER_WAYPOINT = 15  # ... ruckig segments per waypoint
+SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
+SEARCH_SEGMENTS_PER_WAYPOINT = 75  # ... ruckig segments per waypoint
+SEARCH_PROBE_SEGMENTS = 400  # a per-actuator sweep that gains < SEARCH_RTOL in these: the end
 SEARCH_GAIN = 1e-12  # [s] a step is kept when it shortens its two segments by more than this
 
 
@@ -195,7 +202,8 @@ def _actuator_sweeps(
 ) -> int:
     """A pattern search: a step up or down in one actuator's velocity or acceleration at one
     waypoint; each step doubles (up to SEARCH_START_STEP) after a success and halves after a
-    failure, down to SEARCH_MIN_STEP; until SEARCH_WINDOW sweeps gain less than SEARCH_RTOL."""
+    failure, down to SEARCH_MIN_STEP; until SEARCH_WINDOW sweeps gain less than SEARCH_RTOL, or
+    a sweep gains less than that in its first SEARCH_PROBE_SEGMENTS segments."""
     count = len(walk.cost) + 1
     scale = (limits.velocity.tolist(), limits.acceleration.tolist())  # [variable][actuator]
     steps = [[[SEARCH_START_STEP] * 2 for _ in range(2)] for _ in range(count)]  # [k][i][var]
@@ -204,9 +212,13 @@ def _actuator_sweeps(
     while sweeps < SEARCH_MAX_SWEEPS and budget.left(planner):
         sweeps += 1
         active = False
+        start_calls, start_total = planner.calls, walk.total()
         for k in range(1, count - 1):
-            if planner.calls >= budget.segments:  # a sweep of eq. 30 plans ~1,000 segments
+            if planner.calls >= budget.segments:  # a sweep of eq. 30 plans ~570 segments
                 break
+            if planner.calls - start_calls >= SEARCH_PROBE_SEGMENTS:  # a gain predicted small
+                if start_total - walk.total() < SEARCH_RTOL * start_total:
+                    return sweeps
             for i in range(2):
                 for var in range(2):
                     step = steps[k][i][var]
@@ -250,7 +262,9 @@ def pass_through_states(
     sweeps = _scaling_sweeps(scaled, planner, budget)
     sweeps += _actuator_sweeps(scaled, planner, limits, budget)
     plain = _Walk(theta, start, list(cost), bounds)
-    plain_sweeps = _actuator_sweeps(plain, planner, limits, budget)
+    plain_sweeps = 0  # on many waypoints the scaled walk wins (and takes the budget)
+    if len(theta) <= FEW_WAYPOINTS:
+        plain_sweeps = _actuator_sweeps(plain, planner, limits, budget)
     walks = [scaled, plain] if plain_sweeps else [scaled]  # an unsearched chain is the start
     walks.sort(key=lambda walk: walk.total())  # stable: scaled first on a tie
     return Search(
