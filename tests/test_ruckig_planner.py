@@ -374,6 +374,19 @@ def test_eq30_search_is_cheaper_and_as_fast(name: str) -> None:
     assert stats["iterations"] <= (2 if name == "LIMITS" else 0)
 
 
+# Kinematic durations of the search before issue 9's cuts (11,685 segments on eq. 30) on
+# eq. 30's every 2nd and 4th waypoint, kept as data: a budget cut to fit eq. 30 in 100 ms left
+# such mid-size problems up to 17% slower; the polish's early stop may not.
+MID_SIZE_DURATIONS = {2: 1.289256, 4: 1.182238}  # [s] KINEMATIC, auto
+
+
+@pytest.mark.parametrize("every", [2, 4])
+def test_mid_size_chains_are_as_fast_as_before(every: int) -> None:
+    trajectory = planned(EQ30_WAYPOINTS[::every], KINEMATIC)
+    assert trajectory.stats["chaining"] == "pass_through"
+    assert trajectory.duration <= MID_SIZE_DURATIONS[every] * 1.01
+
+
 @pytest.mark.parametrize("name", ["eq30", "random"])
 def test_torque_bound_on_refined_samples_is_the_dense_one(
     name: str, monkeypatch: pytest.MonkeyPatch

@@ -46,7 +46,8 @@ DP_SLOWDOWNS = (1.0, 0.95, 0.85, 0.7, 0.5, 0.25, 0.0)  # slowed reference states
 # ... on up to FEW_WAYPOINTS waypoints; on more, DP_SLOWDOWNS_MANY. The programme costs
 # about K n^2 segments for n candidates: on eq. 30 (73 waypoints) 2,047 segments with 7, 425
 # with 3, the chain chosen the same (the reference's own states); on few waypoints it is cheap
-# and its choice matters (the tests' seeded 3-6 waypoint problems: up to 4% with 4 or 5)
+# and its choice matters (the tests' seeded 3-6 waypoint problems: up to 4% with 4 or 5);
+# reference or rest alone (1.0, 0.0) left eq. 30's every 4th waypoint 11% slower
 FEW_WAYPOINTS = 12  # up to this many waypoints are few (the search: a second walk)
 DP_SLOWDOWNS_MANY = (1.0, 0.7, 0.0)
 # ... each with its acceleration kept (1.0); dropping it too (0.0), at 4x the dynamic

@@ -24,21 +24,30 @@ admissibility checks included, so the number of segments planned is the cost):
   a per-actuator sweep); a scaling step that failed is not retried until its neighbourhood
   changed, and a step whose arriving segment, plus the leaving one's lower bound, cannot gain
   does not plan the leaving segment (the arriving segment is the one a faster state breaks:
-  2,732 of 2,819 failures on eq. 30).
+  2,732 of 2,819 failures on eq. 30). The second walk (the polish from the
+  dynamic-programming chain) runs on few waypoints only (FEW_WAYPOINTS); on more, the
+  scaled walk took the whole budget anyway.
 - Issue 9 (at most 100 ms through eq. 30): the search was 11,685 segments (2,047 of them the
   dynamic programme) for 1.3734 s kinematic, 1.5880 s under 2.5 N m, 197 ms a plan. The
-  scaling sweeps alone reach 1.3789 s in 3,835 segments; the per-actuator polish after them
-  gained 0.4% for 5,600 more. Total segments against the two durations (kinematic, 2.5 N m):
-  3,450: 1.3934, 1.5896 s; 3,962: 1.3831, 1.5902 s; 4,260: 1.3789, 1.5943 s (the scaling
-  sweeps run to their end, the budget of today, 0.40% above the old search on both). On more
-  than 12 waypoints the dynamic programme tries 3 slowed states, not 7 (425 segments, the same
-  chain on eq. 30). Tried and dropped: a per-waypoint scaling step (doubling on success) is
-  slower at first (1.3967 s at 6,052 segments) and, run long, kinematically faster (1.3511 s)
-  but slower under torque limits (1.627 s: a faster chain can need more slowing); alternate
-  sweep directions (1.3778 s at 4,414), retrying a waypoint at once after a success (1.3879 s
-  at 4,524), chord lengths in the 4-, 8- or max-norm for the reference (1.49 to 2.18 s). The
-  small problems of the tests keep their durations exactly (their search converges within the
-  budget). A segment costs ~10 us from Python (ruckig's calculate 4 us; ``SegmentPlanner``).
+  scaling sweeps alone reach 1.3789 s in 3,835 segments; the polish after them gained 0.4%
+  for 5,600 more: its first two sweeps (570 segments each) gain nothing. Elsewhere the polish
+  pays: on a 20-waypoint problem its first sweep (194 segments) gains 5%, 10% in all. So a
+  polish sweep that gains less than SEARCH_RTOL in its first SEARCH_PROBE_SEGMENTS segments
+  ends it (the predicted gain is small): eq. 30 plans 4,660 segments (425 the dynamic
+  programme, which on more than FEW_WAYPOINTS tries 3 slowed states, not 7: the same chain
+  on eq. 30), 1.3789 s and 1.5943 s, 0.40% above the old search. A fixed smaller budget
+  instead (2,700 + 15 a waypoint, the same on eq. 30) left 20- to 37-waypoint problems up to
+  17% slower; with this stop they are within 0.6% of the old search (some faster), with
+  10-20% fewer segments; 300 segments left eq. 30's every 2nd waypoint 1.2% slower. Budget
+  against durations on eq. 30 (kinematic, 2.5 N m): 3,450 segments: 1.3934, 1.5896 s; 3,962:
+  1.3831, 1.5902 s; 4,260: 1.3789, 1.5943 s. Tried and dropped: a per-waypoint scaling step
+  (doubling on success) is slower at first (1.3967 s at 6,052 segments) and, run long,
+  kinematically faster (1.3511 s) but slower under torque limits (1.627 s: a faster chain can
+  need more slowing); alternate sweep directions (1.3778 s at 4,414), retrying a waypoint at
+  once after a success (1.3879 s at 4,524), chord lengths in the 4-, 8- or max-norm for the
+  reference (1.49 to 2.18 s), the dynamic programme over reference or rest alone (eq. 30's
+  every 4th waypoint 11% slower). The tests' 3-6 waypoint problems keep their durations
+  exactly. A segment costs ~10 us from Python (ruckig's calculate 4 us; ``SegmentPlanner``).
 
 Every step is kept only when it shortens the two segments it touches, so the chains found are
 never slower than the dynamic-programming chain they start from (which is never slower than
