@@ -10,8 +10,6 @@ a large response reaches the event loop. What comes back is bytes and a media ty
 
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
 from api import render, rosbag
@@ -89,5 +87,4 @@ def render_result(result: PlanResult, job: PlanJob) -> Rendered:
         if job.output == "joint_trajectory"
         else render.as_json(result, job.angle_unit)
     )
-    text = json.dumps(body, allow_nan=False, separators=(",", ":"))
-    return Rendered(text.encode(), "application/json")
+    return Rendered(render.json_bytes(body), "application/json")
