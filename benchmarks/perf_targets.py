@@ -175,6 +175,12 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             lambda: plan(circle, RUCKIG_LIMITS, method="ruckig"), repeats
         ),
     }
+    # socp's own floor: Clarabel's solve on the assembled cone program (its reported solve time)
+    clarabel = [
+        float(plan(circle, LIMITS, method="socp").stats["clarabel_solve_time"])
+        for _ in range(repeats)
+    ]
+    in_process["socp_circle_clarabel"] = statistics.median(clarabel)
     growth_waypoints = []
     for stride in (4, 2, 1):
         points = circle[::stride] if stride > 1 else circle
@@ -339,6 +345,8 @@ def render_markdown(results: dict[str, Any], level: int = 2) -> str:
             f"{f['target']} | {met} |"
         )
     load = results["load"]
+    clarabel = results["in_process"]["socp_circle_clarabel"]
+    toppra = results["in_process"]["toppra_circle"]
     lines += [
         "",
         f"At {load['clients']} clients on 2 cores: {load['plans_per_second']:.1f} plans/s of "
@@ -348,7 +356,10 @@ def render_markdown(results: dict[str, Any], level: int = 2) -> str:
         "",
         "socp / toppra at the same tolerance: "
         + ", ".join(f"{r:.2f}" for r in results["socp_over_toppra"])
-        + f" (circle, 4 waypoints). Growth: the floor as N^{results['growth_floor_exponent']:.2f}"
+        + " (circle, 4 waypoints); of the socp plan of the circle, "
+        f"{1e3 * clarabel:.0f} ms are Clarabel's own solve ({clarabel / toppra:.2f}x the whole "
+        "toppra plan): socp's floor is toppra's plan plus Clarabel's solve."
+        + f" Growth: the floor as N^{results['growth_floor_exponent']:.2f}"
         f"; the toppra plan of the circle as K^{results['growth_waypoints_exponent']:.2f} in "
         "its waypoints ("
         + ", ".join(
