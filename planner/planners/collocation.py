@@ -191,7 +191,13 @@ def _polynomial(u0: T, u1: T, h: T) -> tuple[T, T]:
     return u0, (u1 - u0) / h
 
 
-@lru_cache(maxsize=32)
+# NLPs kept per process. Each costs memory: measured 65 MB for 3-5 waypoints and ~500 MB for
+# eq. 30's 73 (CasADi's expanded SX graphs and Ipopt's derivative functions); 32 of them let a
+# long fuzz run's workers grow to 4.6 GB each. Eight is four structures, cold and warm.
+NLP_CACHE_SIZE = 8
+
+
+@lru_cache(maxsize=NLP_CACHE_SIZE)
 def _build(structure: _Structure, warm: bool = False) -> _Nlp:
     """The Ipopt solver of ``structure`` and its variable layout (cached per process); with
     ``warm``, the solver that starts from a previous solution's multipliers (``_solve``)."""
