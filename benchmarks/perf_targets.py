@@ -36,6 +36,7 @@ from benchmarks.server import clean_env, serve
 from planner.paper_motions import EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
+from planner.planners.collocation import clear_nlp_cache
 from planner.planners.path_problem import grid_data
 from planner.planners.toppra import grids_of
 from planner.planners.toppra_reference import SpmPathConstraint, ToppraActuatorPath
@@ -175,6 +176,11 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             lambda: plan(circle, RUCKIG_LIMITS, method="ruckig"), repeats
         ),
     }
+    # a cold start: the same plan in a process that has not built that NLP yet
+    clear_nlp_cache()
+    started = time.perf_counter()
+    plan(four, LIMITS, method="collocation")
+    in_process["collocation_four_time_cold"] = time.perf_counter() - started
     # socp's own floor: Clarabel's solve on the assembled cone program (its reported solve time)
     clarabel = [
         float(plan(circle, LIMITS, method="socp").stats["clarabel_solve_time"])
@@ -249,6 +255,13 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             floor_s,
             "<= 0.4 s",
             in_process["collocation_four_time"] <= 0.4,
+        ),
+        _figure(
+            "collocation min-time, 4 waypoints, cold (its NLP built first), in-process",
+            in_process["collocation_four_time_cold"],
+            floor_s,
+            "-",
+            None,
         ),
         _figure(
             "collocation min-time, 4 waypoints, over HTTP",

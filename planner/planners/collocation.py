@@ -50,7 +50,7 @@ from planner.problem import Deadline, PlanProblem, solve_verified, validate_obje
 from planner.symbolic import actuator_state_function, closure_ratio_function
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["CollocationMotion", "plan_collocation"]
+__all__ = ["CollocationMotion", "clear_nlp_cache", "plan_collocation"]
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T", ca.MX, NDArray[np.float64])
@@ -278,6 +278,12 @@ def _build(structure: _Structure, warm: bool = False) -> _Nlp:
     problem: Any = {"x": x, "p": params, "f": objective, "g": ca.vertcat(*g)}
     solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
     return _Nlp(solver, layout, np.concatenate(lbg), np.concatenate(ubg))
+
+
+def clear_nlp_cache() -> None:
+    """Forget every NLP built in this process: the next plan of each structure builds its own
+    (what a cold start costs, measured by ``benchmarks.perf_targets``)."""
+    _build.cache_clear()
 
 
 def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
