@@ -5,10 +5,9 @@ n equal intervals. The state is ``(phi, phi_dot, phi_ddot)`` at the knots and th
 platform jerk, constant on each interval (the "inverse dynamics with jerk as control" choice):
 the platform acceleration is continuous and piecewise linear, phi is a C2 piecewise cubic, and
 the state is integrated exactly, so the collocation defects vanish exactly and the trajectory
-returned is exactly the one optimised (no refit, no quadrature error in the motion). Because the
-acceleration cannot overshoot between knots (a piecewise-quadratic one, as in Hermite-Simpson,
-rings at the switches of a bang-bang optimum and so hides torque peaks between its collocation
-points) the torques converge smoothly, at the ends of the motion as inside it. The limits
+returned is exactly the one optimised. The acceleration cannot overshoot between knots (unlike
+Hermite-Simpson's, which rings at a bang-bang optimum's switches), so the torques converge
+smoothly. The limits
 (|tau|, |theta_dot|, optional |theta_ddot| and |theta_dddot|) are imposed at both ends and the
 midpoint of every interval, with the model restated in CasADi (``planner.symbolic``); a limit
 still exceeded between those points is tightened and the problem solved again from the previous
@@ -191,9 +190,8 @@ def _polynomial(u0: T, u1: T, h: T) -> tuple[T, T]:
     return u0, (u1 - u0) / h
 
 
-# NLPs kept per process. Each costs memory: measured 65 MB for 3-5 waypoints and ~500 MB for
-# eq. 30's 73 (CasADi's expanded SX graphs and Ipopt's derivative functions); 32 of them let a
-# long fuzz run's workers grow to 4.6 GB each. Eight is four structures, cold and warm.
+# NLPs kept per process (4 structures, cold and warm): 65 MB each for 3-5 waypoints, ~500 MB for
+# eq. 30's 73; 32 of them let a long fuzz run's workers grow to 4.6 GB each.
 NLP_CACHE_SIZE = 8
 
 
@@ -281,8 +279,7 @@ def _build(structure: _Structure, warm: bool = False) -> _Nlp:
 
 
 def clear_nlp_cache() -> None:
-    """Forget every NLP built in this process: the next plan of each structure builds its own
-    (what a cold start costs, measured by ``benchmarks.perf_targets``)."""
+    """Forget the NLPs built in this process: the next plan of a structure starts cold."""
     _build.cache_clear()
 
 
@@ -422,12 +419,7 @@ def _solve(
     )
     started = time.perf_counter()
     start: dict[str, Any] = (
-        {}
-        if multipliers is None
-        else {
-            "lam_x0": multipliers[0],
-            "lam_g0": multipliers[1],
-        }
+        {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
     )
     result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
     stats = nlp.solver.stats()
