@@ -360,15 +360,12 @@ def _structure(problem: PlanProblem, objective: str, per_segment: int | None) ->
 def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement.
 
-    Minimum time: a limited-memory (L-BFGS) Hessian and the adaptive barrier update. The exact
-    Hessian of the torques (inverse kinematics and dynamics at every check point) costs more
-    than all else of an iteration; without it the 4-waypoint problem of issue 9 takes 24
-    iterations and no Hessian instead of 39 with one, and the seven problems measured (the
-    paper's eq. 29, four and three waypoints) 0.5-0.8 s instead of 0.8-1.2 s each, the same
-    optimum to 2e-6. Effort and peak torque: the exact Hessian (9 and 14 iterations on eq. 29
-    and eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the re-solve after a
-    tightening, ``solve_verified``): from the previous primal-dual point, with small bound pushes,
-    so the few changed constraints are repaired in a few iterations, not solved anew.
+    Minimum time: L-BFGS and the adaptive barrier. The exact Hessian of the torques costs more
+    than all else of an iteration: without it issue 9's 4-waypoint problem takes 24 iterations
+    instead of 39, seven problems 0.5-0.8 s instead of 0.8-1.2 s, the same optimum to 2e-6.
+    Effort and peak torque: the exact Hessian (9 and 14 iterations on eq. 29 and 30, against 28
+    and 26 with L-BFGS). Warm (the re-solve after a tightening): from the previous primal-dual
+    point with small bound pushes, so the few changed constraints are repaired, not solved anew.
     """
     options: dict[str, object] = {}
     if objective == "time":
