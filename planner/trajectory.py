@@ -258,9 +258,12 @@ class Trajectory:
         knots = knots[(knots >= 0.0) & (knots <= self.duration)]
         gaps = np.diff(knots)
         cuts = np.ceil(gaps / period * (1.0 - 1e-12)).astype(int)
-        wide = np.flatnonzero(cuts > 1)
-        inner = [knots[j] + gaps[j] * np.arange(1, cuts[j]) / cuts[j] for j in wide]
-        return np.unique(np.concatenate([knots, *inner])) if inner else knots
+        extra = np.maximum(cuts - 1, 0)  # times inside each gap
+        if not extra.any():
+            return knots
+        gap = np.repeat(np.arange(len(gaps)), extra)
+        k = np.arange(len(gap)) - np.repeat(np.cumsum(extra) - extra, extra) + 1  # 1 .. cuts - 1
+        return np.unique(np.concatenate([knots, knots[gap] + gaps[gap] * k / cuts[gap]]))
 
     def verify(
         self,
