@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner, Result
 
+from api import render
 from api.cli import EXIT_INVALID, EXIT_SOLVER, EXIT_SOME_FAILED, cli
 from api.main import create_app
 from api.rosbag import MCAP_MEDIA_TYPE
@@ -80,8 +81,7 @@ def test_plan_json_is_the_services_response(tmp_path: Path, service: TestClient)
     assert len(ours["time"]) == 12 and ours["verification"]["ok"] is True
     # the same bytes, once the wall-clock numbers are set equal
     ours["stats"]["solve_time"] = theirs["stats"]["solve_time"]
-    text = json.dumps(ours, allow_nan=False, separators=(",", ":")).encode()
-    assert text == expected.content
+    assert render.json_bytes(ours) == expected.content
 
 
 def same_picture(a: bytes, b: bytes, share: float = 1e-3) -> bool:
