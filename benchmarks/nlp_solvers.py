@@ -15,7 +15,7 @@ them with every solver below, the NLP built beforehand (warm: what a worker pays
 - ``ipopt-rebuilt``: the same NLP rebuilt from its solver's oracle (checks that a rebuild
   alone changes nothing);
 - ``ipopt-variant`` (with ``--variant FILE``): ``_build`` of a changed copy of collocation.py;
-- ``ipopt-stagewise``: Ipopt on the stage-wise transcription below, the planner's options;
+- ``ipopt-stagewise``: Ipopt on the stage-wise transcription (next paragraph), the same options;
 - ``fatrop``: Fatrop (``structure_detection: auto``) on the stage-wise transcription;
 - ``sqp-hpipm``: CasADi's ``sqpmethod`` with HPIPM as its QP solver, on the same;
 - ``madnlp``: reported unavailable when its plugin cannot load (CasADi's wheel ships the
@@ -129,7 +129,9 @@ def _prepared(case: Case) -> Case:
 def cases(quick: bool = False) -> list[Case]:
     """Problems (a), (b) and the random (c), prepared (the toppra guide solved for each)."""
     four = PlanProblem(make_path(np.radians(FOUR_DEG)), LIMITS)
-    circle = PlanProblem(make_path(EQ30_WAYPOINTS), LIMITS, objective="effort", duration=2.0)
+    circle = PlanProblem(
+        make_path(EQ30_WAYPOINTS), LIMITS, objective="effort", duration=EQ30_DURATION
+    )
     out = [Case("a: 4 wp, time", four, "time", None)]
     out.append(Case("b: eq. 30, effort 2 s", circle, "effort", EQ30_DURATION))
     rng = np.random.default_rng(RANDOM_SEED)
