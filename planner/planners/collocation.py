@@ -9,9 +9,9 @@ returned is exactly the one optimised. The acceleration cannot overshoot between
 Hermite-Simpson's, which rings at a bang-bang optimum's switches), so the torques converge
 smoothly. The limits
 (|tau|, |theta_dot|, optional |theta_ddot| and |theta_dddot|) are imposed at both ends and the
-midpoint of every interval, with the model restated in CasADi (``planner.symbolic``); a limit
-still exceeded between those points is tightened and the problem solved again from the previous
-solution (``problem.solve_verified``).
+midpoint of every interval, once where two meet, with the model restated in CasADi
+(``planner.symbolic``); one still exceeded between those points is tightened and the problem
+solved again from the previous solution (``problem.solve_verified``).
 
 Objectives: ``effort`` (minimum integral of |tau|^2 dt in a given duration, by Simpson's rule on
 each interval), ``time`` (minimum duration) and ``peak_torque`` (smallest largest |tau_i| /
@@ -224,31 +224,31 @@ def _build(structure: _Structure, warm: bool = False) -> _Nlp:
     fm = f.map(3 * k)
     cat = [ca.horzcat(*(pt[i] for pt in points)) for i in range(4)]
     _, theta_dot, theta_ddot, theta_dddot, tau_all = fm(*cat)
-    ratio = closure_ratio_function(structure.mech).map(3 * k)(cat[0])
+    once = [*range(2 * k), 3 * k - 1]  # one state where two intervals meet: one row (not jerk)
+    ratio = closure_ratio_function(structure.mech).map(2 * k + 1)(cat[0][:, once])
     g = [*cont, ca.vec(phi[:, list(range(0, k + 1, n))] - waypoints), dphi[:, 0], dphi[:, -1]]
-    lbg = [np.zeros(4 * k + 2 * (s + 1) + 4)]
-    ubg = [np.zeros(4 * k + 2 * (s + 1) + 4)]
+    lbg, ubg = [np.zeros(4 * k + 2 * (s + 1) + 4)], [np.zeros(4 * k + 2 * (s + 1) + 4)]
 
     def bounded(values: ca.MX, column: int, top: ca.MX | float) -> None:
-        scaled = values / ca.repmat(limits[:, column], 1, 3 * k)
+        scaled = values / ca.repmat(limits[:, column], 1, values.shape[1])
         if isinstance(top, float):  # one two-sided row: half the rows of the KKT system
             g.append(ca.vec(scaled))
-            lbg.append(-top * np.ones(6 * k))
-            ubg.append(top * np.ones(6 * k))
+            lbg.append(-top * np.ones(values.numel()))
+            ubg.append(top * np.ones(values.numel()))
             return
         g.extend([ca.vec(scaled - top), ca.vec(-scaled - top)])
-        lbg.append(-np.inf * np.ones(12 * k))
-        ubg.append(np.zeros(12 * k))
+        lbg.append(-np.inf * np.ones(2 * values.numel()))
+        ubg.append(np.zeros(2 * values.numel()))
 
-    bounded(tau_all, 0, peak if structure.objective == "peak_torque" else 1.0)
-    bounded(theta_dot, 1, 1.0)
+    bounded(tau_all[:, once], 0, peak if structure.objective == "peak_torque" else 1.0)
+    bounded(theta_dot[:, once], 1, 1.0)
     if structure.acceleration:
-        bounded(theta_ddot, 2, 1.0)
-    if structure.jerk:
+        bounded(theta_ddot[:, once], 2, 1.0)
+    if structure.jerk:  # it jumps at the knots: imposed on both sides of each
         bounded(theta_dddot, 3, 1.0)
     g.append(ca.vec(ratio))
-    lbg.append(-np.inf * np.ones(6 * k))
-    ubg.append((1.0 - CLOSURE_MARGIN) * np.ones(6 * k))
+    lbg.append(-np.inf * np.ones(2 * (2 * k + 1)))
+    ubg.append((1.0 - CLOSURE_MARGIN) * np.ones(2 * (2 * k + 1)))
     if structure.objective != "time":
         g.append(ca.sum1(seg_t) - duration)
         lbg.append(np.zeros(1))
