@@ -20,12 +20,15 @@ from planner.trajectory import Limits, Trajectory
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
 MOVE = np.radians([[0.0, 0.0], [10.0, -10.0]])  # issue 4's rest-to-rest move
 FOUR = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0], [-10.0, 8.0]])
+TEST_TIME_LIMIT = 600.0  # [s] (the default, 30 s, gives Ipopt 21 s: a loaded machine once ran out)
 _cache: dict[tuple[Any, ...], Trajectory] = {}
 
 
 def colloc(
     waypoints: np.ndarray, per_segment: int | None = None, limits: Limits = LIMITS, **kw: Any
 ) -> Trajectory:
+    # a wall-clock budget no load can exhaust: the answer must not depend on the machine's load
+    kw.setdefault("time_limit", TEST_TIME_LIMIT)
     key = (waypoints.tobytes(), per_segment, limits, tuple(sorted(kw.items())))
     if key not in _cache:
         _cache[key] = plan_collocation(PlanProblem(make_path(waypoints), limits, **kw), per_segment)
@@ -111,6 +114,13 @@ def test_the_nlp_is_built_once_and_reused() -> None:
     colloc(MOVE, 12, objective="effort", duration=1.5)
     hits = _build.cache_info().hits
     plan_collocation(
-        PlanProblem(make_path(MOVE * 0.5), LIMITS, objective="effort", duration=1.2), 12
+        PlanProblem(
+            make_path(MOVE * 0.5),
+            LIMITS,
+            objective="effort",
+            duration=1.2,
+            time_limit=TEST_TIME_LIMIT,  # the time budget is part of the structure
+        ),
+        12,
     )
     assert _build.cache_info().hits > hits
