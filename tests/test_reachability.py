@@ -38,12 +38,17 @@ def toppra_algorithm(problem: PlanProblem, piece: int, grid: np.ndarray) -> ta.T
     )
 
 
-def assert_sets_match(problem: PlanProblem, step: float, x_end: float = 0.0) -> bool:
-    """Our sets equal toppra's on every piece (or both empty); whether all were non-empty."""
+def assert_sets_match(problem: PlanProblem, step: float, end_share: float = 0.0) -> bool:
+    """Our sets equal toppra's on every piece (or both empty), ending at ``end_share`` of the
+    largest squared speed the velocity limits allow at the piece's end; whether all were
+    non-empty."""
     feasible = True
     for k, grid in enumerate(grids_of(problem, step)):
         apath = problem.actuator_paths()[k]
-        ours = controllable_sets(grid_data(apath, grid), problem.limits, x_end)
+        data = grid_data(apath, grid)
+        top = float(data.max_x(problem.limits)[-1])
+        x_end = end_share * top if np.isfinite(top) else end_share
+        ours = controllable_sets(data, problem.limits, x_end)
         theirs = toppra_algorithm(problem, k, grid).compute_controllable_sets(
             np.sqrt(x_end), np.sqrt(x_end)
         )
@@ -64,6 +69,7 @@ def test_sets_and_timing_equal_toppra_on_the_paper_paths(
 ) -> None:
     problem = PlanProblem(make_path(np.asarray(PAPER[name])), limits)
     assert assert_sets_match(problem, step)
+    assert assert_sets_match(problem, step, end_share=0.05)  # arriving at a speed
     for k, grid in enumerate(grids_of(problem, step)):
         apath = problem.actuator_paths()[k]
         _, sd, _ = toppra_algorithm(problem, k, grid).compute_parameterization(0.0, 0.0)
@@ -99,6 +105,7 @@ def test_rows_that_do_not_bound_u_bound_x() -> None:
     model=st.sampled_from(["rigid_body", "paper"]),
     kind=st.sampled_from(["spline", "linear"]),
     step=st.sampled_from([0.03, 0.008]),
+    end_share=st.sampled_from([0.0, 0.3]),
 )
 def test_sets_equal_toppra_over_random_paths_and_limits(
     waypoints: list[tuple[float, float]],
@@ -108,6 +115,7 @@ def test_sets_equal_toppra_over_random_paths_and_limits(
     model: str,
     kind: str,
     step: float,
+    end_share: float,
 ) -> None:
     phi = np.asarray(waypoints)
     if np.min(np.linalg.norm(np.diff(phi, axis=0), axis=1)) < 1e-3:
@@ -115,4 +123,4 @@ def test_sets_equal_toppra_over_random_paths_and_limits(
     accel = None if acceleration is None else (acceleration, acceleration)
     limits = Limits((torque, torque), (velocity, velocity), accel)
     problem = PlanProblem(make_path(phi, kind=kind), limits, model=model)
-    assert_sets_match(problem, step)
+    assert_sets_match(problem, step, end_share)
