@@ -97,7 +97,7 @@ def optimal_numbers(
                 info["speedup"] = PAPER_DURATION / trajectory.duration
                 info["time_saved_fraction"] = 1.0 - trajectory.duration / PAPER_DURATION
                 info["effort"] = trajectory.effort()
-                gap = trajectory.stats.get("certificate", {}).get("relative_gap")
+                gap = (trajectory.stats.get("certificate") or {}).get("relative_gap")
                 if gap is not None:
                     info["certificate_relative_gap"] = float(gap)
                 trajectories[f"time_{label}_{method}"] = trajectory

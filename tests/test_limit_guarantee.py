@@ -172,3 +172,17 @@ def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
     assert slow.stats["fallback"] == "toppra_slowed"
     assert slow.duration == pytest.approx(1.5, rel=1e-12)
     assert slow.verify(LIMITS).ok
+
+
+def test_socp_retries_clarabel_where_it_stalls() -> None:
+    """The paper's eq. 29 under its own peaks (benchmarks.paper's limits, rigid_body): Clarabel
+    stops with InsufficientProgress at 1e-7 and solves at 1e-6, so socp answers its own optimum
+    (no fallback) and agrees with toppra."""
+    limits = Limits(
+        (0.6330565959264715, 0.6165627509902121), (0.5673159002749179, 0.8340573106003487)
+    )
+    convex = plan(EQ29_WAYPOINTS, limits, method="socp")
+    assert convex.stats.get("fallback") is None
+    assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
+    assert convex.duration == pytest.approx(plan(EQ29_WAYPOINTS, limits).duration, rel=1e-5)
+    assert convex.verify(limits).ok

@@ -52,6 +52,7 @@ FloatArray = NDArray[np.float64]
 Entry = tuple[NDArray[Any], NDArray[Any], FloatArray]  # (row, column, value) of sparse entries
 
 CLARABEL_TOLERANCE = 1e-7  # Clarabel's gap and feasibility tolerances
+RETRY_TOLERANCE = 1e-6  # the same, for the one retry after InsufficientProgress
 SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
 
 
@@ -188,8 +189,17 @@ def solve_socp(
     # far inside any tolerance a plan asks for and the toppra certificate's 1e-4
     settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOLERANCE
     settings.time_limit = max(deadline.remaining(), 1e-3)
-    solver = clarabel.DefaultSolver(sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings)
-    solution = solver.solve()
+    solution = clarabel.DefaultSolver(
+        sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings
+    ).solve()
+    if solution.status == clarabel.SolverStatus.InsufficientProgress:
+        # seen on the paper's eq. 29 at rest and 6 of 1,000 random requests: at 1e-6 Clarabel
+        # solves them (eq. 29: 55 iterations, the duration within 7e-7 of toppra's)
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = RETRY_TOLERANCE
+        settings.time_limit = max(deadline.remaining(), 1e-3)
+        solution = clarabel.DefaultSolver(
+            sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings
+        ).solve()
     status = solution.status
     if status == clarabel.SolverStatus.PrimalInfeasible:
         raise Infeasible("no timing of this path meets the limits", field="limits")
