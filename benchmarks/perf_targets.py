@@ -358,8 +358,9 @@ def render_markdown(results: dict[str, Any], level: int = 2) -> str:
             f"{f['target']} | {met} |"
         )
     load = results["load"]
-    clarabel = results["in_process"]["socp_circle_clarabel"]
-    toppra = results["in_process"]["toppra_circle"]
+    in_process = results.get("in_process", {})
+    clarabel = in_process.get("socp_circle_clarabel", float("nan"))
+    toppra = in_process.get("toppra_circle", float("nan"))
     lines += [
         "",
         f"At {load['clients']} clients on 2 cores: {load['plans_per_second']:.1f} plans/s of "

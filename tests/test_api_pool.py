@@ -14,6 +14,7 @@ import os
 import signal
 import time
 from collections.abc import Awaitable, Callable
+from pathlib import Path
 from typing import TypeVar
 
 import pytest
@@ -95,10 +96,19 @@ def test_a_call_past_its_bound_is_stopped_and_its_worker_replaced() -> None:
     with_pool(1, test)
 
 
-def test_a_stuck_worker_does_not_stop_the_others() -> None:
+def test_a_stuck_worker_does_not_stop_the_others(tmp_path: Path) -> None:
+    started = tmp_path / "started"
+
     async def test(pool: SolverPool) -> None:
-        stuck = asyncio.ensure_future(pool.run(time.sleep, SLOW, 2 * BOUND + 60.0))
-        await asyncio.sleep(0.1)
+        # the call marks when it runs in its process: cancelled before that it would be
+        # withdrawn, not replaced (what a fixed sleep here raced against on a loaded machine)
+        call = f"touch {started} && exec sleep {SLOW:g}"
+        stuck = asyncio.ensure_future(pool.run(os.system, call, 2 * BOUND + 60.0))
+        for _ in range(6000):  # at most 60 s
+            if started.exists():
+                break
+            await asyncio.sleep(0.01)
+        assert started.exists(), "the stuck call never started"
         assert await pool.run(math.sqrt, 4.0, 60.0) == 2.0  # the other worker
         stuck.cancel()
         with pytest.raises(asyncio.CancelledError):
