@@ -6,13 +6,14 @@ The seeded audit is ``benchmarks.fuzz`` at a small size, with the issue's own re
 
 from __future__ import annotations
 
+import time
 from typing import Any
 
 import numpy as np
 import pytest
 
 from benchmarks.fuzz import ISSUE_13_REQUESTS, REGRESSION_REQUESTS, audit, requests_for
-from planner import InvalidInput, Mechanism, SolverFailed, Unreachable
+from planner import InvalidInput, Mechanism, SolverFailed, SolverTimeout, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
@@ -186,3 +187,31 @@ def test_socp_retries_clarabel_where_it_stalls() -> None:
     assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
     assert convex.duration == pytest.approx(plan(EQ29_WAYPOINTS, limits).duration, rel=1e-5)
     assert convex.verify(limits).ok
+
+
+def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Ipopt's wall-time limit holds per solve, so a tightening's re-solve can use up the plan's
+    time_limit (3 of 1,000 fuzz requests, jerk-limited): the ruckig chain still gets
+    FALLBACK_MIN_TIME, and the feasible request is answered, not refused."""
+
+    def spent(problem: PlanProblem, *args: Any, **kwargs: Any) -> Any:
+        time.sleep(problem.time_limit)
+        raise SolverTimeout("Ipopt stopped at its budget (Maximum_WallTime_Exceeded)")
+
+    monkeypatch.setattr(collocation, "_solve_verified", spent)
+    # the third of those requests (benchmarks.fuzz, seed 31), its rates from deg to rad
+    waypoints = np.radians([[11.623, 1.378], [4.839, 6.463], [-2.812, 11.045], [9.166, -5.77],
+                            [2.785, -7.692]])  # fmt: skip
+    rates = np.radians([202.96884437123282, 4204.773933045621, 194965.05370528324])
+    limits = Limits(
+        (0.8803371543446736, 0.8620838344039545),
+        (rates[0], rates[0]),
+        acceleration=(rates[1], rates[1]),
+        jerk=(rates[2], rates[2]),
+    )
+    chain = plan(waypoints, limits, method="collocation", time_limit=0.5)
+    assert chain.stats["fallback"] == "ruckig"
+    assert "Maximum_WallTime_Exceeded" in chain.stats["fallback_reason"]
+    assert chain.verify(limits).ok

@@ -59,7 +59,8 @@ MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, a
 MIN_SEGMENT_TIME = 1e-3  # [s] lower bound of a segment's duration
 CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics real
 IPOPT_MAX_ITER = 3000
-IPOPT_BUDGET_SHARE = 0.7  # of the time budget Ipopt may use; the rest is for the fallback
+IPOPT_BUDGET_SHARE = 0.7  # of the time budget Ipopt may use (each solve); the rest: the fallback
+FALLBACK_MIN_TIME = 2.0  # [s] the ruckig fallback's budget at least, though Ipopt spent it all
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_Iterations_Exceeded")
 INFEASIBLE = ("Infeasible_Problem_Detected",)
@@ -415,9 +416,7 @@ def _solve(
         [problem.path.waypoints.ravel(), table.ravel(order="F"), [duration or 0.0]]
     )
     started = time.perf_counter()
-    start: dict[str, Any] = (
-        {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
-    )
+    start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
     result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
     stats = nlp.solver.stats()
     status = str(stats.get("return_status", "unknown"))
@@ -510,8 +509,8 @@ def _fallback(
       waypoints (which needs an acceleration limit too), played slower to ``duration`` if one
       is asked for.
 
-    Ipopt gets IPOPT_BUDGET_SHARE of the time budget so that this has the rest. Where neither
-    applies, or the result does not verify, the error stands.
+    Ipopt gets IPOPT_BUDGET_SHARE of the budget per solve, so a tightening's re-solve can spend
+    the rest: ruckig gets FALLBACK_MIN_TIME then (inside the service's margin). Else the error.
     """
     stats = {"fallback_reason": error.message}
     if problem.limits.jerk is None:
@@ -534,9 +533,8 @@ def _fallback(
         from planner.planners.ruckig import ActuatorMotion, plan_ruckig
 
         try:
-            chain = plan_ruckig(
-                replace(problem, objective="time", time_limit=max(deadline.remaining(), 1e-3))
-            )
+            budget = max(deadline.remaining(), FALLBACK_MIN_TIME)
+            chain = plan_ruckig(replace(problem, objective="time", time_limit=budget))
         except PlannerError:
             raise error from None
         stats = {**chain.stats, **stats, "fallback": "ruckig"}
