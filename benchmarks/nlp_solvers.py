@@ -106,23 +106,7 @@ def _prepared(case: Case) -> Case:
     structure = col._structure(problem, case.objective, None)
     guide = col._guide(problem, Deadline(problem.time_limit))
     x0 = col._initial_guess(guide, structure, case.duration)
-    layout = col._Layout(structure.intervals, structure.segments)
-    lbx = np.full(layout.size, -np.inf)
-    ubx = np.full(layout.size, np.inf)
-    lbx[layout.size - 1 - layout.s : layout.size - 1] = col.MIN_SEGMENT_TIME
-    lbx[-1], ubx[-1] = 0.0, 0.0
-    limits = problem.limits
-    table = np.column_stack(
-        [
-            limits.torque,
-            limits.velocity,
-            limits.acceleration or (1.0, 1.0),
-            limits.jerk or (1.0, 1.0),
-        ]
-    )
-    params = np.concatenate(
-        [problem.path.waypoints.ravel(), table.ravel(order="F"), [case.duration or 0.0]]
-    )
+    lbx, ubx, params = col.bounds_and_parameters(problem, structure, problem.limits, case.duration)
     return replace(case, structure=structure, x0=x0, params=params, lbx=lbx, ubx=ubx)
 
 

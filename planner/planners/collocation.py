@@ -49,7 +49,7 @@ from planner.problem import Deadline, PlanProblem, solve_verified, validate_obje
 from planner.symbolic import actuator_state_function, closure_ratio_function
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["CollocationMotion", "clear_nlp_cache", "plan_collocation"]
+__all__ = ["CollocationMotion", "bounds_and_parameters", "clear_nlp_cache", "plan_collocation"]
 
 FloatArray = NDArray[np.float64]
 T = TypeVar("T", ca.MX, NDArray[np.float64])
@@ -385,6 +385,22 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     return options
 
 
+def bounds_and_parameters(
+    problem: PlanProblem, structure: _Structure, limits: Limits, duration: float | None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The NLP's variable bounds lbx, ubx and its parameter vector (waypoints, limits, duration)."""
+    layout = _Layout(structure.intervals, structure.segments)
+    lbx, ubx = np.full(layout.size, -np.inf), np.full(layout.size, np.inf)
+    lbx[layout.size - 1 - layout.s : layout.size - 1] = MIN_SEGMENT_TIME
+    lbx[-1], ubx[-1] = (0.0, np.inf) if structure.objective == "peak_torque" else (0.0, 0.0)
+    unit = (1.0, 1.0)  # a limit not asked for: its rows are not built
+    table = np.column_stack(
+        [limits.torque, limits.velocity, limits.acceleration or unit, limits.jerk or unit]
+    )
+    waypoints = problem.path.waypoints.ravel()
+    return lbx, ubx, np.concatenate([waypoints, table.ravel(order="F"), [duration or 0.0]])
+
+
 def _solve(
     problem: PlanProblem,
     structure: _Structure,
@@ -398,23 +414,7 @@ def _solve(
     bounds and constraints): the solution, its statistics and its multipliers."""
     deadline.check("collocation planner")
     nlp = _build(structure, warm=multipliers is not None)
-    layout = nlp.layout
-    lbx = np.full(layout.size, -np.inf)
-    ubx = np.full(layout.size, np.inf)
-    t_slice = slice(layout.size - 1 - layout.s, layout.size - 1)
-    lbx[t_slice] = MIN_SEGMENT_TIME
-    lbx[-1], ubx[-1] = (0.0, np.inf) if structure.objective == "peak_torque" else (0.0, 0.0)
-    table = np.column_stack(
-        [
-            limits.torque,
-            limits.velocity,
-            limits.acceleration or (1.0, 1.0),
-            limits.jerk or (1.0, 1.0),
-        ]
-    )
-    params = np.concatenate(
-        [problem.path.waypoints.ravel(), table.ravel(order="F"), [duration or 0.0]]
-    )
+    lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     started = time.perf_counter()
     start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
     result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
