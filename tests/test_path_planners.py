@@ -13,8 +13,9 @@ from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
 from planner.planners.path_problem import uniform_grid
+from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
-from planner.problem import PlanProblem
+from planner.problem import Deadline, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
@@ -99,6 +100,30 @@ def test_acceleration_limits_are_respected() -> None:
     assert check.ok and check.max_acceleration_ratio is not None
     assert max(check.max_acceleration_ratio) > 0.99
     assert fast.duration > planned("eq29", "toppra", "rigid_body").duration
+
+
+@pytest.mark.parametrize("slowdown", [1.0, 1.5, 4.0])  # > 1: active rows left out at first
+@pytest.mark.parametrize("acceleration", [None, (5.0, 5.0)])
+def test_socp_leaving_out_slack_rows_finds_the_full_programs_optimum(
+    slowdown: float, acceleration: tuple[float, float] | None
+) -> None:
+    """socp leaves out the limit rows with room to spare at a reference timing and adds back
+    those its solution breaks: the answer is the full program's, whatever the reference."""
+    limits = Limits((2.5, 2.5), (2.0, 2.0), acceleration=acceleration)
+    problem = PlanProblem(make_path(EQ29_WAYPOINTS), limits)
+    grids = [uniform_grid(piece, 0.01) for piece in problem.path.pieces]
+    fastest = solve_on_grids(problem, grids, limits)
+    reference = [type(t)(t.piece, t.grid, t.x / slowdown**2) for t in fastest]
+    full, full_stats = solve_socp(problem, grids, limits, "time", None, Deadline(60.0))
+    screened, stats = solve_socp(problem, grids, limits, "time", None, Deadline(60.0), reference)
+    kept, total = stats["limit_rows"]
+    assert full_stats["limit_rows"] == [total, total] and full_stats["screen_rounds"] == 1
+    assert (stats["screen_rounds"] > 1) == (slowdown > 1.0)
+    assert kept < total or slowdown > 1.0  # a poor reference may end with every row
+    for mine, theirs, best in zip(screened, full, fastest, strict=True):
+        assert mine.duration == pytest.approx(theirs.duration, rel=1e-6)
+        assert mine.duration == pytest.approx(best.duration, rel=1e-5)  # toppra's, same grid
+        np.testing.assert_allclose(mine.x, theirs.x, rtol=1e-4, atol=1e-6)
 
 
 def test_start_and_end_path_speed() -> None:

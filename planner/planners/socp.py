@@ -7,6 +7,13 @@ from above and is tight at the optimum. Limits are linear in (a, b) and imposed 
 each interval with the interval's a, exactly as the ``toppra`` planner does, so on the same grid
 the two must find the same time: that agreement is our optimality certificate.
 
+Clarabel's time grows with the program's rows, and most limit rows have room to spare at the
+optimum (at most one side of each torque limit binds). For ``time``, toppra's solution on the
+same grid is at hand: rows with more than KEEP_BAND of their limit to spare there are left out,
+and any the solution then breaks are added back before solving again. On the eq. 30 circle 40%
+of the rows remain and a second solve is not needed; the answer is the full program's all the
+same (the optimum of a relaxation that meets every row is optimal).
+
 Objectives:
 - ``time``: minimise the duration.
 - ``time_effort``: duration plus ``effort_weight`` [1/(N^2 m^2)] times the integral of |tau|^2 dt,
@@ -21,6 +28,7 @@ Objectives:
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -52,7 +60,17 @@ FloatArray = NDArray[np.float64]
 Entry = tuple[NDArray[Any], NDArray[Any], FloatArray]  # (row, column, value) of sparse entries
 
 CLARABEL_TOLERANCE = 1e-7  # Clarabel's gap and feasibility tolerances
-RETRY_TOLERANCE = 1e-6  # the same, for the one retry after InsufficientProgress
+RETRY_TOLERANCE = 1e-6  # the same, for the last attempt
+# Clarabel's settings, tried in turn until one solves (tolerance, iterative refinement):
+# - 1e-7 instead of Clarabel's 1e-8: 30 interior-point iterations instead of 45 on the eq. 30
+#   circle, the duration unchanged to 1e-8 relative, far inside any tolerance a plan asks for
+#   and the toppra certificate's 1e-4;
+# - iterative refinement off first: it doubles the cost of each iteration (eq. 30: 65 ms
+#   against 120 ms of CPU) and moves the duration by 1e-6 relative;
+# - with it, then at 1e-6: the paper's eq. 29 at rest and 6 of 1,000 random requests stopped
+#   with InsufficientProgress at 1e-7 and solve at 1e-6 (eq. 29: 55 iterations, the duration
+#   within 7e-7 of toppra's).
+ATTEMPTS = ((CLARABEL_TOLERANCE, False), (CLARABEL_TOLERANCE, True), (RETRY_TOLERANCE, True))
 SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
 
 
@@ -105,6 +123,46 @@ class _Layout:
         return np.sqrt(self.wb)
 
 
+KEEP_BAND = 0.5  # rows with more than this share of their limit to spare at the reference: left out
+SCREEN_VIOLATION = 1e-6  # a left-out row broken by more than this share of its limit is added back
+SCREEN_ROUNDS = 2  # solves with rows left out at the most; then one with every row
+
+
+@dataclass(frozen=True)
+class _LimitRows:
+    """Linear limit rows ``sum_k vals[r, k] x[cols[r, k]] <= rhs[r]``, R rows of K terms."""
+
+    cols: NDArray[np.int64]  # (R, K) columns
+    vals: FloatArray  # (R, K) coefficients
+    rhs: FloatArray  # (R,)
+    bound: FloatArray  # (R,) > 0, the size of each row's limit: the scale of its slack
+
+    @staticmethod
+    def stack(parts: list[_LimitRows]) -> _LimitRows:
+        """The rows of every part, in order, padded to the widest part with zero terms."""
+        width = max(part.cols.shape[1] for part in parts)
+
+        def padded(array: NDArray[Any], part: _LimitRows) -> NDArray[Any]:
+            return np.pad(array, ((0, 0), (0, width - part.cols.shape[1])))
+
+        return _LimitRows(
+            np.concatenate([padded(part.cols, part) for part in parts]),
+            np.concatenate([padded(part.vals, part) for part in parts]),
+            np.concatenate([part.rhs for part in parts]),
+            np.concatenate([part.bound for part in parts]),
+        )
+
+    def slack(self, x: FloatArray) -> FloatArray:
+        """(rhs - row value) / bound at the point x of the columns, (R,): < 0 where broken."""
+        return (self.rhs - np.sum(self.vals * x[self.cols], axis=1)) / self.bound
+
+    def entries(self, keep: NDArray[np.bool_]) -> Entry:
+        """The kept rows as sparse entries, numbered 0 .. keep.sum() - 1 in order."""
+        cols, vals = self.cols[keep], self.vals[keep]
+        rows = np.repeat(np.arange(len(cols)), cols.shape[1])
+        return rows, cols.ravel(), vals.ravel()
+
+
 RAMP_FRACTION = 1 / 8  # of a piece's length over which b is expected to grow from a rest end
 
 
@@ -133,8 +191,15 @@ def solve_socp(
     objective: str,
     duration: float | None,
     deadline: Deadline,
+    reference: list[PathTiming] | None = None,
 ) -> tuple[list[PathTiming], dict[str, object]]:
-    """Solve the SOCP for ``objective`` on ``grids`` (one per path piece) under ``limits``."""
+    """Solve the SOCP for ``objective`` on ``grids`` (one per path piece) under ``limits``.
+
+    ``reference``: timings on the same grids near the optimum (toppra's, for ``time``). Limit
+    rows with more than KEEP_BAND of their limit to spare there are left out of the program;
+    those the solution then breaks are added back and the program solved again, so the answer
+    is the full program's (a relaxation whose optimum is feasible is optimal).
+    """
     data = [grid_data(ap, g) for ap, g in zip(problem.actuator_paths(), grids, strict=True)]
     with_effort = objective == "time_effort"
     layouts, n = [], 0
@@ -157,16 +222,18 @@ def solve_socp(
         layouts.append(_Layout(b, a, c, d, e, np.ones(points)))
     peak = n if objective == "peak_torque" else None
     n += peak is not None
-    program = _ConeProgram(n)
+    cones = _ConeProgram(n)
     q = np.zeros(n)
     speeds = problem.boundary_speeds()
     layouts = [
         replace(layout, wb=_speed_scale(gd, limits, x0, x1))
         for layout, gd, (x0, x1) in zip(layouts, data, speeds, strict=True)
     ]
+    rows: list[_LimitRows] = []
     for layout, gd, (x0, x1) in zip(layouts, data, speeds, strict=True):
         delta = np.diff(gd.grid)
-        _add_piece(program, layout, gd, delta, limits, x0, x1, peak)
+        _add_cones(cones, layout, gd, delta, x0, x1)
+        rows += _limit_rows(layout, gd, limits, peak)
         if objective != "peak_torque":
             q[layout.d] += 2.0 * delta
         if layout.e is not None:
@@ -175,31 +242,28 @@ def solve_socp(
         assert duration is not None
         cols = np.concatenate([layout.d for layout in layouts])
         vals = np.concatenate([2.0 * np.diff(gd.grid) for gd in data])
-        program.add(
+        cones.add(
             [_entry(np.zeros(len(cols), int), cols, vals)],
             np.array([duration]),
             [clarabel.NonnegativeConeT(1)],
         )
         q[peak] = 1.0
-    a_mat, b_vec = program.matrices()
-    settings = clarabel.DefaultSettings()
-    settings.verbose = False
-    # 1e-7 instead of Clarabel's 1e-8: 30 interior-point iterations instead of 45 on the
-    # eq. 30 circle (N = 937, 88 ms against 153 ms), the duration unchanged to 1e-8 relative,
-    # far inside any tolerance a plan asks for and the toppra certificate's 1e-4
-    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = CLARABEL_TOLERANCE
-    settings.time_limit = max(deadline.remaining(), 1e-3)
-    solution = clarabel.DefaultSolver(
-        sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings
-    ).solve()
-    if solution.status == clarabel.SolverStatus.InsufficientProgress:
-        # seen on the paper's eq. 29 at rest and 6 of 1,000 random requests: at 1e-6 Clarabel
-        # solves them (eq. 29: 55 iterations, the duration within 7e-7 of toppra's)
-        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = RETRY_TOLERANCE
-        settings.time_limit = max(deadline.remaining(), 1e-3)
-        solution = clarabel.DefaultSolver(
-            sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings
-        ).solve()
+    limit_rows = _LimitRows.stack(rows)
+    keep = np.ones(len(limit_rows.rhs), dtype=bool)
+    if reference is not None:
+        keep = limit_rows.slack(_columns(n, layouts, reference)) <= KEEP_BAND
+    for screen_round in itertools.count(1):
+        solution, settings = _solve(cones, limit_rows, keep, q, deadline)
+        x = np.asarray(solution.x)
+        if keep.all() or solution.status == clarabel.SolverStatus.MaxTime:
+            break
+        if solution.status in SOLVED:
+            slack = limit_rows.slack(x)
+            if not np.any(~keep & (slack < -SCREEN_VIOLATION)):
+                break
+            keep |= slack <= KEEP_BAND
+        if solution.status not in SOLVED or screen_round >= SCREEN_ROUNDS:
+            keep[:] = True  # the relaxation did not solve, or too many rounds: every row
     status = solution.status
     if status == clarabel.SolverStatus.PrimalInfeasible:
         raise Infeasible("no timing of this path meets the limits", field="limits")
@@ -209,7 +273,6 @@ def solve_socp(
         )
     if status not in SOLVED:
         raise SolverFailed(f"Clarabel ended with status {status}", field="method")
-    x = np.asarray(solution.x)
     timings = []
     for ap, g, layout, (x0, x1) in zip(
         problem.actuator_paths(), grids, layouts, speeds, strict=True
@@ -222,22 +285,63 @@ def solve_socp(
         "objective_value": float(solution.obj_val),
         "solver_status": str(status),
         "clarabel_solve_time": float(solution.solve_time),
+        "limit_rows": [int(keep.sum()), len(keep)],
+        "screen_rounds": screen_round,
     }
     if peak is not None:
         stats["peak_torque_ratio"] = float(x[peak])
     return timings, stats
 
 
-def _add_piece(
+def _columns(n: int, layouts: list[_Layout], timings: list[PathTiming]) -> FloatArray:
+    """``timings`` as a point of the program's columns (n,): b and a; the others 0."""
+    x = np.zeros(n)
+    for layout, timing in zip(layouts, timings, strict=True):
+        x[layout.b] = timing.x / layout.wb
+        x[layout.a] = timing.accelerations
+    return x
+
+
+def _solve(
+    cones: _ConeProgram,
+    limit_rows: _LimitRows,
+    keep: NDArray[np.bool_],
+    q: FloatArray,
+    deadline: Deadline,
+) -> tuple[Any, Any]:
+    """Clarabel on the cone rows and the kept limit rows, in turn with the settings of ATTEMPTS
+    until one solves (or the time is up)."""
+    program = _ConeProgram(cones.n_vars, list(cones.rows), list(cones.rhs), list(cones.cones))
+    program.add(
+        [limit_rows.entries(keep)],
+        limit_rows.rhs[keep],
+        [clarabel.NonnegativeConeT(int(keep.sum()))],
+    )
+    a_mat, b_vec = program.matrices()
+    n = cones.n_vars
+    for tolerance, refine in ATTEMPTS:
+        settings = clarabel.DefaultSettings()
+        settings.verbose = False
+        settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = tolerance
+        settings.iterative_refinement_enable = refine
+        settings.time_limit = max(deadline.remaining(), 1e-3)
+        solution = clarabel.DefaultSolver(
+            sp.csc_matrix((n, n)), q, a_mat, b_vec, program.cones, settings
+        ).solve()
+        if solution.status in (*SOLVED, clarabel.SolverStatus.MaxTime):
+            break
+    return solution, settings
+
+
+def _add_cones(
     program: _ConeProgram,
     lay: _Layout,
     gd: GridData,
     delta: FloatArray,
-    limits: Limits,
     x0: float,
     x1: float,
-    peak: int | None,
 ) -> None:
+    """One piece's rows but its limits: the path's kinematics, the boundary speeds, the cones."""
     big_n = len(delta)
     i = np.arange(big_n)
     # b_{i+1} - b_i - 2 delta_i a_i = 0, b_0 = x0, b_N = x1
@@ -251,44 +355,9 @@ def _add_piece(
         np.concatenate([np.zeros(big_n), [x0, x1]]),
         [clarabel.ZeroConeT(big_n + 2)],
     )
-    # linear limits at both ends of each interval: sign * (k_a a_i + k_b b_j + k_c) <= bound (* p)
-    groups = [(gd.a, gd.b, gd.c, np.asarray(limits.torque), peak)]
-    if limits.acceleration is not None:
-        groups.append(
-            (gd.dtheta, gd.ddtheta, np.zeros_like(gd.c), np.asarray(limits.acceleration), None)
-        )
-    for ka, kb, kc, bound, p in groups:
-        entries, rhs = [], []
-        row = 0
-        for end in (0, 1):
-            j = i + end
-            for r in range(2):
-                for sign in (1.0, -1.0):
-                    rows = row + i
-                    entries += [
-                        _entry(rows, lay.a, sign * ka[j, r]),
-                        _entry(rows, lay.b[j], (sign * kb[j, r]) * lay.wb[j]),
-                    ]
-                    if p is None:
-                        rhs.append(bound[r] - sign * kc[j, r])
-                    else:
-                        entries.append(_entry(rows, np.full(big_n, p), -bound[r]))
-                        rhs.append(-sign * kc[j, r])
-                    row += big_n
-        program.add(entries, np.concatenate(rhs), [clarabel.NonnegativeConeT(row)])
-    # velocity: b_i <= max_x_i where the path moves an actuator; c_i >= 0
-    max_x = gd.max_x(limits)
-    finite = np.flatnonzero(np.isfinite(max_x))
+    # c_i^2 <= b_i:  (b_i + 1, 2 c_i, b_i - 1) in SOC(3), in the scaled columns (wc^2 = wb).
+    # No c_i >= 0: a negative c_i only tightens the cones below, so the optimum never has one.
     points = big_n + 1
-    program.add(
-        [
-            _entry(np.arange(len(finite)), lay.b[finite], 1.0 * lay.wb[finite]),
-            _entry(len(finite) + np.arange(points), lay.c, -1.0 * lay.wc),
-        ],
-        np.concatenate([max_x[finite], np.zeros(points)]),
-        [clarabel.NonnegativeConeT(len(finite) + points)],
-    )
-    # c_i^2 <= b_i:  (b_i + 1, 2 c_i, b_i - 1) in SOC(3), in the scaled columns (wc^2 = wb)
     k = np.arange(points)
     program.add(
         [
@@ -336,6 +405,57 @@ def _add_piece(
         program.add(entries, cone_rhs.ravel(), [clarabel.SecondOrderConeT(4)] * big_n)
 
 
+def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) -> list[_LimitRows]:
+    """One piece's linear limits, at both ends of each interval with the interval's a:
+    ``sign (k_a a_i + k_b b_j + k_c) <= bound`` (times p for peak_torque), and ``b_i <= max_x_i``
+    where the path moves an actuator."""
+    big_n = len(gd.grid) - 1
+    i = np.arange(big_n)
+    groups = [(gd.a, gd.b, gd.c, np.asarray(limits.torque, dtype=float), peak)]
+    if limits.acceleration is not None:
+        groups.append(
+            (
+                gd.dtheta,
+                gd.ddtheta,
+                np.zeros_like(gd.c),
+                np.asarray(limits.acceleration, dtype=float),
+                None,
+            )
+        )
+    found = []
+    for ka, kb, kc, bound, p in groups:
+        for end in (0, 1):
+            j = i + end
+            for r in range(2):
+                for sign in (1.0, -1.0):
+                    cols = [lay.a, lay.b[j]]
+                    vals = [sign * ka[i + end, r], sign * kb[j, r] * lay.wb[j]]
+                    rhs = bound[r] - sign * kc[j, r]
+                    if p is not None:
+                        cols.append(np.full(big_n, p))
+                        vals.append(np.full(big_n, -bound[r]))
+                        rhs = -sign * kc[j, r]
+                    found.append(
+                        _LimitRows(
+                            np.stack(cols, axis=1),
+                            np.stack(vals, axis=1),
+                            rhs,
+                            np.full(big_n, bound[r]),
+                        )
+                    )
+    max_x = gd.max_x(limits)
+    finite = np.flatnonzero(np.isfinite(max_x))
+    found.append(
+        _LimitRows(
+            lay.b[finite, None],
+            lay.wb[finite, None],
+            max_x[finite],
+            np.maximum(max_x[finite], 1e-300),
+        )
+    )
+    return found
+
+
 def plan_socp(problem: PlanProblem) -> Trajectory:
     """The ``socp`` plan of ``problem``, on the grid that the ``toppra`` planner chooses.
 
@@ -354,7 +474,12 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
     deadline = Deadline(problem.time_limit)
     reference = plan_toppra(replace(problem, objective="time", time_limit=deadline.remaining()))
     step = float(reference.stats["grid_step"])
-    grids = [uniform_grid(piece, step) for piece in problem.path.pieces]
+    near = timings_of(reference)  # on the grids toppra solved, near the optimum of "time"
+    grids = (
+        [timing.grid for timing in near]
+        if near is not None
+        else [uniform_grid(piece, step) for piece in problem.path.pieces]
+    )
     scale = np.asarray(reference.stats["limit_scale"])
     toppra_limits = problem.limits.scaled(scale)
     if problem.objective == "peak_torque":
@@ -368,7 +493,9 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
             )
 
     try:
-        same_grid, same_stats = solve_socp(problem, grids, toppra_limits, "time", None, deadline)
+        same_grid, same_stats = solve_socp(
+            problem, grids, toppra_limits, "time", None, deadline, near
+        )
     except SolverFailed as error:
         return _fallback(problem, reference, error, started)
     socp_time = sum(t.duration for t in same_grid)
