@@ -51,8 +51,11 @@ lint: $(VENV)/.installed-dev
 	$(BIN)/ruff check planner api benchmarks tests
 	$(BIN)/mypy planner api
 
+# The suite in TEST_WORKERS processes (pytest-xdist), each file in one of them, so that a file's
+# fixtures (a benchmark's run, a server) are built once; sized for the 2 cores of CI.
+TEST_WORKERS ?= 2
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 # The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.
 BENCH_OUT ?= out/bench
