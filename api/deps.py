@@ -1,4 +1,8 @@
-"""Dependencies of the routes, as ``Annotated`` aliases."""
+"""Dependencies of the routes, as ``Annotated`` aliases.
+
+Each is ``async``: FastAPI runs a plain function dependency in a worker thread, two thread hops
+per plan for what is an attribute lookup.
+"""
 
 from __future__ import annotations
 
@@ -20,13 +24,13 @@ __all__ = [
 ]
 
 
-def get_settings(request: Request) -> Settings:
+async def get_settings(request: Request) -> Settings:
     """The settings the running app was built with."""
     settings: Settings = request.app.state.settings
     return settings
 
 
-def get_plan_service(request: Request) -> PlanService:
+async def get_plan_service(request: Request) -> PlanService:
     """What answers the plans of the running app (created by its lifespan)."""
     service: PlanService | None = getattr(request.app.state, "plans", None)
     if service is None:
@@ -34,9 +38,9 @@ def get_plan_service(request: Request) -> PlanService:
     return service
 
 
-def get_pool(request: Request) -> SolverPool:
+async def get_pool(request: Request) -> SolverPool:
     """The solver processes of the running app (created by its lifespan)."""
-    return get_plan_service(request).pool
+    return (await get_plan_service(request)).pool
 
 
 SettingsDep = Annotated[Settings, Depends(get_settings)]
