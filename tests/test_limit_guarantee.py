@@ -175,10 +175,10 @@ def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
     assert slow.verify(LIMITS).ok
 
 
-def test_socp_retries_clarabel_where_it_stalls() -> None:
-    """The paper's eq. 29 under its own peaks (benchmarks.paper's limits, rigid_body): Clarabel
-    stops with InsufficientProgress at 1e-7 and solves at 1e-6, so socp answers its own optimum
-    (no fallback) and agrees with toppra."""
+def test_socp_answers_its_own_optimum_where_clarabel_stalled() -> None:
+    """The paper's eq. 29 under its own peaks (benchmarks.paper's limits, rigid_body, 12,379
+    gridpoints), where Clarabel once stopped with InsufficientProgress: socp answers its own
+    optimum (no fallback) and agrees with toppra."""
     limits = Limits(
         (0.6330565959264715, 0.6165627509902121), (0.5673159002749179, 0.8340573106003487)
     )
@@ -187,6 +187,39 @@ def test_socp_retries_clarabel_where_it_stalls() -> None:
     assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
     assert convex.duration == pytest.approx(plan(EQ29_WAYPOINTS, limits).duration, rel=1e-5)
     assert convex.verify(limits).ok
+
+
+def test_socp_tries_clarabel_again_with_each_setting_until_one_solves(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A Clarabel run that stalls (InsufficientProgress, as 6 of 1,000 random requests did) is
+    run again with iterative refinement, then at 1e-6: the plan is socp's own, not a fallback."""
+    from planner.planners import socp
+
+    real = socp.clarabel.DefaultSolver
+    tried: list[tuple[float, bool]] = []
+
+    class Stalling:
+        def __init__(self, *args: Any) -> None:
+            settings = args[-1]
+            tried.append((settings.tol_feas, settings.iterative_refinement_enable))
+            self.solver = real(*args)
+
+        def solve(self) -> Any:
+            solution = self.solver.solve()
+            if len(tried) < len(socp.ATTEMPTS):
+                return type(
+                    "Stalled",
+                    (),
+                    {"status": socp.clarabel.SolverStatus.InsufficientProgress, "x": solution.x},
+                )()
+            return solution
+
+    monkeypatch.setattr(socp.clarabel, "DefaultSolver", Stalling)
+    convex = plan(EQ29_WAYPOINTS, LIMITS, method="socp")
+    assert tried == list(socp.ATTEMPTS)
+    assert convex.stats.get("fallback") is None and convex.verify(LIMITS).ok
+    assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
 
 
 def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
