@@ -26,28 +26,62 @@ from planner.kinematics import actuator_rates
 MODELS = ["rigid_body", "paper"]
 
 
-def d_rot(axis: str, a: float) -> np.ndarray:
-    """Derivative of the rotation about ``axis`` by ``a``, written out by hand."""
+def _stacked(rows: list[list[object]], a: np.ndarray) -> np.ndarray:
+    """3x3 matrices of entries that are numbers or arrays like ``a`` (N,), as (N, 3, 3)."""
+    return np.stack([np.stack([np.broadcast_to(v, a.shape) for v in row], -1) for row in rows], -2)
+
+
+def rot_xs(a: np.ndarray) -> np.ndarray:
+    """``rot_x`` of each angle of a (N,), (N, 3, 3)."""
+    c, s = np.cos(a), np.sin(a)
+    return _stacked([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]], a)
+
+
+def rot_ys(a: np.ndarray) -> np.ndarray:
+    """``rot_y`` of each angle of a (N,), (N, 3, 3)."""
+    c, s = np.cos(a), np.sin(a)
+    return _stacked([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]], a)
+
+
+def d_rot(axis: str, a: np.ndarray) -> np.ndarray:
+    """Derivative of the rotation about ``axis`` by each angle of a (N,), (N, 3, 3), by hand."""
     c, s = np.cos(a), np.sin(a)
     if axis == "x":
-        return np.array([[0.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]])
-    return np.array([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]])
+        return _stacked([[0.0, 0.0, 0.0], [0.0, -s, -c], [0.0, c, -s]], a)
+    return _stacked([[-s, 0.0, c], [0.0, 0.0, 0.0], [-c, 0.0, -s]], a)
+
+
+def disk_energies(phi: np.ndarray, dphi: np.ndarray, mech: Mechanism = TABLE1) -> np.ndarray:
+    """Kinetic plus potential energy [J] of the thin disk at each state (N, 2), from rotation
+    matrices alone, (N,)."""
+    ry, rx = rot_ys(phi[:, 0]), rot_xs(phi[:, 1])
+    r = ry @ rx
+    r_dot = (
+        d_rot("y", phi[:, 0]) @ rx * dphi[:, :1, None]
+        + ry @ d_rot("x", phi[:, 1]) * (dphi[:, 1:, None])
+    )
+    w = r_dot @ np.swapaxes(r, 1, 2)  # world angular velocity, as a cross-product matrix
+    omega = np.stack([w[:, 2, 1], w[:, 0, 2], w[:, 1, 0]], axis=1)
+    m, rad, h = mech.mass, mech.radius, mech.cog_height
+    body = np.diag([m * rad**2 / 4, m * rad**2 / 4, m * rad**2 / 2])
+    inertia_cog = r @ body @ np.swapaxes(r, 1, 2)
+    cog = h * r @ EZ
+    v_cog = np.cross(omega, cog)
+    kinetic = 0.5 * np.einsum("ni,nij,nj->n", omega, inertia_cog, omega)
+    kinetic += 0.5 * m * np.sum(v_cog * v_cog, axis=1)
+    return kinetic + m * mech.gravity * cog[:, 2]
 
 
 def disk_energy(phi: np.ndarray, dphi: np.ndarray, mech: Mechanism = TABLE1) -> float:
-    """Kinetic plus potential energy [J] of the thin disk, from rotation matrices alone."""
-    r = rot_y(phi[0]) @ rot_x(phi[1])
-    r_dot = (
-        d_rot("y", phi[0]) @ rot_x(phi[1]) * dphi[0] + rot_y(phi[0]) @ d_rot("x", phi[1]) * dphi[1]
-    )
-    w = r_dot @ r.T  # world angular velocity, as a cross-product matrix
-    omega = np.array([w[2, 1], w[0, 2], w[1, 0]])
-    m, rad, h = mech.mass, mech.radius, mech.cog_height
-    inertia_cog = r @ np.diag([m * rad**2 / 4, m * rad**2 / 4, m * rad**2 / 2]) @ r.T
-    cog = h * r @ EZ
-    v_cog = np.cross(omega, cog)
-    kinetic = 0.5 * omega @ inertia_cog @ omega + 0.5 * m * v_cog @ v_cog
-    return float(kinetic + m * mech.gravity * cog[2])
+    """``disk_energies`` of one state (2,)."""
+    return float(disk_energies(phi[None], dphi[None], mech)[0])
+
+
+def test_the_stacked_rotations_are_the_plain_ones() -> None:
+    a = np.array([-0.3, 0.1, 0.7])
+    for k, angle in enumerate(a):
+        np.testing.assert_allclose(rot_xs(a)[k], rot_x(angle), atol=1e-15)
+        np.testing.assert_allclose(rot_ys(a)[k], rot_y(angle), atol=1e-15)
 
 
 def motion(
@@ -72,7 +106,7 @@ def energy_residual(model: str, amp: np.ndarray, freq: np.ndarray, off: np.ndarr
     tau = actuator_torque(phi, dphi, ddphi, model)
     theta_dot, _ = actuator_rates(differential_kinematics(phi), dphi, ddphi)
     work = cumulative_simpson(np.sum(tau * theta_dot, axis=1), x=t, initial=0.0)
-    energy = np.array([disk_energy(p, v) for p, v in zip(phi, dphi, strict=True)])
+    energy = disk_energies(phi, dphi)
     change = energy - energy[0]
     return float(np.abs(work - change).max() / np.abs(change).max())
 
