@@ -15,9 +15,10 @@
    both durations are evaluated by the same exact formula (``PathTiming``) and must agree.
    The growth exponent is the least-squares slope of log(time) against log(N).
 2. The same scaling for ``socp`` (``solve_socp``, time objective, on N gridpoints of the same
-   path), ``collocation`` (``plan_collocation`` on eq. 29's two waypoints, minimum effort in
-   COLLOCATION_DURATION, with per_segment intervals: the first call of each size includes the
-   NLP's construction, the warm calls do not) and ``ruckig`` (``plan`` through K waypoints of the
+   path, given toppra's solution there as the planner does), ``collocation``
+   (``plan_collocation`` on eq. 29's two waypoints, minimum effort in COLLOCATION_DURATION,
+   with per_segment intervals: the first call of each size includes the NLP's construction,
+   the warm calls do not) and ``ruckig`` (``plan`` through K waypoints of the
    eq. 30 circle: time per segment against K).
 
 Each returns its section of ``perf.json`` as a dict; sizes that fail are listed under
@@ -258,17 +259,33 @@ def bench_toppra(sizes: Sequence[int], budget: float, log: Callable[[str], None]
 
 
 def bench_socp(sizes: Sequence[int], budget: float, log: Callable[[str], None]) -> dict[str, Any]:
-    """``solve_socp`` (time) on N gridpoints of the same path as section 1."""
+    """``solve_socp`` (time) on N gridpoints of the same path as section 1, given toppra's
+    solution on that grid (computed before the clock starts) as the planner gives it."""
     from planner.planners.socp import solve_socp
+    from planner.planners.toppra import solve_on_grids
 
     top = _toppra_problem()
+    references: dict[int, Any] = {}  # N: toppra's timings on that grid
 
     def solve(n: int) -> float:
         grid = np.linspace(0.0, top.length, n)
         timings, _ = solve_socp(
-            top.problem, [grid], TOPP_LIMITS, "time", None, Deadline(PLAN_TIME_LIMIT)
+            top.problem,
+            [grid],
+            TOPP_LIMITS,
+            "time",
+            None,
+            Deadline(PLAN_TIME_LIMIT),
+            references[n],
         )
         return timings[0].duration
+
+    for n in [50, *sizes]:
+        try:
+            grid = np.linspace(0.0, top.length, n)
+            references[n] = solve_on_grids(top.problem, [grid], TOPP_LIMITS)
+        except PlannerError:
+            references[n] = None  # socp then solves the whole program, and fails in turn
 
     solve(50)
     rows: list[dict[str, Any]] = []
