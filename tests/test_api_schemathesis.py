@@ -19,6 +19,7 @@ Two default checks are configured, not switched off:
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import pytest
@@ -89,6 +90,30 @@ def test_the_schema_states_the_time_limit_setting() -> None:
     assert {"type": "number", "exclusiveMinimum": 0.0, "maximum": PLAN_TIME_LIMIT} in prop["anyOf"]
 
 
-@schema.parametrize()
-def test_the_service_keeps_its_schema(case: schemathesis.Case) -> None:
-    case.call_and_validate(additional_checks=[refused_by_the_physics, unavailable_as_documented])
+def _keeps_its_schema(method: str, path: str, name: str) -> Any:
+    """The schema test of one operation, as a test function of its own: ``schema.parametrize()``
+    gives every operation the same test id, and pytest-xdist (``make test``) runs one test per
+    id, so one test for all would test one operation of eleven."""
+
+    @schema.include(method=method.upper(), path=path).parametrize()
+    def test(case: schemathesis.Case) -> None:
+        case.call_and_validate(
+            additional_checks=[refused_by_the_physics, unavailable_as_documented]
+        )
+
+    test.__name__ = test.__qualname__ = name
+    return test
+
+
+OPERATIONS = [result.ok() for result in schema.get_all_operations()]
+for _operation in OPERATIONS:
+    _name = "test_keeps_its_schema_" + re.sub(r"\W+", "_", _operation.label.lower()).strip("_")
+    globals()[_name] = _keeps_its_schema(_operation.method, _operation.path, _name)
+
+
+def test_every_operation_has_a_schema_test_of_its_own() -> None:
+    paths = APP.openapi()["paths"]
+    operations = {f"{method.upper()} {path}" for path, item in paths.items() for method in item}
+    names = {name for name in globals() if name.startswith("test_keeps_its_schema_")}
+    assert {operation.label for operation in OPERATIONS} == operations
+    assert len(names) == len(operations) >= 10
