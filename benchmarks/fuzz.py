@@ -119,10 +119,33 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
     },
 ]
 
-# Requests the 1,000-per-method run refused before their fixes (Clarabel InsufficientProgress
-# three times: socp now falls back to the verified toppra plan; a pass-through ruckig chain over
-# a static-torque limit where the stop chain is not: ruckig now tries the stop chain).
+# Requests the 1,000-per-method runs refused or answered above a limit before their fixes
+# (Clarabel InsufficientProgress three times: socp now falls back to the verified toppra plan;
+# a pass-through ruckig chain over a static-torque limit where the stop chain is not: ruckig
+# now tries the stop chain; a waypoint's one-sided values, below).
 REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # socp's samples 1 + 1.6e-6 over the torque limit just after a waypoint of a linear path:
+    # the dense check took the previous piece's end for both one-sided values there
+    {
+        "waypoints": [
+            [-3.61, -5.221],
+            [-10.112, -4.538],
+            [1.596, -11.787],
+            [-5.952, -9.63],
+            [-5.42, -10.781],
+        ],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [1.0588128809344417, 1.078528948382991],
+            "velocity": [118.16139920732317, 118.16139920732317],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
     {
         "waypoints": [[1.05, -6.622], [-6.673, -10.463], [2.532, 3.397], [-4.954, 7.268]],
         "angle_unit": "deg",

@@ -134,7 +134,10 @@ class MotionSequence:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         t = np.asarray(t, dtype=float)
         starts = self.starts
-        index = np.searchsorted(starts, t, side="left") if left else np.searchsorted(starts, t)
+        # at a part's start the value from the right is that part's (numpy's default side is
+        # "left", which gave the previous part's end for both one-sided values: the dense check
+        # then never saw a linear path's state just after it leaves a waypoint)
+        index = np.searchsorted(starts, t, side="left" if left else "right")
         part = np.clip(index - 1, 0, len(self.parts) - 1)
         out = [np.empty((len(t), 2)) for _ in range(3)]
         for k in np.unique(part):

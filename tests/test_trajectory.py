@@ -170,3 +170,26 @@ def test_limits_are_validated() -> None:
     with pytest.raises(InvalidInput, match=r"limits\.acceleration"):
         Limits((1.0, 1.0), (1.0, 1.0), (np.inf, 1.0))
     assert EQ29_WAYPOINTS.shape == (2, 2)
+
+
+def test_a_sequence_takes_each_one_sided_value_from_the_part_on_that_side() -> None:
+    """At a part's start (a linear path leaving a waypoint) the value from the right is that
+    part's first, from the left the previous part's last: they differ, the platform having
+    stopped with one acceleration and started with another (issue 13's fuzz: socp's torque
+    1 + 1.6e-6 x its limit just after a waypoint, unseen by the dense check)."""
+    from planner.plan import plan
+
+    waypoints = np.radians([[-3.61, -5.221], [-10.112, -4.538], [1.596, -11.787], [-5.952, -9.63]])
+    trajectory = plan(waypoints, Limits((2.5, 2.5), (2.0, 2.0)), path="linear")
+    motion = trajectory.motion
+    assert isinstance(motion, MotionSequence) and len(motion.parts) >= 3
+    for k in range(1, len(motion.parts)):
+        t = motion.starts[k : k + 1]
+        before, after = motion.parts[k - 1], motion.parts[k]
+        for left, part, local in ((True, before, before.duration), (False, after, 0.0)):
+            mine = motion.platform_state(t, left)
+            theirs = part.platform_state(np.array([local]), left)
+            for a, b in zip(mine, theirs, strict=True):
+                np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
+        right, from_left = trajectory.at(t), trajectory.at(t, left=True)
+        assert np.abs(right.phi_ddot - from_left.phi_ddot).max() > 1e-3

@@ -510,8 +510,9 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
         if problem.objective == "time" and limits == toppra_limits:
             timings, stats = same_grid, same_stats  # the certificate's solve: the same program
         else:
+            reference = near if problem.objective == "time" else None  # still near, tightened
             timings, stats = solve_socp(
-                problem, grids, limits, problem.objective, problem.duration, deadline
+                problem, grids, limits, problem.objective, problem.duration, deadline, reference
             )
         if problem.objective == "peak_torque":
             timings = stretched_to(timings, float(problem.duration or 0.0))
