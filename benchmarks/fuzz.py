@@ -1,10 +1,11 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
-``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]`` draws N
-requests per method (waypoints in a +-12 deg square, both models, both path kinds, torque limits
-from barely feasible to loose, velocity limits, with and without acceleration and jerk limits,
-random sample periods), plans each as the service does (``api.convert.plan_job`` then
-``api.solve.solve``, in a process pool), and audits the returned samples:
+``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
+[--paths linear]`` draws N requests per method (waypoints in a +-12 deg square, both models,
+both path kinds, torque limits from barely feasible to loose, velocity limits, with and without
+acceleration and jerk limits, random sample periods), plans each as the service does
+(``api.convert.plan_job`` then ``api.solve.solve``, in a process pool), and audits the returned
+samples (``--paths`` keeps only those path kinds of the same draw):
 
 - torques recomputed from the returned platform states by ``planner.dynamics.actuator_torque``
   (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
@@ -51,6 +52,7 @@ __all__ = ["ISSUE_13_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_
 FloatArray = NDArray[np.float64]
 
 METHODS = ("toppra", "socp", "collocation", "ruckig")
+PATH_KINDS = ("spline", "linear")
 BOX_DEG = 12.0  # [deg] waypoints are drawn from this square
 FEASIBLE_MARGIN = 1.02  # torque limits are at least this times the route's static torque
 LOOSE_FACTOR = 4.0  # and at most this times it (or the dynamic scale below)
@@ -238,7 +240,7 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
     count = int(rng.integers(2, 6))
     waypoints = np.round(rng.uniform(-BOX_DEG, BOX_DEG, (count, 2)), 3)
     model = str(rng.choice(["rigid_body", "paper"]))
-    kind = str(rng.choice(["spline", "linear"]))
+    kind = str(rng.choice(list(PATH_KINDS)))
     try:
         static = _route_static_torque(np.radians(waypoints), method, model, kind)
     except Exception:
@@ -385,9 +387,17 @@ def requests_for(seed: int, count: int, methods: tuple[str, ...]) -> list[dict[s
     return out + [r for r in ISSUE_13_REQUESTS if r["method"] in methods]
 
 
-def run(seed: int, count: int, methods: tuple[str, ...], workers: int) -> dict[str, Any]:
-    """Plan and audit every request; the report (plain data)."""
-    requests = requests_for(seed, count, methods)
+def run(
+    seed: int,
+    count: int,
+    methods: tuple[str, ...],
+    workers: int,
+    paths: tuple[str, ...] = PATH_KINDS,
+) -> dict[str, Any]:
+    """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
+    filtered: a part of a run can be repeated after a change that only that part can see);
+    the report (plain data)."""
+    requests = [r for r in requests_for(seed, count, methods) if r.get("path", "spline") in paths]
     started = time.perf_counter()
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
@@ -421,6 +431,7 @@ def run(seed: int, count: int, methods: tuple[str, ...], workers: int) -> dict[s
             "seed": seed,
             "count": count,
             "methods": list(methods),
+            "paths": list(paths),
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -438,9 +449,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--count", type=int, default=1000, help="requests per method")
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--paths", default=",".join(PATH_KINDS), help="only these path kinds")
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
-    report = run(args.seed, args.count, methods, args.workers)
+    paths = tuple(k for k in args.paths.split(",") if k)
+    report = run(args.seed, args.count, methods, args.workers, paths)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():

@@ -6,7 +6,9 @@ The seeded audit is ``benchmarks.fuzz`` at a small size, with the issue's own re
 
 from __future__ import annotations
 
+import json
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -248,3 +250,34 @@ def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
     assert chain.stats["fallback"] == "ruckig"
     assert "Maximum_WallTime_Exceeded" in chain.stats["fallback_reason"]
     assert chain.verify(limits).ok
+
+
+def test_the_fuzz_repeats_a_part_of_its_draw(tmp_path: Path) -> None:
+    """``--paths linear`` audits the linear-path requests of the same seeded draw, no others."""
+    from benchmarks.fuzz import main
+
+    assert (
+        main(
+            [
+                "--out",
+                str(tmp_path),
+                "--seed",
+                "5",
+                "--count",
+                "6",
+                "--methods",
+                "toppra",
+                "--paths",
+                "linear",
+                "--workers",
+                "1",
+            ]
+        )
+        == 0
+    )
+    report = json.loads((tmp_path / "fuzz.json").read_text())
+    every = requests_for(5, 6, ("toppra",))
+    linear = [r for r in every if r.get("path", "spline") == "linear"]
+    assert report["summary"]["toppra"]["requests"] == len(linear)
+    assert 0 < len(linear) < len(every)
+    assert report["settings"]["paths"] == ["linear"]
