@@ -341,7 +341,8 @@ def _add_cones(
     x0: float,
     x1: float,
 ) -> None:
-    """One piece's rows but its limits: the path's kinematics, the boundary speeds, the cones."""
+    """One piece's rows other than its limits: the path's kinematics, the boundary speeds and
+    the cones."""
     big_n = len(delta)
     i = np.arange(big_n)
     # b_{i+1} - b_i - 2 delta_i a_i = 0, b_0 = x0, b_N = x1
@@ -429,7 +430,7 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
             for r in range(2):
                 for sign in (1.0, -1.0):
                     cols = [lay.a, lay.b[j]]
-                    vals = [sign * ka[i + end, r], sign * kb[j, r] * lay.wb[j]]
+                    vals = [sign * ka[j, r], sign * kb[j, r] * lay.wb[j]]
                     rhs = bound[r] - sign * kc[j, r]
                     if p is not None:
                         cols.append(np.full(big_n, p))
@@ -510,9 +511,9 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
         if problem.objective == "time" and limits == toppra_limits:
             timings, stats = same_grid, same_stats  # the certificate's solve: the same program
         else:
-            reference = near if problem.objective == "time" else None  # still near, tightened
+            screen_by = near if problem.objective == "time" else None  # still near, tightened
             timings, stats = solve_socp(
-                problem, grids, limits, problem.objective, problem.duration, deadline, reference
+                problem, grids, limits, problem.objective, problem.duration, deadline, screen_by
             )
         if problem.objective == "peak_torque":
             timings = stretched_to(timings, float(problem.duration or 0.0))
