@@ -360,9 +360,9 @@ class PlanVerification(BaseModel):
     max_acceleration_ratio: OutPair | None = Field(description="[-] null without the limit")
     max_jerk_ratio: OutPair | None = Field(description="[-] null without the limit")
     sample_period: float = Field(
-        description="[s] largest gap of the check's grid: every knot (both one-sided values), "
-        "times at most this far apart between them, each interval's midpoint and the peak of "
-        "the parabola through those three, and every returned sample"
+        description="[s] largest gap between the times the check evaluates: every knot (both "
+        "one-sided values), segments between them at most twice this long, each segment's "
+        "midpoint, the peak of the parabola through those three, and every returned sample"
     )
     samples: int = Field(description="[-] states checked, the returned samples included")
     returned_samples: int = Field(description="[-] of those, the samples of this response")

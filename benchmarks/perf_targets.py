@@ -13,6 +13,8 @@ is shared and noisy: ratios travel better than milliseconds), with its target:
   (target <= 0.4 s) and minimum effort through eq. 30 in 2 s (target <= 2 s);
 - ``socp`` against ``toppra`` at the same tolerance (target: median ratio <= 2);
 - ``ruckig`` through eq. 30 (target <= 100 ms);
+- one dense verification (``Trajectory.verify``) of the circle's and of the 3-waypoint
+  ``toppra`` plan (target: at most a tenth of that plan's in-process time);
 - a PNG of a plan already solved, beyond the plan (target <= 300 ms);
 - the cost's growth: the circle's ``toppra`` plan against the number of waypoints (every 4th,
   2nd and all of eq. 30's), and the floor against N.
@@ -176,6 +178,11 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             lambda: plan(circle, RUCKIG_LIMITS, method="ruckig"), repeats
         ),
     }
+    three = np.radians(THREE_DEG)
+    in_process["toppra_three"] = _median_time(lambda: plan(three, LIMITS), repeats)
+    for name, waypoints in (("circle", circle), ("three", three)):
+        planned = plan(waypoints, LIMITS)  # one plan's own dense check, timed apart
+        in_process[f"verify_{name}"] = _median_time(lambda p=planned: p.verify(LIMITS), repeats)
     # a cold start: the same plan in a process that has not built that NLP yet
     clear_nlp_cache()
     started = time.perf_counter()
@@ -283,6 +290,16 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             floor_s,
             "median socp / toppra <= 2",
             statistics.median(socp_ratios) <= 2.0,
+        ),
+        *(
+            _figure(
+                f"one verification of the toppra plan, {label}, in-process",
+                in_process[f"verify_{name}"],
+                floor_s,
+                f"<= 1/10 of the plan ({1e3 * in_process[f'toppra_{name}']:.1f} ms)",
+                in_process[f"verify_{name}"] <= 0.1 * in_process[f"toppra_{name}"],
+            )
+            for name, label in (("circle", "eq. 30 circle"), ("three", "3 waypoints"))
         ),
         _figure(
             "ruckig, eq. 30 (73 waypoints), in-process",

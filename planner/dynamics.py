@@ -167,8 +167,7 @@ def generalized_forces(
     gravity: bool = True,
 ) -> FloatArray:
     """``Q = M phi_ddot + c + g`` [N m], shape (N, 2), for poses and rates of shape (N, 2)."""
-    q = np.einsum("nij,nj->ni", model.mass_matrix(phi), phi_ddot)
-    q = q + model.velocity_terms(phi, phi_dot)
+    q = _times(model.mass_matrix(phi), phi_ddot) + model.velocity_terms(phi, phi_dot)
     if gravity:
         q = q + model.gravity_terms(phi)
     return q
@@ -177,7 +176,13 @@ def generalized_forces(
 def actuator_forces(state: KinematicState, q: FloatArray) -> FloatArray:
     """``tau = G^T Q`` [N m], shape (N, 2), for generalized forces Q (N, 2)."""
     g = inverse_jacobian(state.jacobian)
-    return np.einsum("nji,nj->ni", g, q)
+    return _times(np.swapaxes(g, 1, 2), q)
+
+
+def _times(matrices: FloatArray, vectors: FloatArray) -> FloatArray:
+    """Each 2 x 2 matrix (N, 2, 2) times its vector (N, 2), shape (N, 2): written out, several
+    times faster than ``einsum`` on these small axes."""
+    return matrices[:, :, 0] * vectors[:, 0:1] + matrices[:, :, 1] * vectors[:, 1:2]
 
 
 def actuator_torque(
@@ -237,8 +242,8 @@ def path_torque_coefficients(
         state = differential_kinematics(phi, mech, mode, field="path")
     dyn = dynamics_model(model, mech)
     mass = dyn.mass_matrix(phi)
-    a = np.einsum("nij,nj->ni", mass, dphi)
-    b = np.einsum("nij,nj->ni", mass, ddphi) + dyn.velocity_terms(phi, dphi)
+    a = _times(mass, dphi)
+    b = _times(mass, ddphi) + dyn.velocity_terms(phi, dphi)
     c = dyn.gravity_terms(phi) if gravity else np.zeros_like(phi)
     return PathTorqueCoefficients(
         a=actuator_forces(state, a), b=actuator_forces(state, b), c=actuator_forces(state, c)

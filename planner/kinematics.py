@@ -14,7 +14,7 @@ closure 2 for phi_x, in the same way (paper eqs. 16 and 18, with atan2).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
@@ -122,54 +122,106 @@ def platform_axes(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     return axes, first, second
 
 
-def _platform_points(phi: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``P_i`` (N, 2, 3), ``dP_i/dphi_j`` (N, 2, 2, 3), ``d2P_i/dphi_j dphi_k`` (N, 2, 2, 2, 3).
+Components = tuple[FloatArray, ...]
+"""A vector per leg: its x, y and z components, each (2, N), row i for leg i."""
 
-    ``P_1 = R e_x`` and ``P_2 = R e_y`` of ``platform_axes``, written out: only the two axes the
-    closures use, without its third axis and its temporaries (the hot path of every plan).
+
+def _point_partials(phi: FloatArray, second: bool = False) -> tuple[Components, ...]:
+    """The closures' platform points ``P_1 = R e_x``, ``P_2 = R e_y`` and their partials.
+
+    Returns ``P, dP/dphi_y, dP/dphi_x`` and, with ``second``, ``d2P/dphi_y2, d2P/dphi_y dphi_x,
+    d2P/dphi_x2``, each as ``Components``: ``R e_x = (cy, 0, -sy)``, ``R e_y = (sy sx, cx, cy sx)``
+    written out, leg-major, so that every later step is one array operation for both legs on
+    contiguous (2, N) arrays (the hot path of every plan and of every dense check).
     """
-    n = len(phi)
     cy, sy = np.cos(phi[:, 0]), np.sin(phi[:, 0])
     cx, sx = np.cos(phi[:, 1]), np.sin(phi[:, 1])
     sysx, cysx, sycx, cycx = sy * sx, cy * sx, sy * cx, cy * cx
-    p = np.zeros((n, 2, 3))
-    p[:, 0, 0], p[:, 0, 2] = cy, -sy
-    p[:, 1, 0], p[:, 1, 1], p[:, 1, 2] = sysx, cx, cysx
-    dp = np.zeros((n, 2, 2, 3))
-    dp[:, 0, 0, 0], dp[:, 0, 0, 2] = -sy, -cy  # d P1 / d phi_y (P1 does not depend on phi_x)
-    dp[:, 1, 0, 0], dp[:, 1, 0, 2] = cysx, -sysx  # d P2 / d phi_y
-    dp[:, 1, 1, 0], dp[:, 1, 1, 1], dp[:, 1, 1, 2] = sycx, -sx, cycx  # d P2 / d phi_x = R e_z
-    ddp = np.zeros((n, 2, 2, 2, 3))
-    ddp[:, 0, 0, 0, 0], ddp[:, 0, 0, 0, 2] = -cy, sy
-    ddp[:, 1, 0, 0, 0], ddp[:, 1, 0, 0, 2] = -sysx, -cysx
-    ddp[:, 1, 0, 1, 0], ddp[:, 1, 0, 1, 2] = cycx, -sycx
-    ddp[:, 1, 1, 0] = ddp[:, 1, 0, 1]
-    ddp[:, 1, 1, 1] = -p[:, 1]
-    return p, dp, ddp
+    zero = np.zeros_like(cy)
+    p = (np.stack([cy, sysx]), np.stack([zero, cx]), np.stack([-sy, cysx]))
+    zeros = np.zeros_like(p[0])
+    p_y = (np.stack([-sy, cysx]), zeros, np.stack([-cy, -sysx]))
+    p_x = (np.stack([zero, sycx]), np.stack([zero, -sx]), np.stack([zero, cycx]))  # P_1: none
+    if not second:
+        return p, p_y, p_x
+    p_yy = (-p[0], zeros, -p[2])
+    p_yx = (np.stack([zero, cycx]), zeros, np.stack([zero, -sycx]))
+    p_xx = (np.stack([zero, -sysx]), np.stack([zero, -cx]), np.stack([zero, -cysx]))
+    return p, p_y, p_x, p_yy, p_yx, p_xx
 
 
-def _dot(x: FloatArray, y: FloatArray) -> FloatArray:
-    """Dot products over the last axis (of length 3), broadcast over the others: three
-    products and two sums, several times faster than ``einsum`` on these small axes."""
-    return x[..., 0] * y[..., 0] + x[..., 1] * y[..., 1] + x[..., 2] * y[..., 2]
+def _dot(x: Components, y: Components) -> FloatArray:
+    """Each leg's dot product of two per-leg vectors, shape (2, N)."""
+    return x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
 
 
-def _closure_terms(p: FloatArray, mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``a, b, c`` of each closure ``a cos(theta_i) + b sin(theta_i) = c``, each shape (N, 2),
-    for the platform points P_i (N, 2, 3)."""
-    u, v, w = _leg_coefficients(mech)
-    a = _dot(p, v[None])
-    b = _dot(p, w[None])
-    c = np.cos(mech.alpha2) - _dot(p, u[None])
-    return a, b, c
+def _leg_vectors(coefficients: FloatArray) -> Components:
+    """The per-leg constant vectors ``coefficients`` (2, 3) as ``Components`` of shape (2, 1)."""
+    return coefficients[:, 0:1], coefficients[:, 1:2], coefficients[:, 2:3]
+
+
+@dataclass(frozen=True)
+class _Closures:
+    """Both closures ``F_i = T_i(theta_i) . P_i(phi) - cos(alpha2)`` at N poses, leg-major: every
+    array (2, N), row i for leg i. ``theta`` is the working mode's root (clipped where a closure
+    has no real one); ``f_*`` are F's partials, ``f_t`` in theta_i, ``f_y`` and ``f_x`` in phi;
+    the second-order ones (None unless asked for) in theta twice, theta and phi, and phi twice."""
+
+    ratio: FloatArray
+    theta: FloatArray
+    f_t: FloatArray
+    f_y: FloatArray
+    f_x: FloatArray
+    f_tt: FloatArray | None = None
+    f_ty: FloatArray | None = None
+    f_tx: FloatArray | None = None
+    f_yy: FloatArray | None = None
+    f_yx: FloatArray | None = None
+    f_xx: FloatArray | None = None
+
+    @property
+    def margins(self) -> FloatArray:
+        """``(dF1/dphi_y, -dF2/dphi_x)``, shape (N, 2): forward kinematics takes, of each
+        closure's two roots, the one where this is positive (the home pose's). Where one of them
+        reaches zero, the platform meets a forward-kinematic (Type II) singularity: ``d phi / d
+        theta`` is unbounded and the assembly mode can switch."""
+        return np.stack([self.f_y[0], -self.f_x[1]], axis=1)
+
+
+def _closures(
+    phi: FloatArray, mech: Mechanism, mode: WorkingMode, second: bool = False
+) -> _Closures:
+    """The closures of poses phi (N, 2) [rad], solved for theta; with ``second`` also their
+    second partials. Nothing is validated here (``_solve`` does)."""
+    points = _point_partials(phi, second)
+    p, p_y, p_x = points[:3]
+    u, v, w = (_leg_vectors(k) for k in _leg_coefficients(mech))
+    a, b = _dot(v, p), _dot(w, p)
+    c = np.cos(mech.alpha2) - _dot(u, p)
+    ratio = _closure_ratio(a, b, c)
+    signs = mode.signs[:, None]
+    theta = np.arctan2(b, a) + signs * np.arccos(np.clip(ratio, -1.0, 1.0))
+    cos, sin = np.cos(theta), np.sin(theta)
+    t = tuple(u[k] + v[k] * cos + w[k] * sin for k in range(3))  # T_i = u + v cos + w sin
+    dt = tuple(w[k] * cos - v[k] * sin for k in range(3))  # T_i'
+    terms = _Closures(ratio, theta, _dot(dt, p), _dot(t, p_y), _dot(t, p_x))
+    if not second:
+        return terms
+    p_yy, p_yx, p_xx = points[3:]
+    return replace(
+        terms,
+        f_tt=-(a * cos + b * sin),  # T'' . P = -(v cos + w sin) . P
+        f_ty=_dot(dt, p_y),
+        f_tx=_dot(dt, p_x),
+        f_yy=_dot(t, p_yy),
+        f_yx=_dot(t, p_yx),
+        f_xx=_dot(t, p_xx),
+    )
 
 
 def home_closure_ratios(mech: Mechanism) -> FloatArray:
     """``c / rho`` of both closures at the home pose; |value| <= 1 where it is reachable."""
-    a, b, c = _closure_terms(_platform_points(np.zeros((1, 2)))[0], mech)
-    rho = np.hypot(a, b)[0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(rho > SINGULAR_RHO, c[0] / np.maximum(rho, SINGULAR_RHO), np.inf)
+    return _closures(np.zeros((1, 2)), mech, DEFAULT_WORKING_MODE).ratio[:, 0]
 
 
 def _closure_ratio(a: FloatArray, b: FloatArray, c: FloatArray) -> FloatArray:
@@ -183,50 +235,18 @@ def reachable(
     """Whether each pose (N, 2) [rad] lies in the workspace, shape (N,).
 
     In the workspace both closures have a real solution and the platform is in the assembly mode
-    of the home pose (the one forward kinematics returns): see ``_assembly_margins``.
+    of the home pose (the one forward kinematics returns): see ``_Closures.margins``.
     """
-    p, dp, _ = _platform_points(np.atleast_2d(np.asarray(phi, dtype=float)))
-    a, b, c = _closure_terms(p, mech)
-    ratio = _closure_ratio(a, b, c)
-    solvable = np.all(np.abs(ratio) <= 1.0 + CLOSURE_SLACK, axis=1)
-    theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
-    return solvable & np.all(_assembly_margins(dp, theta, mech) > SINGULAR_RHO, axis=1)
+    terms = _closures(np.atleast_2d(np.asarray(phi, dtype=float)), mech, mode)
+    solvable = np.all(np.abs(terms.ratio) <= 1.0 + CLOSURE_SLACK, axis=0)
+    return solvable & np.all(terms.margins > SINGULAR_RHO, axis=1)
 
 
-def _actuator_points(theta: FloatArray, mech: Mechanism, order: int = 0) -> FloatArray:
-    """The ``order``-th derivative of ``T_i`` with respect to theta_i, shape (N, 2, 3)."""
+def _actuator_points(theta: FloatArray, mech: Mechanism) -> FloatArray:
+    """``T_i(theta_i)``, shape (N, 2, 3)."""
     u, v, w = _leg_coefficients(mech)
     cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
-    if order == 0:
-        return u[None] + v[None] * cos + w[None] * sin
-    if order == 1:
-        return -v[None] * sin + w[None] * cos
-    return -v[None] * cos - w[None] * sin
-
-
-def _actuator_frames(
-    theta: FloatArray, mech: Mechanism
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``T_i`` and its first and second derivatives in theta_i, each (N, 2, 3), from one cos
-    and sin: ``T = u + v cos + w sin``, ``T' = w cos - v sin``, ``T'' = u - T``."""
-    u, v, w = _leg_coefficients(mech)
-    cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
-    t = u[None] + v[None] * cos + w[None] * sin
-    return t, w[None] * cos - v[None] * sin, u[None] - t
-
-
-def _assembly_margins(dp: FloatArray, theta: FloatArray, mech: Mechanism) -> FloatArray:
-    """``(dF1/dphi_y, -dF2/dphi_x)`` with ``F_i = T_i . P_i - cos(alpha2)``, shape (N, 2).
-
-    Forward kinematics takes, of each closure's two roots, the one where this is positive (the
-    home pose's). Where one of them reaches zero, the platform meets a forward-kinematic (Type II)
-    singularity: ``d phi / d theta`` is unbounded and the assembly mode can switch.
-    """
-    t = _actuator_points(theta, mech)
-    return np.stack(
-        [_dot(t[:, 0], dp[:, 0, 0]), -_dot(t[:, 1], dp[:, 1, 1])],
-        axis=1,
-    )
+    return u[None] + v[None] * cos + w[None] * sin
 
 
 def _check_ratio(ratio: FloatArray, values: FloatArray, field: str, what: str) -> None:
@@ -252,24 +272,17 @@ def inverse_kinematics(
 
     Raises Unreachable naming the first pose index and the closure without a real solution.
     """
-    theta, _ = _solve(as_poses(phi, field), mech, mode, field)
-    return theta
-
-
-Points = tuple[FloatArray, FloatArray, FloatArray]
+    return np.ascontiguousarray(_solve(as_poses(phi, field), mech, mode, field).theta.T)
 
 
 def _solve(
-    phi: FloatArray, mech: Mechanism, mode: WorkingMode, field: str
-) -> tuple[FloatArray, Points]:
-    """theta (N, 2) of validated poses phi (N, 2), and the platform points it used."""
-    points = _platform_points(phi)
-    a, b, c = _closure_terms(points[0], mech)
-    ratio = _closure_ratio(a, b, c)
-    _check_ratio(ratio, phi, field, "T{leg} . P{leg} = cos(alpha2)")
-    theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
-    margins = _assembly_margins(points[1], theta, mech)
-    bad = ~(margins > SINGULAR_RHO)
+    phi: FloatArray, mech: Mechanism, mode: WorkingMode, field: str, second: bool = False
+) -> _Closures:
+    """The closures of validated poses phi (N, 2) (``_closures``), else Unreachable naming the
+    first pose without a real root or beyond a forward-kinematic singularity."""
+    terms = _closures(phi, mech, mode, second)
+    _check_ratio(terms.ratio.T, phi, field, "T{leg} . P{leg} = cos(alpha2)")
+    bad = ~(terms.margins > SINGULAR_RHO)
     if bad.any():
         i, leg = (int(k) for k in np.argwhere(bad)[0])
         raise Unreachable(
@@ -280,7 +293,7 @@ def _solve(
             field=field,
             index=i,
         )
-    return theta, points
+    return terms
 
 
 def forward_kinematics(
@@ -316,9 +329,9 @@ def closure_residuals(
 ) -> FloatArray:
     """``T_i(theta_i) . P_i(phi) - cos(alpha2)`` for N pose pairs, shape (N, 2)."""
     phi, theta = np.atleast_2d(phi), np.atleast_2d(theta)
-    t = _actuator_points(theta, mech)
-    p, _, _ = _platform_points(phi)
-    return _dot(t, p) - np.cos(mech.alpha2)
+    t = np.moveaxis(_actuator_points(theta, mech), -1, 0).transpose(0, 2, 1)  # (3, 2, N)
+    p = _point_partials(phi)[0]
+    return (_dot((t[0], t[1], t[2]), p) - np.cos(mech.alpha2)).T
 
 
 @dataclass(frozen=True)
@@ -347,25 +360,24 @@ def differential_kinematics(
     / F_theta``, every partial being a dot product of T_i's and P_i's derivatives.
     """
     phi = as_poses(phi, field)
-    theta, (p, dp, ddp) = _solve(phi, mech, mode, field)
-    t, dt, ddt = _actuator_frames(theta, mech)
-    f_t = _dot(dt, p)  # (N, 2)
-    f_tt = _dot(ddt, p)
-    f_p = _dot(t[:, :, None], dp)  # (N, 2, 2)
-    f_tp = _dot(dt[:, :, None], dp)
-    f_pp = _dot(t[:, :, None, None], ddp)  # (N, 2, 2, 2)
-    _check_singular(f_t, phi, field)
-    jac = -f_p / f_t[..., None]
-    hess = (
-        -(
-            f_pp
-            + f_tp[:, :, :, None] * jac[:, :, None, :]
-            + f_tp[:, :, None, :] * jac[:, :, :, None]
-            + f_tt[:, :, None, None] * jac[:, :, :, None] * jac[:, :, None, :]
-        )
-        / f_t[..., None, None]
-    )
-    return KinematicState(theta=theta, jacobian=jac, hessian=hess)
+    f = _solve(phi, mech, mode, field, second=True)
+    f_tt = f.f_tt
+    assert f_tt is not None and f.f_ty is not None and f.f_tx is not None
+    assert f.f_yy is not None and f.f_yx is not None and f.f_xx is not None
+    _check_singular(f.f_t.T, phi, field)
+    j_y, j_x = -f.f_y / f.f_t, -f.f_x / f.f_t
+
+    def second(f_jk: FloatArray, f_tj: FloatArray, f_tk: FloatArray, j_j: FloatArray,
+               j_k: FloatArray) -> FloatArray:  # fmt: skip
+        return -(f_jk + f_tj * j_k + f_tk * j_j + f_tt * j_j * j_k) / f.f_t
+
+    n = len(phi)
+    jac, hess = np.empty((n, 2, 2)), np.empty((n, 2, 2, 2))
+    jac[:, :, 0], jac[:, :, 1] = j_y.T, j_x.T
+    hess[:, :, 0, 0] = second(f.f_yy, f.f_ty, f.f_ty, j_y, j_y).T
+    hess[:, :, 0, 1] = hess[:, :, 1, 0] = second(f.f_yx, f.f_ty, f.f_tx, j_y, j_x).T
+    hess[:, :, 1, 1] = second(f.f_xx, f.f_tx, f.f_tx, j_x, j_x).T
+    return KinematicState(theta=np.ascontiguousarray(f.theta.T), jacobian=jac, hessian=hess)
 
 
 def _check_singular(f_theta: FloatArray, phi: FloatArray, field: str) -> None:
@@ -413,13 +425,15 @@ def actuator_rates(
 ) -> tuple[FloatArray, FloatArray]:
     """theta_dot (N, 2) [rad/s] and theta_ddot (N, 2) [rad/s^2] of platform rates.
 
-    ``theta_dot = J phi_dot``, ``theta_ddot = J phi_ddot + H[phi_dot, phi_dot]``.
+    ``theta_dot = J phi_dot``, ``theta_ddot = J phi_ddot + H[phi_dot, phi_dot]`` (written out
+    over the 2 x 2 entries: several times faster than ``einsum`` on these small axes; H is
+    symmetric in its last two).
     """
     j, h = state.jacobian, state.hessian
-    theta_dot = np.einsum("nij,nj->ni", j, phi_dot)
-    theta_ddot = np.einsum("nij,nj->ni", j, phi_ddot) + np.einsum(
-        "nijk,nj,nk->ni", h, phi_dot, phi_dot
-    )
+    vy, vx = phi_dot[:, 0:1], phi_dot[:, 1:2]
+    theta_dot = j[:, :, 0] * vy + j[:, :, 1] * vx
+    quadratic = h[:, :, 0, 0] * vy**2 + 2.0 * h[:, :, 0, 1] * vy * vx + h[:, :, 1, 1] * vx**2
+    theta_ddot = j[:, :, 0] * phi_ddot[:, 0:1] + j[:, :, 1] * phi_ddot[:, 1:2] + quadratic
     return theta_dot, theta_ddot
 
 

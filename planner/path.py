@@ -58,7 +58,18 @@ class PathPiece:
     def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """phi(s) [rad], phi'(s) [-], phi''(s) [1/rad], each (N, 2), for s (N,)."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
-        return self.spline(s), self.spline(s, 1), self.spline(s, 2)
+        # the cubic of each s's interval by Horner's rule, its interval found once for all three
+        # (three spline calls cost three searches; the spline is C2, so at a breakpoint either
+        # interval gives the same values)
+        breaks, c = self.spline.x, self.spline.c  # (K,), (4, K - 1, 2)
+        i = np.clip(np.searchsorted(breaks, s, side="right") - 1, 0, len(breaks) - 2)
+        h = (s - breaks[i])[:, None]
+        c3, c2, c1, c0 = c[0, i], c[1, i], c[2, i], c[3, i]
+        return (
+            ((c3 * h + c2) * h + c1) * h + c0,
+            (3.0 * c3 * h + 2.0 * c2) * h + c1,
+            6.0 * c3 * h + 2.0 * c2,
+        )
 
 
 @dataclass(frozen=True)

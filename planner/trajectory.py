@@ -15,7 +15,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import InvalidInput
-from planner.kinematics import actuator_rates, differential_kinematics
+from planner.kinematics import KinematicState, actuator_rates, differential_kinematics
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.sampling import sample_times
 
@@ -35,6 +35,7 @@ FloatArray = NDArray[np.float64]
 
 LIMIT_TOLERANCE = 1e-6  # a returned trajectory keeps every |value| / limit <= 1 + this
 VERIFY_PERIOD = 1e-3  # [s] verification samples at least this densely (1 kHz), plus every knot
+SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``_both_sides``)
 
 
 @dataclass(frozen=True)
@@ -237,8 +238,20 @@ class Trajectory:
     def at(self, times: ArrayLike, left: bool = False) -> TrajectorySample:
         """The exact state at times (N,) [s], clipped to [0, duration]."""
         t: FloatArray = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        phi, phi_dot, phi_ddot = self.motion.platform_state(t, left)
-        state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
+        return self._sample(t, *self.motion.platform_state(t, left))
+
+    def _sample(
+        self,
+        t: FloatArray,
+        phi: FloatArray,
+        phi_dot: FloatArray,
+        phi_ddot: FloatArray,
+        state: KinematicState | None = None,
+    ) -> TrajectorySample:
+        """The sample of platform states (N, 2) at t (N,), from their kinematics ``state`` when
+        the caller has it already."""
+        if state is None:
+            state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
         theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
         q = generalized_forces(
             dynamics_model(self.model, self.mech), phi, phi_dot, phi_ddot, self.gravity
@@ -248,16 +261,41 @@ class Trajectory:
             t, phi, phi_dot, phi_ddot, state.theta, theta_dot, theta_ddot, torque
         )
 
+    def _both_sides(
+        self, t: FloatArray, left_at: NDArray[np.intp]
+    ) -> tuple[TrajectorySample, TrajectorySample]:
+        """The state at times t (N,) [s] in [0, duration] from the right, and at ``t[left_at]``
+        from the left. A motion's pose is continuous, only its rates jump at a knot, so the left
+        values take the right ones' kinematics (theta, J, H: the costly part) where the two
+        poses agree to SAME_POSE, and solve their own elsewhere."""
+        right = self.motion.platform_state(t)
+        state = differential_kinematics(right[0], self.mech, self.mode, field="trajectory")
+        shared = KinematicState(
+            state.theta[left_at], state.jacobian[left_at], state.hessian[left_at]
+        )
+        left_state: KinematicState | None = shared
+        if left_at.size:
+            left = self.motion.platform_state(t[left_at], left=True)
+            if not np.all(np.abs(left[0] - right[0][left_at]) <= SAME_POSE):
+                left_state = None
+        else:  # a motion need not take an empty set of times
+            left = (right[0][left_at], right[1][left_at], right[2][left_at])
+        return self._sample(t, *right, state), self._sample(t[left_at], *left, left_state)
+
     def resample(self, period: float) -> TrajectorySample:
         """Samples every ``period`` [s] from 0, and at the final time (planner.sampling)."""
         if not (np.isfinite(period) and period > 0):
             raise InvalidInput(f"sample period must be > 0 s, got {period}", field="sample_period")
         return self.at(sample_times(self.duration, period))
 
-    def dense_times(self, period: float = VERIFY_PERIOD) -> FloatArray:
+    def dense_times(
+        self, period: float = VERIFY_PERIOD, knots: FloatArray | None = None
+    ) -> FloatArray:
         """Every knot, and between two knots further apart than ``period`` [s] equally spaced
-        times at most ``period`` apart: sorted, shape (M,), no gap above ``period``."""
-        knots = np.unique(np.concatenate([[0.0, self.duration], self.motion.knots()]))
+        times at most ``period`` apart: sorted, shape (M,), no gap above ``period``.
+        ``knots``: the motion's, when the caller has them already."""
+        knots = self.motion.knots() if knots is None else knots
+        knots = np.unique(np.concatenate([[0.0, self.duration], knots]))
         knots = knots[(knots >= 0.0) & (knots <= self.duration)]
         gaps = np.diff(knots)
         cuts = np.ceil(gaps / period * (1.0 - 1e-12)).astype(int)
@@ -268,6 +306,23 @@ class Trajectory:
         k = np.arange(len(gap)) - np.repeat(np.cumsum(extra) - extra, extra) + 1  # 1 .. cuts - 1
         return np.unique(np.concatenate([knots, knots[gap] + gaps[gap] * k / cuts[gap]]))
 
+    def check_times(
+        self, period: float = VERIFY_PERIOD, include: ArrayLike | None = None
+    ) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """The segment ends of the dense check and which of them are knots, each (M,).
+
+        The ends are every knot, the times ``include`` and, between knots further apart than
+        2 ``period`` [s], equally spaced times at most that far apart; ``verify`` evaluates each
+        segment's two ends and its midpoint, so no two evaluated times are more than ``period``
+        apart (their ``evaluation_times``).
+        """
+        knots = self.motion.knots()
+        t = self.dense_times(2.0 * period, knots)
+        if include is not None:
+            extra = np.clip(np.asarray(include, dtype=float).ravel(), 0.0, self.duration)
+            t = np.unique(np.concatenate([t, extra]))
+        return t, np.isin(t, knots)
+
     def verify(
         self,
         limits: Limits,
@@ -276,20 +331,18 @@ class Trajectory:
     ) -> Verification:
         """The largest ratio of every limited quantity over the whole of [0, duration].
 
-        The check points are every knot (both one-sided values), a uniform grid of ``period``
-        [s] and the times ``include`` (the samples a caller returns). Between two neighbouring
-        check points no knot lies, so every quantity is smooth there: its peak on that segment
-        is located by the parabola through the segment's two ends and its midpoint, and the
+        The check's segments end at every knot (both one-sided values are taken there), at the
+        times ``include`` (the samples a caller returns) and at most 2 ``period`` [s] apart
+        (``check_times``); each segment is evaluated at its ends and its midpoint, so at least
+        every ``period``. No knot lies inside a segment, so every quantity is smooth there: its
+        peak on the segment is located by the parabola through those three values, and the
         quantity is evaluated again at that vertex (``_segment_peaks``). A peak between samples,
         where the samples themselves stay below the limit, is therefore found, not missed.
 
         A jerk limit is checked for motions that know their jerk (``JerkMotion``); for any
         other, asking for one raises InvalidInput rather than passing unchecked.
         """
-        t = self.dense_times(period)
-        if include is not None:
-            extra = np.clip(np.asarray(include, dtype=float).ravel(), 0.0, self.duration)
-            t = np.unique(np.concatenate([t, extra]))
+        t, is_knot = self.check_times(period, include)
         if limits.jerk is not None and not isinstance(self.motion, JerkMotion):
             raise InvalidInput(
                 f"this {self.method} trajectory does not know its jerk, so limits.jerk "
@@ -303,7 +356,6 @@ class Trajectory:
             "jerk": limits.jerk,
         }
         checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
-        is_knot = np.isin(t, self.motion.knots())
         worst, evaluations, effort = _segment_peaks(self._limited_values, t, is_knot, checked)
         ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
         largest = max(max(r) for r in ratios.values())
@@ -318,26 +370,40 @@ class Trajectory:
             effort=effort,
         )
 
-    def _limited_values(self, t: FloatArray, left: bool, names: Any) -> dict[str, FloatArray]:
-        """|value| (N, 2) of each limited quantity in ``names`` at times t (N,) [s]."""
-        sample = self.at(t, left)
-        out = {name: np.abs(getattr(sample, name)) for name in names if name != "jerk"}
-        if "jerk" in names:
-            assert isinstance(self.motion, JerkMotion)
-            out["jerk"] = np.abs(self.motion.actuator_jerk(t, left))
-        return out
+    def _limited_values(
+        self, t: FloatArray, left_at: NDArray[np.intp], names: Any
+    ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
+        """|value| of each limited quantity in ``names`` at times t (N,) [s] from the right,
+        (N, 2) each, and at ``t[left_at]`` from the left, (L, 2) each."""
+        samples = self._both_sides(t, left_at)
+        out: list[dict[str, FloatArray]] = []
+        for sample, left, times in zip(samples, (False, True), (t, t[left_at]), strict=True):
+            values = {name: np.abs(getattr(sample, name)) for name in names if name != "jerk"}
+            if "jerk" in names:
+                assert isinstance(self.motion, JerkMotion)
+                jerk = self.motion.actuator_jerk(times, left) if times.size else np.zeros((0, 2))
+                values["jerk"] = np.abs(jerk)
+            out.append(values)
+        return out[0], out[1]
 
     def effort(self, period: float = VERIFY_PERIOD) -> float:
-        """Integral of |tau|^2 dt [N^2 m^2 s]: Simpson's rule on the segments between every knot
-        and a grid of ``period`` [s], each with its own one-sided values, so jumps at knots cost
-        no accuracy. ``verify`` computes the same from its own samples (``Verification.effort``).
+        """Integral of |tau|^2 dt [N^2 m^2 s]: Simpson's rule on the segments of the dense check
+        (``check_times``), each with its own one-sided values, so jumps at knots cost no
+        accuracy. ``verify`` computes the same from its own samples (``Verification.effort``).
         """
-        t = self.dense_times(period)
+        t, is_knot = self.check_times(period)
         unbounded = {"torque": np.full(2, np.inf)}
-        is_knot = np.isin(t, self.motion.knots())
         effort = _segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
         assert effort is not None  # torque is among the quantities
         return effort
+
+
+def evaluation_times(ends: FloatArray) -> FloatArray:
+    """Segment ends (M,) [s] interleaved with the segments' midpoints, sorted, shape (2M - 1,):
+    the times the dense check evaluates first (``_segment_peaks``)."""
+    times = np.empty(2 * len(ends) - 1)
+    times[0::2], times[1::2] = ends, 0.5 * (ends[:-1] + ends[1:])
+    return times
 
 
 PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit are evaluated there
@@ -349,24 +415,24 @@ def _segment_peaks(
     """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], the evaluations made,
     and (with "torque" among the quantities) Simpson's rule of |tau|^2 over the segments.
 
-    ``values(times, left, names)`` gives |value| (N, 2) per name; ``t`` (M,) are sorted check
-    points with every knot among them, ``is_knot`` (M,) marks those (only there do the left
+    ``values(times, left_at, names)`` gives |value| (N, 2) per name at ``times`` (N,) from the
+    right and (L, 2) at ``times[left_at]`` from the left; ``t`` (M,) are the sorted segment
+    ends with every knot among them, ``is_knot`` (M,) marks those (only there do the left
     values differ from the right ones). Each segment [t_j, t_j+1] is smooth: its right value at
-    t_j, its left value at t_j+1 and its midpoint define a parabola; where the parabola's vertex
-    lies inside the segment and above (1 - PEAK_BAND) of the bound, the quantity is evaluated at
-    the vertex too. The result is the largest of every value computed.
+    t_j, its left value at t_j+1 and its midpoint, all from one evaluation, define a parabola;
+    where the parabola's vertex lies inside the segment and above (1 - PEAK_BAND) of the bound,
+    the quantity is evaluated at the vertex too. The result is the largest of every value
+    computed.
     """
     names = tuple(bounds)
-    right = values(t, False, names)
-    end = {name: v[1:].copy() for name, v in right.items()}
-    knots = np.flatnonzero(is_knot[1:])
-    if knots.size:
-        at_left = values(t[1:][knots], True, names)
-        for name in names:
-            end[name][knots] = at_left[name]
-    start = {name: v[:-1] for name, v in right.items()}
-    mid_t = 0.5 * (t[:-1] + t[1:])
-    mid = values(mid_t, False, names)
+    times = evaluation_times(t)
+    ends = np.flatnonzero(is_knot[1:])  # segments that end at a knot
+    right, at_left = values(times, 2 * (ends + 1), names)
+    start = {name: v[0:-1:2] for name, v in right.items()}
+    mid = {name: v[1::2] for name, v in right.items()}
+    end = {name: v[2::2].copy() for name, v in right.items()}
+    for name in names:
+        end[name][ends] = at_left[name]
     worst = {}
     vertex_t: list[FloatArray] = []
     vertex_of: list[tuple[str, NDArray[np.intp]]] = []  # quantity and actuator of each vertex
@@ -382,9 +448,9 @@ def _segment_peaks(
         j, i = np.nonzero(inside)
         vertex_t.append(t[j] + w[j, i] * (t[j + 1] - t[j]))
         vertex_of.append((name, i))
-    times = np.concatenate(vertex_t)
-    if times.size:
-        at_vertex = values(times, False, names)
+    vertices = np.concatenate(vertex_t)
+    if vertices.size:
+        at_vertex = values(vertices, np.zeros(0, dtype=np.intp), names)[0]
         row = 0
         for name, actuator in vertex_of:
             rows = np.arange(row, row + len(actuator))
@@ -395,4 +461,4 @@ def _segment_peaks(
     if "torque" in start:
         squares = [np.sum(v["torque"] ** 2, axis=1) for v in (start, mid, end)]
         effort = float(np.sum(np.diff(t) / 6.0 * (squares[0] + 4.0 * squares[1] + squares[2])))
-    return worst, 2 * len(t) - 1 + int(knots.size) + int(times.size), effort
+    return worst, len(times) + int(ends.size) + int(vertices.size), effort

@@ -29,11 +29,7 @@ from planner.errors import InvalidInput
 from planner.kinematics import (
     CLOSURE_SLACK,
     SINGULAR_RHO,
-    _actuator_points,
-    _assembly_margins,
-    _closure_ratio,
-    _closure_terms,
-    _platform_points,
+    _closures,
     as_poses,
     condition_number,
     differential_kinematics,
@@ -76,13 +72,8 @@ def _terms(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Closure ratios c / rho (N, 2), assembly margins (N, 2), d closure / d theta (N, 2) and
     theta (N, 2) [rad] of the working mode's branch (clipped where a closure is not real)."""
-    p, dp, _ = _platform_points(phi)
-    a, b, c = _closure_terms(p, mech)
-    ratio = _closure_ratio(a, b, c)
-    theta = np.arctan2(b, a) + mode.signs * np.arccos(np.clip(ratio, -1.0, 1.0))
-    margins = _assembly_margins(dp, theta, mech)
-    f_theta = np.einsum("nia,nia->ni", _actuator_points(theta, mech, 1), p)
-    return ratio, margins, f_theta, theta
+    terms = _closures(phi, mech, mode)
+    return terms.ratio.T, terms.margins, terms.f_t.T, terms.theta.T
 
 
 def classify(

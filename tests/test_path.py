@@ -88,3 +88,14 @@ def test_bad_waypoints_are_rejected_with_their_index(
 def test_unknown_path_kind() -> None:
     with pytest.raises(InvalidInput, match="spline, linear"):
         make_path(EQ29_WAYPOINTS, "bezier")
+
+
+@pytest.mark.parametrize("kind", ["spline", "linear"])
+def test_piece_evaluation_equals_the_splines_own(kind: str) -> None:
+    # evaluate's one interval search and Horner's rule against scipy's three calls, at random
+    # path positions and exactly at every breakpoint (either neighbouring cubic there: C2)
+    rng = np.random.default_rng(5)
+    for piece in make_path(EQ30_WAYPOINTS[::6], kind).pieces:
+        s = np.concatenate([rng.uniform(0.0, piece.length, 500), piece.spline.x])
+        for order, value in enumerate(piece.evaluate(s)):
+            np.testing.assert_allclose(value, piece.spline(s, order), rtol=0, atol=1e-12)

@@ -10,7 +10,13 @@ from planner.mechanism import TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS
 from planner.path import make_path
 from planner.path_timing import PathTiming
-from planner.trajectory import LIMIT_TOLERANCE, Limits, MotionSequence, Trajectory
+from planner.trajectory import (
+    LIMIT_TOLERANCE,
+    Limits,
+    MotionSequence,
+    Trajectory,
+    evaluation_times,
+)
 
 
 def timing() -> PathTiming:
@@ -109,12 +115,22 @@ def test_verify_reports_the_largest_ratio_and_fails_beyond_the_limit() -> None:
     t = trajectory.dense_times()
     assert np.diff(t).max() <= 1e-3
     assert np.isin(trajectory.motion.knots(), t).all()
+    ends, is_knot = trajectory.check_times()
+    assert np.diff(evaluation_times(ends)).max() <= 1e-3 * (1 + 1e-12)  # verify's own times
+    assert np.isin(trajectory.motion.knots(), ends[is_knot]).all()
     peak_tau, peak_vel = dense_peaks(trajectory)
-    check = trajectory.verify(Limits(tuple(peak_tau), tuple(2 * peak_vel)))  # type: ignore[arg-type]
-    # the true peaks, found between check points, to far better than the 1e-6 tolerance
+    check = trajectory.verify(Limits(tuple(peak_tau), tuple(peak_vel)))  # type: ignore[arg-type]
+    # at a limit, the true peaks, found between check points, to far better than the 1e-6
+    # tolerance
     np.testing.assert_allclose(check.max_torque_ratio, 1.0, rtol=1e-9)
-    np.testing.assert_allclose(check.max_velocity_ratio, 0.5, rtol=1e-9)
+    np.testing.assert_allclose(check.max_velocity_ratio, 1.0, rtol=1e-9)
     assert check.ok
+    # far below a limit, the largest value evaluated: within the 1 kHz samples' curvature error
+    # of the peak, and never above it (every ratio reported is a value of the trajectory)
+    far = trajectory.verify(Limits(tuple(2 * peak_tau), tuple(2 * peak_vel)))  # type: ignore[arg-type]
+    for ratio in (far.max_torque_ratio, far.max_velocity_ratio):
+        np.testing.assert_allclose(ratio, 0.5, rtol=1e-4)
+        assert max(ratio) <= 0.5 * (1 + 1e-12)
     low = trajectory.verify(Limits(tuple(0.9 * peak_tau), tuple(2 * peak_vel)))  # type: ignore[arg-type]
     assert not low.ok
     assert min(low.max_torque_ratio) > 1.1

@@ -20,7 +20,13 @@ from planner.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import Deadline, PlanProblem
-from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+from planner.trajectory import (
+    LIMIT_TOLERANCE,
+    Limits,
+    Trajectory,
+    Verification,
+    evaluation_times,
+)
 
 __all__ = [
     "BOUND_BAND",
@@ -97,7 +103,7 @@ def _verify(trajectory: Trajectory, limits: Limits, name: str) -> Verification:
     try:
         return trajectory.verify(limits)
     except Unreachable as error:
-        t = trajectory.dense_times()
+        t = evaluation_times(trajectory.check_times()[0])  # the rows the error's index counts
         n = min(error.index or 0, len(t) - 1)
         k = _segment_at(trajectory, float(t[n]))
         raise Unreachable(
