@@ -334,10 +334,11 @@ class Trajectory:
         The check's segments end at every knot (both one-sided values are taken there), at the
         times ``include`` (the samples a caller returns) and at most 2 ``period`` [s] apart
         (``check_times``); each segment is evaluated at its ends and its midpoint, so at least
-        every ``period``. No knot lies inside a segment, so every quantity is smooth there: its
-        peak on the segment is located by the parabola through those three values, and the
-        quantity is evaluated again at that vertex (``_segment_peaks``). A peak between samples,
-        where the samples themselves stay below the limit, is therefore found, not missed.
+        every ``period``. No knot lies inside a segment, so every quantity is smooth there: a
+        peak near a limit on the segment is located by the parabola through those three values
+        and, more closely, by a second parabola about its vertex, and the quantity is evaluated
+        there (``_segment_peaks``). A peak between samples, where the samples themselves stay
+        below the limit, is therefore found, not missed.
 
         A jerk limit is checked for motions that know their jerk (``JerkMotion``); for any
         other, asking for one raises InvalidInput rather than passing unchecked.
@@ -407,6 +408,7 @@ def evaluation_times(ends: FloatArray) -> FloatArray:
 
 
 PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit are evaluated there
+REFINE_STEP = 1 / 8  # [-] of a segment: the spacing of the second parabola about a first vertex
 
 
 def _segment_peaks(
@@ -419,10 +421,13 @@ def _segment_peaks(
     right and (L, 2) at ``times[left_at]`` from the left; ``t`` (M,) are the sorted segment
     ends with every knot among them, ``is_knot`` (M,) marks those (only there do the left
     values differ from the right ones). Each segment [t_j, t_j+1] is smooth: its right value at
-    t_j, its left value at t_j+1 and its midpoint, all from one evaluation, define a parabola;
-    where the parabola's vertex lies inside the segment and above (1 - PEAK_BAND) of the bound,
-    the quantity is evaluated at the vertex too. The result is the largest of every value
-    computed.
+    t_j, its left value at t_j+1 and its midpoint, all from one evaluation, define a parabola.
+    Where the parabola's vertex lies inside the segment and above (1 - PEAK_BAND) of the bound,
+    the quantity is evaluated at the vertex and REFINE_STEP of the segment either side of it,
+    and then at the vertex of the parabola through those three: a peak that the half-segment
+    parabola places off by a fraction of the segment (a skewed one; at 2 ms segments that left
+    1.2e-6 over a torque limit unseen in the fuzz) is found. The result is the largest of every
+    value computed.
     """
     names = tuple(bounds)
     times = evaluation_times(t)
@@ -434,9 +439,8 @@ def _segment_peaks(
     for name in names:
         end[name][ends] = at_left[name]
     worst = {}
-    vertex_t: list[FloatArray] = []
-    vertex_of: list[tuple[str, NDArray[np.intp]]] = []  # quantity and actuator of each vertex
-    for name in names:
+    found: list[tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]] = []
+    for k, name in enumerate(names):
         a, m, b = (v[name] / bounds[name] for v in (start, mid, end))
         worst[name] = np.maximum(np.maximum(a.max(axis=0), b.max(axis=0)), m.max(axis=0))
         # parabola through (0, a), (1/2, m), (1, b): vertex at w = (3a - 4m + b) / (4(a - 2m + b))
@@ -446,19 +450,60 @@ def _segment_peaks(
             peak = m - (b - a) ** 2 / (8.0 * curvature)
         inside = (curvature < 0) & (w > 0) & (w < 1) & (peak > 1.0 - PEAK_BAND)
         j, i = np.nonzero(inside)
-        vertex_t.append(t[j] + w[j, i] * (t[j + 1] - t[j]))
-        vertex_of.append((name, i))
-    vertices = np.concatenate(vertex_t)
-    if vertices.size:
-        at_vertex = values(vertices, np.zeros(0, dtype=np.intp), names)[0]
-        row = 0
-        for name, actuator in vertex_of:
-            rows = np.arange(row, row + len(actuator))
-            ratio = at_vertex[name][rows, actuator] / bounds[name][actuator]
-            np.maximum.at(worst[name], actuator, ratio)
-            row += len(actuator)
+        found.append((np.full(len(j), k), i, j + w[j, i]))  # quantity, actuator, segment + w
+    which, actuator, where = (np.concatenate(parts) for parts in zip(*found, strict=True))
+    segment = where.astype(np.intp)
+    lo, hi = t[segment], t[segment + 1]
+    vertex = lo + (where - segment) * (hi - lo)
+    # each first vertex with REFINE_STEP of its segment either side (within it): the parabola
+    # through those three, REFINE_STEP apart instead of a half segment, locates the peak again
+    step = REFINE_STEP * (hi - lo)
+    near = np.stack([np.clip(vertex - step, lo, hi), vertex, np.clip(vertex + step, lo, hi)])
+    evaluations = 0
+    if vertex.size:
+        f = _own_ratios(values, near.ravel(), np.tile(which, 3), np.tile(actuator, 3), bounds)
+        f = f.reshape(3, -1)
+        second, concave = _parabola_vertex(near, f)
+        again = concave & (second >= lo) & (second <= hi)
+        g = _own_ratios(values, second[again], which[again], actuator[again], bounds)
+        evaluations = 3 * vertex.size + int(again.sum())
+        for k, name in enumerate(names):
+            rows = which == k
+            np.maximum.at(worst[name], actuator[rows], f.max(axis=0)[rows])
+            rows = which[again] == k
+            np.maximum.at(worst[name], actuator[again][rows], g[rows])
     effort = None
     if "torque" in start:
         squares = [np.sum(v["torque"] ** 2, axis=1) for v in (start, mid, end)]
         effort = float(np.sum(np.diff(t) / 6.0 * (squares[0] + 4.0 * squares[1] + squares[2])))
-    return worst, len(times) + int(ends.size) + int(vertices.size), effort
+    return worst, len(times) + int(ends.size) + evaluations, effort
+
+
+def _own_ratios(
+    values: Any,
+    times: FloatArray,
+    which: NDArray[np.intp],
+    actuator: NDArray[np.intp],
+    bounds: dict[str, FloatArray],
+) -> FloatArray:
+    """|value| / bound at each of times (V,) of its own quantity (``which``, an index into
+    ``bounds``) and actuator, from one evaluation, (V,)."""
+    out = np.empty(len(times))
+    if not times.size:  # a motion need not take an empty set of times
+        return out
+    got = values(times, np.zeros(0, dtype=np.intp), tuple(bounds))[0]
+    for k, (name, bound) in enumerate(bounds.items()):
+        rows = np.flatnonzero(which == k)
+        out[rows] = got[name][rows, actuator[rows]] / bound[actuator[rows]]
+    return out
+
+
+def _parabola_vertex(x: FloatArray, f: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """The vertex abscissa of the parabola through (x[0], f[0]), (x[1], f[1]), (x[2], f[2]),
+    each row (V,), and whether it is a maximum (finite, concave)."""
+    d0, d2 = x[1] - x[0], x[1] - x[2]
+    g0, g2 = f[1] - f[0], f[1] - f[2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vertex = x[1] - 0.5 * (d0**2 * g2 - d2**2 * g0) / (d0 * g2 - d2 * g0)
+        curvature = (g0 / d0 - g2 / d2) / (x[2] - x[0])  # -(second divided difference)
+    return vertex, np.isfinite(vertex) & (curvature > 0)
