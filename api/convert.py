@@ -27,6 +27,7 @@ from api.settings import Settings
 from planner import InvalidInput, Mechanism, WorkingMode
 from planner.mechanism import PARAMETERS
 from planner.problem import validate_objective
+from planner.sampling import require_sample_count as require_samples_within
 from planner.sampling import sample_count, sample_times  # re-exported: api.solve, render
 from planner.trajectory import Limits
 
@@ -197,14 +198,7 @@ class PlanJob:
 
 def require_sample_count(duration: float, period: float, what: str) -> None:
     """Refuse, naming ``sample_period``, a sampling of more than MAX_SAMPLES samples."""
-    count = sample_count(duration, period)
-    if count > MAX_SAMPLES:
-        raise InvalidInput(
-            f"{what} lasts {duration:.6g} s: at a sample_period of {period:g} s that is {count} "
-            f"samples, above the service's limit of {MAX_SAMPLES}; choose a sample_period of "
-            f"at least {duration / (MAX_SAMPLES - 1):.3g} s",
-            field="sample_period",
-        )
+    require_samples_within(duration, period, what, MAX_SAMPLES)
 
 
 def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:

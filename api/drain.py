@@ -69,9 +69,7 @@ class Drain:
         """Start draining: no new plans from now on."""
         if not self.draining:
             self.draining = True
-            log.info(
-                "draining: %d plans in flight, grace period %g s", self.in_flight, self.grace
-            )
+            log.info("draining: %d plans in flight, grace period %g s", self.in_flight, self.grace)
 
     async def wait(self) -> bool:
         """Wait for the plans in flight, at most ``grace`` [s]; whether all finished."""

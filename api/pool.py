@@ -227,9 +227,7 @@ class SolverPool:
         if worker.starting is None:
             worker.starting = asyncio.ensure_future(self._start(worker))
             # A start nobody awaits (a replacement) must not log "exception never retrieved".
-            worker.starting.add_done_callback(
-                lambda task: task.cancelled() or task.exception()
-            )
+            worker.starting.add_done_callback(lambda task: task.cancelled() or task.exception())
         return worker.starting
 
     async def _ensure_started(self, worker: _Worker) -> None:
@@ -245,9 +243,7 @@ class SolverPool:
             worker.pid = int(info["pid"])
             if self.warm_up is not None:
                 await call(self.warm_up)
-            log.info(
-                "solver process %d ready in %.2f s", worker.pid, time.perf_counter() - began
-            )
+            log.info("solver process %d ready in %.2f s", worker.pid, time.perf_counter() - began)
 
         try:
             await asyncio.wait_for(start(), WORKER_START_TIMEOUT)

@@ -1,8 +1,8 @@
 """What a solver process runs for ``POST /v1/plan``: plan, sample, verify, render.
 
 ``PlanJob`` (SI inputs, how to render) goes to a worker process (api.pool); there ``render_plan``
-calls ``planner.plan.plan``, resamples, verifies and integrates the effort (``solve``, giving a
-``PlanResult`` of plain arrays) and renders the response body (api.render), so that neither a
+calls ``planner.plan.plan``, which samples the plan and checks the samples too, and integrates
+the effort (``solve``, giving a ``PlanResult`` of plain arrays) and renders the response body (api.render), so that neither a
 ``Trajectory`` (a ruckig one holds C++ objects that do not pickle) nor the work of serialising
 a large response reaches the event loop. What comes back is bytes and a media type, or a
 ``PlannerError``.
@@ -13,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 
 from api import render, rosbag
-from api.convert import PlanJob, require_sample_count, sample_times
+from api.convert import PlanJob
+from api.limits import MAX_SAMPLES
 from api.result import PlanResult, Rendered
 from planner.plain import plain
 from planner.plan import plan
@@ -24,7 +25,7 @@ __all__ = ["PlanResult", "Rendered", "render_plan", "render_result", "solve"]
 
 
 def solve(job: PlanJob) -> PlanResult:
-    """Plan, resample at ``job.sample_period``, verify and integrate the effort."""
+    """Plan, sampled at ``job.sample_period`` with every sample checked, and the effort."""
     trajectory = plan(
         job.waypoints,
         job.limits,
@@ -41,12 +42,12 @@ def solve(job: PlanJob) -> PlanResult:
         gravity=job.gravity,
         time_limit=job.time_limit,
         tolerance=job.tolerance,
+        sample_period=job.sample_period,
+        max_samples=MAX_SAMPLES,
     )
-    require_sample_count(trajectory.duration, job.sample_period, "the planned trajectory")
-    sample = trajectory.at(sample_times(trajectory.duration, job.sample_period))
-    # the planner's own dense check (made once, in the worker), extended to the samples returned
-    checked = trajectory.verification or trajectory.verify(job.limits)
-    verification = checked.covering(sample, job.limits)
+    # the samples and the planner's own dense check, which covers them (made once, in the worker)
+    sample, verification = trajectory.samples, trajectory.verification
+    assert sample is not None and verification is not None
     return PlanResult(
         method=trajectory.method,
         objective=trajectory.objective,
@@ -57,7 +58,7 @@ def solve(job: PlanJob) -> PlanResult:
         sample=sample,
         verification=verification,
         stats=plain(trajectory.stats),
-        effort=float(trajectory.effort() if checked.effort is None else checked.effort),
+        effort=float(trajectory.effort() if verification.effort is None else verification.effort),
     )
 
 

@@ -27,7 +27,9 @@ from planner.problem import (
     DEFAULT_TIME_LIMIT,
     DEFAULT_TOLERANCE,
     OBJECTIVES,
+    Deadline,
     PlanProblem,
+    sampled_within_limits,
     validate_objective,
 )
 from planner.trajectory import Limits, Trajectory
@@ -105,15 +107,21 @@ def plan(
     gravity: bool = True,
     time_limit: float = DEFAULT_TIME_LIMIT,
     tolerance: float = DEFAULT_TOLERANCE,
+    sample_period: float | None = None,
+    max_samples: int | None = None,
 ) -> Trajectory:
     """Plan through ``waypoints`` (K, 2) [rad] under ``limits`` with ``method``.
 
     ``duration`` [s] for ``peak_torque`` and ``effort`` (and only those); ``effort_weight``
     [1/(N^2 m^2)] for ``time_effort``; ``start_speed``/``end_speed`` [rad/s] of the platform
     along the path at its two ends (path methods); ``tolerance`` the relative accuracy of a
-    path method's duration against its grid limit (toppra, socp). Raises InvalidInput, Unreachable,
-    Infeasible or SolverFailed (planner.errors).
+    path method's duration against its grid limit (toppra, socp). ``sample_period`` [s]: also
+    sample the trajectory every that long (``Trajectory.samples``), each sample within the limits
+    (a limit a sample exceeds is tightened and the problem solved again:
+    ``planner.problem.sampled_within_limits``), refusing more than ``max_samples`` of them.
+    Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
     """
+    deadline = Deadline(time_limit)
     if method not in METHODS:
         raise InvalidInput(
             f"unknown method {method!r}: choose one of {', '.join(METHODS)}", field="method"
@@ -147,4 +155,13 @@ def plan(
         time_limit=_positive(time_limit, "time_limit"),
         tolerance=_tolerance(tolerance),
     )
-    return METHODS[method](problem)
+    if sample_period is not None and not (math.isfinite(sample_period) and sample_period > 0):
+        raise InvalidInput(
+            f"sample period must be > 0 s, got {sample_period}", field="sample_period"
+        )
+    trajectory = METHODS[method](problem)
+    if sample_period is None:
+        return trajectory
+    return sampled_within_limits(
+        problem, METHODS[method], trajectory, sample_period, deadline, max_samples
+    )

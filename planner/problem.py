@@ -11,7 +11,8 @@ import numpy as np
 from planner.errors import InvalidInput, SolverFailed, SolverTimeout
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import ActuatorPath, Path
-from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
+from planner.sampling import require_sample_count
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
@@ -19,7 +20,9 @@ __all__ = [
     "OBJECTIVES",
     "Deadline",
     "PlanProblem",
+    "sampled_within_limits",
     "solve_verified",
+    "tighten",
     "validate_objective",
 ]
 
@@ -108,6 +111,23 @@ MAX_TIGHTENINGS = 8  # re-solves with tightened limits before the fallback
 TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
+def tighten(factors: np.ndarray, check: Verification) -> None:
+    """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
+    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN."""
+    ratios = [
+        check.max_torque_ratio,
+        check.max_velocity_ratio,
+        check.max_acceleration_ratio,
+        check.max_jerk_ratio,
+    ]
+    for row, ratio in enumerate(ratios):
+        if ratio is None:
+            continue
+        for i in range(2):
+            if ratio[i] > 1.0 + LIMIT_TOLERANCE:
+                factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+
+
 def solve_verified(
     problem: PlanProblem,
     solve: Callable[[Limits], Trajectory],
@@ -135,18 +155,7 @@ def solve_verified(
         if check.ok:
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
             return replace(trajectory, verification=check)
-        ratios = [
-            check.max_torque_ratio,
-            check.max_velocity_ratio,
-            check.max_acceleration_ratio,
-            check.max_jerk_ratio,
-        ]
-        for row, ratio in enumerate(ratios):
-            if ratio is None:
-                continue
-            for i in range(2):
-                if ratio[i] > 1.0 + LIMIT_TOLERANCE:
-                    factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+        tighten(factors, check)
     slowed = None if fallback is None or trajectory is None else fallback(trajectory)
     if slowed is not None:
         check = slowed.verify(problem.limits)
@@ -160,5 +169,52 @@ def solve_verified(
     raise SolverFailed(
         f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
         f"{MAX_TIGHTENINGS} tightenings",
+        field="limits",
+    )
+
+
+SAMPLE_TIGHTENINGS = 3  # re-solves for samples above a limit before giving up
+
+
+def sampled_within_limits(
+    problem: PlanProblem,
+    solve: Callable[[PlanProblem], Trajectory],
+    trajectory: Trajectory,
+    period: float,
+    deadline: Deadline,
+    max_samples: int | None = None,
+) -> Trajectory:
+    """``trajectory`` with its samples every ``period`` [s] (``Trajectory.samples``: what a
+    caller returns), every one within the limits.
+
+    The dense check places a peak between its evaluations by parabolas, and a sample can fall
+    nearer the peak than they do (a coarser check once let one through at 1 + 1.2e-6). Where a
+    sample exceeds a limit, that limit is tightened by the sample's excess and ``solve`` run on
+    the tightened problem again, at most SAMPLE_TIGHTENINGS times, each answer checked densely
+    against the problem's own limits. The returned verification covers the samples; a sampling
+    of more than ``max_samples`` is refused (InvalidInput naming ``sample_period``).
+    """
+    factors = np.ones((4, 2))
+    for round_ in range(SAMPLE_TIGHTENINGS + 1):
+        if max_samples is not None:
+            require_sample_count(trajectory.duration, period, "the planned trajectory", max_samples)
+        sample = trajectory.resample(period)
+        check = trajectory.verification or trajectory.verify(problem.limits)
+        covered = check.covering(sample, problem.limits)
+        if covered.ok:
+            return replace(trajectory, verification=covered, samples=sample)
+        if round_ == SAMPLE_TIGHTENINGS:
+            break
+        deadline.check("re-solving for the samples")
+        tighten(factors, covered)
+        tightened = replace(
+            problem, limits=problem.limits.scaled(factors), time_limit=deadline.remaining()
+        )
+        again = solve(tightened)
+        again.stats.update(sample_tightenings=round_ + 1, sample_limit_scale=factors.tolist())
+        trajectory = replace(again, verification=again.verify(problem.limits))
+    raise SolverFailed(
+        f"the samples every {period:g} s still exceeded a limit after {SAMPLE_TIGHTENINGS} "
+        "re-solves with it tightened",
         field="limits",
     )

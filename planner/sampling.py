@@ -15,7 +15,9 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["EXACT_INTEGER", "SAMPLE_TOL", "sample_count", "sample_times"]
+from planner.errors import InvalidInput
+
+__all__ = ["EXACT_INTEGER", "SAMPLE_TOL", "require_sample_count", "sample_count", "sample_times"]
 
 FloatArray = NDArray[np.float64]
 
@@ -49,3 +51,16 @@ def sample_times(duration: float, period: float) -> FloatArray:
         exact = Fraction(numerator, denominator)
         grid = np.array([float(i * exact) for i in range(count - 1)], dtype=float)
     return np.append(grid, float(duration))
+
+
+def require_sample_count(duration: float, period: float, what: str, limit: int) -> None:
+    """Refuse, naming ``sample_period``, a sampling of ``what`` (lasting ``duration`` [s]) every
+    ``period`` [s] of more than ``limit`` samples."""
+    count = sample_count(duration, period)
+    if count > limit:
+        raise InvalidInput(
+            f"{what} lasts {duration:.6g} s: at a sample_period of {period:g} s that is {count} "
+            f"samples, above the limit of {limit}; choose a sample_period of "
+            f"at least {duration / (limit - 1):.3g} s",
+            field="sample_period",
+        )

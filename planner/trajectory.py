@@ -216,7 +216,9 @@ class Trajectory:
     ``waypoint_times``: (K,) [s]; ``stats``: solver statistics (``solve_time`` [s],
     ``gridpoints``, ``iterations``, ``objective_value``, ``solver_status`` and method extras).
     ``verification``: the dense check the planner made of this trajectory against the
-    problem's limits (``verify``), so that nobody needs to make it again.
+    problem's limits (``verify``), so that nobody needs to make it again. ``samples``: the
+    trajectory every ``sample_period`` when ``plan`` was asked for them, each within the limits
+    (``planner.problem.sampled_within_limits``) and covered by ``verification``.
     """
 
     motion: Motion
@@ -229,6 +231,7 @@ class Trajectory:
     gravity: bool = True
     stats: dict[str, Any] = field(default_factory=dict)
     verification: Verification | None = None  # the planner's own dense check, when it made one
+    samples: TrajectorySample | None = None  # at the caller's period, checked (plan(sample_period))
 
     @property
     def duration(self) -> float:

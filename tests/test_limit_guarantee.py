@@ -281,3 +281,54 @@ def test_the_fuzz_repeats_a_part_of_its_draw(tmp_path: Path) -> None:
     assert report["summary"]["toppra"]["requests"] == len(linear)
     assert 0 < len(linear) < len(every)
     assert report["settings"]["paths"] == ["linear"]
+
+
+# the fuzz's request (toppra, seed 41) whose sample 0.28 ms from a skewed torque peak reached
+# 1 + 1.2e-6 of the limit when the dense check placed peaks by one parabola per 2 ms segment
+SKEWED_PEAK = {
+    "waypoints": [[-4.814, 8.498], [0.491, 11.494], [11.871, 3.312], [11.834, 9.503]],
+    "model": "paper",
+    "path": "linear",
+    "limits": Limits((1.7627648588959484, 1.8247702554655403), (4.037473, 4.037473)),
+}
+
+
+def _skewed_peak_plan(**extra: Any) -> Any:
+    return plan(
+        np.radians(SKEWED_PEAK["waypoints"]),
+        SKEWED_PEAK["limits"],
+        model=SKEWED_PEAK["model"],
+        path=SKEWED_PEAK["path"],
+        **extra,
+    )
+
+
+def test_samples_above_a_limit_the_dense_check_passed_are_solved_again(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # without the peak search (no segment's parabola counts as near a limit) the dense check
+    # passes the plan, its 1 ms samples do not: the limit is tightened by the samples' excess
+    monkeypatch.setattr("planner.trajectory.PEAK_BAND", -np.inf)
+    limits = SKEWED_PEAK["limits"]
+    unsampled = _skewed_peak_plan()
+    seen = unsampled.at(np.arange(0.0, unsampled.duration, 1e-3))
+    assert np.abs(seen.torque).max(axis=0).max() / min(limits.torque) > 0.99  # at the limit
+    assert unsampled.verification.ok
+    over = (np.abs(seen.torque) / np.asarray(limits.torque)).max()
+    assert over > 1 + LIMIT_TOLERANCE  # what the samples alone would have returned
+    sampled = _skewed_peak_plan(sample_period=1e-3)
+    assert sampled.stats["sample_tightenings"] >= 1
+    s = sampled.samples
+    assert s is not None and np.allclose(np.diff(s.time)[:-1], 1e-3)
+    assert (np.abs(s.torque) / np.asarray(limits.torque)).max() <= 1 + LIMIT_TOLERANCE
+    assert (np.abs(s.theta_dot) / np.asarray(limits.velocity)).max() <= 1 + LIMIT_TOLERANCE
+    assert sampled.verification.ok and sampled.verification.returned_samples == len(s.time)
+    assert sampled.duration > unsampled.duration  # slower by the tightening, not otherwise
+
+
+def test_a_plan_refuses_more_samples_than_asked() -> None:
+    with pytest.raises(InvalidInput, match="sample_period") as error:
+        _skewed_peak_plan(sample_period=1e-3, max_samples=100)
+    assert error.value.field == "sample_period"
+    with pytest.raises(InvalidInput, match="sample period"):
+        _skewed_peak_plan(sample_period=0.0)

@@ -22,8 +22,7 @@ router = APIRouter(tags=["health"])
 
 class Readiness(BaseModel):
     status: Literal["ready"] = Field(
-        description="every solver process has started, imported the planners and run a "
-        "warm-up plan"
+        description="every solver process has started, imported the planners and run a warm-up plan"
     )
     workers: int = Field(description="[-] solver processes of the service")
 

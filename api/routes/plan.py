@@ -90,8 +90,10 @@ def preferred_output(accept: str | None, json_format: str) -> convert.Output:
         best, best_q = max(offers, key=lambda offer: offer[1])  # the first of equal ones
         if best_q > json_q:
             return best
-    return "mcap" if json_format == "mcap" else (
-        "joint_trajectory" if json_format == "joint_trajectory" else "json"
+    return (
+        "mcap"
+        if json_format == "mcap"
+        else ("joint_trajectory" if json_format == "joint_trajectory" else "json")
     )
 
 
