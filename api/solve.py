@@ -1,11 +1,11 @@
 """What a solver process runs for ``POST /v1/plan``: plan, sample, verify, render.
 
 ``PlanJob`` (SI inputs, how to render) goes to a worker process (api.pool); there ``render_plan``
-calls ``planner.plan.plan``, which samples the plan and checks the samples too, and integrates
-the effort (``solve``, giving a ``PlanResult`` of plain arrays) and renders the response body (api.render), so that neither a
-``Trajectory`` (a ruckig one holds C++ objects that do not pickle) nor the work of serialising
-a large response reaches the event loop. What comes back is bytes and a media type, or a
-``PlannerError``.
+calls ``planner.plan.plan``, which samples the plan and checks the samples too, integrates
+the effort (``solve``, giving a ``PlanResult`` of plain arrays) and renders the response body
+(api.render), so that neither a ``Trajectory`` (a ruckig one holds C++ objects that do not
+pickle) nor the work of serialising a large response reaches the event loop. What comes back is
+bytes and a media type, or a ``PlannerError``.
 """
 
 from __future__ import annotations

@@ -14,10 +14,17 @@ bound on u linear in x; K_{i+1} adds one of each, ``(K_lo - x) / 2 delta <= u <=
 2 delta``. x is feasible iff every lower bound is below every upper bound, each pair a linear
 inequality in x. The pairs among the rows do not depend on K_{i+1}: they are computed for the
 whole grid at once (``stage_bounds``). What remains per gridpoint is one lower and one upper
-bound per row (``controllable_sets``): on the circle about 4 us per gridpoint, 4-5 times
-faster than toppra's loop, and equal to its sets to rounding (1e-14 absolute, shown by the
-tests against toppra's seidel solver on the same coefficients). The toppra package stays the
-reference of both passes in the tests and the floor of the benchmarks.
+bound per row (``controllable_sets``), equal to toppra's sets to rounding (1e-14 absolute,
+shown by the tests against toppra's seidel solver on the same coefficients). The toppra package
+stays the reference of both passes in the tests and the floor of the benchmarks.
+
+Both scans run from one gridpoint to the next, so they cannot be vectorised; they are compiled
+with numba (``cache=True``: compiled once per machine, a few seconds, then loaded in
+milliseconds; the service's warm-up plan pays it at start). Measured on the circle's final grid
+of 1153 points: the forward pass 2.2 ms as Python on lists against 0.02 ms compiled, the
+backward scan about 2.6 ms against 0.03 ms, the results bitwise the same (the same double
+operations in the same order, no fast-math); that is about a third of a toppra plan of the
+circle.
 """
 
 from __future__ import annotations
@@ -25,6 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from planner.planners.path_problem import GridData
@@ -125,36 +133,50 @@ def controllable_sets(
     parallel = np.abs(c) < PARALLEL
     inv = np.where(parallel, 0.0, 1.0 / np.where(parallel, 1.0, c))
     stage = stage_bounds(data, limits, rows)
-    n = len(data.grid) - 1
-    sets = np.empty((n + 1, 2))
-    k_lo = k_hi = float(x_end)
-    sets[n] = k_lo, k_hi
-    stages = zip(  # noqa: B905 - one entry per interval in each
-        inv.tolist(),
-        (two_delta * lo_p).tolist(),
-        (two_delta * up_p).tolist(),
-        parallel.tolist(),
-        stage.tolist(),
+    sets = _backward_scan(
+        inv, two_delta * lo_p, two_delta * up_p, parallel, stage, float(x_end), SET_TOL
     )
-    for i, (inv_i, a_lo_i, a_up_i, par_i, (lo, hi)) in reversed(list(enumerate(stages))):
-        for iv, a_lo, a_up, par in zip(inv_i, a_lo_i, a_up_i, par_i):  # noqa: B905
-            if par:
-                scale = SET_TOL * (1.0 + abs(a_lo) + abs(a_up))
-                if k_hi < a_lo - scale or k_lo > a_up + scale:
-                    return None
+    return sets if len(sets) else None
+
+
+@njit(cache=True)
+def _backward_scan(
+    inv: FloatArray,
+    a_lo: FloatArray,
+    a_up: FloatArray,
+    parallel: NDArray[np.bool_],
+    stage: FloatArray,
+    x_end: float,
+    set_tol: float,
+) -> FloatArray:
+    """``controllable_sets``' scan from the end, compiled: (N + 1, 2), or (0, 2) when a set is
+    empty. Per interval i (rows r): ``inv`` = 1 / (1 - 2 delta q), ``a_lo``, ``a_up`` = 2 delta
+    times the bounds' offsets, ``parallel`` the rows with inv ~ inf; ``stage`` (N, 2) the bounds
+    of the interval alone."""
+    n = len(stage)
+    sets = np.empty((n + 1, 2))
+    k_lo = k_hi = x_end
+    sets[n, 0], sets[n, 1] = k_lo, k_hi
+    for i in range(n - 1, -1, -1):
+        lo, hi = stage[i, 0], stage[i, 1]
+        for r in range(inv.shape[1]):
+            if parallel[i, r]:
+                scale = set_tol * (1.0 + abs(a_lo[i, r]) + abs(a_up[i, r]))
+                if k_hi < a_lo[i, r] - scale or k_lo > a_up[i, r] + scale:
+                    return np.empty((0, 2))
                 continue
-            first, second = (k_hi - a_lo) * iv, (k_lo - a_up) * iv
-            if iv < 0.0:
+            first, second = (k_hi - a_lo[i, r]) * inv[i, r], (k_lo - a_up[i, r]) * inv[i, r]
+            if inv[i, r] < 0.0:
                 first, second = second, first
             if first < hi:
                 hi = first
             if second > lo:
                 lo = second
         if lo > hi:  # empty, unless by rounding (then the point hi)
-            if not (math.isfinite(hi) and lo - hi <= SET_TOL * (1.0 + abs(hi))):
-                return None
+            if not (math.isfinite(hi) and lo - hi <= set_tol * (1.0 + abs(hi))):
+                return np.empty((0, 2))
             lo = hi
-        sets[i] = lo, hi
+        sets[i, 0], sets[i, 1] = lo, hi
         k_lo, k_hi = lo, hi
     return sets
 
@@ -175,32 +197,46 @@ def forward_pass(
     no timing from x0: None.
 
     The bounds on u are computed for the whole grid at once (``u_bound_rows``); what remains
-    is a scan (x_{i+1} depends on x_i) over 4 to 8 rows per step, run as plain Python on lists,
-    where numpy's per-call overhead would dominate: on the eq. 30 circle (N = 937) about 4 ms,
-    against about 9 ms for toppra's ``_forward_step`` (a small LP per gridpoint).
+    is a scan (x_{i+1} depends on x_i: it cannot be vectorised) over 4 to 8 rows per step,
+    compiled (``_forward_scan``, see the module docstring).
     """
     lo_p, q, up_p = rows or u_bound_rows(data, limits)
-    k_hi = (sets[1:, 1] * (1.0 - SET_SHRINK)).tolist()
-    x = [0.0] * len(sets)
+    k_hi = sets[1:, 1] * (1.0 - SET_SHRINK)
+    x = _forward_scan(2.0 * np.diff(data.grid), lo_p, q, up_p, k_hi, float(x0), CROSSING_TOL)
+    return x if len(x) else None
+
+
+@njit(cache=True)
+def _forward_scan(
+    two_delta: FloatArray,
+    lo_p: FloatArray,
+    q: FloatArray,
+    up_p: FloatArray,
+    k_hi: FloatArray,
+    x0: float,
+    crossing_tol: float,
+) -> FloatArray:
+    """``forward_pass``' scan, compiled: x (N + 1,), or (0,) where the limits leave no u.
+    ``two_delta`` (N,) = 2 delta_i; ``lo_p``, ``q``, ``up_p`` (N, R) the rows' bounds on u;
+    ``k_hi`` (N,) the aim at each next set."""
+    n = len(two_delta)
+    x = np.empty(n + 1)
     x[0] = xi = x0
-    steps = zip(  # noqa: B905 - one entry per interval in each
-        (2.0 * np.diff(data.grid)).tolist(), lo_p.tolist(), q.tolist(), up_p.tolist(), k_hi
-    )
-    for i, (d, lo_i, q_i, up_i, k_next) in enumerate(steps, start=1):
+    for i in range(n):
         u_lo, u_hi = -math.inf, math.inf
-        for p_lo, r, p_up in zip(lo_i, q_i, up_i):  # noqa: B905
-            bound = p_up - r * xi
+        for r in range(lo_p.shape[1]):
+            bound = up_p[i, r] - q[i, r] * xi
             if bound < u_hi:
                 u_hi = bound
-            bound = p_lo - r * xi
+            bound = lo_p[i, r] - q[i, r] * xi
             if bound > u_lo:
                 u_lo = bound
         if u_hi < u_lo:
-            if u_lo - u_hi > CROSSING_TOL * (abs(u_lo) + abs(u_hi) + 1.0):
-                return None
+            if u_lo - u_hi > crossing_tol * (abs(u_lo) + abs(u_hi) + 1.0):
+                return np.empty(0)
             u = 0.5 * (u_lo + u_hi)
         else:
-            u = min(max((k_next - xi) / d, u_lo), u_hi)
-        xi = max(xi + d * u, 0.0)
-        x[i] = xi
-    return np.array(x)
+            u = min(max((k_hi[i] - xi) / two_delta[i], u_lo), u_hi)
+        xi = max(xi + two_delta[i] * u, 0.0)
+        x[i + 1] = xi
+    return x
