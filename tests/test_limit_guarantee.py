@@ -20,7 +20,7 @@ from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.plan import plan
 from planner.planners import collocation
-from planner.planners.path_problem import slowed_uniformly
+from planner.planners.path_problem import assemble, slowed_uniformly, stretched_to, timings_of
 from planner.problem import PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
@@ -116,6 +116,34 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
     jerky = Limits((2.5, 2.5), (2.0, 2.0), None, (500.0, 500.0))  # no acceleration: no ruckig
     with pytest.raises(SolverFailed, match="Restoration_Failed"):
         plan(waypoints, jerky, method="collocation")
+
+
+def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # fuzz, seed 31: the first solve verified slower than toppra, the finer grid's solve left the
+    # workspace (before, at Ipopt's budget: a SolverTimeout), and the request was refused
+    calls: list[int | None] = []
+
+    def slow_then_failing(
+        problem: PlanProblem, guide: Any, objective: str, duration: Any, per_segment: Any, _: Any
+    ) -> Any:
+        calls.append(per_segment)
+        if len(calls) > 1:
+            raise SolverFailed("collocation: the optimised motion left the workspace", field="x")
+        timings = timings_of(guide)
+        assert timings is not None
+        slower = stretched_to(timings, 1.1 * guide.duration)  # verified, slower than toppra
+        return assemble(problem, slower, "collocation", {"intervals_per_segment": 4})
+
+    monkeypatch.setattr(collocation, "_solve_verified", slow_then_failing)
+    waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
+    fastest = plan(waypoints, LIMITS, method="collocation")
+    assert len(calls) == 2  # the first solve and the finer grid's
+    assert fastest.stats["fallback"] == "toppra"
+    assert "left the workspace" in fastest.stats["fallback_reason"]
+    assert fastest.verification is not None and fastest.verification.ok
+    assert fastest.duration == pytest.approx(fastest.stats["toppra_duration"], rel=1e-12)
 
 
 def test_ruckig_is_not_refused_for_a_platform_path_it_does_not_follow() -> None:

@@ -476,10 +476,19 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         finer = 2 * int(trajectory.stats["intervals_per_segment"])
-        trajectory = _solve_verified(problem, guide, "time", None, finer, deadline)
-        if trajectory.duration > guide.duration:
+        refined: Trajectory | None = None
+        reason = "the verified optimum was slower than toppra's, on the finer grid too"
+        try:
+            refined = _solve_verified(problem, guide, "time", None, finer, deadline)
+        except SolverFailed as error:  # at its budget, or the motion left the workspace
+            reason = f"the finer grid's solve failed: {error.message}"
+        if refined is not None and refined.duration <= guide.duration:
+            trajectory = refined
+        else:  # seen in the fuzz: a refusal of a feasible request before (1 of 1,000)
             trajectory = replace(
-                guide, method="collocation", stats={**guide.stats, "fallback": "toppra"}
+                guide,
+                method="collocation",
+                stats={**guide.stats, "fallback": "toppra", "fallback_reason": reason},
             )
     trajectory.stats.update(
         solve_time=time.perf_counter() - started,
