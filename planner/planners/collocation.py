@@ -447,7 +447,7 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
 
     With objective ``time`` and no jerk limit the result is never slower than the ``toppra`` time
     on the spline path (a feasible free path): if the verified optimum were, the grid is refined
-    once, and failing that the toppra motion is returned with ``stats["fallback"] = "toppra"``.
+    once, and failing that (or its solve) the toppra motion is returned, ``stats["fallback"]``.
     """
     validate_objective(problem.objective, "collocation")
     if problem.objective != "time" and problem.duration is None:
@@ -476,20 +476,14 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         finer = 2 * int(trajectory.stats["intervals_per_segment"])
-        refined: Trajectory | None = None
-        reason = "the verified optimum was slower than toppra's, on the finer grid too"
+        reason = "slower than toppra on the finer grid too"
         try:
-            refined = _solve_verified(problem, guide, "time", None, finer, deadline)
-        except SolverFailed as error:  # at its budget, or the motion left the workspace
-            reason = f"the finer grid's solve failed: {error.message}"
-        if refined is not None and refined.duration <= guide.duration:
-            trajectory = refined
-        else:  # seen in the fuzz: a refusal of a feasible request before (1 of 1,000)
-            trajectory = replace(
-                guide,
-                method="collocation",
-                stats={**guide.stats, "fallback": "toppra", "fallback_reason": reason},
-            )
+            trajectory = _solve_verified(problem, guide, "time", None, finer, deadline)
+        except SolverFailed as error:  # its budget, or the motion left the workspace (fuzz)
+            reason, trajectory = f"the finer grid's solve failed: {error.message}", guide
+        if trajectory is guide or trajectory.duration > guide.duration:
+            stats = {**guide.stats, "fallback": "toppra", "fallback_reason": reason}
+            trajectory = replace(guide, method="collocation", stats=stats)
     trajectory.stats.update(
         solve_time=time.perf_counter() - started,
         shortest_duration=shortest,
@@ -518,8 +512,7 @@ def _fallback(
       waypoints (which needs an acceleration limit too), played slower to ``duration`` if one
       is asked for.
 
-    Ipopt gets IPOPT_BUDGET_SHARE of the budget per solve, so a tightening's re-solve can spend
-    the rest: ruckig gets FALLBACK_MIN_TIME then (inside the service's margin). Else the error.
+    A tightening's re-solve may spend Ipopt's budget: ruckig still gets FALLBACK_MIN_TIME.
     """
     stats = {"fallback_reason": error.message}
     if problem.limits.jerk is None:
