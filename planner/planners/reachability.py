@@ -19,7 +19,7 @@ shown by the tests against toppra's seidel solver on the same coefficients). The
 stays the reference of both passes in the tests and the floor of the benchmarks.
 
 Both scans run from one gridpoint to the next, so they cannot be vectorised; they are compiled
-with numba (``cache=True``: compiled once per machine, a few seconds, then loaded in
+with numba (``cache=True``: compiled once per machine, about 0.8 s, then loaded in
 milliseconds; the service's warm-up plan pays it at start). Measured on the circle's final grid
 of 1153 points: the forward pass 2.2 ms as Python on lists against 0.02 ms compiled, the
 backward scan about 2.6 ms against 0.03 ms, the results bitwise the same (the same double
