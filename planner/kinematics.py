@@ -160,6 +160,14 @@ def _leg_vectors(coefficients: FloatArray) -> Components:
     return coefficients[:, 0:1], coefficients[:, 1:2], coefficients[:, 2:3]
 
 
+def _leg_frames(cos: FloatArray, sin: FloatArray, mech: Mechanism) -> tuple[Components, ...]:
+    """``T_i = u + v cos + w sin`` and ``T_i' = w cos - v sin`` of the actuator angles' cos and
+    sin, each (2, N), leg-major."""
+    u, v, w = (_leg_vectors(k) for k in _leg_coefficients(mech))
+    t = tuple(u[k] + v[k] * cos + w[k] * sin for k in range(3))
+    return t, tuple(w[k] * cos - v[k] * sin for k in range(3))
+
+
 @dataclass(frozen=True)
 class _Closures:
     """Both closures ``F_i = T_i(theta_i) . P_i(phi) - cos(alpha2)`` at N poses, leg-major: every
@@ -202,8 +210,7 @@ def _closures(
     signs = mode.signs[:, None]
     theta = np.arctan2(b, a) + signs * np.arccos(np.clip(ratio, -1.0, 1.0))
     cos, sin = np.cos(theta), np.sin(theta)
-    t = tuple(u[k] + v[k] * cos + w[k] * sin for k in range(3))  # T_i = u + v cos + w sin
-    dt = tuple(w[k] * cos - v[k] * sin for k in range(3))  # T_i'
+    t, dt = _leg_frames(cos, sin, mech)
     terms = _Closures(ratio, theta, _dot(dt, p), _dot(t, p_y), _dot(t, p_x))
     if not second:
         return terms
@@ -329,9 +336,8 @@ def closure_residuals(
 ) -> FloatArray:
     """``T_i(theta_i) . P_i(phi) - cos(alpha2)`` for N pose pairs, shape (N, 2)."""
     phi, theta = np.atleast_2d(phi), np.atleast_2d(theta)
-    t = np.moveaxis(_actuator_points(theta, mech), -1, 0).transpose(0, 2, 1)  # (3, 2, N)
-    p = _point_partials(phi)[0]
-    return (_dot((t[0], t[1], t[2]), p) - np.cos(mech.alpha2)).T
+    t, _ = _leg_frames(np.cos(theta.T), np.sin(theta.T), mech)
+    return (_dot(t, _point_partials(phi)[0]) - np.cos(mech.alpha2)).T
 
 
 @dataclass(frozen=True)

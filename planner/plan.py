@@ -32,6 +32,7 @@ from planner.problem import (
     sampled_within_limits,
     validate_objective,
 )
+from planner.sampling import require_period
 from planner.trajectory import Limits, Trajectory
 
 __all__ = [
@@ -155,10 +156,8 @@ def plan(
         time_limit=_positive(time_limit, "time_limit"),
         tolerance=_tolerance(tolerance),
     )
-    if sample_period is not None and not (math.isfinite(sample_period) and sample_period > 0):
-        raise InvalidInput(
-            f"sample period must be > 0 s, got {sample_period}", field="sample_period"
-        )
+    if sample_period is not None:
+        require_period(sample_period)  # before the solve, not after it
     trajectory = METHODS[method](problem)
     if sample_period is None:
         return trajectory

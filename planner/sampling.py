@@ -17,7 +17,14 @@ from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
 
-__all__ = ["EXACT_INTEGER", "SAMPLE_TOL", "require_sample_count", "sample_count", "sample_times"]
+__all__ = [
+    "EXACT_INTEGER",
+    "SAMPLE_TOL",
+    "require_period",
+    "require_sample_count",
+    "sample_count",
+    "sample_times",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -51,6 +58,12 @@ def sample_times(duration: float, period: float) -> FloatArray:
         exact = Fraction(numerator, denominator)
         grid = np.array([float(i * exact) for i in range(count - 1)], dtype=float)
     return np.append(grid, float(duration))
+
+
+def require_period(period: float) -> None:
+    """Refuse, naming ``sample_period``, a period [s] that is not finite and > 0."""
+    if not (np.isfinite(period) and period > 0):
+        raise InvalidInput(f"sample period must be > 0 s, got {period}", field="sample_period")
 
 
 def require_sample_count(duration: float, period: float, what: str, limit: int) -> None:

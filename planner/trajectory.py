@@ -17,7 +17,7 @@ from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import InvalidInput
 from planner.kinematics import KinematicState, actuator_rates, differential_kinematics
 from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
-from planner.sampling import sample_times
+from planner.sampling import require_period, sample_times
 
 __all__ = [
     "LIMIT_TOLERANCE",
@@ -287,8 +287,7 @@ class Trajectory:
 
     def resample(self, period: float) -> TrajectorySample:
         """Samples every ``period`` [s] from 0, and at the final time (planner.sampling)."""
-        if not (np.isfinite(period) and period > 0):
-            raise InvalidInput(f"sample period must be > 0 s, got {period}", field="sample_period")
+        require_period(period)
         return self.at(sample_times(self.duration, period))
 
     def dense_times(
