@@ -25,10 +25,10 @@ from api.limits import (
 from api.schemas import AngleUnit, MechanismOverrides, PlanRequest, WorkingModeName
 from api.settings import Settings
 from planner import InvalidInput, Mechanism, WorkingMode
-from planner.mechanism import PARAMETERS
+from planner.model.mechanism import PARAMETERS
 from planner.problem import validate_objective
 from planner.sampling import require_sample_count as require_samples_within
-from planner.sampling import sample_count, sample_times  # re-exported: api.solve, render
+from planner.sampling import sample_count, sample_times  # re-exported: api.plan.worker, render
 from planner.trajectory import Limits
 
 FloatArray = NDArray[np.float64]

@@ -10,8 +10,8 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
-from api.answer import PlanService
-from api.pool import SolverPool
+from api.plan.pool import SolverPool
+from api.plan.service import PlanService
 from api.settings import Settings
 
 __all__ = [

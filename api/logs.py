@@ -24,7 +24,7 @@ LogFormat = Literal["text", "json"]
 LOG_FORMATS: tuple[LogFormat, ...] = ("text", "json")
 TEXT_FORMAT = "%(asctime)s %(levelname)s %(name)s [%(request_id)s] %(message)s"
 UVICORN_LOGGERS = ("uvicorn", "uvicorn.error", "uvicorn.access")
-SERVICE_LOGGER = "api"  # the service's own loggers: api.answer, api.drain, ...
+SERVICE_LOGGER = "api"  # the service's own loggers: api.plan.service, api.drain, ...
 _HANDLER_NAME = "spm-planner"
 # The attributes every LogRecord has; anything else on a record came from ``extra``.
 _STANDARD = set(vars(logging.makeLogRecord({}))) | {"message", "asctime", "request_id"}

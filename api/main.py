@@ -2,9 +2,9 @@
 
 Settings come from ``SPM_*`` environment variables (api.settings); tests build their own app
 with ``create_app(Settings(...))``. The app's lifespan owns what answers the plans
-(api.answer.PlanService): the solver processes (api.pool), spawned and warmed up in the
+(api.plan.service.PlanService): the solver processes (api.plan.pool), spawned and warmed up in the
 background at start-up while ``/healthz`` already answers and ``/readyz`` says "starting"; the
-result cache (api.cache); the graceful stop on SIGTERM (api.drain). At shutdown the solver
+result cache (api.plan.cache); the graceful stop on SIGTERM (api.drain). At shutdown the solver
 processes are stopped.
 
 Around the routes, outermost first: the request id (api.request_id), the body size limit
@@ -23,14 +23,14 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi_offline import FastAPIOffline
 
-from api.answer import PlanService
 from api.body_limit import BodySizeLimit
-from api.cache import PlanCache
 from api.drain import Drain
 from api.logs import LogFormat, configure_logging
 from api.media_type import RequireJson
 from api.metrics import PLAN_QUEUE, WORKER_RESTARTS
-from api.pool import SolverPool
+from api.plan.cache import PlanCache
+from api.plan.pool import SolverPool
+from api.plan.service import PlanService
 from api.problems import add_problem_handlers, internal_error_handler
 from api.request_id import RequestId
 from api.routes import api_router

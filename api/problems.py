@@ -14,8 +14,8 @@ Which status each error gets:
     ├── Infeasible            422  infeasible
     └── SolverFailed          422  solver-failed
         └── SolverTimeout     422  time-limit      (the request's own time_limit ran out)
-    api.pool.PoolBusy         503  busy            (no solver process free in time)
-    api.pool.WorkerFailed     503  worker-failed   (its solver process died, twice)
+    api.plan.pool.PoolBusy         503  busy            (no solver process free in time)
+    api.plan.pool.WorkerFailed     503  worker-failed   (its solver process died, twice)
     api.drain.Draining        503  draining        (the service is stopping)
     GET /readyz, not ready    503  starting or draining (api.routes.health)
     RequestValidationError    422  invalid-input   (the request does not match its schema)
@@ -45,7 +45,7 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from api.drain import Draining
 from api.limits import RETRY_AFTER
 from api.messages import in_unit, request_angle_unit
-from api.pool import PoolBusy, WorkerFailed
+from api.plan.pool import PoolBusy, WorkerFailed
 from api.request_id import current_request_id
 from planner.errors import (
     Infeasible,

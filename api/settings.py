@@ -12,7 +12,7 @@ variable                     default                 meaning
 ``SPM_QUEUE_TIMEOUT``        30                      [s] longest wait for a free solver process
 ``SPM_DRAIN_TIMEOUT``        max time_limit + margin [s] after SIGTERM, how long the plans in
                              capped at 25            flight may take to finish (api.drain)
-``SPM_CACHE_BYTES``          67108864                [B] recent plan results kept (api.cache);
+``SPM_CACHE_BYTES``          67108864                [B] recent plan results kept (api.plan.cache);
                                                      0 turns the cache off
 ``SPM_LOG_FORMAT``           text                    ``json``: one JSON object per log line
 ``SPM_WARM_UP``              1                       0: start the solver processes on the first

@@ -1,7 +1,7 @@
-"""What the server hands to its solver processes (api.pool), as picklable module functions.
+"""What the server hands to its solver processes (api.plan.pool), as picklable module functions.
 
-- ``solve_and_render(job)``: a plan not in the cache: solve it (api.solve) and render it, in one
-  round trip; the ``PlanResult`` comes back too, for the server's cache (api.cache).
+- ``solve_and_render(job)``: a plan not in the cache: solve it (api.plan.worker) and render it, in one
+  round trip; the ``PlanResult`` comes back too, for the server's cache (api.plan.cache).
 - ``render_solved((result, job))``: another format of a cached plan: render only.
 - ``warm_up()``: run once by every new solver process before it counts as ready: one small
   ``toppra`` plan, solved and rendered as JSON and as a PNG, so that imports (matplotlib
@@ -13,9 +13,9 @@ from __future__ import annotations
 import dataclasses
 
 from api.convert import PlanJob, plan_job
+from api.plan.worker import PlanResult, Rendered, render_result, solve
 from api.schemas import PlanRequest
 from api.settings import Settings
-from api.solve import PlanResult, Rendered, render_result, solve
 
 __all__ = ["WARM_UP_REQUEST", "render_solved", "solve_and_render", "warm_up"]
 

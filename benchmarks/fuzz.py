@@ -4,10 +4,10 @@
 [--paths linear]`` draws N requests per method (waypoints in a +-12 deg square, both models,
 both path kinds, torque limits from barely feasible to loose, velocity limits, with and without
 acceleration and jerk limits, random sample periods), plans each as the service does
-(``api.convert.plan_job`` then ``api.solve.solve``, in a process pool), and audits the returned
-samples (``--paths`` keeps only those path kinds of the same draw):
+(``api.convert.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
+returned samples (``--paths`` keeps only those path kinds of the same draw):
 
-- torques recomputed from the returned platform states by ``planner.dynamics.actuator_torque``
+- torques recomputed from the returned platform states by ``planner.model.dynamics.actuator_torque``
   (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
 - inverse kinematics of the returned orientations must give the returned actuator angles;
 - the returned actuator velocities must agree with differences of the returned positions, and
@@ -39,9 +39,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.dynamics import actuator_torque
 from planner.errors import PlannerError
-from planner.kinematics import forward_kinematics, inverse_kinematics, reachable
+from planner.model.dynamics import actuator_torque
+from planner.model.kinematics import forward_kinematics, inverse_kinematics, reachable
 from planner.path import make_path
 from planner.planners.path_problem import static_torque
 from planner.problem import PlanProblem
@@ -281,9 +281,9 @@ class Audit:
 def audit(request: dict[str, Any]) -> dict[str, Any]:
     """Plan ``request`` as the service does and audit the returned samples (module docstring)."""
     from api.convert import plan_job
+    from api.plan.worker import solve
     from api.schemas import PlanRequest
     from api.settings import Settings
-    from api.solve import solve
 
     body = PlanRequest.model_validate(request)
     settings = Settings(max_time_limit=TIME_LIMIT)

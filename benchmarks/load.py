@@ -14,7 +14,7 @@ given to the functions), with threads of one httpx client each:
   and of each solver process at the start and at the end, read from the server's own
   ``/metrics`` (``process_resident_memory_bytes``, ``spm_worker_resident_memory_bytes``): the
   growth must stay under 10 %. The soak starts after the load levels, whose different plans
-  have filled the result cache (api.cache) to its bound: what grows after that is a leak.
+  have filled the result cache (api.plan.cache) to its bound: what grows after that is a leak.
 
 ``run(base_url, ...)`` returns every figure as a dict (``benchmarks.perf`` can call it with a
 server of its own) and ``render_markdown`` makes its tables; ``main`` writes ``DIR/load.json``

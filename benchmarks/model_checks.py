@@ -27,9 +27,9 @@ from planner import (
     inverse_kinematics,
     reachable,
 )
-from planner.dynamics import RigidBodyModel, potential_energy
-from planner.kinematics import actuator_rates
-from planner.mechanism import TABLE1
+from planner.model.dynamics import RigidBodyModel, potential_energy
+from planner.model.kinematics import actuator_rates
+from planner.model.mechanism import TABLE1
 
 __all__ = ["main", "measure"]
 

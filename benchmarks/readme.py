@@ -110,8 +110,9 @@ def _key(figures: dict[str, str], prefixes: Sequence[str], fallback: int = 0) ->
 
 def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
     """docs/benchmarks.md's markdown and the figures it copied into ``docs``."""
-    from benchmarks import perf_report, simulate_report
-    from benchmarks import planners_report as planners
+    from benchmarks.perf import report as perf_report
+    from benchmarks.planners import report as planners
+    from benchmarks.simulate import report as simulate_report
 
     figures = _Figures(results, docs, page)
     h = "#" * PAGE_LEVEL
@@ -168,7 +169,7 @@ def render_headline(results: Path) -> str:
     """The README's section (markers excluded): the planners' summary table of the first limit
     set of ``DIR/planners.json``, the speed targets and the soak of ``DIR/perf.json``, and where
     the rest is."""
-    from benchmarks.planners_report import summary_table
+    from benchmarks.planners.report import summary_table
 
     h = "#" * SECTION_LEVEL
     parts = [

@@ -4,13 +4,6 @@ SI units throughout: angles [rad], rates [rad/s], [rad/s^2], torques [N m], time
 Arrays of poses have shape (N, 2): ``phi = (phi_y, phi_x)``, ``theta = (theta1, theta2)``.
 """
 
-from planner.dynamics import (
-    MODEL_NAMES,
-    PathTorqueCoefficients,
-    actuator_torque,
-    dynamics_model,
-    path_torque_coefficients,
-)
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -19,7 +12,14 @@ from planner.errors import (
     SolverTimeout,
     Unreachable,
 )
-from planner.kinematics import (
+from planner.model.dynamics import (
+    MODEL_NAMES,
+    PathTorqueCoefficients,
+    actuator_torque,
+    dynamics_model,
+    path_torque_coefficients,
+)
+from planner.model.kinematics import (
     KinematicState,
     actuator_path,
     condition_number,
@@ -30,7 +30,7 @@ from planner.kinematics import (
     jacobian,
     reachable,
 )
-from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 
 __all__ = [
     "DEFAULT_WORKING_MODE",

@@ -15,9 +15,9 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline
 
-from planner.dynamics import PathTorqueCoefficients, path_torque_coefficients
 from planner.errors import InvalidInput, Unreachable
-from planner.kinematics import (
+from planner.model.dynamics import PathTorqueCoefficients, path_torque_coefficients
+from planner.model.kinematics import (
     actuator_path,
     actuator_rates,
     as_poses,
@@ -25,7 +25,7 @@ from planner.kinematics import (
     inverse_kinematics,
     reachable,
 )
-from planner.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 
 __all__ = ["PATH_KINDS", "ActuatorPath", "Path", "PathKind", "PathPiece", "make_path"]
 

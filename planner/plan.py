@@ -19,9 +19,9 @@ import importlib
 import math
 from collections.abc import Callable
 
-from planner.dynamics import dynamics_model
 from planner.errors import InvalidInput
-from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.dynamics import dynamics_model
+from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import make_path
 from planner.problem import (
     DEFAULT_TIME_LIMIT,

@@ -5,7 +5,7 @@ state). ``plot_trajectory`` keeps, per thread, the figure of each picture struct
 (at most CACHED_LAYOUTS, none above CACHED_PIXELS) and replaces only the data on the next
 picture: building the axes, ticks, legends and 4 x 73 waypoint lines was a third of the eq. 30
 circle's picture (measured on a loaded machine: 282 ms of 825 ms; 14 ms reused). A reused
-figure draws the same bytes as one built anew (tests/test_plotting.py), holds no trajectory
+figure draws the same bytes as one built anew (tests/planner/test_plotting.py), holds no trajectory
 data between pictures, and threads never share one, so it is safe in a server thread;
 ``clear_layouts`` drops this thread's figures.
 

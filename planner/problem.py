@@ -9,7 +9,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from planner.errors import InvalidInput, SolverFailed, SolverTimeout
-from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import ActuatorPath, Path
 from planner.sampling import require_sample_count
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification

@@ -1,6 +1,6 @@
 """The times a trajectory is sampled at for a caller: 0, period, 2 period, ... and the end.
 
-One rule, used by ``Trajectory.resample`` and by the service (api.convert, api.solve): the
+One rule, used by ``Trajectory.resample`` and by the service (api.convert, api.plan.worker): the
 sample count over ``duration`` (``sample_count``) and the times themselves (``sample_times``),
 each time k x period the double nearest the exact decimal product, so that it prints
 shortest-exact.

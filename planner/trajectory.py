@@ -13,10 +13,10 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import InvalidInput
-from planner.kinematics import KinematicState, actuator_rates, differential_kinematics
-from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
+from planner.model.kinematics import KinematicState, actuator_rates, differential_kinematics
+from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.sampling import require_period, sample_times
 
 __all__ = [

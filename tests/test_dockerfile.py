@@ -30,7 +30,8 @@ from pathlib import Path
 
 import httpx
 import pytest
-from conftest import LOOPBACK, REPO_ROOT, ServerRunner, clean_env, free_port
+
+from tests.conftest import LOOPBACK, REPO_ROOT, ServerRunner, clean_env, free_port
 
 DOCKERFILE = REPO_ROOT / "Dockerfile"
 DOCKERIGNORE = REPO_ROOT / ".dockerignore"

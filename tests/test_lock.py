@@ -17,10 +17,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
-from conftest import REPO_ROOT
 from packaging.requirements import Requirement
 from packaging.utils import canonicalize_name
 from packaging.version import Version
+
+from tests.conftest import REPO_ROOT
 
 PYPROJECT = REPO_ROOT / "pyproject.toml"
 RUNTIME_LOCK = REPO_ROOT / "requirements.lock"
@@ -99,7 +100,6 @@ def test_the_dev_lock_pins_every_extra_within_its_range() -> None:
         assert requirement.specifier.contains(pin.version, prereleases=True), (
             f"{DEV_LOCK.name} pins {pin.name}=={pin.version} outside {requirement}"
         )
-
 
 
 def test_the_run_time_pins_are_the_dev_pins() -> None:

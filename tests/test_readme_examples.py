@@ -3,7 +3,7 @@
 An example is a fenced ``sh`` block holding one ``curl`` command, followed directly by a fenced
 ``json`` block with the response body; a command that saves its body (``-o FILE``) or shows it
 in another format (a ``csv`` or ``text`` block, checked by the test of that page, e.g.
-tests/test_api_outputs.py for docs/ros2.md) is sent and must answer 200, with the signature of
+tests/api/test_outputs.py for docs/ros2.md) is sent and must answer 200, with the signature of
 its media type where BINARY knows it. Numbers compare to a relative README_RTOL (the README
 rounds them), and to an absolute README_ATOL where the true value is zero up to rounding. A
 member shown as ``"..."`` (ELIDED) must be there, with any value: the README leaves out what

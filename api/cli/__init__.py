@@ -6,7 +6,7 @@
 
 Heavy imports (numpy, the planner) happen inside the commands: a solver process of ``batch``
 spawned from the console script imports this package before its initializer pins the BLAS
-threads (api.pool), so numpy must not come with it.
+threads (api.plan.pool), so numpy must not come with it.
 """
 
 from api.cli.commands import cli, main

@@ -2,7 +2,7 @@
 
 Requests come from files, JSON-lines files and directories (``collect``); each is validated and
 converted as the service does (api.cli.request), then solved and rendered by the service's own
-worker task (``api.tasks.solve_and_render``) in an ``api.pool.SolverPool``, the progress shown
+worker task (``api.tasks.solve_and_render``) in an ``api.plan.pool.SolverPool``, the progress shown
 by a rich progress bar. Each request gets one output file, or its problem; ``summary`` is the
 table of them all (duration, peak ratios, solve time, status).
 """
@@ -93,7 +93,7 @@ def collect(paths: Sequence[Path]) -> list[Item]:
 async def run_batch(
     items: list[Item], out: Path, workers: int, output: str | None, progress: Any
 ) -> None:
-    from api.pool import SolverPool, WorkerTimeout
+    from api.plan.pool import SolverPool, WorkerTimeout
     from api.settings import Settings
     from api.tasks import solve_and_render  # what the service's solver processes run
     from planner.errors import PlannerError, SolverTimeout

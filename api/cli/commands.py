@@ -8,13 +8,13 @@
     spm-planner bench paper|planners|perf      the benchmarks
 
 A request is validated by ``api.schemas.PlanRequest`` and converted by ``api.convert`` as the
-route does, planned and rendered by ``api.solve``; an error is rendered by the service's own
+route does, planned and rendered by ``api.plan.worker``; an error is rendered by the service's own
 problem handlers (``api.problems``), so the bytes on stdout or stderr are the service's.
 
 Exit status: 0 success; 2 bad input (the service's 422 invalid-input or unreachable, or a
 usage error); 3 the solver failed (infeasible, solver-failed, time limit); ``batch`` exits 1
 when any request failed. Heavy imports (numpy, the planner) happen inside the commands, so that
-a solver process of ``batch`` pins its BLAS threads before numpy is imported (api.pool).
+a solver process of ``batch`` pins its BLAS threads before numpy is imported (api.plan.pool).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from api.cli.request import (
 
 if TYPE_CHECKING:
     from api.convert import PlanJob
-    from api.solve import Rendered
+    from api.plan.worker import Rendered
 
 __all__ = ["BENCHMARKS", "cli", "main"]
 
@@ -105,7 +105,7 @@ def plan(
       spm-planner plan request.json -o plan.csv
       spm-planner plan --waypoints path.csv --deg --torque 2.5,2.5 --velocity 114.6,114.6
     """
-    from api.solve import render_plan
+    from api.plan.worker import render_plan
 
     flags["path"] = flags.pop("path_kind")
     raw = build_request(request, flags, waypoints)
@@ -301,7 +301,7 @@ def bench(name: str, out: Path, extra: tuple[str, ...]) -> None:
 
     _find_benchmarks()
     try:
-        module = importlib.import_module(f"benchmarks.{name}")
+        module = importlib.import_module(f"benchmarks.{name}.run")
     except ImportError as exc:
         raise click.ClickException(
             f"the benchmarks are not importable ({exc}): they live in the project's checkout, "

@@ -49,9 +49,9 @@ from planner import (
     forward_kinematics,
     inverse_kinematics,
 )
-from planner.kinematics import reachable
-from planner.mechanism import PARAMETERS
-from planner.workspace import classify
+from planner.model.kinematics import reachable
+from planner.model.mechanism import PARAMETERS
+from planner.model.workspace import classify
 
 __all__ = ["router"]
 
@@ -85,7 +85,7 @@ _UNITS = {
 
 
 def _parameter_info(name: str, default: float) -> ParameterInfo:
-    """The library's spec of a parameter (planner.mechanism.PARAMETERS) within the service's
+    """The library's spec of a parameter (planner.model.mechanism.PARAMETERS) within the service's
     maximum, if it has one below the library's bound."""
     spec = PARAMETERS[name]
     maximum, exclusive = spec.upper, spec.upper_exclusive

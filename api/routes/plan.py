@@ -1,9 +1,9 @@
 """Trajectory planning: ``POST /v1/plan``.
 
 The request is checked and converted to SI on the event loop (api.convert), then planned,
-sampled, verified and rendered in a solver process (api.solve, through api.pool), awaited
+sampled, verified and rendered in a solver process (api.plan.worker, through api.plan.pool), awaited
 without blocking the loop. ``Accept: text/csv`` gets CSV, ``Accept: image/png`` a picture
-(planner.plotting), ``Accept: application/x-mcap`` a ROS 2 bag (api.rosbag), otherwise the
+(planner.plotting), ``Accept: application/x-mcap`` a ROS 2 bag (api.plan.rosbag), otherwise the
 request's ``format``.
 """
 
@@ -13,9 +13,9 @@ from fastapi import APIRouter, Request, Response
 
 from api import convert
 from api.deps import PlanServiceDep, SettingsDep
+from api.plan.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
+from api.plan.rosbag import MCAP_MEDIA_TYPE
 from api.problems import PLAN_PROBLEM_RESPONSES
-from api.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
-from api.rosbag import MCAP_MEDIA_TYPE
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
 
 __all__ = [
@@ -31,7 +31,7 @@ router = APIRouter(prefix="/v1", tags=["plan"])
 # outputs (format joint_trajectory, the MCAP bag), which are SI by REP 103 and say rad.
 ANGLE_UNIT_HEADER = "Angle-Unit"
 MCAP_FILENAME = "plan.mcap"
-CACHE_HEADER = "X-Plan-Cache"  # hit: answered from a plan solved before (api.cache); else miss
+CACHE_HEADER = "X-Plan-Cache"  # hit: answered from a plan solved before (api.plan.cache); else miss
 
 _OK = {
     "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "

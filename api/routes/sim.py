@@ -1,6 +1,6 @@
 """The mechanism as a sensor, ``POST /v1/sense``, and as a MuJoCo model,
 ``GET /v1/mechanism/mjcf``. Conversions in and out as in api.routes.model; the physics is the
-library's (planner.sensing, planner.mjcf).
+library's (planner.model.sensing, planner.mujoco.mjcf).
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from api.limits import MAX_ABS_ACCELERATION, MAX_ABS_ANGLE, MAX_ABS_RATE, MAX_TO
 from api.problems import PROBLEM_RESPONSES
 from api.schemas import MechanismOverrides
 from api.schemas_sense import MjcfQuery, SenseRequest, SenseResponse
-from planner.mjcf import MjcfOptions, mjcf
-from planner.sensing import sense
+from planner.model.sensing import sense
+from planner.mujoco.mjcf import MjcfOptions, mjcf
 
 __all__ = ["MJCF_MEDIA_TYPE", "router"]
 

@@ -1,6 +1,6 @@
 """The workspace as data: ``POST /v1/workspace``.
 
-The request's bounds and step are converted to SI (api.convert); planner.workspace classifies
+The request's bounds and step are converted to SI (api.convert); planner.model.workspace classifies
 every pose of the grid, computes cond(J) where it is reachable and traces the boundary; the
 result goes back in the request's angle_unit.
 """
@@ -17,7 +17,7 @@ from api.limits import MAX_ABS_ANGLE
 from api.problems import PROBLEM_RESPONSES
 from api.schemas import AngleUnit, WorkspaceRequest, WorkspaceResponse
 from planner import InvalidInput
-from planner.workspace import REASON_TEXT, REASONS, grid_size, workspace_grid
+from planner.model.workspace import REASON_TEXT, REASONS, grid_size, workspace_grid
 
 __all__ = ["MAX_WORKSPACE_CELLS", "router"]
 

@@ -10,7 +10,7 @@ Hermite-Simpson's, which rings at a bang-bang optimum's switches), so the torque
 smoothly. The limits
 (|tau|, |theta_dot|, optional |theta_ddot| and |theta_dddot|) are imposed at both ends and the
 midpoint of every interval, once where two meet, with the model restated in CasADi
-(``planner.symbolic``); one still exceeded between those points is tightened and the problem
+(``planner.model.symbolic``); one still exceeded between those points is tightened and the problem
 solved again from the previous solution (``problem.solve_verified``).
 
 Objectives: ``effort`` (minimum integral of |tau|^2 dt in a given duration, by Simpson's rule on
@@ -42,11 +42,11 @@ from planner.errors import (
     SolverTimeout,
     Unreachable,
 )
-from planner.mechanism import Mechanism, WorkingMode
+from planner.model.mechanism import Mechanism, WorkingMode
+from planner.model.symbolic import actuator_state_function, closure_ratio_function
 from planner.planners.path_problem import assemble, stretched_to, timings_of
 from planner.planners.toppra import plan_toppra
 from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
-from planner.symbolic import actuator_state_function, closure_ratio_function
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["CollocationMotion", "bounds_and_parameters", "clear_nlp_cache", "plan_collocation"]

@@ -17,9 +17,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import Infeasible
-from planner.kinematics import differential_kinematics
+from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
+from planner.model.kinematics import differential_kinematics
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
 from planner.problem import PlanProblem

@@ -2,7 +2,7 @@
 
 ``plan_toppra`` solves TOPP-RA's passes itself (``planner.planners.reachability``); this is the
 same discretised problem for toppra's ``TOPPRA`` algorithm (seidel solver): the tests hold our
-controllable sets and timings to it, and ``benchmarks.perf_targets`` times its bare core as the
+controllable sets and timings to it, and ``benchmarks.perf.targets`` times its bare core as the
 floor every speed figure is a ratio to.
 """
 

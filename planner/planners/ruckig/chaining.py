@@ -22,7 +22,7 @@ from planner.errors import (
     SolverTimeout,
     Unreachable,
 )
-from planner.kinematics import inverse_kinematics
+from planner.model.kinematics import inverse_kinematics
 from planner.planners.ruckig.motion import ActuatorMotion, RuckigSegment
 from planner.planners.ruckig.search import pass_through_states
 from planner.planners.ruckig.segment import (

@@ -16,8 +16,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import InvalidInput, Unreachable
-from planner.kinematics import differential_kinematics, forward_kinematics, platform_rates
-from planner.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.kinematics import differential_kinematics, forward_kinematics, platform_rates
+from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.trajectory import Trajectory
 
 __all__ = [

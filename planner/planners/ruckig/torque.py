@@ -14,9 +14,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.errors import Infeasible, SolverFailed, Unreachable
-from planner.kinematics import differential_kinematics
+from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
+from planner.model.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import Deadline, PlanProblem

@@ -1,0 +1,119 @@
+"""Recent plan results, kept in the server process: one solve per plan, whatever the format.
+
+Solves are deterministic, so a plan is keyed by its canonical request: the ``PlanJob`` (SI
+inputs, after validation) without how it is rendered (``output``, ``angle_unit``). The cache
+keeps each plan's ``PlanResult`` (plain arrays, the worker's own result) and the bodies already
+rendered from it, least recently used first out, within ``max_bytes`` [B] of arrays and bodies.
+A second format of a cached plan is only rendered (in a worker, from the cached arrays), and
+requests for a plan that is being solved wait for that solve instead of starting another.
+
+It lives in the server process, on its event loop (one per server process), so it is sound with
+any number of solver processes: they never share state, they only return results. With
+``uvicorn --workers N`` every server process has a cache of its own.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import dataclasses
+import hashlib
+import pickle
+from collections import OrderedDict
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from api.convert import PlanJob
+from api.plan.worker import PlanResult, Rendered
+
+__all__ = ["PlanCache", "plan_key"]
+
+ENTRY_OVERHEAD = 2048  # [B] counted per entry besides its arrays and bodies (dicts, objects)
+
+RenderKey = tuple[str, str]  # (output, angle_unit)
+
+
+def plan_key(job: PlanJob) -> bytes:
+    """The canonical request of ``job``: its SI inputs, without output and angle_unit."""
+    canonical = dataclasses.replace(job, output="json", angle_unit="rad")
+    return hashlib.sha256(pickle.dumps(canonical, protocol=pickle.HIGHEST_PROTOCOL)).digest()
+
+
+def _result_bytes(result: PlanResult) -> int:
+    arrays = [getattr(result.sample, f.name) for f in dataclasses.fields(result.sample)]
+    arrays.append(result.waypoint_times)
+    return ENTRY_OVERHEAD + sum(np.asarray(a).nbytes for a in arrays)
+
+
+@dataclass
+class _Entry:
+    result: PlanResult
+    rendered: dict[RenderKey, Rendered] = field(default_factory=dict)
+    size: int = 0  # [B]
+
+
+class PlanCache:
+    """At most ``max_bytes`` [B] of recent results (0: keep nothing, solve every request)."""
+
+    def __init__(self, max_bytes: int) -> None:
+        self.max_bytes = max_bytes
+        self.size = 0  # [B] now held
+        self._entries: OrderedDict[bytes, _Entry] = OrderedDict()
+        self._solving: dict[bytes, asyncio.Future[PlanResult]] = {}
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def get(self, key: bytes) -> PlanResult | None:
+        entry = self._entries.get(key)
+        if entry is None:
+            return None
+        self._entries.move_to_end(key)
+        return entry.result
+
+    def rendered(self, key: bytes, render: RenderKey) -> Rendered | None:
+        """A body already rendered from the cached plan ``key``."""
+        entry = self._entries.get(key)
+        return None if entry is None else entry.rendered.get(render)
+
+    def put(self, key: bytes, result: PlanResult, render: RenderKey, body: Rendered) -> None:
+        """Keep ``result`` and one body rendered from it; drop the oldest beyond max_bytes."""
+        entry = self._entries.get(key)
+        if entry is None:
+            entry = _Entry(result, size=_result_bytes(result))
+            self._entries[key] = entry
+            self.size += entry.size
+        if render not in entry.rendered:
+            entry.rendered[render] = body
+            entry.size += len(body.body)
+            self.size += len(body.body)
+        self._entries.move_to_end(key)
+        while self.size > self.max_bytes and self._entries:
+            _, dropped = self._entries.popitem(last=False)
+            self.size -= dropped.size
+
+    async def solve_once(
+        self, key: bytes, solve: Callable[[], Awaitable[tuple[PlanResult, Rendered]]]
+    ) -> tuple[PlanResult, Rendered | None]:
+        """The plan ``key``: cached, or being solved by another request (then its body is None),
+        or solved now by ``solve()``. What ``solve`` raises is raised to every waiter."""
+        cached = self.get(key)
+        if cached is not None:
+            return cached, None
+        pending = self._solving.get(key)
+        if pending is not None:
+            return await asyncio.shield(pending), None
+        future: asyncio.Future[PlanResult] = asyncio.get_running_loop().create_future()
+        self._solving[key] = future
+        try:
+            result, body = await solve()
+        except BaseException as exc:
+            future.set_exception(exc if isinstance(exc, Exception) else RuntimeError("cancelled"))
+            future.exception()  # retrieved: no "never retrieved" warning without waiters
+            raise
+        else:
+            future.set_result(result)
+            return result, body
+        finally:
+            del self._solving[key]

@@ -1,0 +1,132 @@
+"""How the service answers one plan: drain check, cache, solver process, metrics.
+
+``PlanService.answer(job)`` is the whole of ``POST /v1/plan`` after validation:
+
+1. While draining (api.drain) a plan is refused: ``Draining`` (503 with Retry-After).
+2. The plan's canonical key (api.plan.cache) is looked up: a body already rendered in this format
+   is returned as it is; a cached plan in another format is rendered in a solver process from
+   its cached arrays; a plan being solved for another request is waited for; otherwise it is
+   solved and rendered in one round trip to a solver process (api.tasks), and kept.
+3. What the solver process answers past the request's own ``time_limit`` is a ``SolverTimeout``
+   naming ``time_limit`` (422): retrying the same request cannot succeed. A dead solver process
+   is the pool's business (retried once, then ``WorkerFailed``, 503).
+4. ``spm_plan_duration_seconds`` (by method, objective and status), the plan's size and the
+   cache's hits and misses are recorded (api.metrics), and one log line says how it went.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import time
+from dataclasses import dataclass
+
+from api.convert import PlanJob
+from api.drain import Drain
+from api.metrics import PLAN_CACHE, PLAN_DURATION, PLAN_GRIDPOINTS
+from api.plan.cache import PlanCache, plan_key
+from api.plan.pool import SolverPool, WorkerTimeout
+from api.plan.worker import PlanResult, Rendered
+from api.problems import status_of
+from api.settings import Settings
+from api.tasks import render_solved, solve_and_render
+from planner.errors import SolverTimeout
+
+__all__ = ["RENDER_TIMEOUT", "Answer", "PlanService"]
+
+log = logging.getLogger(__name__)
+RENDER_TIMEOUT = 60.0  # [s] for a solver process to render a cached plan (a PNG: ~1 s)
+SIZE_STATS = ("gridpoints", "intervals")  # stats keys that give a plan's size, first found
+CLIENT_CLOSED = 499  # status label of a plan whose request was cancelled (nginx's convention)
+
+
+@dataclass(frozen=True)
+class Answer:
+    rendered: Rendered
+    cached: bool  # whether the plan came from the cache (no solve for this request)
+
+
+@dataclass
+class PlanService:
+    """The parts of a running app that answer plans (built by the app's lifespan)."""
+
+    settings: Settings
+    pool: SolverPool
+    cache: PlanCache
+    drain: Drain
+
+    async def answer(self, job: PlanJob) -> Answer:
+        """The body of ``job`` (see the module's docstring)."""
+        started = time.perf_counter()
+        status = 500
+        cached = False
+        try:
+            with self.drain.plan():
+                answer = await self._answer(job)
+            cached = answer.cached
+            status = 200
+            return answer
+        except Exception as exc:
+            status = status_of(exc)
+            raise
+        except asyncio.CancelledError:
+            status = CLIENT_CLOSED  # the request was abandoned (its client went away)
+            raise
+        finally:
+            seconds = time.perf_counter() - started
+            PLAN_DURATION.labels(job.method, job.objective, str(status)).observe(seconds)
+            log.info(
+                "plan %s/%s as %s: %d in %.1f ms%s",
+                job.method,
+                job.objective,
+                job.output,
+                status,
+                1e3 * seconds,
+                " (cached)" if cached else "",
+                extra={"method": job.method, "status": status, "seconds": seconds},
+            )
+
+    async def _answer(self, job: PlanJob) -> Answer:
+        key = plan_key(job)
+        render_key = (job.output, job.angle_unit)
+        body = self.cache.rendered(key, render_key)
+        if body is not None:
+            PLAN_CACHE.labels("hit").inc()
+            return Answer(body, cached=True)
+        bound = job.time_limit + self.settings.solve_margin
+
+        async def solve() -> tuple[PlanResult, Rendered]:
+            try:
+                return await self.pool.run(solve_and_render, job, bound)
+            except WorkerTimeout:
+                raise SolverTimeout(
+                    f"method {job.method!r} did not finish within the request's time_limit of "
+                    f"{job.time_limit:g} s, nor within the service's margin of "
+                    f"{self.settings.solve_margin:g} s after it: its solver process was stopped",
+                    field="time_limit",
+                ) from None
+            except SolverTimeout as exc:
+                raise SolverTimeout(
+                    f"method {job.method!r} reached the request's time_limit of "
+                    f"{job.time_limit:g} s before a verified plan: {exc.message}; a larger "
+                    "time_limit may succeed, the same request again cannot",
+                    field="time_limit",
+                ) from None
+
+        result, rendered = await self.cache.solve_once(key, solve)
+        cached = rendered is None
+        if rendered is None:
+            rendered = await self.pool.run(render_solved, (result, job), RENDER_TIMEOUT)
+        else:
+            self._observe_size(result)
+        PLAN_CACHE.labels("hit" if cached else "miss").inc()
+        self.cache.put(key, result, render_key, rendered)
+        return Answer(rendered, cached=cached)
+
+    @staticmethod
+    def _observe_size(result: PlanResult) -> None:
+        for name in SIZE_STATS:
+            value = result.stats.get(name)
+            if isinstance(value, int | float) and value > 0:
+                PLAN_GRIDPOINTS.labels(result.method).observe(float(value))
+                return

@@ -1,0 +1,3 @@
+from benchmarks.nlp.solvers import main
+
+raise SystemExit(main())

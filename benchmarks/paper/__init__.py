@@ -1,0 +1,1 @@
+"""``python -m benchmarks.paper``: see its ``run`` module."""

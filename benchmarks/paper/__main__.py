@@ -1,0 +1,3 @@
+from benchmarks.paper.run import main
+
+raise SystemExit(main())

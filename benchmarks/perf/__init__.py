@@ -1,0 +1,1 @@
+"""``python -m benchmarks.perf``: see its ``run`` module."""

@@ -1,0 +1,1 @@
+"""``python -m benchmarks.planners``: see its ``run`` module."""

@@ -1,0 +1,3 @@
+from benchmarks.planners.run import main
+
+raise SystemExit(main())

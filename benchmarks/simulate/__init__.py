@@ -1,0 +1,1 @@
+"""``python -m benchmarks.simulate``: see its ``run`` module."""

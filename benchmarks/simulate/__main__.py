@@ -1,0 +1,3 @@
+from benchmarks.simulate.run import main
+
+raise SystemExit(main())

@@ -1,0 +1,217 @@
+"""The path planners, time-optimal toppra and convex socp, cross-checked on the same problems."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from planner import Infeasible, InvalidInput, SolverTimeout
+from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.path import make_path
+from planner.plan import plan
+from planner.planners.path_problem import uniform_grid
+from planner.planners.socp import solve_socp
+from planner.planners.toppra import solve_on_grids
+from planner.problem import Deadline, PlanProblem
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
+from tests.helpers.workspace import random_workspace_poses
+
+LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
+CERTIFICATE_TOL = 1e-3  # toppra and socp agree within 0.1% on the same grid (issue 3)
+PAPER = {"eq29": EQ29_WAYPOINTS, "eq30": EQ30_WAYPOINTS}
+
+_cache: dict[tuple[Any, ...], Trajectory] = {}
+
+
+def planned(name: str, method: str, model: str, **kw: Any) -> Trajectory:
+    """Plans are shared between tests: each costs up to a second or two."""
+    key = (name, method, model, tuple(sorted(kw.items())))
+    if key not in _cache:
+        _cache[key] = plan(PAPER[name], kw.pop("limits", LIMITS), method=method, model=model, **kw)
+    return _cache[key]
+
+
+def assert_within_limits(trajectory: Trajectory, limits: Limits = LIMITS) -> None:
+    check = trajectory.verify(limits)
+    assert check.ok, check
+    assert max(*check.max_torque_ratio, *check.max_velocity_ratio) <= 1 + LIMIT_TOLERANCE
+    # time-optimal means some limit is active
+    if trajectory.objective == "time":
+        assert max(*check.max_torque_ratio, *check.max_velocity_ratio) > 0.99
+
+
+@pytest.mark.parametrize("name", ["eq29", "eq30"])
+@pytest.mark.parametrize("model", ["rigid_body", "paper"])
+def test_paper_paths_both_methods_verify_and_agree(name: str, model: str) -> None:
+    fast, convex = planned(name, "toppra", model), planned(name, "socp", model)
+    assert_within_limits(fast)
+    assert_within_limits(convex)
+    certificate = convex.stats["certificate"]
+    assert abs(certificate["relative_gap"]) < CERTIFICATE_TOL
+    assert abs(fast.duration - convex.duration) < CERTIFICATE_TOL * fast.duration
+    sample = fast.resample(0.001)
+    np.testing.assert_allclose(sample.phi[0], PAPER[name][0], atol=1e-12)
+    np.testing.assert_allclose(sample.phi[-1], PAPER[name][-1], atol=1e-9)
+    np.testing.assert_allclose(sample.theta_dot[[0, -1]], 0.0, atol=1e-9)  # rest to rest
+    assert len(fast.waypoint_times) == len(PAPER[name])
+    assert fast.waypoint_times[0] == 0.0
+    assert fast.waypoint_times[-1] == pytest.approx(fast.duration, abs=1e-9)
+    assert np.all(np.diff(fast.waypoint_times) > 0)
+
+
+def test_toppra_duration_is_within_a_tenth_of_a_percent_of_the_grid_limit() -> None:
+    fast = planned("eq29", "toppra", "rigid_body")
+    problem = PlanProblem(make_path(EQ29_WAYPOINTS), LIMITS)
+    fine_step = fast.stats["grid_step"] / 16
+    grids = [uniform_grid(p, fine_step) for p in problem.path.pieces]
+    fine = sum(t.duration for t in solve_on_grids(problem, grids, LIMITS))
+    assert fast.duration >= fine * (1 - 1e-4)  # the fine grid is nearer the optimum
+    assert fast.duration <= fine * (1 + CERTIFICATE_TOL)
+    assert fast.stats["gridpoints"] == len(
+        uniform_grid(problem.path.pieces[0], fast.stats["grid_step"])
+    )
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_random_waypoints_both_methods(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    count = int(rng.integers(2, 5))
+    for attempt in range(50):
+        # within 12 deg gravity alone stays below the 2.5 N m limit
+        waypoints = random_workspace_poses(count, seed=1000 * seed + attempt, box_deg=12.0)
+        try:
+            make_path(waypoints)
+            break
+        except InvalidInput:
+            continue
+    fast = plan(waypoints, LIMITS, method="toppra")
+    convex = plan(waypoints, LIMITS, method="socp")
+    assert_within_limits(fast)
+    assert_within_limits(convex)
+    assert abs(convex.stats["certificate"]["relative_gap"]) < CERTIFICATE_TOL
+
+
+def test_acceleration_limits_are_respected() -> None:
+    limits = Limits((2.5, 2.5), (2.0, 2.0), acceleration=(5.0, 5.0))
+    fast = plan(EQ29_WAYPOINTS, limits, method="toppra")
+    check = fast.verify(limits)
+    assert check.ok and check.max_acceleration_ratio is not None
+    assert max(check.max_acceleration_ratio) > 0.99
+    assert fast.duration > planned("eq29", "toppra", "rigid_body").duration
+
+
+@pytest.mark.parametrize("slowdown", [1.0, 1.5, 4.0])  # > 1: active rows left out at first
+@pytest.mark.parametrize("acceleration", [None, (5.0, 5.0)])
+def test_socp_leaving_out_slack_rows_finds_the_full_programs_optimum(
+    slowdown: float, acceleration: tuple[float, float] | None
+) -> None:
+    """socp leaves out the limit rows with room to spare at a reference timing and adds back
+    those its solution breaks: the answer is the full program's, whatever the reference."""
+    limits = Limits((2.5, 2.5), (2.0, 2.0), acceleration=acceleration)
+    problem = PlanProblem(make_path(EQ29_WAYPOINTS), limits)
+    grids = [uniform_grid(piece, 0.01) for piece in problem.path.pieces]
+    fastest = solve_on_grids(problem, grids, limits)
+    reference = [type(t)(t.piece, t.grid, t.x / slowdown**2) for t in fastest]
+    full, full_stats = solve_socp(problem, grids, limits, "time", None, Deadline(60.0))
+    screened, stats = solve_socp(problem, grids, limits, "time", None, Deadline(60.0), reference)
+    kept, total = stats["limit_rows"]
+    assert full_stats["limit_rows"] == [total, total] and full_stats["screen_rounds"] == 1
+    assert (stats["screen_rounds"] > 1) == (slowdown > 1.0)
+    assert kept < total or slowdown > 1.0  # a poor reference may end with every row
+    for mine, theirs, best in zip(screened, full, fastest, strict=True):
+        assert mine.duration == pytest.approx(theirs.duration, rel=1e-6)
+        assert mine.duration == pytest.approx(best.duration, rel=1e-5)  # toppra's, same grid
+        np.testing.assert_allclose(mine.x, theirs.x, rtol=1e-4, atol=1e-6)
+
+
+def test_start_and_end_path_speed() -> None:
+    fast = plan(EQ29_WAYPOINTS, LIMITS, start_speed=0.2, end_speed=0.1)
+    sample = fast.at([0.0, fast.duration])
+    np.testing.assert_allclose(np.linalg.norm(sample.phi_dot, axis=1), [0.2, 0.1], rtol=1e-9)
+    assert fast.verify(LIMITS).ok
+
+
+def test_linear_path_stops_at_every_waypoint() -> None:
+    waypoints = np.radians([[0, 0], [10, 0], [10, 10]])
+    for method in ("toppra", "socp"):
+        trajectory = plan(waypoints, LIMITS, method=method, path="linear")
+        sample = trajectory.at(trajectory.waypoint_times)
+        np.testing.assert_allclose(sample.phi, waypoints, atol=1e-9)
+        np.testing.assert_allclose(sample.phi_dot, 0.0, atol=1e-9)
+        assert trajectory.verify(LIMITS).ok
+    spline = plan(waypoints, LIMITS)
+    assert spline.duration < trajectory.duration  # not stopping is faster
+
+
+def test_time_effort_trades_time_for_effort() -> None:
+    fastest = planned("eq29", "socp", "rigid_body")
+    light = planned("eq29", "socp", "rigid_body", objective="time_effort", effort_weight=0.1)
+    lighter = planned("eq29", "socp", "rigid_body", objective="time_effort", effort_weight=1.0)
+    assert fastest.duration < light.duration < lighter.duration
+    assert fastest.effort() > light.effort() > lighter.effort()
+    for t in (light, lighter):
+        assert t.verify(LIMITS).ok
+
+
+@pytest.mark.parametrize("name", ["eq29", "eq30"])
+def test_peak_torque_for_a_cycle_time(name: str) -> None:
+    fastest = planned(name, "toppra", "rigid_body")
+    slow = planned(name, "socp", "rigid_body", objective="peak_torque", duration=2.0)
+    slower = planned(name, "socp", "rigid_body", objective="peak_torque", duration=3.0)
+    assert slow.duration == pytest.approx(2.0, rel=1e-9)
+    assert slower.duration == pytest.approx(3.0, rel=1e-9)
+    peak = [max(t.verify(LIMITS).max_torque_ratio) for t in (fastest, slow, slower)]
+    assert peak[0] > peak[1] >= peak[2] * (1 - 1e-6)
+    assert slow.verify(LIMITS).ok
+    # the optimum: no uniform re-timing of the time-optimal motion to 2 s has a lower peak
+    assert peak[1] <= max(np.abs(_uniformly_slowed(fastest, 2.0)).max(axis=0)) / 2.5 + 1e-4
+
+
+def _uniformly_slowed(trajectory: Trajectory, duration: float) -> np.ndarray:
+    from planner.model.dynamics import actuator_torque
+
+    k = trajectory.duration / duration
+    t = np.linspace(0, trajectory.duration, 2001)
+    sample = trajectory.at(t)
+    return actuator_torque(sample.phi, k * sample.phi_dot, k**2 * sample.phi_ddot)
+
+
+def test_too_short_a_cycle_time_is_infeasible_and_says_the_shortest() -> None:
+    with pytest.raises(Infeasible, match=r"the shortest is 0\.50") as caught:
+        plan(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=0.3)
+    assert caught.value.field == "duration"
+
+
+def test_static_gravity_above_the_limit_names_the_waypoint() -> None:
+    with pytest.raises(Infeasible) as caught:
+        plan(EQ29_WAYPOINTS, Limits((0.3, 2.5), (2.0, 2.0)))
+    message = caught.value.message
+    assert "static gravity torque of actuator 1 at waypoint" in message
+    assert "above its 0.3 N m limit" in message
+    assert caught.value.field == "limits.torque"
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"method": "toppra", "objective": "peak_torque"}, "objective"),
+        ({"method": "simplex"}, "method"),
+        ({"method": "socp", "objective": "peak_torque"}, "duration"),
+        ({"method": "socp", "objective": "time_effort"}, "effort_weight"),
+        ({"model": "newton"}, "model"),
+        ({"duration": -1.0}, "duration"),
+        ({"start_speed": float("nan")}, "start_speed"),
+        ({"path": "zigzag"}, "path"),
+    ],
+)
+def test_invalid_requests_name_their_field(kwargs: dict[str, Any], field: str) -> None:
+    with pytest.raises(InvalidInput) as caught:
+        plan(EQ29_WAYPOINTS, LIMITS, **kwargs)
+    assert caught.value.field == field
+
+
+def test_a_solver_out_of_time_says_so() -> None:
+    with pytest.raises(SolverTimeout):
+        plan(EQ30_WAYPOINTS, LIMITS, time_limit=1e-3)
