@@ -10,16 +10,13 @@ from typing import Annotated
 
 from fastapi import Depends, Request
 
-from api.plan.pool import SolverPool
 from api.plan.service import PlanService
 from api.settings import Settings
 
 __all__ = [
     "PlanServiceDep",
-    "PoolDep",
     "SettingsDep",
     "get_plan_service",
-    "get_pool",
     "get_settings",
 ]
 
@@ -38,11 +35,5 @@ async def get_plan_service(request: Request) -> PlanService:
     return service
 
 
-async def get_pool(request: Request) -> SolverPool:
-    """The solver processes of the running app (created by its lifespan)."""
-    return (await get_plan_service(request)).pool
-
-
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 PlanServiceDep = Annotated[PlanService, Depends(get_plan_service)]
-PoolDep = Annotated[SolverPool, Depends(get_pool)]

@@ -31,12 +31,12 @@ from api.metrics import PLAN_QUEUE, WORKER_RESTARTS
 from api.plan.cache import PlanCache
 from api.plan.pool import SolverPool
 from api.plan.service import PlanService
+from api.plan.worker import warm_up
 from api.problems import add_problem_handlers, internal_error_handler
 from api.request_id import RequestId
 from api.routes import api_router
 from api.schemas import problem_schemas
 from api.settings import Settings
-from api.tasks import warm_up
 
 __all__ = ["app", "create_app"]
 

@@ -31,7 +31,7 @@ from api.limits import (
     MIN_SAMPLE_PERIOD,
 )
 from planner.path import PathKind
-from planner.plan import METHODS, OBJECTIVES
+from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE
 
 __all__ = [
     "AngleUnit",
@@ -64,14 +64,15 @@ AngleUnit = Literal["rad", "deg"]
 WorkingModeName = Literal["positive", "negative"]  # both legs +1, or both legs -1
 ModelName = Literal["rigid_body", "paper"]  # = planner.MODEL_NAMES (tested)
 PlanFormat = Literal["default", "joint_trajectory", "mcap"]
-# The planning methods and objectives are the library's: a method registered in
-# planner.plan.METHODS is served without a change here (pydantic reads the Literal at runtime).
+# The planning methods and objectives are the library's: a method listed in
+# planner.problem.OBJECTIVES is served without a change here (pydantic reads the Literal at
+# runtime). So are PlanRequest's defaults: those of planner.problem.PlanInput (PLAN_DEFAULTS).
 ALL_OBJECTIVES = tuple(dict.fromkeys(o for objs in OBJECTIVES.values() for o in objs))
 if TYPE_CHECKING:
     MethodName = str
     ObjectiveName = str
 else:
-    MethodName = Literal[tuple(METHODS)]
+    MethodName = Literal[tuple(OBJECTIVES)]
     ObjectiveName = Literal[ALL_OBJECTIVES]
 
 # A JSON number, finite; strings and booleans are not numbers here.
@@ -229,33 +230,39 @@ class PlanRequest(_BranchRequest):
     waypoints: Annotated[list[Pair], Field(min_length=2, max_length=MAX_WAYPOINTS)] = Field(
         description="[angle_unit] platform orientations (phi_y, phi_x) to pass in order"
     )
-    method: MethodName = Field("toppra", description="planning method")
+    method: MethodName = Field(PLAN_DEFAULTS["method"], description="planning method")
     objective: ObjectiveName = Field(
-        "time", description="what the method optimises; each method has its own set"
+        PLAN_DEFAULTS["objective"],
+        description="what the method optimises; each method has its own set",
     )
     duration: Annotated[Number, Field(gt=0, le=MAX_DURATION)] | None = Field(
         None, description="[s] total time, for the objectives that take one (peak_torque, effort)"
     )
     effort_weight: Annotated[Number, Field(ge=0, le=MAX_EFFORT_WEIGHT)] = Field(
-        0.0, description="[1/(N^2 m^2)] weight of the integral of |tau|^2 dt in time_effort"
+        PLAN_DEFAULTS["effort_weight"],
+        description="[1/(N^2 m^2)] weight of the integral of |tau|^2 dt in time_effort",
     )
     limits: PlanLimits
-    model: ModelName = Field("rigid_body", description="dynamics model")
+    model: ModelName = Field(PLAN_DEFAULTS["model"], description="dynamics model")
     path: PathKind = Field(
-        "spline", description="spline: C2 cubic through the waypoints; linear: stop at each"
+        PLAN_DEFAULTS["path"],
+        description="spline: C2 cubic through the waypoints; linear: stop at each",
     )
     sample_period: Annotated[Number, Field(ge=MIN_SAMPLE_PERIOD, le=MAX_SAMPLE_PERIOD)] = Field(
         DEFAULT_SAMPLE_PERIOD, description="[s] period of the returned samples"
     )
-    gravity: bool = Field(True, strict=True, description="include the gravity torque")
+    gravity: bool = Field(
+        PLAN_DEFAULTS["gravity"], strict=True, description="include the gravity torque"
+    )
     start_speed: Annotated[Number, Field(ge=0)] = Field(
-        0.0, description="[angle_unit/s] path speed |d phi / dt| at the first waypoint"
+        PLAN_DEFAULTS["start_speed"],
+        description="[angle_unit/s] path speed |d phi / dt| at the first waypoint",
     )
     end_speed: Annotated[Number, Field(ge=0)] = Field(
-        0.0, description="[angle_unit/s] path speed at the last waypoint"
+        PLAN_DEFAULTS["end_speed"], description="[angle_unit/s] path speed at the last waypoint"
     )
-    tolerance: Annotated[Number, Field(ge=1e-6, le=0.1)] = Field(
-        1e-3,
+    tolerance: Annotated[Number, Field(ge=TOLERANCE_RANGE[0], le=TOLERANCE_RANGE[1])] = Field(
+        PLAN_DEFAULTS["tolerance"],
         description="[-] toppra and socp: the returned duration is within this (relative) of "
         "the grid limit of the time-optimal duration along the path; stats.converged_duration "
         "and stats.duration_error_estimate report what was reached",

@@ -41,7 +41,7 @@ from api.limits import (
     MAX_TIME_LIMIT,
 )
 from api.logs import LOG_FORMATS
-from planner.plan import DEFAULT_TIME_LIMIT
+from planner.problem import DEFAULT_TIME_LIMIT
 
 __all__ = ["ENV_PREFIX", "Settings"]
 
@@ -71,7 +71,9 @@ class Settings:
     drain_timeout: float | None = None  # [s] grace after SIGTERM; None: see grace_period
     cache_bytes: int = DEFAULT_CACHE_BYTES  # [B] of recent plan results kept; 0: no cache
     log_format: str = "text"  # "text" or "json" (api.logs)
-    warm_up: bool = True  # start and warm the solver processes at start-up (api.tasks.warm_up)
+    warm_up: bool = (
+        True  # start and warm the solver processes at start-up (api.plan.worker.warm_up)
+    )
 
     def __post_init__(self) -> None:
         if self.max_body_bytes <= 0:

@@ -4,7 +4,7 @@
 [--paths linear]`` draws N requests per method (waypoints in a +-12 deg square, both models,
 both path kinds, torque limits from barely feasible to loose, velocity limits, with and without
 acceleration and jerk limits, random sample periods), plans each as the service does
-(``api.convert.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
+(``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
 returned samples (``--paths`` keeps only those path kinds of the same draw):
 
 - torques recomputed from the returned platform states by ``planner.model.dynamics.actuator_torque``
@@ -32,7 +32,6 @@ import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -61,7 +60,8 @@ SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned 
 IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
 
-# The three requests of issue 13, replayed in every run (and in the tests).
+# Three cases (five requests) at the edge of the limit guarantee, appended to every run and
+# planned by the tests; each case says what it guards.
 ISSUE_13_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
     [-3.198, -3.964],
     [7.18, 0.516],
@@ -87,7 +87,7 @@ def _time_optimal(
 
 
 ISSUE_13_REQUESTS: list[dict[str, Any]] = [
-    # 1: samples above the limit while verification said ok (0.002 s samples, deg)
+    # 1: the returned samples (every 0.002 s) keep the limits wherever the verification says so
     _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.913342122364414, 3.644272582848976),
     _time_optimal(
         "socp",
@@ -96,10 +96,11 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
         1.3831484248852082,
         3.214002293789769,
     ),
-    # 2: the first with the limits rounded, refused after 8 tightenings, by both methods
+    # 2: the first with its limits rounded: still feasible, so both methods plan it, not refuse it
     _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
     _time_optimal("socp", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
-    # 3: ruckig refused for the platform-space line it does not follow
+    # 3: ruckig where the platform-space line between the waypoints leaves the workspace: its
+    # motion does not follow that line, so it is planned, not refused
     {
         "waypoints": [[12, -44], [-6, -34]],
         "angle_unit": "deg",
@@ -121,13 +122,13 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
     },
 ]
 
-# Requests the 1,000-per-method runs refused or answered above a limit before their fixes
-# (Clarabel InsufficientProgress three times: socp now falls back to the verified toppra plan;
-# a pass-through ruckig chain over a static-torque limit where the stop chain is not: ruckig
-# now tries the stop chain; a waypoint's one-sided values, below).
+# Seeded draws that each reach one guard of the limit guarantee: the dense check's one-sided
+# values at a waypoint (the first, below); socp's fallback to the verified toppra plan where
+# Clarabel stops with InsufficientProgress (the next three); ruckig's stop chain where its
+# pass-through chain would exceed a static-torque limit (the last).
 REGRESSION_REQUESTS: list[dict[str, Any]] = [
-    # socp's samples 1 + 1.6e-6 over the torque limit just after a waypoint of a linear path:
-    # the dense check took the previous piece's end for both one-sided values there
+    # socp on a linear path: just after a waypoint the samples are 1 + 1.6e-6 of the torque limit
+    # unless the dense check takes each one-sided value there from its own piece
     {
         "waypoints": [
             [-3.61, -5.221],
@@ -268,19 +269,9 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
     }
 
 
-@dataclass(frozen=True)
-class Audit:
-    """What the audit of one response found."""
-
-    status: str  # "ok", "violation", "refused" (a feasible request answered with an error),
-    # or "crashed" (an exception outside the planner's error tree: a 500)
-    worst: dict[str, float]  # largest |value| / limit of each audited quantity
-    problems: list[str]
-
-
 def audit(request: dict[str, Any]) -> dict[str, Any]:
     """Plan ``request`` as the service does and audit the returned samples (module docstring)."""
-    from api.convert import plan_job
+    from api.plan.request import plan_job
     from api.plan.worker import solve
     from api.schemas import PlanRequest
     from api.settings import Settings
@@ -304,7 +295,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
             "wall": time.perf_counter() - started,
         }
     wall = time.perf_counter() - started
-    s, limits, problems = result.sample, job.limits, []
+    s, limits, problems = result.sample, job.input.limits, []
     worst: dict[str, float] = {}
 
     def keep(name: str, values: FloatArray, bound: Any) -> None:
@@ -316,13 +307,21 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
             k = int(np.argmax((np.abs(values) / np.asarray(bound)).max(axis=1)))
             problems.append(f"{name} reaches {ratio:.9g} x its limit at t = {s.time[k]:.6g} s")
 
-    tau = actuator_torque(s.phi, s.phi_dot, s.phi_ddot, job.model, job.mech, job.mode, job.gravity)
+    tau = actuator_torque(
+        s.phi,
+        s.phi_dot,
+        s.phi_ddot,
+        job.input.model,
+        job.input.mech,
+        job.input.mode,
+        job.input.gravity,
+    )
     if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
         problems.append(
             f"returned torque differs from the states' by {np.abs(tau - s.torque).max():.3g}"
         )
     keep("torque", tau, limits.torque)
-    theta = inverse_kinematics(s.phi, job.mech, job.mode)
+    theta = inverse_kinematics(s.phi, job.input.mech, job.input.mode)
     if np.abs(theta - s.theta).max() > IK_TOL:
         problems.append(f"IK of the orientations differs by {np.abs(theta - s.theta).max():.3g}")
     keep("velocity", s.theta_dot, limits.velocity)
@@ -374,7 +373,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
 
 
 def requests_for(seed: int, count: int, methods: tuple[str, ...]) -> list[dict[str, Any]]:
-    """``count`` feasible requests per method, seeded, then the issue-13 requests."""
+    """``count`` feasible requests per method, seeded, then those of ISSUE_13_REQUESTS."""
     rng = np.random.default_rng(seed)
     out: list[dict[str, Any]] = []
     for method in methods:

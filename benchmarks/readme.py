@@ -5,7 +5,7 @@
 - the paper replayed: ``DIR/paper.md`` (its title dropped, its headings moved under the
   page's), and the key figures of ``DIR/paper.json``;
 - the planners compared: the summary of ``DIR/planners.json`` (``benchmarks.planners``);
-- speed: the tables of ``DIR/perf.json`` (``benchmarks.perf``), the targets of issue 9 first;
+- speed: the tables of ``DIR/perf.json`` (``benchmarks.perf``), the speed targets first;
 - the plans in MuJoCo: the summary of ``DIR/simulate.json`` (``benchmarks.simulate``).
 Every figure it shows is copied from DIR into ``docs/benchmarks/`` and linked from the page.
 
@@ -229,7 +229,7 @@ def speed_headline(targets: dict[str, Any]) -> list[str]:
         return []
     floor = targets["floor"]["circle"]
     lines = [
-        "Speed against the targets of issue 9, each also as a ratio to toppra's bare core on the "
+        "Speed against the targets, each also as a ratio to toppra's bare core on the "
         f"circle's {floor['gridpoints']}-point grid ({1e3 * floor['seconds']:.1f} ms in the same "
         "run):",
         "",

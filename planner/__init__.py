@@ -2,6 +2,9 @@
 
 SI units throughout: angles [rad], rates [rad/s], [rad/s^2], torques [N m], time [s].
 Arrays of poses have shape (N, 2): ``phi = (phi_y, phi_x)``, ``theta = (theta1, theta2)``.
+
+``plan(PlanInput(waypoints, limits, ...))`` plans a ``Trajectory``; the model's functions
+(kinematics, Jacobians, dynamics) work on many poses at once.
 """
 
 from planner.errors import (
@@ -31,6 +34,9 @@ from planner.model.kinematics import (
     reachable,
 )
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.planning import plan
+from planner.problem import PlanInput
+from planner.trajectory import Limits, Trajectory
 
 __all__ = [
     "DEFAULT_WORKING_MODE",
@@ -38,11 +44,14 @@ __all__ = [
     "Infeasible",
     "InvalidInput",
     "KinematicState",
+    "Limits",
     "Mechanism",
     "PathTorqueCoefficients",
+    "PlanInput",
     "PlannerError",
     "SolverFailed",
     "SolverTimeout",
+    "Trajectory",
     "Unreachable",
     "WorkingMode",
     "actuator_path",
@@ -55,5 +64,6 @@ __all__ = [
     "inverse_kinematics",
     "jacobian",
     "path_torque_coefficients",
+    "plan",
     "reachable",
 ]

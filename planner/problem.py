@@ -1,24 +1,37 @@
-"""The planning problem every method solves: waypoints, limits, model, objective, budget."""
+"""The planning problem: what a caller asks (``PlanInput``) and what every method solves
+(``PlanProblem``: the input with its path built and its time budget started), with the
+tightening loops that keep a discretised method's answer within the limits."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import KW_ONLY, MISSING, dataclass, field, fields, replace
+from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from planner.errors import InvalidInput, SolverFailed, SolverTimeout
+from planner.model.dynamics import MODEL_NAMES
+from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
-from planner.path import ActuatorPath, Path
-from planner.sampling import require_sample_count
+from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind
+from planner.sampling import require_period, require_sample_count
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
     "DEFAULT_TOLERANCE",
+    "DURATION_OBJECTIVES",
+    "JERK_METHODS",
     "OBJECTIVES",
+    "PATH_METHODS",
+    "PLAN_DEFAULTS",
+    "TOLERANCE_RANGE",
     "Deadline",
+    "PlanInput",
     "PlanProblem",
     "sampled_within_limits",
     "solve_verified",
@@ -26,14 +39,130 @@ __all__ = [
     "validate_objective",
 ]
 
+FloatArray = NDArray[np.float64]
 DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 DEFAULT_TOLERANCE = 1e-3  # relative accuracy of a path method's duration
-# The objectives each method takes (``validate_objective``, the one check of them)
+TOLERANCE_RANGE = (1e-6, 0.1)  # the relative accuracies a plan may ask for
+# The methods and the objectives each takes (``validate_objective``, the one check of them)
 OBJECTIVES: dict[str, tuple[str, ...]] = {
     "toppra": ("time",),
     "socp": ("time", "time_effort", "peak_torque"),
     "collocation": ("effort", "time", "peak_torque"),
     "ruckig": ("time",),
+}
+JERK_METHODS = ("collocation", "ruckig")  # the methods whose trajectories keep jerk limits
+# The methods whose motion, or whose initial guess (collocation), runs along the platform-space
+# path: for them the path must stay in the workspace. ruckig moves in actuator space and checks
+# the workspace along its own motion, by forward kinematics (planner.planners.ruckig).
+PATH_METHODS = ("toppra", "socp", "collocation")
+DURATION_OBJECTIVES = ("peak_torque", "effort")  # the objectives that take a duration
+
+
+@dataclass(frozen=True)
+class PlanInput:
+    """Everything a plan is asked for, in SI units, checked when it is made.
+
+    The one input of ``planner.plan`` (as ruckig's ``InputParameter``): the service maps its
+    request to it in one function (api.plan.request). A value that cannot be planned raises
+    InvalidInput naming the field; what needs the mechanism's geometry (waypoints in the
+    workspace, a path that stays in it) is checked when the path is built
+    (``PlanProblem.of``). ``waypoints`` and ``limits`` may be given by position, the rest by
+    name.
+    """
+
+    waypoints: FloatArray  # (K, 2) [rad] platform orientations (phi_y, phi_x), in order
+    limits: Limits  # per actuator: [N m], [rad/s], [rad/s^2], [rad/s^3]
+    _: KW_ONLY
+    # -- the method and what it optimises
+    method: str = "toppra"  # a key of OBJECTIVES
+    objective: str = "time"  # one of OBJECTIVES[method]
+    duration: float | None = None  # [s] total time, for DURATION_OBJECTIVES only
+    effort_weight: float = 0.0  # [1/(N^2 m^2)] weight of the integral of |tau|^2 dt (time_effort)
+    tolerance: float = DEFAULT_TOLERANCE  # [-] a path method's duration against its grid limit
+    time_limit: float = DEFAULT_TIME_LIMIT  # [s] wall-clock budget of the whole plan
+    # -- the mechanism and its dynamics
+    model: str = "rigid_body"  # one of planner.model.dynamics.MODEL_NAMES
+    mech: Mechanism = TABLE1
+    mode: WorkingMode = DEFAULT_WORKING_MODE  # the inverse-kinematics branch
+    gravity: bool = True  # include the gravity torque
+    # -- the path through the waypoints (path methods)
+    path: PathKind = "spline"  # spline: C2 cubic through them; linear: stop at each
+    start_speed: float = 0.0  # [rad/s] path speed |d phi/dt| at the first waypoint
+    end_speed: float = 0.0  # [rad/s] path speed at the last waypoint
+    # -- the samples returned (``Trajectory.samples``), each checked against the limits
+    sample_period: float | None = None  # [s]; None: no samples
+    max_samples: int | None = None  # refuse a sampling of more than this many samples
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "waypoints", as_poses(self.waypoints, "waypoints"))
+        self._check_method()
+        if self.model not in MODEL_NAMES:
+            raise InvalidInput(
+                f"unknown dynamics model {self.model!r}: choose one of {', '.join(MODEL_NAMES)}",
+                field="model",
+            )
+        if self.path not in PATH_KINDS:
+            raise InvalidInput(
+                f"unknown path {self.path!r}: choose one of {', '.join(PATH_KINDS)}",
+                field="path",
+            )
+        for name in ("effort_weight", "start_speed", "end_speed"):
+            _require_positive(self, name, allow_zero=True)
+        _require_positive(self, "time_limit")
+        low, high = TOLERANCE_RANGE
+        if not (math.isfinite(self.tolerance) and low <= self.tolerance <= high):
+            raise InvalidInput(
+                f"tolerance must be between {low:g} and {high:g}, got {self.tolerance!r}",
+                field="tolerance",
+            )
+        self._check_sampling()
+
+    def _check_method(self) -> None:
+        if self.method not in OBJECTIVES:
+            raise InvalidInput(
+                f"unknown method {self.method!r}: choose one of {', '.join(OBJECTIVES)}",
+                field="method",
+            )
+        validate_objective(self.objective, self.method)
+        if self.limits.jerk is not None and self.method not in JERK_METHODS:
+            raise InvalidInput(
+                f"method {self.method!r} cannot keep jerk limits (its path acceleration jumps "
+                f"between gridpoints): use one of {', '.join(JERK_METHODS)}, or leave "
+                "limits.jerk out",
+                field="limits.jerk",
+            )
+        if self.duration is not None:
+            if self.objective not in DURATION_OBJECTIVES:
+                raise InvalidInput(
+                    f"objective {self.objective!r} takes no duration (it is the result, or "
+                    "traded against effort): duration goes with "
+                    f"{', '.join(DURATION_OBJECTIVES)}",
+                    field="duration",
+                )
+            _require_positive(self, "duration")
+
+    def _check_sampling(self) -> None:
+        if self.sample_period is None:
+            return
+        require_period(self.sample_period)
+        if self.max_samples is not None and self.duration is not None:
+            require_sample_count(
+                self.duration, self.sample_period, "the requested duration", self.max_samples
+            )
+
+
+def _require_positive(request: PlanInput, name: str, allow_zero: bool = False) -> None:
+    """Refuse ``request.<name>`` unless finite and > 0 (>= 0 with ``allow_zero``)."""
+    value = getattr(request, name)
+    if not (math.isfinite(value) and (value >= 0 if allow_zero else value > 0)):
+        bound = ">= 0" if allow_zero else "> 0"
+        raise InvalidInput(f"{name} must be finite and {bound}, got {value!r}", field=name)
+
+
+# The defaults of PlanInput's options, by name: the one statement of them (the service's schema
+# reads its defaults from here).
+PLAN_DEFAULTS: dict[str, Any] = {
+    f.name: f.default for f in fields(PlanInput) if f.default is not MISSING
 }
 
 
@@ -97,7 +226,7 @@ class Deadline:
 
 def validate_objective(objective: str, method: str) -> None:
     """Raise InvalidInput unless ``objective`` is one of ``OBJECTIVES[method]``: the check of
-    planner.plan, of every planner's entry point and of the service (api.convert)."""
+    planner.planning, of every planner's entry point and of the service (api.convert)."""
     allowed = OBJECTIVES[method]
     if objective not in allowed:
         raise InvalidInput(

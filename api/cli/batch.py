@@ -2,9 +2,9 @@
 
 Requests come from files, JSON-lines files and directories (``collect``); each is validated and
 converted as the service does (api.cli.request), then solved and rendered by the service's own
-worker task (``api.tasks.solve_and_render``) in an ``api.plan.pool.SolverPool``, the progress shown
-by a rich progress bar. Each request gets one output file, or its problem; ``summary`` is the
-table of them all (duration, peak ratios, solve time, status).
+worker task (``api.plan.worker.solve_and_render``) in an ``api.plan.pool.SolverPool``, the
+progress shown by a rich progress bar. Each request gets one output file, or its problem;
+``summary`` is the table of them all (duration, peak ratios, solve time, status).
 """
 
 from __future__ import annotations
@@ -94,8 +94,8 @@ async def run_batch(
     items: list[Item], out: Path, workers: int, output: str | None, progress: Any
 ) -> None:
     from api.plan.pool import SolverPool, WorkerTimeout
+    from api.plan.worker import solve_and_render  # what the service's solver processes run
     from api.settings import Settings
-    from api.tasks import solve_and_render  # what the service's solver processes run
     from planner.errors import PlannerError, SolverTimeout
 
     settings = Settings.from_env()
@@ -114,11 +114,11 @@ async def run_batch(
             job = plan_job(item.raw, output)
             try:
                 result, rendered = await pool.run(
-                    solve_and_render, job, job.time_limit + settings.solve_margin
+                    solve_and_render, job, job.input.time_limit + settings.solve_margin
                 )
             except WorkerTimeout:
                 raise SolverTimeout(
-                    f"the plan did not finish within its time_limit of {job.time_limit:g} s "
+                    f"the plan did not finish within its time_limit of {job.input.time_limit:g} s "
                     f"and the margin of {settings.solve_margin:g} s",
                     field="time_limit",
                 ) from None

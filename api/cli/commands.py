@@ -42,8 +42,8 @@ from api.cli.request import (
 )
 
 if TYPE_CHECKING:
-    from api.convert import PlanJob
-    from api.plan.worker import Rendered
+    from api.plan.job import PlanJob
+    from api.plan.result import Rendered
 
 __all__ = ["BENCHMARKS", "cli", "main"]
 
@@ -105,14 +105,14 @@ def plan(
       spm-planner plan request.json -o plan.csv
       spm-planner plan --waypoints path.csv --deg --torque 2.5,2.5 --velocity 114.6,114.6
     """
-    from api.plan.worker import render_plan
+    from api.plan.worker import solve_and_render
 
     flags["path"] = flags.pop("path_kind")
     raw = build_request(request, flags, waypoints)
     wanted = output_for(output, fmt)
     try:
         job = plan_job(raw, wanted)
-        rendered = _run_plan(render_plan, job, raw)
+        rendered = _run_plan(solve_and_render, job, raw)
     except RequestFailed as failed:
         sys.stderr.buffer.write(failed.body + b"\n")
         sys.stderr.flush()
@@ -126,13 +126,14 @@ def plan(
 
 
 def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:
+    """``fn(job)``'s rendered body (``fn``: the worker's ``solve_and_render``), or its problem."""
     from planner.errors import PlannerError
 
     try:
-        rendered: Rendered = fn(job)
+        solved: tuple[Any, Rendered] = fn(job)
     except PlannerError as exc:
         raise problem(exc, raw, "/v1/plan") from None
-    return rendered
+    return solved[1]
 
 
 # ------------------------------------------------------------------------------ batch

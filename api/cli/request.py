@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any, TypeVar
 import click
 
 if TYPE_CHECKING:
-    from api.convert import Output, PlanJob
+    from api.plan.job import Output, PlanJob
     from api.schemas import PlanRequest
 
 __all__ = [
@@ -125,8 +125,8 @@ def plan_job(raw: bytes, output: str | None) -> PlanJob:
 
     ``output``: csv, png, mcap, or None for the request's own JSON ``format``.
     """
-    from api import convert
-    from api.routes.plan import preferred_output
+    from api.plan.formats import preferred_output
+    from api.plan.request import plan_job as job_of
     from api.settings import Settings
     from planner.errors import PlannerError
 
@@ -135,7 +135,7 @@ def plan_job(raw: bytes, output: str | None) -> PlanJob:
     if output is not None:
         chosen = output  # type: ignore[assignment]
     try:
-        return convert.plan_job(body, Settings.from_env(), chosen)
+        return job_of(body, Settings.from_env(), chosen)
     except PlannerError as exc:
         raise problem(exc, raw, "/v1/plan") from None
 
@@ -169,7 +169,7 @@ def output_for(path: Path | None, fmt: str | None) -> str | None:
 def outputs() -> tuple[str, ...]:
     from typing import get_args
 
-    from api.convert import Output
+    from api.plan.job import Output
 
     return get_args(Output)
 

@@ -1,7 +1,8 @@
 """Recent plan results, kept in the server process: one solve per plan, whatever the format.
 
-Solves are deterministic, so a plan is keyed by its canonical request: the ``PlanJob`` (SI
-inputs, after validation) without how it is rendered (``output``, ``angle_unit``). The cache
+Solves are deterministic, so a plan is keyed by its canonical request: the job's
+``PlanInput`` (SI, after validation), without how it is rendered (``render_key``: output,
+angle_unit, joint names). The cache
 keeps each plan's ``PlanResult`` (plain arrays, the worker's own result) and the bodies already
 rendered from it, least recently used first out, within ``max_bytes`` [B] of arrays and bodies.
 A second format of a cached plan is only rendered (in a worker, from the cached arrays), and
@@ -24,20 +25,24 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from api.convert import PlanJob
-from api.plan.worker import PlanResult, Rendered
+from api.plan.job import PlanJob
+from api.plan.result import PlanResult, Rendered
 
-__all__ = ["PlanCache", "plan_key"]
+__all__ = ["PlanCache", "RenderKey", "plan_key", "render_key"]
 
 ENTRY_OVERHEAD = 2048  # [B] counted per entry besides its arrays and bodies (dicts, objects)
 
-RenderKey = tuple[str, str]  # (output, angle_unit)
+RenderKey = tuple[str, ...]  # (output, angle_unit, joint names): how a body was rendered
 
 
 def plan_key(job: PlanJob) -> bytes:
-    """The canonical request of ``job``: its SI inputs, without output and angle_unit."""
-    canonical = dataclasses.replace(job, output="json", angle_unit="rad")
-    return hashlib.sha256(pickle.dumps(canonical, protocol=pickle.HIGHEST_PROTOCOL)).digest()
+    """The canonical request of ``job``: its SI input, without how it is rendered."""
+    return hashlib.sha256(pickle.dumps(job.input, protocol=pickle.HIGHEST_PROTOCOL)).digest()
+
+
+def render_key(job: PlanJob) -> RenderKey:
+    """How ``job``'s body is rendered: its output format, angle unit and joint names."""
+    return (job.output, job.angle_unit, *job.joint_names)
 
 
 def _result_bytes(result: PlanResult) -> int:

@@ -92,7 +92,7 @@ def initialize_worker() -> None:
         os.environ[name] = "1"
     # The server stops its workers itself; a terminal's Ctrl-C reaches the whole process group.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    import planner.plan  # noqa: F401  # numpy, scipy and the solvers, once per process
+    import planner.planning  # noqa: F401  # numpy, scipy and the solvers, once per process
 
 
 def worker_info(_: object = None) -> dict[str, Any]:

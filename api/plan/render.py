@@ -11,7 +11,7 @@ Units: the JSON and the CSV give every angle, rate and angular acceleration in t
 the request's unit (REP 103): rad, rad/s, rad/s^2, N m. Numbers print shortest-exact: the
 fewest digits that parse back to the very double (Python's repr, or orjson's, which writes the
 same digits and differs only in writing |x| < 1e-4 without an exponent, 0.00001 for 1e-05); sample
-k's time is k x sample_period exactly (api.convert.sample_times), the last the duration.
+k's time is k x sample_period exactly (planner.sampling.sample_times), the last the duration.
 
 Speed (eq. 30 circle, 1227 samples at 1 kHz, on a loaded 2-core machine; see json_bytes and
 as_csv): the JSON body in 2.0 ms with orjson instead of 18 ms with json.dumps, the CSV in

@@ -12,7 +12,7 @@ Everything is SI (REP 103) whatever the request's angle_unit: rad, rad/s, rad/s^
 (``header.stamp``, ``time_from_start``) and log times are the sample times rounded to the
 nanosecond (ROS time's resolution, api.plan.render.ros_times), counted from ``start`` [ns];
 JointTrajectory's own ``header.stamp`` is 0 ("start on receipt"). Sample k's time is exactly
-k x sample_period, the last one the duration (api.convert.sample_times).
+k x sample_period, the last one the duration (planner.sampling.sample_times).
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@
 2. The plan's canonical key (api.plan.cache) is looked up: a body already rendered in this format
    is returned as it is; a cached plan in another format is rendered in a solver process from
    its cached arrays; a plan being solved for another request is waited for; otherwise it is
-   solved and rendered in one round trip to a solver process (api.tasks), and kept.
+   solved and rendered in one round trip to a solver process (api.plan.worker), and kept.
 3. What the solver process answers past the request's own ``time_limit`` is a ``SolverTimeout``
    naming ``time_limit`` (422): retrying the same request cannot succeed. A dead solver process
    is the pool's business (retried once, then ``WorkerFailed``, 503).
@@ -21,15 +21,15 @@ import logging
 import time
 from dataclasses import dataclass
 
-from api.convert import PlanJob
 from api.drain import Drain
 from api.metrics import PLAN_CACHE, PLAN_DURATION, PLAN_GRIDPOINTS
-from api.plan.cache import PlanCache, plan_key
+from api.plan.cache import PlanCache, plan_key, render_key
+from api.plan.job import PlanJob
 from api.plan.pool import SolverPool, WorkerTimeout
-from api.plan.worker import PlanResult, Rendered
+from api.plan.result import PlanResult, Rendered
+from api.plan.worker import render_solved, solve_and_render
 from api.problems import status_of
 from api.settings import Settings
-from api.tasks import render_solved, solve_and_render
 from planner.errors import SolverTimeout
 
 __all__ = ["RENDER_TIMEOUT", "Answer", "PlanService"]
@@ -74,41 +74,43 @@ class PlanService:
             raise
         finally:
             seconds = time.perf_counter() - started
-            PLAN_DURATION.labels(job.method, job.objective, str(status)).observe(seconds)
+            PLAN_DURATION.labels(job.input.method, job.input.objective, str(status)).observe(
+                seconds
+            )
             log.info(
                 "plan %s/%s as %s: %d in %.1f ms%s",
-                job.method,
-                job.objective,
+                job.input.method,
+                job.input.objective,
                 job.output,
                 status,
                 1e3 * seconds,
                 " (cached)" if cached else "",
-                extra={"method": job.method, "status": status, "seconds": seconds},
+                extra={"method": job.input.method, "status": status, "seconds": seconds},
             )
 
     async def _answer(self, job: PlanJob) -> Answer:
         key = plan_key(job)
-        render_key = (job.output, job.angle_unit)
-        body = self.cache.rendered(key, render_key)
+        rendered_as = render_key(job)
+        body = self.cache.rendered(key, rendered_as)
         if body is not None:
             PLAN_CACHE.labels("hit").inc()
             return Answer(body, cached=True)
-        bound = job.time_limit + self.settings.solve_margin
+        bound = job.input.time_limit + self.settings.solve_margin
 
         async def solve() -> tuple[PlanResult, Rendered]:
             try:
                 return await self.pool.run(solve_and_render, job, bound)
             except WorkerTimeout:
                 raise SolverTimeout(
-                    f"method {job.method!r} did not finish within the request's time_limit of "
-                    f"{job.time_limit:g} s, nor within the service's margin of "
+                    f"method {job.input.method!r} did not finish within the request's time_limit "
+                    f"of {job.input.time_limit:g} s, nor within the service's margin of "
                     f"{self.settings.solve_margin:g} s after it: its solver process was stopped",
                     field="time_limit",
                 ) from None
             except SolverTimeout as exc:
                 raise SolverTimeout(
-                    f"method {job.method!r} reached the request's time_limit of "
-                    f"{job.time_limit:g} s before a verified plan: {exc.message}; a larger "
+                    f"method {job.input.method!r} reached the request's time_limit of "
+                    f"{job.input.time_limit:g} s before a verified plan: {exc.message}; a larger "
                     "time_limit may succeed, the same request again cannot",
                     field="time_limit",
                 ) from None
@@ -120,7 +122,7 @@ class PlanService:
         else:
             self._observe_size(result)
         PLAN_CACHE.labels("hit" if cached else "miss").inc()
-        self.cache.put(key, result, render_key, rendered)
+        self.cache.put(key, result, rendered_as, rendered)
         return Answer(rendered, cached=cached)
 
     @staticmethod

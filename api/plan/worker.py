@@ -1,60 +1,67 @@
-"""What a solver process runs for ``POST /v1/plan``: plan, sample, verify, render.
+"""What a solver process (api.plan.pool) runs for ``POST /v1/plan``, as picklable functions.
 
-``PlanJob`` (SI inputs, how to render) goes to a worker process (api.plan.pool); there ``render_plan``
-calls ``planner.plan.plan``, which samples the plan and checks the samples too, integrates
-the effort (``solve``, giving a ``PlanResult`` of plain arrays) and renders the response body
-(api.plan.render), so that neither a ``Trajectory`` (a ruckig one holds C++ objects that do not
-pickle) nor the work of serialising a large response reaches the event loop. What comes back is
-bytes and a media type, or a ``PlannerError``.
+- ``solve(job)``: ``planner.plan`` of the job's input, which samples the plan and checks the
+  samples too, and the effort: a ``PlanResult`` of plain arrays, so that neither a
+  ``Trajectory`` (a ruckig one holds C++ objects that do not pickle) nor the work of
+  serialising a large response reaches the event loop.
+- ``solve_and_render(job)``: a plan not in the cache, solved and rendered in one round trip; the
+  ``PlanResult`` comes back too, for the server's cache (api.plan.cache).
+- ``render_solved((result, job))``: another format of a cached plan: render only.
+- ``warm_up()``: run once by every new solver process before it counts as ready: one small
+  ``toppra`` plan, solved and rendered as JSON and as a PNG, so that imports (matplotlib
+  included), first-call compilation and caches are paid at start-up, not by a user's plan.
+
+What comes back is data and ``Rendered`` bytes with their media type, or a ``PlannerError``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
-from api.plan import render, rosbag
-from api.convert import PlanJob
-from api.limits import MAX_SAMPLES
+from api.plan.formats import FORMATS
+from api.plan.job import PlanJob
+from api.plan.request import plan_job
 from api.plan.result import PlanResult, Rendered
+from api.schemas import PlanRequest
+from api.settings import Settings
 from planner.plain import plain
-from planner.plan import plan
-from planner.plotting import plot_trajectory
+from planner.planning import plan
 
-# PlanResult and Rendered live in api.plan.result (re-exported here for the callers of solve)
-__all__ = ["PlanResult", "Rendered", "render_plan", "render_result", "solve"]
+__all__ = [
+    "WARM_UP_REQUEST",
+    "render_result",
+    "render_solved",
+    "solve",
+    "solve_and_render",
+    "warm_up",
+]
+
+# A small plan of the documented kind: three waypoints, toppra, rest to rest.
+WARM_UP_REQUEST = {
+    "waypoints": [[0.0, 0.0], [10.0, -10.0], [-5.0, 8.0]],
+    "angle_unit": "deg",
+    "method": "toppra",
+    "limits": {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]},
+    "sample_period": 0.01,
+}
 
 
 def solve(job: PlanJob) -> PlanResult:
-    """Plan, sampled at ``job.sample_period`` with every sample checked, and the effort."""
-    trajectory = plan(
-        job.waypoints,
-        job.limits,
-        method=job.method,
-        objective=job.objective,
-        model=job.model,
-        mech=job.mech,
-        mode=job.mode,
-        path=job.path,
-        duration=job.duration,
-        effort_weight=job.effort_weight,
-        start_speed=job.start_speed,
-        end_speed=job.end_speed,
-        gravity=job.gravity,
-        time_limit=job.time_limit,
-        tolerance=job.tolerance,
-        sample_period=job.sample_period,
-        max_samples=MAX_SAMPLES,
-    )
-    # the samples and the planner's own dense check, which covers them (made once, in the worker)
+    """Plan, sampled at the input's ``sample_period`` with every sample checked, and the
+    effort."""
+    trajectory = plan(job.input)
+    # the samples and the planner's own dense check, which covers them (made once, here)
     sample, verification = trajectory.samples, trajectory.verification
-    assert sample is not None and verification is not None
+    assert sample is not None and verification is not None and job.input.sample_period
     return PlanResult(
         method=trajectory.method,
         objective=trajectory.objective,
         model=trajectory.model,
         duration=float(trajectory.duration),
         waypoint_times=np.asarray(trajectory.waypoint_times, dtype=float),
-        sample_period=job.sample_period,
+        sample_period=job.input.sample_period,
         sample=sample,
         verification=verification,
         stats=plain(trajectory.stats),
@@ -62,30 +69,26 @@ def solve(job: PlanJob) -> PlanResult:
     )
 
 
-def render_plan(job: PlanJob) -> Rendered:
-    """``solve(job)`` rendered as ``job.output``: the worker's task."""
-    return render_result(solve(job), job)
-
-
 def render_result(result: PlanResult, job: PlanJob) -> Rendered:
-    """A solved plan's body as ``job.output`` (the CLI's batch renders its own results)."""
-    if job.output == "csv":
-        return Rendered(render.as_csv(result, job.angle_unit).encode(), render.CSV_MEDIA_TYPE)
-    if job.output == "mcap":
-        return Rendered(rosbag.as_mcap(result, job.joint_names), rosbag.MCAP_MEDIA_TYPE)
-    if job.output == "png":
-        picture = plot_trajectory(
-            result.sample,
-            job.limits,
-            result.waypoint_times,
-            angle_unit=job.angle_unit,
-            title=f"{result.method} ({result.objective}, {result.model}): {result.duration:.4g} s",
-            waypoints=job.waypoints,
-        )
-        return Rendered(picture, render.PNG_MEDIA_TYPE)
-    body = (
-        render.as_joint_trajectory(result, job.joint_names)
-        if job.output == "joint_trajectory"
-        else render.as_json(result, job.angle_unit)
-    )
-    return Rendered(render.json_bytes(body), "application/json")
+    """A solved plan's body as ``job.output`` (api.plan.formats)."""
+    output = FORMATS[job.output]
+    return Rendered(output.render(result, job), output.media_type)
+
+
+def solve_and_render(job: PlanJob) -> tuple[PlanResult, Rendered]:
+    """Solve ``job`` and render it as ``job.output``."""
+    result = solve(job)
+    return result, render_result(result, job)
+
+
+def render_solved(solved: tuple[PlanResult, PlanJob]) -> Rendered:
+    """A plan solved before (the cache's), rendered as its job's ``output``."""
+    result, job = solved
+    return render_result(result, job)
+
+
+def warm_up() -> None:
+    """Plan and render WARM_UP_REQUEST once (see the module's docstring)."""
+    job = plan_job(PlanRequest.model_validate(WARM_UP_REQUEST), Settings(), "json")
+    result, _ = solve_and_render(job)
+    render_result(result, dataclasses.replace(job, output="png"))

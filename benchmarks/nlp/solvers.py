@@ -1,4 +1,4 @@
-"""The NLP solvers CasADi ships, on the ``collocation`` planner's problems (issue 9).
+"""The NLP solvers CasADi ships, on the ``collocation`` planner's problems.
 
 ``python -m benchmarks.nlp --out DIR [--quick]`` builds the collocation NLPs of
 ``planner.planners.collocation`` for
@@ -61,7 +61,7 @@ __all__ = ["Case", "cases", "main", "measure", "render_markdown", "run_case"]
 FloatArray = NDArray[np.float64]
 
 LIMITS = Limits((2.5, 2.5), (2.0, 2.0))  # [N m], [rad/s]
-FOUR_DEG = [[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0], [-10.0, 8.0]]  # [deg] issue 9's problem
+FOUR_DEG = [[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0], [-10.0, 8.0]]  # [deg] (a), a speed target
 EQ30_DURATION = 2.0  # [s]
 RANDOM_SEED = 9  # of the random problems (c)
 RANDOM_COUNT, QUICK_RANDOM_COUNT = 5, 2

@@ -55,48 +55,7 @@ def stagewise(structure: Any, gap_sign: float = 1.0) -> Stagewise:
     timed = structure.objective != "time"
     nx = 7 + int(timed)
     npar = 2 * (s + 1) + 8 + 1
-    xs, us, ps = ca.SX.sym("x", nx), ca.SX.sym("u", NU), ca.SX.sym("p", npar)
-    phi, dphi, acc, jerk, h = xs[0:2], xs[2:4], xs[4:6], us[0:2], us[2]
-    limits = ca.reshape(ps[2 * (s + 1) : 2 * (s + 1) + 8], 2, 4)
-    f = actuator_state_function(structure.model, structure.mech, structure.mode, structure.gravity)
-    closure = closure_ratio_function(structure.mech)
-
-    def at(frac: float) -> tuple[ca.SX, ca.SX, ca.SX]:
-        tau = frac * h
-        return (
-            phi + dphi * tau + acc * tau**2 / 2 + jerk * tau**3 / 6,
-            dphi + acc * tau + jerk * tau**2 / 2,
-            acc + jerk * tau,
-        )
-
-    def limit_rows(points: list[tuple[ca.SX, ca.SX, ca.SX, ca.SX]], jerk_too: bool) -> list[Any]:
-        """(expression, lower, upper, is_limit) of the limits at ``points``."""
-        rows: list[Any] = []
-        for p_, v_, a_, j_ in points:
-            _, td, tdd, _, tau = f(p_, v_, a_, j_)
-            quantities = [(tau, 0), (td, 1)]
-            if structure.acceleration:
-                quantities.append((tdd, 2))
-            for value, col_ in quantities:
-                rows.append((value / limits[:, col_], -1.0, 1.0, True))
-            rows.append((closure(p_), -np.inf, 1.0 - col.CLOSURE_MARGIN, False))
-        if jerk_too and structure.jerk:
-            for frac in (0.0, 0.5, 1.0):
-                p_, v_, a_ = at(frac)
-                rows.append((f(p_, v_, a_, jerk)[3] / limits[:, 3], -1.0, 1.0, True))
-        return rows
-
-    mid = [(*at(frac), jerk) for frac in (0.0, 0.5)]
-    inner = limit_rows(mid, True)
-    final = limit_rows([(phi, dphi, acc, ca.SX.zeros(2))], False)
-    nxt = ca.vertcat(*at(1.0), h, *([xs[7] + h] if timed else []))
-    if structure.objective == "effort":
-        sq = [ca.sumsqr(f(*at(frac), jerk)[4]) for frac in (0.0, 0.5, 1.0)]
-        cost = h / 6 * (sq[0] + 4 * sq[1] + sq[2])
-    else:
-        cost = h
-    stage = ca.Function("stage", [xs, us, ps], [nxt, ca.vertcat(*(r[0] for r in inner)), cost])
-    last = ca.Function("last", [xs, ps], [ca.vertcat(*(r[0] for r in final))])
+    stage, last, inner, final = _stage_functions(structure, timed, nx, npar)
     in_lo, in_hi = _bounds(inner)
     fin_lo, fin_hi = _bounds(final)
     in_lim, fin_lim = _limit_mask(inner), _limit_mask(final)
@@ -148,6 +107,79 @@ def stagewise(structure: Any, gap_sign: float = 1.0) -> Stagewise:
     wv = ca.vertcat(*w)
     nlp = {"x": wv, "p": p, "f": objective, "g": ca.vertcat(*g)}
     ratio = ca.Function("limit_ratio", [wv, p], [ca.mmax(ca.vertcat(*ratio_parts))])
+    to_blocks, from_blocks = _block_maps(structure, timed, nx)
+    return Stagewise(
+        nlp,
+        np.concatenate(lbg),
+        np.concatenate(ubg),
+        equality,
+        nx,
+        NU,
+        ratio,
+        to_blocks,
+        from_blocks,
+    )
+
+
+def _stage_functions(
+    structure: Any, timed: bool, nx: int, npar: int
+) -> tuple[ca.Function, ca.Function, list[Any], list[Any]]:
+    """One stage, as CasADi functions: ``stage(x_k, u_k, p) -> (x_{k+1}, the limit rows at the
+    start and middle of interval k, its cost)`` and ``last(x_K, p) -> the limit rows at the last
+    knot``; with the rows of each, (expression, lower, upper, is_limit), for their bounds."""
+    s = structure.segments
+    xs, us, ps = ca.SX.sym("x", nx), ca.SX.sym("u", NU), ca.SX.sym("p", npar)
+    phi, dphi, acc, jerk, h = xs[0:2], xs[2:4], xs[4:6], us[0:2], us[2]
+    limits = ca.reshape(ps[2 * (s + 1) : 2 * (s + 1) + 8], 2, 4)
+    f = actuator_state_function(structure.model, structure.mech, structure.mode, structure.gravity)
+    closure = closure_ratio_function(structure.mech)
+
+    def at(frac: float) -> tuple[ca.SX, ca.SX, ca.SX]:
+        tau = frac * h
+        return (
+            phi + dphi * tau + acc * tau**2 / 2 + jerk * tau**3 / 6,
+            dphi + acc * tau + jerk * tau**2 / 2,
+            acc + jerk * tau,
+        )
+
+    def limit_rows(points: list[tuple[ca.SX, ca.SX, ca.SX, ca.SX]], jerk_too: bool) -> list[Any]:
+        """(expression, lower, upper, is_limit) of the limits at ``points``."""
+        rows: list[Any] = []
+        for p_, v_, a_, j_ in points:
+            _, td, tdd, _, tau = f(p_, v_, a_, j_)
+            quantities = [(tau, 0), (td, 1)]
+            if structure.acceleration:
+                quantities.append((tdd, 2))
+            for value, col_ in quantities:
+                rows.append((value / limits[:, col_], -1.0, 1.0, True))
+            rows.append((closure(p_), -np.inf, 1.0 - col.CLOSURE_MARGIN, False))
+        if jerk_too and structure.jerk:
+            for frac in (0.0, 0.5, 1.0):
+                p_, v_, a_ = at(frac)
+                rows.append((f(p_, v_, a_, jerk)[3] / limits[:, 3], -1.0, 1.0, True))
+        return rows
+
+    mid = [(*at(frac), jerk) for frac in (0.0, 0.5)]
+    inner = limit_rows(mid, True)
+    final = limit_rows([(phi, dphi, acc, ca.SX.zeros(2))], False)
+    nxt = ca.vertcat(*at(1.0), h, *([xs[7] + h] if timed else []))
+    if structure.objective == "effort":
+        sq = [ca.sumsqr(f(*at(frac), jerk)[4]) for frac in (0.0, 0.5, 1.0)]
+        cost = h / 6 * (sq[0] + 4 * sq[1] + sq[2])
+    else:
+        cost = h
+    stage = ca.Function("stage", [xs, us, ps], [nxt, ca.vertcat(*(r[0] for r in inner)), cost])
+    last = ca.Function("last", [xs, ps], [ca.vertcat(*(r[0] for r in final))])
+    return stage, last, inner, final
+
+
+def _block_maps(
+    structure: Any, timed: bool, nx: int
+) -> tuple[Callable[[FloatArray], FloatArray], Callable[[FloatArray], FloatArray]]:
+    """``to_blocks``: a point of the stage-wise NLP in the planner's block layout; ``from_blocks``:
+    a point of the planner's NLP in the stage-wise order (the interval lengths and the elapsed
+    time derived from its segment durations)."""
+    k_total, s, n = structure.intervals, structure.segments, structure.per_segment
     layout = col._Layout(k_total, s)
     stride = nx + NU
 
@@ -180,17 +212,7 @@ def stagewise(structure: Any, gap_sign: float = 1.0) -> Stagewise:
             }
         )
 
-    return Stagewise(
-        nlp,
-        np.concatenate(lbg),
-        np.concatenate(ubg),
-        equality,
-        nx,
-        NU,
-        ratio,
-        to_blocks,
-        from_blocks,
-    )
+    return to_blocks, from_blocks
 
 
 def _bounds(rows: list[Any]) -> tuple[FloatArray, FloatArray]:

@@ -18,7 +18,8 @@ from benchmarks.paper.replay import MOTIONS, pair_list
 from planner.errors import PlannerError
 from planner.model.mechanism import TABLE1, Mechanism
 from planner.paper_motions import PAPER_DURATION
-from planner.plan import plan
+from planner.planning import plan
+from planner.problem import PlanInput
 from planner.trajectory import Limits, Trajectory
 
 __all__ = [
@@ -50,10 +51,10 @@ def _attempt(run: Callable[[], Trajectory]) -> tuple[Trajectory | None, dict[str
 
 
 def _min_effort(waypoints: FloatArray, limits: Limits, mech: Mechanism) -> Trajectory:
-    return plan(
+    return plan(PlanInput(
         waypoints, limits, method="collocation", objective="effort", model=PLAN_MODEL,
         mech=mech, duration=PAPER_DURATION, time_limit=PLAN_TIME_LIMIT,
-    )  # fmt: skip
+    ))  # fmt: skip
 
 
 def optimal_numbers(
@@ -87,10 +88,10 @@ def optimal_numbers(
         for method in ("toppra", "socp") if certificate else ("toppra",):
 
             def run(method: str = method, start: float = start, end: float = end) -> Trajectory:
-                return plan(
+                return plan(PlanInput(
                     waypoints, time_limits, method=method, model=PLAN_MODEL, mech=mech,
                     start_speed=float(start), end_speed=float(end), time_limit=PLAN_TIME_LIMIT,
-                )  # fmt: skip
+                ))  # fmt: skip
 
             trajectory, info = _attempt(run)
             if trajectory is not None:

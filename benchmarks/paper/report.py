@@ -37,11 +37,18 @@ def _relative(ours: float, theirs: float) -> str:
 
 
 def _statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
-    e29, e30, ws = r["eq29"], r["eq30"], r["workspace"]
+    """The rows of the Section 5 table (statement, paper, ours, why they differ): the
+    accelerations, the torques, the kinematics."""
+    return _acceleration_statements(r) + _torque_statements(r) + _kinematics_statements(r)
+
+
+def _acceleration_statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """Actuator 2 on eq. 30: its peak acceleration (Fig. 15), against the paper's way of
+    differentiating eq. 14, and its velocity at t = 0 (Figs. 12, 14)."""
+    e30 = r["eq30"]
     s = r["settings"]
     way = e30["paper_way"]
-    rb29, rb30, pm30 = e29["rigid_body"], e30["rigid_body"], e30["paper"]
-    falls = max(rb30["gravity_share"]) < min(rb29["gravity_share"])
+    rb30 = e30["rigid_body"]
     peak_a = rb30["peak_abs_theta_ddot"]
     t_a = e30["peak_time_theta_ddot"]
     fd = way["finite_differences"]
@@ -56,7 +63,7 @@ def _statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
     )
     zeros = ", ".join(f"{t:g}" for t in way["theta22_zero_times"])
     v0 = e30["start"]["theta_dot"][1]
-    rows = [
+    return [
         (
             "Peak actuator-2 acceleration for eq. 30 (Fig. 15)",
             f"{_deg(s['paper_peak_acceleration'], 0)} deg/s²",
@@ -92,6 +99,17 @@ def _statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
             + "What is sharp at t = 0 in the paper's θ2 is the kink of the unsigned arccos "
             "(ERRATA 1): P2 lies in O-YZ at t = 0.",
         ),
+    ]
+
+
+def _torque_statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The torques: the paper's bound on eq. 30 (Figs. 16-17), gravity's share of eq. 29 and
+    eq. 30, and eq. 29's inertial part (Figs. 10-11)."""
+    e29, e30 = r["eq29"], r["eq30"]
+    s = r["settings"]
+    rb29, rb30, pm30 = e29["rigid_body"], e30["rigid_body"], e30["paper"]
+    falls = max(rb30["gravity_share"]) < min(rb29["gravity_share"])
+    return [
         (
             "Peak torque of both actuators under 2.5 N m, eq. 30 (Figs. 16-17)",
             f"< {s['paper_torque_bound']:g} N m",
@@ -136,6 +154,15 @@ def _statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
             "Small, but not constant: φ̈ is constant, while G^T = J^-T and the mass matrix vary "
             "along the path and the velocity terms grow with φ̇.",
         ),
+    ]
+
+
+def _kinematics_statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
+    """The kinematics: the workspace and the condition number of J (Fig. 18), IK against FK
+    (Fig. 13) and eq. 14 at the home pose."""
+    e29, e30, ws = r["eq29"], r["eq30"], r["workspace"]
+    way = e30["paper_way"]
+    return [
         (
             "Singularity-free workspace: the condition number of J lies in a finite interval "
             "(Fig. 18)",
@@ -178,7 +205,6 @@ def _statements(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
             f"that P2 is on, matches it to {way['signed_theta22_max_error'] * DEG:.1e} deg.",
         ),
     ]
-    return rows
 
 
 def _box(ws: dict[str, Any]) -> str:

@@ -86,7 +86,7 @@ MAX_REPEATS = 15  # and at the most
 REPEAT_BUDGET = 3.0  # [s] repeats of a size stop once the slower method spent this (>= MIN)
 QUICK_REPEAT_BUDGET = 0.3  # [s] the same, --quick
 COLLOCATION_REPEATS = 2  # warm calls per size
-PLAN_TIME_LIMIT = 60.0  # [s] budget of each timed plan: 2 x planner.problem.PLAN_TIME_LIMIT
+PLAN_TIME_LIMIT = 60.0  # [s] budget of each timed plan: 2 x planner.problem.DEFAULT_TIME_LIMIT
 
 
 def growth_exponent(sizes: Sequence[float], times: Sequence[float]) -> float | None:
@@ -363,10 +363,13 @@ def bench_ruckig(
     strides: Sequence[int], budget: float, log: Callable[[str], None]
 ) -> dict[str, Any]:
     """``ruckig`` through K waypoints of the eq. 30 circle: time per segment against K."""
-    from planner.plan import plan
+    from planner.planning import plan
+    from planner.problem import PlanInput
 
     def solve(waypoints: FloatArray) -> Any:
-        return plan(waypoints, RUCKIG_LIMITS, method="ruckig", time_limit=PLAN_TIME_LIMIT)
+        return plan(
+            PlanInput(waypoints, RUCKIG_LIMITS, method="ruckig", time_limit=PLAN_TIME_LIMIT)
+        )
 
     solve(EQ29_WAYPOINTS)  # first-call costs, untimed
     rows: list[dict[str, Any]] = []

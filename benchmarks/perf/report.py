@@ -1,6 +1,6 @@
 """``perf.md``: the results of ``benchmarks.perf`` as Markdown (``render_markdown``).
 
-The targets of issue 9 come first (``benchmarks.perf.targets.render_markdown``), then the toppra
+The speed targets come first (``benchmarks.perf.targets.render_markdown``), then the toppra
 comparison, the scaling of the other methods and the service, with the load and soak tables of
 ``benchmarks.load.render_markdown`` under it. ``benchmarks.readme`` puts the same text, without
 the figures, into docs/benchmarks.md.
@@ -57,33 +57,59 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
         lines += [render_targets(targets, level + 1), ""]
     top = results.get("toppra")
     if top:
-        at = {r["gridpoints"]: r for r in top["rows"]}
-        headline = at.get(1000) or top["rows"][-1]
+        lines += _toppra_lines(top, h)
+    lines += _scaling_lines(results, h)
+    svc = results.get("service")
+    if svc:
+        lines += _service_lines(svc, h)
+    loaded = results.get("load")
+    if loaded:
         lines += [
-            f"{h}# toppra: ours against the toppra-package baseline",
+            f"{h}## Load and soak (`benchmarks.load`, the same server)",
             "",
-            f"One TOPP-RA solve on the {top['path']} (length {top['path_length']:.4f} rad), "
-            f"torque {top['limits']['torque']} N m and velocity {top['limits']['velocity']} "
-            f"rad/s, seidel solver, {top['discretization']}. Baseline: "
-            "`JointTorqueConstraint` with a per-point `inv_dyn(q, qd, qdd)` of the same model "
-            "(forward kinematics, platform rates, actuator torque) and `JointVelocityConstraint`. "
-            f"At N = {headline['gridpoints']} ours is **{headline['ratio']:.1f}× faster** "
-            f"({_ms(headline['ours_median'])} ms against {_ms(headline['baseline_median'])} ms); "
-            f"the durations agree to {top['max_relative_difference']:.1e} (largest relative "
-            f"difference). Growth exponents: ours {_exp(top['ours_exponent'])}, baseline "
-            f"{_exp(top['baseline_exponent'])}.",
-            "",
-            "| N | ours [ms] | baseline [ms] | speed-up | duration ours [s] | duration baseline "
-            "[s] | rel. difference | repeats |",
-            "|---|---|---|---|---|---|---|---|",
+            load.render_markdown(loaded),
         ]
-        for r in top["rows"]:
-            lines.append(
-                f"| {r['gridpoints']} | {_ms(r['ours_median'])} | {_ms(r['baseline_median'])} | "
-                f"{r['ratio']:.1f}× | {r['ours_duration']:.6f} | {r['baseline_duration']:.6f} | "
-                f"{r['relative_difference']:.1e} | {r['repeats']} |"
-            )
-        lines.append("")
+    if detail:
+        lines += figures_section(results, f"{h}#")
+    return "\n".join(lines)
+
+
+def _toppra_lines(top: dict[str, Any], h: str) -> list[str]:
+    """The toppra section: ours against the toppra-package baseline, its text and its table
+    (``h``: the markdown heading of the title's level)."""
+    at = {r["gridpoints"]: r for r in top["rows"]}
+    headline = at.get(1000) or top["rows"][-1]
+    lines = [
+        f"{h}# toppra: ours against the toppra-package baseline",
+        "",
+        f"One TOPP-RA solve on the {top['path']} (length {top['path_length']:.4f} rad), "
+        f"torque {top['limits']['torque']} N m and velocity {top['limits']['velocity']} "
+        f"rad/s, seidel solver, {top['discretization']}. Baseline: "
+        "`JointTorqueConstraint` with a per-point `inv_dyn(q, qd, qdd)` of the same model "
+        "(forward kinematics, platform rates, actuator torque) and `JointVelocityConstraint`. "
+        f"At N = {headline['gridpoints']} ours is **{headline['ratio']:.1f}× faster** "
+        f"({_ms(headline['ours_median'])} ms against {_ms(headline['baseline_median'])} ms); "
+        f"the durations agree to {top['max_relative_difference']:.1e} (largest relative "
+        f"difference). Growth exponents: ours {_exp(top['ours_exponent'])}, baseline "
+        f"{_exp(top['baseline_exponent'])}.",
+        "",
+        "| N | ours [ms] | baseline [ms] | speed-up | duration ours [s] | duration baseline "
+        "[s] | rel. difference | repeats |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for r in top["rows"]:
+        lines.append(
+            f"| {r['gridpoints']} | {_ms(r['ours_median'])} | {_ms(r['baseline_median'])} | "
+            f"{r['ratio']:.1f}× | {r['ours_duration']:.6f} | {r['baseline_duration']:.6f} | "
+            f"{r['relative_difference']:.1e} | {r['repeats']} |"
+        )
+    lines.append("")
+    return lines
+
+
+def _scaling_lines(results: dict[str, Any], h: str) -> list[str]:
+    """The scaling of socp, collocation and ruckig: one row per method that ran, then its
+    failures; no lines when none ran."""
     scaling = []
     socp = results.get("socp")
     if socp:
@@ -121,56 +147,51 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
                 _exp(ruck["exponent"]),
             )
         )
-    if scaling:
-        lines += [
-            f"{h}# Scaling of the other methods",
-            "",
-            "| Method | time per size | growth exponent |",
-            "|---|---|---|",
-        ]
-        lines += [f"| {a} | {b} | {c} |" for a, b, c in scaling]
+    if not scaling:
+        return []
+    lines = [
+        f"{h}# Scaling of the other methods",
+        "",
+        "| Method | time per size | growth exponent |",
+        "|---|---|---|",
+    ]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in scaling]
+    lines.append("")
+    failed = [
+        (key, f)
+        for key in ("socp", "collocation", "ruckig")
+        for f in (results.get(key) or {}).get("failures", [])
+    ]
+    for key, f in failed:
+        size = ", ".join(f"{k} = {v}" for k, v in f.items() if k not in ("type", "message"))
+        lines.append(f"- {key} failed at {size}: {f['type']}: {f['message']}")
+    if failed:
         lines.append("")
-        failed = [
-            (key, f)
-            for key in ("socp", "collocation", "ruckig")
-            for f in (results.get(key) or {}).get("failures", [])
-        ]
-        for key, f in failed:
-            size = ", ".join(f"{k} = {v}" for k, v in f.items() if k not in ("type", "message"))
-            lines.append(f"- {key} failed at {size}: {f['type']}: {f['message']}")
-        if failed:
-            lines.append("")
-    svc = results.get("service")
-    if svc:
-        lines += [
-            f"{h}# The service under load (loopback)",
-            "",
-            f"{svc['server']}; request mix: {', '.join(svc['mix'])}, every request a plan of "
-            "its own (a waypoint moved by a micro-degree: solved, not answered from the cache); "
-            f"at most {svc['max_requests_per_level']} requests and {svc['level_time_limit']:g} s "
-            f"per level, after a warm-up of {svc['warm_up_time']:.1f} s."
-            + (
-                f" Left out of this run's mix: {', '.join(svc['left_out'])}."
-                if svc.get("left_out")
-                else ""
-            ),
-            "",
-            "| clients | requests | errors | throughput [req/s] | p50 [s] | p99 [s] | max [s] |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for lv in svc["levels"]:
-            lines.append(
-                f"| {lv['clients']} | {lv['requests']} | {lv['errors']} | "
-                f"{lv['throughput']:.2f} | {lv['p50']:.3f} | {lv['p99']:.3f} | {lv['max']:.3f} |"
-            )
-        lines.append("")
-    loaded = results.get("load")
-    if loaded:
-        lines += [
-            f"{h}## Load and soak (`benchmarks.load`, the same server)",
-            "",
-            load.render_markdown(loaded),
-        ]
-    if detail:
-        lines += figures_section(results, f"{h}#")
-    return "\n".join(lines)
+    return lines
+
+
+def _service_lines(svc: dict[str, Any], h: str) -> list[str]:
+    """The service under load: the request mix and one row per level of concurrent clients."""
+    lines = [
+        f"{h}# The service under load (loopback)",
+        "",
+        f"{svc['server']}; request mix: {', '.join(svc['mix'])}, every request a plan of "
+        "its own (a waypoint moved by a micro-degree: solved, not answered from the cache); "
+        f"at most {svc['max_requests_per_level']} requests and {svc['level_time_limit']:g} s "
+        f"per level, after a warm-up of {svc['warm_up_time']:.1f} s."
+        + (
+            f" Left out of this run's mix: {', '.join(svc['left_out'])}."
+            if svc.get("left_out")
+            else ""
+        ),
+        "",
+        "| clients | requests | errors | throughput [req/s] | p50 [s] | p99 [s] | max [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for lv in svc["levels"]:
+        lines.append(
+            f"| {lv['clients']} | {lv['requests']} | {lv['errors']} | "
+            f"{lv['throughput']:.2f} | {lv['p50']:.3f} | {lv['p99']:.3f} | {lv['max']:.3f} |"
+        )
+    lines.append("")
+    return lines

@@ -1,7 +1,7 @@
 """Speed: ``python -m benchmarks.perf --out DIR [--quick] [--sections NAME ...]``.
 
 The sections, in the order they run (all by default; ``--sections`` picks some):
-- "targets": the figures of issue 9, each against toppra's bare core measured in the same run
+- "targets": the speed targets, each against toppra's bare core measured in the same run
   (``benchmarks.perf.targets.measure``); skipped, saying so, where that module is missing;
 - "toppra", "socp", "collocation", "ruckig": the methods timed and their growth with size
   (``benchmarks.perf.methods``);

@@ -1,4 +1,4 @@
-"""Issue 9's figures, each against its target and against the floor measured in the same run.
+"""The speed figures, each against its target and against the floor measured in the same run.
 
 The floor is toppra's bare core: ``TOPPRA.compute_parameterization`` (controllable sets and
 toppra's own forward pass, seidel solver) on coefficients computed beforehand, so that it costs
@@ -37,12 +37,12 @@ import toppra.algorithm as ta
 from benchmarks.server import clean_env, serve
 from planner.paper_motions import EQ30_WAYPOINTS
 from planner.path import make_path
-from planner.plan import plan
 from planner.planners.collocation import clear_nlp_cache
 from planner.planners.path_problem import grid_data
 from planner.planners.toppra import grids_of
 from planner.planners.toppra_reference import SpmPathConstraint, ToppraActuatorPath
-from planner.problem import PlanProblem
+from planner.planning import plan
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
 __all__ = ["measure", "render_markdown"]
@@ -77,7 +77,7 @@ def floor_seconds(waypoints: np.ndarray, gridpoints: int | None, repeats: int) -
     the grid the ``toppra`` planner chose, when None), coefficients precomputed."""
     problem = PlanProblem(make_path(waypoints), LIMITS)
     if gridpoints is None:
-        step = float(plan(waypoints, LIMITS).stats["grid_step"])
+        step = float(plan(PlanInput(waypoints, LIMITS)).stats["grid_step"])
         grid = grids_of(problem, step)[0]  # the very grid the planner solved on
     else:
         grid = np.linspace(0.0, problem.path.pieces[0].length, gridpoints)
@@ -163,34 +163,38 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
     growth_floor = [floor_seconds(circle, n, repeats) for n in (250, 500, 1000, 2000)]
     log("targets: in-process plans")
     in_process = {
-        "toppra_circle": _median_time(lambda: plan(circle, LIMITS), repeats),
-        "socp_circle": _median_time(lambda: plan(circle, LIMITS, method="socp"), repeats),
-        "toppra_four": _median_time(lambda: plan(four, LIMITS), repeats),
-        "socp_four": _median_time(lambda: plan(four, LIMITS, method="socp"), repeats),
+        "toppra_circle": _median_time(lambda: plan(PlanInput(circle, LIMITS)), repeats),
+        "socp_circle": _median_time(
+            lambda: plan(PlanInput(circle, LIMITS, method="socp")), repeats
+        ),
+        "toppra_four": _median_time(lambda: plan(PlanInput(four, LIMITS)), repeats),
+        "socp_four": _median_time(lambda: plan(PlanInput(four, LIMITS, method="socp")), repeats),
         "collocation_four_time": _median_time(
-            lambda: plan(four, LIMITS, method="collocation"), repeats
+            lambda: plan(PlanInput(four, LIMITS, method="collocation")), repeats
         ),
         "collocation_circle_effort": _median_time(
-            lambda: plan(circle, LIMITS, method="collocation", objective="effort", duration=2.0),
+            lambda: plan(
+                PlanInput(circle, LIMITS, method="collocation", objective="effort", duration=2.0)
+            ),
             max(1, repeats // 2),
         ),
         "ruckig_circle": _median_time(
-            lambda: plan(circle, RUCKIG_LIMITS, method="ruckig"), repeats
+            lambda: plan(PlanInput(circle, RUCKIG_LIMITS, method="ruckig")), repeats
         ),
     }
     three = np.radians(THREE_DEG)
-    in_process["toppra_three"] = _median_time(lambda: plan(three, LIMITS), repeats)
+    in_process["toppra_three"] = _median_time(lambda: plan(PlanInput(three, LIMITS)), repeats)
     for name, waypoints in (("circle", circle), ("three", three)):
-        planned = plan(waypoints, LIMITS)  # one plan's own dense check, timed apart
+        planned = plan(PlanInput(waypoints, LIMITS))  # one plan's own dense check, timed apart
         in_process[f"verify_{name}"] = _median_time(lambda p=planned: p.verify(LIMITS), repeats)
     # a cold start: the same plan in a process that has not built that NLP yet
     clear_nlp_cache()
     started = time.perf_counter()
-    plan(four, LIMITS, method="collocation")
+    plan(PlanInput(four, LIMITS, method="collocation"))
     in_process["collocation_four_time_cold"] = time.perf_counter() - started
     # socp's own floor: Clarabel's solve on the assembled cone program (its reported solve time)
     clarabel = [
-        float(plan(circle, LIMITS, method="socp").stats["clarabel_solve_time"])
+        float(plan(PlanInput(circle, LIMITS, method="socp")).stats["clarabel_solve_time"])
         for _ in range(repeats)
     ]
     in_process["socp_circle_clarabel"] = statistics.median(clarabel)
@@ -202,10 +206,41 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
         growth_waypoints.append(
             {
                 "waypoints": len(points),
-                "seconds": _median_time(lambda p=points: plan(p, LIMITS), repeats),
+                "seconds": _median_time(lambda p=points: plan(PlanInput(p, LIMITS)), repeats),
             }
         )
     log("targets: the service")
+    http, load = _over_http(circle, repeats, quick)
+    png_seconds = _png_seconds(repeats)
+    socp_ratios = [
+        in_process["socp_circle"] / in_process["toppra_circle"],
+        in_process["socp_four"] / in_process["toppra_four"],
+    ]
+    figures = _figures(in_process, http, png_seconds, floor_circle["seconds"], floor_n, socp_ratios)
+    return {
+        "quick": quick,
+        "floor": {"circle": floor_circle, "n1000": floor_n, "growth": growth_floor},
+        "in_process": in_process,
+        "http": http,
+        "load": load,
+        "load_target_met": load["plans_per_second"] >= 40.0 and load["errors"] == 0,
+        "socp_over_toppra": socp_ratios,
+        "growth_waypoints": growth_waypoints,
+        "growth_floor_exponent": _exponent(
+            [g["gridpoints"] for g in growth_floor], [g["seconds"] for g in growth_floor]
+        ),
+        "growth_waypoints_exponent": _exponent(
+            [g["waypoints"] for g in growth_waypoints], [g["seconds"] for g in growth_waypoints]
+        ),
+        "figures": figures,
+    }
+
+
+def _over_http(
+    circle: np.ndarray, repeats: int, quick: bool
+) -> tuple[dict[str, float], dict[str, Any]]:
+    """The HTTP figures (median [s] by name) and the throughput at LOAD_CLIENTS (``_throughput``),
+    from a server with its result cache off, so that every request solves."""
     circle_deg = np.degrees(circle).tolist()
     env = {**clean_env(), "SPM_CACHE_BYTES": "0"}
     with serve(env=env) as server:
@@ -223,6 +258,12 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             ),
         }
         load = _throughput(url, QUICK_LOAD_PLANS if quick else LOAD_PLANS)
+    return http, load
+
+
+def _png_seconds(repeats: int) -> float:
+    """Median time [s] of the PNG of a plan the server has just answered as JSON, with its result
+    cache on, so that the PNG costs no solve (the first of ``repeats + 1`` unmeasured)."""
     with serve() as server:  # the cache on: a second format of a plan costs no solve
         bodies = [_request(_moved(FOUR_DEG, 10**5 + k)) for k in range(repeats + 1)]
         with httpx.Client(base_url=server.url, timeout=HTTP_TIMEOUT) as client:
@@ -233,12 +274,20 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
                 client.post("/v1/plan", json=body, headers={"Accept": "image/png"})
                 png.append(time.perf_counter() - started)
         png_seconds = statistics.median(png[1:])
-    floor_s = floor_circle["seconds"]
-    socp_ratios = [
-        in_process["socp_circle"] / in_process["toppra_circle"],
-        in_process["socp_four"] / in_process["toppra_four"],
-    ]
-    figures = [
+    return png_seconds
+
+
+def _figures(
+    in_process: dict[str, float],
+    http: dict[str, float],
+    png_seconds: float,
+    floor_s: float,
+    floor_n: dict[str, Any],
+    socp_ratios: list[float],
+) -> list[dict[str, Any]]:
+    """Every figure of the module docstring as a ``_figure``, in the report's order: ``floor_s``
+    [s] is the floor on the circle's grid, ``floor_n`` the floor at FLOOR_N gridpoints."""
+    return [
         _figure(
             "toppra, eq. 30 circle, over HTTP",
             http["toppra_circle"],
@@ -316,23 +365,6 @@ def measure(quick: bool = False, log: Callable[[str], None] = print) -> dict[str
             png_seconds <= 0.3,
         ),
     ]
-    return {
-        "quick": quick,
-        "floor": {"circle": floor_circle, "n1000": floor_n, "growth": growth_floor},
-        "in_process": in_process,
-        "http": http,
-        "load": load,
-        "load_target_met": load["plans_per_second"] >= 40.0 and load["errors"] == 0,
-        "socp_over_toppra": socp_ratios,
-        "growth_waypoints": growth_waypoints,
-        "growth_floor_exponent": _exponent(
-            [g["gridpoints"] for g in growth_floor], [g["seconds"] for g in growth_floor]
-        ),
-        "growth_waypoints_exponent": _exponent(
-            [g["waypoints"] for g in growth_waypoints], [g["seconds"] for g in growth_waypoints]
-        ),
-        "figures": figures,
-    }
 
 
 def _figure(
@@ -357,7 +389,7 @@ def render_markdown(results: dict[str, Any], level: int = 2) -> str:
     h = "#" * level
     floor = results["floor"]["circle"]
     lines = [
-        f"{h} Speed against the floor (issue 9)",
+        f"{h} Speed against the floor",
         "",
         f"Floor: toppra's bare core (seidel, coefficients precomputed) on the circle's grid of "
         f"{floor['gridpoints']} points, {1e3 * floor['seconds']:.1f} ms in this run; at "

@@ -64,7 +64,9 @@ LIMIT_SETS: dict[str, Limits] = {
     "gentle": Limits((2.0, 2.0), (1.0, 1.0), (10.0, 10.0), (100.0, 100.0)),
 }
 METHOD_ORDER = ("toppra", "socp", "collocation", "ruckig")
-JERK_LIMITED_METHODS = ("ruckig",)  # given the jerk limit (planner.plan.JERK_METHODS can keep one)
+JERK_LIMITED_METHODS = (
+    "ruckig",
+)  # given the jerk limit (planner.problem.JERK_METHODS can keep one)
 EQUAL_DURATION_FACTOR = 1.5  # T_eq = this x the toppra time, for the equal-duration runs
 EFFORT_WEIGHT = 0.1  # [1/(N^2 m^2)] of socp time_effort: T + w integral |tau|^2 dt
 EQ30_STRIDE = 6  # eq. 30's 73 waypoints (every 5 deg) taken every 30 deg: 13 waypoints

@@ -16,7 +16,8 @@ from benchmarks.planners.setup import JERK_LIMITED_METHODS
 from planner.errors import PlannerError
 from planner.path_timing import PathTiming
 from planner.plain import plain
-from planner.plan import METHODS, plan
+from planner.planning import METHODS, plan
+from planner.problem import PlanInput
 from planner.trajectory import Limits, Motion, MotionSequence, Trajectory
 
 __all__ = ["RESULT_KEYS", "given_limits", "limits_dict", "method_unavailable", "run_task"]
@@ -46,13 +47,15 @@ def given_limits(method: str, limits: Limits) -> Limits:
 
 def _plan(spec: dict[str, Any], limits: Limits) -> Trajectory:
     return plan(
-        spec["waypoints"],
-        limits,
-        method=spec["method"],
-        objective=spec["objective"],
-        duration=spec.get("duration"),
-        effort_weight=spec.get("effort_weight", 0.0),
-        time_limit=spec["time_limit"],
+        PlanInput(
+            spec["waypoints"],
+            limits,
+            method=spec["method"],
+            objective=spec["objective"],
+            duration=spec.get("duration"),
+            effort_weight=spec.get("effort_weight", 0.0),
+            time_limit=spec["time_limit"],
+        )
     )
 
 
@@ -87,10 +90,10 @@ RESULT_KEYS = ("problem", "limit_set", "method", "objective", "run", "duration_t
 
 
 def method_unavailable(method: str) -> str | None:
-    """Why ``method`` cannot run here (not registered in planner.plan), or None when it can."""
+    """Why ``method`` cannot run here (not registered in planner.planning), or None when it can."""
     if method in METHODS:
         return None
-    return f"method {method!r} is not in planner.plan.METHODS"
+    return f"method {method!r} is not in planner.planning.METHODS"
 
 
 def run_task(spec: dict[str, Any]) -> dict[str, Any]:

@@ -88,16 +88,17 @@ class ReferenceMotion:
 
 
 def _plan(method: str, period: float) -> ReferenceMotion:
-    from planner.plan import JERK_METHODS, plan
+    from planner.planning import plan
+    from planner.problem import JERK_METHODS, PlanInput
 
     objective, duration = PLANS[method]
     limits = PLAN_LIMITS
     if method not in JERK_METHODS:
         limits = Limits(PLAN_LIMITS.torque, PLAN_LIMITS.velocity, PLAN_LIMITS.acceleration)
-    trajectory = plan(
+    trajectory = plan(PlanInput(
         np.radians(PLAN_WAYPOINTS_DEG), limits, method=method, objective=objective,
         duration=duration,
-    )  # fmt: skip
+    ))  # fmt: skip
     return ReferenceMotion(
         f"plan_{method}",
         f"{method} ({objective}) through {list(PLAN_WAYPOINTS_DEG)} deg",

@@ -1,3 +1,3 @@
-"""One module per planning method: toppra, socp, collocation, ruckig (see planner.plan)."""
+"""One module per planning method: toppra, socp, collocation, ruckig (see planner.planning)."""
 
 __all__: list[str] = []

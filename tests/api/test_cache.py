@@ -10,10 +10,11 @@ import logging
 import numpy as np
 import pytest
 
-from api.convert import PlanJob, plan_job
 from api.logs import JsonFormatter, RequestIdFilter
-from api.plan.cache import ENTRY_OVERHEAD, PlanCache, plan_key
-from api.plan.worker import PlanResult, Rendered
+from api.plan.cache import ENTRY_OVERHEAD, PlanCache, plan_key, render_key
+from api.plan.job import PlanJob
+from api.plan.request import plan_job
+from api.plan.result import PlanResult, Rendered
 from api.schemas import PlanRequest
 from api.settings import Settings
 from planner.trajectory import TrajectorySample, Verification
@@ -44,6 +45,11 @@ def test_the_key_ignores_how_a_plan_is_rendered() -> None:
     base = job()
     assert plan_key(base) == plan_key(dataclasses.replace(base, output="png"))
     assert plan_key(base) == plan_key(dataclasses.replace(base, angle_unit="deg"))
+    renamed = job(joint_names=["yaw", "pitch"])
+    assert plan_key(base) == plan_key(renamed)  # one solve for both ...
+    assert render_key(base) != render_key(renamed)  # ... and a body for each
+    other_unit = "rad" if base.angle_unit == "deg" else "deg"
+    assert render_key(base) != render_key(dataclasses.replace(base, angle_unit=other_unit))
     assert plan_key(base) != plan_key(job(sample_period=0.002))
     assert plan_key(base) != plan_key(job(waypoints=[[0.0, 0.0], [5.0, -5.000001]]))
 

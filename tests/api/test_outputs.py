@@ -26,9 +26,10 @@ import pytest
 from rosbags.interfaces import Nodetype
 from rosbags.typesys.store import Typestore
 
-from api.convert import RAD_PER_UNIT, sample_count, sample_times
+from api.convert import RAD_PER_UNIT
 from api.main import create_app
 from api.messages import in_unit
+from api.plan.formats import preferred_output
 from api.plan.render import (
     CSV_COLUMNS,
     as_csv,
@@ -48,10 +49,11 @@ from api.plan.rosbag import (
     TF_TOPIC,
     typestore,
 )
-from api.routes.plan import ANGLE_UNIT_HEADER, preferred_output
+from api.routes.plan import ANGLE_UNIT_HEADER
 from api.schemas import AngleUnit
 from api.settings import Settings
 from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
+from planner.sampling import sample_count, sample_times
 from planner.trajectory import TrajectorySample, Verification
 from tests.api.test_rosbag import read_bag, rotation_matrices, stamp_ns
 from tests.conftest import REPO_ROOT

@@ -1,7 +1,7 @@
 """POST /v1/plan in-process: the paper's paths, units, formats, every error, timeouts.
 
 The app runs with its lifespan (a module-wide TestClient), so every plan goes through the
-solver processes; results are compared with ``planner.plan.plan`` called here directly.
+solver processes; results are compared with ``planner.planning.plan`` called here directly.
 """
 
 from __future__ import annotations
@@ -24,15 +24,16 @@ from fastapi.testclient import TestClient
 
 from api.limits import MAX_SAMPLES, MAX_WAYPOINTS
 from api.main import create_app
+from api.plan.formats import preferred_output
 from api.plan.render import CSV_COLUMNS, csv_header
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
-from api.routes.plan import preferred_output
 from api.schemas import JointTrajectory, ModelName, PlanResponse
 from api.settings import Settings
 from planner import MODEL_NAMES, InvalidInput, inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import PATH_KINDS, make_path
-from planner.plan import METHODS, OBJECTIVES, plan
+from planner.planning import METHODS, plan
+from planner.problem import OBJECTIVES, PlanInput
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 TORQUE = 2.5  # [N m] the issue's limits, both actuators
@@ -56,7 +57,7 @@ def client() -> Iterator[TestClient]:
 @functools.cache
 def reference(name: str, method: str, objective: str = "time") -> Trajectory:
     """The library's own plan of a paper path under LIMITS."""
-    return plan(PATHS[name], LIMITS, method=method, objective=objective)
+    return plan(PlanInput(PATHS[name], LIMITS, method=method, objective=objective))
 
 
 def body(waypoints: Any = EQ29_WAYPOINTS, **extra: Any) -> dict[str, Any]:
@@ -189,7 +190,7 @@ def test_default_sample_period_and_gravity_off(client: TestClient) -> None:
     result = ok(client, request)
     assert result["sample_period"] == 0.001
     assert len(result["time"]) == math.floor(result["duration"] / 0.001) + 2
-    expected = plan(EQ29_WAYPOINTS, LIMITS, gravity=False)
+    expected = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, gravity=False))
     assert result["duration"] == pytest.approx(expected.duration, rel=SAME_RTOL)
 
 
@@ -411,7 +412,7 @@ def test_a_solve_past_its_margin_is_stopped() -> None:
 
 def require_method(name: str) -> None:
     if name not in METHODS:
-        pytest.skip(f"method {name!r} is not registered in planner.plan.METHODS yet")
+        pytest.skip(f"method {name!r} is not registered in planner.planning.METHODS yet")
 
 
 def test_ruckig_respects_jerk_limits(client: TestClient) -> None:
@@ -419,9 +420,11 @@ def test_ruckig_respects_jerk_limits(client: TestClient) -> None:
     limits = {**LIMITS_JSON, "acceleration": [20.0, 20.0], "jerk": [400.0, 400.0]}
     result = ok(client, body(EQ29_WAYPOINTS, method="ruckig", limits=limits))
     expected = plan(
-        EQ29_WAYPOINTS,
-        Limits((TORQUE, TORQUE), (VELOCITY, VELOCITY), (20.0, 20.0), (400.0, 400.0)),
-        method="ruckig",
+        PlanInput(
+            EQ29_WAYPOINTS,
+            Limits((TORQUE, TORQUE), (VELOCITY, VELOCITY), (20.0, 20.0), (400.0, 400.0)),
+            method="ruckig",
+        )
     )
     assert result["method"] == "ruckig"
     assert result["duration"] == pytest.approx(expected.duration, rel=SAME_RTOL)

@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 from rosbags.rosbag2 import Reader
 
-from api.convert import sample_times
 from api.plan.render import ros_times
+from api.plan.result import PlanResult
 from api.plan.rosbag import (
     BASE_FRAME,
     JOINT_STATES_TOPIC,
@@ -25,10 +25,11 @@ from api.plan.rosbag import (
     platform_quaternions,
     typestore,
 )
-from api.plan.worker import PlanResult
 from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
 from planner.plain import plain
-from planner.plan import plan
+from planner.planning import plan
+from planner.problem import PlanInput
+from planner.sampling import sample_times
 from planner.trajectory import Limits
 
 WAYPOINTS = np.radians([[10.0, -10.0], [0.0, 5.0], [-10.0, 10.0]])  # [rad]
@@ -41,7 +42,7 @@ NAMES = ("spm_joint_a", "spm_joint_b")
 
 @pytest.fixture(scope="module")
 def result() -> PlanResult:
-    trajectory = plan(WAYPOINTS, LIMITS, method="toppra")
+    trajectory = plan(PlanInput(WAYPOINTS, LIMITS, method="toppra"))
     return PlanResult(
         method=trajectory.method,
         objective=trajectory.objective,

@@ -18,7 +18,8 @@ import pytest
 from api.problems import PROBLEM_MEDIA_TYPE
 from api.settings import Settings
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
-from planner.plan import plan
+from planner.planning import plan
+from planner.problem import PlanInput
 from planner.trajectory import Limits
 
 pytestmark = pytest.mark.server
@@ -139,7 +140,7 @@ def test_plan_equals_the_library(http: httpx.Client) -> None:
     response = http.post("/v1/plan", json=PLAN_REQUESTS[0])
     assert response.status_code == 200, response.text
     result = response.json()
-    expected = plan(EQ29_WAYPOINTS, Limits((2.5, 2.5), (2.0, 2.0)))
+    expected = plan(PlanInput(EQ29_WAYPOINTS, Limits((2.5, 2.5), (2.0, 2.0))))
     assert result["duration"] == pytest.approx(expected.duration, rel=1e-9)
     assert result["verification"]["ok"] is True
 

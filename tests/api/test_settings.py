@@ -13,7 +13,7 @@ from api.limits import (
     MAX_TIME_LIMIT,
 )
 from api.settings import Settings
-from planner.plan import DEFAULT_TIME_LIMIT
+from planner.problem import DEFAULT_TIME_LIMIT
 
 
 def test_defaults_without_variables() -> None:

@@ -148,7 +148,7 @@ def test_an_unavailable_method_is_skipped_with_its_reason() -> None:
         ("toppra", "ok"),
         ("no_such_method", "skipped"),
     ]
-    assert "not in planner.plan.METHODS" in runs[1]["error"]["message"]
+    assert "not in planner.planning.METHODS" in runs[1]["error"]["message"]
     assert method_unavailable("no_such_method") == runs[1]["error"]["message"]
     assert method_unavailable("ruckig") is None
 

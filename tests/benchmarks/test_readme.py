@@ -129,7 +129,7 @@ def test_page_and_headline(results: Path, tmp_path: Path) -> None:
     assert f"| {row['gridpoints']} | {row['ours_median'] * 1e3:.1f} |" in page
     # the targets' table first in the Speed part, under it
     speed_part = page[page.index("\n## Speed\n") :]
-    assert speed_part.index("\n### Speed against the floor (issue 9)\n") < speed_part.index(
+    assert speed_part.index("\n### Speed against the floor\n") < speed_part.index(
         "\n### toppra: ours against"
     )
     assert "| toppra, eq. 30 circle, in-process | 70.0 | 1.40 | - | - |" in speed_part

@@ -18,10 +18,10 @@ from benchmarks.fuzz import ISSUE_13_REQUESTS, REGRESSION_REQUESTS, audit, reque
 from planner import InvalidInput, Mechanism, SolverFailed, SolverTimeout, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
-from planner.plan import plan
 from planner.planners import collocation
 from planner.planners.path_problem import assemble, slowed_uniformly, stretched_to, timings_of
-from planner.problem import PlanProblem
+from planner.planning import plan
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
@@ -51,9 +51,9 @@ def test_seeded_random_requests_pass_the_audit(request_body: dict[str, Any]) -> 
 
 
 def test_toppra_meets_the_requested_tolerance() -> None:
-    fine = plan(EQ29_WAYPOINTS, LIMITS, tolerance=1e-5)
+    fine = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, tolerance=1e-5))
     for tolerance in (1e-2, 1e-3):
-        coarse = plan(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance)
+        coarse = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance))
         assert coarse.stats["tolerance"] == tolerance
         assert coarse.stats["duration_error_estimate"] <= tolerance
         # against a 100x finer solution: within the tolerance, and not slower than needed
@@ -63,7 +63,7 @@ def test_toppra_meets_the_requested_tolerance() -> None:
 
 def test_the_circle_is_within_the_tolerance_of_its_converged_duration() -> None:
     # issue 9: the converged time-optimal duration of the circle on our spline is ~1.22511 s
-    circle = plan(EQ30_WAYPOINTS, LIMITS)
+    circle = plan(PlanInput(EQ30_WAYPOINTS, LIMITS))
     assert 1.22511 * (1 - 2e-4) <= circle.duration <= 1.22511 * (1 + 1e-3)
     assert circle.stats["tightenings"] == 0  # the built-in margin sufficed
     assert circle.verification is not None and circle.verification.ok
@@ -72,12 +72,12 @@ def test_the_circle_is_within_the_tolerance_of_its_converged_duration() -> None:
 @pytest.mark.parametrize("tolerance", [0.0, 1e-9, 0.5, float("nan")])
 def test_tolerance_out_of_range_is_rejected(tolerance: float) -> None:
     with pytest.raises(InvalidInput, match="tolerance") as caught:
-        plan(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance)
+        plan(PlanInput(EQ29_WAYPOINTS, LIMITS, tolerance=tolerance))
     assert caught.value.field == "tolerance"
 
 
 def test_the_fallback_slows_a_plan_until_it_is_within_the_limits() -> None:
-    fast = plan(EQ29_WAYPOINTS, LIMITS)
+    fast = plan(PlanInput(EQ29_WAYPOINTS, LIMITS))
     tighter = Limits(torque=(2.0, 2.0), velocity=(1.5, 1.5))
     assert not fast.verify(tighter).ok
     problem = PlanProblem(make_path(EQ29_WAYPOINTS), tighter)
@@ -92,7 +92,7 @@ def test_the_fallback_slows_a_plan_until_it_is_within_the_limits() -> None:
 
 
 def test_no_fallback_where_gravity_alone_exceeds_a_limit() -> None:
-    fast = plan(EQ29_WAYPOINTS, LIMITS)
+    fast = plan(PlanInput(EQ29_WAYPOINTS, LIMITS))
     static = Limits(torque=(0.05, 0.05), velocity=(2.0, 2.0))
     assert slowed_uniformly(PlanProblem(make_path(EQ29_WAYPOINTS), static))(fast) is None
 
@@ -105,17 +105,19 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
 
     monkeypatch.setattr(collocation, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0]])
-    fastest = plan(waypoints, LIMITS, method="collocation")
+    fastest = plan(PlanInput(waypoints, LIMITS, method="collocation"))
     assert fastest.stats["fallback"] == "toppra"
     assert "Restoration_Failed" in fastest.stats["fallback_reason"]
     assert fastest.verify(LIMITS).ok
-    effort = plan(waypoints, LIMITS, method="collocation", objective="effort", duration=1.0)
+    effort = plan(
+        PlanInput(waypoints, LIMITS, method="collocation", objective="effort", duration=1.0)
+    )
     assert effort.stats["fallback"] == "toppra_slowed"
     assert effort.duration == pytest.approx(1.0, rel=1e-12)
     assert effort.verify(LIMITS).ok
     jerky = Limits((2.5, 2.5), (2.0, 2.0), None, (500.0, 500.0))  # no acceleration: no ruckig
     with pytest.raises(SolverFailed, match="Restoration_Failed"):
-        plan(waypoints, jerky, method="collocation")
+        plan(PlanInput(waypoints, jerky, method="collocation"))
 
 
 def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
@@ -138,7 +140,7 @@ def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
 
     monkeypatch.setattr(collocation, "_solve_verified", slow_then_failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
-    fastest = plan(waypoints, LIMITS, method="collocation")
+    fastest = plan(PlanInput(waypoints, LIMITS, method="collocation"))
     assert len(calls) == 2  # the first solve and the finer grid's
     assert fastest.stats["fallback"] == "toppra"
     assert "left the workspace" in fastest.stats["fallback_reason"]
@@ -174,11 +176,13 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
     monkeypatch.setattr(collocation, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
     jerky = Limits((2.5, 2.5), (2.0, 2.0), (20.0, 20.0), (200.0, 200.0))
-    fastest = plan(waypoints, jerky, method="collocation")
+    fastest = plan(PlanInput(waypoints, jerky, method="collocation"))
     assert fastest.stats["fallback"] == "ruckig"
     assert fastest.method == "collocation"
     assert fastest.verify(jerky).ok
-    effort = plan(waypoints, jerky, method="collocation", objective="effort", duration=3.0)
+    effort = plan(
+        PlanInput(waypoints, jerky, method="collocation", objective="effort", duration=3.0)
+    )
     assert effort.stats["fallback"] == "ruckig_slowed"
     assert effort.duration == pytest.approx(3.0, rel=1e-9)
     check = effort.verify(jerky)
@@ -195,11 +199,15 @@ def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
         raise SolverFailed("Clarabel ended with status InsufficientProgress", field="method")
 
     monkeypatch.setattr(socp, "solve_socp", failing)
-    fastest = plan(EQ29_WAYPOINTS, LIMITS, method="socp")
+    fastest = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp"))
     assert fastest.stats["fallback"] == "toppra" and fastest.method == "socp"
-    assert fastest.duration == pytest.approx(plan(EQ29_WAYPOINTS, LIMITS).duration, rel=1e-12)
+    assert fastest.duration == pytest.approx(
+        plan(PlanInput(EQ29_WAYPOINTS, LIMITS)).duration, rel=1e-12
+    )
     assert fastest.verify(LIMITS).ok
-    slow = plan(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=1.5)
+    slow = plan(
+        PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=1.5)
+    )
     assert slow.stats["fallback"] == "toppra_slowed"
     assert slow.duration == pytest.approx(1.5, rel=1e-12)
     assert slow.verify(LIMITS).ok
@@ -212,10 +220,12 @@ def test_socp_answers_its_own_optimum_where_clarabel_stalled() -> None:
     limits = Limits(
         (0.6330565959264715, 0.6165627509902121), (0.5673159002749179, 0.8340573106003487)
     )
-    convex = plan(EQ29_WAYPOINTS, limits, method="socp")
+    convex = plan(PlanInput(EQ29_WAYPOINTS, limits, method="socp"))
     assert convex.stats.get("fallback") is None
     assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
-    assert convex.duration == pytest.approx(plan(EQ29_WAYPOINTS, limits).duration, rel=1e-5)
+    assert convex.duration == pytest.approx(
+        plan(PlanInput(EQ29_WAYPOINTS, limits)).duration, rel=1e-5
+    )
     assert convex.verify(limits).ok
 
 
@@ -246,7 +256,7 @@ def test_socp_tries_clarabel_again_with_each_setting_until_one_solves(
             return solution
 
     monkeypatch.setattr(socp.clarabel, "DefaultSolver", Stalling)
-    convex = plan(EQ29_WAYPOINTS, LIMITS, method="socp")
+    convex = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp"))
     assert tried == list(socp.ATTEMPTS)
     assert convex.stats.get("fallback") is None and convex.verify(LIMITS).ok
     assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
@@ -274,7 +284,7 @@ def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
         acceleration=(rates[1], rates[1]),
         jerk=(rates[2], rates[2]),
     )
-    chain = plan(waypoints, limits, method="collocation", time_limit=0.5)
+    chain = plan(PlanInput(waypoints, limits, method="collocation", time_limit=0.5))
     assert chain.stats["fallback"] == "ruckig"
     assert "Maximum_WallTime_Exceeded" in chain.stats["fallback_reason"]
     assert chain.verify(limits).ok
@@ -323,11 +333,13 @@ SKEWED_PEAK = {
 
 def _skewed_peak_plan(**extra: Any) -> Any:
     return plan(
-        np.radians(SKEWED_PEAK["waypoints"]),
-        SKEWED_PEAK["limits"],
-        model=SKEWED_PEAK["model"],
-        path=SKEWED_PEAK["path"],
-        **extra,
+        PlanInput(
+            np.radians(SKEWED_PEAK["waypoints"]),
+            SKEWED_PEAK["limits"],
+            model=SKEWED_PEAK["model"],
+            path=SKEWED_PEAK["path"],
+            **extra,
+        )
     )
 
 

@@ -15,7 +15,7 @@ from planner import InvalidInput, plotting
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import actuator_rates, differential_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS, eq30
-from planner.plan import plan
+from planner.planning import plan
 from planner.plotting import (
     DEFAULT_SIZE,
     AngleUnit,
@@ -25,6 +25,7 @@ from planner.plotting import (
     new_figure,
     plot_trajectory,
 )
+from planner.problem import PlanInput
 from planner.trajectory import Limits, TrajectorySample
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -72,7 +73,7 @@ def test_limits_and_waypoints_are_drawn() -> None:
 
 def test_planned_trajectory_plots() -> None:
     limits = Limits(torque=(1.0, 1.0), velocity=(1.0, 1.0))
-    trajectory = plan(EQ29_WAYPOINTS, limits)
+    trajectory = plan(PlanInput(EQ29_WAYPOINTS, limits))
     png = plot_trajectory(
         trajectory.resample(0.01), limits, trajectory.waypoint_times, angle_unit="deg",
         waypoints=EQ29_WAYPOINTS,
@@ -186,6 +187,6 @@ def test_importing_planner_and_plotting_does_not_import_matplotlib() -> None:
 
 
 def test_importing_the_planners_does_not_import_matplotlib() -> None:
-    # planner.plan imports each method's module on first use (toppra's imports pyplot)
-    result = no_matplotlib_after("planner, planner.plan")
+    # planner.planning imports each method's module on first use (toppra's imports pyplot)
+    result = no_matplotlib_after("planner, planner.planning")
     assert result.returncode == 0, result.stderr

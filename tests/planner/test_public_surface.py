@@ -5,7 +5,10 @@ from __future__ import annotations
 import ast
 import importlib
 import pkgutil
+from collections import Counter
 from pathlib import Path
+
+import pytest
 
 import planner
 
@@ -14,6 +17,7 @@ EXPECTED = {
     "differential_kinematics", "jacobian", "inverse_jacobian", "condition_number",
     "actuator_path", "actuator_torque", "path_torque_coefficients", "reachable",
     "PlannerError", "InvalidInput", "Unreachable", "Infeasible", "SolverFailed", "SolverTimeout",
+    "plan", "PlanInput", "Limits", "Trajectory",
 }  # fmt: skip
 
 
@@ -36,7 +40,9 @@ def test_every_module_declares_what_it_exports() -> None:
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("planner", "api", "benchmarks")
 MAX_MODULE_LINES = 600  # [lines] a module is one concern, roughly a screen of contents
-BEING_SPLIT: set[str] = set()  # issue 10: every oversized module is split (perf.py last)
+# [lines] the longest function of each package: a longer one does several things
+MAX_FUNCTION_LINES = {"planner": 80, "api": 80, "benchmarks": 120}
+MAX_PREFIXED = 2  # modules of one folder named PREFIX_*.py: three or more are a package PREFIX/
 
 
 def _modules() -> dict[str, Path]:
@@ -75,7 +81,32 @@ def test_no_module_is_over_600_lines() -> None:
         for path in _modules().values()
         if (n := len(path.read_text().splitlines())) > MAX_MODULE_LINES
     }
-    assert set(long) <= BEING_SPLIT, long
+    assert not long, long
+
+
+def test_no_function_is_longer_than_its_package_allows() -> None:
+    long = []
+    for path in _modules().values():
+        package = path.relative_to(ROOT).parts[0]
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                assert node.end_lineno is not None
+                lines = node.end_lineno - node.lineno + 1
+                if lines > MAX_FUNCTION_LINES[package]:
+                    long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines})")
+    assert not long, long
+
+
+@pytest.mark.parametrize("root", [*PACKAGES, "tests"])
+def test_folders_not_name_prefixes(root: str) -> None:
+    crowded = []
+    for folder in {p.parent for p in (ROOT / root).rglob("*.py")}:
+        stems = [p.stem.removeprefix("test_") for p in folder.glob("*.py")]
+        prefixes = Counter(stem.split("_")[0] for stem in stems if "_" in stem.strip("_"))
+        crowded += [
+            f"{folder.relative_to(ROOT)}/{k}_*" for k, n in prefixes.items() if n > MAX_PREFIXED
+        ]
+    assert not crowded, crowded
 
 
 def test_no_import_cycle() -> None:
@@ -103,8 +134,7 @@ def test_no_import_cycle() -> None:
 
 
 def test_one_objectives_table() -> None:
-    from planner import plan, problem
+    from planner import planning, problem
 
-    assert plan.OBJECTIVES is problem.OBJECTIVES
-    assert set(problem.OBJECTIVES) == set(plan.METHODS)
+    assert set(problem.OBJECTIVES) == set(planning.METHODS)
     assert problem.OBJECTIVES["ruckig"] == ("time",)

@@ -193,10 +193,11 @@ def test_a_sequence_takes_each_one_sided_value_from_the_part_on_that_side() -> N
     part's first, from the left the previous part's last: they differ, the platform having
     stopped with one acceleration and started with another (issue 13's fuzz: socp's torque
     1 + 1.6e-6 x its limit just after a waypoint, unseen by the dense check)."""
-    from planner.plan import plan
+    from planner.planning import plan
+    from planner.problem import PlanInput
 
     waypoints = np.radians([[-3.61, -5.221], [-10.112, -4.538], [1.596, -11.787], [-5.952, -9.63]])
-    trajectory = plan(waypoints, Limits((2.5, 2.5), (2.0, 2.0)), path="linear")
+    trajectory = plan(PlanInput(waypoints, Limits((2.5, 2.5), (2.0, 2.0)), path="linear"))
     motion = trajectory.motion
     assert isinstance(motion, MotionSequence) and len(motion.parts) >= 3
     for k in range(1, len(motion.parts)):

@@ -21,7 +21,8 @@ from planner.mujoco.replay import (
 )
 from planner.mujoco.simulation import Simulation, platform_angles
 from planner.paper_motions import eq29, eq30
-from planner.plan import plan
+from planner.planning import plan
+from planner.problem import PlanInput
 from planner.trajectory import Limits, TrajectorySample
 
 KINEMATICS_TOL = 1e-9  # [rad] the benchmark's threshold is 1e-6; MuJoCo reaches 1e-12
@@ -76,7 +77,7 @@ def test_mujoco_inverse_dynamics_equals_rigid_body_not_paper(
 
 def test_mujoco_inverse_dynamics_of_a_plan(sim: Simulation) -> None:
     limits = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0))
-    trajectory = plan(np.radians([[5.0, -5.0], [-5.0, 5.0]]), limits, method="toppra")
+    trajectory = plan(PlanInput(np.radians([[5.0, -5.0], [-5.0, 5.0]]), limits, method="toppra"))
     ref = _every(reference(trajectory, 1e-3), 25)
     assert np.abs(check_kinematics(sim, ref)).max() < KINEMATICS_TOL
     assert np.abs(check_inverse_dynamics(sim, ref).rigid - ref.torque).max() < TORQUE_TOL

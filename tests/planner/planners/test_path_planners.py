@@ -10,11 +10,11 @@ import pytest
 from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
-from planner.plan import plan
 from planner.planners.path_problem import uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
-from planner.problem import Deadline, PlanProblem
+from planner.planning import plan
+from planner.problem import Deadline, PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
@@ -29,7 +29,9 @@ def planned(name: str, method: str, model: str, **kw: Any) -> Trajectory:
     """Plans are shared between tests: each costs up to a second or two."""
     key = (name, method, model, tuple(sorted(kw.items())))
     if key not in _cache:
-        _cache[key] = plan(PAPER[name], kw.pop("limits", LIMITS), method=method, model=model, **kw)
+        _cache[key] = plan(
+            PlanInput(PAPER[name], kw.pop("limits", LIMITS), method=method, model=model, **kw)
+        )
     return _cache[key]
 
 
@@ -86,8 +88,8 @@ def test_random_waypoints_both_methods(seed: int) -> None:
             break
         except InvalidInput:
             continue
-    fast = plan(waypoints, LIMITS, method="toppra")
-    convex = plan(waypoints, LIMITS, method="socp")
+    fast = plan(PlanInput(waypoints, LIMITS, method="toppra"))
+    convex = plan(PlanInput(waypoints, LIMITS, method="socp"))
     assert_within_limits(fast)
     assert_within_limits(convex)
     assert abs(convex.stats["certificate"]["relative_gap"]) < CERTIFICATE_TOL
@@ -95,7 +97,7 @@ def test_random_waypoints_both_methods(seed: int) -> None:
 
 def test_acceleration_limits_are_respected() -> None:
     limits = Limits((2.5, 2.5), (2.0, 2.0), acceleration=(5.0, 5.0))
-    fast = plan(EQ29_WAYPOINTS, limits, method="toppra")
+    fast = plan(PlanInput(EQ29_WAYPOINTS, limits, method="toppra"))
     check = fast.verify(limits)
     assert check.ok and check.max_acceleration_ratio is not None
     assert max(check.max_acceleration_ratio) > 0.99
@@ -127,7 +129,7 @@ def test_socp_leaving_out_slack_rows_finds_the_full_programs_optimum(
 
 
 def test_start_and_end_path_speed() -> None:
-    fast = plan(EQ29_WAYPOINTS, LIMITS, start_speed=0.2, end_speed=0.1)
+    fast = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, start_speed=0.2, end_speed=0.1))
     sample = fast.at([0.0, fast.duration])
     np.testing.assert_allclose(np.linalg.norm(sample.phi_dot, axis=1), [0.2, 0.1], rtol=1e-9)
     assert fast.verify(LIMITS).ok
@@ -136,12 +138,12 @@ def test_start_and_end_path_speed() -> None:
 def test_linear_path_stops_at_every_waypoint() -> None:
     waypoints = np.radians([[0, 0], [10, 0], [10, 10]])
     for method in ("toppra", "socp"):
-        trajectory = plan(waypoints, LIMITS, method=method, path="linear")
+        trajectory = plan(PlanInput(waypoints, LIMITS, method=method, path="linear"))
         sample = trajectory.at(trajectory.waypoint_times)
         np.testing.assert_allclose(sample.phi, waypoints, atol=1e-9)
         np.testing.assert_allclose(sample.phi_dot, 0.0, atol=1e-9)
         assert trajectory.verify(LIMITS).ok
-    spline = plan(waypoints, LIMITS)
+    spline = plan(PlanInput(waypoints, LIMITS))
     assert spline.duration < trajectory.duration  # not stopping is faster
 
 
@@ -180,13 +182,15 @@ def _uniformly_slowed(trajectory: Trajectory, duration: float) -> np.ndarray:
 
 def test_too_short_a_cycle_time_is_infeasible_and_says_the_shortest() -> None:
     with pytest.raises(Infeasible, match=r"the shortest is 0\.50") as caught:
-        plan(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=0.3)
+        plan(
+            PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp", objective="peak_torque", duration=0.3)
+        )
     assert caught.value.field == "duration"
 
 
 def test_static_gravity_above_the_limit_names_the_waypoint() -> None:
     with pytest.raises(Infeasible) as caught:
-        plan(EQ29_WAYPOINTS, Limits((0.3, 2.5), (2.0, 2.0)))
+        plan(PlanInput(EQ29_WAYPOINTS, Limits((0.3, 2.5), (2.0, 2.0))))
     message = caught.value.message
     assert "static gravity torque of actuator 1 at waypoint" in message
     assert "above its 0.3 N m limit" in message
@@ -208,10 +212,10 @@ def test_static_gravity_above_the_limit_names_the_waypoint() -> None:
 )
 def test_invalid_requests_name_their_field(kwargs: dict[str, Any], field: str) -> None:
     with pytest.raises(InvalidInput) as caught:
-        plan(EQ29_WAYPOINTS, LIMITS, **kwargs)
+        plan(PlanInput(EQ29_WAYPOINTS, LIMITS, **kwargs))
     assert caught.value.field == field
 
 
 def test_a_solver_out_of_time_says_so() -> None:
     with pytest.raises(SolverTimeout):
-        plan(EQ30_WAYPOINTS, LIMITS, time_limit=1e-3)
+        plan(PlanInput(EQ30_WAYPOINTS, LIMITS, time_limit=1e-3))

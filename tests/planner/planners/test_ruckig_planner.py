@@ -24,7 +24,6 @@ from planner import (
 )
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
-from planner.plan import METHODS, OBJECTIVES, plan
 from planner.planners.ruckig import (
     CHAININGS,
     MAX_SCALE_STEPS,
@@ -35,7 +34,8 @@ from planner.planners.ruckig import (
     actuator_jerk,
     plan_ruckig,
 )
-from planner.problem import PlanProblem
+from planner.planning import METHODS, plan
+from planner.problem import OBJECTIVES, PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, VERIFY_PERIOD, Limits, MotionSequence, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
@@ -61,7 +61,7 @@ def planned(
     key = (waypoints.tobytes(), limits, chaining)
     if key not in _cache:
         if chaining == "auto":
-            _cache[key] = plan(waypoints, limits, method="ruckig")
+            _cache[key] = plan(PlanInput(waypoints, limits, method="ruckig"))
         else:
             problem = PlanProblem(make_path(waypoints), limits)
             _cache[key] = plan_ruckig(problem, chaining=chaining)
@@ -317,7 +317,7 @@ def test_missing_acceleration_or_jerk_limit_is_invalid_input() -> None:
         values[name] = None  # type: ignore[assignment]
         limits = Limits((2.5, 2.5), (2.0, 2.0), **values)
         with pytest.raises(InvalidInput) as error:
-            plan(EQ29_WAYPOINTS, limits, method="ruckig")
+            plan(PlanInput(EQ29_WAYPOINTS, limits, method="ruckig"))
         assert error.value.field == f"limits.{name}"
         assert name in error.value.message
 
@@ -330,7 +330,7 @@ def test_static_gravity_above_the_torque_limit_is_infeasible() -> None:
     torque = 0.9 * float(static[k, i])
     limits = Limits((torque, torque), LIMITS.velocity, LIMITS.acceleration, LIMITS.jerk)
     with pytest.raises(Infeasible) as error:
-        plan(waypoints, limits, method="ruckig")
+        plan(PlanInput(waypoints, limits, method="ruckig"))
     assert error.value.field == "limits.torque" and error.value.index == i
     assert f"actuator {i + 1} at waypoint {k}" in error.value.message
     assert f"{static[k, i]:.4g} N m" in error.value.message
@@ -338,10 +338,14 @@ def test_static_gravity_above_the_torque_limit_is_infeasible() -> None:
 
 def test_other_inputs_are_rejected() -> None:
     with pytest.raises(InvalidInput) as error:
-        plan(EQ29_WAYPOINTS, LIMITS, method="ruckig", start_speed=0.1)
+        plan(PlanInput(EQ29_WAYPOINTS, LIMITS, method="ruckig", start_speed=0.1))
     assert error.value.field == "start_speed"
     with pytest.raises(InvalidInput) as error:
-        plan(EQ29_WAYPOINTS, LIMITS, method="ruckig", objective="peak_torque", duration=1.0)
+        plan(
+            PlanInput(
+                EQ29_WAYPOINTS, LIMITS, method="ruckig", objective="peak_torque", duration=1.0
+            )
+        )
     assert error.value.field == "objective"
     with pytest.raises(InvalidInput) as error:
         plan_ruckig(PlanProblem(make_path(EQ29_WAYPOINTS), LIMITS), chaining="sometimes")  # type: ignore[arg-type]

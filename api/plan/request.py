@@ -1,0 +1,84 @@
+"""A plan request (``api.schemas.PlanRequest``) mapped to the library's one input.
+
+``plan_job`` is the one place where the HTTP schema meets ``planner.problem.PlanInput``: angles,
+rates and limits converted from the request's ``angle_unit`` to SI (each within the service's
+limits, named by field and index), the service's ``time_limit`` setting applied, and the
+rendering kept apart (``PlanJob``: the input, and how to render its result). Every other check
+of the options is the library's, made once when the ``PlanInput`` is built.
+"""
+
+from __future__ import annotations
+
+from api.convert import limit_pair_to_si, mechanism, pairs_to_si, scalar_to_si, working_mode
+from api.limits import (
+    MAX_ABS_ACCELERATION,
+    MAX_ABS_ANGLE,
+    MAX_ABS_JERK,
+    MAX_ABS_RATE,
+    MAX_SAMPLES,
+)
+from api.plan.job import Output, PlanJob
+from api.schemas import AngleUnit, PlanLimits, PlanRequest
+from api.settings import Settings
+from planner.errors import InvalidInput
+from planner.problem import PlanInput
+from planner.trajectory import Limits
+
+__all__ = ["plan_job"]
+
+
+def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
+    """The job of ``body``, rendered as ``output``; InvalidInput naming the field if refused."""
+    time_limit = settings.default_time_limit if body.time_limit is None else body.time_limit
+    if time_limit > settings.max_time_limit:
+        raise InvalidInput(
+            f"time_limit = {time_limit:g} s is above this service's limit of "
+            f"{settings.max_time_limit:g} s",
+            field="time_limit",
+        )
+    if body.joint_names[0] == body.joint_names[1]:
+        raise InvalidInput(
+            f"joint_names[1] = {body.joint_names[1]!r} repeats joint_names[0]: the two "
+            "actuators need distinct joint names",
+            field="joint_names",
+            index=1,
+        )
+    unit = body.angle_unit
+    request = PlanInput(
+        pairs_to_si(body.waypoints, unit, "waypoints", MAX_ABS_ANGLE, "rad"),
+        _limits(body.limits, unit),
+        method=body.method,
+        objective=body.objective,
+        duration=body.duration,
+        effort_weight=body.effort_weight,
+        tolerance=body.tolerance,
+        time_limit=time_limit,
+        model=body.model,
+        mech=mechanism(body.mechanism, unit),
+        mode=working_mode(body.working_mode),
+        gravity=body.gravity,
+        path=body.path,
+        start_speed=scalar_to_si(body.start_speed, unit, "start_speed", MAX_ABS_RATE, "rad/s"),
+        end_speed=scalar_to_si(body.end_speed, unit, "end_speed", MAX_ABS_RATE, "rad/s"),
+        sample_period=body.sample_period,
+        max_samples=MAX_SAMPLES,
+    )
+    return PlanJob(request, output, unit, body.joint_names)
+
+
+def _limits(limits: PlanLimits, unit: AngleUnit) -> Limits:
+    """The request's limits in SI, each rate within the service's limit."""
+
+    def optional(
+        values: tuple[float, float] | None, name: str, limit: float, si: str
+    ) -> tuple[float, float] | None:
+        return None if values is None else limit_pair_to_si(values, unit, name, limit, si)
+
+    return Limits(
+        torque=limits.torque,
+        velocity=limit_pair_to_si(limits.velocity, unit, "limits.velocity", MAX_ABS_RATE, "rad/s"),
+        acceleration=optional(
+            limits.acceleration, "limits.acceleration", MAX_ABS_ACCELERATION, "rad/s^2"
+        ),
+        jerk=optional(limits.jerk, "limits.jerk", MAX_ABS_JERK, "rad/s^3"),
+    )

@@ -1,0 +1,145 @@
+"""The collocation NLP solved by Ipopt, and tightened until its motion verifies.
+
+``_solve`` is one Ipopt solve of a built NLP (``nlp._build``): its solution vector, statistics
+and multipliers, or the error its return status means (SolverTimeout, Infeasible,
+SolverFailed). ``_solve_verified`` starts from the guide (``guess``), checks the motion densely
+and, where a limit is still exceeded between the check points, tightens it and solves again
+warm, from the previous primal-dual point (``planner.problem.solve_verified``).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import Infeasible, SolverFailed, SolverTimeout, Unreachable
+from planner.planners.collocation.guess import _initial_guess
+from planner.planners.collocation.motion import CollocationMotion, _polynomial
+from planner.planners.collocation.nlp import (
+    _build,
+    _Layout,
+    _Structure,
+    _structure,
+    bounds_and_parameters,
+)
+from planner.problem import Deadline, PlanProblem, solve_verified
+from planner.trajectory import Limits, Trajectory
+
+__all__ = ["INFEASIBLE", "SUCCESS", "TIMEOUT"]
+
+FloatArray = NDArray[np.float64]
+
+# Ipopt's return statuses, by what they mean for the plan
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_Iterations_Exceeded")
+INFEASIBLE = ("Infeasible_Problem_Detected",)
+
+
+def _solve(
+    problem: PlanProblem,
+    structure: _Structure,
+    limits: Limits,
+    duration: float | None,
+    x0: FloatArray,
+    deadline: Deadline,
+    multipliers: tuple[FloatArray, FloatArray] | None = None,
+) -> tuple[FloatArray, dict[str, object], tuple[FloatArray, FloatArray]]:
+    """One Ipopt solve from ``x0`` (and, warm, the previous solve's ``multipliers`` of the
+    bounds and constraints): the solution, its statistics and its multipliers."""
+    deadline.check("collocation planner")
+    nlp = _build(structure, warm=multipliers is not None)
+    lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
+    started = time.perf_counter()
+    start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
+    result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
+    stats = nlp.solver.stats()
+    status = str(stats.get("return_status", "unknown"))
+    info: dict[str, object] = {
+        "iterations": int(stats.get("iter_count", 0)),
+        "solver_status": status,
+        "objective_value": float(result["f"]),
+        "ipopt_time": time.perf_counter() - started,
+    }
+    if status in TIMEOUT:
+        raise SolverTimeout(
+            f"Ipopt stopped at its budget ({status}: {info['iterations']} iterations, "
+            f"{structure.time_limit:g} s)",
+            field="time_limit",
+        )
+    if status in INFEASIBLE:
+        raise Infeasible(
+            f"collocation: Ipopt found the problem locally infeasible ({status})", field="limits"
+        )
+    if status not in SUCCESS:
+        raise SolverFailed(f"collocation: Ipopt ended with {status}", field="method")
+    lam = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
+    return np.asarray(result["x"]).ravel(), info, lam
+
+
+def _motion(
+    problem: PlanProblem, layout: _Layout, per_segment: int, x: FloatArray
+) -> CollocationMotion:
+    """The motion of the solution ``x`` (size,): knots at the cumulated interval lengths, each
+    segment's T split into ``per_segment`` equal intervals."""
+    v = layout.unpack(x)
+    h = np.repeat(v["T"] / per_segment, per_segment)[:, None]
+    a0, a1 = _polynomial(v["u"][:-1], v["u"][1:], h)
+    return CollocationMotion(
+        times=np.concatenate([[0.0], np.cumsum(h[:, 0])]),
+        phi=v["phi"],
+        dphi=v["dphi"],
+        a0=a0,
+        a1=a1,
+        model=problem.model,
+        mech=problem.mech,
+        mode=problem.mode,
+        gravity=problem.gravity,
+    )
+
+
+def _solve_verified(
+    problem: PlanProblem,
+    guide: Trajectory,
+    objective: str,
+    duration: float | None,
+    per_segment: int | None,
+    deadline: Deadline,
+) -> Trajectory:
+    """Collocation for ``objective`` from ``guide``, tightened until it verifies.
+
+    Each re-solve starts from the previous solution and its multipliers. A motion that leaves
+    the workspace is the optimiser's, not the caller's input's: it raises SolverFailed (which
+    the entry point answers with a fallback), not Unreachable.
+    """
+    structure = _structure(problem, objective, per_segment)
+    layout = _build(structure).layout
+    last: dict[str, Any] = {"x": _initial_guess(guide, structure, duration), "lam": None}
+
+    def solve(limits: Limits) -> Trajectory:
+        x, info, lam = _solve(
+            problem, structure, limits, duration, last["x"], deadline, last["lam"]
+        )
+        last.update(x=x, lam=lam)
+        info.update(gridpoints=structure.intervals + 1, intervals_per_segment=structure.per_segment)
+        return Trajectory(
+            motion=_motion(problem, layout, structure.per_segment, x),
+            method="collocation",
+            objective=objective,
+            model=problem.model,
+            waypoint_times=np.concatenate([[0.0], np.cumsum(layout.unpack(x)["T"])]),
+            mech=problem.mech,
+            mode=problem.mode,
+            gravity=problem.gravity,
+            stats=info,
+        )
+
+    try:
+        return solve_verified(problem, solve, "collocation", deadline)
+    except Unreachable as error:  # the optimiser's motion, not the user's input, left it
+        raise SolverFailed(
+            f"collocation: the optimised motion left the workspace: {error.message}",
+            field="method",
+        ) from error

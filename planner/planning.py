@@ -1,0 +1,94 @@
+"""The library's entry point: plan a trajectory through platform-orientation waypoints.
+
+One input, ``planner.problem.PlanInput`` (waypoints, limits, method, objective, model,
+mechanism and the options, SI), and one result: every method returns the same ``Trajectory``:
+
+- ``toppra``: time-optimal along the path (TOPP-RA);
+- ``socp``: the same path problem as a convex program (Clarabel): time, time plus effort, or
+  the smallest peak torque for a given duration; certifies ``toppra``;
+- ``collocation``: CasADi direct collocation, the shape between waypoints free: minimum
+  effort or peak torque for a duration, or minimum time;
+- ``ruckig``: time-optimal jerk-limited motion in actuator space.
+
+The methods' modules are imported when a method is first used (toppra's brings matplotlib).
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+
+from planner.path import make_path
+from planner.problem import (
+    OBJECTIVES,
+    PATH_METHODS,
+    Deadline,
+    PlanInput,
+    PlanProblem,
+    sampled_within_limits,
+)
+from planner.trajectory import Trajectory
+
+__all__ = ["METHODS", "plan"]
+
+
+def _method(module: str, name: str) -> Callable[[PlanProblem], Trajectory]:
+    """The planner ``name`` of ``planner.planners.<module>``, imported on its first call."""
+
+    def run(problem: PlanProblem) -> Trajectory:
+        planner: Callable[[PlanProblem], Trajectory] = getattr(
+            importlib.import_module(f"planner.planners.{module}"), name
+        )
+        return planner(problem)
+
+    run.__name__ = run.__qualname__ = name
+    return run
+
+
+# The planning methods, by the names OBJECTIVES lists (planner.problem)
+METHODS: dict[str, Callable[[PlanProblem], Trajectory]] = {
+    "toppra": _method("toppra", "plan_toppra"),
+    "socp": _method("socp", "plan_socp"),
+    "collocation": _method("collocation", "plan_collocation"),
+    "ruckig": _method("ruckig", "plan_ruckig"),
+}
+assert set(METHODS) == set(OBJECTIVES)
+
+
+def plan(request: PlanInput) -> Trajectory:
+    """The trajectory ``request`` asks for (``PlanInput``: waypoints, limits and options, SI).
+
+    With ``request.sample_period``, the trajectory is also sampled every that long
+    (``Trajectory.samples``), each sample within the limits: a limit a sample exceeds is
+    tightened and the problem solved again (``planner.problem.sampled_within_limits``).
+    Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
+    """
+    deadline = Deadline(request.time_limit)
+    problem = PlanProblem(
+        path=make_path(
+            request.waypoints,
+            request.path,
+            request.mech,
+            request.mode,
+            check_workspace=request.method in PATH_METHODS,
+        ),
+        limits=request.limits,
+        model=request.model,
+        mech=request.mech,
+        mode=request.mode,
+        gravity=request.gravity,
+        objective=request.objective,
+        duration=request.duration,
+        effort_weight=request.effort_weight,
+        start_speed=request.start_speed,
+        end_speed=request.end_speed,
+        time_limit=request.time_limit,
+        tolerance=request.tolerance,
+    )
+    solve = METHODS[request.method]
+    trajectory = solve(problem)
+    if request.sample_period is None:
+        return trajectory
+    return sampled_within_limits(
+        problem, solve, trajectory, request.sample_period, deadline, request.max_samples
+    )
