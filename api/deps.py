@@ -1,14 +1,16 @@
 """Dependencies of the routes, as ``Annotated`` aliases.
 
 Each is ``async``: FastAPI runs a plain function dependency in a worker thread, two thread hops
-per plan for what is an attribute lookup.
+per plan for what is an attribute lookup. Each takes the ``HTTPConnection``, so that a WebSocket
+route (api.routes.stream) has them too.
 """
 
 from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import Depends, Request
+from fastapi import Depends
+from starlette.requests import HTTPConnection
 
 from api.plan.service import PlanService
 from api.settings import Settings
@@ -21,15 +23,15 @@ __all__ = [
 ]
 
 
-async def get_settings(request: Request) -> Settings:
+async def get_settings(connection: HTTPConnection) -> Settings:
     """The settings the running app was built with."""
-    settings: Settings = request.app.state.settings
+    settings: Settings = connection.app.state.settings
     return settings
 
 
-async def get_plan_service(request: Request) -> PlanService:
+async def get_plan_service(connection: HTTPConnection) -> PlanService:
     """What answers the plans of the running app (created by its lifespan)."""
-    service: PlanService | None = getattr(request.app.state, "plans", None)
+    service: PlanService | None = getattr(connection.app.state, "plans", None)
     if service is None:
         raise RuntimeError("the app's solver pool is not running: serve the app with its lifespan")
     return service

@@ -4,12 +4,14 @@
 handler in front of uvicorn's own. On the first SIGTERM the service starts draining: ``/readyz``
 answers 503 (a load balancer takes it out), a new plan gets 503 ``draining`` with Retry-After,
 every other route still answers, and the plans in flight run on. Once none is left, or when the
-grace period (``Settings.grace_period``) is over, uvicorn's handler is called: uvicorn stops
+grace period (``Settings.grace_period``) is over, the open ``/v1/stream`` sessions are asked to
+close (``closing``: each answers its frame in progress, then closes with 1001, going away; at
+most SESSION_CLOSE_TIMEOUT), and uvicorn's handler is called: uvicorn stops
 listening, finishes its connections and runs the lifespan's shutdown, which stops the solver
 processes. If the grace period ran out, ``on_grace_over`` (the pool's ``close``) is called first,
 so that the plans still running end at once (503) instead of holding uvicorn's shutdown. A
 second SIGTERM stops at once. Under a TestClient (not the main thread) nothing is installed and
-``begin`` can be called directly.
+``begin`` and ``close_sessions`` can be called directly.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from api.metrics import PLANS_IN_FLIGHT
 __all__ = ["Drain", "Draining"]
 
 log = logging.getLogger(__name__)
+SESSION_CLOSE_TIMEOUT = 2.0  # [s] for the open sessions to close once the plans are done
 
 
 class Draining(Exception):
@@ -45,6 +48,10 @@ class Drain:
         self.in_flight = 0
         self._idle = asyncio.Event()
         self._idle.set()
+        self.sessions = 0  # open /v1/stream sessions (api.routes.stream)
+        self.closing = asyncio.Event()  # set when the open sessions are to close
+        self._no_sessions = asyncio.Event()
+        self._no_sessions.set()
         self._previous: Any = None  # the SIGTERM handler before ours (uvicorn's)
         self._loop: asyncio.AbstractEventLoop | None = None
         self._stopping: asyncio.Task[None] | None = None
@@ -52,8 +59,7 @@ class Drain:
     @contextlib.contextmanager
     def plan(self) -> Iterator[None]:
         """Count one plan in flight for the block; raise Draining if the service is stopping."""
-        if self.draining:
-            raise Draining("the service is stopping and takes no new plans")
+        self.check()
         self.in_flight += 1
         self._idle.clear()
         PLANS_IN_FLIGHT.inc()
@@ -64,6 +70,34 @@ class Drain:
             PLANS_IN_FLIGHT.dec()
             if self.in_flight == 0:
                 self._idle.set()
+
+    def check(self) -> None:
+        """Raise Draining if the service is stopping."""
+        if self.draining:
+            raise Draining("the service is stopping and takes no new plans")
+
+    @contextlib.contextmanager
+    def session(self) -> Iterator[None]:
+        """Count one open ``/v1/stream`` session for the block (it watches ``closing``)."""
+        self.sessions += 1
+        self._no_sessions.clear()
+        try:
+            yield
+        finally:
+            self.sessions -= 1
+            if self.sessions == 0:
+                self._no_sessions.set()
+
+    async def close_sessions(self, timeout: float = SESSION_CLOSE_TIMEOUT) -> bool:
+        """Ask the open sessions to close and wait for them, at most ``timeout`` [s]; whether
+        all closed."""
+        self.closing.set()
+        try:
+            await asyncio.wait_for(self._no_sessions.wait(), timeout)
+        except TimeoutError:
+            log.warning("%d stream sessions still open after %g s", self.sessions, timeout)
+            return False
+        return True
 
     def begin(self) -> None:
         """Start draining: no new plans from now on."""
@@ -108,6 +142,7 @@ class Drain:
         async def stop() -> None:
             if not await self.wait() and self.on_grace_over is not None:
                 self.on_grace_over()
+            await self.close_sessions()
             self._pass_on(signum, frame)
 
         self._stopping = asyncio.ensure_future(stop())

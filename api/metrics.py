@@ -12,6 +12,12 @@ name                                type       labels, meaning
                                                or collocation intervals) of a solved plan
 ``spm_plan_cache_total``            counter    result (hit, miss): solves saved by the cache
 ``spm_worker_resident_memory_bytes`` gauge     worker (its index): resident memory [B]
+``spm_stream_sessions_open``        gauge      ``/v1/stream`` sessions open now
+``spm_stream_sessions_total``       counter    ``/v1/stream`` sessions opened
+``spm_stream_updates_total``        counter    status (200, 422, ..., superseded): frames
+                                               of ``/v1/stream`` answered
+``spm_stream_update_seconds``       histogram  a ``/v1/stream`` frame from its arrival to
+                                               its answer [s]
 ``process_*``, ``python_*``                    the standard process metrics of the server
 ==================================  =========  =============================================
 
@@ -48,6 +54,10 @@ __all__ = [
     "PLAN_DURATION",
     "PLAN_GRIDPOINTS",
     "PLAN_QUEUE",
+    "STREAM_SESSIONS",
+    "STREAM_SESSIONS_OPEN",
+    "STREAM_UPDATES",
+    "STREAM_UPDATE_SECONDS",
     "WORKER_RESTARTS",
     "WorkerMemory",
     "exposition",
@@ -87,6 +97,21 @@ PLAN_CACHE = Counter(
     "spm_plan_cache_total",
     "Plans answered from the result cache (hit) or solved (miss)",
     ("result",),
+)
+# Not a gauge ``spm_stream_sessions``: that is the family name of the counter below.
+STREAM_SESSIONS_OPEN = Gauge(
+    "spm_stream_sessions_open", "/v1/stream sessions open now", multiprocess_mode="livesum"
+)
+STREAM_SESSIONS = Counter("spm_stream_sessions_total", "/v1/stream sessions opened")
+STREAM_UPDATES = Counter(
+    "spm_stream_updates_total",
+    "/v1/stream frames answered, by status (HTTP, or superseded)",
+    ("status",),
+)
+STREAM_UPDATE_SECONDS = Histogram(
+    "spm_stream_update_seconds",
+    "Time from a /v1/stream frame's arrival to its answer",
+    buckets=DURATION_BUCKETS,
 )
 
 

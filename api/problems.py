@@ -27,6 +27,9 @@ Which status each error gets:
 A 503 is only where waiting helps, and carries ``Retry-After`` (RETRY_AFTER seconds). Every 5xx
 carries ``request_id`` (the response's X-Request-ID, on every log line of the request). Problem
 types other than ``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
+
+``problem_of`` gives the problem of an exception as a dict: the handlers answer with it, and
+``/v1/stream`` (api.routes.stream) sends it in a frame.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ from api.limits import RETRY_AFTER
 from api.messages import in_unit, request_angle_unit
 from api.plan.pool import PoolBusy, WorkerFailed
 from api.request_id import current_request_id
+from api.schemas import AngleUnit
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -59,6 +63,7 @@ from planner.errors import (
 __all__ = [
     "BODY_TOO_LARGE",
     "DRAINING",
+    "FASTAPI_PARSE_ERROR",
     "INVALID_INPUT",
     "MAX_REPORTED_ERRORS",
     "PLAN_PROBLEM_RESPONSES",
@@ -69,6 +74,8 @@ __all__ = [
     "ProblemType",
     "add_problem_handlers",
     "internal_error_handler",
+    "problem_body",
+    "problem_of",
     "problem_response",
     "status_of",
 ]
@@ -79,7 +86,7 @@ BLANK = "about:blank"
 
 log = logging.getLogger(__name__)
 MAX_REPORTED_ERRORS = 100  # schema violations listed in one problem; the count names the rest
-_FASTAPI_PARSE_ERROR = "There was an error parsing the body"  # its 400 for unreadable JSON
+FASTAPI_PARSE_ERROR = "There was an error parsing the body"  # its 400 for unreadable JSON
 
 
 @dataclass(frozen=True)
@@ -158,6 +165,21 @@ PLAN_PROBLEM_RESPONSES: dict[int | str, dict[str, Any]] = {
 }
 
 
+def problem_body(
+    status: int,
+    title: str,
+    detail: str,
+    type_uri: str = BLANK,
+    extensions: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The members of a problem; ``extensions`` are added as top-level members."""
+    body: dict[str, Any] = {"type": type_uri, "title": title, "status": status, "detail": detail}
+    body.update(extensions or {})
+    if status >= 500:
+        body["request_id"] = current_request_id()
+    return body
+
+
 def problem_response(
     status: int,
     title: str,
@@ -167,18 +189,21 @@ def problem_response(
     headers: Mapping[str, str] | None = None,
 ) -> JSONResponse:
     """A problem+json response; ``extensions`` are added as top-level members."""
-    body: dict[str, Any] = {"type": type_uri, "title": title, "status": status, "detail": detail}
-    body.update(extensions or {})
-    if status >= 500:
-        body["request_id"] = current_request_id()
-    return JSONResponse(body, status_code=status, media_type=PROBLEM_MEDIA_TYPE, headers=headers)
+    return _respond(problem_body(status, title, detail, type_uri, extensions), headers)
+
+
+def _respond(problem: dict[str, Any], headers: Mapping[str, str] | None = None) -> JSONResponse:
+    """``problem`` as a problem+json response; a 503 says when to retry (unless ``headers``)."""
+    status = problem["status"]
+    if headers is None and status == 503:
+        headers = {"Retry-After": str(RETRY_AFTER)}
+    return JSONResponse(problem, status_code=status, media_type=PROBLEM_MEDIA_TYPE, headers=headers)
 
 
 def _typed_problem(
     kind: ProblemType, detail: str, extensions: Mapping[str, Any] | None = None
-) -> JSONResponse:
-    headers = {"Retry-After": str(RETRY_AFTER)} if kind.status == 503 else None
-    return problem_response(kind.status, kind.title, detail, kind.uri, extensions, headers)
+) -> dict[str, Any]:
+    return problem_body(kind.status, kind.title, detail, kind.uri, extensions)
 
 
 def _problem_type(exc: PlannerError) -> ProblemType:
@@ -188,11 +213,28 @@ def _problem_type(exc: PlannerError) -> ProblemType:
     return INVALID_INPUT  # unreachable: PlannerError itself is in the table
 
 
+def problem_of(exc: Exception, angle_unit: AngleUnit = "rad") -> dict[str, Any]:
+    """The problem the handlers below answer ``exc`` with (api.routes.stream sends it in a
+    frame); ``angle_unit``: the request's, that of a PlannerError's detail. A 404 or 405 says
+    more in its handler, which knows the request's path and method."""
+    if isinstance(exc, PlannerError):
+        detail = in_unit(exc.message, angle_unit)  # one unit per response
+        return _typed_problem(_problem_type(exc), detail, {"field": exc.field, "index": exc.index})
+    for cls, kind in _SERVICE_PROBLEMS.items():
+        if isinstance(exc, cls):
+            detail = _SERVICE_DETAILS[kind].format(exc)
+            return _typed_problem(kind, detail, {"field": None, "index": None})
+    if isinstance(exc, RequestValidationError):
+        return _validation_problem(exc)
+    if isinstance(exc, StarletteHTTPException):
+        return _http_problem(exc.status_code, str(exc.detail))
+    return _internal_problem()
+
+
 async def planner_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """A library error: its kind's status, its message, field and index."""
     assert isinstance(exc, PlannerError)
-    detail = in_unit(exc.message, request_angle_unit(request))  # one unit per response
-    return _typed_problem(_problem_type(exc), detail, {"field": exc.field, "index": exc.index})
+    return _respond(problem_of(exc, request_angle_unit(request)))
 
 
 def status_of(exc: Exception) -> int:
@@ -219,9 +261,7 @@ _SERVICE_DETAILS = {
 
 async def service_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """The service cannot take the plan now (busy, its solver process died, stopping): 503."""
-    kind = next(k for cls, k in _SERVICE_PROBLEMS.items() if isinstance(exc, cls))
-    detail = _SERVICE_DETAILS[kind].format(exc)
-    return _typed_problem(kind, detail, {"field": None, "index": None})
+    return _respond(problem_of(exc))
 
 
 def _pointer(parts: Sequence[str | int]) -> str:
@@ -267,6 +307,10 @@ def _issue(error: Mapping[str, Any]) -> dict[str, Any]:
 async def validation_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """A request that does not match its schema: 422 with every violation listed."""
     assert isinstance(exc, RequestValidationError)
+    return _respond(problem_of(exc))
+
+
+def _validation_problem(exc: RequestValidationError) -> dict[str, Any]:
     errors = exc.errors()
     issues = [_issue(e) for e in errors[:MAX_REPORTED_ERRORS]]
     if not issues:  # not raised by FastAPI, but keep the handler total
@@ -283,33 +327,44 @@ async def validation_error_handler(request: Request, exc: Exception) -> JSONResp
     return _typed_problem(INVALID_INPUT, detail, {"field": field, "index": index, "errors": issues})
 
 
-async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
-    """404, 405 and the like: ``about:blank`` with the status's own title."""
-    assert isinstance(exc, StarletteHTTPException)
-    status = exc.status_code
+def _http_problem(status: int, detail: str) -> dict[str, Any]:
+    """``about:blank`` with the status's own title."""
     try:
         phrase = HTTPStatus(status).phrase
     except ValueError:
         phrase = "Error"
-    detail = str(exc.detail)
-    if status == 400 and detail == _FASTAPI_PARSE_ERROR:
+    if status == 400 and detail == FASTAPI_PARSE_ERROR:
         detail = "the request body could not be parsed as JSON (not UTF-8, or nested too deeply)"
-    elif status == 404 and detail == phrase:
-        detail = f"{request.url.path} is not a route of this service (see /docs)"
-    elif status == 405 and detail == phrase:
-        allowed = (exc.headers or {}).get("Allow", "")
-        detail = f"{request.method} is not allowed on {request.url.path}; allowed: {allowed}"
-    return problem_response(status, phrase, detail, headers=exc.headers)
+    return problem_body(status, phrase, detail)
+
+
+async def http_error_handler(request: Request, exc: Exception) -> JSONResponse:
+    """404, 405 and the like: ``about:blank`` with the status's own title."""
+    assert isinstance(exc, StarletteHTTPException)
+    problem = problem_of(exc)
+    if problem["detail"] == problem["title"]:  # Starlette's default detail: say which route
+        if exc.status_code == 404:
+            problem["detail"] = f"{request.url.path} is not a route of this service (see /docs)"
+        elif exc.status_code == 405:
+            allowed = (exc.headers or {}).get("Allow", "")
+            problem["detail"] = (
+                f"{request.method} is not allowed on {request.url.path}; allowed: {allowed}"
+            )
+    return _respond(problem, exc.headers)
+
+
+def _internal_problem() -> dict[str, Any]:
+    return problem_body(
+        500,
+        HTTPStatus.INTERNAL_SERVER_ERROR.phrase,
+        "the service failed on this request; the failure has been logged",
+    )
 
 
 async def internal_error_handler(request: Request, exc: Exception) -> JSONResponse:
     """Anything not handled above is a bug of the service: log it, say nothing about it."""
     log.error("unhandled error on %s %s", request.method, request.url.path, exc_info=exc)
-    return problem_response(
-        500,
-        HTTPStatus.INTERNAL_SERVER_ERROR.phrase,
-        "the service failed on this request; the failure has been logged",
-    )
+    return _respond(_internal_problem())
 
 
 def add_problem_handlers(app: FastAPI) -> None:

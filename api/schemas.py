@@ -54,6 +54,7 @@ __all__ = [
     "PlanLimits",
     "PlanRequest",
     "PlanResponse",
+    "PlanStart",
     "Problem",
     "WorkingModeName",
     "WorkspaceRequest",
@@ -201,6 +202,19 @@ class PlanLimits(_Request):
     )
 
 
+class PlanStart(_Request):
+    """The actuators' measured state a plan starts from (a robot in motion)."""
+
+    position: Pair = Field(description="[angle_unit] actuator angles (theta1, theta2)")
+    velocity: Pair = Field((0.0, 0.0), description="[angle_unit/s] actuator rates")
+    acceleration: Pair = Field(
+        (0.0, 0.0),
+        description="[angle_unit/s^2] actuator accelerations: matched by the jerk-limited "
+        "methods (ruckig, collocation with a jerk limit); the others start with the "
+        "acceleration their timing needs",
+    )
+
+
 class PlanRequest(_BranchRequest):
     """A plan through platform-orientation waypoints; see POST /v1/plan."""
 
@@ -227,8 +241,15 @@ class PlanRequest(_BranchRequest):
         }
     )
 
-    waypoints: Annotated[list[Pair], Field(min_length=2, max_length=MAX_WAYPOINTS)] = Field(
-        description="[angle_unit] platform orientations (phi_y, phi_x) to pass in order"
+    waypoints: Annotated[list[Pair], Field(min_length=1, max_length=MAX_WAYPOINTS)] = Field(
+        description="[angle_unit] platform orientations (phi_y, phi_x) to pass in order: at "
+        "least 2, the first the start; with start, the targets still to reach (at least 1)"
+    )
+    start: PlanStart | None = Field(
+        None,
+        description="the actuators' current state: the motion begins at its orientation with "
+        "exactly its velocity (and, for the jerk-limited methods, its acceleration); default: "
+        "at rest at waypoints[0]",
     )
     method: MethodName = Field(PLAN_DEFAULTS["method"], description="planning method")
     objective: ObjectiveName = Field(

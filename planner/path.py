@@ -43,7 +43,8 @@ class PathPiece:
     """One smooth piece of a path, on ``0 <= s <= length`` [rad].
 
     ``knots``: s of the waypoints it passes (first 0, last ``length``), shape (K,);
-    ``first_waypoint``: index, in the user's list, of the waypoint at ``s = 0``.
+    ``first_waypoint``: index, in the user's list, of the waypoint at ``s = 0`` (-1: the start
+    pose before them).
     """
 
     spline: CubicSpline
@@ -87,49 +88,51 @@ def make_path(
     mech: Mechanism = Mechanism(),
     mode: WorkingMode = DEFAULT_WORKING_MODE,
     check_workspace: bool = True,
+    start: FloatArray | None = None,
+    start_tangent: FloatArray | None = None,
 ) -> Path:
     """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
 
-    Rejects fewer than 2 waypoints, non-finite values, waypoints outside the workspace,
+    ``start`` (2,) [rad]: a pose before the waypoints where the path begins (a moving robot's),
+    and ``start_tangent`` (2,), a unit vector: the direction the path leaves it in (the spline's,
+    or the first linear segment's, first derivative there; otherwise its ends are natural).
+    Rejects fewer than 2 poses, non-finite values, waypoints outside the workspace,
     consecutive duplicates, and (with ``check_workspace``) a path that leaves the workspace
-    between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment. A method
-    that does not follow the path (ruckig) checks its own motion instead.
+    between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment and the
+    index in ``waypoints`` (segment k ends at waypoint k; with a start, segment 0 leaves it). A
+    method that does not follow the path (ruckig) checks its own motion instead.
     """
     if kind not in PATH_KINDS:
         raise InvalidInput(
             f"unknown path {kind!r}: choose one of {', '.join(PATH_KINDS)}", field="path"
         )
-    points = as_poses(waypoints, "waypoints")
+    targets = as_poses(waypoints, "waypoints")
+    inverse_kinematics(targets, mech, mode, field="waypoints")
+    offset = 0 if start is None else 1  # poses before waypoints[0]
+    points = targets if start is None else np.concatenate([np.reshape(start, (1, 2)), targets])
     if len(points) < 2:
         raise InvalidInput(
             f"a path needs at least 2 waypoints, got {len(points)}", field="waypoints"
         )
-    inverse_kinematics(points, mech, mode, field="waypoints")
     chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
-    duplicate = np.flatnonzero(chords < DUPLICATE_TOL)
-    if duplicate.size:
-        i = int(duplicate[0])
-        raise InvalidInput(
-            f"waypoints {i} and {i + 1} are the same pose "
-            f"({np.degrees(points[i, 0]):.6g}, {np.degrees(points[i, 1]):.6g}) deg: "
-            "remove the duplicate",
-            field="waypoints",
-            index=i + 1,
-        )
+    _reject_duplicates(points, chords, offset)
+    first = "natural" if start_tangent is None else (1, np.asarray(start_tangent, dtype=float))
     if kind == "spline":
         knots = np.concatenate([[0.0], np.cumsum(chords)])
         closed = len(points) > 2 and np.linalg.norm(points[-1] - points[0]) < DUPLICATE_TOL
         if closed:
             points = points.copy()
             points[-1] = points[0]
-        spline = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
-        pieces: tuple[PathPiece, ...] = (PathPiece(spline, knots, 0),)
+        periodic = closed and start_tangent is None
+        bc = "periodic" if periodic else _ends(first)
+        spline = CubicSpline(knots, points, axis=0, bc_type=bc)
+        pieces: tuple[PathPiece, ...] = (PathPiece(spline, knots, -offset),)
     else:
         pieces = tuple(
             PathPiece(
-                CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+                CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type=_ends(first, i)),
                 np.array([0.0, chords[i]]),
-                i,
+                i - offset,
             )
             for i in range(len(chords))
         )
@@ -137,6 +140,34 @@ def make_path(
     if check_workspace:
         _check_inside_workspace(path, mech, mode)
     return path
+
+
+def _ends(first: object, piece: int = 0) -> object:
+    """CubicSpline's ``bc_type``: ``first`` at the start of piece 0, natural elsewhere."""
+    if piece > 0 or first == "natural":
+        return "natural"
+    return (first, (2, np.zeros(2)))
+
+
+def _reject_duplicates(points: FloatArray, chords: FloatArray, offset: int) -> None:
+    """InvalidInput naming the first pose of ``points`` that repeats the one before it."""
+    duplicate = np.flatnonzero(chords < DUPLICATE_TOL)
+    if not duplicate.size:
+        return
+    i = int(duplicate[0])
+    pose = f"({np.degrees(points[i, 0]):.6g}, {np.degrees(points[i, 1]):.6g}) deg"
+    if i < offset:
+        raise InvalidInput(
+            f"waypoints[0] is the start pose {pose}: list only the targets still to reach",
+            field="waypoints",
+            index=0,
+        )
+    raise InvalidInput(
+        f"waypoints {i - offset} and {i + 1 - offset} are the same pose {pose}: remove the "
+        "duplicate",
+        field="waypoints",
+        index=i + 1 - offset,
+    )
 
 
 def _check_inside_workspace(path: Path, mech: Mechanism, mode: WorkingMode) -> None:
@@ -163,12 +194,16 @@ def _check_inside_workspace(path: Path, mech: Mechanism, mode: WorkingMode) -> N
             why = ""
         except Unreachable as error:
             why = ": " + error.message.split("unreachable: ", 1)[-1]
+        which = (
+            "the path from the start to waypoint 0"
+            if segment < 0
+            else f"path segment {segment} (waypoints {segment} to {segment + 1})"
+        )
         raise Unreachable(
-            f"path segment {segment} (waypoints {segment} to {segment + 1}) leaves the "
-            f"workspace at phi = ({np.degrees(phi[j, 0]):.4g}, "
+            f"{which} leaves the workspace at phi = ({np.degrees(phi[j, 0]):.4g}, "
             f"{np.degrees(phi[j, 1]):.4g}) deg{why}",
             field="waypoints",
-            index=segment,
+            index=max(segment, 0),
         )
 
 

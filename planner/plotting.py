@@ -3,7 +3,7 @@
 Figures are ``matplotlib.figure.Figure`` on their own Agg canvas (no pyplot, no global backend
 state). ``plot_trajectory`` keeps, per thread, the figure of each picture structure it drew last
 (at most CACHED_LAYOUTS, none above CACHED_PIXELS) and replaces only the data on the next
-picture: building the axes, ticks, legends and 4 x 73 waypoint lines was a third of the eq. 30
+picture: building the axes, ticks, legends and 4 x 73 waypoint lines is a third of the eq. 30
 circle's picture (measured on a loaded machine: 282 ms of 825 ms; 14 ms reused). A reused
 figure draws the same bytes as one built anew (tests/planner/test_plotting.py), holds no trajectory
 data between pictures, and threads never share one, so it is safe in a server thread;
@@ -53,6 +53,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 AngleUnit = Literal["rad", "deg"]
+Bound = tuple[float, float] | None  # a limit of both actuators, or none
 ANGLE_UNITS: tuple[AngleUnit, ...] = ("rad", "deg")
 
 DPI = 100  # [pixel/inch] figure resolution: sizes are given in pixels
@@ -305,17 +306,8 @@ def plot_trajectory(
     _check_size(size)
     scale = 180.0 / np.pi if angle_unit == "deg" else 1.0
     t = np.asarray(sample.time, dtype=float)
-    marks = np.empty(0) if waypoint_times is None else np.asarray(waypoint_times, dtype=float)
-    if marks.ndim != 1 or not np.all(np.isfinite(marks)):
-        raise InvalidInput("waypoint_times must be a finite 1-D array [s]", field="waypoint_times")
-    if waypoints is None:
-        points = np.column_stack([np.interp(marks, t, sample.phi[:, j]) for j in range(2)])
-    else:
-        points = np.atleast_2d(np.asarray(waypoints, dtype=float))
-        if points.ndim != 2 or points.shape[1] != 2:
-            raise InvalidInput(
-                f"waypoints must have shape (K, 2), got {points.shape}", field="waypoints"
-            )
+    marks = _waypoint_marks(waypoint_times)
+    points = _waypoint_poses(sample, t, marks, waypoints)
     bounds = (
         (None, None, None)
         if limits is None
@@ -329,6 +321,50 @@ def plot_trajectory(
             len(points) > 0,
         )
     )
+    _draw_rows(layout, sample, t, marks, bounds, angle_unit, scale)
+    _draw_path(layout, sample, points, angle_unit, scale)
+    layout.title.set_text(title or "")
+    try:
+        return figure_png(layout.figure)
+    finally:
+        _release(layout)
+
+
+def _waypoint_marks(waypoint_times: ArrayLike | None) -> FloatArray:
+    """The waypoint times (K,) [s] to mark, checked (none when not given)."""
+    marks = np.empty(0) if waypoint_times is None else np.asarray(waypoint_times, dtype=float)
+    if marks.ndim != 1 or not np.all(np.isfinite(marks)):
+        raise InvalidInput("waypoint_times must be a finite 1-D array [s]", field="waypoint_times")
+    return marks
+
+
+def _waypoint_poses(
+    sample: TrajectorySample, t: FloatArray, marks: FloatArray, waypoints: ArrayLike | None
+) -> FloatArray:
+    """The waypoints (K, 2) [rad] to mark on the path, checked: as given, or else the sampled
+    poses at the waypoint times ``marks`` (K,) [s] (t (N,) [s] the sample's times)."""
+    if waypoints is None:
+        return np.column_stack([np.interp(marks, t, sample.phi[:, j]) for j in range(2)])
+    points = np.atleast_2d(np.asarray(waypoints, dtype=float))
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise InvalidInput(
+            f"waypoints must have shape (K, 2), got {points.shape}", field="waypoints"
+        )
+    return points
+
+
+def _draw_rows(
+    layout: _Layout,
+    sample: TrajectorySample,
+    t: FloatArray,
+    marks: FloatArray,
+    bounds: tuple[Bound, Bound, Bound],
+    angle_unit: AngleUnit,
+    scale: float,
+) -> None:
+    """The four rows' data: angle, velocity, acceleration (each times ``scale``, rad to
+    ``angle_unit``) and torque [N m] against t (N,) [s], ``bounds`` (velocity, acceleration,
+    torque limits, or None) as dashed lines and the waypoint times ``marks`` (K,) [s] dotted."""
     rows = (
         ("theta", f"angle [{angle_unit}]", scale, None),
         ("theta_dot", f"velocity [{angle_unit}/s]", scale, bounds[0]),
@@ -351,6 +387,16 @@ def plot_trajectory(
         axes.set_ylabel(label)
         _rescale(axes, marks)
 
+
+def _draw_path(
+    layout: _Layout,
+    sample: TrajectorySample,
+    points: FloatArray,
+    angle_unit: AngleUnit,
+    scale: float,
+) -> None:
+    """The path's data: the sampled platform poses in the (phi_y, phi_x) plane, the waypoints
+    ``points`` (K, 2) [rad] and the start, times ``scale`` (rad to ``angle_unit``)."""
     path = layout.path_axes
     phi = np.asarray(sample.phi, dtype=float) * scale
     layout.path_line.set_data(phi[:, 0], phi[:, 1])
@@ -360,11 +406,6 @@ def plot_trajectory(
     path.set_xlabel(rf"$\varphi_y$ [{angle_unit}]")
     path.set_ylabel(rf"$\varphi_x$ [{angle_unit}]")
     _rescale(path, np.empty(0))
-    layout.title.set_text(title or "")
-    try:
-        return figure_png(layout.figure)
-    finally:
-        _release(layout)
 
 
 def _release(layout: _Layout) -> None:

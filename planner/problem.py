@@ -19,6 +19,7 @@ from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind
 from planner.sampling import require_period, require_sample_count
+from planner.start import StartState
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
@@ -85,9 +86,12 @@ class PlanInput:
     mech: Mechanism = TABLE1
     mode: WorkingMode = DEFAULT_WORKING_MODE  # the inverse-kinematics branch
     gravity: bool = True  # include the gravity torque
+    # -- where the motion starts: at rest at waypoints[0], or from a measured actuator state
+    # (then ``waypoints`` lists the targets still to reach, one or more)
+    start: StartState | None = None
     # -- the path through the waypoints (path methods)
     path: PathKind = "spline"  # spline: C2 cubic through them; linear: stop at each
-    start_speed: float = 0.0  # [rad/s] path speed |d phi/dt| at the first waypoint
+    start_speed: float = 0.0  # [rad/s] path speed |d phi/dt| at waypoints[0] (without start)
     end_speed: float = 0.0  # [rad/s] path speed at the last waypoint
     # -- the samples returned (``Trajectory.samples``), each checked against the limits
     sample_period: float | None = None  # [s]; None: no samples
@@ -108,6 +112,12 @@ class PlanInput:
             )
         for name in ("effort_weight", "start_speed", "end_speed"):
             _require_positive(self, name, allow_zero=True)
+        if self.start is not None and self.start_speed:
+            raise InvalidInput(
+                "start_speed goes with a plan from rest at waypoints[0]: with start, the path "
+                "leaves the start pose at the speed of start.velocity; leave start_speed out",
+                field="start_speed",
+            )
         _require_positive(self, "time_limit")
         low, high = TOLERANCE_RANGE
         if not (math.isfinite(self.tolerance) and low <= self.tolerance <= high):
@@ -317,7 +327,7 @@ def sampled_within_limits(
     caller returns), every one within the limits.
 
     The dense check places a peak between its evaluations by parabolas, and a sample can fall
-    nearer the peak than they do (a coarser check once let one through at 1 + 1.2e-6). Where a
+    nearer the peak than they do, above a limit by a few 1e-6 that the check did not see. Where a
     sample exceeds a limit, that limit is tightened by the sample's excess and ``solve`` run on
     the tightened problem again, at most SAMPLE_TIGHTENINGS times, each answer checked densely
     against the problem's own limits. The returned verification covers the samples; a sampling

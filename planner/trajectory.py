@@ -427,9 +427,9 @@ def _segment_peaks(
     Where the parabola's vertex lies inside the segment and above (1 - PEAK_BAND) of the bound,
     the quantity is evaluated at the vertex and REFINE_STEP of the segment either side of it,
     and then at the vertex of the parabola through those three: a peak that the half-segment
-    parabola places off by a fraction of the segment (a skewed one; at 2 ms segments that left
-    1.2e-6 over a torque limit unseen in the fuzz) is found. The result is the largest of every
-    value computed.
+    parabola places off by a fraction of the segment (a skewed one, which a single parabola
+    over a 2 ms segment can place a few 1e-6 too low) is found. The result is the largest of
+    every value computed.
     """
     names = tuple(bounds)
     times = evaluation_times(t)

@@ -3,7 +3,7 @@ service does it.
 
 ``validate`` parses and validates a JSON body as FastAPI does (``json.loads``, then the model in
 python mode, locations under ``body``); ``plan_job`` converts a plan request with
-``api.convert.plan_job``; every refusal is rendered by the service's own problem handlers
+``api.plan.request.plan_job``; every refusal is rendered by the service's own problem handlers
 (``api.problems``) into a ``RequestFailed`` carrying the service's status and bytes, and the
 exit status: EXIT_INVALID for invalid input, EXIT_SOLVER for a plan the solver could not make.
 ``build_request`` applies the ``plan`` command's convenience flags to a request body.

@@ -18,10 +18,11 @@ from api.limits import (
     MAX_SAMPLES,
 )
 from api.plan.job import Output, PlanJob
-from api.schemas import AngleUnit, PlanLimits, PlanRequest
+from api.schemas import AngleUnit, PlanLimits, PlanRequest, PlanStart
 from api.settings import Settings
 from planner.errors import InvalidInput
 from planner.problem import PlanInput
+from planner.start import StartState
 from planner.trajectory import Limits
 
 __all__ = ["plan_job"]
@@ -57,6 +58,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         mech=mechanism(body.mechanism, unit),
         mode=working_mode(body.working_mode),
         gravity=body.gravity,
+        start=None if body.start is None else _start(body.start, unit),
         path=body.path,
         start_speed=scalar_to_si(body.start_speed, unit, "start_speed", MAX_ABS_RATE, "rad/s"),
         end_speed=scalar_to_si(body.end_speed, unit, "end_speed", MAX_ABS_RATE, "rad/s"),
@@ -64,6 +66,19 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         max_samples=MAX_SAMPLES,
     )
     return PlanJob(request, output, unit, body.joint_names)
+
+
+def _start(start: PlanStart, unit: AngleUnit) -> StartState:
+    """The request's start state in SI, each value within the service's limits."""
+
+    def pair(values: tuple[float, float], name: str, limit: float, si: str) -> tuple[float, float]:
+        return limit_pair_to_si(values, unit, f"start.{name}", limit, si)
+
+    return StartState(
+        position=pair(start.position, "position", MAX_ABS_ANGLE, "rad"),
+        velocity=pair(start.velocity, "velocity", MAX_ABS_RATE, "rad/s"),
+        acceleration=pair(start.acceleration, "acceleration", MAX_ABS_ACCELERATION, "rad/s^2"),
+    )
 
 
 def _limits(limits: PlanLimits, unit: AngleUnit) -> Limits:

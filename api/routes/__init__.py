@@ -2,7 +2,7 @@
 
 from fastapi import APIRouter
 
-from api.routes import health, model, plan, playground, sim, workspace
+from api.routes import health, model, plan, playground, sim, stream, workspace
 
 __all__ = ["api_router"]
 
@@ -10,6 +10,7 @@ api_router = APIRouter()
 api_router.include_router(health.router)
 api_router.include_router(model.router)
 api_router.include_router(plan.router)
+api_router.include_router(stream.router)
 api_router.include_router(workspace.router)
 api_router.include_router(playground.router)
 api_router.include_router(sim.router)

@@ -116,14 +116,14 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
         knots = piece.knots
         k = int(np.argmin(np.abs(knots - s[n])))
         if abs(knots[k] - s[n]) < 1e-9:
-            where = f"at waypoint {piece.first_waypoint + k}"
+            where = f"at {_pose_name(piece.first_waypoint + k)}"
         else:
             k = int(np.searchsorted(knots, s[n]) - 1)
             phi, _, _ = piece.evaluate(s[n : n + 1])
             where = (
-                f"between waypoints {piece.first_waypoint + k} and "
-                f"{piece.first_waypoint + k + 1}, at phi = ({np.degrees(phi[0, 0]):.4g}, "
-                f"{np.degrees(phi[0, 1]):.4g}) deg"
+                f"between {_pose_name(piece.first_waypoint + k)} and "
+                f"{_pose_name(piece.first_waypoint + k + 1)}, at phi = "
+                f"({np.degrees(phi[0, 0]):.4g}, {np.degrees(phi[0, 1]):.4g}) deg"
             )
         error = Infeasible(
             f"the static gravity torque of actuator {i + 1} {where} is {static[n, i]:.4g} N m, "
@@ -238,3 +238,8 @@ def stretched_to(timings: list[PathTiming], duration: float) -> list[PathTiming]
     total = sum(t.duration for t in timings)
     factor = (total / duration) ** 2
     return [PathTiming(t.piece, t.grid, t.x * factor) for t in timings]
+
+
+def _pose_name(index: int) -> str:
+    """How a message names the path's pose ``index``: a waypoint, or (-1) the start pose."""
+    return "the start pose" if index < 0 else f"waypoint {index}"

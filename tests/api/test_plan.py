@@ -36,7 +36,7 @@ from planner.planning import METHODS, plan
 from planner.problem import OBJECTIVES, PlanInput
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
-TORQUE = 2.5  # [N m] the limits, both actuators
+TORQUE = 2.5  # [N m] the torque limit of both actuators (the paper's eq. 29 case)
 VELOCITY = 2.0  # [rad/s]
 LIMITS = Limits((TORQUE, TORQUE), (VELOCITY, VELOCITY))
 LIMITS_JSON = {"torque": [TORQUE, TORQUE], "velocity": [VELOCITY, VELOCITY]}

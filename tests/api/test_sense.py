@@ -21,7 +21,7 @@ from tests.conftest import REPO_ROOT
 DOC = REPO_ROOT / "docs" / "simulation.md"
 DOC_RTOL = 1e-6  # the doc shows 10 significant digits
 DOC_ATOL = 1e-9
-MOMENT_TOL = 1e-3  # [N m] the bound on the moment recovered in simulation
+MOMENT_TOL = 1e-3  # [N m] how close the moment recovered in simulation must come
 BLOCK = re.compile(r"```(\w*)\n(.*?)```", re.DOTALL)
 
 

@@ -29,7 +29,7 @@ with warnings.catch_warnings():
 
 DEG = math.pi / 180.0
 REPO_ROOT = Path(__file__).resolve().parents[2]
-OWN = {"alpha1": 30, "alpha2": 35, "beta": 40}  # [deg] the issue's mechanism
+OWN = {"alpha1": 30, "alpha2": 35, "beta": 40}  # [deg] a mechanism other than Table 1
 # Anything that would make a browser fetch from another host: a scheme-relative or absolute URL.
 FOREIGN = re.compile(r"(?:https?:|wss?:|ftp:)?//[A-Za-z0-9.-]+\.[A-Za-z]{2,}|url\(\s*['\"]?https?:")
 
@@ -82,7 +82,7 @@ def test_workspace_in_rad_is_the_same_grid(client: TestClient) -> None:
 
 
 def test_a_mechanism_of_ones_own_in_one_request(client: TestClient) -> None:
-    """The issue's case: 91 x 91 poses that took 8281 IK requests, in one; the batch IK with
+    """A 91 x 91 grid, 8281 poses that would take as many IK requests, in one; the batch IK with
     null rows agrees pose by pose."""
     request = {"angle_unit": "deg", "phi_y": [-45, 45], "phi_x": [-45, 45], "step": 1,
                "mechanism": OWN, "working_mode": "negative"}  # fmt: skip

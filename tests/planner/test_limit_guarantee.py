@@ -1,7 +1,8 @@
-"""The limit guarantee (issue 13): every returned sample within every limit, no feasible request
-refused, each method checked along the motion it returns; and toppra's requested accuracy.
+"""The limit guarantee: every returned sample within every limit, no feasible request refused,
+each method checked along the motion it returns; and toppra's requested accuracy.
 
-The seeded audit is ``benchmarks.fuzz`` at a small size, with the issue's own requests.
+The seeded audit is ``benchmarks.fuzz`` at a small size, with its fixed requests
+(``ISSUE_13_REQUESTS``, ``REGRESSION_REQUESTS``).
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from benchmarks.fuzz import ISSUE_13_REQUESTS, REGRESSION_REQUESTS, audit, reque
 from planner import InvalidInput, Mechanism, SolverFailed, SolverTimeout, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
-from planner.planners import collocation
+from planner.planners.collocation import plan as collocation_plan
 from planner.planners.path_problem import assemble, slowed_uniformly, stretched_to, timings_of
 from planner.planning import plan
 from planner.problem import PlanInput, PlanProblem
@@ -62,7 +63,7 @@ def test_toppra_meets_the_requested_tolerance() -> None:
 
 
 def test_the_circle_is_within_the_tolerance_of_its_converged_duration() -> None:
-    # issue 9: the converged time-optimal duration of the circle on our spline is ~1.22511 s
+    # the converged time-optimal duration of the circle on our spline is ~1.22511 s
     circle = plan(PlanInput(EQ30_WAYPOINTS, LIMITS))
     assert 1.22511 * (1 - 2e-4) <= circle.duration <= 1.22511 * (1 + 1e-3)
     assert circle.stats["tightenings"] == 0  # the built-in margin sufficed
@@ -103,7 +104,7 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
     def failing(*args: Any, **kwargs: Any) -> Any:
         raise SolverFailed("collocation: Ipopt ended with Restoration_Failed", field="method")
 
-    monkeypatch.setattr(collocation, "_solve_verified", failing)
+    monkeypatch.setattr(collocation_plan, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0]])
     fastest = plan(PlanInput(waypoints, LIMITS, method="collocation"))
     assert fastest.stats["fallback"] == "toppra"
@@ -123,8 +124,8 @@ def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(
 def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    # fuzz, seed 31: the first solve verified slower than toppra, the finer grid's solve left the
-    # workspace (before, at Ipopt's budget: a SolverTimeout), and the request was refused
+    # the first solve verifies slower than toppra and the finer grid's solve fails (its motion
+    # leaves the workspace, or Ipopt runs out of its budget): the verified toppra motion answers
     calls: list[int | None] = []
 
     def slow_then_failing(
@@ -138,7 +139,7 @@ def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
         slower = stretched_to(timings, 1.1 * guide.duration)  # verified, slower than toppra
         return assemble(problem, slower, "collocation", {"intervals_per_segment": 4})
 
-    monkeypatch.setattr(collocation, "_solve_verified", slow_then_failing)
+    monkeypatch.setattr(collocation_plan, "_solve_verified", slow_then_failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
     fastest = plan(PlanInput(waypoints, LIMITS, method="collocation"))
     assert len(calls) == 2  # the first solve and the finer grid's
@@ -149,7 +150,8 @@ def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
 
 
 def test_ruckig_is_not_refused_for_a_platform_path_it_does_not_follow() -> None:
-    # issue 13, request 3: the platform-space line leaves the workspace, ruckig's motion does not
+    # the last of ISSUE_13_REQUESTS: the platform-space line leaves the workspace, ruckig's
+    # motion does not
     body = ISSUE_13_REQUESTS[-1]
     m = body["mechanism"]
     mech = Mechanism(
@@ -173,7 +175,7 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
         raise SolverFailed("collocation: Ipopt ended with Maximum_WallTime_Exceeded", field="x")
 
     # the whole Ipopt stage fails (not only its solve): no jerk-limited NLP is built for nothing
-    monkeypatch.setattr(collocation, "_solve_verified", failing)
+    monkeypatch.setattr(collocation_plan, "_solve_verified", failing)
     waypoints = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0]])
     jerky = Limits((2.5, 2.5), (2.0, 2.0), (20.0, 20.0), (200.0, 200.0))
     fastest = plan(PlanInput(waypoints, jerky, method="collocation"))
@@ -193,12 +195,12 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
 def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    from planner.planners import socp
+    from planner.planners.socp import plan as socp_plan
 
     def failing(*args: Any, **kwargs: Any) -> Any:
         raise SolverFailed("Clarabel ended with status InsufficientProgress", field="method")
 
-    monkeypatch.setattr(socp, "solve_socp", failing)
+    monkeypatch.setattr(socp_plan, "solve_socp", failing)
     fastest = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp"))
     assert fastest.stats["fallback"] == "toppra" and fastest.method == "socp"
     assert fastest.duration == pytest.approx(
@@ -215,7 +217,7 @@ def test_socp_falls_back_to_the_verified_toppra_plan_when_clarabel_fails(
 
 def test_socp_answers_its_own_optimum_where_clarabel_stalled() -> None:
     """The paper's eq. 29 under its own peaks (benchmarks.paper's limits, rigid_body, 12,379
-    gridpoints), where Clarabel once stopped with InsufficientProgress: socp answers its own
+    gridpoints), where Clarabel can stop with InsufficientProgress: socp answers its own
     optimum (no fallback) and agrees with toppra."""
     limits = Limits(
         (0.6330565959264715, 0.6165627509902121), (0.5673159002749179, 0.8340573106003487)
@@ -232,11 +234,11 @@ def test_socp_answers_its_own_optimum_where_clarabel_stalled() -> None:
 def test_socp_tries_clarabel_again_with_each_setting_until_one_solves(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """A Clarabel run that stalls (InsufficientProgress, as 6 of 1,000 random requests did) is
+    """A Clarabel run that stalls (InsufficientProgress, on about 6 of 1,000 random requests) is
     run again with iterative refinement, then at 1e-6: the plan is socp's own, not a fallback."""
-    from planner.planners import socp
+    from planner.planners.socp import solve as socp_solve
 
-    real = socp.clarabel.DefaultSolver
+    real = socp_solve.clarabel.DefaultSolver
     tried: list[tuple[float, bool]] = []
 
     class Stalling:
@@ -247,17 +249,20 @@ def test_socp_tries_clarabel_again_with_each_setting_until_one_solves(
 
         def solve(self) -> Any:
             solution = self.solver.solve()
-            if len(tried) < len(socp.ATTEMPTS):
+            if len(tried) < len(socp_solve.ATTEMPTS):
                 return type(
                     "Stalled",
                     (),
-                    {"status": socp.clarabel.SolverStatus.InsufficientProgress, "x": solution.x},
+                    {
+                        "status": socp_solve.clarabel.SolverStatus.InsufficientProgress,
+                        "x": solution.x,
+                    },
                 )()
             return solution
 
-    monkeypatch.setattr(socp.clarabel, "DefaultSolver", Stalling)
+    monkeypatch.setattr(socp_solve.clarabel, "DefaultSolver", Stalling)
     convex = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, method="socp"))
-    assert tried == list(socp.ATTEMPTS)
+    assert tried == list(socp_solve.ATTEMPTS)
     assert convex.stats.get("fallback") is None and convex.verify(LIMITS).ok
     assert convex.stats["certificate"]["relative_gap"] == pytest.approx(0.0, abs=1e-5)
 
@@ -266,15 +271,15 @@ def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Ipopt's wall-time limit holds per solve, so a tightening's re-solve can use up the plan's
-    time_limit (3 of 1,000 fuzz requests, jerk-limited): the ruckig chain still gets
+    time_limit (a jerk-limited request like the one below): the ruckig chain still gets
     FALLBACK_MIN_TIME, and the feasible request is answered, not refused."""
 
     def spent(problem: PlanProblem, *args: Any, **kwargs: Any) -> Any:
         time.sleep(problem.time_limit)
         raise SolverTimeout("Ipopt stopped at its budget (Maximum_WallTime_Exceeded)")
 
-    monkeypatch.setattr(collocation, "_solve_verified", spent)
-    # the third of those requests (benchmarks.fuzz, seed 31), its rates from deg to rad
+    monkeypatch.setattr(collocation_plan, "_solve_verified", spent)
+    # a random jerk-limited request of benchmarks.fuzz, its rates from deg to rad
     waypoints = np.radians([[11.623, 1.378], [4.839, 6.463], [-2.812, 11.045], [9.166, -5.77],
                             [2.785, -7.692]])  # fmt: skip
     rates = np.radians([202.96884437123282, 4204.773933045621, 194965.05370528324])
@@ -321,8 +326,9 @@ def test_the_fuzz_repeats_a_part_of_its_draw(tmp_path: Path) -> None:
     assert report["settings"]["paths"] == ["linear"]
 
 
-# the fuzz's request (toppra, seed 41) whose sample 0.28 ms from a skewed torque peak reached
-# 1 + 1.2e-6 of the limit when the dense check placed peaks by one parabola per 2 ms segment
+# a request with a skewed torque peak: a sample 0.28 ms from it reaches 1 + 1.2e-6 of the limit
+# where the dense check places peaks by one parabola per 2 ms segment (without its second
+# parabola about each vertex near a limit, planner.trajectory.PEAK_BAND)
 SKEWED_PEAK = {
     "waypoints": [[-4.814, 8.498], [0.491, 11.494], [11.871, 3.312], [11.834, 9.503]],
     "model": "paper",

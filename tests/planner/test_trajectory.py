@@ -191,8 +191,9 @@ def test_limits_are_validated() -> None:
 def test_a_sequence_takes_each_one_sided_value_from_the_part_on_that_side() -> None:
     """At a part's start (a linear path leaving a waypoint) the value from the right is that
     part's first, from the left the previous part's last: they differ, the platform having
-    stopped with one acceleration and started with another (issue 13's fuzz: socp's torque
-    1 + 1.6e-6 x its limit just after a waypoint, unseen by the dense check)."""
+    stopped with one acceleration and started with another (on this request socp's torque is
+    1 + 1.6e-6 x its limit just after a waypoint: a dense check that took the previous part's
+    value there would not see it)."""
     from planner.planning import plan
     from planner.problem import PlanInput
 

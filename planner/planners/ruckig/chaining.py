@@ -1,7 +1,7 @@
 """``plan_ruckig``: the entry point, which chains ruckig segments as ``chaining`` says.
 
 ``"stop"`` rests at every waypoint; ``"pass_through"`` searches the waypoint states
-(``planner.planners.ruckig.search``); ``"auto"`` returns the faster of the two once both are
+(``planner.planners.ruckig.search``); ``"auto"`` returns the faster of the two, each made
 torque-feasible (``planner.planners.ruckig.torque``). The whole method: docs/ruckig.md.
 """
 
@@ -88,11 +88,7 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     """
     started = time.perf_counter()
     validate_objective(problem.objective, "ruckig")
-    if chaining not in CHAININGS:
-        raise InvalidInput(
-            f"unknown chaining {chaining!r}: choose one of {', '.join(CHAININGS)}",
-            field="chaining",
-        )
+    _check_chaining(chaining)
     limits = kinematic_limits(problem.limits)
     _check_rest_to_rest(problem)
     deadline = Deadline(problem.time_limit)
@@ -106,51 +102,108 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     passing: Planned | None = None
     extras: dict[str, Any] = {}
     if chaining != "stop" and len(theta) > 2:
-        planner = SegmentPlanner(limits)
-        search = pass_through_states(theta, limits, planner, deadline)
-        extras.update(
-            reference_duration=search.reference_duration,
-            search_sweeps=search.sweeps,
-            search_segments=planner.calls,
-        )
-        failure: PlannerError | None = None
-        for states, unscaled in zip(search.states, search.durations, strict=True):
-            if passing is not None and unscaled >= passing.duration:
-                continue  # slowing never makes a chain faster
-            try:
-                unit = _chain_motion(problem, theta, states, limits)
-                found = torque_feasible(problem, unit, deadline, "pass_through")
-            except (Unreachable, Infeasible, SolverFailed) as error:
-                # a pass-through chain may swing through a pose whose static torque is over a
-                # limit, or out of the workspace, where the stop chain (straight between the
-                # waypoints' actuator angles) does not: only that chain's failure is final
-                if isinstance(error, SolverTimeout):
-                    raise
-                failure = failure or error
-                continue
-            if passing is None or found.duration < passing.duration:
-                passing = found
-        if passing is None and failure is not None:
-            # in "auto", a pass-through chain that cannot be made feasible leaves stopping
-            if chaining == "pass_through":
-                raise failure
-            extras["pass_through_failure"] = failure.message
-    # Slowing never makes a chain faster: the stop chain needs planning to the end only if,
-    # unscaled, it beats the pass-through chain's torque-feasible duration.
-    stopping: Planned | None = None
-    if chaining == "stop" or passing is None or stop_duration < passing.duration:
-        try:
-            stop_unit = _chain_motion(problem, theta, rest, limits)
-            stopping = torque_feasible(problem, stop_unit, deadline, "stop")
-        except Unreachable:
-            if chaining == "stop" or passing is None:
-                raise
+        passing, extras = _pass_through(problem, theta, limits, chaining, deadline)
+    stopping = _stop_chain(problem, theta, rest, limits, chaining, passing, stop_duration, deadline)
     candidates = {"pass_through": passing, "stop": stopping}
     planned = {name: p for name, p in candidates.items() if p is not None}
     if chaining == "auto":
         name = min(planned, key=lambda n: (planned[n].duration, n != "stop"))
     else:
         name = chaining if chaining in planned else "stop"  # two waypoints: the same motion
+    return _with_stats(theta, limits, planned, name, stop_duration, started, extras)
+
+
+def _check_chaining(chaining: str) -> None:
+    if chaining not in CHAININGS:
+        raise InvalidInput(
+            f"unknown chaining {chaining!r}: choose one of {', '.join(CHAININGS)}",
+            field="chaining",
+        )
+
+
+def _pass_through(
+    problem: PlanProblem,
+    theta: FloatArray,
+    limits: KinematicLimits,
+    chaining: Chaining,
+    deadline: Deadline,
+) -> tuple[Planned | None, dict[str, Any]]:
+    """The fastest torque-feasible chain through the searched waypoint states of theta (K, 2)
+    [rad] (None if none can be made feasible), and the search's ``stats``.
+
+    A pass-through chain may swing through a pose whose static torque is over a limit, or out
+    of the workspace, where the stop chain (straight between the waypoints' actuator angles)
+    does not: such a chain is skipped, and only in ``"pass_through"`` is it final when no chain
+    is left (``"auto"`` then stops at the waypoints, its reason in the stats).
+    """
+    planner = SegmentPlanner(limits)
+    search = pass_through_states(theta, limits, planner, deadline)
+    extras: dict[str, Any] = {
+        "reference_duration": search.reference_duration,
+        "search_sweeps": search.sweeps,
+        "search_segments": planner.calls,
+    }
+    passing: Planned | None = None
+    failure: PlannerError | None = None
+    for states, unscaled in zip(search.states, search.durations, strict=True):
+        if passing is not None and unscaled >= passing.duration:
+            continue  # slowing never makes a chain faster
+        try:
+            unit = _chain_motion(problem, theta, states, limits)
+            found = torque_feasible(problem, unit, deadline, "pass_through")
+        except (Unreachable, Infeasible, SolverFailed) as error:
+            if isinstance(error, SolverTimeout):
+                raise
+            failure = failure or error
+            continue
+        if passing is None or found.duration < passing.duration:
+            passing = found
+    if passing is None and failure is not None:
+        if chaining == "pass_through":
+            raise failure
+        extras["pass_through_failure"] = failure.message
+    return passing, extras
+
+
+def _stop_chain(
+    problem: PlanProblem,
+    theta: FloatArray,
+    rest: WaypointStates,
+    limits: KinematicLimits,
+    chaining: Chaining,
+    passing: Planned | None,
+    stop_duration: float,
+    deadline: Deadline,
+) -> Planned | None:
+    """The torque-feasible chain at rest (``rest``) at every waypoint, or None where it is not
+    needed.
+
+    Slowing never makes a chain faster: the stop chain needs planning to the end only if,
+    unscaled (``stop_duration`` [s]), it beats the pass-through chain's torque-feasible
+    duration. Leaving the workspace is final only where no pass-through chain is left.
+    """
+    if chaining == "stop" or passing is None or stop_duration < passing.duration:
+        try:
+            stop_unit = _chain_motion(problem, theta, rest, limits)
+            return torque_feasible(problem, stop_unit, deadline, "stop")
+        except Unreachable:
+            if chaining == "stop" or passing is None:
+                raise
+    return None
+
+
+def _with_stats(
+    theta: FloatArray,
+    limits: KinematicLimits,
+    planned: dict[str, Planned],
+    name: str,
+    stop_duration: float,
+    started: float,
+    extras: dict[str, Any],
+) -> Trajectory:
+    """The trajectory of ``planned[name]`` with its ``stats`` (docs/ruckig.md), among them the
+    single segment from the first waypoint to the last under the limits used, what chaining
+    costs against it, and the pass-through search's ``extras``."""
     chosen = planned[name]
     used = limits.scaled(chosen.scale)
     single = SegmentPlanner(used).plan(

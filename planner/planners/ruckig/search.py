@@ -6,15 +6,16 @@ admissibility checks included, so the number of segments planned is the cost):
 
 - The chain is stiff: with both end states prescribed, a short segment's duration lies in a
   narrow window, so a waypoint's state can change only as far as its neighbours' allow. Steps
-  in one actuator's velocity or acceleration alone (the first design, a pattern search from
-  steps of half a limit) crept forward: 104,816 segments for a 1.3668 s chain, 8.6% faster
-  than the dynamic-programming chain's 1.4947 s, and still far from converged.
+  in one actuator's velocity or acceleration alone (a pattern search from steps of half a
+  limit) creep forward: 104,816 segments for a 1.3668 s chain, 8.6% faster than the
+  dynamic-programming chain's 1.4947 s, and still far from converged.
 - The direction that does move is the reference's own one, a local time scaling: velocity
   times f and acceleration times f^2 at one waypoint (both actuators), the state of the same
   motion played f times faster there. Sweeps of that one variable reach 1.3805 s (1% above
-  the old result) in about 12,000 segments; block moves (2 to 16 waypoints scaled together)
-  and a dynamic programme over scaled states did no better. A slower f (1 - step) was never
-  kept in 1,576 tries, so the sweeps only speed up, and cost half as much.
+  the pattern search's 1.3668 s) in about 12,000 segments; block moves (2 to 16 waypoints
+  scaled together) and a dynamic programme over scaled states do no better. A slower f
+  (1 - step) is kept in none of 1,576 tries, so the sweeps only speed up, and cost half as
+  much.
 - The per-actuator pattern search then polishes what scaling cannot (an actuator that keeps
   still, accelerations the reference got wrong), after the scaling sweeps and, separately,
   from the dynamic-programming chain: on few waypoints that one finds the better chain (the
@@ -22,32 +23,33 @@ admissibility checks included, so the number of segments planned is the cost):
 - Both share one budget, SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT per waypoint, planned
   after the dynamic programme (checked before each scaling sweep and before each waypoint of
   a per-actuator sweep); a scaling step that failed is not retried until its neighbourhood
-  changed, and a step whose arriving segment, plus the leaving one's lower bound, cannot gain
+  changes, and a step whose arriving segment, plus the leaving one's lower bound, cannot gain
   does not plan the leaving segment (the arriving segment is the one a faster state breaks:
   2,732 of 2,819 failures on eq. 30). The second walk (the polish from the
   dynamic-programming chain) runs on few waypoints only (FEW_WAYPOINTS); on more, the
-  scaled walk took the whole budget anyway.
-- Issue 9 (at most 100 ms through eq. 30): the search was 11,685 segments (2,047 of them the
-  dynamic programme) for 1.3734 s kinematic, 1.5880 s under 2.5 N m, 197 ms a plan. The
-  scaling sweeps alone reach 1.3789 s in 3,835 segments; the polish after them gained 0.4%
-  for 5,600 more: its first two sweeps (570 segments each) gain nothing. Elsewhere the polish
-  pays: on a 20-waypoint problem its first sweep (194 segments) gains 5%, 10% in all. So a
-  polish sweep that gains less than SEARCH_RTOL in its first SEARCH_PROBE_SEGMENTS segments
-  ends it (the predicted gain is small): eq. 30 plans 4,660 segments (425 the dynamic
-  programme, which on more than FEW_WAYPOINTS tries 3 slowed states, not 7: the same chain
-  on eq. 30), 1.3789 s and 1.5943 s, 0.40% above the old search. A fixed smaller budget
-  instead (2,700 + 15 a waypoint, the same on eq. 30) left 20- to 37-waypoint problems up to
-  17% slower; with this stop they are within 0.6% of the old search (some faster), with
-  10-20% fewer segments; 300 segments left eq. 30's every 2nd waypoint 1.2% slower. Budget
-  against durations on eq. 30 (kinematic, 2.5 N m): 3,450 segments: 1.3934, 1.5896 s; 3,962:
-  1.3831, 1.5902 s; 4,260: 1.3789, 1.5943 s. Tried and dropped: a per-waypoint scaling step
-  (doubling on success) is slower at first (1.3967 s at 6,052 segments) and, run long,
-  kinematically faster (1.3511 s) but slower under torque limits (1.627 s: a faster chain can
-  need more slowing); alternate sweep directions (1.3778 s at 4,414), retrying a waypoint at
-  once after a success (1.3879 s at 4,524), chord lengths in the 4-, 8- or max-norm for the
-  reference (1.49 to 2.18 s), the dynamic programme over reference or rest alone (eq. 30's
-  every 4th waypoint 11% slower). The tests' 3-6 waypoint problems keep their durations
-  exactly. A segment costs ~10 us from Python (ruckig's calculate 4 us; ``SegmentPlanner``).
+  scaled walk takes the whole budget anyway.
+- A polish sweep that gains less than SEARCH_RTOL in its first SEARCH_PROBE_SEGMENTS segments
+  ends the polish (the predicted gain is small), so that a plan through eq. 30 takes at most
+  100 ms. There the scaling sweeps alone reach 1.3789 s in 3,835 segments, and a polish run
+  to the budget gains 0.4% for 5,600 more, its first two sweeps (570 segments each) nothing;
+  elsewhere the polish pays: on a 20-waypoint problem its first sweep (194 segments) gains 5%,
+  10% in all. With the stop, eq. 30 plans 4,660 segments (425 of them the dynamic programme,
+  which on more than FEW_WAYPOINTS tries 3 slowed states, not 7: the same chain on eq. 30),
+  1.3789 s kinematic and 1.5943 s under 2.5 N m, 0.40% above the search without the stop and
+  with 7 slowed states (11,685 segments, 2,047 of them the dynamic programme: 1.3734 s and
+  1.5880 s, 197 ms a plan). A fixed smaller budget instead (2,700 + 15 a waypoint, the same
+  on eq. 30) leaves 20- to 37-waypoint problems up to 17% slower; with the stop they are
+  within 0.6% of the search without it (some faster), with 10-20% fewer segments; 300
+  segments leave eq. 30's every 2nd waypoint 1.2% slower. Budget against durations on eq. 30
+  (kinematic, 2.5 N m): 3,450 segments: 1.3934, 1.5896 s; 3,962: 1.3831, 1.5902 s; 4,260:
+  1.3789, 1.5943 s. Measured and not used: a per-waypoint scaling step (doubling on success)
+  is slower at first (1.3967 s at 6,052 segments) and, run long, kinematically faster
+  (1.3511 s) but slower under torque limits (1.627 s: a faster chain can need more slowing);
+  alternate sweep directions (1.3778 s at 4,414), retrying a waypoint right after a success
+  (1.3879 s at 4,524), chord lengths in the 4-, 8- or max-norm for the reference (1.49 to
+  2.18 s), the dynamic programme over reference or rest alone (eq. 30's every 4th waypoint
+  11% slower). On the tests' 3-6 waypoint problems the stop changes no
+  duration. A segment costs ~10 us from Python (ruckig's calculate 4 us; ``SegmentPlanner``).
 
 Every step is kept only when it shortens the two segments it touches, so the chains found are
 never slower than the dynamic-programming chain they start from (which is never slower than

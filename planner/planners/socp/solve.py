@@ -22,7 +22,7 @@ from planner.errors import Infeasible, SolverFailed, SolverTimeout
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import GridData, grid_data
 from planner.planners.socp.limit_rows import _limit_rows, _LimitRows
-from planner.planners.socp.program import _add_cones, _entry, _Layout, _layouts, _ConeProgram
+from planner.planners.socp.program import _add_cones, _ConeProgram, _entry, _Layout, _layouts
 from planner.problem import Deadline, PlanProblem
 from planner.trajectory import Limits
 

@@ -38,7 +38,7 @@ from tests.helpers.workspace import (
     rot_y,
 )
 
-ROUND_TRIP_TOL = 1e-10  # [rad] FK(IK(phi)) = phi over the workspace (issue 2)
+ROUND_TRIP_TOL = 1e-10  # [rad] FK(IK(phi)) = phi over the workspace
 NUMERIC_TOL = 1e-10  # [rad] closed form vs a bracketing root finder
 FD_STEPS = (1e-3, 1e-4, 1e-5)  # [rad] coarsest finite-difference steps, tried in order
 MODES = [WorkingMode(1, 1), WorkingMode(-1, -1), WorkingMode(1, -1), WorkingMode(-1, 1)]
@@ -169,7 +169,8 @@ def assert_matches_finite_differences(
     assert (error <= bound).all(), (exact, estimate, bound)
 
 
-# the pinned pose: 3e-7 relative miss of the old fixed tolerance, 0.1 deg from the edge (issue 10)
+# a pose 0.1 deg from the edge, pinned: a fixed tolerance, not the finite differences' own error
+# bound (``derivative``), misses it by 3e-7 relative
 EDGE_POSE = np.array([-0.2094, -0.4320])
 
 

@@ -30,7 +30,7 @@ from planner.model.workspace import (
 DEG = math.pi / 180.0
 TABLE1 = Mechanism()
 MODES = (WorkingMode(1, 1), WorkingMode(-1, -1))
-OTHER = Mechanism(alpha1=30 * DEG, alpha2=35 * DEG, beta=40 * DEG)  # the issue's own mechanism
+OTHER = Mechanism(alpha1=30 * DEG, alpha2=35 * DEG, beta=40 * DEG)  # a mechanism other than Table 1
 
 
 def code(name: str) -> int:

@@ -18,9 +18,9 @@ from planner.problem import PlanProblem
 from planner.trajectory import Limits, Trajectory
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
-MOVE = np.radians([[0.0, 0.0], [10.0, -10.0]])  # issue 4's rest-to-rest move
+MOVE = np.radians([[0.0, 0.0], [10.0, -10.0]])  # a rest-to-rest move
 FOUR = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0], [-10.0, 8.0]])
-TEST_TIME_LIMIT = 600.0  # [s] (the default, 30 s, gives Ipopt 21 s: a loaded machine once ran out)
+TEST_TIME_LIMIT = 600.0  # [s] (the default, 30 s, gives Ipopt 21 s: a loaded machine can use it up)
 _cache: dict[tuple[Any, ...], Trajectory] = {}
 
 

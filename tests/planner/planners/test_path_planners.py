@@ -19,7 +19,7 @@ from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
-CERTIFICATE_TOL = 1e-3  # toppra and socp agree within 0.1% on the same grid (issue 3)
+CERTIFICATE_TOL = 1e-3  # toppra and socp agree within 0.1% on the same grid
 PAPER = {"eq29": EQ29_WAYPOINTS, "eq30": EQ30_WAYPOINTS}
 
 _cache: dict[tuple[Any, ...], Trajectory] = {}

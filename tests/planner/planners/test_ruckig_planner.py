@@ -360,10 +360,10 @@ def test_registered_as_a_method() -> None:
     assert OBJECTIVES["ruckig"] == ("time",)
 
 
-# Durations of the pattern search this package replaced (104,816 segments on eq. 30), kept as
-# data: the faster search may be at most 1% slower (issue 9).
+# Durations of a per-actuator pattern search run long (104,816 segments on eq. 30), kept as
+# data: the search may be at most 1% slower.
 PATTERN_SEARCH_DURATIONS = {"LIMITS": 1.601580, "KINEMATIC": 1.366819}  # [s] eq. 30, auto
-SEARCH_SEGMENTS_EQ30 = 5_000  # ruckig segments the eq. 30 search plans at the most (today 4,260)
+SEARCH_SEGMENTS_EQ30 = 5_000  # ruckig segments the eq. 30 search plans at the most (it plans 4,260)
 
 
 @pytest.mark.parametrize("name", ["LIMITS", "KINEMATIC"])
@@ -378,9 +378,9 @@ def test_eq30_search_is_cheaper_and_as_fast(name: str) -> None:
     assert stats["iterations"] <= (2 if name == "LIMITS" else 0)
 
 
-# Kinematic durations of the search before issue 9's cuts (11,685 segments on eq. 30) on
-# eq. 30's every 2nd and 4th waypoint, kept as data: a budget cut to fit eq. 30 in 100 ms left
-# such mid-size problems up to 17% slower; the polish's early stop may not.
+# Kinematic durations of the search without the polish's early stop (11,685 segments on eq. 30)
+# on eq. 30's every 2nd and 4th waypoint, kept as data: a fixed smaller budget that fits eq. 30
+# in 100 ms leaves such mid-size problems up to 17% slower; the early stop may not.
 MID_SIZE_DURATIONS = {2: 1.289256, 4: 1.182238}  # [s] KINEMATIC, auto
 
 

@@ -1,0 +1,281 @@
+"""Online re-planning: ``/v1/stream``, a WebSocket session of plan requests where the latest wins.
+
+The protocol (docs/api.md, "Streaming: /v1/stream"):
+
+- Each text frame of the client is a plan request: the body of ``POST /v1/plan`` plus an
+  optional ``id`` (a JSON string or number) that its answer echoes. Only the JSON formats are
+  served (``format`` ``default`` or ``joint_trajectory``; ``mcap`` is a 422 naming ``format``).
+- Each frame of the service is a text frame: ``{"id", "status": 200, "plan"}`` with ``plan`` the
+  very body ``POST`` answers, ``{"id", "status": 4xx or 503, "problem"}`` with the problem
+  ``POST`` answers (api.problems.problem_of), or ``{"id", "status": "superseded"}``.
+- Latest wins. A session solves one plan at a time (its solver task); a plan received meanwhile
+  waits in one slot (``Session.pending``), and a plan that arrives while another waits there
+  takes its place: the one it replaces is answered ``superseded`` and never solved. The plan
+  being solved is finished and answered.
+- A frame refused before its solve (not JSON, invalid, binary, too large, the service draining)
+  is answered at once by the receiver task and leaves the slot as it is.
+- Plans go through the app's PlanService as ``POST``'s do: the same warm solver processes,
+  result cache, ``time_limit`` and metrics (api.plan.service).
+- Draining (api.drain): a new session is accepted and closed with 1013 (try again later); an
+  open session's new frames are answered 503 ``draining``; once the plans in flight are done
+  (``Drain.closing``) every session answers what it has taken, then closes with 1001 (going
+  away).
+
+Frames over ``max_body_bytes`` (api.settings) are answered 413; uvicorn closes a connection with
+1009 on a frame over its own ``--ws-max-size`` (16 MiB by default) before the app sees it.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import logging
+import math
+import time
+from dataclasses import dataclass
+from typing import Any, get_args
+
+from fastapi import APIRouter, WebSocket, WebSocketDisconnect
+from fastapi.exceptions import RequestValidationError
+from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.types import Message
+
+from api.body import parse_json, validate_body
+from api.deps import PlanServiceDep, SettingsDep
+from api.drain import Drain
+from api.media_type import JSON_MEDIA_TYPE
+from api.metrics import (
+    STREAM_SESSIONS,
+    STREAM_SESSIONS_OPEN,
+    STREAM_UPDATE_SECONDS,
+    STREAM_UPDATES,
+)
+from api.plan.formats import FORMATS, preferred_output
+from api.plan.job import Output, PlanJob
+from api.plan.request import plan_job
+from api.plan.service import PlanService
+from api.problems import BODY_TOO_LARGE, problem_body, problem_of
+from api.schemas import AngleUnit, PlanFormat, PlanRequest
+from api.settings import Settings
+from planner.errors import InvalidInput
+
+__all__ = ["GOING_AWAY", "JSON_FORMATS", "SUPERSEDED", "TRY_AGAIN_LATER", "Session", "router"]
+
+log = logging.getLogger(__name__)
+router = APIRouter(prefix="/v1", tags=["plan"])
+
+GOING_AWAY = 1001  # close code at the service's stop (RFC 6455, section 7.4.1)
+TRY_AGAIN_LATER = 1013  # close code of a session refused while draining (IANA registry)
+SUPERSEDED = "superseded"  # the status of a waiting plan that a later one replaced
+NO_ID = "null"  # the id, as JSON, of a frame without one (or whose id could not be read)
+# The request formats served here: those rendered as JSON (api.plan.formats.FORMATS)
+JSON_FORMATS = tuple(
+    name
+    for name in get_args(PlanFormat)
+    if FORMATS[preferred_output(None, name)].media_type == JSON_MEDIA_TYPE
+)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A plan request of a session, validated, to be solved."""
+
+    id_json: str  # its id as JSON text (NO_ID without one)
+    job: PlanJob
+    angle_unit: AngleUnit  # of its error messages
+    arrived: float  # [s] time.perf_counter() when it was received
+
+
+class Refused(Exception):
+    """A frame answered with a problem before any solve."""
+
+    def __init__(self, problem: dict[str, Any], id_json: str = NO_ID) -> None:
+        super().__init__(problem["detail"])
+        self.problem = problem
+        self.id_json = id_json
+
+
+def read_frame(message: Message, settings: Settings, drain: Drain, arrived: float) -> Frame:
+    """The plan of a received message; Refused with the problem POST would answer if it has
+    none to solve."""
+    text = message.get("text")
+    if text is None:
+        detail = "a binary frame: send each plan request as a text frame of JSON"
+        raise Refused(problem_of(StarletteHTTPException(400, detail)))
+    size = len(text) if text.isascii() else len(text.encode())
+    if size > settings.max_body_bytes:
+        raise Refused(_too_large(size, settings.max_body_bytes))
+    id_json = NO_ID
+    unit: AngleUnit = "rad"  # the request's, once it is read
+    try:
+        data = parse_json(text)
+        id_json = _take_id(data)
+        body = validate_body(PlanRequest, data)
+        unit = body.angle_unit
+        job = plan_job(body, settings, _json_output(body))
+        drain.check()
+    except Exception as exc:  # each is answered as POST /v1/plan answers it
+        raise Refused(_problem(exc, unit), id_json) from None
+    return Frame(id_json, job, unit, arrived)
+
+
+def _take_id(data: Any) -> str:
+    """The frame's ``id`` as JSON text, removed from ``data``; NO_ID if it has none."""
+    if not isinstance(data, dict) or "id" not in data:
+        return NO_ID
+    value = data.pop("id")
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not (isinstance(value, str) or (number and math.isfinite(value))):
+        error = {
+            "type": "id_type",
+            "loc": ("body", "id"),
+            "msg": "id should be a JSON string or a finite number",
+            "input": value,
+        }
+        raise RequestValidationError([error])
+    return json.dumps(value)
+
+
+def _json_output(body: PlanRequest) -> Output:
+    """The output of ``body``'s format; InvalidInput naming ``format`` if it is not JSON."""
+    output = preferred_output(None, body.format)
+    if FORMATS[output].media_type != JSON_MEDIA_TYPE:
+        raise InvalidInput(
+            f"format = {body.format!r} is not served over /v1/stream, only the JSON formats "
+            f"({', '.join(JSON_FORMATS)}): ask POST /v1/plan for it",
+            field="format",
+        )
+    return output
+
+
+def _too_large(size: int, limit: int) -> dict[str, Any]:
+    kind = BODY_TOO_LARGE
+    detail = f"the frame ({size} bytes) exceeds the limit of {limit} bytes"
+    return problem_body(kind.status, kind.title, detail, kind.uri, {"max_body_bytes": limit})
+
+
+def _problem(exc: Exception, unit: AngleUnit) -> dict[str, Any]:
+    """The problem of ``exc``; a bug of the service (500) is logged."""
+    problem = problem_of(exc, unit)
+    if problem["status"] == 500:
+        log.error("unhandled error on a /v1/stream frame", exc_info=exc)
+    return problem
+
+
+def _dumps(value: Any) -> str:
+    """JSON text as Starlette's JSONResponse renders it."""
+    return json.dumps(value, ensure_ascii=False, allow_nan=False, separators=(",", ":"))
+
+
+class Session:
+    """One open ``/v1/stream`` connection: a receiver task, a solver task, one waiting slot."""
+
+    def __init__(self, websocket: WebSocket, plans: PlanService, settings: Settings) -> None:
+        self.websocket = websocket
+        self.plans = plans
+        self.settings = settings
+        self.pending: Frame | None = None  # received, not yet started: the one slot
+        self.wake = asyncio.Event()  # set when pending is filled, or when the session ends
+        self.ending = False  # no more frames: the solver task ends once pending is empty
+        self.gone = False  # the client went away: nothing more is sent
+        self._sending = asyncio.Lock()  # one frame at a time on the socket
+
+    async def run(self) -> None:
+        """Serve the session until the client leaves (the plan being solved is finished, its
+        answer dropped) or the service stops (answer what was taken, then close 1001)."""
+        receiver = asyncio.ensure_future(self._receive())
+        solver = asyncio.ensure_future(self._solve())
+        closing = asyncio.ensure_future(self.plans.drain.closing.wait())
+        try:
+            await asyncio.wait((receiver, closing), return_when=asyncio.FIRST_COMPLETED)
+            if receiver.done():
+                receiver.result()  # a failure of the receiver is the service's: raise it
+                self.gone, self.pending = True, None
+            else:
+                receiver.cancel()
+            self.ending = True
+            self.wake.set()
+            await solver
+            if not self.gone:
+                with contextlib.suppress(WebSocketDisconnect):  # it left meanwhile
+                    await self.websocket.close(GOING_AWAY, "the service is stopping")
+        finally:
+            for task in (receiver, solver, closing):
+                task.cancel()
+
+    async def _receive(self) -> None:
+        """Read frames until the client leaves: a plan to the slot, a refused frame answered."""
+        while True:
+            message = await self.websocket.receive()
+            if message["type"] == "websocket.disconnect":
+                return
+            arrived = time.perf_counter()
+            try:
+                frame = read_frame(message, self.settings, self.plans.drain, arrived)
+            except Refused as refused:
+                await self._send_problem(refused.id_json, refused.problem, arrived)
+                continue
+            superseded, self.pending = self.pending, frame
+            self.wake.set()
+            if superseded is not None:
+                text = f'{{"id":{superseded.id_json},"status":"{SUPERSEDED}"}}'
+                await self._send(text, SUPERSEDED, superseded.arrived)
+
+    async def _solve(self) -> None:
+        """Solve the waiting plan, one at a time, until the session ends and none waits."""
+        while True:
+            frame, self.pending = self.pending, None
+            if frame is not None:
+                await self._answer(frame)
+            elif self.ending:
+                return
+            else:
+                await self.wake.wait()
+                self.wake.clear()
+
+    async def _answer(self, frame: Frame) -> None:
+        try:
+            answer = await self.plans.answer(frame.job)
+        except Exception as exc:  # as POST answers it: a problem
+            await self._send_problem(frame.id_json, _problem(exc, frame.angle_unit), frame.arrived)
+            return
+        plan = answer.rendered.body.decode()  # the body POST answers, not parsed again
+        text = f'{{"id":{frame.id_json},"status":200,"plan":{plan}}}'
+        await self._send(text, "200", frame.arrived)
+
+    async def _send_problem(self, id_json: str, problem: dict[str, Any], arrived: float) -> None:
+        status = str(problem["status"])
+        text = f'{{"id":{id_json},"status":{status},"problem":{_dumps(problem)}}}'
+        await self._send(text, status, arrived)
+
+    async def _send(self, text: str, status: str, arrived: float) -> None:
+        """Send one answer, counted by ``status``, timed from its frame's arrival."""
+        if self.gone:
+            return
+        async with self._sending:
+            try:
+                await self.websocket.send_text(text)
+            except WebSocketDisconnect:  # the client went away meanwhile
+                self.gone = True
+                return
+        STREAM_UPDATES.labels(status).inc()
+        STREAM_UPDATE_SECONDS.observe(time.perf_counter() - arrived)
+
+
+@router.websocket("/stream")
+async def stream(websocket: WebSocket, settings: SettingsDep, plans: PlanServiceDep) -> None:
+    """A session of plan requests, one per text frame, each answered in a frame; the latest
+    waiting plan wins (see the module's docstring and docs/api.md)."""
+    await websocket.accept()
+    if plans.drain.draining:
+        reason = "the service is stopping: connect to another replica, or again later"
+        await websocket.close(TRY_AGAIN_LATER, reason)
+        return
+    STREAM_SESSIONS.inc()
+    STREAM_SESSIONS_OPEN.inc()
+    try:
+        with plans.drain.session():
+            await Session(websocket, plans, settings).run()
+    finally:
+        STREAM_SESSIONS_OPEN.dec()

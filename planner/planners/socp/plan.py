@@ -1,0 +1,173 @@
+"""``plan_socp``, the socp method's entry point, and its fallback.
+
+The plan is solved on the grids the ``toppra`` planner chose (its reference plan, with the
+same limit margin): first for minimum time under toppra's limits, the two methods' durations
+compared as a certificate, then for the objective, tightened until it verifies
+(``planner.problem.solve_verified``). When Clarabel fails, the verified toppra plan answers.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.errors import Infeasible, InvalidInput, SolverFailed
+from planner.path_timing import PathTiming
+from planner.planners.path_problem import (
+    assemble,
+    check_rest_points,
+    slowed_uniformly,
+    stretched_to,
+    timings_of,
+    uniform_grid,
+)
+from planner.planners.socp.solve import solve_socp
+from planner.planners.toppra import plan_toppra
+from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
+from planner.trajectory import Limits, Trajectory
+
+__all__ = ["plan_socp"]
+
+FloatArray = NDArray[np.float64]
+
+
+def plan_socp(problem: PlanProblem) -> Trajectory:
+    """The ``socp`` plan of ``problem``, on the grid that the ``toppra`` planner chooses.
+
+    ``stats["certificate"]`` compares the two methods' minimum times on that grid.
+    """
+    validate_objective(problem.objective, "socp")
+    _check_options(problem)
+    check_rest_points(problem)
+    started = time.perf_counter()
+    deadline = Deadline(problem.time_limit)
+    reference = plan_toppra(replace(problem, objective="time", time_limit=deadline.remaining()))
+    step = float(reference.stats["grid_step"])
+    near = timings_of(reference)  # on the grids toppra solved, near the optimum of "time"
+    grids = (
+        [timing.grid for timing in near]
+        if near is not None
+        else [uniform_grid(piece, step) for piece in problem.path.pieces]
+    )
+    scale = np.asarray(reference.stats["limit_scale"])
+    toppra_limits = problem.limits.scaled(scale)
+    _check_duration_fits(problem, reference)
+
+    try:
+        same_grid, same_stats = solve_socp(
+            problem, grids, toppra_limits, "time", None, deadline, near
+        )
+    except SolverFailed as error:
+        return _fallback(problem, reference, error, started)
+    certificate = _certificate(reference, same_grid, grids)
+
+    def solve(limits: Limits) -> Trajectory:
+        if problem.objective == "time" and limits == toppra_limits:
+            timings, stats = same_grid, same_stats  # the certificate's solve: the same program
+        else:
+            screen_by = near if problem.objective == "time" else None  # still near, tightened
+            timings, stats = solve_socp(
+                problem, grids, limits, problem.objective, problem.duration, deadline, screen_by
+            )
+        if problem.objective == "peak_torque":
+            timings = stretched_to(timings, float(problem.duration or 0.0))
+        return assemble(problem, timings, "socp", stats)
+
+    try:
+        trajectory = solve_verified(
+            problem, solve, "socp", deadline, scale, slowed_uniformly(problem)
+        )
+    except SolverFailed as error:
+        return _fallback(problem, reference, error, started)
+    _check_peak_within_limit(problem, trajectory)
+    trajectory.stats.update(
+        solve_time=time.perf_counter() - started,
+        gridpoints=certificate["gridpoints"],
+        certificate=certificate,
+        grid_step=step,
+    )
+    return trajectory
+
+
+def _check_options(problem: PlanProblem) -> None:
+    """InvalidInput unless ``peak_torque`` has a duration and ``time_effort`` a positive
+    effort_weight."""
+    if problem.objective == "peak_torque" and problem.duration is None:
+        raise InvalidInput("objective 'peak_torque' needs a duration [s]", field="duration")
+    if problem.objective == "time_effort" and not problem.effort_weight > 0:
+        raise InvalidInput(
+            f"objective 'time_effort' needs effort_weight > 0, got {problem.effort_weight}",
+            field="effort_weight",
+        )
+
+
+def _check_duration_fits(problem: PlanProblem, reference: Trajectory) -> None:
+    """Infeasible if ``peak_torque``'s duration is shorter than the ``reference``'s, toppra's
+    shortest."""
+    if problem.objective == "peak_torque":
+        assert problem.duration is not None
+        if problem.duration < reference.duration * (1 - 1e-9):
+            raise Infeasible(
+                "no timing of this path fits in the requested duration of "
+                f"{problem.duration:.6g} s under these limits: the shortest is "
+                f"{reference.duration:.6g} s (toppra)",
+                field="duration",
+            )
+
+
+def _certificate(
+    reference: Trajectory, same_grid: list[PathTiming], grids: list[FloatArray]
+) -> dict[str, float | int]:
+    """toppra's and socp's minimum times [s] on the same grids, and their relative gap."""
+    socp_time = sum(t.duration for t in same_grid)
+    return {
+        "toppra_duration": reference.duration,
+        "socp_duration": socp_time,
+        "relative_gap": (reference.duration - socp_time) / socp_time,
+        "gridpoints": sum(len(g) for g in grids),
+    }
+
+
+def _check_peak_within_limit(problem: PlanProblem, trajectory: Trajectory) -> None:
+    """Infeasible if ``peak_torque``'s smallest peak is over the torque limit: no timing of the
+    path fits in the duration."""
+    if (
+        problem.objective == "peak_torque"
+        and trajectory.stats.get("peak_torque_ratio", 0.0) > 1.0 + 1e-6
+    ):
+        raise Infeasible(
+            f"no timing of this path fits in {problem.duration:.6g} s under the torque limits "
+            f"{list(problem.limits.torque)} N m: the smallest peak is "
+            f"{trajectory.stats['peak_torque_ratio']:.4g} times the limit",
+            field="duration",
+        )
+
+
+def _fallback(
+    problem: PlanProblem, reference: Trajectory, error: SolverFailed, started: float
+) -> Trajectory:
+    """What a feasible request gets when Clarabel fails (InsufficientProgress, on about 3 in
+    1,000 random requests): the verified toppra plan of the same path and grid (time, and a
+    feasible if not optimal answer to time_effort), or that plan slowed uniformly to the
+    duration (peak_torque; slowing keeps the torque limits), with ``stats["fallback"]``."""
+    stats = {
+        **reference.stats,
+        "fallback": "toppra",
+        "fallback_reason": error.message,
+        "certificate": None,
+        "solve_time": time.perf_counter() - started,
+    }
+    if problem.objective != "peak_torque":
+        return replace(reference, method="socp", objective=problem.objective, stats=stats)
+    timings = timings_of(reference)
+    if timings is None:
+        raise error
+    slowed = assemble(problem, stretched_to(timings, float(problem.duration or 0.0)), "socp", stats)
+    check = slowed.verify(problem.limits)
+    if not check.ok:
+        raise error
+    slowed.stats["fallback"] = "toppra_slowed"
+    return replace(slowed, verification=check)

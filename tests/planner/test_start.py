@@ -1,0 +1,96 @@
+"""planner.start: the platform state of a measured actuator state, checked against the closure
+constraints (tests.helpers.workspace) and finite differences of the kinematics; the path that
+leaves a start pose along its velocity."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from planner import InvalidInput, Mechanism, Unreachable, WorkingMode, inverse_kinematics
+from planner.path import make_path
+from planner.start import StartState, platform_start
+from tests.helpers.workspace import TABLE1, closure, interior_poses
+
+OTHER = Mechanism(alpha1=np.radians(35), alpha2=np.radians(40), beta=np.radians(45), mass=8.0)
+rates = st.tuples(st.floats(-3, 3), st.floats(-3, 3)).map(np.array)  # [rad/s]
+
+
+@given(phi=interior_poses, phi_dot=rates, phi_ddot=rates)
+def test_the_start_pose_and_rates_are_those_of_the_measured_actuators(
+    phi: np.ndarray, phi_dot: np.ndarray, phi_ddot: np.ndarray
+) -> None:
+    # the actuators' state of a known platform motion, by finite differences of IK along it
+    h = 1e-5
+    times = np.array([-h, 0.0, h])
+    path = phi + phi_dot * times[:, None] + 0.5 * phi_ddot * times[:, None] ** 2
+    theta = inverse_kinematics(path, TABLE1)
+    velocity = (theta[2] - theta[0]) / (2 * h)
+    acceleration = (theta[2] - 2 * theta[1] + theta[0]) / h**2
+    start = StartState(tuple(theta[1]), tuple(velocity), tuple(acceleration))
+    got = platform_start(start, TABLE1)
+    # the closures hold at the measured angles to round-off
+    for leg in (0, 1):
+        assert abs(closure(leg, theta[1, leg], got.phi)) < 1e-13
+    np.testing.assert_allclose(got.phi, phi, atol=1e-12)
+    np.testing.assert_allclose(got.phi_dot, phi_dot, atol=1e-7 * (1 + np.abs(phi_dot).max()))
+    np.testing.assert_allclose(got.phi_ddot, phi_ddot, atol=2e-3)  # h^2 error of the difference
+    assert got.speed == pytest.approx(float(np.linalg.norm(got.phi_dot)))
+
+
+def test_the_start_orientation_gives_the_measured_angles_back_to_1e_12() -> None:
+    rng = np.random.default_rng(7)
+    for mech in (TABLE1, OTHER):
+        phi = np.radians(rng.uniform(-12, 12, (50, 2)))
+        theta = inverse_kinematics(phi, mech)
+        for row in theta:
+            got = platform_start(StartState(tuple(row)), mech)
+            back = inverse_kinematics(got.phi[None], mech)[0]
+            assert np.abs(back - row).max() <= 1e-12
+
+
+def test_a_start_of_the_other_working_mode_is_refused_by_name() -> None:
+    theta = inverse_kinematics(np.radians([[5.0, -3.0]]), TABLE1, WorkingMode(-1, -1))[0]
+    with pytest.raises(InvalidInput, match="not an assembly of working mode") as caught:
+        platform_start(StartState(tuple(theta)), TABLE1)
+    assert caught.value.field == "start.position"
+
+
+def test_a_start_that_assembles_nothing_is_unreachable() -> None:
+    with pytest.raises(Unreachable) as caught:
+        platform_start(StartState((3.0, -3.0)), TABLE1)
+    assert caught.value.field == "start.position"
+
+
+@pytest.mark.parametrize("name", ["position", "velocity", "acceleration"])
+def test_a_non_finite_start_is_refused_naming_the_member(name: str) -> None:
+    values = {"position": (0.1, 0.2), name: (float("nan"), 0.0)}
+    with pytest.raises(InvalidInput) as caught:
+        StartState(**values)
+    assert caught.value.field == f"start.{name}"
+
+
+@pytest.mark.parametrize("kind", ["spline", "linear"])
+def test_the_path_leaves_the_start_along_the_tangent(kind: str) -> None:
+    start = np.radians([2.0, -3.0])
+    targets = np.radians([[8.0, 4.0], [-6.0, 9.0]])
+    tangent = np.array([0.6, -0.8])
+    path = make_path(targets, kind, TABLE1, start=start, start_tangent=tangent)
+    first = path.pieces[0]
+    phi, dphi, _ = first.evaluate(np.array([0.0]))
+    np.testing.assert_allclose(phi[0], start, atol=1e-15)
+    np.testing.assert_allclose(dphi[0], tangent, atol=1e-12)
+    assert first.first_waypoint == -1
+    np.testing.assert_allclose(path.waypoints[1:], targets, atol=0)
+    last = path.pieces[-1]
+    end, _, _ = last.evaluate(np.array([last.length]))
+    np.testing.assert_allclose(end[0], targets[-1], atol=1e-12)
+
+
+def test_a_first_target_at_the_start_pose_is_named() -> None:
+    start = np.radians([2.0, -3.0])
+    with pytest.raises(InvalidInput, match="start pose") as caught:
+        make_path(np.array([start, [0.1, 0.1]]), "spline", TABLE1, start=start)
+    assert (caught.value.field, caught.value.index) == ("waypoints", 0)
