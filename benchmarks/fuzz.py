@@ -43,7 +43,7 @@ from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import forward_kinematics, inverse_kinematics, reachable
 from planner.path import make_path
 from planner.planners.path_problem import static_torque
-from planner.problem import PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
 __all__ = ["ISSUE_13_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_request", "run"]
@@ -229,8 +229,8 @@ def _route_static_torque(waypoints: FloatArray, method: str, model: str, kind: s
     else:
         path = make_path(waypoints, kind)
         phi = np.vstack([p.evaluate(np.linspace(0.0, p.length, 400))[0] for p in path.pieces])
-    problem = PlanProblem(
-        make_path(waypoints, kind, check_workspace=False), Limits((1, 1), (1, 1)), model=model
+    problem = PlanProblem.of(
+        PlanInput(waypoints, Limits((1, 1), (1, 1)), path=kind, method="ruckig", model=model)
     )
     return float(np.abs(static_torque(problem, phi)).max())
 

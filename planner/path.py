@@ -112,7 +112,9 @@ def make_path(
     points = targets if start is None else np.concatenate([np.reshape(start, (1, 2)), targets])
     if len(points) < 2:
         raise InvalidInput(
-            f"a path needs at least 2 waypoints, got {len(points)}", field="waypoints"
+            f"a path needs at least 2 waypoints, the first where the motion starts, got "
+            f"{len(points)}: give a second one, or a start state (then one target is enough)",
+            field="waypoints",
         )
     chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
     _reject_duplicates(points, chords, offset)

@@ -18,15 +18,8 @@ from __future__ import annotations
 import importlib
 from collections.abc import Callable
 
-from planner.path import make_path
-from planner.problem import (
-    OBJECTIVES,
-    PATH_METHODS,
-    Deadline,
-    PlanInput,
-    PlanProblem,
-    sampled_within_limits,
-)
+from planner.problem import OBJECTIVES, PlanInput, PlanProblem
+from planner.tightening import sampled_within_limits
 from planner.trajectory import Trajectory
 
 __all__ = ["METHODS", "plan"]
@@ -60,35 +53,14 @@ def plan(request: PlanInput) -> Trajectory:
 
     With ``request.sample_period``, the trajectory is also sampled every that long
     (``Trajectory.samples``), each sample within the limits: a limit a sample exceeds is
-    tightened and the problem solved again (``planner.problem.sampled_within_limits``).
+    tightened and the problem solved again (``planner.tightening.sampled_within_limits``).
     Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
     """
-    deadline = Deadline(request.time_limit)
-    problem = PlanProblem(
-        path=make_path(
-            request.waypoints,
-            request.path,
-            request.mech,
-            request.mode,
-            check_workspace=request.method in PATH_METHODS,
-        ),
-        limits=request.limits,
-        model=request.model,
-        mech=request.mech,
-        mode=request.mode,
-        gravity=request.gravity,
-        objective=request.objective,
-        duration=request.duration,
-        effort_weight=request.effort_weight,
-        start_speed=request.start_speed,
-        end_speed=request.end_speed,
-        time_limit=request.time_limit,
-        tolerance=request.tolerance,
-    )
+    problem = PlanProblem.of(request)
     solve = METHODS[request.method]
     trajectory = solve(problem)
     if request.sample_period is None:
         return trajectory
     return sampled_within_limits(
-        problem, solve, trajectory, request.sample_period, deadline, request.max_samples
+        problem, solve, trajectory, request.sample_period, request.max_samples
     )

@@ -1,26 +1,24 @@
 """The planning problem: what a caller asks (``PlanInput``) and what every method solves
-(``PlanProblem``: the input with its path built and its time budget started), with the
-tightening loops that keep a discretised method's answer within the limits."""
+(``PlanProblem``: the input with its path built and its time budget started)."""
 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable
 from dataclasses import KW_ONLY, MISSING, dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import InvalidInput, SolverFailed, SolverTimeout
+from planner.deadline import Deadline
+from planner.errors import InvalidInput
 from planner.model.dynamics import MODEL_NAMES
 from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
-from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind
+from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind, make_path
 from planner.sampling import require_period, require_sample_count
-from planner.start import StartState
-from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+from planner.start import PlatformStart, StartState, platform_start
+from planner.trajectory import Limits
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
@@ -31,12 +29,8 @@ __all__ = [
     "PATH_METHODS",
     "PLAN_DEFAULTS",
     "TOLERANCE_RANGE",
-    "Deadline",
     "PlanInput",
     "PlanProblem",
-    "sampled_within_limits",
-    "solve_verified",
-    "tighten",
     "validate_objective",
 ]
 
@@ -176,62 +170,70 @@ PLAN_DEFAULTS: dict[str, Any] = {
 }
 
 
-@dataclass(frozen=True)
-class PlanProblem:
-    """Everything that defines a plan, in SI units.
+@dataclass(frozen=True, kw_only=True)
+class PlanProblem(PlanInput):
+    """What every method solves: a ``PlanInput`` with its path built and its time budget
+    started (``PlanProblem.of``).
 
-    ``start_speed``/``end_speed``: path speed |d phi/dt| [rad/s] at the first and last waypoint
-    (interior waypoints of a linear path are always passed at rest). ``duration`` [s] is required
-    by ``peak_torque`` and optional otherwise. ``time_limit`` [s] bounds the whole solve.
-    ``tolerance``: how close the duration of a path method's plan must come to its grid limit
-    (relative), the accuracy asked of the discretisation.
+    ``geometry``: the path through the waypoints (from the start pose, when there is one);
+    ``platform``: the platform's state at the start pose, when the input has a start;
+    ``deadline``: the wall-clock budget of the whole plan, shared by every solve made for it
+    (a copy made with ``dataclasses.replace`` keeps it).
     """
 
-    path: Path
-    limits: Limits
-    model: str = "rigid_body"
-    mech: Mechanism = TABLE1
-    mode: WorkingMode = DEFAULT_WORKING_MODE
-    gravity: bool = True
-    objective: str = "time"
-    duration: float | None = None
-    effort_weight: float = 0.0
-    start_speed: float = 0.0
-    end_speed: float = 0.0
-    time_limit: float = DEFAULT_TIME_LIMIT
-    tolerance: float = DEFAULT_TOLERANCE
+    geometry: Path
+    platform: PlatformStart | None = None
+    deadline: Deadline = field(compare=False)
+
+    @classmethod
+    def of(cls, request: PlanInput) -> PlanProblem:
+        """``request`` with its path built (planner.path.make_path, which checks it against
+        the workspace for the methods that follow it) and its deadline started."""
+        deadline = Deadline(request.time_limit)
+        platform = (
+            None
+            if request.start is None
+            else platform_start(request.start, request.mech, request.mode)
+        )
+        tangent = None
+        if platform is not None and platform.speed > 0.0:
+            tangent = platform.phi_dot / platform.speed
+        geometry = make_path(
+            request.waypoints,
+            request.path,
+            request.mech,
+            request.mode,
+            check_workspace=request.method in PATH_METHODS,
+            start=None if platform is None else platform.phi,
+            start_tangent=tangent,
+        )
+        values = {f.name: getattr(request, f.name) for f in fields(PlanInput) if f.init}
+        return cls(**values, geometry=geometry, platform=platform, deadline=deadline)
+
+    def restarted(self) -> PlanProblem:
+        """This problem with a new deadline of ``time_limit``, to be solved again."""
+        return replace(self, deadline=Deadline(self.time_limit))
+
+    @property
+    def initial_speed(self) -> float:
+        """The path speed |d phi/dt| [rad/s] where the path begins: the start state's, or
+        ``start_speed``."""
+        return self.start_speed if self.platform is None else self.platform.speed
 
     def actuator_paths(self) -> list[ActuatorPath]:
         """The model's view of each path piece."""
         return [
             ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity)
-            for piece in self.path.pieces
+            for piece in self.geometry.pieces
         ]
 
     def boundary_speeds(self) -> list[tuple[float, float]]:
         """(start, end) squared path speed [rad^2/s^2] of each piece."""
-        n = len(self.path.pieces)
+        n = len(self.geometry.pieces)
         return [
-            (self.start_speed**2 if k == 0 else 0.0, self.end_speed**2 if k == n - 1 else 0.0)
+            (self.initial_speed**2 if k == 0 else 0.0, self.end_speed**2 if k == n - 1 else 0.0)
             for k in range(n)
         ]
-
-
-@dataclass
-class Deadline:
-    """Wall-clock budget of a solve [s]; ``check`` raises SolverTimeout once it is spent."""
-
-    seconds: float
-    start: float = field(default_factory=time.perf_counter)
-
-    def remaining(self) -> float:
-        return self.seconds - (time.perf_counter() - self.start)
-
-    def check(self, what: str) -> None:
-        if self.remaining() <= 0:
-            raise SolverTimeout(
-                f"{what} ran out of its time budget of {self.seconds:g} s", field="time_limit"
-            )
 
 
 def validate_objective(objective: str, method: str) -> None:
@@ -244,116 +246,3 @@ def validate_objective(objective: str, method: str) -> None:
             f"choose one of {', '.join(allowed)}",
             field="objective",
         )
-
-
-MAX_TIGHTENINGS = 8  # re-solves with tightened limits before the fallback
-TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
-
-
-def tighten(factors: np.ndarray, check: Verification) -> None:
-    """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
-    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN."""
-    ratios = [
-        check.max_torque_ratio,
-        check.max_velocity_ratio,
-        check.max_acceleration_ratio,
-        check.max_jerk_ratio,
-    ]
-    for row, ratio in enumerate(ratios):
-        if ratio is None:
-            continue
-        for i in range(2):
-            if ratio[i] > 1.0 + LIMIT_TOLERANCE:
-                factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
-
-
-def solve_verified(
-    problem: PlanProblem,
-    solve: Callable[[Limits], Trajectory],
-    method: str,
-    deadline: Deadline,
-    factors: np.ndarray | None = None,
-    fallback: Callable[[Trajectory], Trajectory | None] | None = None,
-) -> Trajectory:
-    """Solve, verify densely, and tighten-and-resolve until every limit holds.
-
-    A discretised method imposes its limits at gridpoints only. ``solve`` is first called with
-    the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
-    where the verified trajectory still exceeds a limit, that limit's factor is divided by the
-    measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
-    MAX_TIGHTENINGS rounds, ``fallback(last)`` may give a trajectory that is certainly within
-    the limits (a uniformly slowed timing); it is verified too and ``stats["fallback"]`` says so.
-    The returned trajectory carries its check (``Trajectory.verification``).
-    """
-    factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
-    trajectory: Trajectory | None = None
-    for round_ in range(MAX_TIGHTENINGS + 1):
-        deadline.check(f"{method} planner")
-        trajectory = solve(problem.limits.scaled(factors))
-        check = trajectory.verify(problem.limits)
-        if check.ok:
-            trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
-            return replace(trajectory, verification=check)
-        tighten(factors, check)
-    slowed = None if fallback is None or trajectory is None else fallback(trajectory)
-    if slowed is not None:
-        check = slowed.verify(problem.limits)
-        if check.ok:
-            slowed.stats.update(
-                tightenings=MAX_TIGHTENINGS,
-                limit_scale=factors.tolist(),
-                fallback="uniform_slowdown",
-            )
-            return replace(slowed, verification=check)
-    raise SolverFailed(
-        f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
-        f"{MAX_TIGHTENINGS} tightenings",
-        field="limits",
-    )
-
-
-SAMPLE_TIGHTENINGS = 3  # re-solves for samples above a limit before giving up
-
-
-def sampled_within_limits(
-    problem: PlanProblem,
-    solve: Callable[[PlanProblem], Trajectory],
-    trajectory: Trajectory,
-    period: float,
-    deadline: Deadline,
-    max_samples: int | None = None,
-) -> Trajectory:
-    """``trajectory`` with its samples every ``period`` [s] (``Trajectory.samples``: what a
-    caller returns), every one within the limits.
-
-    The dense check places a peak between its evaluations by parabolas, and a sample can fall
-    nearer the peak than they do, above a limit by a few 1e-6 that the check did not see. Where a
-    sample exceeds a limit, that limit is tightened by the sample's excess and ``solve`` run on
-    the tightened problem again, at most SAMPLE_TIGHTENINGS times, each answer checked densely
-    against the problem's own limits. The returned verification covers the samples; a sampling
-    of more than ``max_samples`` is refused (InvalidInput naming ``sample_period``).
-    """
-    factors = np.ones((4, 2))
-    for round_ in range(SAMPLE_TIGHTENINGS + 1):
-        if max_samples is not None:
-            require_sample_count(trajectory.duration, period, "the planned trajectory", max_samples)
-        sample = trajectory.resample(period)
-        check = trajectory.verification or trajectory.verify(problem.limits)
-        covered = check.covering(sample, problem.limits)
-        if covered.ok:
-            return replace(trajectory, verification=covered, samples=sample)
-        if round_ == SAMPLE_TIGHTENINGS:
-            break
-        deadline.check("re-solving for the samples")
-        tighten(factors, covered)
-        tightened = replace(
-            problem, limits=problem.limits.scaled(factors), time_limit=deadline.remaining()
-        )
-        again = solve(tightened)
-        again.stats.update(sample_tightenings=round_ + 1, sample_limit_scale=factors.tolist())
-        trajectory = replace(again, verification=again.verify(problem.limits))
-    raise SolverFailed(
-        f"the samples every {period:g} s still exceeded a limit after {SAMPLE_TIGHTENINGS} "
-        "re-solves with it tightened",
-        field="limits",
-    )

@@ -11,7 +11,8 @@ The protocol (docs/api.md, "Streaming: /v1/stream"):
 - Latest wins. A session solves one plan at a time (its solver task); a plan received meanwhile
   waits in one slot (``Session.pending``), and a plan that arrives while another waits there
   takes its place: the one it replaces is answered ``superseded`` and never solved. The plan
-  being solved is finished and answered.
+  being solved is finished and answered. A plan that finds the solver idle is taken up before
+  the next frame is read, so it never waits.
 - A frame refused before its solve (not JSON, invalid, binary, too large, the service draining)
   is answered at once by the receiver task and leaves the slot as it is.
 - Plans go through the app's PlanService as ``POST``'s do: the same warm solver processes,
@@ -218,6 +219,7 @@ class Session:
                 continue
             superseded, self.pending = self.pending, frame
             self.wake.set()
+            await asyncio.sleep(0)  # an idle solver takes it up now, before the next frame
             if superseded is not None:
                 text = f'{{"id":{superseded.id_json},"status":"{SUPERSEDED}"}}'
                 await self._send(text, SUPERSEDED, superseded.arrived)

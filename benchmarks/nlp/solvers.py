@@ -50,10 +50,10 @@ from numpy.typing import NDArray
 
 from benchmarks.fuzz import random_request
 from benchmarks.nlp.stagewise import Stagewise, stagewise
+from planner.deadline import Deadline
 from planner.paper_motions import EQ30_WAYPOINTS
-from planner.path import make_path
 from planner.planners import collocation as col
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
 __all__ = ["Case", "cases", "main", "measure", "render_markdown", "run_case"]
@@ -112,9 +112,11 @@ def _prepared(case: Case) -> Case:
 
 def cases(quick: bool = False) -> list[Case]:
     """Problems (a), (b) and the random (c), prepared (the toppra guide solved for each)."""
-    four = PlanProblem(make_path(np.radians(FOUR_DEG)), LIMITS)
-    circle = PlanProblem(
-        make_path(EQ30_WAYPOINTS), LIMITS, objective="effort", duration=EQ30_DURATION
+    four = PlanProblem.of(PlanInput(np.radians(FOUR_DEG), LIMITS, method="collocation"))
+    circle = PlanProblem.of(
+        PlanInput(
+            EQ30_WAYPOINTS, LIMITS, method="collocation", objective="effort", duration=EQ30_DURATION
+        )
     )
     out = [Case("a: 4 wp, time", four, "time", None)]
     out.append(Case("b: eq. 30, effort 2 s", circle, "effort", EQ30_DURATION))
@@ -133,7 +135,15 @@ def cases(quick: bool = False) -> list[Case]:
         assert velocity is not None
         limits = Limits(tuple(lim["torque"]), velocity, rad("acceleration"), rad("jerk"))
         waypoints = np.radians(request["waypoints"])
-        problem = PlanProblem(make_path(waypoints, request["path"]), limits, model=request["model"])
+        problem = PlanProblem.of(
+            PlanInput(
+                waypoints,
+                limits,
+                path=request["path"],
+                method="collocation",
+                model=request["model"],
+            )
+        )
         kinds = "".join(k[0] for k in ("acceleration", "jerk") if k in lim)
         name = f"c{len(out) - 1}: {len(waypoints)} wp, time, {request['model']}"
         out.append(Case(name + (f", +{kinds}" if kinds else ""), problem, "time", None))

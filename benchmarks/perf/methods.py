@@ -37,14 +37,15 @@ from typing import Any, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.errors import PlannerError
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import differential_kinematics, forward_kinematics, platform_rates
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
-from planner.path import ActuatorPath, make_path
+from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
 __all__ = [
@@ -135,7 +136,7 @@ class _TopProblem:
 
 
 def _toppra_problem() -> _TopProblem:
-    problem = PlanProblem(path=make_path(EQ30_WAYPOINTS, "spline"), limits=TOPP_LIMITS)
+    problem = PlanProblem.of(PlanInput(EQ30_WAYPOINTS, TOPP_LIMITS, path="spline"))
     return _TopProblem(problem, problem.actuator_paths()[0])
 
 
@@ -315,20 +316,24 @@ def bench_collocation(per_segment: Sequence[int], log: Callable[[str], None]) ->
     """``plan_collocation`` of eq. 29, minimum effort in COLLOCATION_DURATION, per size."""
     from planner.planners.collocation import plan_collocation
 
-    problem = PlanProblem(
-        path=make_path(EQ29_WAYPOINTS, "spline"),
-        limits=COLLOCATION_LIMITS,
-        objective="effort",
-        duration=COLLOCATION_DURATION,
-        time_limit=PLAN_TIME_LIMIT,
+    problem = PlanProblem.of(
+        PlanInput(
+            EQ29_WAYPOINTS,
+            COLLOCATION_LIMITS,
+            path="spline",
+            method="collocation",
+            objective="effort",
+            duration=COLLOCATION_DURATION,
+            time_limit=PLAN_TIME_LIMIT,
+        )
     )
     rows: list[dict[str, Any]] = []
     failures: list[dict[str, Any]] = []
     for n in per_segment:
         try:
-            first, trajectory = _timed_call(plan_collocation, problem, per_segment=n)
+            first, trajectory = _timed_call(plan_collocation, problem.restarted(), per_segment=n)
             warm = [
-                _timed_call(plan_collocation, problem, per_segment=n)[0]
+                _timed_call(plan_collocation, problem.restarted(), per_segment=n)[0]
                 for _ in range(COLLOCATION_REPEATS)
             ]
         except PlannerError as error:

@@ -36,7 +36,6 @@ import toppra.algorithm as ta
 
 from benchmarks.server import clean_env, serve
 from planner.paper_motions import EQ30_WAYPOINTS
-from planner.path import make_path
 from planner.planners.collocation import clear_nlp_cache
 from planner.planners.path_problem import grid_data
 from planner.planners.toppra import grids_of
@@ -75,12 +74,12 @@ class _CachedConstraint(SpmPathConstraint):  # type: ignore[misc]
 def floor_seconds(waypoints: np.ndarray, gridpoints: int | None, repeats: int) -> dict[str, Any]:
     """Median time [s] of toppra's bare core on the circle's grid of ``gridpoints`` points (or
     the grid the ``toppra`` planner chose, when None), coefficients precomputed."""
-    problem = PlanProblem(make_path(waypoints), LIMITS)
+    problem = PlanProblem.of(PlanInput(waypoints, LIMITS))
     if gridpoints is None:
         step = float(plan(PlanInput(waypoints, LIMITS)).stats["grid_step"])
         grid = grids_of(problem, step)[0]  # the very grid the planner solved on
     else:
-        grid = np.linspace(0.0, problem.path.pieces[0].length, gridpoints)
+        grid = np.linspace(0.0, problem.geometry.pieces[0].length, gridpoints)
     apath = problem.actuator_paths()[0]
     grid_data(apath, grid)  # warm
     times = []

@@ -100,7 +100,7 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
     worst: tuple[float, Infeasible] | None = None
     speeds = problem.boundary_speeds()
     for piece, apath, (x0, x1) in zip(
-        problem.path.pieces, problem.actuator_paths(), speeds, strict=True
+        problem.geometry.pieces, problem.actuator_paths(), speeds, strict=True
     ):
         if rest_only:
             s = np.array([0.0] * (x0 == 0.0) + [piece.length] * (x1 == 0.0))
@@ -181,7 +181,7 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
     """
 
     def fallback(trajectory: Trajectory) -> Trajectory | None:
-        if problem.start_speed or problem.end_speed:
+        if problem.initial_speed or problem.end_speed:
             return None
         parts = timings_of(trajectory)
         if parts is None:

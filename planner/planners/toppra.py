@@ -31,10 +31,11 @@ from planner.planners.path_problem import (
     uniform_grid,
 )
 from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
-from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
+from planner.problem import PlanProblem
+from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["plan_toppra", "solve_on_grids"]
+__all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids"]
 
 FloatArray = NDArray[np.float64]
 
@@ -78,17 +79,39 @@ def solve_on_grids(
     ):
         timing = solve_piece(apath, grid, limits, x0, x1)
         if timing is None:
-            raise _explain_failure(problem, k)
+            raise _explain_failure(problem, k, grid, limits)
         timings.append(timing)
     return timings
 
 
-def _explain_failure(problem: PlanProblem, piece: int) -> Infeasible:
+def largest_start_speed(
+    actuator_path: ActuatorPath, grid: FloatArray, limits: Limits, x1: float
+) -> float:
+    """The largest path speed [rad/s] at which the piece can be entered and still be followed
+    within ``limits`` to its end speed sqrt(``x1``) (0 when none): its controllable set at 0."""
+    data = grid_data(actuator_path, grid)
+    sets = controllable_sets(data, limits, x1, u_bound_rows(data, limits))
+    return 0.0 if sets is None else float(np.sqrt(max(sets[0, 1], 0.0)))
+
+
+def _explain_failure(
+    problem: PlanProblem, piece: int, grid: FloatArray, limits: Limits
+) -> Infeasible:
     reason = static_torque_excess(problem, rest_only=False)
     if reason is not None:
         reason.message += ", and no motion along the path carries the platform through it"
         reason.args = (reason.message,)
         return reason
+    if piece == 0 and problem.platform is not None and problem.platform.speed > 0.0:
+        x1 = problem.boundary_speeds()[0][1]
+        fastest = largest_start_speed(problem.actuator_paths()[0], grid, limits, x1)
+        return Infeasible(
+            f"the start is too fast to follow the path within the limits: it leaves the start "
+            f"pose at {problem.platform.speed:.6g} rad/s, the path can take at most "
+            f"{fastest:.6g} rad/s there (a path method cannot brake off the path: use ruckig "
+            "or collocation, which brake first, or a start.velocity at most that fast)",
+            field="start.velocity",
+        )
     if problem.start_speed or problem.end_speed:
         return Infeasible(
             f"no timing of path piece {piece} meets the limits with start path speed "
@@ -105,7 +128,7 @@ def _explain_failure(problem: PlanProblem, piece: int) -> Infeasible:
 
 def grids_of(problem: PlanProblem, step: float) -> list[FloatArray]:
     """The grid of every path piece for a largest interval of ``step`` [rad]."""
-    return [uniform_grid(piece, step) for piece in problem.path.pieces]
+    return [uniform_grid(piece, step) for piece in problem.geometry.pieces]
 
 
 def mean_interval(grids: list[FloatArray]) -> float:
@@ -199,7 +222,7 @@ def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
-    """The time-optimal trajectory along ``problem.path``, within ``problem.tolerance`` of the
+    """The time-optimal trajectory along ``problem.geometry``, within ``problem.tolerance`` of the
     grid limit of its duration, verified against its limits.
 
     Each thing once: two coarse solves (GRID_STEP and half of it) show how the duration
@@ -210,9 +233,8 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     only if the three durations then say the tolerance is missed is a finer grid solved. The
     finest verified solution is the one returned. ``stats`` report the estimate.
     """
-    validate_objective(problem.objective, "toppra")
     check_rest_points(problem)
-    deadline = Deadline(problem.time_limit)
+    deadline = problem.deadline
     started = time.perf_counter()
     levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
@@ -238,9 +260,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
-        chosen = solve_verified(
-            problem, solve, "toppra", deadline, factors, slowed_uniformly(problem)
-        )
+        chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
         levels.append((interval, chosen.duration))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
         limit, order = duration_model(levels)

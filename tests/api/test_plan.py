@@ -293,11 +293,16 @@ def test_duplicate_waypoints(client: TestClient) -> None:
     assert p["index"] == 2 and "same pose" in p["detail"]
 
 
-@pytest.mark.parametrize("count", [0, 1, MAX_WAYPOINTS + 1])
+@pytest.mark.parametrize("count", [0, MAX_WAYPOINTS + 1])
 def test_waypoint_count(client: TestClient, count: int) -> None:
     request = body([[0.001 * k, 0.0] for k in range(count)])
     p = problem(client.post("/v1/plan", json=request), 422, "waypoints", "invalid-input")
     assert p["errors"][0]["pointer"] == "/waypoints"
+
+
+def test_one_waypoint_needs_a_start(client: TestClient) -> None:
+    p = problem(client.post("/v1/plan", json=body([[0.0, 0.0]])), 422, "waypoints", "invalid-input")
+    assert "at least 2 waypoints" in p["detail"] and "start" in p["detail"]
 
 
 def test_nan_waypoint(client: TestClient) -> None:

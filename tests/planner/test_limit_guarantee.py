@@ -81,7 +81,7 @@ def test_the_fallback_slows_a_plan_until_it_is_within_the_limits() -> None:
     fast = plan(PlanInput(EQ29_WAYPOINTS, LIMITS))
     tighter = Limits(torque=(2.0, 2.0), velocity=(1.5, 1.5))
     assert not fast.verify(tighter).ok
-    problem = PlanProblem(make_path(EQ29_WAYPOINTS), tighter)
+    problem = PlanProblem.of(PlanInput(EQ29_WAYPOINTS, tighter))
     slowed = slowed_uniformly(problem)(fast)
     assert slowed is not None
     check = slowed.verify(tighter)
@@ -95,7 +95,7 @@ def test_the_fallback_slows_a_plan_until_it_is_within_the_limits() -> None:
 def test_no_fallback_where_gravity_alone_exceeds_a_limit() -> None:
     fast = plan(PlanInput(EQ29_WAYPOINTS, LIMITS))
     static = Limits(torque=(0.05, 0.05), velocity=(2.0, 2.0))
-    assert slowed_uniformly(PlanProblem(make_path(EQ29_WAYPOINTS), static))(fast) is None
+    assert slowed_uniformly(PlanProblem.of(PlanInput(EQ29_WAYPOINTS, static)))(fast) is None
 
 
 def test_collocation_falls_back_to_the_verified_path_motion_when_ipopt_fails(

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from planner.deadline import Deadline
 from planner.errors import PlannerError, SolverFailed
 from planner.planners.path_problem import assemble, stretched_to, timings_of
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
 __all__ = ["FALLBACK_MIN_TIME"]
@@ -62,7 +63,15 @@ def _fallback(
 
         try:
             budget = max(deadline.remaining(), FALLBACK_MIN_TIME)
-            chain = plan_ruckig(replace(problem, objective="time", time_limit=budget))
+            chain = plan_ruckig(
+                replace(
+                    problem,
+                    method="ruckig",
+                    objective="time",
+                    duration=None,
+                    deadline=Deadline(budget),
+                )
+            )
         except PlannerError:
             raise error from None
         stats = {**chain.stats, **stats, "fallback": "ruckig"}

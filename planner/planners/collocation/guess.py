@@ -12,9 +12,10 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.planners.collocation.nlp import MIN_SEGMENT_TIME, _Layout, _Structure
 from planner.planners.toppra import plan_toppra
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
 __all__: list[str] = []
@@ -27,9 +28,11 @@ def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
     return plan_toppra(
         replace(
             problem,
+            method="toppra",
             objective="time",
+            duration=None,
             limits=replace(problem.limits, jerk=None),
-            time_limit=max(deadline.remaining(), 1e-3),
+            deadline=deadline,
         )
     )
 

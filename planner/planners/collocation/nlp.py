@@ -133,7 +133,7 @@ class _Nlp:
 def _structure(problem: PlanProblem, objective: str, per_segment: int | None) -> _Structure:
     """The structure of ``problem``'s NLP for ``objective``, with ``per_segment`` intervals per
     segment (or enough for MIN_INTERVALS in all, at least MIN_PER_SEGMENT each)."""
-    segments = len(problem.path.waypoints) - 1
+    segments = len(problem.geometry.waypoints) - 1
     n = per_segment or max(MIN_PER_SEGMENT, math.ceil(MIN_INTERVALS / segments))
     return _Structure(
         model=problem.model,
@@ -250,5 +250,5 @@ def bounds_and_parameters(
     table = np.column_stack(
         [limits.torque, limits.velocity, limits.acceleration or unit, limits.jerk or unit]
     )
-    waypoints = problem.path.waypoints.ravel()
+    waypoints = problem.geometry.waypoints.ravel()
     return lbx, ubx, np.concatenate([waypoints, table.ravel(order="F"), [duration or 0.0]])

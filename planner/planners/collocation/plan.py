@@ -11,11 +11,12 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+from planner.deadline import Deadline
 from planner.errors import Infeasible, InvalidInput, SolverFailed
 from planner.planners.collocation.fallback import _fallback
 from planner.planners.collocation.guess import _guide
 from planner.planners.collocation.solve import _solve_verified
-from planner.problem import Deadline, PlanProblem, validate_objective
+from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
 __all__ = ["plan_collocation"]
@@ -29,12 +30,11 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     once, and if that solve fails or is slower too, the toppra motion is returned with
     ``stats["fallback"] = "toppra"`` and the reason in ``stats["fallback_reason"]``.
     """
-    validate_objective(problem.objective, "collocation")
     if problem.objective != "time" and problem.duration is None:
         raise InvalidInput(
             f"objective {problem.objective!r} needs a duration [s]", field="duration"
         )
-    deadline = Deadline(problem.time_limit)
+    deadline = problem.deadline
     started = time.perf_counter()
     guide = _guide(problem, deadline)
     duration = None if problem.objective == "time" else problem.duration

@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, SolverTimeout, Unreachable
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
@@ -25,7 +26,8 @@ from planner.planners.collocation.nlp import (
     _structure,
     bounds_and_parameters,
 )
-from planner.problem import Deadline, PlanProblem, solve_verified
+from planner.problem import PlanProblem
+from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["INFEASIBLE", "SUCCESS", "TIMEOUT"]
@@ -137,7 +139,7 @@ def _solve_verified(
         )
 
     try:
-        return solve_verified(problem, solve, "collocation", deadline)
+        return solve_verified(problem, solve, "collocation")
     except Unreachable as error:  # the optimiser's motion, not the user's input, left it
         raise SolverFailed(
             f"collocation: the optimised motion left the workspace: {error.message}",

@@ -14,6 +14,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -33,7 +34,7 @@ from planner.planners.ruckig.segment import (
     kinematic_limits,
 )
 from planner.planners.ruckig.torque import Planned, check_static_torque, torque_feasible
-from planner.problem import Deadline, PlanProblem, validate_objective
+from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
 __all__ = ["CHAININGS", "Chaining", "plan_ruckig"]
@@ -87,12 +88,11 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     SolverFailed or SolverTimeout. ``stats``: docs/ruckig.md.
     """
     started = time.perf_counter()
-    validate_objective(problem.objective, "ruckig")
     _check_chaining(chaining)
     limits = kinematic_limits(problem.limits)
     _check_rest_to_rest(problem)
-    deadline = Deadline(problem.time_limit)
-    theta = inverse_kinematics(problem.path.waypoints, problem.mech, problem.mode, "waypoints")
+    deadline = problem.deadline
+    theta = inverse_kinematics(problem.geometry.waypoints, problem.mech, problem.mode, "waypoints")
     check_static_torque(problem)
     rest = WaypointStates.rest(len(theta))
     # the stop chain's duration [s], unscaled; its motion is built only if it is torque-scaled

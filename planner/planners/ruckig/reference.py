@@ -13,6 +13,7 @@ from ruckig import InputParameter, Ruckig
 from ruckig import Trajectory as RuckigTrajectory
 from scipy.interpolate import CubicSpline
 
+from planner.deadline import Deadline
 from planner.errors import SolverFailed
 from planner.planners.ruckig.motion import (
     evaluate_phases,
@@ -25,7 +26,6 @@ from planner.planners.ruckig.segment import (
     StateBounds,
     WaypointStates,
 )
-from planner.problem import Deadline
 
 __all__ = [
     "DP_SLOWDOWNS",

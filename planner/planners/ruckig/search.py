@@ -64,6 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.planners.ruckig.reference import (
     FEW_WAYPOINTS,
     best_candidates,
@@ -78,7 +79,6 @@ from planner.planners.ruckig.segment import (
     WaypointStates,
     shortest_durations,
 )
-from planner.problem import Deadline
 
 __all__ = [
     "SCALING_MIN_STEP",

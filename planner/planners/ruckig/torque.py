@@ -14,12 +14,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, Unreachable
 from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.model.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanProblem
 from planner.trajectory import (
     LIMIT_TOLERANCE,
     Limits,
@@ -82,7 +83,7 @@ def _static_error(problem: PlanProblem, where: str, value: float, i: int) -> Inf
 
 def check_static_torque(problem: PlanProblem) -> None:
     """Raise Infeasible if gravity alone exceeds a torque limit at a waypoint."""
-    waypoints = problem.path.waypoints
+    waypoints = problem.geometry.waypoints
     found = _static_excess(problem, static_torque(problem, waypoints))
     if found is not None:
         k, i, static = found

@@ -26,7 +26,8 @@ from planner.planners.path_problem import (
 )
 from planner.planners.socp.solve import solve_socp
 from planner.planners.toppra import plan_toppra
-from planner.problem import Deadline, PlanProblem, solve_verified, validate_objective
+from planner.problem import PlanProblem
+from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
 __all__ = ["plan_socp"]
@@ -39,18 +40,17 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
 
     ``stats["certificate"]`` compares the two methods' minimum times on that grid.
     """
-    validate_objective(problem.objective, "socp")
     _check_options(problem)
     check_rest_points(problem)
     started = time.perf_counter()
-    deadline = Deadline(problem.time_limit)
-    reference = plan_toppra(replace(problem, objective="time", time_limit=deadline.remaining()))
+    deadline = problem.deadline
+    reference = plan_toppra(replace(problem, method="toppra", objective="time", duration=None))
     step = float(reference.stats["grid_step"])
     near = timings_of(reference)  # on the grids toppra solved, near the optimum of "time"
     grids = (
         [timing.grid for timing in near]
         if near is not None
-        else [uniform_grid(piece, step) for piece in problem.path.pieces]
+        else [uniform_grid(piece, step) for piece in problem.geometry.pieces]
     )
     scale = np.asarray(reference.stats["limit_scale"])
     toppra_limits = problem.limits.scaled(scale)
@@ -77,9 +77,7 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
         return assemble(problem, timings, "socp", stats)
 
     try:
-        trajectory = solve_verified(
-            problem, solve, "socp", deadline, scale, slowed_uniformly(problem)
-        )
+        trajectory = solve_verified(problem, solve, "socp", scale, slowed_uniformly(problem))
     except SolverFailed as error:
         return _fallback(problem, reference, error, started)
     _check_peak_within_limit(problem, trajectory)

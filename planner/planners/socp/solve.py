@@ -18,12 +18,13 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, SolverTimeout
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import GridData, grid_data
 from planner.planners.socp.limit_rows import _limit_rows, _LimitRows
 from planner.planners.socp.program import _add_cones, _ConeProgram, _entry, _Layout, _layouts
-from planner.problem import Deadline, PlanProblem
+from planner.problem import PlanProblem
 from planner.trajectory import Limits
 
 __all__ = [

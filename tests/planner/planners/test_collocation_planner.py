@@ -10,11 +10,10 @@ import pytest
 from planner import Infeasible, InvalidInput
 from planner.model.kinematics import inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS
-from planner.path import make_path
 from planner.planners.collocation import _build, plan_collocation
 from planner.planners.socp import plan_socp
 from planner.planners.toppra import plan_toppra
-from planner.problem import PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits, Trajectory
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
@@ -31,7 +30,9 @@ def colloc(
     kw.setdefault("time_limit", TEST_TIME_LIMIT)
     key = (waypoints.tobytes(), per_segment, limits, tuple(sorted(kw.items())))
     if key not in _cache:
-        _cache[key] = plan_collocation(PlanProblem(make_path(waypoints), limits, **kw), per_segment)
+        _cache[key] = plan_collocation(
+            PlanProblem.of(PlanInput(waypoints, limits, method="collocation", **kw)), per_segment
+        )
     return _cache[key]
 
 
@@ -57,7 +58,11 @@ def test_effort_optimum_converges_as_the_grid_refines() -> None:
 
 def test_minimum_effort_beats_every_other_motion_of_the_same_duration() -> None:
     best = colloc(MOVE, 40, objective="effort", duration=1.0)
-    on_path = plan_socp(PlanProblem(make_path(MOVE), LIMITS, objective="peak_torque", duration=1.0))
+    on_path = plan_socp(
+        PlanProblem.of(
+            PlanInput(MOVE, LIMITS, method="socp", objective="peak_torque", duration=1.0)
+        )
+    )
     assert best.effort() < on_path.effort()
     np.testing.assert_allclose(best.at([0.0, 1.0]).phi, MOVE, atol=1e-9)
     np.testing.assert_allclose(best.at([0.0, 1.0]).theta_dot, 0.0, atol=1e-9)
@@ -66,7 +71,7 @@ def test_minimum_effort_beats_every_other_motion_of_the_same_duration() -> None:
 @pytest.mark.parametrize("waypoints", [EQ29_WAYPOINTS, FOUR], ids=["eq29", "four"])
 def test_free_path_minimum_time_is_never_longer_than_toppra(waypoints: np.ndarray) -> None:
     fast = colloc(waypoints, objective="time")
-    path_time = plan_toppra(PlanProblem(make_path(waypoints), LIMITS)).duration
+    path_time = plan_toppra(PlanProblem.of(PlanInput(waypoints, LIMITS))).duration
     assert fast.duration <= path_time
     assert fast.stats.get("fallback") is None  # a real collocation optimum, not the fallback
     check = fast.verify(LIMITS)
@@ -80,7 +85,11 @@ def test_free_path_minimum_time_is_never_longer_than_toppra(waypoints: np.ndarra
 
 def test_peak_torque_for_a_cycle_time_is_at_most_the_fixed_path_optimum() -> None:
     free = colloc(FOUR, objective="peak_torque", duration=2.5)
-    fixed = plan_socp(PlanProblem(make_path(FOUR), LIMITS, objective="peak_torque", duration=2.5))
+    fixed = plan_socp(
+        PlanProblem.of(
+            PlanInput(FOUR, LIMITS, method="socp", objective="peak_torque", duration=2.5)
+        )
+    )
     peak_free = max(free.verify(LIMITS).max_torque_ratio)
     peak_fixed = max(fixed.verify(LIMITS).max_torque_ratio)
     assert free.duration == pytest.approx(2.5, rel=1e-12)
@@ -114,12 +123,15 @@ def test_the_nlp_is_built_once_and_reused() -> None:
     colloc(MOVE, 12, objective="effort", duration=1.5)
     hits = _build.cache_info().hits
     plan_collocation(
-        PlanProblem(
-            make_path(MOVE * 0.5),
-            LIMITS,
-            objective="effort",
-            duration=1.2,
-            time_limit=TEST_TIME_LIMIT,  # the time budget is part of the structure
+        PlanProblem.of(
+            PlanInput(
+                MOVE * 0.5,
+                LIMITS,
+                method="collocation",
+                objective="effort",
+                duration=1.2,
+                time_limit=TEST_TIME_LIMIT,
+            )
         ),
         12,
     )

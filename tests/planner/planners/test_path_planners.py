@@ -8,13 +8,14 @@ import numpy as np
 import pytest
 
 from planner import Infeasible, InvalidInput, SolverTimeout
+from planner.deadline import Deadline
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.planners.path_problem import uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
 from planner.planning import plan
-from planner.problem import Deadline, PlanInput, PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
@@ -65,14 +66,14 @@ def test_paper_paths_both_methods_verify_and_agree(name: str, model: str) -> Non
 
 def test_toppra_duration_is_within_a_tenth_of_a_percent_of_the_grid_limit() -> None:
     fast = planned("eq29", "toppra", "rigid_body")
-    problem = PlanProblem(make_path(EQ29_WAYPOINTS), LIMITS)
+    problem = PlanProblem.of(PlanInput(EQ29_WAYPOINTS, LIMITS))
     fine_step = fast.stats["grid_step"] / 16
-    grids = [uniform_grid(p, fine_step) for p in problem.path.pieces]
+    grids = [uniform_grid(p, fine_step) for p in problem.geometry.pieces]
     fine = sum(t.duration for t in solve_on_grids(problem, grids, LIMITS))
     assert fast.duration >= fine * (1 - 1e-4)  # the fine grid is nearer the optimum
     assert fast.duration <= fine * (1 + CERTIFICATE_TOL)
     assert fast.stats["gridpoints"] == len(
-        uniform_grid(problem.path.pieces[0], fast.stats["grid_step"])
+        uniform_grid(problem.geometry.pieces[0], fast.stats["grid_step"])
     )
 
 
@@ -112,8 +113,8 @@ def test_socp_leaving_out_slack_rows_finds_the_full_programs_optimum(
     """socp leaves out the limit rows with room to spare at a reference timing and adds back
     those its solution breaks: the answer is the full program's, whatever the reference."""
     limits = Limits((2.5, 2.5), (2.0, 2.0), acceleration=acceleration)
-    problem = PlanProblem(make_path(EQ29_WAYPOINTS), limits)
-    grids = [uniform_grid(piece, 0.01) for piece in problem.path.pieces]
+    problem = PlanProblem.of(PlanInput(EQ29_WAYPOINTS, limits))
+    grids = [uniform_grid(piece, 0.01) for piece in problem.geometry.pieces]
     fastest = solve_on_grids(problem, grids, limits)
     reference = [type(t)(t.piece, t.grid, t.x / slowdown**2) for t in fastest]
     full, full_stats = solve_socp(problem, grids, limits, "time", None, Deadline(60.0))

@@ -14,13 +14,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
-from planner.path import make_path
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import grid_data
 from planner.planners.reachability import controllable_sets, stage_bounds
 from planner.planners.toppra import grids_of, solve_piece
 from planner.planners.toppra_reference import SpmPathConstraint, ToppraActuatorPath
-from planner.problem import PlanProblem
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
 SET_TOL = 1e-9  # relative: toppra's LPs and the closed form agree to rounding (seen: 6e-15)
@@ -67,7 +66,7 @@ def assert_sets_match(problem: PlanProblem, step: float, end_share: float = 0.0)
 def test_sets_and_timing_equal_toppra_on_the_paper_paths(
     name: str, limits: Limits, step: float
 ) -> None:
-    problem = PlanProblem(make_path(np.asarray(PAPER[name])), limits)
+    problem = PlanProblem.of(PlanInput(np.asarray(PAPER[name]), limits))
     assert assert_sets_match(problem, step)
     assert assert_sets_match(problem, step, end_share=0.05)  # arriving at a speed
     for k, grid in enumerate(grids_of(problem, step)):
@@ -86,7 +85,7 @@ def test_rows_that_do_not_bound_u_bound_x() -> None:
     limit bounds x alone there, and on the 0.02 rad grid a far-end row is exactly parallel to
     K's own bounds on u (1 - 2 delta q = 0): both cases of the closed form, checked against
     toppra's sets above; here the first bound itself, |b x + c| <= limit."""
-    problem = PlanProblem(make_path(np.asarray(EQ30_WAYPOINTS)), PLAIN)
+    problem = PlanProblem.of(PlanInput(np.asarray(EQ30_WAYPOINTS), PLAIN))
     grid = grids_of(problem, 0.02)[0]
     data = grid_data(problem.actuator_paths()[0], grid)
     assert abs(data.a[0, 0]) < 1e-12 * abs(data.b[0, 0])
@@ -122,5 +121,5 @@ def test_sets_equal_toppra_over_random_paths_and_limits(
         phi = phi + np.arange(len(phi))[:, None] * np.array([1e-2, -7e-3])
     accel = None if acceleration is None else (acceleration, acceleration)
     limits = Limits((torque, torque), (velocity, velocity), accel)
-    problem = PlanProblem(make_path(phi, kind=kind), limits, model=model)
+    problem = PlanProblem.of(PlanInput(phi, limits, path=kind, model=model))
     assert_sets_match(problem, step, end_share)

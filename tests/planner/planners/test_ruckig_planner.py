@@ -63,7 +63,7 @@ def planned(
         if chaining == "auto":
             _cache[key] = plan(PlanInput(waypoints, limits, method="ruckig"))
         else:
-            problem = PlanProblem(make_path(waypoints), limits)
+            problem = PlanProblem.of(PlanInput(waypoints, limits, method="ruckig"))
             _cache[key] = plan_ruckig(problem, chaining=chaining)
     return _cache[key]
 
@@ -348,7 +348,9 @@ def test_other_inputs_are_rejected() -> None:
         )
     assert error.value.field == "objective"
     with pytest.raises(InvalidInput) as error:
-        plan_ruckig(PlanProblem(make_path(EQ29_WAYPOINTS), LIMITS), chaining="sometimes")  # type: ignore[arg-type]
+        plan_ruckig(
+            PlanProblem.of(PlanInput(EQ29_WAYPOINTS, LIMITS, method="ruckig")), chaining="sometimes"
+        )  # type: ignore[arg-type]
     assert error.value.field == "chaining"
     with pytest.raises(InvalidInput) as error:
         actuator_jerk(MotionSequence(()), [0.0])  # type: ignore[arg-type]
@@ -403,7 +405,7 @@ def test_torque_bound_on_refined_samples_is_the_dense_one(
     trajectory = planned(waypoints)
     motion = trajectory.motion
     assert isinstance(motion, ActuatorMotion)
-    problem = PlanProblem(make_path(waypoints), LIMITS)
+    problem = PlanProblem.of(PlanInput(waypoints, LIMITS, method="ruckig"))
     unit = torque.ruckig_trajectory(
         problem, motion.time_scaled(1 / trajectory.stats["limit_scale"])
     )

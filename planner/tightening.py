@@ -1,0 +1,136 @@
+"""The loops that keep a discretised method's answer within the limits.
+
+A method imposes its limits at gridpoints only. ``solve_verified`` checks its answer densely
+and, where a limit is exceeded between gridpoints, tightens that limit by the measured excess
+and solves again; ``sampled_within_limits`` does the same for the samples a caller returns.
+Both run within the problem's deadline.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+import numpy as np
+
+from planner.errors import SolverFailed
+from planner.problem import PlanProblem
+from planner.sampling import require_sample_count
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+
+__all__ = [
+    "MAX_TIGHTENINGS",
+    "SAMPLE_TIGHTENINGS",
+    "sampled_within_limits",
+    "solve_verified",
+    "tighten",
+]
+
+
+MAX_TIGHTENINGS = 8  # re-solves with tightened limits before the fallback
+TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
+
+
+def tighten(factors: np.ndarray, check: Verification) -> None:
+    """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
+    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN."""
+    ratios = [
+        check.max_torque_ratio,
+        check.max_velocity_ratio,
+        check.max_acceleration_ratio,
+        check.max_jerk_ratio,
+    ]
+    for row, ratio in enumerate(ratios):
+        if ratio is None:
+            continue
+        for i in range(2):
+            if ratio[i] > 1.0 + LIMIT_TOLERANCE:
+                factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+
+
+def solve_verified(
+    problem: PlanProblem,
+    solve: Callable[[Limits], Trajectory],
+    method: str,
+    factors: np.ndarray | None = None,
+    fallback: Callable[[Trajectory], Trajectory | None] | None = None,
+) -> Trajectory:
+    """Solve, verify densely, and tighten-and-resolve until every limit holds.
+
+    A discretised method imposes its limits at gridpoints only. ``solve`` is first called with
+    the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
+    where the verified trajectory still exceeds a limit, that limit's factor is divided by the
+    measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
+    MAX_TIGHTENINGS rounds, ``fallback(last)`` may give a trajectory that is certainly within
+    the limits (a uniformly slowed timing); it is verified too and ``stats["fallback"]`` says so.
+    The returned trajectory carries its check (``Trajectory.verification``).
+    """
+    factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
+    trajectory: Trajectory | None = None
+    for round_ in range(MAX_TIGHTENINGS + 1):
+        problem.deadline.check(f"{method} planner")
+        trajectory = solve(problem.limits.scaled(factors))
+        check = trajectory.verify(problem.limits)
+        if check.ok:
+            trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
+            return replace(trajectory, verification=check)
+        tighten(factors, check)
+    slowed = None if fallback is None or trajectory is None else fallback(trajectory)
+    if slowed is not None:
+        check = slowed.verify(problem.limits)
+        if check.ok:
+            slowed.stats.update(
+                tightenings=MAX_TIGHTENINGS,
+                limit_scale=factors.tolist(),
+                fallback="uniform_slowdown",
+            )
+            return replace(slowed, verification=check)
+    raise SolverFailed(
+        f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
+        f"{MAX_TIGHTENINGS} tightenings",
+        field="limits",
+    )
+
+
+SAMPLE_TIGHTENINGS = 3  # re-solves for samples above a limit before giving up
+
+
+def sampled_within_limits(
+    problem: PlanProblem,
+    solve: Callable[[PlanProblem], Trajectory],
+    trajectory: Trajectory,
+    period: float,
+    max_samples: int | None = None,
+) -> Trajectory:
+    """``trajectory`` with its samples every ``period`` [s] (``Trajectory.samples``: what a
+    caller returns), every one within the limits.
+
+    The dense check places a peak between its evaluations by parabolas, and a sample can fall
+    nearer the peak than they do, above a limit by a few 1e-6 that the check did not see. Where a
+    sample exceeds a limit, that limit is tightened by the sample's excess and ``solve`` run on
+    the tightened problem again, at most SAMPLE_TIGHTENINGS times, each answer checked densely
+    against the problem's own limits. The returned verification covers the samples; a sampling
+    of more than ``max_samples`` is refused (InvalidInput naming ``sample_period``).
+    """
+    factors = np.ones((4, 2))
+    for round_ in range(SAMPLE_TIGHTENINGS + 1):
+        if max_samples is not None:
+            require_sample_count(trajectory.duration, period, "the planned trajectory", max_samples)
+        sample = trajectory.resample(period)
+        check = trajectory.verification or trajectory.verify(problem.limits)
+        covered = check.covering(sample, problem.limits)
+        if covered.ok:
+            return replace(trajectory, verification=covered, samples=sample)
+        if round_ == SAMPLE_TIGHTENINGS:
+            break
+        problem.deadline.check("re-solving for the samples")
+        tighten(factors, covered)
+        tightened = replace(problem, limits=problem.limits.scaled(factors))
+        again = solve(tightened)
+        again.stats.update(sample_tightenings=round_ + 1, sample_limit_scale=factors.tolist())
+        trajectory = replace(again, verification=again.verify(problem.limits))
+    raise SolverFailed(
+        f"the samples every {period:g} s still exceeded a limit after {SAMPLE_TIGHTENINGS} "
+        "re-solves with it tightened",
+        field="limits",
+    )
