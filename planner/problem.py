@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, MISSING, dataclass, field, fields, replace
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -24,17 +24,21 @@ __all__ = [
     "DEFAULT_TIME_LIMIT",
     "DEFAULT_TOLERANCE",
     "DURATION_OBJECTIVES",
+    "FALLBACK_POLICIES",
     "JERK_METHODS",
     "OBJECTIVES",
     "PATH_METHODS",
     "PLAN_DEFAULTS",
     "TOLERANCE_RANGE",
+    "FallbackPolicy",
     "PlanInput",
     "PlanProblem",
     "validate_objective",
 ]
 
 FloatArray = NDArray[np.float64]
+FallbackPolicy = Literal["allow", "never"]
+FALLBACK_POLICIES: tuple[FallbackPolicy, ...] = ("allow", "never")
 DEFAULT_TIME_LIMIT = 30.0  # [s] wall-clock budget of one plan
 DEFAULT_TOLERANCE = 1e-3  # relative accuracy of a path method's duration
 TOLERANCE_RANGE = (1e-6, 0.1)  # the relative accuracies a plan may ask for
@@ -75,6 +79,9 @@ class PlanInput:
     effort_weight: float = 0.0  # [1/(N^2 m^2)] weight of the integral of |tau|^2 dt (time_effort)
     tolerance: float = DEFAULT_TOLERANCE  # [-] a path method's duration against its grid limit
     time_limit: float = DEFAULT_TIME_LIMIT  # [s] wall-clock budget of the whole plan
+    # what a method may return when its own solve fails: another, verified motion (labelled
+    # in ``stats["fallback"]`` and ``stats["fallback_reason"]``), or ("never") the error
+    fallback: FallbackPolicy = "allow"
     # -- the mechanism and its dynamics
     model: str = "rigid_body"  # one of planner.model.dynamics.MODEL_NAMES
     mech: Mechanism = TABLE1
@@ -98,6 +105,12 @@ class PlanInput:
             raise InvalidInput(
                 f"unknown dynamics model {self.model!r}: choose one of {', '.join(MODEL_NAMES)}",
                 field="model",
+            )
+        if self.fallback not in FALLBACK_POLICIES:
+            raise InvalidInput(
+                f"unknown fallback {self.fallback!r}: choose one of "
+                f"{', '.join(FALLBACK_POLICIES)}",
+                field="fallback",
             )
         if self.path not in PATH_KINDS:
             raise InvalidInput(

@@ -61,8 +61,9 @@ def solve_verified(
     the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
     where the verified trajectory still exceeds a limit, that limit's factor is divided by the
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
-    MAX_TIGHTENINGS rounds, ``fallback(last)`` may give a trajectory that is certainly within
-    the limits (a uniformly slowed timing); it is verified too and ``stats["fallback"]`` says so.
+    MAX_TIGHTENINGS rounds, ``fallback(last)`` (unless ``problem.fallback`` is "never") may give
+    a trajectory that is certainly within the limits (a uniformly slowed timing); it is verified
+    too and ``stats["fallback"]`` says so.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
     factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
@@ -75,6 +76,8 @@ def solve_verified(
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
             return replace(trajectory, verification=check)
         tighten(factors, check)
+    if problem.fallback == "never":
+        fallback = None
     slowed = None if fallback is None or trajectory is None else fallback(trajectory)
     if slowed is not None:
         check = slowed.verify(problem.limits)

@@ -150,7 +150,11 @@ def _fallback(
     """What a feasible request gets when Clarabel fails (InsufficientProgress, on about 3 in
     1,000 random requests): the verified toppra plan of the same path and grid (time, and a
     feasible if not optimal answer to time_effort), or that plan slowed uniformly to the
-    duration (peak_torque; slowing keeps the torque limits), with ``stats["fallback"]``."""
+    duration (peak_torque; slowing keeps the torque limits), with ``stats["fallback"]``; with
+    ``problem.fallback == "never"``, ``error``. ``stats["objective_value"]`` is the returned
+    plan's: its duration, or for time_effort its duration plus the weighted effort."""
+    if problem.fallback == "never":
+        raise error
     stats = {
         **reference.stats,
         "fallback": "toppra",
@@ -159,6 +163,9 @@ def _fallback(
         "solve_time": time.perf_counter() - started,
     }
     if problem.objective != "peak_torque":
+        if problem.objective == "time_effort":
+            value = reference.duration + problem.effort_weight * reference.effort()
+            stats.update(objective_value=value)
         return replace(reference, method="socp", objective=problem.objective, stats=stats)
     timings = timings_of(reference)
     if timings is None:
