@@ -31,7 +31,7 @@ from api.limits import (
     MIN_SAMPLE_PERIOD,
 )
 from planner.path import PathKind
-from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE
+from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE, FallbackPolicy
 
 __all__ = [
     "AngleUnit",
@@ -293,6 +293,11 @@ class PlanRequest(_BranchRequest):
         description="[s] solver budget; default min(30, SPM_MAX_TIME_LIMIT), largest "
         "SPM_MAX_TIME_LIMIT (a server setting, 60 by default: see docs/operations.md)",
     )
+    fallback: FallbackPolicy = Field(
+        PLAN_DEFAULTS["fallback"],
+        description="allow: where the method's own solve fails, another verified motion may be "
+        "returned, labelled in the response's fallback member; never: the error instead",
+    )
     format: PlanFormat = Field(
         "default",
         description="default (PlanResponse JSON); joint_trajectory (ROS 2 "
@@ -409,6 +414,17 @@ class PlanStats(BaseModel):
     solver_status: str | None
 
 
+class PlanFallback(BaseModel):
+    """What a plan returned instead of its method's own optimum, and why."""
+
+    returned: str = Field(
+        description="toppra or toppra_slowed (the toppra plan of the path, as it is or slowed "
+        "to the duration), ruckig or ruckig_slowed (the jerk-limited ruckig chain), "
+        "uniform_slowdown (the method's plan played slower until every limit held)"
+    )
+    reason: str = Field(description="why the method's own solve was not returned")
+
+
 class PlanResponse(BaseModel):
     """A planned trajectory, sampled every sample_period from 0 and at its end."""
 
@@ -425,6 +441,12 @@ class PlanResponse(BaseModel):
     verification: PlanVerification
     stats: PlanStats
     effort: float = Field(description="[N^2 m^2 s] integral of |tau|^2 dt")
+    fallback: PlanFallback | None = Field(
+        description="null: the plan is the method's own optimum for the objective; otherwise "
+        "the method's solve failed and another verified motion was returned, named here (and "
+        "in the X-Plan-Fallback header); stats and the objective's value describe it. A "
+        'request with "fallback": "never" gets the error instead (docs/planners.md#fallbacks)'
+    )
 
 
 class Time(BaseModel):

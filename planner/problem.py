@@ -108,8 +108,7 @@ class PlanInput:
             )
         if self.fallback not in FALLBACK_POLICIES:
             raise InvalidInput(
-                f"unknown fallback {self.fallback!r}: choose one of "
-                f"{', '.join(FALLBACK_POLICIES)}",
+                f"unknown fallback {self.fallback!r}: choose one of {', '.join(FALLBACK_POLICIES)}",
                 field="fallback",
             )
         if self.path not in PATH_KINDS:

@@ -193,6 +193,9 @@ def as_json(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
         },
         "stats": _stats(result.stats, unit),
         "effort": result.effort,
+        "fallback": None
+        if result.fallback is None
+        else {"returned": result.fallback, "reason": str(result.stats.get("fallback_reason", ""))},
     }
 
 

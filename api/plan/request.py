@@ -54,6 +54,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         effort_weight=body.effort_weight,
         tolerance=body.tolerance,
         time_limit=time_limit,
+        fallback=body.fallback,
         model=body.model,
         mech=mechanism(body.mechanism, unit),
         mode=working_mode(body.working_mode),

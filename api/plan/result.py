@@ -35,10 +35,19 @@ class PlanResult:
     stats: dict[str, Any]  # JSON-safe
     effort: float  # [N^2 m^2 s]
 
+    @property
+    def fallback(self) -> str | None:
+        """What was returned instead of the method's own optimum (``stats["fallback"]``:
+        toppra, toppra_slowed, ruckig, ruckig_slowed, uniform_slowdown), or None."""
+        value = self.stats.get("fallback")
+        return None if value is None else str(value)
+
 
 @dataclass(frozen=True)
 class Rendered:
-    """A response body and its media type."""
+    """A response body, its media type, and what a fallback returned instead of the method's
+    own plan (``PlanResult.fallback``), for the response's header."""
 
     body: bytes
     media_type: str
+    fallback: str | None = None

@@ -72,7 +72,7 @@ def solve(job: PlanJob) -> PlanResult:
 def render_result(result: PlanResult, job: PlanJob) -> Rendered:
     """A solved plan's body as ``job.output`` (api.plan.formats)."""
     output = FORMATS[job.output]
-    return Rendered(output.render(result, job), output.media_type)
+    return Rendered(output.render(result, job), output.media_type, result.fallback)
 
 
 def solve_and_render(job: PlanJob) -> tuple[PlanResult, Rendered]:

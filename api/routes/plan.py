@@ -18,13 +18,15 @@ from api.plan.rosbag import MCAP_MEDIA_TYPE
 from api.problems import PLAN_PROBLEM_RESPONSES
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
 
-__all__ = ["ANGLE_UNIT_HEADER", "CACHE_HEADER", "router"]
+__all__ = ["ANGLE_UNIT_HEADER", "CACHE_HEADER", "FALLBACK_HEADER", "router"]
 
 router = APIRouter(prefix="/v1", tags=["plan"])
 # The unit of every angle of a plan's body: the request's angle_unit, except for the SI-only
 # formats (format joint_trajectory, the MCAP bag), which are SI by REP 103 and say rad.
 ANGLE_UNIT_HEADER = "Angle-Unit"
 CACHE_HEADER = "X-Plan-Cache"  # hit: answered from a plan solved before (api.plan.cache); else miss
+# what a fallback returned instead of the method's own plan (PlanResponse.fallback); else "none"
+FALLBACK_HEADER = "X-Plan-Fallback"
 
 _OK = {
     "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
@@ -38,7 +40,13 @@ _OK = {
             "description": "rad or deg: the unit of every angle, rate and angular acceleration "
             "of the body",
             "schema": {"type": "string", "enum": ["rad", "deg"]},
-        }
+        },
+        FALLBACK_HEADER: {
+            "description": "none, or what was returned instead of the method's own plan "
+            "(PlanResponse.fallback.returned): toppra, toppra_slowed, ruckig, ruckig_slowed, "
+            "uniform_slowdown",
+            "schema": {"type": "string"},
+        },
     },
     "content": {
         CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}},
@@ -74,6 +82,7 @@ async def plan(
     headers = {
         ANGLE_UNIT_HEADER: "rad" if served.si_only else body.angle_unit,
         CACHE_HEADER: "hit" if answer.cached else "miss",
+        FALLBACK_HEADER: answer.rendered.fallback or "none",
     }
     if served.filename is not None:
         headers["Content-Disposition"] = f'attachment; filename="{served.filename}"'
