@@ -1,9 +1,9 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
 ``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
-[--paths linear]`` draws N requests per method (waypoints in a +-12 deg square, both models,
-both path kinds, torque limits from barely feasible to loose, velocity limits, with and without
-acceleration and jerk limits, random sample periods), plans each as the service does
+[--paths linear] [--starts]`` draws N requests per method (waypoints in a +-12 deg square, both
+models, both path kinds, torque limits from barely feasible to loose, velocity limits, with and
+without acceleration and jerk limits, random sample periods), plans each as the service does
 (``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
 returned samples (``--paths`` keeps only those path kinds of the same draw):
 
@@ -13,6 +13,21 @@ returned samples (``--paths`` keeps only those path kinds of the same draw):
 - the returned actuator velocities must agree with differences of the returned positions, and
   keep the velocity limits; accelerations and jerk (differences of accelerations) their limits;
 - ``verification`` must cover every returned sample (its ratios at least the samples' own).
+
+With ``--starts`` every drawn request is first planned (the source plan), and the request
+audited is a re-plan from the source plan's state at a random time (``start``: its actuator
+angles, rates and accelerations) through the waypoints still ahead, under the drawn limits. The
+source plan is made with SOURCE_ROOM of the room: its velocity limits, and its torque limits'
+room above the route's static torque, are 90% of the audited request's. A time-optimal plan
+rides the boundary of what its path allows, and the new path through the targets ahead is not
+the old one (it leaves the start along the platform's velocity and curvature, but its shape
+further on is its own), so a state near the old path's boundary can lie outside the new path's:
+a path method then declines the start (Infeasible naming ``start.velocity``, with the largest
+speed it can take; counted as ``declined``, apart from refusals). Measured on 60 toppra starts:
+14 declined at full room, by 0.1-15% of the speed, 3 at 80% of it. The methods that can brake
+(ruckig, collocation) take any start. The audit then also checks that the first returned
+sample is the start (START_POSITION_TOL, START_RATE_TOL; the acceleration too for the
+jerk-limited methods, which match it).
 
 Feasibility is known by construction: every limit but torque can be met by slowing down, and the
 torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
@@ -32,6 +47,7 @@ import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +62,7 @@ from planner.planners.path_problem import static_torque
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
-__all__ = ["ISSUE_13_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_request", "run"]
+__all__ = ["EDGE_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_request", "run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -59,10 +75,18 @@ RATIO_TOL = 1.0 + LIMIT_TOLERANCE  # the guarantee: |value| / limit <= this
 SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned states
 IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
+START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
+# The source plan's velocity limits, and its torque limits' room above the route's static
+# torque, are this share of the audited request's (module docstring)
+SOURCE_ROOM = 0.9
+START_POSITION_TOL = 1e-9  # [rad] the first sample's actuator angles against the start's
+START_RATE_TOL = 1e-6  # [rad/s], [rad/s^2] its rates (and, jerk-limited, accelerations)
+JERK_MATCHING = ("ruckig", "collocation")  # the methods that match a start's acceleration
+PATH_DECLINING = ("toppra", "socp")  # the methods that decline a start their path cannot take
 
 # Three cases (five requests) at the edge of the limit guarantee, appended to every run and
 # planned by the tests; each case says what it guards.
-ISSUE_13_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
+EDGE_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
     [-3.198, -3.964],
     [7.18, 0.516],
     [-4.996, 3.781],
@@ -86,9 +110,9 @@ def _time_optimal(
     }
 
 
-ISSUE_13_REQUESTS: list[dict[str, Any]] = [
+EDGE_REQUESTS: list[dict[str, Any]] = [
     # 1: the returned samples (every 0.002 s) keep the limits wherever the verification says so
-    _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.913342122364414, 3.644272582848976),
+    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.913342122364414, 3.644272582848976),
     _time_optimal(
         "socp",
         "paper",
@@ -97,8 +121,8 @@ ISSUE_13_REQUESTS: list[dict[str, Any]] = [
         3.214002293789769,
     ),
     # 2: the first with its limits rounded: still feasible, so both methods plan it, not refuse it
-    _time_optimal("toppra", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
-    _time_optimal("socp", "rigid_body", ISSUE_13_WAYPOINTS, 3.91, 3.64),
+    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
+    _time_optimal("socp", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
     # 3: ruckig where the platform-space line between the waypoints leaves the workspace: its
     # motion does not follow that line, so it is planned, not refused
     {
@@ -269,6 +293,61 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
     }
 
 
+def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None:
+    """A re-plan of ``source`` from its own plan's state at ``share`` (0 to 1) of its duration
+    through the waypoints still ahead (module docstring), or None if the source is refused."""
+    from api.plan.request import plan_job
+    from api.schemas import PlanRequest
+    from api.settings import Settings
+    from planner.planning import plan
+
+    job = plan_job(PlanRequest.model_validate(source), Settings(max_time_limit=TIME_LIMIT), "json")
+    static = _route_static_torque(
+        np.radians(source["waypoints"]), source["method"], source["model"], source["path"]
+    )
+    limits = job.input.limits
+    torque = tuple(static + SOURCE_ROOM * (tau - static) for tau in limits.torque)
+    velocity = tuple(SOURCE_ROOM * v for v in limits.velocity)
+    room = replace(limits, torque=torque, velocity=velocity)
+    try:
+        trajectory = plan(replace(job.input, limits=room))
+    except PlannerError:
+        return None
+    t = share * trajectory.duration
+    ahead = [
+        w
+        for w, passed in zip(source["waypoints"], trajectory.waypoint_times, strict=True)
+        if passed > t + 1e-9
+    ]
+    state = trajectory.at([t])
+
+    def deg(values: FloatArray) -> list[float]:
+        return np.degrees(values[0]).tolist()
+
+    start = {
+        "position": deg(state.theta),
+        "velocity": deg(state.theta_dot),
+        "acceleration": deg(state.theta_ddot),
+    }
+    return {**source, "waypoints": ahead, "start": start}
+
+
+def _start_problems(request: dict[str, Any], s: Any) -> list[str]:
+    """Where the first returned sample is not the request's start (module docstring)."""
+    start = request.get("start")
+    if start is None:
+        return []
+    problems = []
+    checks = [("position", s.theta, START_POSITION_TOL), ("velocity", s.theta_dot, START_RATE_TOL)]
+    if request["method"] in JERK_MATCHING and request["limits"].get("jerk") is not None:
+        checks.append(("acceleration", s.theta_ddot, START_RATE_TOL))
+    for name, values, tol in checks:
+        gap = float(np.abs(values[0] - np.radians(start[name])).max())
+        if gap > tol:
+            problems.append(f"the first sample's {name} is {gap:.3g} from the start's")
+    return problems
+
+
 def audit(request: dict[str, Any]) -> dict[str, Any]:
     """Plan ``request`` as the service does and audit the returned samples (module docstring)."""
     from api.plan.request import plan_job
@@ -283,8 +362,9 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     try:
         result = solve(job)
     except PlannerError as error:
+        declined = error.field == "start.velocity" and request["method"] in PATH_DECLINING
         return {
-            "status": "refused",
+            "status": "declined" if declined else "refused",
             "error": f"{type(error).__name__}: {error}",
             "wall": time.perf_counter() - started,
         }
@@ -361,6 +441,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
             )
     if not v.ok:
         problems.append("verification.ok is false")
+    problems += _start_problems(request, s)
     return {
         "status": "violation" if problems else "ok",
         "worst": worst,
@@ -372,8 +453,12 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def requests_for(seed: int, count: int, methods: tuple[str, ...]) -> list[dict[str, Any]]:
-    """``count`` feasible requests per method, seeded, then those of ISSUE_13_REQUESTS."""
+def requests_for(
+    seed: int, count: int, methods: tuple[str, ...], starts: bool = False
+) -> list[dict[str, Any]]:
+    """``count`` feasible requests per method, seeded, then those of EDGE_REQUESTS; with
+    ``starts``, each drawn with the share of its source plan to start from (``_start_share``),
+    and no edge requests."""
     rng = np.random.default_rng(seed)
     out: list[dict[str, Any]] = []
     for method in methods:
@@ -381,9 +466,24 @@ def requests_for(seed: int, count: int, methods: tuple[str, ...]) -> list[dict[s
         while made < count:
             request = random_request(rng, method)
             if request is not None:
+                if starts:
+                    request["_start_share"] = float(rng.uniform(*START_SHARE))
                 out.append(request)
                 made += 1
-    return out + [r for r in ISSUE_13_REQUESTS if r["method"] in methods]
+    return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
+
+
+def _audit_drawn(drawn: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The request audited for ``drawn`` (its start re-plan, if it has a start share) and its
+    audit; a source the planner refuses is a refusal of its own."""
+    share = drawn.get("_start_share")
+    if share is None:
+        return drawn, audit(drawn)
+    source = {k: v for k, v in drawn.items() if k != "_start_share"}
+    request = start_request(source, share)
+    if request is None:
+        return source, {"status": "refused", "error": "the source plan was refused", "wall": 0.0}
+    return request, audit(request)
 
 
 def run(
@@ -392,17 +492,22 @@ def run(
     methods: tuple[str, ...],
     workers: int,
     paths: tuple[str, ...] = PATH_KINDS,
+    starts: bool = False,
 ) -> dict[str, Any]:
     """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
     filtered: a part of a run can be repeated after a change that only that part can see);
     the report (plain data)."""
-    requests = [r for r in requests_for(seed, count, methods) if r.get("path", "spline") in paths]
+    drawn = [
+        r for r in requests_for(seed, count, methods, starts) if r.get("path", "spline") in paths
+    ]
     started = time.perf_counter()
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
-            audits = list(pool.map(audit, requests, chunksize=4))
+            pairs = list(pool.map(_audit_drawn, drawn, chunksize=4))
     else:
-        audits = [audit(r) for r in requests]
+        pairs = [_audit_drawn(r) for r in drawn]
+    requests = [request for request, _ in pairs]
+    audits = [audited for _, audited in pairs]
     summary: dict[str, Any] = {}
     for method in methods:
         mine = [a for r, a in zip(requests, audits, strict=True) if r["method"] == method]
@@ -415,6 +520,7 @@ def run(
             "ok": sum(a["status"] == "ok" for a in mine),
             "violations": sum(a["status"] == "violation" for a in mine),
             "refused": sum(a["status"] == "refused" for a in mine),
+            "declined": sum(a["status"] == "declined" for a in mine),
             "crashed": sum(a["status"] == "crashed" for a in mine),
             "fallbacks": sum(bool(a.get("fallback")) for a in mine),
             "worst_ratio": worst,
@@ -431,6 +537,7 @@ def run(
             "count": count,
             "methods": list(methods),
             "paths": list(paths),
+            "starts": starts,
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -449,16 +556,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--methods", default=",".join(METHODS))
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--paths", default=",".join(PATH_KINDS), help="only these path kinds")
+    parser.add_argument(
+        "--starts", action="store_true", help="re-plans from states of the drawn requests' plans"
+    )
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
     paths = tuple(k for k in args.paths.split(",") if k)
-    report = run(args.seed, args.count, methods, args.workers, paths)
+    report = run(args.seed, args.count, methods, args.workers, paths, args.starts)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():
         print(
             f"{method}: {s['requests']} requests, {s['violations']} violations, "
-            f"{s['refused']} refused, {s['fallbacks']} fallbacks, worst {s['worst_ratio']}"
+            f"{s['refused']} refused, {s['declined']} declined starts, {s['fallbacks']} "
+            f"fallbacks, worst {s['worst_ratio']}"
         )
     bad = sum(s["violations"] + s["refused"] + s["crashed"] for s in report["summary"].values())
     return 1 if bad else 0

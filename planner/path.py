@@ -13,7 +13,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline
+from scipy.interpolate import CubicSpline, PPoly
 
 from planner.errors import InvalidInput, Unreachable
 from planner.model.dynamics import PathTorqueCoefficients, path_torque_coefficients
@@ -27,7 +27,15 @@ from planner.model.kinematics import (
 )
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 
-__all__ = ["PATH_KINDS", "ActuatorPath", "Path", "PathKind", "PathPiece", "make_path"]
+__all__ = [
+    "PATH_KINDS",
+    "ActuatorPath",
+    "Path",
+    "PathKind",
+    "PathPiece",
+    "PathStart",
+    "make_path",
+]
 
 FloatArray = NDArray[np.float64]
 PathKind = Literal["spline", "linear"]
@@ -36,6 +44,42 @@ PATH_KINDS: tuple[PathKind, ...] = ("spline", "linear")
 DUPLICATE_TOL = 1e-9  # [rad] consecutive waypoints closer than this are duplicates
 DENSE_CHECK_STEP = 1e-3  # [rad] of path length between workspace checks
 MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
+# A spline that must leave its start with a given first and second derivative gets one more
+# breakpoint, this share of the way to the first waypoint (module docstring of PathStart)
+START_BREAK_SHARE = 0.25
+
+
+@dataclass(frozen=True)
+class PathStart:
+    """Where a path begins when the robot is already moving, matched to second order.
+
+    ``pose`` (2,) [rad]; ``tangent`` (2,), a unit vector: the path's first derivative at its
+    start, the direction of the platform's velocity; ``curvature`` (2,) [1/rad]: its second
+    derivative there, normal to the tangent. With ``phi_dot = tangent * s_dot`` and ``phi_ddot =
+    tangent * s_ddot + curvature * s_dot^2`` the path reproduces a moving platform's velocity
+    and acceleration at ``s_dot = |phi_dot|``, ``s_ddot = tangent . phi_ddot`` exactly, so its
+    torque there too: the state a verified plan was in stays within the limits on the new path.
+
+    A spline gets the two conditions at its start from one extra breakpoint, START_BREAK_SHARE
+    of the way to the first waypoint, placed (a 2 x 2 linear solve: the spline is linear in its
+    points) where the second derivative comes out as ``curvature``; its first derivative is
+    clamped to ``tangent``, its far end natural. A linear path's first piece is the cubic with
+    both conditions at its start. At rest (no tangent), the path's start is natural.
+    """
+
+    pose: FloatArray
+    tangent: FloatArray | None = None
+    curvature: FloatArray | None = None
+
+    @staticmethod
+    def moving(phi: FloatArray, phi_dot: FloatArray, phi_ddot: FloatArray) -> PathStart:
+        """The start of a platform at phi with rates phi_dot, phi_ddot (each (2,))."""
+        speed = float(np.linalg.norm(phi_dot))
+        if speed == 0.0:
+            return PathStart(np.asarray(phi, dtype=float))
+        tangent = np.asarray(phi_dot, dtype=float) / speed
+        normal = phi_ddot - float(tangent @ phi_ddot) * tangent
+        return PathStart(np.asarray(phi, dtype=float), tangent, normal / speed**2)
 
 
 @dataclass(frozen=True)
@@ -47,7 +91,7 @@ class PathPiece:
     pose before them).
     """
 
-    spline: CubicSpline
+    spline: PPoly  # a cubic: 4 coefficients per interval, (4, intervals, 2)
     knots: FloatArray
     first_waypoint: int
 
@@ -88,14 +132,12 @@ def make_path(
     mech: Mechanism = Mechanism(),
     mode: WorkingMode = DEFAULT_WORKING_MODE,
     check_workspace: bool = True,
-    start: FloatArray | None = None,
-    start_tangent: FloatArray | None = None,
+    start: PathStart | None = None,
 ) -> Path:
     """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
 
-    ``start`` (2,) [rad]: a pose before the waypoints where the path begins (a moving robot's),
-    and ``start_tangent`` (2,), a unit vector: the direction the path leaves it in (the spline's,
-    or the first linear segment's, first derivative there; otherwise its ends are natural).
+    ``start``: a pose before the waypoints where the path begins, with the direction and
+    curvature it leaves in (a moving robot's: ``PathStart``); otherwise the ends are natural.
     Rejects fewer than 2 poses, non-finite values, waypoints outside the workspace,
     consecutive duplicates, and (with ``check_workspace``) a path that leaves the workspace
     between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment and the
@@ -109,7 +151,7 @@ def make_path(
     targets = as_poses(waypoints, "waypoints")
     inverse_kinematics(targets, mech, mode, field="waypoints")
     offset = 0 if start is None else 1  # poses before waypoints[0]
-    points = targets if start is None else np.concatenate([np.reshape(start, (1, 2)), targets])
+    points = targets if start is None else np.concatenate([start.pose.reshape(1, 2), targets])
     if len(points) < 2:
         raise InvalidInput(
             f"a path needs at least 2 waypoints, the first where the motion starts, got "
@@ -118,21 +160,25 @@ def make_path(
         )
     chords = np.linalg.norm(np.diff(points, axis=0), axis=1)
     _reject_duplicates(points, chords, offset)
-    first = "natural" if start_tangent is None else (1, np.asarray(start_tangent, dtype=float))
+    moving = start is not None and start.tangent is not None
     if kind == "spline":
         knots = np.concatenate([[0.0], np.cumsum(chords)])
         closed = len(points) > 2 and np.linalg.norm(points[-1] - points[0]) < DUPLICATE_TOL
         if closed:
             points = points.copy()
             points[-1] = points[0]
-        periodic = closed and start_tangent is None
-        bc = "periodic" if periodic else _ends(first)
-        spline = CubicSpline(knots, points, axis=0, bc_type=bc)
+        if moving:
+            assert start is not None
+            spline: PPoly = _spline_leaving(knots, points, start)
+        else:
+            spline = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
         pieces: tuple[PathPiece, ...] = (PathPiece(spline, knots, -offset),)
     else:
         pieces = tuple(
             PathPiece(
-                CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type=_ends(first, i)),
+                _cubic_leaving(chords[0], points[0], points[1], start)
+                if i == 0 and moving and start is not None
+                else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
                 np.array([0.0, chords[i]]),
                 i - offset,
             )
@@ -144,11 +190,33 @@ def make_path(
     return path
 
 
-def _ends(first: object, piece: int = 0) -> object:
-    """CubicSpline's ``bc_type``: ``first`` at the start of piece 0, natural elsewhere."""
-    if piece > 0 or first == "natural":
-        return "natural"
-    return (first, (2, np.zeros(2)))
+def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
+    """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
+    derivatives at s = 0 are ``start.tangent`` and ``start.curvature`` (PathStart)."""
+    assert start.tangent is not None and start.curvature is not None
+    h = START_BREAK_SHARE * knots[1]
+    breaks = np.concatenate([[0.0, h], knots[1:]])
+    ends = ((1, start.tangent), (2, np.zeros(2)))
+
+    def through(extra: FloatArray) -> CubicSpline:
+        rows = np.vstack([points[:1], extra[None], points[1:]])
+        return CubicSpline(breaks, rows, axis=0, bc_type=ends)
+
+    guess = points[0] + start.tangent * h + 0.5 * start.curvature * h**2
+    base = through(guess)(0.0, 2)
+    # the second derivative at 0 is affine in the extra point: its 2 x 2 map, column by column
+    columns = [through(guess + h * e)(0.0, 2) - base for e in np.eye(2)]
+    shift = np.linalg.solve(np.stack(columns, axis=1), start.curvature - base) * h
+    return through(guess + shift)
+
+
+def _cubic_leaving(length: float, p0: FloatArray, p1: FloatArray, start: PathStart) -> PPoly:
+    """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and second
+    derivatives at s = 0."""
+    assert start.tangent is not None and start.curvature is not None
+    c1, c2 = start.tangent, 0.5 * start.curvature
+    c3 = (p1 - p0 - c1 * length - c2 * length**2) / length**3
+    return PPoly(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
 
 
 def _reject_duplicates(points: FloatArray, chords: FloatArray, offset: int) -> None:

@@ -15,7 +15,7 @@ from planner.errors import InvalidInput
 from planner.model.dynamics import MODEL_NAMES
 from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
-from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind, make_path
+from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind, PathStart, make_path
 from planner.sampling import require_period, require_sample_count
 from planner.start import PlatformStart, StartState, platform_start
 from planner.trajectory import Limits
@@ -207,17 +207,15 @@ class PlanProblem(PlanInput):
             if request.start is None
             else platform_start(request.start, request.mech, request.mode)
         )
-        tangent = None
-        if platform is not None and platform.speed > 0.0:
-            tangent = platform.phi_dot / platform.speed
         geometry = make_path(
             request.waypoints,
             request.path,
             request.mech,
             request.mode,
             check_workspace=request.method in PATH_METHODS,
-            start=None if platform is None else platform.phi,
-            start_tangent=tangent,
+            start=None
+            if platform is None
+            else PathStart.moving(platform.phi, platform.phi_dot, platform.phi_ddot),
         )
         values = {f.name: getattr(request, f.name) for f in fields(PlanInput) if f.init}
         return cls(**values, geometry=geometry, platform=platform, deadline=deadline)

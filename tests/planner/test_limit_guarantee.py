@@ -2,7 +2,7 @@
 each method checked along the motion it returns; and toppra's requested accuracy.
 
 The seeded audit is ``benchmarks.fuzz`` at a small size, with its fixed requests
-(``ISSUE_13_REQUESTS``, ``REGRESSION_REQUESTS``).
+(``EDGE_REQUESTS``, ``REGRESSION_REQUESTS``).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from benchmarks.fuzz import ISSUE_13_REQUESTS, REGRESSION_REQUESTS, audit, requests_for
+from benchmarks.fuzz import EDGE_REQUESTS, REGRESSION_REQUESTS, audit, requests_for
 from planner import InvalidInput, Mechanism, SolverFailed, SolverTimeout, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
@@ -28,7 +28,7 @@ from planner.trajectory import LIMIT_TOLERANCE, Limits
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
 
 
-@pytest.mark.parametrize("request_body", ISSUE_13_REQUESTS, ids=lambda r: r["method"])
+@pytest.mark.parametrize("request_body", EDGE_REQUESTS, ids=lambda r: r["method"])
 def test_the_issue_requests_are_planned_within_their_limits(request_body: dict[str, Any]) -> None:
     result = audit(request_body)
     assert result["status"] == "ok", result
@@ -150,9 +150,9 @@ def test_collocation_falls_back_to_toppra_when_the_finer_grid_fails(
 
 
 def test_ruckig_is_not_refused_for_a_platform_path_it_does_not_follow() -> None:
-    # the last of ISSUE_13_REQUESTS: the platform-space line leaves the workspace, ruckig's
+    # the last of EDGE_REQUESTS: the platform-space line leaves the workspace, ruckig's
     # motion does not
-    body = ISSUE_13_REQUESTS[-1]
+    body = EDGE_REQUESTS[-1]
     m = body["mechanism"]
     mech = Mechanism(
         alpha1=np.radians(m["alpha1"]),

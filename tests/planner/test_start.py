@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from planner import InvalidInput, Mechanism, Unreachable, WorkingMode, inverse_kinematics
-from planner.path import make_path
+from planner.path import PathStart, make_path
 from planner.start import StartState, platform_start
 from tests.helpers.workspace import TABLE1, closure, interior_poses
 
@@ -73,15 +73,24 @@ def test_a_non_finite_start_is_refused_naming_the_member(name: str) -> None:
 
 
 @pytest.mark.parametrize("kind", ["spline", "linear"])
-def test_the_path_leaves_the_start_along_the_tangent(kind: str) -> None:
+@pytest.mark.parametrize("bend", [0.0, 3.0, -20.0])  # [1/rad] of the start's curvature
+def test_the_path_leaves_the_start_with_its_tangent_and_curvature(kind: str, bend: float) -> None:
     start = np.radians([2.0, -3.0])
-    targets = np.radians([[8.0, 4.0], [-6.0, 9.0]])
+    targets = np.radians([[8.0, 4.0], [-6.0, 9.0], [-9.0, -2.0]])
     tangent = np.array([0.6, -0.8])
-    path = make_path(targets, kind, TABLE1, start=start, start_tangent=tangent)
+    curvature = bend * np.array([0.8, 0.6])
+    path = make_path(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
     first = path.pieces[0]
-    phi, dphi, _ = first.evaluate(np.array([0.0]))
+    phi, dphi, ddphi = first.evaluate(np.array([0.0]))
     np.testing.assert_allclose(phi[0], start, atol=1e-15)
     np.testing.assert_allclose(dphi[0], tangent, atol=1e-12)
+    np.testing.assert_allclose(ddphi[0], curvature, atol=1e-9 * (1 + abs(bend)))
+    # C2 everywhere inside the piece: the values from both sides of every breakpoint agree
+    breaks = first.spline.x[1:-1]
+    for order in (0, 1, 2):
+        left = first.spline(breaks - 1e-12, order)
+        right = first.spline(breaks + 1e-12, order)
+        np.testing.assert_allclose(left, right, atol=1e-8)
     assert first.first_waypoint == -1
     np.testing.assert_allclose(path.waypoints[1:], targets, atol=0)
     last = path.pieces[-1]
@@ -92,5 +101,19 @@ def test_the_path_leaves_the_start_along_the_tangent(kind: str) -> None:
 def test_a_first_target_at_the_start_pose_is_named() -> None:
     start = np.radians([2.0, -3.0])
     with pytest.raises(InvalidInput, match="start pose") as caught:
-        make_path(np.array([start, [0.1, 0.1]]), "spline", TABLE1, start=start)
+        make_path(np.array([start, [0.1, 0.1]]), "spline", TABLE1, start=PathStart(start))
     assert (caught.value.field, caught.value.index) == ("waypoints", 0)
+
+
+def test_the_moving_start_reproduces_the_platform_rates() -> None:
+    phi_dot, phi_ddot = np.array([0.4, -1.1]), np.array([2.0, 3.5])
+    start = PathStart.moving(np.zeros(2), phi_dot, phi_ddot)
+    assert start.tangent is not None and start.curvature is not None
+    speed = float(np.linalg.norm(phi_dot))
+    s_ddot = float(start.tangent @ phi_ddot)
+    np.testing.assert_allclose(start.tangent * speed, phi_dot, atol=1e-15)
+    np.testing.assert_allclose(
+        start.tangent * s_ddot + start.curvature * speed**2, phi_ddot, atol=1e-14
+    )
+    assert abs(float(start.curvature @ start.tangent)) < 1e-15
+    assert PathStart.moving(np.zeros(2), np.zeros(2), phi_ddot).tangent is None

@@ -20,6 +20,7 @@ from planner.planners.ruckig.motion import (
     phase_arrays,
 )
 from planner.planners.ruckig.segment import (
+    LIMIT_MARGIN,
     Candidate,
     KinematicLimits,
     SegmentPlanner,
@@ -61,13 +62,18 @@ def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStat
     The reference runs along a natural cubic spline through theta in its chord length u [rad],
     u(t) being a rest-to-rest 1-DoF ruckig motion. For each trial ratio of that motion's limits
     (REFERENCE_SHAPES) it is slowed uniformly until the actuators' velocity, acceleration and
-    jerk hold on REFERENCE_SAMPLES points; the fastest is kept.
+    jerk hold on REFERENCE_SAMPLES points, LIMIT_MARGIN inside each limit; the fastest is kept.
+    The margin matters: where u(t) cruises, the reference is one cubic in t between two
+    waypoints, so on its binding segment an actuator's jerk would sit exactly on the limit,
+    the one state pair where ruckig's shortest profile exists or not by the last bit.
     """
     chords = np.linalg.norm(np.diff(theta, axis=0), axis=1)
     knots = np.concatenate([[0.0], np.cumsum(chords)])
     spline = CubicSpline(knots, theta, axis=0, bc_type="natural")
     speed = np.max(np.abs(spline(np.linspace(0.0, knots[-1], REFERENCE_SAMPLES), 1)), axis=0)
-    actuator = (limits.velocity, limits.acceleration, limits.jerk)
+    actuator = tuple(
+        x * (1.0 - LIMIT_MARGIN) for x in (limits.velocity, limits.acceleration, limits.jerk)
+    )
     moving = speed > 0  # an actuator may keep still throughout
     base = [float(np.min(x[moving] / speed[moving])) for x in actuator]
     otg, inp, timing = Ruckig(1), InputParameter(1), RuckigTrajectory(1)

@@ -58,7 +58,6 @@ stopping). The search minimises the kinematic duration only; torque limits come 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,7 +83,6 @@ __all__ = [
     "SCALING_MIN_STEP",
     "SCALING_RTOL",
     "SCALING_START_STEP",
-    "SEARCH_BUDGET",
     "SEARCH_GAIN",
     "SEARCH_MAX_SWEEPS",
     "SEARCH_MIN_STEP",
@@ -108,7 +106,6 @@ SEARCH_MIN_STEP = 1e-6  # a variable's step below this fraction of its limit: it
 SEARCH_RTOL = 1e-3  # the per-actuator sweeps stop when SEARCH_WINDOW shorten it less than this
 SEARCH_WINDOW = 10  # sweeps over which the per-actuator search's progress is judged
 SEARCH_MAX_SWEEPS = 200  # sweeps over all waypoints at the most (both kinds together)
-SEARCH_BUDGET = 0.5  # fraction of the remaining time budget the search may spend
 SEARCH_SEGMENTS = 4000  # ruckig segments the search may plan, besides the next
 SEARCH_SEGMENTS_PER_WAYPOINT = 75  # ... ruckig segments per waypoint
 SEARCH_PROBE_SEGMENTS = 400  # a per-actuator sweep that gains < SEARCH_RTOL in these: the end
@@ -170,14 +167,16 @@ class _Walk:
 
 @dataclass(frozen=True)
 class _Budget:
-    """What the search may spend: until ``end`` (time.perf_counter [s]) and up to ``segments``
-    ruckig segments planned in all (``SegmentPlanner.calls``)."""
+    """What the search may spend: up to ``segments`` ruckig segments planned in all
+    (``SegmentPlanner.calls``). Only that count ends the search, so that its answer is the same
+    on any machine and under any load; the plan's ``deadline`` can only raise SolverTimeout."""
 
-    end: float
+    deadline: Deadline
     segments: int
 
     def left(self, planner: SegmentPlanner) -> bool:
-        return planner.calls < self.segments and time.perf_counter() < self.end
+        self.deadline.check("ruckig planner (searching the pass-through states)")
+        return planner.calls < self.segments
 
 
 def _scaling_sweeps(walk: _Walk, planner: SegmentPlanner, budget: _Budget) -> int:
@@ -266,8 +265,7 @@ def pass_through_states(
     )
     reference_duration = float(sum(cost))
     budget = _Budget(
-        time.perf_counter() + SEARCH_BUDGET * max(deadline.remaining(), 0.0),
-        planner.calls + SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT * len(theta),
+        deadline, planner.calls + SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT * len(theta)
     )
     scaled = _Walk(theta, start, list(cost), bounds)
     sweeps = _scaling_sweeps(scaled, planner, budget)

@@ -21,6 +21,7 @@ from planner.errors import InvalidInput
 from planner.trajectory import Limits
 
 __all__ = [
+    "LIMIT_MARGIN",
     "OVERSHOOT",
     "POSITION_TOL",
     "Candidate",
@@ -38,6 +39,11 @@ FloatArray = NDArray[np.float64]
 
 POSITION_TOL = 1e-12  # [rad] a segment ends this close to its target
 OVERSHOOT = 0.05  # an actuator may pass its waypoints' range by this times the segment's move
+# Waypoint states and the reference motion keep this fraction of each limit inside it: on a
+# limit ruckig's profile degenerates (phases of zero length) and round-off in the last bit
+# decides whether it finds the short profile or a detour (docs/ruckig.md, "Round-off"); far
+# above its precisions (1e-8 rad/s, 1e-10 rad/s^2), about 1 ppm of a duration
+LIMIT_MARGIN = 1e-6
 _WORKING = Result.Working
 
 
@@ -175,23 +181,26 @@ class Chain:
 
 class StateBounds:
     """Admissible waypoint states: rest at both ends, within the limits in between, and
-    ``|v| + a^2 / (2 jerk) <= velocity`` (else ruckig must brake first)."""
+    ``|v| + a^2 / (2 jerk) <= velocity`` (else ruckig must brake first); velocity and
+    acceleration LIMIT_MARGIN inside their limits, so that no state lies on one."""
 
     def __init__(self, limits: KinematicLimits, count: int) -> None:
         self.count = count  # waypoints
         self.velocity: list[float] = limits.velocity.tolist()  # [rad/s] per actuator
-        self.acceleration: list[float] = limits.acceleration.tolist()  # [rad/s^2]
         self.jerk: list[float] = limits.jerk.tolist()  # [rad/s^3]
+        inside = 1.0 - LIMIT_MARGIN
+        self.state_velocity: list[float] = (limits.velocity * inside).tolist()  # [rad/s]
+        self.state_acceleration: list[float] = (limits.acceleration * inside).tolist()  # [rad/s^2]
 
     def project(self, k: int, i: int, v: float, a: float) -> tuple[float, float]:
         """The admissible (v, a) nearest to (v, a) at waypoint k for actuator i (plain float
         arithmetic: the search calls this twice per step)."""
         if k == 0 or k == self.count - 1:
             return 0.0, 0.0
-        vmax = self.velocity[i]
+        vmax = self.state_velocity[i]
         v = vmax if v > vmax else -vmax if v < -vmax else v
         room = 2.0 * self.jerk[i] * (vmax - abs(v))
-        cap = min(self.acceleration[i], math.sqrt(room) if room > 0.0 else 0.0)
+        cap = min(self.state_acceleration[i], math.sqrt(room) if room > 0.0 else 0.0)
         a = cap if a > cap else -cap if a < -cap else a
         return float(v), float(a)
 
