@@ -3,21 +3,55 @@
 The same geometry and dynamics as ``kinematics`` and ``dynamics`` (whose closed forms they
 reuse: the leg coefficients, the rotation convention, the two models' M, c and g), written with
 CasADi symbols so that Jacobians, the actuator rates and jerk come by automatic differentiation.
-Functions are built once per (model, mechanism, working mode, gravity) and cached; CasADi
-symbols never leave this module and ``planners/collocation.py``.
+
+The mechanism enters as numbers (``mechanism_parameters``: the legs' coefficients, cos(alpha2)
+and the inertial parameters, MECHANISM_PARAMETERS of them), so one function serves every
+mechanism: ``parametric_actuator_state_function`` and ``parametric_closure_ratio_function`` take
+them as their last argument (an NLP that gets them as parameters is built once for all
+mechanisms); ``actuator_state_function`` and ``closure_ratio_function`` are the same functions
+with one mechanism's numbers in place. The rates are forward (directional) derivatives:
+theta_dot, theta_ddot and theta_dddot each one ``jtimes`` of the one before, along the platform
+state's own rates, not a Jacobian times a vector. Functions are built once per (model,
+working mode, gravity) and cached; CasADi symbols never leave this module and the collocation
+planner's NLP.
 """
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
 
 import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
 from planner.model.kinematics import _leg_coefficients
 from planner.model.mechanism import Mechanism, WorkingMode
 
-__all__ = ["actuator_state_function", "closure_ratio_function"]
+__all__ = [
+    "MECHANISM_PARAMETERS",
+    "actuator_state_function",
+    "closure_ratio_function",
+    "mechanism_parameters",
+    "parametric_actuator_state_function",
+    "parametric_closure_ratio_function",
+]
+
+FloatArray = NDArray[np.float64]
+
+# the mechanism as numbers: u, v, w (each (2, 3), row by row), cos(alpha2), mass [kg],
+# radius [m], cog_height [m], gravity [m/s^2]
+MECHANISM_PARAMETERS = 3 * 6 + 1 + 4
+
+
+def mechanism_parameters(mech: Mechanism) -> FloatArray:
+    """The numbers (MECHANISM_PARAMETERS,) by which ``mech`` enters the parametric functions:
+    the legs' coefficients ``u, v, w`` of ``T_i = u_i + v_i cos(theta_i) + w_i sin(theta_i)``
+    (``kinematics._leg_coefficients``), cos(alpha2), then mass, radius, cog_height, gravity."""
+    legs = np.concatenate([c.ravel() for c in _leg_coefficients(mech)])
+    inertial = [mech.mass, mech.radius, mech.cog_height, mech.gravity]
+    return np.concatenate([legs, [math.cos(mech.alpha2)], inertial])
 
 
 def _rot_y(a: ca.SX) -> ca.SX:
@@ -30,22 +64,24 @@ def _rot_x(a: ca.SX) -> ca.SX:
     return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
 
 
-def _closure_terms(phi: ca.SX, mech: Mechanism) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
-    """``(a, b, c)`` of ``a cos(theta_i) + b sin(theta_i) = c`` for both legs."""
-    u, v, w = _leg_coefficients(mech)
+def _closure_terms(phi: ca.SX, mech: ca.SX) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
+    """``(a, b, c)`` of ``a cos(theta_i) + b sin(theta_i) = c`` for both legs, of the
+    mechanism's numbers ``mech`` (``mechanism_parameters``)."""
+    u, v, w = (ca.reshape(mech[6 * k : 6 * k + 6], 3, 2).T for k in range(3))
+    cos_alpha2 = mech[18]
     r = _rot_y(phi[0]) @ _rot_x(phi[1])
     points = [r[:, 0], r[:, 1]]  # P1 = R e_x, P2 = R e_y
     return [
         (
-            ca.dot(ca.DM(v[i]), points[i]),
-            ca.dot(ca.DM(w[i]), points[i]),
-            ca.cos(mech.alpha2) - ca.dot(ca.DM(u[i]), points[i]),
+            ca.dot(v[i, :].T, points[i]),
+            ca.dot(w[i, :].T, points[i]),
+            cos_alpha2 - ca.dot(u[i, :].T, points[i]),
         )
         for i in range(2)
     ]
 
 
-def _inverse_kinematics(phi: ca.SX, mech: Mechanism, mode: WorkingMode) -> ca.SX:
+def _inverse_kinematics(phi: ca.SX, mech: ca.SX, mode: WorkingMode) -> ca.SX:
     thetas = []
     for (a, b, c), sign in zip(_closure_terms(phi, mech), (mode.leg1, mode.leg2), strict=True):
         # clipped so that a trial point of the optimiser outside the workspace stays finite; the
@@ -56,10 +92,10 @@ def _inverse_kinematics(phi: ca.SX, mech: Mechanism, mode: WorkingMode) -> ca.SX
 
 
 def _generalized_forces(
-    model: str, phi: ca.SX, dphi: ca.SX, ddphi: ca.SX, mech: Mechanism, gravity: bool
+    model: str, phi: ca.SX, dphi: ca.SX, ddphi: ca.SX, mech: ca.SX, gravity: bool
 ) -> ca.SX:
     """``Q = M phi_ddot + c + g`` of ``dynamics.RigidBodyModel`` / ``PaperModel``."""
-    m, r, h, g0 = mech.mass, mech.radius, mech.cog_height, mech.gravity
+    m, r, h, g0 = mech[19], mech[20], mech[21], mech[22]
     cy, sy, cx, sx = ca.cos(phi[0]), ca.sin(phi[0]), ca.cos(phi[1]), ca.sin(phi[1])
     grav = ca.vertcat(-m * g0 * h * sy * cx, -m * g0 * h * cy * sx) if gravity else ca.SX.zeros(2)
     if model == "rigid_body":
@@ -78,34 +114,69 @@ def _generalized_forces(
 
 
 @lru_cache(maxsize=32)
-def actuator_state_function(
-    model: str, mech: Mechanism, mode: WorkingMode, gravity: bool = True
+def parametric_actuator_state_function(
+    model: str, mode: WorkingMode, gravity: bool = True
 ) -> ca.Function:
-    """``f(phi, phi_dot, phi_ddot, phi_dddot) -> (theta, theta_dot, theta_ddot, theta_dddot, tau)``.
+    """``f(phi, phi_dot, phi_ddot, phi_dddot, mech) -> (theta, theta_dot, theta_ddot,
+    theta_dddot, tau)`` for the mechanism of the numbers ``mech`` (MECHANISM_PARAMETERS,).
 
-    All arguments and results are 2-vectors: [rad], [rad/s], [rad/s^2], [rad/s^3], [N m].
+    All other arguments and results are 2-vectors: [rad], [rad/s], [rad/s^2], [rad/s^3], [N m].
     """
     phi, dphi, ddphi, dddphi = (ca.SX.sym(name, 2) for name in ("phi", "dphi", "ddphi", "dddphi"))
+    mech = ca.SX.sym("mech", MECHANISM_PARAMETERS)
     theta = _inverse_kinematics(phi, mech, mode)
     jac = ca.jacobian(theta, phi)
     theta_dot = jac @ dphi
-    theta_ddot = ca.jacobian(theta_dot, phi) @ dphi + jac @ ddphi
-    state = ca.vertcat(phi, dphi, ddphi)
-    theta_dddot = ca.jacobian(theta_ddot, state) @ ca.vertcat(dphi, ddphi, dddphi)
+    # d/dt of each rate along the state's own rates: one forward derivative each
+    theta_ddot = ca.jtimes(theta_dot, ca.vertcat(phi, dphi), ca.vertcat(dphi, ddphi))
+    state, rates = ca.vertcat(phi, dphi, ddphi), ca.vertcat(dphi, ddphi, dddphi)
+    theta_dddot = ca.jtimes(theta_ddot, state, rates)
     q = _generalized_forces(model, phi, dphi, ddphi, mech, gravity)
     tau = ca.solve(jac.T, q)  # tau = G^T Q with G = J^-1
     return ca.Function(
         "actuator_state",
-        [phi, dphi, ddphi, dddphi],
+        [phi, dphi, ddphi, dddphi, mech],
         [theta, theta_dot, theta_ddot, theta_dddot, tau],
-        ["phi", "phi_dot", "phi_ddot", "phi_dddot"],
+        ["phi", "phi_dot", "phi_ddot", "phi_dddot", "mech"],
         ["theta", "theta_dot", "theta_ddot", "theta_dddot", "tau"],
     )
 
 
 @lru_cache(maxsize=32)
-def closure_ratio_function(mech: Mechanism) -> ca.Function:
-    """``f(phi) -> (c / rho)^2`` of both closures; a pose is reachable where both are <= 1."""
+def actuator_state_function(
+    model: str, mech: Mechanism, mode: WorkingMode, gravity: bool = True
+) -> ca.Function:
+    """``f(phi, phi_dot, phi_ddot, phi_dddot) -> (theta, theta_dot, theta_ddot, theta_dddot, tau)``
+    of ``mech``: ``parametric_actuator_state_function`` with its numbers in place.
+
+    All arguments and results are 2-vectors: [rad], [rad/s], [rad/s^2], [rad/s^3], [N m].
+    """
+    f = parametric_actuator_state_function(model, mode, gravity)
+    args = [ca.SX.sym(name, 2) for name in ("phi", "dphi", "ddphi", "dddphi")]
+    out = f(*args, ca.DM(mechanism_parameters(mech)))
+    return ca.Function(
+        "actuator_state",
+        args,
+        list(out),
+        ["phi", "phi_dot", "phi_ddot", "phi_dddot"],
+        ["theta", "theta_dot", "theta_ddot", "theta_dddot", "tau"],
+    )
+
+
+@lru_cache(maxsize=1)
+def parametric_closure_ratio_function() -> ca.Function:
+    """``f(phi, mech) -> (c / rho)^2`` of both closures of the mechanism of the numbers
+    ``mech``; a pose is reachable where both are <= 1."""
     phi = ca.SX.sym("phi", 2)
+    mech = ca.SX.sym("mech", MECHANISM_PARAMETERS)
     ratios = [c**2 / (a**2 + b**2) for a, b, c in _closure_terms(phi, mech)]
-    return ca.Function("closure_ratio", [phi], [ca.vertcat(*ratios)])
+    return ca.Function("closure_ratio", [phi, mech], [ca.vertcat(*ratios)])
+
+
+@lru_cache(maxsize=32)
+def closure_ratio_function(mech: Mechanism) -> ca.Function:
+    """``f(phi) -> (c / rho)^2`` of both closures of ``mech``; a pose is reachable where both
+    are <= 1."""
+    phi = ca.SX.sym("phi", 2)
+    ratio = parametric_closure_ratio_function()(phi, ca.DM(mechanism_parameters(mech)))
+    return ca.Function("closure_ratio", [phi], [ratio])

@@ -365,7 +365,7 @@ def test_registered_as_a_method() -> None:
 # Durations of a per-actuator pattern search run long (104,816 segments on eq. 30), kept as
 # data: the search may be at most 1% slower.
 PATTERN_SEARCH_DURATIONS = {"LIMITS": 1.601580, "KINEMATIC": 1.366819}  # [s] eq. 30, auto
-SEARCH_SEGMENTS_EQ30 = 5_000  # ruckig segments the eq. 30 search plans at the most (it plans 4,260)
+SEARCH_SEGMENTS_EQ30 = 5_000  # ruckig segments the eq. 30 search plans at the most (it plans 4,660)
 
 
 @pytest.mark.parametrize("name", ["LIMITS", "KINEMATIC"])
@@ -391,6 +391,24 @@ def test_mid_size_chains_are_as_fast_as_before(every: int) -> None:
     trajectory = planned(EQ30_WAYPOINTS[::every], KINEMATIC)
     assert trajectory.stats["chaining"] == "pass_through"
     assert trajectory.duration <= MID_SIZE_DURATIONS[every] * 1.01
+
+
+ROUND_OFF_TOL = 1e-9  # relative: a plan through waypoints moved by one ulp, against the plan
+ROUND_OFF_MOVES = 3  # seeded one-ulp moves of every waypoint coordinate tried
+
+
+@pytest.mark.parametrize("every", [1, 4])
+def test_round_off_does_not_change_the_plan(every: int) -> None:
+    """Another CPU rounds the waypoints' actuator angles differently in the last bit (numpy's
+    AVX-512 trigonometry does); the search's answer may not depend on it (docs/ruckig.md,
+    "Round-off"). Without LIMIT_MARGIN such moves change eq. 30's every 4th waypoint's plan
+    by up to 0.14% and eq. 30's by 3.5%."""
+    waypoints = EQ30_WAYPOINTS[::every]
+    duration = planned(waypoints, KINEMATIC).duration
+    rng = np.random.default_rng(0)
+    for _ in range(ROUND_OFF_MOVES):
+        moved = waypoints + rng.integers(-1, 2, waypoints.shape) * np.spacing(waypoints)
+        assert planned(moved, KINEMATIC).duration == pytest.approx(duration, rel=ROUND_OFF_TOL)
 
 
 @pytest.mark.parametrize("name", ["eq30", "random"])
