@@ -91,6 +91,16 @@ def cli() -> None:
 @click.option("--sample-period", type=float, help="[s] of the returned samples")
 @click.option("--path", "path_kind", type=click.Choice(["spline", "linear"]), help="path type")
 @click.option("--model", type=click.Choice(["rigid_body", "paper"]), help="dynamics model")
+@click.option(
+    "--start-position", help="start at these actuator angles [angle_unit] (a moving robot's)"
+)
+@click.option("--start-velocity", help="the start's actuator rates [angle_unit/s], e.g. 0.5,-1")
+@click.option("--start-acceleration", help="the start's actuator accelerations [angle_unit/s^2]")
+@click.option(
+    "--fallback",
+    type=click.Choice(["allow", "never"]),
+    help="never: the method's error instead of another method's plan",
+)
 def plan(
     request: Path | None,
     output: Path | None,

@@ -226,5 +226,9 @@ def build_request(request: Path | None, flags: dict[str, Any], waypoints: Path |
         value = pair(given.pop(name, None), f"--{name}")
         if value is not None:
             limits[name] = value
+    for name in ("position", "velocity", "acceleration"):
+        value = pair(given.pop(f"start_{name}", None), f"--start-{name}")
+        if value is not None:
+            body.setdefault("start", {})[name] = value
     body.update(given)
     return json.dumps(body).encode()
