@@ -26,6 +26,7 @@ from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
 
 __all__ = [
     "KinematicState",
+    "Linkage",
     "actuator_path",
     "actuator_rates",
     "as_poses",
@@ -37,6 +38,7 @@ __all__ = [
     "inverse_jacobian",
     "inverse_kinematics",
     "jacobian",
+    "linkage",
     "platform_axes",
     "platform_rates",
     "reachable",
@@ -68,6 +70,20 @@ def as_poses(values: object, field: str) -> FloatArray:
     return array
 
 
+def _legs(mech: Mechanism) -> tuple[tuple[FloatArray, int, float, FloatArray], ...]:
+    """Each leg's ``T_i = A Rot(axis, sense theta_i) q``: (A, axis, sense, q), leg 1 first.
+
+    A is the fixed rotation before the actuated one (the actuator's axis is ``A e_axis``) and
+    q the lower link's far end before it turns (at angle alpha1 from ``e_axis``).
+    """
+    return (
+        # T1 = Ry(beta) Rx(theta1) Ry(-alpha1) e_x
+        (axis_rotation(AXIS_Y, mech.beta), AXIS_X, 1.0, axis_rotation(AXIS_Y, -mech.alpha1) @ E_X),
+        # T2 = Rx(-beta) Ry(-theta2) Rx(alpha1) e_y: Ry(-theta) has K -> -K
+        (axis_rotation(AXIS_X, -mech.beta), AXIS_Y, -1.0, axis_rotation(AXIS_X, mech.alpha1) @ E_Y),
+    )
+
+
 @lru_cache(maxsize=64)
 def _leg_coefficients(mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``u, v, w`` of ``T_i = u_i + v_i cos(theta_i) + w_i sin(theta_i)``, each shape (2, 3).
@@ -75,14 +91,8 @@ def _leg_coefficients(mech: Mechanism) -> tuple[FloatArray, FloatArray, FloatArr
     From ``Rot(theta) = I + sin K + (1 - cos) K^2``: ``u = A (I + K^2) q``, ``v = -A K^2 q``,
     ``w = A K q`` with A the fixed rotation before the actuated one and q the vector after it.
     """
-    legs = (
-        # T1 = Ry(beta) Rx(theta1) Ry(-alpha1) e_x
-        (axis_rotation(AXIS_Y, mech.beta), AXIS_X, 1.0, axis_rotation(AXIS_Y, -mech.alpha1) @ E_X),
-        # T2 = Rx(-beta) Ry(-theta2) Rx(alpha1) e_y: Ry(-theta) has K -> -K
-        (axis_rotation(AXIS_X, -mech.beta), AXIS_Y, -1.0, axis_rotation(AXIS_X, mech.alpha1) @ E_Y),
-    )
     u, v, w = [], [], []
-    for before, axis, sense, q in legs:
+    for before, axis, sense, q in _legs(mech):
         k = axis_rotation(axis, 0.0, order=1)  # = K
         k2 = k @ k
         u.append(before @ (q + k2 @ q))
@@ -254,6 +264,38 @@ def _actuator_points(theta: FloatArray, mech: Mechanism) -> FloatArray:
     u, v, w = _leg_coefficients(mech)
     cos, sin = np.cos(theta)[..., None], np.sin(theta)[..., None]
     return u[None] + v[None] * cos + w[None] * sin
+
+
+@dataclass(frozen=True)
+class Linkage:
+    """Where the mechanism's links are at N poses: unit vectors from the spherical centre.
+
+    actuator_axes: (2, 3) the actuators' axes ``A_i`` (fixed in the base); joints: (N, 2, 3)
+    the joints ``T_i`` between each leg's lower link (``A_i . T_i = cos(alpha1)``) and upper
+    link (``T_i . P_i = cos(alpha2)``, closure i); platform: (N, 3, 3) the platform's axes
+    ``R e_x, R e_y, R e_z`` (``platform[:, k]`` the k-th; ``P_1 = R e_x``, ``P_2 = R e_y``);
+    theta: (N, 2) [rad] the actuator angles that place the joints.
+    """
+
+    actuator_axes: FloatArray
+    joints: FloatArray
+    platform: FloatArray
+    theta: FloatArray
+
+
+def linkage(
+    phi: FloatArray,
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    field: str = "orientations",
+) -> Linkage:
+    """The base, legs and platform of poses phi (N, 2) [rad] as unit vectors (``Linkage``): the
+    working mode's inverse kinematics placed on the legs. Raises Unreachable as
+    ``inverse_kinematics`` does."""
+    phi = as_poses(phi, field)
+    theta = np.ascontiguousarray(_solve(phi, mech, mode, field).theta.T)
+    axes = np.array([before[:, axis] for before, axis, _, _ in _legs(mech)])  # A e_axis
+    return Linkage(axes, _actuator_points(theta, mech), platform_axes(phi)[0], theta)
 
 
 def _check_ratio(ratio: FloatArray, values: FloatArray, field: str, what: str) -> None:

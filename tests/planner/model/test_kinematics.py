@@ -23,9 +23,16 @@ from planner import (
     inverse_kinematics,
     reachable,
 )
-from planner.model.kinematics import actuator_rates, closure_residuals, platform_rates
+from planner.model.kinematics import (
+    actuator_rates,
+    closure_residuals,
+    linkage,
+    platform_rates,
+)
 from tests.helpers.finite_differences import derivative
 from tests.helpers.workspace import (
+    EX,
+    EY,
     INTERIOR_COND,
     INTERIOR_DEG,
     TABLE1,
@@ -355,3 +362,39 @@ def test_rotation_convention_is_ry_then_rx() -> None:
         [np.sin(phi[0]) * np.sin(phi[1]), np.cos(phi[1]), np.cos(phi[0]) * np.sin(phi[1])],
         atol=1e-15,
     )
+
+
+@pytest.mark.parametrize("mode", MODES[:2])
+def test_linkage_points_satisfy_the_closures(mode: WorkingMode) -> None:
+    # the legs from the errata's rotations, written out again: A_i, T_i and P_i
+    phi = random_workspace_poses(200, seed=7, mode=mode)
+    mech = TABLE1
+    links = linkage(phi, mech, mode)
+    n = len(phi)
+    assert links.actuator_axes.shape == (2, 3)
+    assert links.joints.shape == (n, 2, 3) and links.platform.shape == (n, 3, 3)
+    np.testing.assert_allclose(links.theta, inverse_kinematics(phi, mech, mode), atol=1e-15)
+    np.testing.assert_allclose(links.actuator_axes[0], rot_y(mech.beta) @ EX, atol=1e-15)
+    np.testing.assert_allclose(links.actuator_axes[1], rot_x(-mech.beta) @ EY, atol=1e-15)
+    for k in range(n):
+        r = rot_y(phi[k, 0]) @ rot_x(phi[k, 1])
+        np.testing.assert_allclose(links.platform[k], r.T, atol=1e-15)  # rows R e_x, R e_y, R e_z
+        theta1, theta2 = links.theta[k]
+        t1 = rot_y(mech.beta) @ rot_x(theta1) @ rot_y(-mech.alpha1) @ EX
+        t2 = rot_x(-mech.beta) @ rot_y(-theta2) @ rot_x(mech.alpha1) @ EY
+        np.testing.assert_allclose(links.joints[k], [t1, t2], atol=1e-14)
+    norms = np.linalg.norm(np.concatenate([links.joints, links.platform], axis=1), axis=2)
+    np.testing.assert_allclose(norms, 1.0, atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(links.actuator_axes, axis=1), 1.0, atol=1e-15)
+    # each lower link spans alpha1 from its axis, each upper link alpha2 to its platform point
+    lower = np.einsum("nij,ij->ni", links.joints, links.actuator_axes)
+    upper = np.einsum("nij,nij->ni", links.joints, links.platform[:, :2])
+    np.testing.assert_allclose(lower, math.cos(mech.alpha1), atol=1e-14)
+    np.testing.assert_allclose(upper, math.cos(mech.alpha2), atol=1e-12)
+    np.testing.assert_allclose(closure_residuals(phi, links.theta, mech), 0.0, atol=1e-12)
+
+
+def test_linkage_of_an_unreachable_pose_names_it() -> None:
+    with pytest.raises(Unreachable) as caught:
+        linkage(np.radians([[0.0, 0.0], [40.0, 0.0]]), field="poses")
+    assert caught.value.index == 1 and caught.value.field == "poses"
