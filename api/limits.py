@@ -13,9 +13,11 @@ __all__ = [
     "DEFAULT_MAX_BODY_BYTES",
     "DEFAULT_MAX_TIME_LIMIT",
     "DEFAULT_QUEUE_TIMEOUT",
+    "DEFAULT_RATE_BURST_FACTOR",
     "DEFAULT_SAMPLE_PERIOD",
     "DEFAULT_SOLVE_MARGIN",
     "DEFAULT_WORKERS",
+    "DEFAULT_WORKER_MAX_RSS_MB",
     "MAX_ABS_ACCELERATION",
     "MAX_ABS_ANGLE",
     "MAX_ABS_JERK",
@@ -36,6 +38,7 @@ __all__ = [
     "MIN_MECHANISM_ANGLE",
     "MIN_SAMPLE_PERIOD",
     "RETRY_AFTER",
+    "RETRY_AFTER_IN_FLIGHT",
 ]
 
 MAX_LIST_LENGTH = 10_000  # [-] poses (or states) in one list of one request
@@ -71,3 +74,8 @@ RETRY_AFTER = 5  # [s] Retry-After of a 503
 MAX_DEFAULT_DRAIN_TIMEOUT = 25.0  # [s] cap of the default grace after SIGTERM: within the 30 s
 # that Kubernetes gives by default (docker stop gives 10 s: run it with --time 30, see docs)
 DEFAULT_CACHE_BYTES = 64 * 1024 * 1024  # [B] of recent plan results kept in memory (~100 plans)
+DEFAULT_WORKER_MAX_RSS_MB = 1024  # [MB] a solver process resident past this after a plan is
+# replaced: a fresh one is ~265 MB, a mix of small plans keeps it under ~450 MB, a collocation of
+# 300 waypoints takes it to ~1.2 GB and of 1000 to ~2.5 GB (docs/operations.md, measured)
+DEFAULT_RATE_BURST_FACTOR = 2.0  # [s] the token bucket's depth by default: 2 s of the rate
+RETRY_AFTER_IN_FLIGHT = 1  # [s] Retry-After of a 429 for too many plans of one client in flight

@@ -7,9 +7,12 @@ background at start-up while ``/healthz`` already answers and ``/readyz`` says "
 result cache (api.plan.cache); the graceful stop on SIGTERM (api.drain). At shutdown the solver
 processes are stopped.
 
-Around the routes, outermost first: the request id (api.request_id), the body size limit
-(api.body_limit), the JSON media type (api.media_type). ``/docs`` and ``/redoc`` serve Swagger
-UI and ReDoc from the package ``fastapi-offline`` (nothing from another host).
+Around the routes, outermost first: the request id (api.request_id), the client's address
+(api.client), the security headers and CORS (api.browser), the rate limit (api.rate_limit), the
+bearer token (api.access), the body size limit (api.body_limit), the JSON media type
+(api.media_type); the rate limit, the token and CORS only where a setting asks for them.
+``/docs`` and ``/redoc`` serve Swagger UI and ReDoc from the package ``fastapi-offline``
+(nothing from another host).
 """
 
 from __future__ import annotations
@@ -23,16 +26,21 @@ from typing import Any
 from fastapi import FastAPI
 from fastapi_offline import FastAPIOffline
 
+from api.access import BearerToken
 from api.body_limit import BodySizeLimit
+from api.browser import SecurityHeaders, add_cors
+from api.client import ClientAddress
 from api.drain import Drain
 from api.logs import LogFormat, configure_logging
 from api.media_type import RequireJson
 from api.metrics import PLAN_QUEUE, WORKER_RESTARTS
 from api.plan.cache import PlanCache
+from api.plan.clients import ClientPlans
 from api.plan.pool import SolverPool
 from api.plan.service import PlanService
 from api.plan.worker import warm_up
 from api.problems import add_problem_handlers, internal_error_handler
+from api.rate_limit import RateLimit
 from api.request_id import RequestId
 from api.routes import api_router
 from api.schemas import problem_schemas
@@ -66,9 +74,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             warm_up=warm_up if settings.warm_up else None,
             on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
             on_queue=PLAN_QUEUE.observe,
+            reserved=settings.reserved_workers,
+            max_rss=settings.worker_max_rss,
         )
         drain = Drain(settings.grace_period, on_grace_over=pool.close)
-        app.state.plans = PlanService(settings, pool, PlanCache(settings.cache_bytes), drain)
+        cache, clients = PlanCache(settings.cache_bytes), ClientPlans(settings.client_max_inflight)
+        app.state.plans = PlanService(settings, pool, cache, drain, clients)
         drain.install()
         # Without warm-up (tests) each process starts on its first plan, as it is needed.
         starting = asyncio.ensure_future(_start(pool) if settings.warm_up else asyncio.sleep(0))
@@ -91,10 +102,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.plans = None
     app.include_router(api_router)
     add_problem_handlers(app)
-    app.add_middleware(RequireJson)
-    app.add_middleware(BodySizeLimit, max_body_bytes=settings.max_body_bytes)
-    # Added last: outermost, so every answer carries the id, a 500 included.
-    app.add_middleware(RequestId, on_error=internal_error_handler)
+    _add_middleware(app, settings)
 
     def openapi() -> dict[str, Any]:
         if app.openapi_schema is None:
@@ -107,6 +115,27 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     app.openapi = openapi  # type: ignore[method-assign]
     return app
+
+
+def _add_middleware(app: FastAPI, settings: Settings) -> None:
+    """Around the routes, innermost first: Starlette runs the one added last outermost."""
+    app.add_middleware(RequireJson)
+    app.add_middleware(BodySizeLimit, max_body_bytes=settings.max_body_bytes)
+    token = settings.token()  # read once; a token file that cannot be read stops the start
+    if token is not None:
+        app.add_middleware(BearerToken, token=token, metrics_public=settings.metrics_public)
+    if settings.rate_limit > 0:  # outside the token: a wrong token costs a request too
+        app.add_middleware(
+            RateLimit,
+            rate=settings.rate_limit,
+            burst=settings.burst,
+            trusted_proxies=settings.trusted_proxies,
+        )
+    add_cors(app, settings.cors_origin_list)  # outside both: preflights carry no token
+    app.add_middleware(SecurityHeaders)
+    app.add_middleware(ClientAddress, trusted_proxies=settings.trusted_proxies)
+    # Added last: outermost, so every answer carries the id, a 500 included.
+    app.add_middleware(RequestId, on_error=internal_error_handler)
 
 
 async def _start(pool: SolverPool) -> None:

@@ -12,8 +12,6 @@ from __future__ import annotations
 
 from starlette.types import ASGIApp, Receive, Scope, Send
 
-from api.problems import UNSUPPORTED_MEDIA_TYPE, problem_response
-
 __all__ = ["JSON_MEDIA_TYPE", "RequireJson", "is_json"]
 
 JSON_MEDIA_TYPE = "application/json"
@@ -47,6 +45,9 @@ class RequireJson:
         if not has_body or is_json(content_type):
             await self.app(scope, receive, send)
             return
+        # here, not at the top: the CLI imports JSON_MEDIA_TYPE without the service's handlers
+        from api.problems import UNSUPPORTED_MEDIA_TYPE, problem_response
+
         declared = f"Content-Type {content_type!r}" if content_type else "no Content-Type"
         response = problem_response(
             UNSUPPORTED_MEDIA_TYPE.status,

@@ -7,7 +7,8 @@ name                                type       labels, meaning
                                                its request to its answer [s]
 ``spm_plan_queue_seconds``          histogram  wait for a free solver process [s]
 ``spm_plans_in_flight``             gauge      plans being answered now
-``spm_worker_restarts_total``       counter    cause (timeout, crash, cancelled)
+``spm_worker_restarts_total``       counter    cause (timeout, crash, cancelled, memory:
+                                               api.plan.pool.RESTART_CAUSES)
 ``spm_plan_gridpoints``             histogram  method: the planner's size figure (gridpoints,
                                                or collocation intervals) of a solved plan
 ``spm_plan_cache_total``            counter    result (hit, miss): solves saved by the cache
@@ -47,6 +48,9 @@ from prometheus_client.core import GaugeMetricFamily
 from prometheus_client.multiprocess import MultiProcessCollector
 from prometheus_client.registry import Collector
 
+from api.plan.memory import resident_bytes
+from api.plan.pool import RESTART_CAUSES
+
 __all__ = [
     "CONTENT_TYPE",
     "PLANS_IN_FLIGHT",
@@ -70,7 +74,6 @@ MULTIPROC_ENV = "PROMETHEUS_MULTIPROC_DIR"
 DURATION_BUCKETS = (0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30, 60, 120)
 QUEUE_BUCKETS = (0.001, 0.005, 0.01, 0.05, 0.1, 0.5, 1, 5, 10, 30)  # [s]
 SIZE_BUCKETS = (10, 30, 100, 300, 1000, 3000, 10000, 30000)  # [-] gridpoints
-PAGE_BYTES = os.sysconf("SC_PAGE_SIZE") if hasattr(os, "sysconf") else 4096  # [B]
 
 PLAN_DURATION = Histogram(
     "spm_plan_duration_seconds",
@@ -87,6 +90,8 @@ PLANS_IN_FLIGHT = Gauge(
 WORKER_RESTARTS = Counter(
     "spm_worker_restarts_total", "Solver processes stopped and replaced, by cause", ("cause",)
 )
+for _cause in RESTART_CAUSES:  # every cause exported from the start, at 0
+    WORKER_RESTARTS.labels(_cause)
 PLAN_GRIDPOINTS = Histogram(
     "spm_plan_gridpoints",
     "The planner's size figure of a solved plan (gridpoints or intervals), by method",
@@ -113,15 +118,6 @@ STREAM_UPDATE_SECONDS = Histogram(
     "Time from a /v1/stream frame's arrival to its answer",
     buckets=DURATION_BUCKETS,
 )
-
-
-def resident_bytes(pid: int) -> int | None:
-    """Resident memory [B] of process ``pid`` (Linux /proc), None if it is gone or unknown."""
-    try:
-        with open(f"/proc/{pid}/statm") as statm:
-            return int(statm.read().split()[1]) * PAGE_BYTES
-    except (OSError, IndexError, ValueError):
-        return None
 
 
 class WorkerMemory(Collector):

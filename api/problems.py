@@ -17,6 +17,9 @@ Which status each error gets:
     api.plan.pool.PoolBusy         503  busy            (no solver process free in time)
     api.plan.pool.WorkerFailed     503  worker-failed   (its solver process died, twice)
     api.drain.Draining        503  draining        (the service is stopping)
+    api.plan.clients.TooManyPlans  429  too-many-plans  (the client's cap of plans in flight)
+    no or a wrong bearer token     401  unauthorized    (api.access)
+    over the rate limit            429  rate-limited    (api.rate_limit)
     GET /readyz, not ready    503  starting or draining (api.routes.health)
     RequestValidationError    422  invalid-input   (the request does not match its schema)
     body over the limit       413  body-too-large  (api.body_limit)
@@ -24,12 +27,14 @@ Which status each error gets:
     HTTPException             its status, type about:blank (404, 405, 400 ...)
     anything else             500  about:blank     (a bug of the service; logged)
 
-A 503 is only where waiting helps, and carries ``Retry-After`` (RETRY_AFTER seconds). Every 5xx
+A 503 is only where waiting helps, and carries ``Retry-After`` (RETRY_AFTER seconds); so does a
+429 (RETRY_AFTER_IN_FLIGHT, or the rate limit's own wait). Every 5xx
 carries ``request_id`` (the response's X-Request-ID, on every log line of the request). Problem
 types other than ``about:blank`` are tag URIs (RFC 4151): identifiers, not links.
 
 ``problem_of`` gives the problem of an exception as a dict: the handlers answer with it, and
-``/v1/stream`` (api.routes.stream) sends it in a frame.
+``/v1/stream`` (api.routes.stream) sends it in a frame. ``refuse`` answers a problem from an ASGI
+middleware, on HTTP or on a WebSocket handshake.
 """
 
 from __future__ import annotations
@@ -44,10 +49,13 @@ from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.responses import Response
+from starlette.types import Receive, Scope, Send
 
 from api.drain import Draining
-from api.limits import RETRY_AFTER
+from api.limits import RETRY_AFTER, RETRY_AFTER_IN_FLIGHT
 from api.messages import in_unit, request_angle_unit
+from api.plan.clients import TooManyPlans
 from api.plan.pool import PoolBusy, WorkerFailed
 from api.request_id import current_request_id
 from api.schemas import AngleUnit
@@ -69,14 +77,19 @@ __all__ = [
     "PLAN_PROBLEM_RESPONSES",
     "PROBLEM_MEDIA_TYPE",
     "PROBLEM_RESPONSES",
+    "RATE_LIMITED",
     "STARTING",
+    "TOO_MANY_PLANS",
+    "UNAUTHORIZED",
     "UNSUPPORTED_MEDIA_TYPE",
+    "WEBSOCKET_POLICY_VIOLATION",
     "ProblemType",
     "add_problem_handlers",
     "internal_error_handler",
     "problem_body",
     "problem_of",
     "problem_response",
+    "refuse",
     "status_of",
 ]
 
@@ -87,6 +100,8 @@ BLANK = "about:blank"
 log = logging.getLogger(__name__)
 MAX_REPORTED_ERRORS = 100  # schema violations listed in one problem; the count names the rest
 FASTAPI_PARSE_ERROR = "There was an error parsing the body"  # its 400 for unreadable JSON
+WEBSOCKET_POLICY_VIOLATION = 1008  # close code of a refused handshake (RFC 6455, 7.4.1)
+DENIAL_EXTENSION = "websocket.http.response"  # ASGI: an HTTP answer to a WebSocket handshake
 
 
 @dataclass(frozen=True)
@@ -113,6 +128,9 @@ DRAINING = ProblemType("draining", 503, "Service stopping")
 STARTING = ProblemType("starting", 503, "Service starting")  # GET /readyz before it is ready
 BODY_TOO_LARGE = ProblemType("body-too-large", 413, "Content too large")
 UNSUPPORTED_MEDIA_TYPE = ProblemType("unsupported-media-type", 415, "Unsupported media type")
+UNAUTHORIZED = ProblemType("unauthorized", 401, "Unauthorized")  # api.access
+RATE_LIMITED = ProblemType("rate-limited", 429, "Too many requests")  # api.rate_limit
+TOO_MANY_PLANS = ProblemType("too-many-plans", 429, "Too many plans in flight")
 
 # Most specific class first is not needed: the lookup walks each error's MRO.
 _PLANNER_PROBLEMS: dict[type[PlannerError], ProblemType] = {
@@ -123,12 +141,14 @@ _PLANNER_PROBLEMS: dict[type[PlannerError], ProblemType] = {
     SolverFailed: SOLVER_FAILED,
     SolverTimeout: TIME_LIMIT,
 }
-# Errors of the service itself, each one kind (all 503: waiting helps).
+# Errors of the service itself, each one kind (503 or 429: waiting helps).
 _SERVICE_PROBLEMS: dict[type[Exception], ProblemType] = {
     PoolBusy: BUSY,
     WorkerFailed: WORKER_FAILED,
     Draining: DRAINING,
+    TooManyPlans: TOO_MANY_PLANS,
 }
+_RETRY_AFTER = {503: RETRY_AFTER, 429: RETRY_AFTER_IN_FLIGHT}  # [s] by status, by default
 
 _PROBLEM_REF = {"$ref": "#/components/schemas/Problem"}
 # OpenAPI ``responses`` of every route that takes a body (main.py adds the Problem schema).
@@ -193,10 +213,11 @@ def problem_response(
 
 
 def _respond(problem: dict[str, Any], headers: Mapping[str, str] | None = None) -> JSONResponse:
-    """``problem`` as a problem+json response; a 503 says when to retry (unless ``headers``)."""
+    """``problem`` as a problem+json response; a 503 or 429 says when to retry (unless
+    ``headers``)."""
     status = problem["status"]
-    if headers is None and status == 503:
-        headers = {"Retry-After": str(RETRY_AFTER)}
+    if headers is None and status in _RETRY_AFTER:
+        headers = {"Retry-After": str(_RETRY_AFTER[status])}
     return JSONResponse(problem, status_code=status, media_type=PROBLEM_MEDIA_TYPE, headers=headers)
 
 
@@ -256,6 +277,7 @@ _SERVICE_DETAILS = {
     WORKER_FAILED: "the plan's solver process died, and so did the fresh one it was run on "
     "again ({}); the plan is not at fault, try again later",
     DRAINING: "{}: send the plan to another replica, or again after the restart",
+    TOO_MANY_PLANS: "{}: wait for one of them to be answered",
 }
 
 
@@ -375,3 +397,14 @@ def add_problem_handlers(app: FastAPI) -> None:
     app.add_exception_handler(RequestValidationError, validation_error_handler)
     app.add_exception_handler(StarletteHTTPException, http_error_handler)
     app.add_exception_handler(Exception, internal_error_handler)
+
+
+async def refuse(scope: Scope, receive: Receive, send: Send, response: Response) -> None:
+    """Answer ``response`` in place of the app, from an ASGI middleware: on HTTP as it is; on a
+    WebSocket handshake as the HTTP answer that refuses it where the server can send one (ASGI's
+    denial-response extension: uvicorn, the TestClient), else by closing the handshake with
+    WEBSOCKET_POLICY_VIOLATION (the server answers 403)."""
+    if scope["type"] == "websocket" and DENIAL_EXTENSION not in scope.get("extensions", {}):
+        await send({"type": "websocket.close", "code": WEBSOCKET_POLICY_VIOLATION})
+        return
+    await response(scope, receive, send)

@@ -13,6 +13,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+from typing_extensions import TypeAliasType
 
 from api.limits import (
     DEFAULT_SAMPLE_PERIOD,
@@ -50,6 +51,7 @@ __all__ = [
     "MethodName",
     "ModelName",
     "ObjectiveName",
+    "OnUnreachable",
     "PlanFormat",
     "PlanLimits",
     "PlanRequest",
@@ -61,10 +63,15 @@ __all__ = [
     "WorkspaceResponse",
 ]
 
-AngleUnit = Literal["rad", "deg"]
-WorkingModeName = Literal["positive", "negative"]  # both legs +1, or both legs -1
-ModelName = Literal["rigid_body", "paper"]  # = planner.MODEL_NAMES (tested)
-PlanFormat = Literal["default", "joint_trajectory", "mcap"]
+# The choices that several bodies share are named type aliases: pydantic writes each once, as a
+# schema component (#/components/schemas/AngleUnit, ...) that every member refers to, so a
+# client generated from /openapi.json has one enum of each. Their values at run time are plain
+# strings; ``get_args(X.__value__)`` lists them.
+AngleUnit = TypeAliasType("AngleUnit", Literal["rad", "deg"])
+# both legs +1, or both legs -1
+WorkingModeName = TypeAliasType("WorkingModeName", Literal["positive", "negative"])
+ModelName = TypeAliasType("ModelName", Literal["rigid_body", "paper"])  # = MODEL_NAMES
+PlanFormat = Literal["default", "joint_trajectory", "mcap"]  # PlanRequest's alone
 # The planning methods and objectives are the library's: a method listed in
 # planner.problem.OBJECTIVES is served without a change here (pydantic reads the Literal at
 # runtime). So are PlanRequest's defaults: those of planner.problem.PlanInput (PLAN_DEFAULTS).
@@ -73,8 +80,8 @@ if TYPE_CHECKING:
     MethodName = str
     ObjectiveName = str
 else:
-    MethodName = Literal[tuple(OBJECTIVES)]
-    ObjectiveName = Literal[ALL_OBJECTIVES]
+    MethodName = TypeAliasType("MethodName", Literal[tuple(OBJECTIVES)])
+    ObjectiveName = Literal[ALL_OBJECTIVES]  # PlanRequest's alone
 
 # A JSON number, finite; strings and booleans are not numbers here.
 Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
@@ -136,7 +143,7 @@ class _BranchRequest(_MechanismRequest):
     )
 
 
-OnUnreachable = Literal["error", "null"]
+OnUnreachable = TypeAliasType("OnUnreachable", Literal["error", "null"])
 _ON_UNREACHABLE = (
     "error: an unreachable pose is a 422 for the whole batch; null: its row is null and the "
     "response's reachable mask says which rows are"
@@ -166,6 +173,12 @@ class WorkspaceRequest(_BranchRequest):
     phi_y: Pair = Field(description="[angle_unit] (low, high) of phi_y")
     phi_x: Pair = Field(description="[angle_unit] (low, high) of phi_x")
     step: Annotated[Number, Field(gt=0)] = Field(description="[angle_unit] grid spacing")
+    max_condition: Annotated[Number, Field(ge=1)] | None = Field(
+        None,
+        description="[-] the usable region's largest cond(J): the response adds usable (the "
+        "reachable poses with cond(J) at most this), its boundary rings and its share; "
+        "default: none",
+    )
 
 
 class DynamicsRequest(_BranchRequest):
@@ -272,6 +285,14 @@ class PlanRequest(_BranchRequest):
     sample_period: Annotated[Number, Field(ge=MIN_SAMPLE_PERIOD, le=MAX_SAMPLE_PERIOD)] = Field(
         DEFAULT_SAMPLE_PERIOD, description="[s] period of the returned samples"
     )
+    end_on_grid: bool = Field(
+        PLAN_DEFAULTS["end_on_grid"],
+        strict=True,
+        description="round the duration up to a whole number of sample periods by a uniform "
+        "slow-down (every limit still holds, verified), so that the last sample lies on a "
+        "controller's grid of sample_period; stats.end_on_grid is the factor. Not with a "
+        "moving start, start_speed or end_speed",
+    )
     gravity: bool = Field(
         PLAN_DEFAULTS["gravity"], strict=True, description="include the gravity torque"
     )
@@ -363,6 +384,21 @@ class WorkspaceResponse(BaseModel):
     reachable_fraction: float = Field(description="[-] share of the grid's poses reachable")
     condition_range: OutPair | None = Field(
         description="[-] least and largest condition number on the grid; null if none reachable"
+    )
+    max_condition: float | None = Field(
+        None, description="[-] the request's max_condition; null without one"
+    )
+    usable: list[list[bool]] | None = Field(
+        None,
+        description="(L, M) reachable with cond(J) at most max_condition; null without one",
+    )
+    usable_boundary: list[list[OutPair]] | None = Field(
+        None,
+        description="[angle_unit] closed rings around the usable region, like boundary; null "
+        "without a max_condition",
+    )
+    usable_fraction: float | None = Field(
+        None, description="[-] share of the grid's poses usable; null without a max_condition"
     )
 
 

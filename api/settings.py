@@ -17,7 +17,23 @@ variable                     default                 meaning
 ``SPM_LOG_FORMAT``           text                    ``json``: one JSON object per log line
 ``SPM_WARM_UP``              1                       0: start the solver processes on the first
                                                      plan, unwarmed, and be ready at once (tests)
+``SPM_CHEAP_WORKERS``        1 (0 with one worker)   [-] solver processes kept for cheap plans
+                                                     (api.plan.cost), fewer than SPM_WORKERS
+``SPM_WORKER_MAX_RSS_MB``    1024                    [MB] a solver process resident past this
+                                                     after a plan is replaced; 0: never
+``SPM_API_TOKEN``            (none)                  the bearer token every /v1 route requires
+``SPM_API_TOKEN_FILE``       (none)                  a file holding it (a mounted secret)
+``SPM_METRICS_PUBLIC``       1                       0: /metrics needs the token too
+``SPM_RATE_LIMIT``           0                       [1/s] requests to /v1 per client address
+                                                     (a token bucket); 0: no limit
+``SPM_RATE_BURST``           2 s of the rate         [-] the bucket's depth (requests at once)
+``SPM_TRUSTED_PROXIES``      0                       [-] proxies in front that append the
+                                                     client to X-Forwarded-For; 0: ignore it
+``SPM_CLIENT_MAX_INFLIGHT``  0                       [-] plans of one client at once; 0: any
+``SPM_CORS_ORIGINS``         (none)                  comma-separated origins allowed by CORS
 ===========================  ======================  ==========================================
+
+Access, rate and browser rules: api.access, api.rate_limit, api.browser (docs/operations.md).
 
 The defaults are in ``api.limits``.
 """
@@ -27,7 +43,8 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 from api.limits import (
@@ -35,7 +52,9 @@ from api.limits import (
     DEFAULT_MAX_BODY_BYTES,
     DEFAULT_MAX_TIME_LIMIT,
     DEFAULT_QUEUE_TIMEOUT,
+    DEFAULT_RATE_BURST_FACTOR,
     DEFAULT_SOLVE_MARGIN,
+    DEFAULT_WORKER_MAX_RSS_MB,
     DEFAULT_WORKERS,
     MAX_DEFAULT_DRAIN_TIMEOUT,
     MAX_TIME_LIMIT,
@@ -56,7 +75,18 @@ def _boolean(raw: str) -> bool:
         raise ValueError(raw) from None
 
 
-_PARSERS: dict[str, Callable[[str], Any]] = {"int": int, "str": str.strip, "bool": _boolean}
+def _text(raw: str) -> str | None:
+    """A text setting; empty (or blank) is unset."""
+    return raw.strip() or None
+
+
+_PARSERS: dict[str, Callable[[str], Any]] = {
+    "int": int,
+    "int | None": int,
+    "str": str.strip,
+    "str | None": _text,
+    "bool": _boolean,
+}
 
 
 @dataclass(frozen=True)
@@ -74,8 +104,23 @@ class Settings:
     warm_up: bool = (
         True  # start and warm the solver processes at start-up (api.plan.worker.warm_up)
     )
+    cheap_workers: int | None = None  # [-] kept for cheap plans; None: see reserved_workers
+    worker_max_rss_mb: int = DEFAULT_WORKER_MAX_RSS_MB  # [MB] replace a worker past it; 0: never
+    # -- who may ask (api.access, api.rate_limit) and what browsers may do (api.browser)
+    api_token: str | None = field(default=None, repr=False)  # the bearer token of /v1
+    api_token_file: str | None = None  # a file holding the token, read at start-up
+    metrics_public: bool = True  # /metrics without the token
+    rate_limit: float = 0.0  # [1/s] requests to /v1 per client address; 0: no limit
+    rate_burst: float | None = None  # [-] bucket depth; None: DEFAULT_RATE_BURST_FACTOR s of it
+    trusted_proxies: int = 0  # [-] proxies in front appending to X-Forwarded-For; 0: ignore it
+    client_max_inflight: int = 0  # [-] plans of one client address at once; 0: no cap
+    cors_origins: str = ""  # comma-separated origins CORS allows; empty: none
 
     def __post_init__(self) -> None:
+        self._check_plan_settings()
+        self._check_client_settings()
+
+    def _check_plan_settings(self) -> None:
         if self.max_body_bytes <= 0:
             raise ValueError(f"max_body_bytes must be > 0, got {self.max_body_bytes}")
         if self.workers < 1:
@@ -98,6 +143,74 @@ class Settings:
             raise ValueError(
                 f"log_format must be one of {', '.join(LOG_FORMATS)}, got {self.log_format!r}"
             )
+        if self.cheap_workers is not None and not (0 <= self.cheap_workers < self.workers):
+            raise ValueError(
+                f"cheap_workers must be in [0, workers - 1] = [0, {self.workers - 1}] (an "
+                f"expensive plan needs a worker of its own), got {self.cheap_workers}"
+            )
+        if self.worker_max_rss_mb < 0:
+            raise ValueError(f"worker_max_rss_mb must be >= 0, got {self.worker_max_rss_mb}")
+
+    def _check_client_settings(self) -> None:
+        if self.api_token is not None and self.api_token_file is not None:
+            raise ValueError("api_token and api_token_file are both set: set one of them")
+        if self.api_token is not None and not self.api_token.strip():
+            raise ValueError("api_token must not be empty")
+        if not self.metrics_public and self.api_token is None and self.api_token_file is None:
+            raise ValueError("metrics_public = false needs api_token or api_token_file")
+        for name in ("rate_limit", "rate_burst"):
+            value = getattr(self, name)
+            if value is not None and not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be finite and >= 0, got {value}")
+        if self.rate_limit > 0 and self.burst < 1:
+            raise ValueError(f"rate_burst must be >= 1 request, got {self.burst}")
+        for name in ("trusted_proxies", "client_max_inflight"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name} must be >= 0, got {getattr(self, name)}")
+        for origin in self.cors_origin_list:
+            if origin != "*" and "://" not in origin:
+                raise ValueError(f"cors_origins: {origin!r} is not an origin (scheme://host)")
+
+    @property
+    def reserved_workers(self) -> int:
+        """[-] solver processes kept for cheap plans: ``cheap_workers``, by default 1 when there
+        are two or more (api.plan.pool's lanes)."""
+        if self.cheap_workers is not None:
+            return self.cheap_workers
+        return 1 if self.workers >= 2 else 0
+
+    @property
+    def worker_max_rss(self) -> int | None:
+        """[B] resident memory past which a solver process is replaced after a plan; None:
+        never."""
+        return self.worker_max_rss_mb * 2**20 if self.worker_max_rss_mb else None
+
+    @property
+    def burst(self) -> float:
+        """[-] depth of a client's token bucket: ``rate_burst``, by default
+        DEFAULT_RATE_BURST_FACTOR seconds of ``rate_limit``."""
+        if self.rate_burst is not None:
+            return self.rate_burst
+        return max(1.0, DEFAULT_RATE_BURST_FACTOR * self.rate_limit)
+
+    @property
+    def cors_origin_list(self) -> list[str]:
+        """The origins of ``cors_origins``, without blanks."""
+        return [o.strip().rstrip("/") for o in self.cors_origins.split(",") if o.strip()]
+
+    def token(self) -> str | None:
+        """The bearer token of /v1: ``api_token``, or the contents of ``api_token_file``
+        (surrounding whitespace removed); None: no access control. Raises ValueError for a
+        file that cannot be read or is empty."""
+        if self.api_token_file is None:
+            return None if self.api_token is None else self.api_token.strip()
+        try:
+            token = Path(self.api_token_file).read_text().strip()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f"SPM_API_TOKEN_FILE {self.api_token_file!r}: {exc}") from None
+        if not token:
+            raise ValueError(f"SPM_API_TOKEN_FILE {self.api_token_file!r} is empty")
+        return token
 
     @property
     def grace_period(self) -> float:
@@ -126,6 +239,7 @@ class Settings:
             try:
                 values[f.name] = parse(raw)
             except ValueError:
-                kind = {"int": "an integer", "bool": "1 or 0"}.get(str(f.type), "a number")
+                kind = {"bool": "1 or 0"}.get(str(f.type), "a number")
+                kind = "an integer" if str(f.type).startswith("int") else kind
                 raise ValueError(f"{name} must be {kind}, got {raw!r}") from None
         return cls(**values)

@@ -20,6 +20,7 @@ from collections.abc import Callable
 
 from planner.problem import OBJECTIVES, PlanInput, PlanProblem
 from planner.tightening import sampled_within_limits
+from planner.time_scaling import ending_on_grid
 from planner.trajectory import Trajectory
 
 __all__ = ["METHODS", "plan"]
@@ -54,10 +55,16 @@ def plan(request: PlanInput) -> Trajectory:
     With ``request.sample_period``, the trajectory is also sampled every that long
     (``Trajectory.samples``), each sample within the limits: a limit a sample exceeds is
     tightened and the problem solved again (``planner.tightening.sampled_within_limits``).
+    With ``request.end_on_grid``, every trajectory of the method is first slowed down
+    uniformly to a whole number of sample periods and checked again
+    (``planner.time_scaling.ending_on_grid``; ``stats["end_on_grid"]`` is the factor), so
+    the last sample lies on the grid too.
     Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
     """
     problem = PlanProblem.of(request)
     solve = METHODS[request.method]
+    if request.end_on_grid and request.sample_period is not None:
+        solve = ending_on_grid(solve, request.sample_period)
     trajectory = solve(problem)
     if request.sample_period is None:
         return trajectory

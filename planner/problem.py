@@ -97,6 +97,9 @@ class PlanInput:
     # -- the samples returned (``Trajectory.samples``), each checked against the limits
     sample_period: float | None = None  # [s]; None: no samples
     max_samples: int | None = None  # refuse a sampling of more than this many samples
+    # round the duration up to a whole number of sample periods by a uniform slow-down, so that
+    # the last sample lies on the sample grid (planner.time_scaling); needs a sample_period
+    end_on_grid: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", as_poses(self.waypoints, "waypoints"))
@@ -158,6 +161,7 @@ class PlanInput:
             _require_positive(self, "duration")
 
     def _check_sampling(self) -> None:
+        self._check_end_on_grid()
         if self.sample_period is None:
             return
         require_period(self.sample_period)
@@ -165,6 +169,35 @@ class PlanInput:
             require_sample_count(
                 self.duration, self.sample_period, "the requested duration", self.max_samples
             )
+
+    def _check_end_on_grid(self) -> None:
+        """end_on_grid needs a sample period and a motion that a slow-down keeps: it would
+        change a moving start's velocity and a path speed at either end."""
+        if not isinstance(self.end_on_grid, bool):
+            raise InvalidInput(
+                f"end_on_grid must be true or false, got {self.end_on_grid!r}", field="end_on_grid"
+            )
+        if not self.end_on_grid:
+            return
+        if self.sample_period is None:
+            raise InvalidInput(
+                "end_on_grid rounds the duration up to a whole number of sample periods: give a "
+                "sample_period",
+                field="end_on_grid",
+            )
+        moving = {
+            "start": self.start is not None and not self.start.at_rest,
+            "start_speed": bool(self.start_speed),
+            "end_speed": bool(self.end_speed),
+        }
+        for name, refused in moving.items():
+            if refused:
+                raise InvalidInput(
+                    f"end_on_grid slows the whole plan down, which would change the {name} it "
+                    f"must keep ({'a moving start' if name == 'start' else 'a path speed'}): "
+                    f"leave end_on_grid out, or {name} out",
+                    field="end_on_grid",
+                )
 
 
 def _require_positive(request: PlanInput, name: str, allow_zero: bool = False) -> None:
@@ -247,8 +280,8 @@ class PlanProblem(PlanInput):
 
 
 def validate_objective(objective: str, method: str) -> None:
-    """Raise InvalidInput unless ``objective`` is one of ``OBJECTIVES[method]``: the check of
-    planner.planning, of every planner's entry point and of the service (api.convert)."""
+    """Raise InvalidInput unless ``objective`` is one of ``OBJECTIVES[method]``: the one check
+    of it, made when a ``PlanInput`` is built."""
     allowed = OBJECTIVES[method]
     if objective not in allowed:
         raise InvalidInput(

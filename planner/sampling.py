@@ -20,6 +20,8 @@ from planner.errors import InvalidInput
 __all__ = [
     "EXACT_INTEGER",
     "SAMPLE_TOL",
+    "grid_time",
+    "periods_covering",
     "require_period",
     "require_sample_count",
     "sample_count",
@@ -58,6 +60,18 @@ def sample_times(duration: float, period: float) -> FloatArray:
         exact = Fraction(numerator, denominator)
         grid = np.array([float(i * exact) for i in range(count - 1)], dtype=float)
     return np.append(grid, float(duration))
+
+
+def grid_time(k: int, period: float) -> float:
+    """k x ``period`` [s] as ``sample_times`` writes it: the double nearest the exact decimal
+    product of k and the period as written (its shortest repr)."""
+    return float(k * Fraction(Decimal(repr(float(period)))))
+
+
+def periods_covering(duration: float, period: float) -> int:
+    """The fewest whole periods that last at least ``duration`` [s] (a duration within
+    SAMPLE_TOL of a whole number of periods is that number), at least 1."""
+    return max(1, math.ceil(duration / period - SAMPLE_TOL))
 
 
 def require_period(period: float) -> None:

@@ -2,7 +2,8 @@
 
 - ``api.cli.commands``: the click commands, plan, batch, ik, fk, serve, bench;
 - ``api.cli.request``: a body validated, converted and refused exactly as the service does it;
-- ``api.cli.batch``: many requests in the service's solver processes, and their summary.
+- ``api.cli.batch``: many requests in the service's solver processes or on a Dask cluster
+  (``api.cli.runners``), resumable (``api.cli.resume``), and their summary.
 
 Heavy imports (numpy, the planner) happen inside the commands: a solver process of ``batch``
 spawned from the console script imports this package before its initializer pins the BLAS
@@ -10,6 +11,20 @@ threads (api.plan.pool), so numpy must not come with it.
 """
 
 from api.cli.commands import cli, main
-from api.cli.request import EXIT_INVALID, EXIT_OK, EXIT_SOLVER, EXIT_SOME_FAILED
+from api.cli.request import (
+    EXIT_INTERRUPTED,
+    EXIT_INVALID,
+    EXIT_OK,
+    EXIT_SOLVER,
+    EXIT_SOME_FAILED,
+)
 
-__all__ = ["EXIT_INVALID", "EXIT_OK", "EXIT_SOLVER", "EXIT_SOME_FAILED", "cli", "main"]
+__all__ = [
+    "EXIT_INTERRUPTED",
+    "EXIT_INVALID",
+    "EXIT_OK",
+    "EXIT_SOLVER",
+    "EXIT_SOME_FAILED",
+    "cli",
+    "main",
+]

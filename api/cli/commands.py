@@ -2,37 +2,45 @@
 
     spm-planner plan REQUEST.json [-o OUT]     one plan: the body of POST /v1/plan in, its
                                                response out (OUT's suffix picks the format)
-    spm-planner batch REQUESTS... -o DIR       many plans in the service's solver processes
+    spm-planner batch REQUESTS... -o DIR       many plans in the service's solver processes (or
+                                               on a Dask cluster), resumable
     spm-planner ik / fk POSE...                quick look-ups (the bodies of /v1/ik, /v1/fk)
+    spm-planner workspace [REQUEST.json]       the workspace map (the body of /v1/workspace):
+                                               a text summary, its JSON or its picture
     spm-planner serve                          the service (what ``make serve`` runs)
     spm-planner bench paper|planners|perf      the benchmarks
 
 A request is validated by ``api.schemas.PlanRequest`` and converted by ``api.convert`` as the
 route does, planned and rendered by ``api.plan.worker``; an error is rendered by the service's own
-problem handlers (``api.problems``), so the bytes on stdout or stderr are the service's.
+problem handlers (``api.problems``), so the bytes on stdout or stderr are the service's. With
+``--url`` (plan, ik, fk, workspace) the request goes to a running service instead, and what it
+answers is printed as it is (api.cli.remote). ``--mechanism`` and ``--working-mode`` set those
+members of the request on every command.
 
 Exit status: 0 success; 2 bad input (the service's 422 invalid-input or unreachable, or a
 usage error); 3 the solver failed (infeasible, solver-failed, time limit); ``batch`` exits 1
-when any request failed. Heavy imports (numpy, the planner) happen inside the commands, so that
-a solver process of ``batch`` pins its BLAS threads before numpy is imported (api.plan.pool).
+when any request failed, 130 when it was stopped (SIGINT, SIGTERM). Heavy imports (numpy, the
+planner) happen inside the commands, so that a solver process of ``batch`` pins its BLAS
+threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
+``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
+renders a problem or a picture (benchmarks/perf/cli.py measures it against Python's own import
+of numpy and scipy).
 """
 
 from __future__ import annotations
 
-import asyncio
 import json
 import sys
-import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from api.cli.batch import collect, run_batch, summary
 from api.cli.request import (
-    EXIT_SOME_FAILED,
     RequestFailed,
     build_request,
+    members_of,
     output_for,
     outputs,
     pair,
@@ -40,15 +48,61 @@ from api.cli.request import (
     problem,
     validate,
 )
+from api.cli.workspace import OUTPUTS
 
 if TYPE_CHECKING:
+    from api.cli.runners import Runner
     from api.plan.job import PlanJob
     from api.plan.result import Rendered
 
 __all__ = ["BENCHMARKS", "cli", "main"]
 
 BENCHMARKS = ("paper", "planners", "perf")
-SUMMARY_WIDTH = 110  # [characters] of the summary table at least, also when piped
+DEFAULT_BATCH_WORKERS = 2  # [-] solver processes of ``batch`` here
+WORKING_MODES = ("positive", "negative")
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+def _mechanism_option(command: F) -> F:
+    return click.option(
+        "--mechanism",
+        help="the request's mechanism: JSON text or a JSON file, e.g. "
+        '\'{"alpha1": 35, "alpha2": 40, "beta": 45}\' (angles in angle_unit; mass, radius, '
+        "cog_height, gravity SI; the others keep Table 1)",
+    )(command)
+
+
+def _working_mode_option(command: F) -> F:
+    return click.option(
+        "--working-mode",
+        type=click.Choice(WORKING_MODES),
+        help="the inverse-kinematics branch (default positive)",
+    )(command)
+
+
+def _url_option(command: F) -> F:
+    return click.option(
+        "--url",
+        help="send the request to the service at this URL (e.g. http://127.0.0.1:8000) and "
+        "print what it answers, instead of answering here",
+    )(command)
+
+
+def _fail(failed: RequestFailed) -> None:
+    """Print the service's problem on stderr and exit with its status."""
+    sys.stderr.buffer.write(failed.body.rstrip(b"\n") + b"\n")
+    sys.stderr.flush()
+    raise SystemExit(failed.exit_code) from None
+
+
+def _emit(body: bytes, output: Path | None) -> None:
+    """``body`` on stdout, or into ``output``."""
+    if output is None:
+        sys.stdout.buffer.write(body)
+        sys.stdout.flush()
+    else:
+        output.write_bytes(body)
+        click.echo(f"wrote {output} ({len(body)} bytes)", err=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -73,8 +127,9 @@ def cli() -> None:
     "-f",
     "--format",
     "fmt",
-    type=click.Choice(["json", "csv", "png", "mcap"]),
-    help="the format, whatever the suffix (default: from -o, else json)",
+    type=click.Choice(["json", "joint_trajectory", "csv", "png", "mcap"]),
+    help="the format, whatever the suffix (default: from -o, else json; joint_trajectory: "
+    "the JSON of format joint_trajectory)",
 )
 @click.option(
     "--waypoints",
@@ -101,11 +156,20 @@ def cli() -> None:
     type=click.Choice(["allow", "never"]),
     help="never: the method's error instead of another method's plan",
 )
+@click.option(
+    "--end-on-grid",
+    is_flag=True,
+    help="slow the plan down to a whole number of sample periods: the last sample on the grid",
+)
+@_mechanism_option
+@_working_mode_option
+@_url_option
 def plan(
     request: Path | None,
     output: Path | None,
     fmt: str | None,
     waypoints: Path | None,
+    url: str | None,
     **flags: Any,
 ) -> None:
     """Plan REQUEST.json (the body of POST /v1/plan) and print or write the response.
@@ -114,25 +178,26 @@ def plan(
     Examples:
       spm-planner plan request.json -o plan.csv
       spm-planner plan --waypoints path.csv --deg --torque 2.5,2.5 --velocity 114.6,114.6
+      spm-planner plan request.json --url http://127.0.0.1:8000 -o plan.json
     """
-    from api.plan.worker import solve_and_render
-
     flags["path"] = flags.pop("path_kind")
+    flags["mechanism"] = members_of(flags["mechanism"], "--mechanism")
+    if fmt == "joint_trajectory":
+        flags["format"], fmt = "joint_trajectory", "json"
     raw = build_request(request, flags, waypoints)
     wanted = output_for(output, fmt)
     try:
-        job = plan_job(raw, wanted)
-        rendered = _run_plan(solve_and_render, job, raw)
+        if url is not None:
+            from api.cli.remote import post
+
+            body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
+        else:
+            from api.plan.worker import solve_and_render
+
+            body = _run_plan(solve_and_render, plan_job(raw, wanted), raw).body
     except RequestFailed as failed:
-        sys.stderr.buffer.write(failed.body + b"\n")
-        sys.stderr.flush()
-        raise SystemExit(failed.exit_code) from None
-    if output is None:
-        sys.stdout.buffer.write(rendered.body)
-        sys.stdout.flush()
-    else:
-        output.write_bytes(rendered.body)
-        click.echo(f"wrote {output} ({len(rendered.body)} bytes)", err=True)
+        _fail(failed)
+    _emit(body, output)
 
 
 def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:
@@ -162,9 +227,14 @@ def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:
     "-w",
     "--workers",
     type=click.IntRange(1, 64),
-    default=2,
-    show_default=True,
-    help="solver processes",
+    default=None,
+    help="solver processes [default: 2]; with --scheduler, plans in flight on the cluster "
+    "[default: its threads]",
+)
+@click.option(
+    "--scheduler",
+    metavar="tcp://HOST:PORT",
+    help="plan on the workers of this Dask scheduler instead of here",
 )
 @click.option(
     "-f",
@@ -175,60 +245,119 @@ def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:
     show_default=True,
     help="format of every output",
 )
-def batch(requests: tuple[Path, ...], out: Path, workers: int, fmt: str) -> None:
+@_mechanism_option
+@_working_mode_option
+def batch(
+    requests: tuple[Path, ...],
+    out: Path,
+    workers: int | None,
+    scheduler: str | None,
+    fmt: str,
+    mechanism: str | None,
+    working_mode: str | None,
+) -> None:
     """Plan many requests (files, JSON-lines files, directories) in solver processes.
 
     Each request gets DIR/NAME.json (or .csv, .png), or DIR/NAME.problem.json with the
     service's problem when it fails; a failed request does not stop the others. At the end a
     summary table (and DIR/summary.json); the exit status is 1 when any request failed.
 
+    Resumable: outputs are written whole; run again with the same arguments, it skips the
+    requests whose outputs are whole and from the same request. Ctrl-C (or SIGTERM) stops
+    taking requests and lets those in flight finish (twice: abandons them), writes the
+    summary and exits with 130.
+
     \b
-    Example:
+    Examples:
       spm-planner batch requests/ -o plans/ --workers 2
+      spm-planner batch requests/ -o plans/ --scheduler tcp://10.0.0.5:8786
     """
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+    from api.cli.batch import collect, run
 
     if fmt == "mcap" and "mcap" not in outputs():
         raise click.BadParameter("mcap is not an output of this version", param_hint="--format")
     items = collect(requests)
     if not items:
         raise click.UsageError("no requests found (*.json, *.jsonl)")
+    members = {
+        "mechanism": members_of(mechanism, "--mechanism"),
+        "working_mode": working_mode,
+    }
+    for item in items:
+        item.raw = _with_members(item.raw, members)
     out.mkdir(parents=True, exist_ok=True)
-    err = Console(stderr=True)
-    started = time.perf_counter()
-    columns = ("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=err) as progress:
-        asyncio.run(run_batch(items, out, workers, None if fmt == "json" else fmt, progress))
-    elapsed = time.perf_counter() - started
-    rows = [item.row() for item in items]
-    (out / "summary.json").write_text(json.dumps(rows, indent=2, allow_nan=False) + "\n")
-    title = f"{len(items)} requests in {elapsed:.1f} s ({workers} workers)"
-    Console(width=max(SUMMARY_WIDTH, err.width)).print(summary(items, title))
-    if any(item.status != "ok" for item in items):
-        raise SystemExit(EXIT_SOME_FAILED)
+    code = run(items, out, _runner(scheduler, workers), None if fmt == "json" else fmt)
+    if code:
+        raise SystemExit(code)
+
+
+def _runner(scheduler: str | None, workers: int | None) -> Runner:
+    """Where ``batch`` plans: the Dask cluster of ``scheduler``, or solver processes here."""
+    from api.cli.runners import ClusterRunner, LocalRunner
+    from api.settings import Settings
+
+    if scheduler is None:
+        count = DEFAULT_BATCH_WORKERS if workers is None else workers
+        return LocalRunner(count, Settings.from_env().worker_max_rss)
+    try:
+        return ClusterRunner(scheduler, workers)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise click.ClickException(
+            f"the Dask scheduler at {scheduler} cannot be used: {exc}"
+        ) from None
+
+
+def _with_members(raw: bytes, members: dict[str, Any]) -> bytes:
+    """The request ``raw`` with the given ``members`` (those not None) set; a body that is not
+    a JSON object stays as it is, to be refused as the service refuses it."""
+    given = {name: value for name, value in members.items() if value is not None}
+    if not given:
+        return raw
+    try:
+        body = json.loads(raw)
+    except ValueError:
+        return raw
+    return json.dumps({**body, **given}).encode() if isinstance(body, dict) else raw
 
 
 # ------------------------------------------------------------------------------ look-ups
 
 
-def _look_up(route: str, body: dict[str, Any]) -> None:
+def _look_up(route: str, body: dict[str, Any], url: str | None = None) -> None:
+    raw = json.dumps(body).encode()
+    path = f"/v1/{route}"
+    try:
+        if url is not None:
+            from api.cli.remote import post
+
+            text = post(url, path, raw).decode()
+        else:
+            text = _answer_look_up(route, raw, path)
+    except RequestFailed as failed:
+        _fail(failed)
+    click.echo(text)
+
+
+def _answer_look_up(route: str, raw: bytes, path: str) -> str:
     from api.routes import model as routes
     from api.schemas import FKRequest, IKRequest
     from planner.errors import PlannerError
 
-    raw = json.dumps(body).encode()
-    path = f"/v1/{route}"
+    request = validate(IKRequest if route == "ik" else FKRequest, raw, path)
     try:
-        request = validate(IKRequest if route == "ik" else FKRequest, raw, path)
-        try:
-            response = routes.ik(request) if route == "ik" else routes.fk(request)
-        except PlannerError as exc:
-            raise problem(exc, raw, path) from None
-    except RequestFailed as failed:
-        sys.stderr.buffer.write(failed.body + b"\n")
-        raise SystemExit(failed.exit_code) from None
-    click.echo(response.model_dump_json(exclude_none=True))
+        response = routes.ik(request) if route == "ik" else routes.fk(request)
+    except PlannerError as exc:
+        raise problem(exc, raw, path) from None
+    return response.model_dump_json(exclude_none=True)
+
+
+def _model_members(deg: bool, mechanism: str | None) -> dict[str, Any]:
+    """The members every look-up takes: angle_unit and, when given, mechanism."""
+    body: dict[str, Any] = {"angle_unit": "deg" if deg else "rad"}
+    parsed = members_of(mechanism, "--mechanism")
+    if parsed is not None:
+        body["mechanism"] = parsed
+    return body
 
 
 def _poses(values: tuple[str, ...], name: str) -> list[list[float]]:
@@ -242,9 +371,18 @@ _LOOK_UP = {"ignore_unknown_options": True}  # so that -10,5 is a pose, not an o
 @cli.command(context_settings=_LOOK_UP)
 @click.argument("orientations", nargs=-1, required=True)
 @click.option("--deg", is_flag=True, help="angles in deg")
-@click.option("--working-mode", type=click.Choice(["positive", "negative"]), default="positive")
+@click.option("--working-mode", type=click.Choice(WORKING_MODES), default="positive")
 @click.option("--null-unreachable", is_flag=True, help="null rows instead of an error")
-def ik(orientations: tuple[str, ...], deg: bool, working_mode: str, null_unreachable: bool) -> None:
+@_mechanism_option
+@_url_option
+def ik(
+    orientations: tuple[str, ...],
+    deg: bool,
+    working_mode: str,
+    null_unreachable: bool,
+    mechanism: str | None,
+    url: str | None,
+) -> None:
     """Actuator angles of platform orientations PHI_Y,PHI_X ... (the body of /v1/ik).
 
     \b
@@ -253,27 +391,106 @@ def ik(orientations: tuple[str, ...], deg: bool, working_mode: str, null_unreach
     """
     body: dict[str, Any] = {
         "orientations": _poses(orientations, "ORIENTATIONS"),
-        "angle_unit": "deg" if deg else "rad",
+        **_model_members(deg, mechanism),
         "working_mode": working_mode,
     }
     if null_unreachable:
         body["on_unreachable"] = "null"
-    _look_up("ik", body)
+    _look_up("ik", body, url)
 
 
 @cli.command(context_settings=_LOOK_UP)
 @click.argument("actuators", nargs=-1, required=True)
 @click.option("--deg", is_flag=True, help="angles in deg")
-def fk(actuators: tuple[str, ...], deg: bool) -> None:
-    """Platform orientations of actuator angles THETA1,THETA2 ... (the body of /v1/fk).
+@_mechanism_option
+@_url_option
+def fk(actuators: tuple[str, ...], deg: bool, mechanism: str | None, url: str | None) -> None:
+    """Platform orientations of actuator angles THETA1,THETA2 ... (the body of /v1/fk; it has
+    no working mode: forward kinematics gives the home pose's assembly mode).
 
     \b
     Example:
       spm-planner fk --deg 56.22,56.22
     """
-    _look_up(
-        "fk", {"actuators": _poses(actuators, "ACTUATORS"), "angle_unit": "deg" if deg else "rad"}
-    )
+    body = {"actuators": _poses(actuators, "ACTUATORS"), **_model_members(deg, mechanism)}
+    _look_up("fk", body, url)
+
+
+# ------------------------------------------------------------------------------ workspace
+
+
+@cli.command(context_settings=_LOOK_UP)
+@click.argument(
+    "request", type=click.Path(exists=True, dir_okay=False, path_type=Path), required=False
+)
+@click.option("--phi-y", help="LOW,HIGH of phi_y [angle_unit], e.g. -40,40")
+@click.option("--phi-x", help="LOW,HIGH of phi_x [angle_unit]")
+@click.option("--step", type=float, help="the grid's spacing [angle_unit]")
+@click.option("--deg", is_flag=True, help="angles in deg")
+@click.option(
+    "--max-condition", type=float, help="the usable region: reachable with cond(J) at most this"
+)
+@_mechanism_option
+@_working_mode_option
+@click.option(
+    "-o",
+    "--output",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="write here; the suffix picks the format: .txt, .json, .png",
+)
+@click.option(
+    "-f", "--format", "fmt", type=click.Choice(OUTPUTS), help="the format (default: text)"
+)
+@_url_option
+def workspace(
+    request: Path | None, output: Path | None, fmt: str | None, url: str | None, **members: Any
+) -> None:
+    """The workspace of a grid of platform orientations (the body of /v1/workspace): a text
+    summary, the route's JSON, or its picture.
+
+    \b
+    Example:
+      spm-planner workspace --deg --phi-y -40,40 --phi-x -40,40 --step 0.5 \\
+        --mechanism '{"alpha1": 35, "alpha2": 40, "beta": 45}' --max-condition 10
+    """
+    from api.cli.workspace import answer, summary
+
+    raw = _workspace_request(request, members)
+    kind = fmt or _WORKSPACE_SUFFIXES.get(output.suffix.lower() if output else "", "text")
+    try:
+        if url is None:
+            body = answer(raw, kind)
+        else:
+            from api.cli.remote import post
+
+            body = post(url, "/v1/workspace.png" if kind == "png" else "/v1/workspace", raw)
+            if kind == "text":
+                body = summary(json.loads(body)).encode()
+    except RequestFailed as failed:
+        _fail(failed)
+    _emit(body, output)
+
+
+_WORKSPACE_SUFFIXES = {".json": "json", ".png": "png", ".txt": "text"}
+
+
+def _workspace_request(request: Path | None, members: dict[str, Any]) -> bytes:
+    """The body of POST /v1/workspace: REQUEST's, with the options given set."""
+    body: dict[str, Any] = {}
+    if request is not None:
+        loaded = json.loads(request.read_text())
+        if not isinstance(loaded, dict):
+            raise click.BadParameter(f"{request} is not a JSON object", param_hint="REQUEST")
+        body = loaded
+    if members.pop("deg"):
+        body["angle_unit"] = "deg"
+    for name in ("phi_y", "phi_x"):
+        bounds = pair(members.pop(name), f"--{name.replace('_', '-')}")
+        if bounds is not None:
+            body[name] = bounds
+    members["mechanism"] = members_of(members["mechanism"], "--mechanism")
+    body.update({name: value for name, value in members.items() if value is not None})
+    return json.dumps(body).encode()
 
 
 # ------------------------------------------------------------------------------ serve, bench

@@ -23,6 +23,7 @@ if TYPE_CHECKING:
     from api.schemas import PlanRequest
 
 __all__ = [
+    "EXIT_INTERRUPTED",
     "EXIT_INVALID",
     "EXIT_OK",
     "EXIT_SOLVER",
@@ -30,6 +31,7 @@ __all__ = [
     "SUFFIX_OUTPUTS",
     "RequestFailed",
     "build_request",
+    "members_of",
     "output_for",
     "outputs",
     "pair",
@@ -42,6 +44,7 @@ EXIT_OK = 0
 EXIT_SOME_FAILED = 1  # batch: at least one request failed (each is in the summary)
 EXIT_INVALID = 2  # the request is invalid or unreachable (also click's usage errors)
 EXIT_SOLVER = 3  # the solver failed: infeasible, solver-failed, time limit
+EXIT_INTERRUPTED = 130  # batch: stopped by SIGINT or SIGTERM (128 + SIGINT, as a shell says)
 SUFFIX_OUTPUTS: dict[str, str] = {".csv": "csv", ".png": "png", ".mcap": "mcap"}  # else JSON
 R = TypeVar("R")
 
@@ -98,12 +101,13 @@ def _completed(coroutine: Coroutine[Any, Any, R]) -> R:
 
 def validate(model: type[Any], raw: bytes, path: str) -> Any:
     """``raw`` (a JSON body) as ``model``, as FastAPI validates a body; else RequestFailed."""
-    from fastapi.exceptions import RequestValidationError
     from pydantic import ValidationError
 
     try:
         data = json.loads(raw)
     except ValueError as exc:  # JSONDecodeError, or bytes that are not UTF-8
+        from fastapi.exceptions import RequestValidationError  # fastapi only for a refusal
+
         position = getattr(exc, "pos", 0)
         error = {
             "type": "json_invalid",
@@ -116,6 +120,8 @@ def validate(model: type[Any], raw: bytes, path: str) -> Any:
     try:
         return model.model_validate(data, from_attributes=True)
     except ValidationError as exc:
+        from fastapi.exceptions import RequestValidationError
+
         errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False)]
         raise problem(RequestValidationError(errors, body=data), raw, path) from None
 
@@ -184,6 +190,27 @@ def pair(text: str | None, name: str) -> list[float] | None:
     if len(values) != 2:
         raise click.BadParameter(f"expected two numbers a,b, got {text!r}", param_hint=name)
     return values
+
+
+def members_of(text: str | None, name: str) -> dict[str, Any] | None:
+    """The JSON object of an option such as ``--mechanism``: JSON text, or the path of a file
+    holding it; None when the option is not given."""
+    if text is None:
+        return None
+    source = text
+    if not text.lstrip().startswith("{") and Path(text).is_file():
+        source = Path(text).read_text()
+    try:
+        value = json.loads(source)
+    except ValueError as exc:
+        raise click.BadParameter(
+            f"neither a JSON object nor the path of a file holding one: {exc}", param_hint=name
+        ) from None
+    if not isinstance(value, dict):
+        raise click.BadParameter(
+            f'must be a JSON object such as {{"alpha1": 35}}, got {text!r}', param_hint=name
+        )
+    return value
 
 
 def _read_waypoints(path: Path) -> list[list[float]]:

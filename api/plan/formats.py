@@ -13,7 +13,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from api.media_type import JSON_MEDIA_TYPE
-from api.plan import render, rosbag
+from api.plan import render
 from api.plan.job import Output, PlanJob
 from api.plan.result import PlanResult
 from planner.plotting import plot_trajectory
@@ -56,6 +56,8 @@ def _png(result: PlanResult, job: PlanJob) -> bytes:
 
 
 def _mcap(result: PlanResult, job: PlanJob) -> bytes:
+    from api.plan import rosbag  # rosbags only for a bag
+
     return rosbag.as_mcap(result, job.joint_names)
 
 
@@ -66,7 +68,7 @@ FORMATS: dict[Output, OutputFormat] = {
     "csv": OutputFormat(render.CSV_MEDIA_TYPE, _csv, si_only=False, negotiable=True),
     "png": OutputFormat(render.PNG_MEDIA_TYPE, _png, si_only=False, negotiable=True),
     "mcap": OutputFormat(
-        rosbag.MCAP_MEDIA_TYPE, _mcap, si_only=True, filename="plan.mcap", negotiable=True
+        render.MCAP_MEDIA_TYPE, _mcap, si_only=True, filename="plan.mcap", negotiable=True
     ),
 }
 # The request's ``format`` member and the output it names

@@ -28,8 +28,19 @@ The life of a plan (``SolverPool.run``):
    to the idle queue. Workers live as long as the app, so what a planner caches per process
    (CasADi functions) is reused by later requests.
 
-Every replacement is counted in ``restarts`` by cause (``timeout``, ``crash``, ``cancelled``)
-and reported to ``on_restart``.
+Lanes (api.plan.lanes): ``reserved`` of the workers are kept for cheap calls
+(``run(..., cheap=True)``: plans predicted cheap, api.plan.cost); an expensive call waits only
+for the others, a cheap one takes a cheap worker first, else any. So a small plan does not
+wait behind large ones however many of those arrive.
+
+Memory: a worker whose resident memory (``/proc/<pid>/statm``, api.plan.memory; the figure of
+``spm_worker_resident_memory_bytes``) is over ``max_rss`` [B] after a call is replaced once the
+call has returned (its result is not touched): a solver process keeps what a large plan made it
+grow to (CasADi's functions, the allocator's arenas), and so is bounded by how large the largest
+plan since its start was.
+
+Every replacement is counted in ``restarts`` by cause (RESTART_CAUSES: ``timeout``, ``crash``,
+``cancelled``, ``memory``) and reported to ``on_restart``.
 
 BLAS threads: each worker sets BLAS_THREAD_VARIABLES to 1 in its initializer, before it imports
 numpy. That holds because this module, which a spawned process imports to find the initializer,
@@ -54,8 +65,12 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, TypeVar
 
+from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
+from api.plan.memory import resident_bytes
+
 __all__ = [
     "BLAS_THREAD_VARIABLES",
+    "RESTART_CAUSES",
     "WORKER_START_TIMEOUT",
     "PoolBusy",
     "SolverPool",
@@ -79,6 +94,9 @@ BLAS_THREAD_VARIABLES = (
 WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn, import the planner and warm up
 START_METHOD = "spawn"  # no fork: the server's threads and event loop stay out of the workers
 ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if its process died
+# why a worker was replaced: past its bound, died, its call cancelled while running, grown past
+# max_rss (the label values of spm_worker_restarts_total)
+RESTART_CAUSES = ("timeout", "crash", "cancelled", "memory")
 
 _numpy_before_initializer: bool | None = None  # set in a worker by initialize_worker
 log = logging.getLogger(__name__)
@@ -123,6 +141,7 @@ class _Worker:
     """One solver process, behind an executor of its own."""
 
     executor: ProcessPoolExecutor
+    lane: str = GENERAL  # api.plan.lanes: CHEAP (kept for cheap calls) or GENERAL
     pid: int | None = None  # known once the process has started
     starting: asyncio.Task[None] | None = None  # its start-up, once begun
 
@@ -152,6 +171,8 @@ class SolverPool:
     Build it, and call ``start``, ``run`` and ``close``, on the event loop that serves the
     requests. ``warm_up`` (picklable, no argument) runs once in every new worker process;
     ``on_restart(cause)`` and ``on_queue(seconds)`` are told of replacements and waits.
+    ``reserved`` workers (fewer than ``size``) are kept for cheap calls; a worker over
+    ``max_rss`` [B] after a call is replaced (None: never).
     """
 
     def __init__(
@@ -161,22 +182,30 @@ class SolverPool:
         warm_up: Callable[[], object] | None = None,
         on_restart: Callable[[str], None] | None = None,
         on_queue: Callable[[float], None] | None = None,
+        reserved: int = 0,
+        max_rss: int | None = None,
     ) -> None:
         if size < 1:
             raise ValueError(f"a solver pool needs at least 1 worker, got {size}")
+        if not 0 <= reserved < size:
+            raise ValueError(
+                f"reserved workers must be in [0, {size - 1}] of {size}, got {reserved}"
+            )
         self.size = size
+        self.reserved = reserved  # [-] workers of the CHEAP lane
+        self.max_rss = max_rss  # [B]
         self.queue_timeout = queue_timeout  # [s]
         self.warm_up = warm_up
         self.on_restart = on_restart
         self.on_queue = on_queue
         self._context = multiprocessing.get_context(START_METHOD)
-        self._idle: asyncio.Queue[_Worker] = asyncio.Queue()
+        self._lanes: Lanes[_Worker] = Lanes()
         self._workers: set[_Worker] = set()
         self.restarts: Counter[str] = Counter()  # workers stopped and replaced, by cause
         self.started = False  # every first worker has started and warmed up (``start``)
         self.closed = False  # ``close`` was called: no new workers, calls fail at once
-        for _ in range(size):
-            self._idle.put_nowait(self._new_worker())
+        for index in range(size):
+            self._lanes.put(self._new_worker(CHEAP if index < reserved else GENERAL))
 
     @property
     def replaced(self) -> int:
@@ -188,11 +217,11 @@ class SolverPool:
         """The pids of the worker processes that have started."""
         return sorted(w.pid for w in self._workers if w.pid is not None)
 
-    def _new_worker(self) -> _Worker:
+    def _new_worker(self, lane: str) -> _Worker:
         executor = ProcessPoolExecutor(
             max_workers=1, mp_context=self._context, initializer=initialize_worker
         )
-        worker = _Worker(executor)
+        worker = _Worker(executor, lane)
         self._workers.add(worker)
         return worker
 
@@ -206,7 +235,7 @@ class SolverPool:
         log.warning("solver process %s stopped and replaced (%s)", worker.pid, cause)
         if self.on_restart is not None:
             self.on_restart(cause)
-        new = self._new_worker()
+        new = self._new_worker(worker.lane)
         self._begin_start(new)
         return new
 
@@ -215,13 +244,30 @@ class SolverPool:
         await asyncio.gather(*(self._ensure_started(w) for w in list(self._workers)))
         self.started = True
 
-    async def _acquire(self) -> _Worker:
+    async def _acquire(self, cheap: bool) -> _Worker:
         try:
-            return await asyncio.wait_for(self._idle.get(), self.queue_timeout)
+            return await self._lanes.get(CHEAP_CALL if cheap else GENERAL_CALL, self.queue_timeout)
         except TimeoutError:
+            usable = self.size if cheap else self.size - self.reserved
             raise PoolBusy(
-                f"all {self.size} solver processes stayed busy for {self.queue_timeout:g} s"
+                f"all {usable} solver processes this plan may use stayed busy for "
+                f"{self.queue_timeout:g} s"
             ) from None
+
+    def _release(self, worker: _Worker) -> None:
+        """``worker`` back to its lane; replaced first if it has grown past ``max_rss``."""
+        started = worker.starting is not None and worker.starting.done()
+        if self.max_rss is not None and not self.closed and started and worker.pid is not None:
+            rss = resident_bytes(worker.pid)
+            if rss is not None and rss > self.max_rss:
+                log.info(
+                    "solver process %d is resident in %.0f MB, over %.0f MB",
+                    worker.pid,
+                    rss / 2**20,
+                    self.max_rss / 2**20,
+                )
+                worker = self._replace(worker, "memory")
+        self._lanes.put(worker)
 
     def _begin_start(self, worker: _Worker) -> asyncio.Task[None]:
         if worker.starting is None:
@@ -269,8 +315,9 @@ class SolverPool:
                 raise
         raise WorkerFailed("new solver processes died while starting")
 
-    async def run(self, fn: Callable[[A], R], arg: A, timeout: float) -> R:
-        """``fn(arg)`` in a worker process, at most ``timeout`` [s] once the process has started.
+    async def run(self, fn: Callable[[A], R], arg: A, timeout: float, cheap: bool = False) -> R:
+        """``fn(arg)`` in a worker process, at most ``timeout`` [s] once the process has started;
+        ``cheap``: it may also run on the workers kept for cheap calls.
 
         ``fn``, ``arg`` and the result must be picklable; what ``fn`` raises is raised here.
         Raises PoolBusy, WorkerTimeout or WorkerFailed (see the module's docstring; also
@@ -279,7 +326,7 @@ class SolverPool:
         if self.closed:
             raise WorkerFailed("the service has stopped its solver processes")
         queued = time.perf_counter()
-        worker = await self._acquire()
+        worker = await self._acquire(cheap)
         if self.on_queue is not None:
             self.on_queue(time.perf_counter() - queued)
         try:
@@ -308,7 +355,7 @@ class SolverPool:
                     raise
             raise WorkerFailed("the solver processes died before the call was handed over")
         finally:
-            self._idle.put_nowait(worker)
+            self._release(worker)
 
     def close(self) -> None:
         """Stop every worker process, idle or busy; calls still running raise WorkerFailed."""

@@ -36,6 +36,7 @@ __all__ = [
     "ANGLE_STATS",
     "CSV_COLUMNS",
     "CSV_MEDIA_TYPE",
+    "MCAP_MEDIA_TYPE",
     "JOINT_NAMES",
     "NANOSECONDS",
     "PNG_MEDIA_TYPE",
@@ -50,6 +51,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 PNG_MEDIA_TYPE = "image/png"
+MCAP_MEDIA_TYPE = "application/x-mcap"  # a ROS 2 bag, written by api.plan.rosbag
 CSV_MEDIA_TYPE = "text/csv; charset=utf-8"
 JOINT_NAMES = ("actuator1", "actuator2")
 NANOSECONDS = 1_000_000_000  # per second

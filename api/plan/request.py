@@ -65,6 +65,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         end_speed=scalar_to_si(body.end_speed, unit, "end_speed", MAX_ABS_RATE, "rad/s"),
         sample_period=body.sample_period,
         max_samples=MAX_SAMPLES,
+        end_on_grid=body.end_on_grid,
     )
     return PlanJob(request, output, unit, body.joint_names)
 

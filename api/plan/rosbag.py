@@ -29,7 +29,7 @@ from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
 from rosbags.typesys import Stores, get_typestore
 from rosbags.typesys.store import Typestore
 
-from api.plan.render import JOINT_NAMES, NANOSECONDS, ros_times
+from api.plan.render import JOINT_NAMES, MCAP_MEDIA_TYPE, NANOSECONDS, ros_times
 from api.plan.result import PlanResult
 
 __all__ = [
@@ -48,7 +48,6 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]  # [ns]
 
-MCAP_MEDIA_TYPE = "application/x-mcap"
 STORE = Stores.ROS2_HUMBLE  # message definitions of Humble, unchanged through Jazzy for these
 JOINT_TRAJECTORY_TOPIC = "/joint_trajectory"
 JOINT_STATES_TOPIC = "/joint_states"

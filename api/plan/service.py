@@ -2,11 +2,15 @@
 
 ``PlanService.answer(job)`` is the whole of ``POST /v1/plan`` after validation:
 
-1. While draining (api.drain) a plan is refused: ``Draining`` (503 with Retry-After).
+1. While draining (api.drain) a plan is refused: ``Draining`` (503 with Retry-After); so is a
+   plan of a client that already has ``SPM_CLIENT_MAX_INFLIGHT`` plans in flight:
+   ``TooManyPlans`` (429, api.plan.clients; the client is api.client's ``current_client``).
 2. The plan's canonical key (api.plan.cache) is looked up: a body already rendered in this format
    is returned as it is; a cached plan in another format is rendered in a solver process from
    its cached arrays; a plan being solved for another request is waited for; otherwise it is
-   solved and rendered in one round trip to a solver process (api.plan.worker), and kept.
+   solved and rendered in one round trip to a solver process (api.plan.worker), and kept. A
+   plan predicted cheap (api.plan.cost) may also use the solver processes kept for cheap plans
+   (api.plan.pool's lanes), so that it never waits behind expensive ones.
 3. What the solver process answers past the request's own ``time_limit`` is a ``SolverTimeout``
    naming ``time_limit`` (422): retrying the same request cannot succeed. A dead solver process
    is the pool's business (retried once, then ``WorkerFailed``, 503).
@@ -19,11 +23,14 @@ from __future__ import annotations
 import asyncio
 import logging
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
+from api.client import current_client
 from api.drain import Drain
 from api.metrics import PLAN_CACHE, PLAN_DURATION, PLAN_GRIDPOINTS
 from api.plan.cache import PlanCache, plan_key, render_key
+from api.plan.clients import ClientPlans
+from api.plan.cost import is_cheap
 from api.plan.job import PlanJob
 from api.plan.pool import SolverPool, WorkerTimeout
 from api.plan.result import PlanResult, Rendered
@@ -54,6 +61,7 @@ class PlanService:
     pool: SolverPool
     cache: PlanCache
     drain: Drain
+    clients: ClientPlans = field(default_factory=lambda: ClientPlans(0))  # per-client cap
 
     async def answer(self, job: PlanJob) -> Answer:
         """The body of ``job`` (see the module's docstring)."""
@@ -61,7 +69,7 @@ class PlanService:
         status = 500
         cached = False
         try:
-            with self.drain.plan():
+            with self.drain.plan(), self.clients.hold(current_client()):
                 answer = await self._answer(job)
             cached = answer.cached
             status = 200
@@ -96,10 +104,11 @@ class PlanService:
             PLAN_CACHE.labels("hit").inc()
             return Answer(body, cached=True)
         bound = job.input.time_limit + self.settings.solve_margin
+        cheap = is_cheap(job)
 
         async def solve() -> tuple[PlanResult, Rendered]:
             try:
-                return await self.pool.run(solve_and_render, job, bound)
+                return await self.pool.run(solve_and_render, job, bound, cheap=cheap)
             except WorkerTimeout:
                 raise SolverTimeout(
                     f"method {job.input.method!r} did not finish within the request's time_limit "
@@ -118,7 +127,9 @@ class PlanService:
         result, rendered = await self.cache.solve_once(key, solve)
         cached = rendered is None
         if rendered is None:
-            rendered = await self.pool.run(render_solved, (result, job), RENDER_TIMEOUT)
+            rendered = await self.pool.run(
+                render_solved, (result, job), RENDER_TIMEOUT, cheap=cheap
+            )
         else:
             self._observe_size(result)
         PLAN_CACHE.labels("hit" if cached else "miss").inc()

@@ -27,7 +27,7 @@ class Readiness(BaseModel):
     workers: int = Field(description="[-] solver processes of the service")
 
 
-@router.get("/healthz")
+@router.get("/healthz", operation_id="health")
 def healthz() -> Health:
     """200 while the service can answer requests (liveness: restart it if this fails)."""
     return Health(status="ok")
@@ -35,6 +35,7 @@ def healthz() -> Health:
 
 @router.get(
     "/readyz",
+    operation_id="ready",
     responses={
         503: {
             "description": "Not ready: starting (the solver processes are not all warm yet) "

@@ -54,7 +54,7 @@ class LinkageResponse(BaseModel):
     angle_unit: AngleUnit
 
 
-@router.post("/linkage", responses=PROBLEM_RESPONSES)
+@router.post("/linkage", operation_id="linkage", responses=PROBLEM_RESPONSES)
 def linkage(body: LinkageRequest) -> LinkageResponse:
     """The actuator axes, leg joints and platform axes at each orientation (for drawing the
     mechanism); an unreachable orientation is a 422 naming its index."""

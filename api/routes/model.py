@@ -103,7 +103,7 @@ def _parameter_info(name: str, default: float) -> ParameterInfo:
     )
 
 
-@router.get("/mechanism")
+@router.get("/mechanism", operation_id="mechanism")
 def mechanism_info(settings: SettingsDep) -> MechanismInfo:
     """Defaults (paper Table 1), units, model names, working modes and the request limits."""
     defaults = Mechanism().as_dict()
@@ -112,7 +112,7 @@ def mechanism_info(settings: SettingsDep) -> MechanismInfo:
         parameters=parameters,
         units={name: si for name, (si, _) in _UNITS.items()},
         units_deg={name: deg for name, (_, deg) in _UNITS.items()},
-        angle_units=list(get_args(AngleUnit)),
+        angle_units=list(get_args(AngleUnit.__value__)),
         models=list(MODEL_NAMES),
         default_model=MODEL_NAMES[0],
         working_modes={
@@ -139,7 +139,9 @@ def _scatter(mask: NDArray[np.bool_], rows: list[T]) -> list[T | None]:
     return out
 
 
-@router.post("/ik", responses=PROBLEM_RESPONSES, response_model_exclude_none=True)
+@router.post(
+    "/ik", operation_id="ik", responses=PROBLEM_RESPONSES, response_model_exclude_none=True
+)
 def ik(body: IKRequest) -> IKResponse:
     """Inverse kinematics: actuator angles of platform orientations. With ``on_unreachable:
     null``, an unreachable pose gets a null row and ``reachable`` says which rows are."""
@@ -156,7 +158,7 @@ def ik(body: IKRequest) -> IKResponse:
     return IKResponse(actuators=convert.angles_from_si(theta, unit), angle_unit=unit)
 
 
-@router.post("/fk", responses=PROBLEM_RESPONSES)
+@router.post("/fk", operation_id="fk", responses=PROBLEM_RESPONSES)
 def fk(body: FKRequest) -> FKResponse:
     """Forward kinematics: platform orientations of actuator angles (home assembly mode)."""
     unit = body.angle_unit
@@ -166,7 +168,12 @@ def fk(body: FKRequest) -> FKResponse:
     return FKResponse(orientations=convert.angles_from_si(phi, unit), angle_unit=unit)
 
 
-@router.post("/jacobian", responses=PROBLEM_RESPONSES, response_model_exclude_none=True)
+@router.post(
+    "/jacobian",
+    operation_id="jacobian",
+    responses=PROBLEM_RESPONSES,
+    response_model_exclude_none=True,
+)
 def jacobian(body: JacobianRequest) -> JacobianResponse:
     """``J = d theta / d phi`` and its condition number at each orientation. With
     ``on_unreachable: null``, a pose outside the workspace or on its boundary (J unbounded)
@@ -202,7 +209,7 @@ def jacobian(body: JacobianRequest) -> JacobianResponse:
     )
 
 
-@router.post("/dynamics", responses=PROBLEM_RESPONSES)
+@router.post("/dynamics", operation_id="dynamics", responses=PROBLEM_RESPONSES)
 def dynamics(body: DynamicsRequest) -> DynamicsResponse:
     """Actuator torques [N m] of platform motions (phi, phi_dot, phi_ddot)."""
     unit = body.angle_unit

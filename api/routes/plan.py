@@ -1,22 +1,30 @@
-"""Trajectory planning: ``POST /v1/plan``.
+"""Trajectory planning: ``POST /v1/plan``, and ``POST /v1/plan.csv``, ``.png``, ``.mcap``: the
+same plan in one format each, for clients generated from the OpenAPI schema (one body schema
+per operation).
 
 The request is mapped to the library's input on the event loop (api.plan.request), then
 planned, sampled, verified and rendered in a solver process (api.plan.worker, through
 api.plan.service and its pool), awaited without blocking the loop. The body's format is the
-one the Accept header prefers, else the request's ``format`` (api.plan.formats).
+one the Accept header prefers, else the request's ``format`` (api.plan.formats); the suffixed
+operations share its handler (``_answer``) with their output fixed.
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 from fastapi import APIRouter, Request, Response
 
+from api.accept import OCTET_STREAM
 from api.deps import PlanServiceDep, SettingsDep
 from api.plan.formats import FORMATS, preferred_output
-from api.plan.render import CSV_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
+from api.plan.job import Output
+from api.plan.render import CSV_MEDIA_TYPE, MCAP_MEDIA_TYPE, PNG_MEDIA_TYPE, csv_header
 from api.plan.request import plan_job
-from api.plan.rosbag import MCAP_MEDIA_TYPE
+from api.plan.service import PlanService
 from api.problems import PLAN_PROBLEM_RESPONSES
 from api.schemas import JointTrajectory, PlanRequest, PlanResponse
+from api.settings import Settings
 
 __all__ = ["ANGLE_UNIT_HEADER", "CACHE_HEADER", "FALLBACK_HEADER", "router"]
 
@@ -28,55 +36,55 @@ CACHE_HEADER = "X-Plan-Cache"  # hit: answered from a plan solved before (api.pl
 # what a fallback returned instead of the method's own plan (PlanResponse.fallback); else "none"
 FALLBACK_HEADER = "X-Plan-Fallback"
 
+_HEADERS = {
+    ANGLE_UNIT_HEADER: {
+        "description": "rad or deg: the unit of every angle, rate and angular acceleration "
+        "of the body",
+        "schema": {"$ref": "#/components/schemas/AngleUnit"},
+    },
+    FALLBACK_HEADER: {
+        "description": "none, or what was returned instead of the method's own plan "
+        "(PlanResponse.fallback.returned): toppra, toppra_slowed, ruckig, ruckig_slowed, "
+        "uniform_slowdown",
+        "schema": {"type": "string"},
+    },
+}
+_BINARY = {"schema": {"type": "string", "format": "binary"}}
 _OK = {
-    "description": "The trajectory: JSON (PlanResponse, or JointTrajectory with format "
-    f"joint_trajectory), CSV with Accept: text/csv (header: {csv_header('rad')}, ...), a "
-    f"picture with Accept: {PNG_MEDIA_TYPE}, or a ROS 2 bag (MCAP: /joint_trajectory, "
-    f"/joint_states, /tf) with Accept: {MCAP_MEDIA_TYPE} or format mcap. The "
-    f"{ANGLE_UNIT_HEADER} header names the unit of the body's angles: rad for the ROS-shaped "
-    "ones (REP 103) whatever the request's angle_unit",
-    "headers": {
-        ANGLE_UNIT_HEADER: {
-            "description": "rad or deg: the unit of every angle, rate and angular acceleration "
-            "of the body",
-            "schema": {"type": "string", "enum": ["rad", "deg"]},
-        },
-        FALLBACK_HEADER: {
-            "description": "none, or what was returned instead of the method's own plan "
-            "(PlanResponse.fallback.returned): toppra, toppra_slowed, ruckig, ruckig_slowed, "
-            "uniform_slowdown",
-            "schema": {"type": "string"},
-        },
-    },
-    "content": {
-        CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}},
-        PNG_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
-        MCAP_MEDIA_TYPE: {"schema": {"type": "string", "format": "binary"}},
-    },
+    "description": "The trajectory as JSON: PlanResponse, or JointTrajectory with format "
+    "joint_trajectory (a ROS 2 bag with format mcap). The same request is also answered as CSV, "
+    f"a picture or a bag to an Accept header that prefers {CSV_MEDIA_TYPE.split(';')[0]}, "
+    f"{PNG_MEDIA_TYPE} or {MCAP_MEDIA_TYPE}; a client generated from this schema calls "
+    f"plan_csv, plan_png or plan_mcap for them. The {ANGLE_UNIT_HEADER} header names the "
+    "unit of the body's angles: rad for the ROS-shaped ones (REP 103) whatever the request's "
+    "angle_unit",
+    "headers": _HEADERS,
+    "content": {MCAP_MEDIA_TYPE: _BINARY},
+}
+# The outputs with an operation of their own, POST /v1/plan.<suffix>: what it answers, and
+# how the 200 response is described (binary bodies also as application/octet-stream, so that
+# a generated client reads them as bytes).
+_SUFFIXED: dict[Output, tuple[str, dict[str, Any]]] = {
+    "csv": (
+        f"CSV, one row per sample (header: {csv_header('rad')}, ...), in the request's angle_unit",
+        {CSV_MEDIA_TYPE.split(";")[0]: {"schema": {"type": "string"}}},
+    ),
+    "png": (
+        "A picture of the plan: actuator angle, velocity, acceleration and torque against "
+        "time, and the platform's path",
+        {PNG_MEDIA_TYPE: _BINARY, OCTET_STREAM: _BINARY},
+    ),
+    "mcap": (
+        "A ROS 2 bag (MCAP: /joint_trajectory, /joint_states, /tf), always SI (REP 103)",
+        {MCAP_MEDIA_TYPE: _BINARY, OCTET_STREAM: _BINARY},
+    ),
 }
 
 
-@router.post(
-    "/plan",
-    response_model=PlanResponse | JointTrajectory,
-    responses={200: _OK, **PLAN_PROBLEM_RESPONSES},
-)
-async def plan(
-    body: PlanRequest, request: Request, settings: SettingsDep, plans: PlanServiceDep
+async def _answer(
+    body: PlanRequest, settings: Settings, plans: PlanService, output: Output
 ) -> Response:
-    """A time-optimal, minimum-torque or minimum-effort trajectory through the waypoints,
-    verified against the limits. With ``Accept: image/png``, a picture of it.
-
-    Defaults: method toppra, objective time, model rigid_body, path spline, sample_period
-    0.001 s, gravity on, rest to rest. Limits on velocity, acceleration and jerk and the path
-    speeds are in the request's angle_unit per s, s^2, s^3; torque is N m. Samples are every
-    sample_period from 0, plus the end; a plan of more than 100000 samples is refused
-    (field sample_period). An infeasible plan is a 422 whose detail says which limit binds;
-    a plan that does not finish within its own time_limit is a 422 naming time_limit. A 503
-    (with Retry-After) means: try again later (busy, a solver process failed, stopping).
-    The same plan asked again, in any format, is not solved again (``X-Plan-Cache: hit``).
-    """
-    output = preferred_output(request.headers.get("accept"), body.format)
+    """The plan of ``body`` rendered as ``output``, with its headers."""
     answer = await plans.answer(plan_job(body, settings, output))
     served = FORMATS[output]
     headers = {
@@ -87,3 +95,59 @@ async def plan(
     if served.filename is not None:
         headers["Content-Disposition"] = f'attachment; filename="{served.filename}"'
     return Response(answer.rendered.body, media_type=answer.rendered.media_type, headers=headers)
+
+
+@router.post(
+    "/plan",
+    operation_id="plan",
+    response_model=PlanResponse | JointTrajectory,
+    responses={200: _OK, **PLAN_PROBLEM_RESPONSES},
+)
+async def plan(
+    body: PlanRequest, request: Request, settings: SettingsDep, plans: PlanServiceDep
+) -> Response:
+    """A time-optimal, minimum-torque or minimum-effort trajectory through the waypoints,
+    verified against the limits. With ``Accept: text/csv``, ``image/png`` or
+    ``application/x-mcap``, that format (also its own operation: ``POST /v1/plan.csv``, ...).
+
+    Defaults: method toppra, objective time, model rigid_body, path spline, sample_period
+    0.001 s, gravity on, rest to rest. Limits on velocity, acceleration and jerk and the path
+    speeds are in the request's angle_unit per s, s^2, s^3; torque is N m. Samples are every
+    sample_period from 0, plus the end (with end_on_grid, the end is on that grid too); a plan
+    of more than 100000 samples is refused (field sample_period). An infeasible plan is a 422
+    whose detail says which limit binds; a plan that does not finish within its own time_limit
+    is a 422 naming time_limit. A 503 (with Retry-After) means: try again later (busy, a
+    solver process failed, stopping). The same plan asked again, in any format, is not solved
+    again (``X-Plan-Cache: hit``).
+    """
+    output = preferred_output(request.headers.get("accept"), body.format)
+    return await _answer(body, settings, plans, output)
+
+
+def _plan_as(output: Output, description: str) -> Any:
+    """The endpoint of ``POST /v1/plan.<output>``: ``POST /v1/plan``'s, in that format."""
+
+    async def endpoint(body: PlanRequest, settings: SettingsDep, plans: PlanServiceDep) -> Response:
+        return await _answer(body, settings, plans, output)
+
+    endpoint.__name__ = endpoint.__qualname__ = f"plan_{output}"
+    endpoint.__doc__ = (
+        f"The plan of POST /v1/plan as {description.split(',')[0].split(':')[0]}, whatever the "
+        "request's format member and the Accept header: the same request, solved once for "
+        "every format (the cache)."
+    )
+    return endpoint
+
+
+for _output, (_description, _content) in _SUFFIXED.items():
+    router.add_api_route(
+        f"/plan.{_output}",
+        _plan_as(_output, _description),
+        methods=["POST"],
+        operation_id=f"plan_{_output}",
+        response_class=Response,
+        responses={
+            200: {"description": _description, "headers": _HEADERS, "content": _content},
+            **PLAN_PROBLEM_RESPONSES,
+        },
+    )

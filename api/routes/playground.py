@@ -1,6 +1,6 @@
-"""The playground: ``GET /``, a single page that plans in the browser, its assets under
-``/static/``, and the paper's two paths as ready-made plan requests under
-``/playground/examples/``.
+"""The playground: ``GET /``, a single page that plans in the browser (and re-plans live over
+``/v1/stream``; ``/?live=demo`` runs a scripted drag), its assets under ``/static/``, and the
+paper's two paths as ready-made plan requests under ``/playground/examples/``.
 
 Every asset is a file of the package (``api/static``): the page loads nothing from another host,
 so it works on a machine without internet access. None of these routes is in the OpenAPI schema.
@@ -25,6 +25,10 @@ router = APIRouter(include_in_schema=False)
 ASSETS = {
     "playground.js": "text/javascript; charset=utf-8",
     "plots.js": "text/javascript; charset=utf-8",
+    "motion.js": "text/javascript; charset=utf-8",
+    "mechanism.js": "text/javascript; charset=utf-8",
+    "animation.js": "text/javascript; charset=utf-8",
+    "live.js": "text/javascript; charset=utf-8",
     "playground.css": "text/css; charset=utf-8",
 }
 PAGE = "index.html"

@@ -34,7 +34,7 @@ def _torques(values: list[tuple[float, float]] | None) -> np.ndarray | None:
     return convert.pairs_to_si(values, "rad", "torques", MAX_TORQUE, "N m")
 
 
-@router.post("/sense", responses=PROBLEM_RESPONSES)
+@router.post("/sense", operation_id="sense", responses=PROBLEM_RESPONSES)
 def sense_route(body: SenseRequest) -> SenseResponse:
     """Orientation (FK), Euler-angle rates, angular velocity and, with accelerations and
     torques, the external moment on the platform, from measured actuator samples."""
@@ -92,11 +92,16 @@ def sense_route(body: SenseRequest) -> SenseResponse:
 
 @router.get(
     "/mechanism/mjcf",
+    operation_id="mechanism_mjcf",
     response_class=Response,
     responses={
         200: {
             "description": "The mechanism as a MuJoCo model (MJCF), assembled at the home pose",
-            "content": {MJCF_MEDIA_TYPE: {"schema": {"type": "string"}}},
+            # text/xml too (RFC 7303: the same XML), which generated clients read as text
+            "content": {
+                MJCF_MEDIA_TYPE: {"schema": {"type": "string"}},
+                "text/xml": {"schema": {"type": "string"}},
+            },
         },
         **PROBLEM_RESPONSES,
     },

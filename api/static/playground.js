@@ -1,5 +1,8 @@
 // spm-planner playground: the workspace map (POST /v1/workspace), waypoints, the plan request
-// (POST /v1/plan) and its plots, in plain SVG and canvas. Everything comes from this service.
+// (POST /v1/plan) and its plots, in plain SVG and canvas, the mechanism animated along the plan
+// (animation.js) and the live mode (live.js). Everything comes from this service.
+import { fetchLinkage, Player } from "/static/animation.js";
+import { DEMO, Live, runDemo, streamUrl } from "/static/live.js";
 import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
 
 {
@@ -19,11 +22,16 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
   const BINDING_RATIO = 0.99; // a limit used to at least this ratio is shown as binding
   const MANY_WAYPOINTS = 20; // beyond this many, waypoints are drawn small and unlabelled
 
-  const state = { waypoints: [], map: null, plan: null, request: null, drag: null };
+  const SAME_POSE = 1e-6; // [deg] a target this close to the platform at rest is reached
+  // motion: the shown plan's waypoints as indices of state.waypoints (with `timesOffset`, 1
+  // when its waypoint_times begin with its start's pose); next: the first waypoint not passed
+  const state = { waypoints: [], map: null, plan: null, request: null, drag: null, motion: null, next: 0, live: null, states: [] };
+  let player = null; // the animation (animation.js), made at start
 
   // ---------------------------------------------------------------- page state and problems
 
   function setState(name, text) {
+    state.states.push(name);
     document.body.dataset.state = name;
     $("status").textContent = text || name;
   }
@@ -342,11 +350,13 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
           const value = input.value.trim() === "" ? null : Number(input.value);
           state.waypoints[k][Number(input.dataset.axis)] = value;
           renderMarkers(new Set([...body.querySelectorAll("tr.bad")].map((r) => Number(r.dataset.index))));
+          retarget();
         });
       }
       row.querySelector("button").addEventListener("click", () => {
         state.waypoints.splice(k, 1);
         renderWaypoints(null);
+        retarget();
       });
       body.append(row);
     });
@@ -360,7 +370,8 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
       if (w[0] === null || w[1] === null) return;
       const [px, py] = toPx(w);
       const many = state.waypoints.length > MANY_WAYPOINTS;
-      const circle = svg("circle", { cx: px, cy: py, r: many ? 3 : 6, class: badRows.has(k) ? "waypoint bad" : "waypoint" });
+      const target = state.live && k === state.waypoints.length - 1 ? " target" : "";
+      const circle = svg("circle", { cx: px, cy: py, r: many ? 3 : 6, class: (badRows.has(k) ? "waypoint bad" : "waypoint") + target });
       circle.dataset.index = String(k);
       g.append(circle);
       if (!many || badRows.has(k)) g.append(svg("text", { x: px + 7, y: py - 6, class: "waypoint-label" }, String(k)));
@@ -395,6 +406,7 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
         moved = true;
         state.waypoints[pressed] = [round2(pose[0]), round2(pose[1])];
         renderWaypoints(undefined);
+        retarget();
       }
       const cell = cellAt(pose);
       const tip = $("map-tip");
@@ -425,12 +437,14 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
       const pose = fromPx(...svgPoint(event));
       state.waypoints.push([round2(pose[0]), round2(pose[1])]);
       renderWaypoints(undefined);
+      retarget();
     });
     el.addEventListener("dblclick", () => {
       if (lastPressed !== null && lastPressed < state.waypoints.length) {
         state.waypoints.splice(lastPressed, 1);
         lastPressed = null;
         renderWaypoints(null);
+        retarget();
       }
     });
   }
@@ -483,21 +497,136 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     } catch (err) {
       showProblem({ title: "Network error", detail: String(err) });
       setState("error");
-      return;
+      return false;
     }
     if (!response.ok) {
       state.plan = null;
+      state.motion = null;
+      player.clear();
       drawPath();
       showProblem(data);
       setState("error", `error ${response.status}`);
-      return;
+      return false;
+    }
+    state.next = 0;
+    await showMotion(data, request, { indices: request.waypoints.map((_, k) => k), loop: !state.live });
+    $("download-csv").disabled = false;
+    $("download-jt").disabled = false;
+    if (state.live) setState("streaming", `streaming: planned ${data.duration.toFixed(3)} s`);
+    else setState("planned", `planned: ${data.duration.toFixed(3)} s`);
+    return true;
+  }
+
+  async function showMotion(data, request, { indices, since = null, loop = false }) {
+    // Draw a plan and play it: from its start, or (live) from the time passed since `since`
+    // [ms, performance.now()], when the state it starts from was taken.
+    let links = null;
+    $("mechanism-note").textContent = "";
+    try {
+      links = await fetchLinkage(data, request);
+    } catch (err) {
+      $("mechanism-note").textContent = `the mechanism could not be placed: ${err.message || err}`;
     }
     state.plan = data;
     state.request = request;
+    state.motion = { indices, timesOffset: request.start ? 1 : 0 };
     drawPlan(data);
+    const offset = since === null ? 0 : (performance.now() - since) / 1000;
+    player.show(data, links, { offset, loop });
+  }
+
+  // ---------------------------------------------------------------------- live mode
+
+  function retarget() {
+    if (state.live) state.live.move();
+  }
+
+  function samePose(a, b) {
+    return Math.abs(a[0] - b[0]) <= SAME_POSE && Math.abs(a[1] - b[1]) <= SAME_POSE;
+  }
+
+  function liveFrame() {
+    // The plan request of a move: the form's, from the shown motion's state now (in deg, as
+    // the request) through the waypoints not yet passed to the target; {skip: why} if there
+    // is nothing to plan.
+    const all = state.waypoints;
+    if (all.some((w) => w[0] === null || w[1] === null)) return { skip: "a waypoint is incomplete" };
+    const request = buildRequest();
+    if (!state.plan || !state.motion) {
+      // from rest at the first waypoint
+      if (all.length < 2) return { skip: "nothing shown yet: add a start and a target, or plan" };
+      return { request, indices: all.map((_, k) => k), time: null, previous: null };
+    }
+    const t = player.time();
+    const times = state.plan.waypoint_times;
+    state.motion.indices.forEach((k, j) => {
+      if (times[j + state.motion.timesOffset] <= t) state.next = Math.max(state.next, k + 1);
+    });
+    let first = Math.min(state.next, all.length - 1);
+    const here = player.orientation(t);
+    const atRest = t >= state.plan.duration;
+    while (first < all.length && atRest && samePose(all[first], here)) first += 1; // reached
+    if (first >= all.length) return { skip: "the platform is at the target" };
+    request.waypoints = all.slice(first).map((w) => [w[0], w[1]]);
+    request.start = player.state(t);
+    // time and previous: where the start was taken, for scripts that check it
+    return { request, indices: all.map((_, k) => k).slice(first), time: t, previous: state.plan };
+  }
+
+  async function liveShow(data, frame) {
+    clearErrors();
+    await showMotion(data, frame.request, { indices: frame.indices, since: frame.sentAt });
     $("download-csv").disabled = false;
     $("download-jt").disabled = false;
-    setState("planned", `planned: ${data.duration.toFixed(3)} s`);
+  }
+
+  function liveProblem(answer, frame, note) {
+    const problem = answer.problem || {};
+    if (String(problem.field || "").startsWith("start.")) return; // a declined start: noted
+    clearErrors();
+    const shift = frame && problem.field === "waypoints" && Number.isInteger(problem.index) ? frame.indices[problem.index] : problem.index;
+    showProblem({ ...problem, index: shift });
+  }
+
+  function liveReport(live) {
+    const c = live.counts;
+    const cells = {
+      "live-replans": c.replans,
+      "live-latency": live.latency === null ? "–" : `${live.latency.toFixed(0)} ms`,
+      "live-sent": c.sent,
+      "live-superseded": c.superseded,
+      "live-coalesced": c.coalesced,
+      "live-declined": c.declined,
+      "live-fallbacks": c.fallbacks,
+      "live-errors": c.errors,
+    };
+    for (const [id, value] of Object.entries(cells)) $(id).textContent = String(value);
+    $("live-note").textContent = live.note;
+    for (const [name, value] of Object.entries(c)) document.body.dataset[name] = String(value);
+    if (document.body.dataset.state === "streaming") $("status").textContent = `streaming: ${c.replans} re-plans`;
+  }
+
+  function setLive(on) {
+    // The live mode on or off; returns the Live (or null).
+    $("live").checked = on;
+    if (on && !state.live) {
+      state.live = new Live(streamUrl(window.location), { frame: liveFrame, show: liveShow, problem: liveProblem, report: liveReport });
+      player.hold(); // the shown motion plays on to its end and rests there
+      liveReport(state.live);
+      setState("streaming", "streaming");
+    } else if (!on && state.live) {
+      state.live.close();
+      state.live = null;
+      setState(state.plan ? "planned" : "ready", state.plan ? "planned" : "ready");
+    }
+    renderMarkers(new Set());
+    return state.live;
+  }
+
+  function moveTarget(pose) {
+    state.waypoints[state.waypoints.length - 1] = [pose[0], pose[1]];
+    renderWaypoints(undefined);
+    retarget();
   }
 
   function save(blob, name) {
@@ -544,9 +673,12 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     let objectives = FALLBACK_OBJECTIVES;
     try {
       const schema = await (await fetch("/openapi.json")).json();
-      const props = schema.components.schemas.PlanRequest.properties;
-      methods = props.method.enum || methods;
-      objectives = props.objective.enum || objectives;
+      const components = schema.components.schemas;
+      const props = components.PlanRequest.properties;
+      // a member's choices are inline, or a named component it refers to ($ref)
+      const resolve = (prop) => (prop.$ref ? components[prop.$ref.split("/").pop()] : prop);
+      methods = resolve(props.method).enum || methods;
+      objectives = resolve(props.objective).enum || objectives;
     } catch (err) {
       // the fallbacks above are the service's names too
     }
@@ -556,8 +688,29 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     }
   }
 
+  function setWaypoints(list) {
+    state.waypoints = list.map((w) => [w[0], w[1]]);
+    renderWaypoints(null);
+  }
+
+  function onFrame() {
+    // Each animation frame: the platform's pose now, as a marker on the map.
+    const dot = $("map-platform");
+    const pose = state.map ? player.orientation() : null;
+    if (!pose) {
+      dot.setAttribute("visibility", "hidden");
+      return;
+    }
+    const [px, py] = toPx(pose);
+    dot.setAttribute("cx", px.toFixed(1));
+    dot.setAttribute("cy", py.toFixed(1));
+    dot.setAttribute("visibility", "visible");
+  }
+
   async function start() {
+    player = new Player($("mechanism-canvas"), $("anim-time"), onFrame);
     setUpMapEvents();
+    $("live").addEventListener("change", (event) => setLive(event.target.checked));
     $("plan-form").addEventListener("submit", (event) => { event.preventDefault(); plan(); });
     $("update-map").addEventListener("click", () => loadMap());
     $("working_mode").addEventListener("change", () => loadMap());
@@ -567,7 +720,8 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     $("download-jt").addEventListener("click", () => download("jt"));
     $("download-request").addEventListener("click", () => save(requestBlob(), "request.json"));
     await loadEnums();
-    const example = new URLSearchParams(window.location.search).get("example");
+    const query = new URLSearchParams(window.location.search);
+    const example = query.get("example");
     let request = null;
     if (example) {
       const response = await fetch(`/playground/examples/${encodeURIComponent(example)}`);
@@ -584,13 +738,18 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
       setSelect("objective", "time");
     }
     const mapped = await loadMap();
-    if (request && mapped) {
+    if (mapped && query.get("live") === "demo") {
+      await runDemo({ setWaypoints, moveTarget, plan, live: setLive, setState });
+    } else if (request && mapped) {
       await plan();
     } else if (mapped) {
       setState("ready");
     }
   }
 
-  window.spmPlayground = { buildRequest, applyRequest, plan, loadMap, downloadBlob, requestBlob, state };
+  window.spmPlayground = {
+    buildRequest, applyRequest, plan, loadMap, downloadBlob, requestBlob, state, setLive, moveTarget, DEMO,
+    get player() { return player; },
+  };
   start();
 }

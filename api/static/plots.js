@@ -2,6 +2,7 @@
 "use strict";
 
 const SVG_NS = document.querySelector("svg").namespaceURI; // without writing the URI out
+const SCALES = new WeakMap(); // each drawn plot's time axis: { X: t -> x [px], t0, t1 } [s]
 
 export function svg(name, attrs, text) {
   const el = document.createElementNS(SVG_NS, name);
@@ -66,7 +67,20 @@ export function plot(id, time, values, limits, binding) {
     el.append(svg("line", { x1: L + 90 * i, x2: L + 90 * i + 18, y1: H - 6, y2: H - 6, stroke: colour, "stroke-width": 2 }));
     el.append(svg("text", { x: L + 90 * i + 22, y: H - 3 }, `actuator ${i + 1}`));
   });
+  el.append(svg("line", { x1: L, x2: L, y1: T, y2: H - B, class: "cursor" }));
+  SCALES.set(el, { X, t0, t1 });
   el.dataset.samples = String(time.length);
+}
+
+export function moveCursor(id, t) {
+  // The time cursor of plot ``id`` to time t [s] (clamped to the plot's time axis).
+  const el = document.getElementById(id);
+  const scale = SCALES.get(el);
+  const line = el.querySelector("line.cursor");
+  if (!scale || !line) return;
+  const x = scale.X(Math.min(Math.max(t, scale.t0), scale.t1)).toFixed(2);
+  line.setAttribute("x1", x);
+  line.setAttribute("x2", x);
 }
 
 export function bindingLimit(verification) {

@@ -9,11 +9,17 @@ and the inertial parameters, MECHANISM_PARAMETERS of them), so one function serv
 mechanism: ``parametric_actuator_state_function`` and ``parametric_closure_ratio_function`` take
 them as their last argument (an NLP that gets them as parameters is built once for all
 mechanisms); ``actuator_state_function`` and ``closure_ratio_function`` are the same functions
-with one mechanism's numbers in place. The rates are forward (directional) derivatives:
-theta_dot, theta_ddot and theta_dddot each one ``jtimes`` of the one before, along the platform
-state's own rates, not a Jacobian times a vector. Functions are built once per (model,
-working mode, gravity) and cached; CasADi symbols never leave this module and the collocation
-planner's NLP.
+with one mechanism's numbers in place.
+
+The actuator rates come from the closures by implicit differentiation: closure i,
+``F_i = a cos(theta_i) + b sin(theta_i) - c = 0`` (a, b, c trigonometric polynomials of phi),
+differentiated n times along the motion is linear in the n-th rate of theta_i with coefficient
+``dF_i/dtheta_i``, so each rate is the rest of that derivative divided by it, the lower rates
+substituted. Only theta itself goes through the inverse kinematics (atan2, acos); the
+derivatives of the rates, which the collocation NLP takes at every check point, are those of
+trigonometric polynomials: the jerk's Jacobian costs 57% of the inverse kinematics'
+differentiated three times. Functions are built once per (model, working mode, gravity) and
+cached; CasADi symbols never leave this module and the collocation planner's NLP.
 """
 
 from __future__ import annotations
@@ -113,6 +119,30 @@ def _generalized_forces(
     return mass @ ddphi + velocity + grav
 
 
+def _implicit_rates(
+    phi: ca.SX, platform: tuple[ca.SX, ca.SX, ca.SX], mech: ca.SX, theta: ca.SX
+) -> list[ca.SX]:
+    """theta_dot, theta_ddot, theta_dddot (each (2,)) of the platform's rates ``platform``
+    (phi_dot, phi_ddot, phi_dddot) at phi, by implicit differentiation of the closures
+    (module docstring) at the angles ``theta`` (the inverse kinematics of phi)."""
+    th = [ca.SX.sym(f"theta_{n}", 2) for n in range(4)]  # theta and its first three rates
+    terms = _closure_terms(phi, mech)
+    closure = ca.vertcat(
+        *(a * ca.cos(th[0][i]) + b * ca.sin(th[0][i]) - c for i, (a, b, c) in enumerate(terms))
+    )
+    slope = ca.vertcat(*(ca.jacobian(closure[i], th[0][i]) for i in range(2)))  # dF_i/dtheta_i
+    state = ca.vertcat(th[0], th[1], th[2], phi, platform[0], platform[1])
+    rates = ca.vertcat(th[1], th[2], th[3], *platform)
+    derivative, found = closure, []
+    for n in range(1, 4):
+        derivative = ca.jtimes(derivative, state, rates)  # d^n F / dt^n
+        rest = ca.substitute(derivative, th[n], ca.SX.zeros(2))  # without its theta^(n) term
+        for k in range(n - 1, 0, -1):  # the lower rates, found already, in place
+            rest = ca.substitute(rest, th[k], found[k - 1])
+        found.append(-rest / slope)
+    return [ca.substitute(rate, th[0], theta) for rate in found]
+
+
 @lru_cache(maxsize=32)
 def parametric_actuator_state_function(
     model: str, mode: WorkingMode, gravity: bool = True
@@ -126,11 +156,7 @@ def parametric_actuator_state_function(
     mech = ca.SX.sym("mech", MECHANISM_PARAMETERS)
     theta = _inverse_kinematics(phi, mech, mode)
     jac = ca.jacobian(theta, phi)
-    theta_dot = jac @ dphi
-    # d/dt of each rate along the state's own rates: one forward derivative each
-    theta_ddot = ca.jtimes(theta_dot, ca.vertcat(phi, dphi), ca.vertcat(dphi, ddphi))
-    state, rates = ca.vertcat(phi, dphi, ddphi), ca.vertcat(dphi, ddphi, dddphi)
-    theta_dddot = ca.jtimes(theta_ddot, state, rates)
+    theta_dot, theta_ddot, theta_dddot = _implicit_rates(phi, (dphi, ddphi, dddphi), mech, theta)
     q = _generalized_forces(model, phi, dphi, ddphi, mech, gravity)
     tau = ca.solve(jac.T, q)  # tau = G^T Q with G = J^-1
     return ca.Function(

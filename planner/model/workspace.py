@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from decimal import Decimal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,7 +46,9 @@ __all__ = [
     "classify",
     "grid_axis",
     "grid_size",
+    "usable_field",
     "workspace_grid",
+    "workspace_on_axes",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -64,6 +67,7 @@ REASON_TEXT = {
 }
 MAX_GRID_CELLS = 4_000_000  # [-] poses of one grid: beyond this a grid is surely a mistake
 AXIS_TOL = 1e-9  # relative slack of a grid axis: an upper bound this close to a step is on it
+EXACT_INTEGER = 2**53  # [-] integers up to this are exact doubles (the exact axis values)
 OUTSIDE = -1.0  # value of the boundary field outside the grid (any negative number)
 
 
@@ -100,15 +104,16 @@ def _boundary_field(phi: FloatArray, mech: Mechanism, mode: WorkingMode) -> Floa
     return np.minimum(closure.min(axis=1), margins.min(axis=1))
 
 
-def grid_size(low: float, high: float, step: float, field: str) -> int:
-    """How many poses ``grid_axis`` puts on ``[low, high]`` [rad] every ``step`` [rad].
+def grid_size(low: float, high: float, step: float, field: str, unit: str = "rad") -> int:
+    """How many poses ``grid_axis`` puts on ``[low, high]`` every ``step`` (both in ``unit``,
+    named in the messages).
 
     Raises InvalidInput naming ``field`` when low > high, and ``step`` when it is not > 0 or
     gives more than MAX_GRID_CELLS poses on this axis alone.
     """
     if not (math.isfinite(low) and math.isfinite(high) and low <= high):
         raise InvalidInput(
-            f"{field} must be [low, high] with low <= high, got [{low:.6g}, {high:.6g}] rad",
+            f"{field} must be [low, high] with low <= high, got [{low:.6g}, {high:.6g}] {unit}",
             field=field,
         )
     if not (math.isfinite(step) and step > 0):
@@ -116,16 +121,37 @@ def grid_size(low: float, high: float, step: float, field: str) -> int:
     count = (high - low) / step + AXIS_TOL
     if not count < MAX_GRID_CELLS:
         raise InvalidInput(
-            f"a step of {step:.6g} rad puts more than {MAX_GRID_CELLS} poses on {field}: "
+            f"a step of {step:.6g} {unit} puts more than {MAX_GRID_CELLS} poses on {field}: "
             "choose a larger step",
             field="step",
         )
     return math.floor(count) + 1
 
 
-def grid_axis(low: float, high: float, step: float, field: str) -> FloatArray:
-    """``low, low + step, ...`` up to ``high`` [rad] (``high`` included when it is on a step)."""
-    return low + step * np.arange(grid_size(low, high, step, field), dtype=float)
+def _decimal_integer(value: float, digits: int) -> int:
+    """``value`` (as written: its shortest repr) times 10^digits, exactly."""
+    return int(Decimal(repr(float(value))).scaleb(digits))
+
+
+def grid_axis(low: float, high: float, step: float, field: str, unit: str = "rad") -> FloatArray:
+    """``low, low + step, ...`` up to ``high`` (``high`` included when it is on a step), in
+    any unit (``unit`` names it in the messages).
+
+    Each value is the double nearest the exact decimal ``low + k step`` of the numbers as
+    written (their shortest repr): from -60 every 0.5 the values are -60.0, -59.5, ..., never
+    -59.99999999999999, in deg as in rad (0.07, not 0.07000000000000006). Where the decimals
+    are too long for exact double arithmetic (a step of pi / 180) it is ``low + k step``.
+    """
+    count = grid_size(low, high, step, field, unit)
+    k = np.arange(count, dtype=float)
+    digits = max(-int(Decimal(repr(float(v))).as_tuple().exponent) for v in (low, step))
+    digits = max(digits, 0)
+    start, spacing = _decimal_integer(low, digits), _decimal_integer(step, digits)
+    scale = 10**digits
+    largest = abs(start) + count * abs(spacing)
+    if largest < EXACT_INTEGER and scale < EXACT_INTEGER:
+        return (start + k * spacing) / scale  # exact integers, one correctly rounded division
+    return low + step * k
 
 
 @dataclass(frozen=True)
@@ -143,6 +169,10 @@ class WorkspaceGrid:
     reason: ReasonArray
     condition: FloatArray
     boundary: tuple[FloatArray, ...]
+    # with a max_condition [-]: (L, M) reachable with cond(J) at most that, and its rings
+    max_condition: float | None = None
+    usable: NDArray[np.bool_] | None = None
+    usable_boundary: tuple[FloatArray, ...] = ()
 
     @property
     def reachable(self) -> NDArray[np.bool_]:
@@ -153,6 +183,11 @@ class WorkspaceGrid:
     def reachable_fraction(self) -> float:
         """[-] share of the grid's poses that are reachable."""
         return float(np.mean(self.reachable))
+
+    @property
+    def usable_fraction(self) -> float | None:
+        """[-] share of the grid's poses that are usable; None without a max_condition."""
+        return None if self.usable is None else float(np.mean(self.usable))
 
 
 def boundary_polygons(
@@ -187,26 +222,66 @@ def boundary_polygons(
     return tuple(rings)
 
 
+def usable_field(reach: FloatArray, condition: FloatArray, max_condition: float) -> FloatArray:
+    """The boundary field of the usable region: positive where a pose is reachable with
+    cond(J) below ``max_condition``, negative elsewhere; ``reach`` is the reachable region's
+    (``_boundary_field``), ``condition`` cond(J) (NaN where unreachable), both (L, M).
+
+    Inside the reachable region it is the lesser of ``reach`` and log(max_condition / cond),
+    which crosses zero where cond(J) does cross max_condition; outside it is ``reach``
+    (OUTSIDE where that is not negative: a singular pose is not usable).
+    """
+    finite = np.isfinite(condition)
+    ratio = np.log(max_condition / np.where(finite, condition, 1.0))
+    outside = np.where(reach < 0.0, reach, OUTSIDE)
+    return np.where(finite, np.minimum(reach, ratio), outside)
+
+
 def workspace_grid(
     phi_y_range: tuple[float, float],
     phi_x_range: tuple[float, float],
     step: float,
     mech: Mechanism = Mechanism(),
     mode: WorkingMode = DEFAULT_WORKING_MODE,
+    max_condition: float | None = None,
 ) -> WorkspaceGrid:
-    """The workspace over ``phi_y_range`` x ``phi_x_range`` [rad], every ``step`` [rad].
+    """The workspace over ``phi_y_range`` x ``phi_x_range`` [rad], every ``step`` [rad]
+    (``grid_axis``); see ``workspace_on_axes``.
 
     Raises InvalidInput naming ``phi_y``, ``phi_x`` or ``step`` for a bad range, and ``step``
     for a grid of more than MAX_GRID_CELLS poses.
     """
     axis_y = grid_axis(*phi_y_range, step, "phi_y")
     axis_x = grid_axis(*phi_x_range, step, "phi_x")
+    return workspace_on_axes(axis_y, axis_x, mech, mode, max_condition)
+
+
+def workspace_on_axes(
+    axis_y: FloatArray,
+    axis_x: FloatArray,
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    max_condition: float | None = None,
+) -> WorkspaceGrid:
+    """The workspace on the grid of ``axis_y`` (M,) x ``axis_x`` (L,) [rad], each increasing
+    and evenly spaced: cell ``[j, i]`` is (axis_y[i], axis_x[j]).
+
+    With ``max_condition`` [-] (> 1), also the usable region: reachable with cond(J) at most
+    that, and its boundary rings (``usable_field``). Raises InvalidInput naming ``step`` for a
+    grid of more than MAX_GRID_CELLS poses and ``max_condition`` for one below 1.
+    """
     cells = len(axis_y) * len(axis_x)
     if cells > MAX_GRID_CELLS:
         raise InvalidInput(
             f"a grid of {len(axis_y)} x {len(axis_x)} = {cells} poses is above the limit of "
             f"{MAX_GRID_CELLS}: choose a larger step",
             field="step",
+        )
+    if max_condition is not None and not (math.isfinite(max_condition) and max_condition >= 1):
+        raise InvalidInput(
+            f"max_condition must be a finite number >= 1 (cond(J) is at least 1), got "
+            f"{max_condition!r}",
+            field="max_condition",
         )
     py, px = np.meshgrid(axis_y, axis_x, indexing="xy")  # (L, M)
     phi = np.column_stack([py.ravel(), px.ravel()])
@@ -217,10 +292,19 @@ def workspace_grid(
         cond[inside] = condition_number(differential_kinematics(phi[inside], mech, mode).jacobian)
     shape = py.shape
     field = _boundary_field(phi, mech, mode).reshape(shape)
+    condition = cond.reshape(shape)
+    usable: NDArray[np.bool_] | None = None
+    rings: tuple[FloatArray, ...] = ()
+    if max_condition is not None:
+        usable = (code.reshape(shape) == REACHABLE) & (condition <= max_condition)
+        rings = boundary_polygons(axis_y, axis_x, usable_field(field, condition, max_condition))
     return WorkspaceGrid(
         phi_y=axis_y,
         phi_x=axis_x,
         reason=code.reshape(shape),
-        condition=cond.reshape(shape),
+        condition=condition,
         boundary=boundary_polygons(axis_y, axis_x, field),
+        max_condition=max_condition,
+        usable=usable,
+        usable_boundary=rings,
     )

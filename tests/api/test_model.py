@@ -106,7 +106,7 @@ def test_schemas_name_what_the_library_has() -> None:
     assert list(MechanismOverrides.model_fields) == names
     assert list(PARAMETERS) == names
     assert {f"mechanism.{n}" for n in names} <= set(_UNITS)
-    assert set(get_args(ModelName)) == set(MODEL_NAMES)
+    assert set(get_args(ModelName.__value__)) == set(MODEL_NAMES)
 
 
 def test_ik_home_pose_in_deg(client: TestClient) -> None:

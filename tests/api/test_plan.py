@@ -89,12 +89,14 @@ def problem(response: Any, status: int, field: str | None, kind: str) -> dict[st
 def test_methods_and_objectives_are_the_library_s(client: TestClient) -> None:
     schemas = client.get("/openapi.json").json()["components"]["schemas"]
     props = schemas["PlanRequest"]["properties"]
-    assert props["method"]["enum"] == list(METHODS)
+    # the methods are a component of their own, shared (api.schemas.MethodName)
+    assert props["method"]["$ref"] == "#/components/schemas/MethodName"
+    assert schemas["MethodName"]["enum"] == list(METHODS)
     every_objective = {o for objectives in OBJECTIVES.values() for o in objectives}
     assert set(props["objective"]["enum"]) == every_objective
     assert len(props["objective"]["enum"]) == len(every_objective)
     assert props["path"]["enum"] == list(PATH_KINDS)
-    assert set(get_args(ModelName)) == set(MODEL_NAMES)
+    assert set(get_args(ModelName.__value__)) == set(MODEL_NAMES)
     assert (props["method"]["default"], props["objective"]["default"]) == ("toppra", "time")
     assert (props["model"]["default"], props["path"]["default"]) == ("rigid_body", "spline")
     assert props["sample_period"]["default"] == 0.001

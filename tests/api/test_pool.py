@@ -1,5 +1,6 @@
 """The solver processes (api.plan.pool): BLAS pinned, errors passed on, stuck workers replaced,
-dead workers replaced and their call run once more.
+dead workers replaced and their call run once more; a cheap call never waits behind expensive
+ones (the lanes, api.plan.lanes); a worker grown past its memory bound replaced after its call.
 
 The calls sent to the workers are standard-library functions (picklable, importable anywhere):
 ``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash; the tests
@@ -14,14 +15,17 @@ import os
 import signal
 import time
 from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TypeVar
 
 import pytest
 
 from api.drain import Drain, Draining
+from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
 from api.plan.pool import (
     BLAS_THREAD_VARIABLES,
+    RESTART_CAUSES,
     PoolBusy,
     SolverPool,
     WorkerFailed,
@@ -35,11 +39,17 @@ SLOW = 30.0  # [s] a call that would overrun any bound here
 PROMPT = 5.0  # [s] a stopped call answers within this after its bound
 
 
-def with_pool(size: int, test: Callable[[SolverPool], Awaitable[T]], queue: float = 30.0) -> T:
+def with_pool(
+    size: int,
+    test: Callable[[SolverPool], Awaitable[T]],
+    queue: float = 30.0,
+    reserved: int = 0,
+    max_rss: int | None = None,
+) -> T:
     """Run ``test`` on a fresh pool on a fresh event loop; close the pool after."""
 
     async def run() -> T:
-        pool = SolverPool(size, queue_timeout=queue)
+        pool = SolverPool(size, queue_timeout=queue, reserved=reserved, max_rss=max_rss)
         try:
             return await test(pool)
         finally:
@@ -262,3 +272,84 @@ def test_the_drain_passes_on_as_soon_as_the_plans_in_flight_end() -> None:
 
     assert asyncio.run(test()) < 1.0
     assert passed_on == [15]
+
+
+@dataclass(eq=False)
+class FakeWorker:
+    lane: str
+
+
+def test_lanes_serve_the_oldest_call_that_may_take_the_worker() -> None:
+    async def test() -> None:
+        lanes: Lanes[FakeWorker] = Lanes()
+        general = asyncio.ensure_future(lanes.get(GENERAL_CALL, 5.0))
+        cheap = asyncio.ensure_future(lanes.get(CHEAP_CALL, 5.0))
+        await asyncio.sleep(0)
+        assert lanes.waiting == 2
+        kept = FakeWorker(CHEAP)
+        lanes.put(kept)  # not for the older, general call: for the cheap one
+        assert await cheap is kept and not general.done()
+        other = FakeWorker(GENERAL)
+        lanes.put(other)
+        assert await general is other
+        lanes.put(kept)
+        lanes.put(other)
+        # an idle worker of the preferred lane first; a general call never takes a cheap one
+        assert await lanes.get(CHEAP_CALL, 1.0) is kept
+        lanes.put(kept)
+        assert await lanes.get(GENERAL_CALL, 1.0) is other
+        with pytest.raises(TimeoutError):
+            await lanes.get(GENERAL_CALL, 0.05)
+        assert lanes.waiting == 0 and lanes.idle(CHEAP) == 1
+
+    asyncio.run(test())
+
+
+def test_a_cheap_call_does_not_wait_behind_expensive_ones() -> None:
+    async def test(pool: SolverPool) -> None:
+        await pool.start()
+        first = asyncio.ensure_future(pool.run(time.sleep, 3.0, 60.0))
+        await asyncio.sleep(0.2)
+        second = asyncio.ensure_future(pool.run(time.sleep, 0.1, 60.0))  # queued behind it
+        started = time.monotonic()
+        assert await pool.run(math.sqrt, 4.0, 60.0, cheap=True) == 2.0
+        assert time.monotonic() - started < 2.0  # on the cheap worker, while both wait
+        assert not first.done() and not second.done()
+        await asyncio.gather(first, second)
+
+    with_pool(2, test, reserved=1)
+
+
+def test_an_expensive_call_never_takes_the_cheap_worker() -> None:
+    async def test(pool: SolverPool) -> None:
+        await pool.start()
+        busy = asyncio.ensure_future(pool.run(time.sleep, 1.5, 60.0))
+        await asyncio.sleep(0.2)
+        with pytest.raises(PoolBusy, match="all 1 solver processes this plan may use"):
+            await pool.run(math.sqrt, 4.0, 60.0)  # the cheap worker idles meanwhile
+        await busy
+
+    with_pool(2, test, queue=0.3, reserved=1)
+
+
+def test_reserved_workers_leave_one_for_expensive_calls() -> None:
+    with pytest.raises(ValueError, match="reserved"):
+        SolverPool(2, 1.0, reserved=2)
+
+
+@pytest.mark.parametrize("bound", [1, None], ids=["over", "unbounded"])
+def test_a_worker_over_its_memory_bound_is_replaced_after_its_call(bound: int | None) -> None:
+    causes: list[str] = []
+
+    async def test(pool: SolverPool) -> list[int]:
+        pool.on_restart = causes.append
+        first = await pool.run(worker_info, None, 60.0)  # its result is whole
+        second = await pool.run(worker_info, None, 60.0)
+        return [int(first["pid"]), int(second["pid"])]
+
+    first, second = with_pool(1, test, max_rss=bound)
+    if bound is None:
+        assert first == second and causes == []
+    else:
+        assert first != second and causes == ["memory", "memory"]
+        assert "memory" in RESTART_CAUSES

@@ -200,3 +200,62 @@ def test_the_package_ships_the_page() -> None:
     static = resources.files("api").joinpath("static")
     for name in ("index.html", *ASSETS):
         assert static.joinpath(name).is_file(), name
+
+
+NEWCOMER = {"alpha1": 35, "alpha2": 40, "beta": 45}  # [deg] the issue's own mechanism
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def test_workspace_axes_are_exact_to_the_step_in_deg_and_rad(client: TestClient) -> None:
+    deg = client.post(
+        "/v1/workspace", json=grid_request(phi_y=[-60, 0], phi_x=[-20, 20], step=0.5)
+    ).json()
+    assert deg["phi_y"][:3] == [-60.0, -59.5, -59.0] and deg["phi_y"][-1] == 0.0
+    assert all(v == round(v, 1) for v in deg["phi_y"] + deg["phi_x"])
+    rad = client.post(
+        "/v1/workspace", json={"phi_y": [-0.5, 0.5], "phi_x": [-0.3, 0.3], "step": 0.01}
+    )
+    assert rad.status_code == 200
+    text = rad.text  # the axes as the service prints them: no 0.07000000000000001
+    assert '"phi_x":[-0.3,-0.29,-0.28,' in text and "0.07," in text
+    assert all(v == round(v, 2) for v in rad.json()["phi_y"])
+
+
+def test_workspace_max_condition_marks_the_usable_region(client: TestClient) -> None:
+    request = grid_request(
+        phi_y=[-40, 40], phi_x=[-40, 40], step=1, mechanism=NEWCOMER, max_condition=10
+    )
+    body = client.post("/v1/workspace", json=request).json()
+    usable = np.array(body["usable"])
+    reachable = np.array(body["reachable"])
+    cond = np.array([[np.inf if c is None else c for c in row] for row in body["condition_number"]])
+    np.testing.assert_array_equal(usable, reachable & (cond <= 10))
+    assert body["max_condition"] == 10 and body["usable_fraction"] == pytest.approx(usable.mean())
+    assert body["condition_range"][1] > 1e8  # reachable, badly conditioned: not usable
+    assert body["usable_boundary"] and all(r[0] == r[-1] for r in body["usable_boundary"])
+    plain = client.post("/v1/workspace", json={**request, "max_condition": None}).json()
+    assert plain["usable"] is None and plain["usable_boundary"] is None
+    refused = client.post("/v1/workspace", json={**request, "max_condition": 0.5})
+    assert refused.status_code == 422 and refused.json()["field"] == "max_condition"
+
+
+def test_workspace_as_a_picture(client: TestClient) -> None:
+    request = grid_request(step=1, mechanism=NEWCOMER, max_condition=10)
+    picture = client.post("/v1/workspace", json=request, headers={"Accept": "image/png"})
+    assert picture.status_code == 200 and picture.headers["content-type"] == "image/png"
+    assert picture.content.startswith(PNG)
+    own = client.post("/v1/workspace.png", json=request)
+    assert own.status_code == 200 and own.content.startswith(PNG)
+    assert client.post("/v1/workspace", json=request, headers={"Accept": "*/*"}).json()["usable"]
+    unreachable_box = client.post("/v1/workspace.png", json={**request, "step": -1})
+    assert unreachable_box.status_code == 422
+    assert unreachable_box.headers["content-type"] == "application/problem+json"
+
+
+def test_workspace_refuses_an_accept_it_cannot_serve(client: TestClient) -> None:
+    response = client.post(
+        "/v1/workspace", json=grid_request(step=1), headers={"Accept": "text/csv"}
+    )
+    assert response.status_code == 406
+    assert response.headers["content-type"] == "application/problem+json"
+    assert "application/json, image/png" in response.json()["detail"]

@@ -1,8 +1,13 @@
-"""The collocation NLP's starting point: the ``toppra`` motion on the spline through the waypoints.
+"""The collocation NLP's starting points: the ``toppra`` guide, or the ``ruckig`` chain.
 
-``_guide`` is that motion (time-optimal along the path, jerk not limited); it is also what the
-free path is measured against (``plan``) and what a failed solve falls back to (``fallback``).
-``_initial_guess`` samples it at the collocation knots as a decision vector (``nlp._Layout``).
+``_guide`` is the toppra motion on the spline through the waypoints (time-optimal along the
+path, jerk not limited); it is also what the free path is measured against (``plan``) and what
+a failed solve without a jerk limit falls back to (``fallback``). Under a jerk limit the
+toppra motion's acceleration jumps, so its jerk at the collocation knots is far above any
+limit; there ``_chain`` is the ruckig chain through the same waypoints (jerk-limited,
+torque-feasible: a start inside every limit), the starting point and the fallback.
+``_initial_guess`` samples either at the collocation knots as a decision vector
+(``structure._Layout``), with the start's rates where the motion leaves a moving start.
 """
 
 from __future__ import annotations
@@ -13,7 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.deadline import Deadline
-from planner.planners.collocation.nlp import MIN_SEGMENT_TIME, _Layout, _Structure
+from planner.errors import PlannerError, SolverTimeout
+from planner.planners.collocation.structure import MIN_SEGMENT_TIME, _Layout, _Structure
 from planner.planners.toppra import plan_toppra
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
@@ -37,10 +43,28 @@ def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
     )
 
 
-def _initial_guess(guide: Trajectory, structure: _Structure, duration: float | None) -> FloatArray:
+def _chain(problem: PlanProblem) -> Trajectory | None:
+    """The ruckig chain through ``problem``'s waypoints, time-optimal (it needs acceleration
+    and jerk limits: None without them, or where ruckig finds no chain). A timeout is raised."""
+    if problem.limits.acceleration is None or problem.limits.jerk is None:
+        return None
+    from planner.planners.ruckig import plan_ruckig
+
+    try:
+        return plan_ruckig(replace(problem, method="ruckig", objective="time", duration=None))
+    except SolverTimeout:
+        raise
+    except PlannerError:
+        return None
+
+
+def _initial_guess(
+    guide: Trajectory, structure: _Structure, duration: float | None, problem: PlanProblem
+) -> FloatArray:
     """``guide`` sampled at the collocation times (uniformly slowed or sped up to ``duration``
     when one is given): the decision vector (size,) of ``structure``'s layout, each segment
-    split into its equal intervals, the path speed zero at both ends and p = 1."""
+    split into its equal intervals, p = 1; the path speed zero at the end and, at the start,
+    the start's platform rate (zero at rest) and, under a jerk limit, its acceleration."""
     layout = _Layout(structure.intervals, structure.segments)
     n = structure.per_segment
     scale = 1.0 if duration is None else duration / guide.duration
@@ -60,5 +84,9 @@ def _initial_guess(guide: Trajectory, structure: _Structure, duration: float | N
         "T": np.maximum(seg_t, 2 * MIN_SEGMENT_TIME),
         "p": np.array([1.0]),
     }
-    blocks["dphi"][[0, -1]] = 0.0
+    platform = problem.platform
+    blocks["dphi"][0] = 0.0 if platform is None else platform.phi_dot
+    blocks["dphi"][-1] = 0.0
+    if platform is not None and structure.jerk:
+        blocks["u"][0] = platform.phi_ddot
     return layout.pack(blocks)

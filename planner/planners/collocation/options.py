@@ -1,34 +1,80 @@
-"""Ipopt's options for the collocation NLP: its iteration and time limits, its tolerances, and
-the Hessian, barrier and warm-start options of each objective, chosen by measurement."""
+"""Ipopt's options for the collocation NLP, and the wall-clock stop that is not one of them.
+
+Ipopt is bounded by iterations (IPOPT_MAX_ITER, the same for every problem), so the same request
+on an idle machine always ends the same way. The wall-clock budget is the plan's deadline,
+checked after every iteration by ``DeadlineStop`` (Ipopt's ``iteration_callback``): set before
+each solve, it is no option of the NLP and keys no cache; when it stops Ipopt
+(``User_Requested_Stop``) the solve raises SolverTimeout, so running out of time never changes
+an answer, it only turns it into the timeout.
+"""
 
 from __future__ import annotations
 
-__all__ = ["IPOPT_BUDGET_SHARE", "IPOPT_MAX_ITER"]
+import math
+import time
+from typing import Any
 
-IPOPT_MAX_ITER = 3000
-IPOPT_BUDGET_SHARE = 0.7  # of the time budget Ipopt may use (each solve); the rest: the fallback
+import casadi as ca
+
+__all__ = ["IPOPT_MAX_ITER", "DeadlineStop"]
+
+# Ipopt iterations per solve at the most: on the seeded problems of benchmarks.perf.collocation
+# the first solve takes 15-70 (jerk limits included), a tightening's warm re-solve 5-35; at
+# ~50 ms an iteration (jerk limits, exact Hessian) the bound is reached in 15 s, within the
+# default time_limit of 30 s.
+IPOPT_MAX_ITER = 300
 
 
-def _solver_options(objective: str, time_limit: float, warm: bool) -> dict[str, object]:
-    """The options of the Ipopt solver for ``objective``: quiet, within IPOPT_MAX_ITER iterations
-    and IPOPT_BUDGET_SHARE of ``time_limit`` [s] each solve, and the objective's own options
+class DeadlineStop(ca.Callback):  # type: ignore[misc]
+    """Ipopt's iteration callback: stops the solve once ``time.perf_counter()`` passes
+    ``until`` [s] (set per solve: ``_solve``), else lets it run. One per built NLP."""
+
+    def __init__(self, nx: int, ng: int, np_: int) -> None:
+        ca.Callback.__init__(self)
+        self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}
+        self.until = math.inf
+        self.construct("deadline_stop", {})
+
+    def get_n_in(self) -> int:
+        return int(ca.nlpsol_n_out())
+
+    def get_n_out(self) -> int:
+        return 1
+
+    def get_name_in(self, i: int) -> str:
+        return str(ca.nlpsol_out(i))
+
+    def get_name_out(self, i: int) -> str:
+        return "stop"
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
+
+    def eval(self, arg: Any) -> list[int]:
+        return [int(time.perf_counter() >= self.until)]
+
+
+def _solver_options(objective: str, warm: bool, stop: DeadlineStop) -> dict[str, object]:
+    """The options of the Ipopt solver for ``objective``: quiet, within IPOPT_MAX_ITER
+    iterations, stopped by ``stop`` at the deadline, and the objective's own options
     (``_ipopt_options``)."""
     return {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
         "ipopt.max_iter": IPOPT_MAX_ITER,
-        "ipopt.max_wall_time": IPOPT_BUDGET_SHARE * time_limit,
         "ipopt.tol": 1e-9,
         "ipopt.acceptable_tol": 1e-6,
         "error_on_fail": False,
         "expand": True,
+        "iteration_callback": stop,
         **_ipopt_options(objective, warm),
     }
 
 
 def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
-    """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement.
+    """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement
+    (docs/nlp_solvers.md).
 
     Minimum time: a limited-memory (L-BFGS) Hessian and the adaptive barrier update. The exact
     Hessian of the torques (inverse kinematics and dynamics at every check point) costs more
@@ -38,8 +84,8 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     0.8-1.2 s each, the same optimum to 2e-6. Effort and peak torque: the exact Hessian (9 and
     14 iterations on eq. 29 and eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the
     re-solve after a tightening, ``solve_verified``): from the previous primal-dual point, with
-    small bound pushes, so the few changed constraints are repaired in a few iterations, not
-    solved anew.
+    small pushes of the bounds, the multipliers and the slacks, so the few changed constraints
+    are repaired in a few iterations, not solved anew.
     """
     options: dict[str, object] = {}
     if objective == "time":
@@ -51,6 +97,9 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
             {
                 "ipopt.warm_start_init_point": "yes",
                 "ipopt.warm_start_bound_push": 1e-9,
+                "ipopt.warm_start_bound_frac": 1e-9,
+                "ipopt.warm_start_slack_bound_push": 1e-9,
+                "ipopt.warm_start_slack_bound_frac": 1e-9,
                 "ipopt.warm_start_mult_bound_push": 1e-9,
                 "ipopt.mu_init": 1e-6,
             }

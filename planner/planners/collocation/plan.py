@@ -1,20 +1,22 @@
 """``plan_collocation``, the collocation method's entry point.
 
-It validates the request, plans the guide (``guess._guide``), checks that a requested duration
-is not shorter than the shortest motion, solves (``solve._solve_verified``) and, if Ipopt fails,
-answers with a fallback (``fallback._fallback``). A minimum-time plan without a jerk limit is
+It validates the request, brakes first from a start the limits cannot hold (``braking``),
+plans the starting point (``guess``: the toppra guide, and under a jerk limit the ruckig
+chain), checks that a requested duration is not shorter than the shortest motion, solves
+(``solve._solve_verified``) and, if Ipopt fails, answers with a fallback (``fallback``) or,
+with ``problem.fallback == "never"``, the error. A minimum-time plan without a jerk limit is
 never slower than the guide: the guide is a feasible motion of the free path.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 from planner.deadline import Deadline
-from planner.errors import Infeasible, InvalidInput, SolverFailed
-from planner.planners.collocation.fallback import _fallback
-from planner.planners.collocation.guess import _guide
+from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
+from planner.planners.collocation.braking import brake_first, unheld
+from planner.planners.collocation.fallback import _fallback, labelled
+from planner.planners.collocation.guess import _chain, _guide
 from planner.planners.collocation.solve import _solve_verified
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
@@ -27,24 +29,50 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
 
     With objective ``time`` and no jerk limit the result is never slower than the ``toppra`` time
     on the spline path (a feasible free path): if the verified optimum were, the grid is refined
-    once, and if that solve fails or is slower too, the toppra motion is returned with
-    ``stats["fallback"] = "toppra"`` and the reason in ``stats["fallback_reason"]``.
+    once, and if that solve fails or is slower too, the toppra motion is returned labelled
+    ``stats["fallback"] = "toppra"`` (``fallback.FALLBACKS``).
+
+    From a start the limits cannot hold (``braking.unheld``), or one too fast for any plan
+    from it (the guide or the NLP finds none), the motion brakes to rest first
+    (``braking.brake_first``, ``stats["braking"]``).
     """
     if problem.objective != "time" and problem.duration is None:
         raise InvalidInput(
             f"objective {problem.objective!r} needs a duration [s]", field="duration"
         )
+
+    def again(rest: PlanProblem) -> Trajectory:
+        return plan_collocation(rest, per_segment)
+
+    reason = unheld(problem)
+    if reason is not None:
+        return brake_first(problem, again, reason)
+    try:
+        return _plan(problem, per_segment)
+    except (Infeasible, SolverFailed) as error:
+        moving = problem.platform is not None and problem.start is not None
+        if not moving or problem.start.at_rest or isinstance(error, SolverTimeout):
+            raise
+        if error.field == "duration":
+            raise
+        return brake_first(problem, again, f"no plan leaves the start: {error.message}")
+
+
+def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
+    """``plan_collocation`` of a start the limits hold (or rest)."""
     deadline = problem.deadline
     started = time.perf_counter()
     guide = _guide(problem, deadline)
+    chain = _chain(problem)
+    start = guide if chain is None else chain
     duration = None if problem.objective == "time" else problem.duration
-    shortest = _shortest_duration(problem, guide, duration, per_segment, deadline)
+    shortest = _shortest_duration(problem, start, duration, per_segment, deadline)
     try:
         trajectory = _solve_verified(
-            problem, guide, problem.objective, duration, per_segment, deadline
+            problem, start, problem.objective, duration, per_segment, deadline
         )
     except SolverFailed as error:
-        trajectory = _fallback(problem, guide, duration, error, deadline)
+        trajectory = _fallback(problem, guide, chain, duration, error)
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         trajectory = _refined_or_guide(problem, guide, trajectory, deadline)
@@ -55,23 +83,23 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     )
     if problem.objective == "peak_torque":
         trajectory.stats["peak_torque_ratio"] = max(
-            trajectory.verify(problem.limits).max_torque_ratio
+            (trajectory.verification or trajectory.verify(problem.limits)).max_torque_ratio
         )
     return trajectory
 
 
 def _shortest_duration(
     problem: PlanProblem,
-    guide: Trajectory,
+    start: Trajectory,
     duration: float | None,
     per_segment: int | None,
     deadline: Deadline,
 ) -> float | None:
-    """The shortest duration [s] of the free path, solved for only when the requested
-    ``duration`` is shorter than the guide's (else None); raises Infeasible if it is shorter
-    than the shortest too."""
-    if duration is not None and duration < guide.duration:
-        shortest = _solve_verified(problem, guide, "time", None, per_segment, deadline).duration
+    """The shortest duration [s] of the free path, solved for (from ``start``, the guide or the
+    chain) only when the requested ``duration`` is shorter than the start's (else None);
+    raises Infeasible if it is shorter than the shortest too."""
+    if duration is not None and duration < start.duration:
+        shortest = _solve_verified(problem, start, "time", None, per_segment, deadline).duration
         if duration < shortest * (1 - 1e-6):
             raise Infeasible(
                 f"the requested duration of {duration:.6g} s is too short for these limits: "
@@ -87,17 +115,22 @@ def _refined_or_guide(
 ) -> Trajectory:
     """For a verified minimum-time ``trajectory`` slower than the ``guide``: the solve on a grid
     twice as fine if it is not slower than the guide, else the guide itself, labelled
-    ``stats["fallback"] = "toppra"`` with the reason (the finer grid's solve may also fail: at
-    its budget, or with its motion outside the workspace)."""
+    fallback "toppra" with the reason (the finer grid's solve may also fail: at its budget,
+    or with its motion outside the workspace). With ``problem.fallback == "never"``, the
+    faster of the two collocation optima instead (a fallback was refused)."""
+    if "fallback" in trajectory.stats:  # already the guide (a fallback)
+        return trajectory
     finer = 2 * int(trajectory.stats["intervals_per_segment"])
     try:
         refined = _solve_verified(problem, guide, "time", None, finer, deadline)
     except SolverFailed as error:
-        reason = f"the finer grid's solve failed: {error.message}"
+        if problem.fallback == "never":
+            return trajectory
+        reason = f"the free path's optimum was slower; the finer grid's solve failed: {error.message}"
     else:
-        if refined.duration > guide.duration:
-            reason = "slower than toppra on the finer grid too"
-        else:
+        if refined.duration <= guide.duration:
             return refined
-    stats = {**guide.stats, "fallback": "toppra", "fallback_reason": reason}
-    return replace(guide, method="collocation", stats=stats)
+        if problem.fallback == "never":
+            return min((trajectory, refined), key=lambda t: t.duration)
+        reason = "the free path's verified optimum was slower than toppra, on the finer grid too"
+    return labelled(guide, problem, "toppra", reason)

@@ -1,10 +1,10 @@
 """The collocation NLP solved by Ipopt, and tightened until its motion verifies.
 
 ``_solve`` is one Ipopt solve of a built NLP (``nlp._build``): its solution vector, statistics
-and multipliers, or the error its return status means (SolverTimeout, Infeasible,
-SolverFailed). ``_solve_verified`` starts from the guide (``guess``), checks the motion densely
-and, where a limit is still exceeded between the check points, tightens it and solves again
-warm, from the previous primal-dual point (``planner.problem.solve_verified``).
+and multipliers, or the error its return status means (``STATUS_ERRORS``). ``_solve_verified``
+starts from the guide (``guess``), checks the motion densely and, where a limit is still
+exceeded between the check points, tightens it and solves again warm, from the previous
+primal-dual point (``planner.tightening.solve_verified``).
 """
 
 from __future__ import annotations
@@ -16,11 +16,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.deadline import Deadline
-from planner.errors import Infeasible, SolverFailed, SolverTimeout, Unreachable
+from planner.errors import Infeasible, PlannerError, SolverFailed, SolverTimeout, Unreachable
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
-from planner.planners.collocation.nlp import (
-    _build,
+from planner.planners.collocation.nlp import _build
+from planner.planners.collocation.options import IPOPT_MAX_ITER
+from planner.planners.collocation.structure import (
     _Layout,
     _Structure,
     _structure,
@@ -30,14 +31,19 @@ from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["INFEASIBLE", "SUCCESS", "TIMEOUT"]
+__all__ = ["STATUS_ERRORS", "SUCCESS"]
 
 FloatArray = NDArray[np.float64]
 
-# Ipopt's return statuses, by what they mean for the plan
+# Ipopt's return statuses, by what they mean for the plan: a solution, or the error raised
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-TIMEOUT = ("Maximum_WallTime_Exceeded", "Maximum_CpuTime_Exceeded", "Maximum_Iterations_Exceeded")
-INFEASIBLE = ("Infeasible_Problem_Detected",)
+STATUS_ERRORS: dict[str, type[PlannerError]] = {
+    "User_Requested_Stop": SolverTimeout,  # the deadline (options.DeadlineStop)
+    "Maximum_WallTime_Exceeded": SolverTimeout,
+    "Maximum_CpuTime_Exceeded": SolverTimeout,
+    "Maximum_Iterations_Exceeded": SolverFailed,  # IPOPT_MAX_ITER: the same on every machine
+    "Infeasible_Problem_Detected": Infeasible,
+}
 
 
 def _solve(
@@ -50,12 +56,14 @@ def _solve(
     multipliers: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, dict[str, object], tuple[FloatArray, FloatArray]]:
     """One Ipopt solve from ``x0`` (and, warm, the previous solve's ``multipliers`` of the
-    bounds and constraints): the solution, its statistics and its multipliers."""
+    bounds and constraints), stopped at ``deadline``: the solution, its statistics and its
+    multipliers."""
     deadline.check("collocation planner")
     nlp = _build(structure, warm=multipliers is not None)
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     started = time.perf_counter()
     start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
+    nlp.stop.until = deadline.start + deadline.seconds
     result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
     stats = nlp.solver.stats()
     status = str(stats.get("return_status", "unknown"))
@@ -65,20 +73,31 @@ def _solve(
         "objective_value": float(result["f"]),
         "ipopt_time": time.perf_counter() - started,
     }
-    if status in TIMEOUT:
-        raise SolverTimeout(
-            f"Ipopt stopped at its budget ({status}: {info['iterations']} iterations, "
-            f"{structure.time_limit:g} s)",
-            field="time_limit",
-        )
-    if status in INFEASIBLE:
-        raise Infeasible(
-            f"collocation: Ipopt found the problem locally infeasible ({status})", field="limits"
-        )
     if status not in SUCCESS:
-        raise SolverFailed(f"collocation: Ipopt ended with {status}", field="method")
+        raise _status_error(status, int(stats.get("iter_count", 0)), deadline)
     lam = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
     return np.asarray(result["x"]).ravel(), info, lam
+
+
+def _status_error(status: str, iterations: int, deadline: Deadline) -> PlannerError:
+    """The error of Ipopt's return ``status`` after ``iterations`` (``STATUS_ERRORS``)."""
+    kind = STATUS_ERRORS.get(status, SolverFailed)
+    if kind is SolverTimeout:
+        return SolverTimeout(
+            f"collocation: Ipopt stopped at the plan's time budget of {deadline.seconds:g} s "
+            f"({status}, after {iterations} iterations)",
+            field="time_limit",
+        )
+    if kind is Infeasible:
+        return Infeasible(
+            f"collocation: Ipopt found the problem locally infeasible ({status})", field="limits"
+        )
+    if status == "Maximum_Iterations_Exceeded":
+        return SolverFailed(
+            f"collocation: Ipopt did not converge in {IPOPT_MAX_ITER} iterations ({status})",
+            field="method",
+        )
+    return SolverFailed(f"collocation: Ipopt ended with {status}", field="method")
 
 
 def _motion(
@@ -110,7 +129,8 @@ def _solve_verified(
     per_segment: int | None,
     deadline: Deadline,
 ) -> Trajectory:
-    """Collocation for ``objective`` from ``guide``, tightened until it verifies.
+    """Collocation for ``objective`` from ``guide`` (the toppra motion, or under a jerk limit
+    the ruckig chain), tightened until it verifies.
 
     Each re-solve starts from the previous solution and its multipliers. A motion that leaves
     the workspace is the optimiser's, not the caller's input's: it raises SolverFailed (which
@@ -118,14 +138,25 @@ def _solve_verified(
     """
     structure = _structure(problem, objective, per_segment)
     layout = _build(structure).layout
-    last: dict[str, Any] = {"x": _initial_guess(guide, structure, duration), "lam": None}
+    x0 = _initial_guess(guide, structure, duration, problem)
+    last: dict[str, Any] = {"x": x0, "lam": None, "iterations": 0, "ipopt_time": 0.0}
 
     def solve(limits: Limits) -> Trajectory:
         x, info, lam = _solve(
             problem, structure, limits, duration, last["x"], deadline, last["lam"]
         )
-        last.update(x=x, lam=lam)
-        info.update(gridpoints=structure.intervals + 1, intervals_per_segment=structure.per_segment)
+        last.update(
+            x=x,
+            lam=lam,
+            iterations=last["iterations"] + info["iterations"],
+            ipopt_time=last["ipopt_time"] + info["ipopt_time"],
+        )
+        info.update(
+            gridpoints=structure.intervals + 1,
+            intervals_per_segment=structure.per_segment,
+            total_iterations=last["iterations"],  # of every solve of the tightening
+            total_ipopt_time=last["ipopt_time"],
+        )
         return Trajectory(
             motion=_motion(problem, layout, structure.per_segment, x),
             method="collocation",

@@ -21,6 +21,7 @@ from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, Wor
 from planner.trajectory import Trajectory
 
 __all__ = [
+    "BRAKE_PHASES",
     "BRANCH_TOL",
     "ActuatorMotion",
     "Phases",
@@ -35,30 +36,89 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 BRANCH_TOL = 1e-9  # [rad] |IK(FK(theta)) - theta| beyond this: the motion left the working mode
+BRAKE_PHASES = 2  # ruckig's brake pre-trajectory: up to 2 phases of constant jerk before the 7
 
 Phases = tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 
 def phase_arrays(trajectory: Any) -> Phases:
-    """Phase start [s] (the 8th is the end), and position [rad], velocity [rad/s], acceleration
-    [rad/s^2] at each phase start and jerk [rad/s^3] in each phase (the 8th, after the end, 0)
-    of every DoF of a ruckig trajectory; each (D, 8)."""
+    """Phase start [s] (the last is the end), and position [rad], velocity [rad/s],
+    acceleration [rad/s^2] at each phase start and jerk [rad/s^3] in each phase (the last,
+    after the end, 0) of every DoF of a ruckig trajectory; each (D, 8), or (D, 10) where a DoF
+    brakes first: the brake pre-trajectory's 2 phases (of zero length for a DoF that does not
+    brake) before the profile's 7."""
     # one array built from plain lists (half the cost of five): the phase starts summed in
     # order, as np.cumsum would
-    rows = [
-        [0.0, *itertools.accumulate(p.t), *p.p, *p.v, *p.a, *p.j, 0.0]
-        for p in trajectory.profiles[0]
-    ]
-    table = np.array(rows, dtype=float).reshape(len(rows), 5, 8)
+    profiles = trajectory.profiles[0]
+    if any(p.brake.duration > 0 for p in profiles):
+        rows = [_braking_row(p) for p in profiles]
+    else:
+        rows = [[0.0, *itertools.accumulate(p.t), *p.p, *p.v, *p.a, *p.j, 0.0] for p in profiles]
+    width = len(rows[0]) // 5
+    table = np.array(rows, dtype=float).reshape(len(rows), 5, width)
     return table[:, 0], table[:, 1], table[:, 2], table[:, 3], table[:, 4]
 
 
+def _braking_row(profile: Any) -> list[float]:
+    """``phase_arrays``' row of one DoF with the brake pre-trajectory's 2 phases first. Ruckig
+    sets a brake phase's state only where the brake has one (the first phase, and the second
+    where it has a length); the others are zero-length phases at the profile's start."""
+    brake = profile.brake
+    first = [profile.p[0], profile.v[0], profile.a[0]]
+    phases = []  # (duration [s], position, velocity, acceleration, jerk) of each brake phase
+    for n in range(BRAKE_PHASES):
+        used = brake.duration > 0 and (n == 0 or brake.t[n] > 0)
+        if used:
+            phases.append((brake.t[n], brake.p[n], brake.v[n], brake.a[n], brake.j[n]))
+        else:
+            phases.append((0.0, *first, 0.0))
+    times, position, velocity, acceleration, jerk = ([x[m] for x in phases] for m in range(5))
+    starts = [0.0, *itertools.accumulate([*times, *profile.t])]
+    return [
+        *starts,
+        *position,
+        *profile.p,
+        *velocity,
+        *profile.v,
+        *acceleration,
+        *profile.a,
+        *jerk,
+        *profile.j,
+        0.0,
+    ]
+
+
 def stack_phases(parts: list[Phases]) -> Phases:
-    """The phases of several trajectories (each (D, 8)) stacked, each (S, D, 8)."""
+    """The phases of several trajectories (each (D, 8) or (D, 10)) stacked, each (S, D, W):
+    a part without a brake pre-trajectory, where another has one, gets two phases of zero
+    length first (its values unchanged: a zero-length phase is never evaluated)."""
+    width = max(p[0].shape[1] for p in parts)
+    padded = [_padded(p, width) for p in parts]
     start, position, velocity, acceleration, jerk = (
-        np.stack([p[n] for p in parts]) for n in range(5)
+        np.stack([p[n] for p in padded]) for n in range(5)
     )
     return start, position, velocity, acceleration, jerk
+
+
+def _padded(phases: Phases, width: int) -> Phases:
+    """``phases`` (each (D, w)) with width - w zero-length phases first, each (D, width)."""
+    extra = width - phases[0].shape[1]
+    if extra == 0:
+        return phases
+    start, position, velocity, acceleration, jerk = phases
+    zeros = np.zeros((start.shape[0], extra))
+
+    def before(values: FloatArray, fill: FloatArray) -> FloatArray:
+        return np.concatenate([fill, values], axis=1)
+
+    first = [np.repeat(x[:, :1], extra, axis=1) for x in (position, velocity, acceleration)]
+    return (
+        before(start, zeros),
+        before(position, first[0]),
+        before(velocity, first[1]),
+        before(acceleration, first[2]),
+        before(jerk, zeros),
+    )
 
 
 def select_phases(phases: Phases, index: NDArray[np.intp]) -> Phases:
@@ -91,29 +151,40 @@ class RuckigSegment:
     """One ruckig segment as both actuators' constant-jerk phases.
 
     ``phases``: phase start [s] from the segment's start, and position [rad], velocity [rad/s],
-    acceleration [rad/s^2] at each phase start and jerk [rad/s^3] in each phase, each (2, 8)
-    (see ``phase_arrays``). ``trajectory`` is the ``ruckig.Trajectory`` they come from, or None
-    for a time-scaled copy; it cannot be pickled, so a pickled segment drops it.
+    acceleration [rad/s^2] at each phase start and jerk [rad/s^3] in each phase, each (2, 8),
+    or (2, 10) with a brake pre-trajectory (see ``phase_arrays``). ``trajectory`` is the
+    ``ruckig.Trajectory`` they come from, or None for a time-scaled copy; it cannot be pickled,
+    so a pickled segment drops it. ``brake``: each actuator's brake pre-trajectory [s] (only a
+    chain's first segment, from a moving start, may have one: docs/ruckig.md).
     """
 
     duration: float  # [s]
     phases: Phases
     trajectory: Any = None
+    brake: tuple[float, float] = (0.0, 0.0)  # [s] per actuator
 
-    def __reduce__(self) -> tuple[type[RuckigSegment], tuple[float, Phases]]:
-        return RuckigSegment, (self.duration, self.phases)
+    def __reduce__(
+        self,
+    ) -> tuple[type[RuckigSegment], tuple[float, Phases, None, tuple[float, float]]]:
+        return RuckigSegment, (self.duration, self.phases, None, self.brake)
 
     @staticmethod
     def from_ruckig(trajectory: Any) -> RuckigSegment:
-        return RuckigSegment(float(trajectory.duration), phase_arrays(trajectory), trajectory)
+        b0, b1 = (float(p.brake.duration) for p in trajectory.profiles[0])
+        return RuckigSegment(
+            float(trajectory.duration), phase_arrays(trajectory), trajectory, (b0, b1)
+        )
 
     def time_scaled(self, s: float) -> RuckigSegment:
         """This segment played 1/sqrt(s) times slower: ruckig's answer for the limits and
         boundary states scaled by s (docs/ruckig.md)."""
         r = math.sqrt(s)
         start, position, velocity, acceleration, jerk = self.phases
+        b0, b1 = self.brake
         return RuckigSegment(
-            self.duration / r, (start / r, position, velocity * r, acceleration * s, jerk * s * r)
+            self.duration / r,
+            (start / r, position, velocity * r, acceleration * s, jerk * s * r),
+            brake=(b0 / r, b1 / r),
         )
 
 
@@ -139,7 +210,7 @@ class ActuatorMotion:
         durations = np.array([s.duration for s in segments])
         self.starts: FloatArray = np.concatenate([[0.0], np.cumsum(durations)[:-1]])  # (S,) [s]
         self._duration = float(np.sum(durations))
-        self._phases = stack_phases([s.phases for s in segments])  # each (S, 2, 8)
+        self._phases = stack_phases([s.phases for s in segments])  # each (S, 2, 8 or 10)
 
     @property
     def duration(self) -> float:

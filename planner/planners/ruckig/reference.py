@@ -21,6 +21,7 @@ from planner.planners.ruckig.motion import (
 )
 from planner.planners.ruckig.segment import (
     LIMIT_MARGIN,
+    REST,
     Candidate,
     KinematicLimits,
     SegmentPlanner,
@@ -56,20 +57,41 @@ DP_SLOWDOWNS_MANY = (1.0, 0.7, 0.0)
 DP_ACCELERATIONS = (1.0,)
 
 
-def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStates:
-    """Waypoint states of a fast jerk-limited reference motion through theta (K, 2) [rad].
-
-    The reference runs along a natural cubic spline through theta in its chord length u [rad],
-    u(t) being a rest-to-rest 1-DoF ruckig motion. For each trial ratio of that motion's limits
-    (REFERENCE_SHAPES) it is slowed uniformly until the actuators' velocity, acceleration and
-    jerk hold on REFERENCE_SAMPLES points, LIMIT_MARGIN inside each limit; the fastest is kept.
-    The margin matters: where u(t) cruises, the reference is one cubic in t between two
-    waypoints, so on its binding segment an actuator's jerk would sit exactly on the limit,
-    the one state pair where ruckig's shortest profile exists or not by the last bit.
-    """
+def _reference_path(
+    theta: FloatArray, first: Candidate
+) -> tuple[FloatArray, CubicSpline, float, float]:
+    """The reference's path: knots u (K,) [rad] (chord lengths) and the cubic spline through
+    theta (K, 2) [rad] in u, natural, or from a moving start (``first``: its velocity and
+    acceleration) leaving along the start's velocity (its acceleration where it is at rest);
+    and the start's path speed du/dt [rad/s] and path acceleration [rad/s^2] along it."""
     chords = np.linalg.norm(np.diff(theta, axis=0), axis=1)
     knots = np.concatenate([[0.0], np.cumsum(chords)])
-    spline = CubicSpline(knots, theta, axis=0, bc_type="natural")
+    velocity, acceleration = (np.asarray(x, dtype=float) for x in first)
+    lead = velocity if velocity.any() else acceleration
+    if not lead.any():
+        return knots, CubicSpline(knots, theta, axis=0, bc_type="natural"), 0.0, 0.0
+    tangent = lead / np.linalg.norm(lead)
+    ends = ((1, tangent), (2, np.zeros(2)))
+    spline = CubicSpline(knots, theta, axis=0, bc_type=ends)
+    return knots, spline, float(tangent @ velocity), float(tangent @ acceleration)
+
+
+def reference_states(
+    theta: FloatArray, limits: KinematicLimits, first: Candidate = REST
+) -> WaypointStates:
+    """Waypoint states of a fast jerk-limited reference motion through theta (K, 2) [rad].
+
+    The reference runs along a cubic spline through theta in its chord length u [rad]
+    (``_reference_path``), u(t) being a 1-DoF ruckig motion to rest, from rest or from the
+    start ``first``'s path speed and acceleration. For each trial ratio of that motion's
+    limits (REFERENCE_SHAPES) it is slowed uniformly, from rest, until the actuators'
+    velocity, acceleration and jerk hold on REFERENCE_SAMPLES points, LIMIT_MARGIN inside each
+    limit; the fastest is kept. The margin matters: where u(t) cruises, the reference is one
+    cubic in t between two waypoints, so on its binding segment an actuator's jerk would sit
+    exactly on the limit, the one state pair where ruckig's shortest profile exists or not by
+    the last bit.
+    """
+    knots, spline, start_speed, start_acceleration = _reference_path(theta, first)
     speed = np.max(np.abs(spline(np.linspace(0.0, knots[-1], REFERENCE_SAMPLES), 1)), axis=0)
     actuator = tuple(
         x * (1.0 - LIMIT_MARGIN) for x in (limits.velocity, limits.acceleration, limits.jerk)
@@ -112,9 +134,11 @@ def reference_states(theta: FloatArray, limits: KinematicLimits) -> WaypointStat
             best = (timing.duration * r, (v / r, a / r**2, j / r**3))
     assert best is not None
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = ([x] for x in best[1])
+    inp.current_velocity, inp.current_acceleration = [start_speed], [start_acceleration]
     otg.calculate(inp, timing)
     t = np.linspace(0.0, timing.duration, REFERENCE_SAMPLES)
-    _, ud, udd, _ = path_state(np.interp(knots, path_state(t)[0], t))
+    u = np.maximum.accumulate(path_state(t)[0])  # from a start, u may first turn back
+    _, ud, udd, _ = path_state(np.interp(knots, u, t))
     velocity = spline(knots, 1) * ud[:, None]
     acceleration = spline(knots, 1) * udd[:, None] + spline(knots, 2) * (ud**2)[:, None]
     velocity[[0, -1]] = 0.0
@@ -171,7 +195,7 @@ def best_candidates(
                 if not math.isfinite(cost[j]) or cost[j] + shortest > best:
                     break
                 v0, a0 = options[k][j]
-                row[j] = planner.duration((points[k], list(v0), list(a0)), target)
+                row[j] = planner.duration((points[k], list(v0), list(a0)), target, k == 0)
                 if (cost[j] + row[j], j) < (best, choice):
                     best, choice = cost[j] + row[j], j
             step_cost.append(best)

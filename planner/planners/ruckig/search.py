@@ -71,11 +71,14 @@ from planner.planners.ruckig.reference import (
     reference_states,
 )
 from planner.planners.ruckig.segment import (
+    REST,
+    Candidate,
     Chain,
     KinematicLimits,
     SegmentPlanner,
     StateBounds,
     WaypointStates,
+    arrivals,
     shortest_durations,
 )
 
@@ -155,7 +158,7 @@ class _Walk:
         # of 2,819 failures); when it alone, plus the leaving segment's bound, cannot beat
         # the target, the leaving segment is not planned.
         duration = planner.duration
-        before = duration(*chain.ends(k - 1))
+        before = duration(*chain.ends(k - 1), k == 1)
         if before + self.shortest[k] < target:
             after = duration(*chain.ends(k))
             if before + after < target:
@@ -254,15 +257,24 @@ def _actuator_sweeps(
 
 
 def pass_through_states(
-    theta: FloatArray, limits: KinematicLimits, planner: SegmentPlanner, deadline: Deadline
+    theta: FloatArray,
+    limits: KinematicLimits,
+    planner: SegmentPlanner,
+    deadline: Deadline,
+    first: Candidate = REST,
 ) -> Search:
     """The fastest admissible waypoint states found (docs/ruckig.md, steps 1 to 3): from the
     dynamic-programming chain, (a) scaling sweeps then per-actuator sweeps, and (b) per-actuator
-    sweeps alone, in that order under one budget."""
-    bounds = StateBounds(limits, len(theta))
-    start, cost = best_candidates(
-        theta, candidates(reference_states(theta, limits), bounds), planner, deadline
-    )
+    sweeps alone, in that order under one budget. Waypoint 0 keeps the velocity and
+    acceleration ``first`` (the start's; rest by default)."""
+    bounds = StateBounds(limits, len(theta), first)
+    options = candidates(reference_states(theta, limits, first), bounds)
+    if bounds.moving:  # and the states a moving start reaches waypoint 1 in directly
+        leaving = (theta[0].tolist(), list(first[0]), list(first[1]))
+        options[1] += [
+            c for c in arrivals(leaving, theta[1].tolist(), bounds) if c not in options[1]
+        ]
+    start, cost = best_candidates(theta, options, planner, deadline)
     reference_duration = float(sum(cost))
     budget = _Budget(
         deadline, planner.calls + SEARCH_SEGMENTS + SEARCH_SEGMENTS_PER_WAYPOINT * len(theta)

@@ -38,6 +38,7 @@ __all__ = [
     "check_static_torque",
     "ruckig_trajectory",
     "torque_feasible",
+    "verify_chain",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -98,15 +99,17 @@ def _segment_at(trajectory: Trajectory, t: float) -> int:
     return int(np.clip(np.searchsorted(times, t, side="right") - 1, 0, len(times) - 2))
 
 
-def _verify(trajectory: Trajectory, limits: Limits, name: str) -> Verification:
+def verify_chain(
+    trajectory: Trajectory, limits: Limits, name: str, offset: int = 0
+) -> Verification:
     """``trajectory.verify(limits)``; Unreachable, naming the segment, where the chain leaves
-    the workspace."""
+    the workspace (``trajectory`` is the chain from waypoint ``offset`` on)."""
     try:
         return trajectory.verify(limits)
     except Unreachable as error:
         t = evaluation_times(trajectory.check_times()[0])  # the rows the error's index counts
         n = min(error.index or 0, len(t) - 1)
-        k = _segment_at(trajectory, float(t[n]))
+        k = _segment_at(trajectory, float(t[n])) + offset
         raise Unreachable(
             f"the {name} chain of ruckig segments leaves the workspace between waypoints {k} "
             f"and {k + 1} (near t = {t[n]:.4g} s): {error.message}",
@@ -143,7 +146,9 @@ def _scale_ratios(problem: PlanProblem, torque: FloatArray, static: FloatArray) 
     return np.min(ratio, axis=1)
 
 
-def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:
+def _largest_scale(
+    problem: PlanProblem, trajectory: Trajectory, s: float, name: str, offset: int = 0
+) -> float:
     """The largest scale that ``tau = s tau_dynamic + tau_static`` allows on the samples of
     ``trajectory`` (planned at scale s): no larger one can hold the torque limits, since each
     sample is a point of the curve. Infeasible where the static torque alone is over. A chain's
@@ -170,12 +175,12 @@ def _largest_scale(problem: PlanProblem, trajectory: Trajectory, s: float, name:
             )
             ratio = np.concatenate([ratio, _scale_ratios(problem, more[1], more[2])])
     except Unreachable:
-        _verify(trajectory, problem.limits, name)  # names the segment that leaves the workspace
+        verify_chain(trajectory, problem.limits, name, offset)  # names the segment leaving it
         raise
     found = _static_excess(problem, static)
     if found is not None:
         n, i, static = found
-        k = _segment_at(trajectory, float(t[n]))
+        k = _segment_at(trajectory, float(t[n])) + offset
         phi = np.degrees(poses[n])
         where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
         raise _static_error(problem, where, float(static[n, i]), i)
@@ -194,9 +199,10 @@ class Planned:
 
 
 def torque_feasible(
-    problem: PlanProblem, unit: ActuatorMotion, deadline: Deadline, name: str
+    problem: PlanProblem, unit: ActuatorMotion, deadline: Deadline, name: str, offset: int = 0
 ) -> Planned:
-    """The chain ``unit`` (planned under the unscaled limits) slowed until it passes ``verify``.
+    """The chain ``unit`` (planned under the unscaled limits; from waypoint ``offset`` on, as
+    errors name them) slowed until it passes ``verify``.
 
     The unscaled chain's samples bound s from above (``_largest_scale``); the first probe sits
     SCALE_RTOL / 2 below that bound, so one dense verification usually ends the search (on
@@ -204,10 +210,10 @@ def torque_feasible(
     took 3 verifications of ~40 ms). A failing probe falls back to bracketing and bisection.
     """
     trajectory = ruckig_trajectory(problem, unit)
-    bound = _largest_scale(problem, trajectory, 1.0, name)
+    bound = _largest_scale(problem, trajectory, 1.0, name, offset)
     low, high = 0.0, 1.0  # the largest passing s lies in [low, high]
     if bound >= 1.0:
-        check = _verify(trajectory, problem.limits, name)
+        check = verify_chain(trajectory, problem.limits, name, offset)
         if check.ok:
             return Planned(replace(trajectory, verification=check), 1.0, 0)
         probe = 1.0 - SCALE_RTOL
@@ -221,7 +227,7 @@ def torque_feasible(
         steps += 1
         deadline.check(f"ruckig planner (torque scaling of the {name} chain)")
         candidate = ruckig_trajectory(problem, unit.time_scaled(probe))
-        check = _verify(candidate, problem.limits, name)
+        check = verify_chain(candidate, problem.limits, name, offset)
         if check.ok:
             low, best = probe, replace(candidate, verification=check)
         else:
@@ -229,7 +235,7 @@ def torque_feasible(
         if best is not None and high - low <= SCALE_RTOL * high:
             break
         if best is None:  # down to the failing probe's own estimate, or in growing steps
-            estimate = _largest_scale(problem, candidate, probe, name)
+            estimate = _largest_scale(problem, candidate, probe, name, offset)
             probe = min(estimate, probe * (1.0 - min(width, 0.5)))
         else:  # up from the passing probe in growing steps, or bisect
             probe = min(low * (1.0 + width), (low + high) / 2)

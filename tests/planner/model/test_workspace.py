@@ -180,3 +180,67 @@ def test_grid_axis_and_its_errors() -> None:
 
 def test_boundary_of_a_single_row_is_empty() -> None:
     assert boundary_polygons(np.zeros(1), np.zeros(3), np.ones((3, 1))) == ()
+
+
+NEWCOMER = Mechanism(alpha1=35 * DEG, alpha2=40 * DEG, beta=45 * DEG)  # the mechanism
+
+
+@pytest.mark.parametrize(
+    ("low", "high", "step", "shown"),
+    [
+        (-60.0, 0.0, 0.5, [-60.0, -59.5, -59.0, -58.5]),  # deg
+        (-20.0, 20.0, 0.25, [-20.0, -19.75, -19.5, -19.25]),  # deg
+        (-0.5, 0.5, 0.01, [-0.5, -0.49, -0.48, -0.47]),  # rad
+        (-1.05, 1.05, 0.15, [-1.05, -0.9, -0.75, -0.6]),  # rad
+    ],
+)
+def test_grid_axis_values_are_exact_to_the_step(
+    low: float, high: float, step: float, shown: list[float]
+) -> None:
+    axis = grid_axis(low, high, step, "phi_y")
+    assert axis.tolist()[:4] == shown and axis[-1] == high
+    # every value prints as the decimal low + k step: no -59.99999999999999, no 0.07000000000000001
+    digits = max(len(repr(step).split(".")[1]), len(repr(low).split(".")[1]))
+    for k, value in enumerate(axis.tolist()):
+        assert value == round(low + k * step, digits), (k, value)
+        assert len(repr(value).split(".")[1]) <= digits, repr(value)
+
+
+def test_grid_axis_of_a_step_without_a_short_decimal() -> None:
+    axis = grid_axis(-20 * DEG, 20 * DEG, 1 * DEG, "phi_y")  # pi / 180: as low + k step
+    np.testing.assert_allclose(axis, -20 * DEG + DEG * np.arange(41), rtol=0, atol=1e-15)
+
+
+def test_usable_region_is_the_reachable_one_below_max_condition() -> None:
+    bounds = (-40 * DEG, 40 * DEG)
+    grid = workspace_grid(bounds, bounds, 0.5 * DEG, NEWCOMER, max_condition=10.0)
+    assert grid.usable is not None and grid.usable_fraction is not None
+    cond = grid.condition
+    expected = grid.reachable & (np.nan_to_num(cond, nan=np.inf) <= 10.0)
+    np.testing.assert_array_equal(grid.usable, expected)
+    assert np.nanmax(cond) > 1e8  # near-singular poses are reachable, and not usable
+    assert 0.3 < grid.usable_fraction < grid.reachable_fraction
+    assert grid.usable_boundary
+    # each ring closes, lies in the box and encloses only usable poses as far as the grid sees
+    for ring in grid.usable_boundary:
+        assert np.array_equal(ring[0], ring[-1]) and np.all(np.abs(ring) <= 40 * DEG + 1e-15)
+    total = sum(abs(shoelace(r)) for r in grid.usable_boundary)
+    cell = (0.5 * DEG) ** 2
+    assert total == pytest.approx(grid.usable.sum() * cell, rel=0.05)  # the area it encloses
+    assert total < sum(abs(shoelace(r)) for r in grid.boundary)
+
+
+def test_usable_rings_grow_with_max_condition() -> None:
+    bounds = (-40 * DEG, 40 * DEG)
+    areas = []
+    for limit in (3.0, 10.0, 100.0):
+        grid = workspace_grid(bounds, bounds, 1 * DEG, NEWCOMER, max_condition=limit)
+        areas.append(sum(abs(shoelace(r)) for r in grid.usable_boundary))
+    assert areas[0] < areas[1] < areas[2]
+    without = workspace_grid(bounds, bounds, 1 * DEG, NEWCOMER)
+    assert (
+        without.usable is None and without.usable_boundary == () and without.usable_fraction is None
+    )
+    with pytest.raises(InvalidInput) as info:
+        workspace_grid(bounds, bounds, 1 * DEG, NEWCOMER, max_condition=0.5)
+    assert info.value.field == "max_condition"

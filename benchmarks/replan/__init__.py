@@ -1,0 +1,1 @@
+"""``python -m benchmarks.replan``: see its ``run`` module."""

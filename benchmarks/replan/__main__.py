@@ -1,0 +1,3 @@
+from benchmarks.replan.run import main
+
+raise SystemExit(main())

@@ -1,0 +1,280 @@
+"""The closed loop: a simulated robot re-planned over ``/v1/stream`` while it moves.
+
+The robot is planner.mujoco's model of the mechanism (``Simulation``), stepped in real time: step
+k is taken once the wall clock reaches k dt after the loop's start, so the service's latency
+acts on the robot as it would on a real one. Each servo step holds ``tau = tau_ff + kp
+(theta_ref - theta) + kd (theta_dot_ref - theta_dot)`` with ``tau_ff`` the mean of the
+reference torques at the step's two ends (as planner.mujoco.replay.track does).
+
+Every TICK the target moves (benchmarks.replan.task) and the client sends the robot's measured
+state (MuJoCo's actuator angles, rates and accelerations) with the waypoints ahead, id = the
+tick's index. The robot keeps following the plan it has until an answer arrives; between two
+servo steps every frame received is handled: a plan is spliced in from the next step on, its
+time 0 being the measured state's time (so at time t the reference is the plan at t - t_meas,
+the latency included). A plan older than the one followed is not spliced. After the last
+step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, which count in the
+latencies but are not executed.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from websockets.sync.client import ClientConnection, connect
+
+from benchmarks.replan.reference import (
+    SAMPLE_TOLERANCE,
+    Reference,
+    from_plan,
+    hold,
+)
+from benchmarks.replan.task import (
+    HOME,
+    METHODS,
+    TICK,
+    method_limits,
+    plan_request,
+    target_walk,
+    waypoints_ahead,
+)
+from planner.errors import PlannerError
+from planner.model.dynamics import actuator_torque
+from planner.model.kinematics import inverse_kinematics
+from planner.mujoco.replay import DEFAULT_GAINS, PdGains
+from planner.mujoco.simulation import Simulation
+from planner.start import StartState, platform_start
+
+__all__ = ["DRAIN_TIMEOUT", "OPEN_TIMEOUT", "LoopRecord", "Update", "run_loop"]
+
+FloatArray = NDArray[np.float64]
+
+OPEN_TIMEOUT = 10.0  # [s] to open the WebSocket session
+DRAIN_TIMEOUT = 30.0  # [s] after the last step, for the answers still due
+REST_MODEL = "rigid_body"  # the dynamics model of the torque that holds a pose at rest
+DECLINED_FIELD = "start.velocity"  # the field of a path method's 422 for a start it cannot take
+
+
+@dataclass
+class Update:
+    """One tick's request and what became of it (times from time.perf_counter, [s])."""
+
+    tick: int
+    t: float  # [s] simulated time of the measured state (the plan's time 0)
+    position: FloatArray  # (2,) [rad] measured actuator angles sent
+    velocity: FloatArray  # (2,) [rad/s] measured rates sent
+    sent: float = math.nan  # when the frame was sent
+    answered: float | None = None  # when its answer was received (None: never)
+    status: int | str | None = None  # 200, 4xx, "superseded"; None: unanswered
+    problem_field: str | None = None  # a refusal's field
+    problem_type: str | None = None  # a refusal's type
+    problem_detail: str | None = None  # and its detail
+    position_gap: float | None = None  # [rad] max |first sample - measured| of its plan
+    velocity_gap: float | None = None  # [rad/s] the same for the rates
+    violations: int = 0  # its plan's samples beyond a torque or velocity limit
+    start_over_limit: bool = False  # the measured rates sent were beyond the velocity limit
+    fallback: bool = False  # its plan was a fallback (the plan body's fallback member)
+    solve_time: float | None = None  # [s] its plan's stats.solve_time (the planner's own)
+    switched: float | None = None  # [s] simulated time it was spliced in (None: never)
+    jump: tuple[float, float] | None = None  # [rad, rad/s] reference change at the splice
+
+    @property
+    def declined(self) -> bool:
+        """A refusal of the start (a path method's 422 naming start.velocity)."""
+        return isinstance(self.status, int) and self.problem_field == DECLINED_FIELD
+
+
+@dataclass
+class LoopRecord:
+    """One method's run: every servo step (rows k at time k dt) and every tick's update."""
+
+    method: str
+    dt: float  # [s] servo step
+    time: FloatArray  # (n,) [s]
+    theta: FloatArray  # (n, 2) [rad] executed actuator angles at the step's start
+    theta_dot: FloatArray  # (n, 2) [rad/s] executed rates
+    theta_ref: FloatArray  # (n, 2) [rad] the reference followed
+    torque: FloatArray  # (n, 2) [N m] applied over the step
+    feedforward: FloatArray  # (n, 2) [N m] its feedforward part
+    targets: FloatArray  # (ticks, 2) [rad] the target of each tick
+    updates: list[Update]
+    plans: list[tuple[float, FloatArray]] = field(default_factory=list)  # (t0, phi (N, 2))
+    wall_seconds: float = 0.0  # [s] the loop's wall time (drain excluded)
+    lag_max: float = 0.0  # [s] how far the simulation fell behind the wall clock at worst
+
+
+class _Loop:
+    """The state of one run (module docstring); ``run`` drives it."""
+
+    def __init__(
+        self, method: str, sim: Simulation, steps: int, targets: FloatArray, gains: PdGains
+    ) -> None:
+        self.method, self.sim, self.gains = method, sim, gains
+        self.dt = sim.options.timestep
+        self.per_tick = round(TICK / self.dt)
+        self.act = list(sim.dofs.actuators)
+        limits = method_limits(method)
+        self.torque_limit = np.asarray(limits["torque"]) * (1 + SAMPLE_TOLERANCE)
+        self.velocity_limit = np.asarray(limits["velocity"]) * (1 + SAMPLE_TOLERANCE)
+        phi = np.array([HOME])
+        theta0 = inverse_kinematics(phi, sim.mech, sim.mode)[0]
+        rest = actuator_torque(phi, 0 * phi, 0 * phi, REST_MODEL, sim.mech, sim.mode)[0]
+        sim.set_state(theta0, np.zeros(2))
+        self.reference: Reference = hold(theta0, rest, self.dt)
+        self.followed = -1  # the tick of the plan followed (-1: the hold)
+        self.record = LoopRecord(
+            method, self.dt, np.arange(steps) * self.dt,
+            *(np.zeros((steps, 2)) for _ in range(5)), targets, [],
+        )  # fmt: skip
+        self.figure_until = 0.0  # [s] plans measured before this are kept for the figure
+        self.running = True
+
+    # -- the servo step and the tick -----------------------------------------------------
+
+    def control(self, k: int, t: float) -> FloatArray:
+        """The torque of step ``k`` at time ``t``, recorded with the state it acts on."""
+        theta, theta_dot = self.sim.actuator_state
+        ref = self.reference
+        i, j = ref.index(t), ref.index(t + self.dt)
+        ff = (ref.torque[i] + ref.torque[j]) / 2
+        kp, kd = np.asarray(self.gains.kp), np.asarray(self.gains.kd)
+        tau = ff + kp * (ref.theta[i] - theta) + kd * (ref.theta_dot[i] - theta_dot)
+        r = self.record
+        r.theta[k], r.theta_dot[k], r.theta_ref[k] = theta, theta_dot, ref.theta[i]
+        r.torque[k], r.feedforward[k] = tau, ff
+        return np.asarray(tau)
+
+    def send(self, ws: ClientConnection, k: int, t: float, tau: FloatArray) -> None:
+        """Measure the state at step ``k`` (its acceleration under ``tau``) and send its request."""
+        tick = k // self.per_tick
+        theta, theta_dot = self.record.theta[k].copy(), self.record.theta_dot[k].copy()
+        theta_ddot = self.sim.engine_acceleration(tau)[self.act]
+        target = self.record.targets[tick]
+        try:
+            state = StartState(tuple(theta), tuple(theta_dot))
+            start = platform_start(state, self.sim.mech, self.sim.mode)
+            count = METHODS[self.method].waypoints
+            ahead = waypoints_ahead(start.phi, start.phi_dot, target, count)
+        except PlannerError:  # no pose to start from: the service says why (counted as refused)
+            ahead = target[None, :]
+        body = plan_request(self.method, theta, theta_dot, theta_ddot, ahead)
+        text = json.dumps({"id": tick, **body})
+        update = Update(tick, t, theta, theta_dot)
+        self.record.updates.append(update)
+        update.sent = time.perf_counter()
+        ws.send(text)
+
+    # -- the answers -----------------------------------------------------------------------
+
+    def pump(self, ws: ClientConnection, until: float, t: float) -> None:
+        """Handle every frame received until the wall clock reaches ``until`` (time.perf_counter);
+        a plan among them is spliced in at time ``t`` [s]."""
+        while True:
+            remaining = until - time.perf_counter()
+            self.record.lag_max = max(self.record.lag_max, -remaining)
+            try:
+                text = ws.recv(timeout=max(remaining, 0.0))
+            except TimeoutError:
+                return
+            self.receive(text, time.perf_counter(), t)
+
+    def receive(self, text: str | bytes, now: float, t: float) -> None:
+        """One answer frame, received at ``now``, at simulated time ``t``."""
+        answer = json.loads(text)
+        update = self.record.updates[int(answer["id"])]
+        update.answered, update.status = now, answer["status"]
+        if update.status == 200:
+            self.splice(update, answer["plan"], t)
+        elif isinstance(update.status, int):
+            problem = answer.get("problem", {})
+            update.problem_field, update.problem_type = problem.get("field"), problem.get("type")
+            update.problem_detail = problem.get("detail")
+
+    def splice(self, update: Update, plan: dict[str, Any], t: float) -> None:
+        """Check a plan against the state it was asked from, and follow it from time ``t``."""
+        act = plan["actuators"]
+        velocity = np.asarray(act["velocity"], dtype=float)
+        update.position_gap = float(np.abs(np.asarray(act["position"][0]) - update.position).max())
+        update.velocity_gap = float(np.abs(velocity[0] - update.velocity).max())
+        torque = np.abs(np.asarray(act["torque"], dtype=float))
+        beyond = (torque > self.torque_limit) | (np.abs(velocity) > self.velocity_limit)
+        update.violations = int(beyond.any(axis=1).sum()) + (not plan["verification"]["ok"])
+        update.start_over_limit = bool((np.abs(update.velocity) > self.velocity_limit).any())
+        update.fallback = plan.get("fallback") is not None
+        update.solve_time = plan["stats"].get("solve_time")
+        if update.t < self.figure_until:
+            orientation = np.asarray(plan["platform"]["orientation"], dtype=float)
+            self.record.plans.append((update.t, orientation))
+        if not self.running or update.tick <= self.followed:
+            return
+        new = from_plan(plan, update.t, self.dt, self.rest_torque(plan))
+        old, i = self.reference, new.index(t)
+        k = old.index(t)
+        update.jump = (
+            float(np.abs(new.theta[i] - old.theta[k]).max()),
+            float(np.abs(new.theta_dot[i] - old.theta_dot[k]).max()),
+        )
+        self.reference, self.followed, update.switched = new, update.tick, t
+
+    def rest_torque(self, plan: dict[str, Any]) -> FloatArray:
+        """The torque (2,) [N m] that holds the plan's last pose (the model's gravity torque)."""
+        phi = np.asarray(plan["platform"]["orientation"][-1], dtype=float)[None, :]
+        zero = np.zeros_like(phi)
+        rest = actuator_torque(phi, zero, zero, REST_MODEL, self.sim.mech, self.sim.mode)
+        return np.asarray(rest[0])
+
+    def drain(self, ws: ClientConnection) -> None:
+        """Wait for the answers still due (at most DRAIN_TIMEOUT)."""
+        self.running = False
+        deadline = time.perf_counter() + DRAIN_TIMEOUT
+        t = float(self.record.time[-1]) + self.dt if len(self.record.time) else 0.0
+        while any(u.status is None for u in self.record.updates):
+            remaining = deadline - time.perf_counter()
+            if remaining <= 0:
+                return
+            try:
+                text = ws.recv(timeout=remaining)
+            except TimeoutError:
+                return
+            self.receive(text, time.perf_counter(), t)
+
+    def run(self, ws: ClientConnection) -> None:
+        """Every servo step in real time, a request every tick."""
+        started = time.perf_counter()
+        for k in range(len(self.record.time)):
+            t = k * self.dt
+            self.pump(ws, started + t, t)
+            tau = self.control(k, t)
+            if k % self.per_tick == 0:
+                self.send(ws, k, t, tau)
+            self.sim.step(tau)
+        self.record.wall_seconds = time.perf_counter() - started
+
+
+def run_loop(
+    url: str,
+    method: str,
+    seconds: float,
+    seed: int,
+    sim: Simulation,
+    figure_seconds: float = 0.0,
+    gains: PdGains = DEFAULT_GAINS,
+) -> LoopRecord:
+    """``method`` re-planned over the ``/v1/stream`` at ``url`` (ws://...) for ``seconds`` [s] of
+    simulated time, the robot starting at rest at HOME, the target walk of ``seed``; the
+    platform paths of the plans measured before ``figure_seconds`` are kept."""
+    dt = sim.options.timestep
+    steps = round(seconds / dt)
+    ticks = -(-steps // round(TICK / dt))
+    loop = _Loop(method, sim, steps, target_walk(seed, ticks), gains)
+    loop.figure_until = figure_seconds
+    # no compression: deflating each plan would cost both ends time on every answer
+    with connect(url, open_timeout=OPEN_TIMEOUT, max_size=None, compression=None) as ws:
+        loop.run(ws)
+        loop.drain(ws)
+    return loop.record

@@ -1,0 +1,188 @@
+"""What one collocation NLP serves: its structure, its decision vector and its parameters.
+
+An NLP is built once per ``_Structure`` (``nlp._build``) and serves every problem of it: the
+structure holds only what changes the NLP's sizes or rows (the model and gravity, the working
+mode, the segment and interval counts, the objective, which limits there are, whether the
+motion leaves a moving start); every number of a problem is a parameter (``parameters``):
+
+- the waypoints (S + 1, 2) [rad], row by row (with a start, row 0 is the start pose);
+- the limits (2, 4), column by column: torque [N m], velocity [rad/s], acceleration [rad/s^2],
+  jerk [rad/s^3], each actuator a row (1 where a limit is not asked for: its rows are not built);
+- the duration [s] (0 for ``time``);
+- the mechanism: ``planner.model.symbolic.mechanism_parameters`` (MECHANISM_PARAMETERS);
+- the start's platform rates phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2] (0 at rest).
+
+The decision vector (``_Layout``), for K intervals over S segments: phi, phi_dot and the
+platform acceleration u at the K + 1 knots, each (2, K + 1) [rad], [rad/s], [rad/s^2]; the
+segment durations T (S,) [s]; and p, the peak torque ratio (``peak_torque``; held at 0
+otherwise).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.model.mechanism import WorkingMode
+from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
+from planner.problem import PlanProblem
+from planner.trajectory import Limits
+
+__all__ = [
+    "MIN_INTERVALS",
+    "MIN_PER_SEGMENT",
+    "MIN_SEGMENT_TIME",
+    "START_PARAMETERS",
+    "bounds_and_parameters",
+    "parameter_count",
+]
+
+FloatArray = NDArray[np.float64]
+
+MIN_INTERVALS = 40  # collocation intervals over the whole trajectory, at the least
+MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, at the least
+MIN_SEGMENT_TIME = 1e-3  # [s] lower bound of a segment's duration
+START_PARAMETERS = 4  # the start's phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2]
+
+
+@dataclass(frozen=True)
+class _Structure:
+    """What the cached NLP depends on; everything else is a parameter (module docstring)."""
+
+    model: str
+    mode: WorkingMode
+    gravity: bool
+    segments: int
+    per_segment: int
+    objective: str
+    acceleration: bool
+    jerk: bool
+    moving: bool = False  # from a measured start: phi_dot(0) (and with jerk phi_ddot(0)) fixed
+
+    @property
+    def intervals(self) -> int:
+        return self.segments * self.per_segment
+
+
+def parameter_count(segments: int) -> int:
+    """The size of the parameter vector of an NLP of ``segments`` segments."""
+    return 2 * (segments + 1) + 8 + 1 + MECHANISM_PARAMETERS + START_PARAMETERS
+
+
+@dataclass(frozen=True)
+class _Parameters:
+    """The parameter vector's blocks, symbolic (``split``)."""
+
+    waypoints: ca.MX  # (2, S + 1) [rad]
+    limits: ca.MX  # (2, 4): columns torque, velocity, acceleration, jerk
+    duration: ca.MX  # [s]
+    mech: ca.MX  # (MECHANISM_PARAMETERS,)
+    start_rate: ca.MX  # (2,) [rad/s] phi_dot at t = 0
+    start_acceleration: ca.MX  # (2,) [rad/s^2] phi_ddot at t = 0
+
+    @staticmethod
+    def split(params: ca.MX, segments: int) -> _Parameters:
+        sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2]
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).tolist()
+        block = [params[offsets[i] : offsets[i + 1]] for i in range(len(sizes))]
+        return _Parameters(
+            ca.reshape(block[0], 2, segments + 1),
+            ca.reshape(block[1], 2, 4),
+            block[2],
+            block[3],
+            block[4],
+            block[5],
+        )
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Offsets of the variable blocks in the NLP's decision vector."""
+
+    k: int  # intervals
+    s: int  # segments
+
+    @property
+    def size(self) -> int:
+        return 2 * (self.k + 1) * 3 + self.s + 1
+
+    def split(self, x: ca.MX) -> dict[str, ca.MX]:
+        """The symbolic blocks: phi, dphi, u (2, K + 1), T (S,), p (scalar)."""
+        blocks, start = {}, 0
+        for name, size in self._sizes():
+            block = x[start : start + size]
+            blocks[name] = block if name in ("T", "p") else ca.reshape(block, 2, size // 2)
+            start += size
+        return blocks
+
+    def unpack(self, x: FloatArray) -> dict[str, FloatArray]:
+        """The numeric blocks: phi, dphi, u (K + 1, 2), T (S,), p (1,)."""
+        blocks, start = {}, 0
+        for name, size in self._sizes():
+            block = np.asarray(x[start : start + size], dtype=float)
+            blocks[name] = block if name in ("T", "p") else block.reshape(size // 2, 2)
+            start += size
+        return blocks
+
+    def pack(self, blocks: dict[str, FloatArray]) -> FloatArray:
+        """The decision vector (size,) of the numeric blocks ``unpack`` returns."""
+        return np.concatenate([np.ravel(blocks[name]) for name, _ in self._sizes()])
+
+    def _sizes(self) -> list[tuple[str, int]]:
+        k, s = self.k, self.s
+        return [
+            ("phi", 2 * (k + 1)),
+            ("dphi", 2 * (k + 1)),
+            ("u", 2 * (k + 1)),
+            ("T", s),
+            ("p", 1),
+        ]
+
+
+def _structure(problem: PlanProblem, objective: str, per_segment: int | None) -> _Structure:
+    """The structure of ``problem``'s NLP for ``objective``, with ``per_segment`` intervals per
+    segment (or enough for MIN_INTERVALS in all, at least MIN_PER_SEGMENT each)."""
+    segments = len(problem.geometry.waypoints) - 1
+    n = per_segment or max(MIN_PER_SEGMENT, math.ceil(MIN_INTERVALS / segments))
+    return _Structure(
+        model=problem.model,
+        mode=problem.mode,
+        gravity=problem.gravity,
+        segments=segments,
+        per_segment=n,
+        objective=objective,
+        acceleration=problem.limits.acceleration is not None,
+        jerk=problem.limits.jerk is not None,
+        moving=problem.platform is not None,
+    )
+
+
+def bounds_and_parameters(
+    problem: PlanProblem, structure: _Structure, limits: Limits, duration: float | None
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The NLP's variable bounds lbx, ubx (size,) and its parameter vector (module docstring)
+    for ``problem`` under ``limits`` in ``duration`` [s] (None for ``time``)."""
+    layout = _Layout(structure.intervals, structure.segments)
+    lbx, ubx = np.full(layout.size, -np.inf), np.full(layout.size, np.inf)
+    lbx[layout.size - 1 - layout.s : layout.size - 1] = MIN_SEGMENT_TIME
+    lbx[-1], ubx[-1] = (0.0, np.inf) if structure.objective == "peak_torque" else (0.0, 0.0)
+    unit = (1.0, 1.0)  # a limit not asked for: its rows are not built
+    table = np.column_stack(
+        [limits.torque, limits.velocity, limits.acceleration or unit, limits.jerk or unit]
+    )
+    platform = problem.platform
+    start = np.zeros(START_PARAMETERS) if platform is None else [*platform.phi_dot, *platform.phi_ddot]
+    params = np.concatenate(
+        [
+            problem.geometry.waypoints.ravel(),
+            table.ravel(order="F"),
+            [duration or 0.0],
+            mechanism_parameters(problem.mech),
+            start,
+        ]
+    )
+    return lbx, ubx, params

@@ -1,0 +1,260 @@
+"""A chain from a moving start made torque-feasible: its tail played slower, its head planned
+again from the start.
+
+Played 1/sqrt(s) times slower a chain keeps its curve and every torque becomes
+``s tau_dynamic + tau_static`` (``planner.planners.ruckig.torque``), but the start's velocity
+would be scaled too. So the chain is cut at waypoint m (2 where waypoint 1 is passed moving,
+else 1): the tail from waypoint m is slowed as a chain from rest is (``torque_feasible``: the
+largest s, verified); the head from the start to waypoint m is planned again from the exact
+start, under kinematic limits of its own scale h (``MovingStart.limits_at``: velocity
+sqrt(h), acceleration h, the jerk unscaled), to waypoint m's state at s.
+
+Why the head has its own scale: a start taken from a torque-limited plan keeps that plan's
+pace, which the chain's s need not be (re-planned, the chain ahead is another), and a start
+on a limit of its pace leaves no room: re-planning eq. 30's every 4th waypoint (2.5 N m) from
+its own plan's state at half its duration (a plan at s = 0.434), the first segment under the
+limits at s = 0.371 (the tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead,
+and detours for 0.48 s. The head scales tried run from 1 down by HEAD_STEP (a faster head
+needs more torque), the first whose head passes the dense check refined by bisection
+(HEAD_REFINE); a head slower than the tail slows the tail to its scale. A moving waypoint 1
+takes, of its state in the chain paced at h times each of HEAD_PACES (projected onto the
+limits), the one from which the two head segments are admissible and shortest together.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from planner.deadline import Deadline
+from planner.errors import Infeasible, SolverFailed, SolverTimeout, Unreachable
+from planner.planners.ruckig.motion import ActuatorMotion, RuckigSegment
+from planner.planners.ruckig.segment import (
+    Chain,
+    KinematicLimits,
+    SegmentPlanner,
+    State,
+    StateBounds,
+)
+from planner.planners.ruckig.start import MovingStart, combined, verify_from_start
+from planner.planners.ruckig.torque import (
+    Planned,
+    ruckig_trajectory,
+    torque_feasible,
+    verify_chain,
+)
+from planner.problem import PlanProblem
+from planner.trajectory import Trajectory, Verification
+
+__all__ = [
+    "HEAD_MIN_SCALE",
+    "HEAD_PACES",
+    "HEAD_REFINE",
+    "HEAD_STEP",
+    "head_feasible",
+]
+
+FloatArray = NDArray[np.float64]
+
+HEAD_STEP = 0.7  # the head scales tried: 1, then each this times the one before
+HEAD_MIN_SCALE = 1e-3  # ... down to this: below it the start is too fast to stop
+HEAD_REFINE = 4  # bisections between the first passing head scale and the one above
+# waypoint 1's state in the head at scale h: the chain's paced at h times one of these
+HEAD_PACES = (0.7, 0.85, 1.0, 1.2, 1.4, 1.7, 2.0, 2.5, 3.0)
+
+
+@dataclass(frozen=True)
+class _Tail:
+    """The chain from waypoint ``cut`` on: its unscaled ``unit`` (None where the head is the
+    whole chain), played at ``scale`` with ``check`` its dense check there."""
+
+    cut: int
+    unit: ActuatorMotion | None
+    scale: float
+    check: Verification | None
+    steps: int
+
+
+def head_feasible(
+    problem: PlanProblem,
+    unit: ActuatorMotion,
+    chain: Chain,
+    moving: MovingStart,
+    deadline: Deadline,
+    name: str,
+) -> Planned:
+    """The chain ``unit`` (unscaled, through ``chain``'s waypoints and states) from the moving
+    start, torque-feasible (module docstring; ``stats["head_scale"]``: h); Infeasible naming
+    ``start.velocity`` where no head scale down to HEAD_MIN_SCALE holds the limits."""
+    tail = _tail(problem, unit, chain, deadline, name)
+    failures: list[str] = []  # why each head scale failed
+    above: float | None = None  # the lowest head scale that failed
+    h, tries = 1.0, 0
+    while h >= HEAD_MIN_SCALE:
+        deadline.check(f"ruckig planner (the head of the {name} chain from the start)")
+        head = _checked_head(problem, moving, chain, tail, h, failures)
+        tries += 1
+        if head is not None:
+            for _ in range(HEAD_REFINE if above is not None else 0):
+                assert above is not None
+                mid = math.sqrt(h * above)
+                again = _checked_head(problem, moving, chain, tail, mid, [])
+                tries += 1
+                if again is None:
+                    above = mid
+                else:
+                    h, head = mid, again
+            planned = _assembled(problem, unit, tail, head, h, name)
+            if planned is not None:
+                planned.trajectory.stats.update(head_scale=h, head_tries=tries)
+                return replace(planned, steps=planned.steps + tries)
+            failures.append(f"at head scale {h:.3g} the tail slowed to it fails its check")
+        above, h = h, h * HEAD_STEP
+    raise _too_fast(problem, moving, failures)
+
+
+def _tail(
+    problem: PlanProblem, unit: ActuatorMotion, chain: Chain, deadline: Deadline, name: str
+) -> _Tail:
+    """The tail of ``unit`` from its cut (2 where waypoint 1 is passed moving, else 1), made
+    torque-feasible by playing it slower."""
+    _, velocity, acceleration = chain.ends(0)[1]
+    passing = any(velocity) or any(acceleration)
+    cut = 2 if passing and len(unit.segments) > 1 else 1
+    if len(unit.segments) <= cut:
+        return _Tail(cut, None, 1.0, None, 0)
+    rest = ActuatorMotion(unit.segments[cut:], unit.mech, unit.mode)
+    planned = torque_feasible(problem, rest, deadline, name, offset=cut)
+    return _Tail(cut, rest, planned.scale, planned.trajectory.verification, planned.steps)
+
+
+_Head = tuple[tuple[RuckigSegment, ...], Trajectory]  # the head's segments, checked
+
+
+def _checked_head(
+    problem: PlanProblem,
+    moving: MovingStart,
+    chain: Chain,
+    tail: _Tail,
+    h: float,
+    failures: list[str],
+) -> _Head | None:
+    """The head at scale h (to the tail at the lower of its scale and h) with its passing
+    dense check, or None where it fails (why, appended to ``failures``)."""
+    try:
+        head = _head(moving, chain, tail.cut, h, min(tail.scale, h))
+        if head is None:
+            failures.append(f"at head scale {h:.3g} no admissible head")
+            return None
+        played = ruckig_trajectory(problem, ActuatorMotion(head, problem.mech, problem.mode))
+        check = verify_from_start(played, problem.limits, moving.excused)
+    except (Unreachable, Infeasible, SolverFailed) as error:
+        if isinstance(error, SolverTimeout):
+            raise
+        failures.append(f"at head scale {h:.3g}: {error.message}")
+        return None
+    if not check.ok:
+        ratio = check.max_torque_ratio
+        failures.append(f"at head scale {h:.3g} torque ratios ({ratio[0]:.4g}, {ratio[1]:.4g})")
+        return None
+    return head, replace(played, verification=check)
+
+
+def _assembled(
+    problem: PlanProblem,
+    unit: ActuatorMotion,
+    tail: _Tail,
+    head: _Head,
+    h: float,
+    name: str,
+) -> Planned | None:
+    """The checked ``head`` (at scale h) and the tail at the lower of its scale and h as one
+    chain with their combined check; None where the tail, slowed further, fails its own."""
+    segments, played = head
+    assert played.verification is not None
+    s = min(tail.scale, h)
+    if tail.unit is None:
+        return Planned(played, s, tail.steps)
+    rest = tail.unit if s == 1.0 else tail.unit.time_scaled(s)
+    check = tail.check
+    if s != tail.scale or check is None:  # slowed further: checked again
+        check = verify_chain(ruckig_trajectory(problem, rest), problem.limits, name, tail.cut)
+        if not check.ok:
+            return None
+    motion = ActuatorMotion((*segments, *rest.segments), unit.mech, unit.mode)
+    whole = replace(
+        ruckig_trajectory(problem, motion), verification=combined(played.verification, check)
+    )
+    return Planned(whole, s, tail.steps)
+
+
+def _head(
+    moving: MovingStart, chain: Chain, cut: int, h: float, s: float
+) -> tuple[RuckigSegment, ...] | None:
+    """The head's segments at scale h to waypoint ``cut``'s state paced at s, or None where
+    none is admissible."""
+    limits = moving.limits_at(h)
+    end = _paced(chain.ends(cut - 1)[1], s)
+    if cut == 1:
+        first = _plan(moving.state, end, limits, True)
+        return None if first is None else (first,)
+    waypoint1 = chain.ends(0)[1]
+    bounds = StateBounds(limits, 3)
+    paced = [
+        _projected(_paced(waypoint1, pace), bounds)
+        for pace in sorted({min(1.0, h * f) for f in HEAD_PACES})
+    ]
+    direct = [
+        (waypoint1[0], list(v), list(a)) for v, a in arrivals(moving.state, waypoint1[0], bounds)
+    ]
+    best: tuple[float, RuckigSegment, RuckigSegment] | None = None
+    for between in paced + direct:
+        first = _plan(moving.state, between, limits, True)
+        second = None if first is None else _plan(between, end, limits, False)
+        if first is not None and second is not None:
+            total = first.duration + second.duration
+            if best is None or total < best[0]:
+                best = (total, first, second)
+    return None if best is None else (best[1], best[2])
+
+
+def _plan(
+    start: State, target: State, limits: KinematicLimits, first: bool
+) -> RuckigSegment | None:
+    """The segment from ``start`` to ``target`` under ``limits``, None where it is not
+    admissible (the chain's first may brake first and leave its waypoints' range)."""
+    planner = SegmentPlanner(limits, limits if first else None)
+    trajectory = planner.plan(start, target, keep=True, first=first)
+    return None if trajectory is None else RuckigSegment.from_ruckig(trajectory)
+
+
+def _paced(state: State, s: float) -> State:
+    """A waypoint state of the unscaled chain as the chain played at scale s has it: velocity
+    times sqrt(s), acceleration times s."""
+    position, velocity, acceleration = state
+    r = math.sqrt(s)
+    return position, [v * r for v in velocity], [a * s for a in acceleration]
+
+
+def _projected(state: State, bounds: StateBounds) -> State:
+    """``state`` as an admissible interior waypoint state of ``bounds`` (``project``)."""
+    position, velocity, acceleration = state
+    (v0, a0), (v1, a1) = (bounds.project(1, i, velocity[i], acceleration[i]) for i in (0, 1))
+    return position, [v0, v1], [a0, a1]
+
+
+def _too_fast(problem: PlanProblem, moving: MovingStart, failures: list[str]) -> Infeasible:
+    """The error where no head scale held the limits: the start is too fast to stop."""
+    velocity = ", ".join(f"{v:.6g}" for v in moving.state[1])
+    limit = ", ".join(f"{x:.4g}" for x in problem.limits.torque)
+    last = failures[-1] if failures else "none planned"
+    return Infeasible(
+        f"start.velocity ({velocity}) rad/s is too fast to stop within the torque limits "
+        f"({limit}) N m: no plan from it holds them, its first segments under kinematic limits "
+        f"scaled by factors down to {HEAD_MIN_SCALE:g} ({last}); a slower start, or higher "
+        "torque limits, is needed",
+        field="start.velocity",
+    )

@@ -1,0 +1,250 @@
+"""The tools around a plan on the command line: ``spm-planner workspace``, ``--mechanism`` and
+``--working-mode``, ``--url`` (a running service, its bytes and problems), ``--end-on-grid``, a
+plan that imports only what it uses, and the newcomer's path of docs/cli.md run as written."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+import urllib.request
+import warnings
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+from click.testing import CliRunner, Result
+
+from api.cli import EXIT_INVALID, EXIT_SOLVER, cli
+from api.main import create_app
+from api.settings import Settings
+
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
+    from fastapi.testclient import TestClient
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+CLI_DOC = REPO_ROOT / "docs" / "cli.md"
+NEWCOMER = {"alpha1": 35, "alpha2": 40, "beta": 45}  # [deg] a mechanism other than Table 1
+EQ29 = {
+    "waypoints": [[10, -10], [-10, 10]],
+    "angle_unit": "deg",
+    "limits": {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]},
+    "sample_period": 0.05,
+}
+UNREACHABLE = {**EQ29, "waypoints": [[10, -10], [-25, 10]]}
+INFEASIBLE = {**EQ29, "limits": {"torque": [0.001, 0.001], "velocity": [114.59, 114.59]}}
+GRID = ["--deg", "--phi-y", "-20,20", "--phi-x", "-20,20", "--step", "1"]
+WORKSPACE = {"angle_unit": "deg", "phi_y": [-20, 20], "phi_x": [-20, 20], "step": 1}
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def service() -> Iterator[TestClient]:
+    with TestClient(create_app(Settings(workers=1))) as client:
+        yield client
+
+
+def run(*args: str) -> Result:
+    return CliRunner().invoke(cli, list(args), catch_exceptions=False)
+
+
+def without_timing(body: dict[str, Any]) -> dict[str, Any]:
+    return {**body, "stats": {k: v for k, v in body["stats"].items() if k != "solve_time"}}
+
+
+def test_workspace_json_is_the_routes_and_text_summarises_it(service: TestClient) -> None:
+    request = {**WORKSPACE, "mechanism": NEWCOMER, "max_condition": 10}
+    result = run(
+        "workspace",
+        *GRID,
+        "--mechanism",
+        json.dumps(NEWCOMER),
+        "--max-condition",
+        "10",
+        "-f",
+        "json",
+    )
+    assert result.exit_code == 0, result.stderr
+    assert json.loads(result.stdout) == service.post("/v1/workspace", json=request).json()
+    text = run("workspace", *GRID, "--mechanism", json.dumps(NEWCOMER), "--max-condition", "10")
+    lines = text.stdout.splitlines()
+    assert lines[0].startswith(
+        "grid: phi_y -20 .. 20 deg, phi_x -20 .. 20 deg, step 1 deg: 41 x 41"
+    )
+    assert lines[1].startswith("reachable: ") and "unreachable: closure1" in lines[2]
+    assert lines[4].startswith("usable (cond(J) <= 10): ") and "|phi_y|, |phi_x| <" in lines[4]
+
+
+def test_workspace_picture_and_request_file(tmp_path: Path) -> None:
+    request = tmp_path / "grid.json"
+    request.write_text(json.dumps({**WORKSPACE, "step": 2}))
+    out = tmp_path / "map.png"
+    result = run("workspace", str(request), "--working-mode", "negative", "-o", str(out))
+    assert result.exit_code == 0, result.stderr
+    assert out.read_bytes().startswith(PNG)
+    as_json = run(
+        "workspace", str(request), "--working-mode", "negative", "-o", str(tmp_path / "m.json")
+    )
+    assert as_json.exit_code == 0
+    body = json.loads((tmp_path / "m.json").read_text())
+    assert body["working_mode"] == "negative" and body["phi_y"][:2] == [-20.0, -18.0]
+
+
+def test_workspace_refusals_are_the_routes_problems() -> None:
+    result = run("workspace", "--deg", "--phi-y", "20,-20", "--phi-x", "-20,20", "--step", "1")
+    assert result.exit_code == EXIT_INVALID
+    assert json.loads(result.stderr)["field"] == "phi_y"
+    missing = run("workspace", "--deg")
+    assert missing.exit_code == EXIT_INVALID and "phi_y" in missing.stderr
+
+
+def test_mechanism_as_json_text_or_file_on_ik_and_fk(service: TestClient, tmp_path: Path) -> None:
+    file = tmp_path / "mechanism.json"
+    file.write_text(json.dumps(NEWCOMER))
+    for given in (json.dumps(NEWCOMER), str(file)):
+        ik = run("ik", "--deg", "0,0", "10,-5", "--mechanism", given, "--working-mode", "negative")
+        assert ik.exit_code == 0, ik.stderr
+        body = {"orientations": [[0, 0], [10, -5]], "angle_unit": "deg", "mechanism": NEWCOMER,
+                "working_mode": "negative"}  # fmt: skip
+        assert json.loads(ik.stdout) == service.post("/v1/ik", json=body).json()
+        fk = run("fk", "--deg", "60,60", "--mechanism", given)
+        expected = {"actuators": [[60, 60]], "angle_unit": "deg", "mechanism": NEWCOMER}
+        assert json.loads(fk.stdout) == service.post("/v1/fk", json=expected).json()
+    bad = run("ik", "0,0", "--mechanism", "[35, 40]")
+    assert bad.exit_code == 2 and "JSON object" in bad.stderr
+    refused = run("ik", "0,0", "--deg", "--mechanism", '{"alpha1": 95}')
+    assert refused.exit_code == EXIT_INVALID and "mechanism" in json.loads(refused.stderr)["field"]
+
+
+def test_plan_with_a_mechanism_and_end_on_grid(service: TestClient, tmp_path: Path) -> None:
+    request = tmp_path / "eq29.json"
+    request.write_text(json.dumps({**EQ29, "sample_period": 0.002}))
+    args = ["plan", str(request), "--mechanism", json.dumps(NEWCOMER), "--torque", "5,5"]
+    result = run(*args, "--end-on-grid", "--working-mode", "positive")
+    assert result.exit_code == 0, result.stderr
+    body = {**EQ29, "sample_period": 0.002, "mechanism": NEWCOMER, "end_on_grid": True,
+            "working_mode": "positive", "limits": {**EQ29["limits"], "torque": [5, 5]}}  # fmt: skip
+    ours, theirs = json.loads(result.stdout), service.post("/v1/plan", json=body).json()
+    assert without_timing(ours) == without_timing(theirs)
+    assert ours["stats"]["end_on_grid"] >= 1.0 and round(ours["duration"] / 0.002, 9) % 1 == 0
+    ros = run(*args, "--end-on-grid", "-f", "joint_trajectory")
+    last = json.loads(ros.stdout)["points"][-1]["time_from_start"]
+    assert last["nanosec"] % 2_000_000 == 0
+
+
+def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
+    requests = tmp_path / "requests"
+    requests.mkdir()
+    (requests / "a.json").write_text(
+        json.dumps({**EQ29, "limits": {**EQ29["limits"], "torque": [5, 5]}})
+    )
+    out = tmp_path / "plans"
+    result = run(
+        "batch",
+        str(requests),
+        "-o",
+        str(out),
+        "--workers",
+        "1",
+        "--mechanism",
+        json.dumps(NEWCOMER),
+    )
+    assert result.exit_code == 0, result.stderr
+    table1 = run("plan", str(requests / "a.json"))
+    own = json.loads((out / "a.json").read_text())
+    assert own["duration"] != pytest.approx(json.loads(table1.stdout)["duration"], rel=1e-3)
+
+
+def test_a_plan_imports_only_what_it_uses(tmp_path: Path) -> None:
+    request = tmp_path / "eq29.json"
+    request.write_text(json.dumps(EQ29))
+    heavy = ("fastapi", "starlette", "matplotlib", "scipy.interpolate", "toppra", "rosbags", "rich")
+    script = (
+        "import sys, io, contextlib\n"
+        "from api.cli import cli\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        f"    cli.main(['plan', {str(request)!r}], standalone_mode=False)\n"
+        f"print([m for m in {heavy!r} if m in sys.modules])\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
+    )
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
+
+
+# -- --url: a running service ---------------------------------------------------------------
+
+
+def post(url: str, path: str, body: dict[str, Any]) -> bytes:
+    request = urllib.request.Request(
+        url + path, data=json.dumps(body).encode(), headers={"Content-Type": "application/json"}
+    )
+    with urllib.request.urlopen(request, timeout=120) as response:
+        answer: bytes = response.read()
+        return answer
+
+
+@pytest.mark.server
+def test_url_prints_what_the_service_answers(live_server: str, tmp_path: Path) -> None:
+    request = tmp_path / "eq29.json"
+    request.write_text(json.dumps(EQ29))
+    theirs = json.loads(post(live_server, "/v1/plan", EQ29))
+    result = run("plan", str(request), "--url", live_server)
+    assert result.exit_code == 0, result.stderr
+    assert without_timing(json.loads(result.stdout)) == without_timing(theirs)
+    out = tmp_path / "plan.csv"
+    assert run("plan", str(request), "--url", live_server, "-o", str(out)).exit_code == 0
+    assert out.read_bytes() == post(live_server, "/v1/plan.csv", EQ29)
+    ik = run("ik", "--deg", "0,0", "--mechanism", json.dumps(NEWCOMER), "--url", live_server)
+    assert ik.stdout == run("ik", "--deg", "0,0", "--mechanism", json.dumps(NEWCOMER)).stdout
+    grid = run("workspace", *GRID, "--url", live_server)
+    assert grid.exit_code == 0 and grid.stdout == run("workspace", *GRID).stdout
+    picture = run("workspace", *GRID, "--url", live_server, "-f", "png")
+    assert picture.stdout_bytes.startswith(PNG)
+
+
+@pytest.mark.server
+def test_url_problems_exit_as_local_ones(live_server: str, tmp_path: Path) -> None:
+    for body, code, kind in ((UNREACHABLE, EXIT_INVALID, "unreachable"),
+                             (INFEASIBLE, EXIT_SOLVER, "infeasible")):  # fmt: skip
+        request = tmp_path / f"{kind}.json"
+        request.write_text(json.dumps(body))
+        remote, local = run("plan", str(request), "--url", live_server), run("plan", str(request))
+        assert remote.exit_code == local.exit_code == code
+        assert json.loads(remote.stderr)["type"].endswith(kind)
+        assert json.loads(remote.stderr) == json.loads(local.stderr)
+    nobody = run("plan", str(request), "--url", "http://127.0.0.1:9")
+    assert nobody.exit_code == 1 and "cannot reach the service" in nobody.stderr
+
+
+# -- the newcomer's path of docs/cli.md ----------------------------------------------------
+
+
+def newcomer_blocks() -> tuple[str, str]:
+    """The sh block of docs/cli.md's newcomer section, and the text block it prints."""
+    section = CLI_DOC.read_text().split("## A mechanism of your own", 1)[1].split("\n## ", 1)[0]
+    blocks = re.findall(r"```(\w+)\n(.*?)```", section, flags=re.S)
+    (commands,) = [text for lang, text in blocks if lang == "sh"]
+    (printed,) = [text for lang, text in blocks if lang == "text"]
+    return commands, printed
+
+
+def test_the_newcomers_path_of_cli_md_runs_as_written(tmp_path: Path) -> None:
+    commands, printed = newcomer_blocks()
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}"}
+    done = subprocess.run(
+        ["bash", "-e", "-c", commands], cwd=tmp_path, env=env, capture_output=True, text=True
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == printed  # the summary the page shows is the one printed
+    assert (tmp_path / "workspace.png").read_bytes().startswith(PNG)
+    trajectory = json.loads((tmp_path / "trajectory.json").read_text())
+    points = trajectory["points"]
+    stamps = [p["time_from_start"]["sec"] * 10**9 + p["time_from_start"]["nanosec"] for p in points]
+    assert all(t % 2_000_000 == 0 for t in stamps)  # every point on the 500 Hz grid, the last too
+    assert stamps == [2_000_000 * k for k in range(len(stamps))]
+    assert stamps[-1] == 970_000_000 and trajectory["joint_names"] == ["actuator1", "actuator2"]
