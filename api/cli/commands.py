@@ -24,14 +24,21 @@ planner) happen inside the commands, so that a solver process of ``batch`` pins 
 threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
 renders a problem or a picture (benchmarks/perf/cli.py measures it against Python's own import
-of numpy and scipy).
+of numpy and scipy). ``plan`` also runs the toppra method's two scans interpreted
+(``NUMBA_DISABLE_JIT=1`` unless the environment sets it): loading their compiled code, cached
+or not, costs a one-shot process about half a second of numba's start-up, while one plan's
+scans take milliseconds as Python, with the same results bit for bit (the same double operations
+in the same order, planner.planners.reachability). The service's and ``batch``'s solver
+processes, which plan many times, keep them compiled.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, TypeVar
 
@@ -58,6 +65,7 @@ if TYPE_CHECKING:
 __all__ = ["BENCHMARKS", "cli", "main"]
 
 BENCHMARKS = ("paper", "planners", "perf")
+NO_JIT = "NUMBA_DISABLE_JIT"  # set to 1 by a local ``plan`` (see the module's docstring)
 DEFAULT_BATCH_WORKERS = 2  # [-] solver processes of ``batch`` here
 WORKING_MODES = ("positive", "negative")
 F = TypeVar("F", bound=Callable[..., Any])
@@ -192,12 +200,27 @@ def plan(
 
             body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
         else:
-            from api.plan.worker import solve_and_render
+            with _interpreted_scans():
+                from api.plan.worker import solve_and_render
 
-            body = _run_plan(solve_and_render, plan_job(raw, wanted), raw).body
+                body = _run_plan(solve_and_render, plan_job(raw, wanted), raw).body
     except RequestFailed as failed:
         _fail(failed)
     _emit(body, output)
+
+
+@contextlib.contextmanager
+def _interpreted_scans() -> Iterator[None]:
+    """NO_JIT set while numba is first imported (see the module's docstring), unless the
+    environment sets it; the environment as it was afterwards, for processes started later."""
+    if NO_JIT in os.environ or "numba" in sys.modules:
+        yield
+        return
+    os.environ[NO_JIT] = "1"
+    try:
+        yield
+    finally:
+        os.environ.pop(NO_JIT, None)
 
 
 def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:

@@ -47,6 +47,10 @@ MAX_GROWTH = 8.0  # a predicted grid has at most this many times the intervals o
 GRID_SEARCH_ROUNDS = 6  # rescalings of the nominal step towards a mean interval
 ORDER_MIN, ORDER_MAX = 0.5, 3.0  # range of the observed convergence order
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
+# [-] how far (relative) a start speed^2 may lie above the controllable set of limits tightened
+# for their rise between gridpoints (1e-5 to 1e-4 of a limit): a moving robot's start at its
+# limit is taken, and the dense check against the true limits decides
+START_SLACK = 1e-4
 
 
 def solve_piece(
@@ -60,7 +64,7 @@ def solve_piece(
     data = grid_data(actuator_path, grid)
     rows = u_bound_rows(data, limits)
     sets = controllable_sets(data, limits, x1, rows)
-    if sets is None or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] + SLACK:
+    if sets is None or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] * (1 + START_SLACK) + SLACK:
         return None
     x = forward_pass(data, limits, sets, min(max(x0, sets[0, 0]), sets[0, 1]), rows)
     if x is None:
@@ -104,7 +108,8 @@ def _explain_failure(
         return reason
     if piece == 0 and problem.platform is not None and problem.platform.speed > 0.0:
         x1 = problem.boundary_speeds()[0][1]
-        fastest = largest_start_speed(problem.actuator_paths()[0], grid, limits, x1)
+        # on the problem's own limits: the solve's may be tightened for between-gridpoint rises
+        fastest = largest_start_speed(problem.actuator_paths()[0], grid, problem.limits, x1)
         return Infeasible(
             f"the start is too fast to follow the path within the limits: it leaves the start "
             f"pose at {problem.platform.speed:.6g} rad/s, the path can take at most "

@@ -3,8 +3,8 @@
 The test starts ``dask scheduler`` and one ``dask worker`` (one thread, BLAS on one thread, as
 docs/cli.md says to run them) on 127.0.0.1, waits for both (bounded), runs the same batch here
 and on the cluster with the console script, and stops them. The outputs are the same bytes once
-the wall-clock figures (``stats.solve_time`` and its solver's own) are set equal, a problem exactly the same bytes, and
-the summaries the same but for it.
+the wall-clock figures (``stats.solve_time`` and its solver's own) are set equal, a problem
+exactly the same bytes, and the summaries the same but for the solve time.
 """
 
 from __future__ import annotations
@@ -148,4 +148,3 @@ def test_the_cluster_gives_the_local_outputs(tmp_path: Path, scheduler: str) -> 
     rows = [json.loads((tmp_path / d / "summary.json").read_text()) for d in ("here", "there")]
     assert without_timing(rows[0]) == without_timing(rows[1])
     assert {row["status"] for row in rows[1]} == {"ok", "unreachable"}
-

@@ -102,7 +102,7 @@ def progress_done(log: Path) -> int:
     """What the last progress line says was planned."""
     counts = PROGRESS.findall(log.read_text())
     assert counts, log.read_text()
-    done, total = counts[-1]
+    done, _ = counts[-1]
     return int(done)
 
 
@@ -151,7 +151,8 @@ def test_sigint_then_rerun_plans_every_request_once(tmp_path: Path) -> None:
     assert outputs(out) == [f"{name}.json" for name in names]
     assert_whole(out, names)
     rows = summary(out)
-    assert sorted(name for name, row in rows.items() if not row["skipped"]) == sorted([changed, cut])
+    replanned = sorted(name for name, row in rows.items() if not row["skipped"])
+    assert replanned == sorted([changed, cut])
 
 
 @pytest.mark.slow

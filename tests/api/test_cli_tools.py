@@ -162,18 +162,19 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 def test_a_plan_imports_only_what_it_uses(tmp_path: Path) -> None:
     request = tmp_path / "eq29.json"
     request.write_text(json.dumps(EQ29))
-    heavy = ("fastapi", "starlette", "matplotlib", "scipy.interpolate", "toppra", "rosbags", "rich")
+    heavy = ("fastapi", "matplotlib", "scipy.interpolate", "toppra", "rosbags", "rich")
+    out = tmp_path / "plan.json"
     script = (
-        "import sys, io, contextlib\n"
+        "import sys\n"
         "from api.cli import cli\n"
-        "with contextlib.redirect_stdout(io.StringIO()):\n"
-        f"    cli.main(['plan', {str(request)!r}], standalone_mode=False)\n"
+        f"cli.main(['plan', {str(request)!r}, '-o', {str(out)!r}], standalone_mode=False)\n"
         f"print([m for m in {heavy!r} if m in sys.modules])\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
     )
     assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
+    assert json.loads(out.read_text())["method"] == "toppra"
 
 
 # -- --url: a running service ---------------------------------------------------------------

@@ -24,6 +24,7 @@ from planner.errors import (
     SolverTimeout,
     Unreachable,
 )
+from planner.planners.ruckig.brake import braked_plan
 from planner.planners.ruckig.head import head_feasible
 from planner.planners.ruckig.motion import ActuatorMotion, RuckigSegment
 from planner.planners.ruckig.search import pass_through_states
@@ -120,9 +121,34 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     _check_chaining(chaining)
     limits = kinematic_limits(problem.limits)
     _check_rest_to_rest(problem)
-    theta = start_angles(problem)
     check_static_torque(problem)
     moving = MovingStart.of(problem, limits)
+    if moving is None:
+        return _chained(problem, chaining, limits, None, started)
+    try:
+        chained: Trajectory | PlannerError = _chained(problem, chaining, limits, moving, started)
+    except (Unreachable, Infeasible, SolverFailed) as error:
+        if isinstance(error, SolverTimeout):
+            raise
+        chained = error
+    braked = braked_plan(problem, moving, lambda rest: plan_ruckig(rest, chaining))
+    if isinstance(chained, PlannerError) and isinstance(braked, PlannerError):
+        raise braked if braked.field == "start.velocity" else chained
+    found = [t for t in (chained, braked) if isinstance(t, Trajectory)]
+    trajectory = min(found, key=lambda t: t.duration)  # the chain on a tie
+    trajectory.stats.update(solve_time=time.perf_counter() - started)
+    return trajectory
+
+
+def _chained(
+    problem: PlanProblem,
+    chaining: Chaining,
+    limits: KinematicLimits,
+    moving: MovingStart | None,
+    started: float,
+) -> Trajectory:
+    """The chain from the start (rest, or the ``moving`` one), as ``chaining`` says."""
+    theta = start_angles(problem)
     rest = WaypointStates.rest(len(theta), start_rates(problem))
     # the stop chain's duration [s], unscaled; its motion is built only if it is torque-scaled
     stop_duration = _chain_duration(theta, rest, limits, moving)
@@ -142,9 +168,10 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     chosen = planned[name]
     if moving is not None:  # the stop chain's duration under the chosen scales
         stop_duration = _stop_duration_at(theta, rest, limits, moving, chosen)
+        extras.update(braking=_braking(moving, chosen), start_strategy="chain")
     else:
         stop_duration /= math.sqrt(chosen.scale)
-    extras["braking"] = _braking(moving, chosen)
+        extras["braking"] = None
     return _with_stats(theta, limits, planned, name, stop_duration, started, extras, moving)
 
 
@@ -249,16 +276,22 @@ def _stop_duration_at(
     return first.duration(*chain.ends(0), first=True) + scaled / math.sqrt(chosen.scale)
 
 
-def _braking(moving: MovingStart | None, chosen: Planned) -> dict[str, Any] | None:
-    """``stats["braking"]``: where the limits cannot hold the start, the brake pre-trajectory
-    of the returned chain (``duration`` [s], the longer of the actuators', ``durations`` [s]
-    of each) and why it brakes; None elsewhere."""
-    if moving is None or moving.reason is None:
+def _braking(moving: MovingStart, chosen: Planned) -> dict[str, Any] | None:
+    """``stats["braking"]`` of a chain from a start the limits cannot hold: ruckig's brake
+    pre-trajectory in its first segment (``duration`` [s], the longer of the actuators',
+    ``durations`` [s] of each), why it brakes and the ``scale`` of the head's limits; None
+    where they hold it."""
+    if moving.reason is None:
         return None
     motion = chosen.trajectory.motion
     assert isinstance(motion, ActuatorMotion)
     brake = motion.segments[0].brake
-    return {"duration": max(brake), "durations": list(brake), "reason": moving.reason}
+    return {
+        "duration": max(brake),
+        "durations": list(brake),
+        "reason": moving.reason,
+        "scale": _head_scale(chosen),
+    }
 
 
 def _with_stats(

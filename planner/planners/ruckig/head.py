@@ -38,6 +38,7 @@ from planner.planners.ruckig.segment import (
     SegmentPlanner,
     State,
     StateBounds,
+    arrivals,
 )
 from planner.planners.ruckig.start import MovingStart, combined, verify_from_start
 from planner.planners.ruckig.torque import (
@@ -207,9 +208,8 @@ def _head(
         _projected(_paced(waypoint1, pace), bounds)
         for pace in sorted({min(1.0, h * f) for f in HEAD_PACES})
     ]
-    direct = [
-        (waypoint1[0], list(v), list(a)) for v, a in arrivals(moving.state, waypoint1[0], bounds)
-    ]
+    reached = arrivals(moving.state, waypoint1[0], bounds)
+    direct = [(waypoint1[0], list(v), list(a)) for v, a in reached]
     best: tuple[float, RuckigSegment, RuckigSegment] | None = None
     for between in paced + direct:
         first = _plan(moving.state, between, limits, True)

@@ -122,19 +122,19 @@ Candidate = tuple[tuple[float, float], tuple[float, float]]  # (velocity, accele
 REST: Candidate = ((0.0, 0.0), (0.0, 0.0))
 
 
-def _ruckig_input(limits: KinematicLimits) -> Any:
-    """A 2-DoF ruckig InputParameter with ``limits``."""
+def _ruckig_input(limits: KinematicLimits, jerk_margin: float = 0.0) -> Any:
+    """A 2-DoF ruckig InputParameter with ``limits``, the jerk limit ``jerk_margin`` higher."""
     inp = InputParameter(2)
     inp.max_velocity = limits.velocity.tolist()
     inp.max_acceleration = limits.acceleration.tolist()
-    inp.max_jerk = limits.jerk.tolist()
+    inp.max_jerk = (limits.jerk * (1.0 + jerk_margin)).tolist()
     return inp
 
 
 class SegmentPlanner:
     """One ruckig instance planning segments under fixed kinematic limits. ``first_limits``:
     the chain leaves a moving start, and its first segment (``plan``'s ``first``) is planned
-    under these (planner.planners.ruckig.start.MovingStart)."""
+    under these, with the jerk limit START_JERK_MARGIN higher, else exactly."""
 
     def __init__(
         self, limits: KinematicLimits, first_limits: KinematicLimits | None = None
@@ -143,7 +143,10 @@ class SegmentPlanner:
         self.moving_start = first_limits is not None
         self.otg = Ruckig(2)
         self.inp = _ruckig_input(limits)
-        self.first_inp = self.inp if first_limits is None else _ruckig_input(first_limits)
+        self.first_inputs: tuple[Any, ...] = ()
+        if first_limits is not None:
+            margin = _ruckig_input(first_limits, START_JERK_MARGIN)
+            self.first_inputs = (margin, _ruckig_input(first_limits))
         self.scratch = RuckigTrajectory(2)
         self.calls = 0  # segments planned
 
@@ -159,8 +162,9 @@ class SegmentPlanner:
         and most often failing first (on eq. 30 every rejection is a detour): 13.1 us a
         segment, ruckig's calculate 3.9 of it, became 10.4 us."""
         self.calls += 1
-        free = first and self.moving_start
-        inp = self.first_inp if free else self.inp
+        if first and self.moving_start:
+            return self._first(start, target, keep)
+        inp = self.inp
         p0, inp.current_velocity, inp.current_acceleration = start
         p1, inp.target_velocity, inp.target_acceleration = target
         inp.current_position, inp.target_position = p0, p1
@@ -172,8 +176,6 @@ class SegmentPlanner:
             return None
         a0, a1 = p0
         b0, b1 = p1
-        if free:
-            return self._ends_on_target(self._aimed(inp, trajectory, b0, b1), b0, b1, True)
         d0, d1 = b0 - a0, b1 - a1
         slack = POSITION_TOL + OVERSHOOT * max(abs(d0), abs(d1))
         e0, e1 = trajectory.position_extrema
@@ -188,6 +190,27 @@ class SegmentPlanner:
         elif e1.min < b1 - slack or e1.max > a1 + slack:
             return None
         return self._ends_on_target(trajectory, b0, b1, False)
+
+    def _first(self, start: State, target: State, keep: bool) -> Any | None:
+        """The first segment from a moving start: under ``first_inputs`` in turn (the jerk
+        limit START_JERK_MARGIN higher, then exactly: on a near-degenerate profile the first
+        can miss its target by 2e-11 rad, whichever way it is aimed), the first that ends on
+        its target (``_aimed``); it may brake first and leave its waypoints' range."""
+        b0, b1 = target[0]
+        for inp in self.first_inputs:
+            p0, inp.current_velocity, inp.current_acceleration = start
+            p1, inp.target_velocity, inp.target_acceleration = target
+            inp.current_position, inp.target_position = p0, p1
+            trajectory = RuckigTrajectory(2) if keep else self.scratch
+            try:
+                if self.otg.calculate(inp, trajectory) != _WORKING:
+                    continue
+            except RuckigError:
+                continue
+            found = self._ends_on_target(self._aimed(inp, trajectory, b0, b1), b0, b1, True)
+            if found is not None:
+                return found
+        return None
 
     def _aimed(self, inp: Any, trajectory: Any, b0: float, b1: float) -> Any:
         """``trajectory`` planned again, at most RETARGETS times, to a target moved by its

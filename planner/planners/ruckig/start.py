@@ -24,7 +24,6 @@ from planner.model.kinematics import inverse_kinematics
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.planners.ruckig.segment import (
     REST,
-    START_JERK_MARGIN,
     Candidate,
     KinematicLimits,
     SegmentPlanner,
@@ -48,6 +47,7 @@ __all__ = [
     "combined",
     "start_angles",
     "start_rates",
+    "verify_excusing",
     "verify_from_start",
 ]
 
@@ -70,8 +70,7 @@ def start_angles(problem: PlanProblem) -> FloatArray:
 
 def chain_planner(limits: KinematicLimits, moving: MovingStart | None) -> SegmentPlanner:
     """The segment planner of a chain under ``limits`` from a ``moving`` start (its first
-    segment may brake first and leave its waypoints' range, its jerk limit START_JERK_MARGIN
-    higher) or from rest."""
+    segment may brake first and leave its waypoints' range) or from rest."""
     return SegmentPlanner(limits, None if moving is None else moving.limits_at(1.0))
 
 
@@ -120,13 +119,11 @@ class MovingStart:
 
     def limits_at(self, s: float) -> KinematicLimits:
         """The limits of the segments from the start at scale s: velocity sqrt(s),
-        acceleration s, and the jerk unscaled (START_JERK_MARGIN higher). A jerk limit scaled
-        too (s^1.5) would let a start's acceleration carry its velocity further, by
-        a^2 / (2 jerk), above the velocity limit than at s = 1."""
+        acceleration s, and the jerk unscaled. A jerk limit scaled too (s^1.5) would let a
+        start's acceleration carry its velocity further, by a^2 / (2 jerk), above the
+        velocity limit than at s = 1."""
         return KinematicLimits(
-            self.limits.velocity * s**0.5,
-            self.limits.acceleration * s,
-            self.limits.jerk * (1.0 + START_JERK_MARGIN),
+            self.limits.velocity * s**0.5, self.limits.acceleration * s, self.limits.jerk
         )
 
 
@@ -211,16 +208,28 @@ def verify_from_start(
 ) -> Verification:
     """``trajectory.verify(limits)``, except that an ``excused`` actuator's velocity and
     acceleration are not checked during its brake pre-trajectory (the first segment's
-    ``brake``): the check runs densely on the windows between the brake ends, and each ratio
-    is the largest over the windows where it counts (a BrakingVerification)."""
+    ``brake``: ``verify_excusing``)."""
     motion = trajectory.motion
     assert isinstance(motion, ActuatorMotion)
-    pairs = zip(motion.segments[0].brake, excused, strict=True)
-    b0, b1 = (b if e else 0.0 for b, e in pairs)
+    b0, b1 = (b if e else 0.0 for b, e in zip(motion.segments[0].brake, excused, strict=True))
+    return verify_excusing(trajectory, limits, (b0, b1))
+
+
+def verify_excusing(
+    trajectory: Trajectory, limits: Limits, brake: tuple[float, float]
+) -> Verification:
+    """``trajectory.verify(limits)``, except that actuator i's velocity and acceleration are
+    not checked during its first ``brake[i]`` [s]: the check runs densely on the windows
+    between the brake ends, and each ratio is the largest over the windows where it counts
+    (a BrakingVerification, ``trajectory.verify`` itself where nothing is excused)."""
+    b0, b1 = brake
     if not (b0 or b1):
         return trajectory.verify(limits)
+    motion = trajectory.motion
+    assert isinstance(motion, ActuatorMotion)
     total: Verification | None = None
-    for t0, t1 in itertools.pairwise(sorted({0.0, b0, b1, trajectory.duration})):
+    ends = sorted({0.0, b0, b1, trajectory.duration})
+    for t0, t1 in itertools.pairwise(e for e in ends if e <= trajectory.duration):
         window = replace(trajectory, motion=Window(motion, t0, t1), verification=None)
         check = _excusing(window.verify(limits), (t1 <= b0, t1 <= b1))
         total = check if total is None else combined(total, check)

@@ -1,0 +1,58 @@
+"""benchmarks.soak, quick: some 15 s of the mixed plans against a server of its own whose
+solver processes are bounded low (SPM_WORKER_MAX_RSS_MB just above a fresh process), so that
+the bound is met within the run: every answer 200, 422 or 503 with Retry-After, processes
+replaced for memory and counted so (``spm_worker_restarts_total{cause="memory"}``), and once the
+load is over every solver process within the bound."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+
+from benchmarks import soak
+from tests.conftest import REPO_ROOT, Server, clean_env, free_port, server_process
+from tests.conftest import uvicorn_command as command
+
+pytestmark = [pytest.mark.server, pytest.mark.slow]
+
+BOUND_MB = 280  # [MB] a fresh solver process is ~220 MB; a mid-sized plan takes it past this
+SECONDS = 15.0  # [s] of plans (those in flight at the end finish after it)
+
+
+@pytest.fixture(scope="module")
+def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Server]:
+    port = free_port()
+    log = tmp_path_factory.mktemp("soak") / "uvicorn.log"
+    env = {**clean_env(), "SPM_WORKER_MAX_RSS_MB": str(BOUND_MB), "SPM_DRAIN_TIMEOUT": "0"}
+    with server_process(command(port), port, REPO_ROOT, env, log) as running:
+        yield running
+
+
+def test_the_mix_covers_every_method_and_kind_of_limit() -> None:
+    rng = np.random.default_rng(0)
+    drawn = [soak.mixed_plan(rng) for _ in range(400)]
+    bodies = [body for body, _ in drawn]
+    assert {b["method"] for b in bodies} == set(soak.WAYPOINTS)
+    assert {(b["method"], b["objective"]) for b in bodies} == {
+        (m, o) for m, objectives in soak.OBJECTIVES.items() for o in objectives
+    }
+    assert any("acceleration" in b["limits"] for b in bodies)
+    assert any("jerk" in b["limits"] for b in bodies)
+    assert {accept for _, accept in drawn} == set(soak.FORMATS.values())
+    counts = [len(b["waypoints"]) for b in bodies]
+    assert min(counts) == 2 and max(counts) > 100
+
+
+def test_a_quick_soak_keeps_the_solver_processes_bounded(server: Server) -> None:
+    results = soak.run(server.url, SECONDS, clients=2, interval=5.0)
+    assert results["errors"] == 0, results["statuses"]
+    assert results["plans"] > 0 and "200" in results["statuses"]
+    final = results["final"]
+    assert final["restarts"].get("memory", 0) >= 1, results["curve"]
+    assert final["restarts"].get("crash", 0) == 0
+    assert final["workers"], final
+    for worker, resident in final["workers"].items():
+        assert resident <= BOUND_MB * 2**20, (worker, resident / 2**20)
+    assert "Largest worker reading" in soak.render_markdown(results)
