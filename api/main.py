@@ -29,7 +29,7 @@ from fastapi_offline import FastAPIOffline
 from api.access import BearerToken
 from api.body_limit import BodySizeLimit
 from api.browser import SecurityHeaders, add_cors
-from api.client import ClientAddress
+from api.client import ClientAddress, is_api
 from api.drain import Drain
 from api.logs import LogFormat, configure_logging
 from api.media_type import RequireJson
@@ -39,7 +39,7 @@ from api.plan.clients import ClientPlans
 from api.plan.pool import SolverPool
 from api.plan.service import PlanService
 from api.plan.worker import warm_up
-from api.problems import add_problem_handlers, internal_error_handler
+from api.problems import PROBLEM_MEDIA_TYPE, add_problem_handlers, internal_error_handler
 from api.rate_limit import RateLimit
 from api.request_id import RequestId
 from api.routes import api_router
@@ -110,6 +110,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             schemas = schema.setdefault("components", {}).setdefault("schemas", {})
             schemas.update(problem_schemas())
             _state_time_limit(schemas["PlanRequest"], settings)
+            if settings.api_token is not None or settings.api_token_file is not None:
+                _state_bearer(schema)
             app.openapi_schema = schema
         return app.openapi_schema
 
@@ -148,6 +150,22 @@ async def _start(pool: SolverPool) -> None:
         log.exception("the solver processes did not start; /readyz stays 503")
         return
     log.info("%d solver processes ready in %.2f s", pool.size, loop.time() - started)
+
+
+def _state_bearer(schema: dict[str, Any]) -> None:
+    """The bearer token (api.access) in the schema: its scheme, required by every /v1 operation,
+    each of which may then answer 401."""
+    components = schema.setdefault("components", {})
+    components.setdefault("securitySchemes", {})["bearer"] = {"type": "http", "scheme": "bearer"}
+    unauthorized = {
+        "description": "No bearer token, or not the service's (WWW-Authenticate: Bearer)",
+        "content": {PROBLEM_MEDIA_TYPE: {"schema": {"$ref": "#/components/schemas/Problem"}}},
+    }
+    for path, operations in schema.get("paths", {}).items():
+        if is_api(path):
+            for operation in operations.values():
+                operation["security"] = [{"bearer": []}]
+                operation.setdefault("responses", {})["401"] = unauthorized
 
 
 def _state_time_limit(plan_request: dict[str, Any], settings: Settings) -> None:

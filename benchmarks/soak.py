@@ -25,7 +25,7 @@ import re
 import threading
 import time
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -34,16 +34,26 @@ import numpy as np
 
 from benchmarks import server
 
-__all__ = ["WAYPOINTS", "mixed_plan", "render_markdown", "run", "sample_metrics"]
+__all__ = [
+    "QUICK_TIME_LIMIT",
+    "QUICK_WAYPOINTS",
+    "WAYPOINTS",
+    "mixed_plan",
+    "render_markdown",
+    "run",
+    "sample_metrics",
+]
 
 CLIENTS = 3  # [-] threads sending plans: one more than the default solver processes
 SAMPLE_INTERVAL = 10.0  # [s] between two readings of /metrics
 POLL = 0.2  # [s] between two looks at the clients
 HTTP_TIMEOUT = 120.0  # [s] of one request
-TIME_LIMIT = 20.0  # [s] of each drawn plan
+TIME_LIMIT = 10.0  # [s] of each drawn plan
 OK_STATUSES = ("200", "422")
 # [-] the most waypoints drawn, by method: each method's plans up to some seconds (api.plan.cost)
-WAYPOINTS = {"toppra": 300, "socp": 150, "ruckig": 30, "collocation": 120}
+WAYPOINTS = {"toppra": 300, "socp": 150, "ruckig": 30, "collocation": 40}
+QUICK_WAYPOINTS = {"toppra": 50, "socp": 30, "ruckig": 10, "collocation": 12}  # ``--quick``
+QUICK_TIME_LIMIT = 3.0  # [s] of each plan of ``--quick``
 OBJECTIVES = {
     "toppra": ("time",),
     "socp": ("time", "time_effort", "peak_torque"),
@@ -55,14 +65,19 @@ FORMATS = {"json": "application/json", "csv": "text/csv", "png": "image/png"}
 FORMAT_WEIGHTS = (0.8, 0.15, 0.05)
 
 
-def mixed_plan(rng: np.random.Generator) -> tuple[dict[str, Any], str]:
-    """A plan request of the mix (module docstring), and the media type to ask for."""
-    method = str(rng.choice(list(WAYPOINTS)))
-    k = int(rng.integers(2, WAYPOINTS[method] + 1))
+def mixed_plan(
+    rng: np.random.Generator,
+    waypoints: Mapping[str, int] = WAYPOINTS,
+    time_limit: float = TIME_LIMIT,
+) -> tuple[dict[str, Any], str]:
+    """A plan request of the mix (module docstring), and the media type to ask for;
+    ``waypoints``: the most drawn, by method; ``time_limit`` [s] of each."""
+    method = str(rng.choice(list(waypoints)))
+    k = int(rng.integers(2, waypoints[method] + 1))
     turns = rng.uniform(0.2, 2.0) * k / 73.0
     s = np.linspace(0.0, 2.0 * np.pi * turns, k) + rng.uniform(0, 2 * np.pi)
     radius = rng.uniform(3.0, 10.0) * np.linspace(0.4, 1.0, k)  # [deg], inside the workspace
-    waypoints = np.stack([radius * np.sin(s), radius * np.cos(s)], axis=1)
+    path = np.stack([radius * np.sin(s), radius * np.cos(s)], axis=1)
     limits: dict[str, Any] = {
         "torque": [float(rng.uniform(1.5, 4.0))] * 2,
         "velocity": [float(rng.uniform(60.0, 180.0))] * 2,
@@ -73,14 +88,14 @@ def mixed_plan(rng: np.random.Generator) -> tuple[dict[str, Any], str]:
         limits["jerk"] = [float(rng.uniform(5e4, 2e5))] * 2
     objective = str(rng.choice(OBJECTIVES[method]))
     body: dict[str, Any] = {
-        "waypoints": np.round(waypoints, 6).tolist(),
+        "waypoints": np.round(path, 6).tolist(),
         "angle_unit": "deg",
         "method": method,
         "objective": objective,
         "limits": limits,
         "path": "linear" if rng.random() < 0.2 else "spline",
         "sample_period": float(rng.choice([0.001, 0.005, 0.01, 0.02])),
-        "time_limit": TIME_LIMIT,
+        "time_limit": time_limit,
     }
     if objective in ("peak_torque", "effort"):
         body["duration"] = float(0.3 * k + rng.uniform(1.0, 3.0))  # [s] slower than the optimum
@@ -103,11 +118,18 @@ def sample_metrics(base_url: str) -> dict[str, Any]:
     }
 
 
-def _client(base_url: str, seed: int, deadline: float, statuses: Counter[str]) -> None:
+def _client(
+    base_url: str,
+    seed: int,
+    deadline: float,
+    statuses: Counter[str],
+    waypoints: Mapping[str, int],
+    time_limit: float,
+) -> None:
     rng = np.random.default_rng(seed)
     with httpx.Client(base_url=base_url, timeout=HTTP_TIMEOUT) as http:
         while time.monotonic() < deadline:
-            body, accept = mixed_plan(rng)
+            body, accept = mixed_plan(rng, waypoints, time_limit)
             try:
                 response = http.post("/v1/plan", json=body, headers={"Accept": accept})
             except httpx.TransportError:
@@ -125,13 +147,18 @@ def run(
     clients: int = CLIENTS,
     seed: int = 0,
     interval: float = SAMPLE_INTERVAL,
+    waypoints: Mapping[str, int] = WAYPOINTS,
+    time_limit: float = TIME_LIMIT,
 ) -> dict[str, Any]:
-    """Every figure of the module's docstring, ``seconds`` of the mix against ``base_url``."""
+    """Every figure of the module's docstring, ``seconds`` of the mix against ``base_url``
+    (``waypoints`` and ``time_limit``: see ``mixed_plan``)."""
     started = time.monotonic()
     deadline = started + seconds
     statuses: Counter[str] = Counter()
     threads = [
-        threading.Thread(target=_client, args=(base_url, seed + i, deadline, statuses))
+        threading.Thread(
+            target=_client, args=(base_url, seed + i, deadline, statuses, waypoints, time_limit)
+        )
         for i in range(clients)
     ]
     curve = [{"t": 0.0, **sample_metrics(base_url)}]
@@ -192,12 +219,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--max-rss-mb", type=int, help="SPM_WORKER_MAX_RSS_MB (0: never)")
     parser.add_argument("--clients", type=int, default=CLIENTS)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--quick", action="store_true", help="smaller plans (QUICK_WAYPOINTS)")
     args = parser.parse_args(argv)
     env = server.clean_env()
     if args.max_rss_mb is not None:
         env["SPM_WORKER_MAX_RSS_MB"] = str(args.max_rss_mb)
     with server.serve(env) as running:
-        results = run(running.url, 60.0 * args.minutes, args.clients, args.seed)
+        quick = {"waypoints": QUICK_WAYPOINTS, "time_limit": QUICK_TIME_LIMIT}
+        mix: dict[str, Any] = quick if args.quick else {}
+        results = run(running.url, 60.0 * args.minutes, args.clients, args.seed, **mix)
     results["settings"] = {k: v for k, v in env.items() if k.startswith("SPM_")}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "soak.json").write_text(json.dumps(results, indent=2) + "\n")

@@ -38,12 +38,20 @@ import contextlib
 import json
 import os
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any
 
 import click
 
+from api.cli.options import (
+    WORKING_MODES,
+    emit,
+    fail,
+    mechanism_option,
+    url_option,
+    working_mode_option,
+)
 from api.cli.request import (
     RequestFailed,
     build_request,
@@ -55,7 +63,7 @@ from api.cli.request import (
     problem,
     validate,
 )
-from api.cli.workspace import OUTPUTS
+from api.cli.workspace import OUTPUTS, SUFFIXES, workspace_request
 
 if TYPE_CHECKING:
     from api.cli.runners import Runner
@@ -67,50 +75,6 @@ __all__ = ["BENCHMARKS", "cli", "main"]
 BENCHMARKS = ("paper", "planners", "perf")
 NO_JIT = "NUMBA_DISABLE_JIT"  # set to 1 by a local ``plan`` (see the module's docstring)
 DEFAULT_BATCH_WORKERS = 2  # [-] solver processes of ``batch`` here
-WORKING_MODES = ("positive", "negative")
-F = TypeVar("F", bound=Callable[..., Any])
-
-
-def _mechanism_option(command: F) -> F:
-    return click.option(
-        "--mechanism",
-        help="the request's mechanism: JSON text or a JSON file, e.g. "
-        '\'{"alpha1": 35, "alpha2": 40, "beta": 45}\' (angles in angle_unit; mass, radius, '
-        "cog_height, gravity SI; the others keep Table 1)",
-    )(command)
-
-
-def _working_mode_option(command: F) -> F:
-    return click.option(
-        "--working-mode",
-        type=click.Choice(WORKING_MODES),
-        help="the inverse-kinematics branch (default positive)",
-    )(command)
-
-
-def _url_option(command: F) -> F:
-    return click.option(
-        "--url",
-        help="send the request to the service at this URL (e.g. http://127.0.0.1:8000) and "
-        "print what it answers, instead of answering here",
-    )(command)
-
-
-def _fail(failed: RequestFailed) -> None:
-    """Print the service's problem on stderr and exit with its status."""
-    sys.stderr.buffer.write(failed.body.rstrip(b"\n") + b"\n")
-    sys.stderr.flush()
-    raise SystemExit(failed.exit_code) from None
-
-
-def _emit(body: bytes, output: Path | None) -> None:
-    """``body`` on stdout, or into ``output``."""
-    if output is None:
-        sys.stdout.buffer.write(body)
-        sys.stdout.flush()
-    else:
-        output.write_bytes(body)
-        click.echo(f"wrote {output} ({len(body)} bytes)", err=True)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
@@ -169,9 +133,9 @@ def cli() -> None:
     is_flag=True,
     help="slow the plan down to a whole number of sample periods: the last sample on the grid",
 )
-@_mechanism_option
-@_working_mode_option
-@_url_option
+@mechanism_option
+@working_mode_option
+@url_option
 def plan(
     request: Path | None,
     output: Path | None,
@@ -205,8 +169,8 @@ def plan(
 
                 body = _run_plan(solve_and_render, plan_job(raw, wanted), raw).body
     except RequestFailed as failed:
-        _fail(failed)
-    _emit(body, output)
+        fail(failed)
+    emit(body, output)
 
 
 @contextlib.contextmanager
@@ -268,8 +232,8 @@ def _run_plan(fn: Any, job: PlanJob, raw: bytes) -> Rendered:
     show_default=True,
     help="format of every output",
 )
-@_mechanism_option
-@_working_mode_option
+@mechanism_option
+@working_mode_option
 def batch(
     requests: tuple[Path, ...],
     out: Path,
@@ -357,7 +321,7 @@ def _look_up(route: str, body: dict[str, Any], url: str | None = None) -> None:
         else:
             text = _answer_look_up(route, raw, path)
     except RequestFailed as failed:
-        _fail(failed)
+        fail(failed)
     click.echo(text)
 
 
@@ -396,8 +360,8 @@ _LOOK_UP = {"ignore_unknown_options": True}  # so that -10,5 is a pose, not an o
 @click.option("--deg", is_flag=True, help="angles in deg")
 @click.option("--working-mode", type=click.Choice(WORKING_MODES), default="positive")
 @click.option("--null-unreachable", is_flag=True, help="null rows instead of an error")
-@_mechanism_option
-@_url_option
+@mechanism_option
+@url_option
 def ik(
     orientations: tuple[str, ...],
     deg: bool,
@@ -425,8 +389,8 @@ def ik(
 @cli.command(context_settings=_LOOK_UP)
 @click.argument("actuators", nargs=-1, required=True)
 @click.option("--deg", is_flag=True, help="angles in deg")
-@_mechanism_option
-@_url_option
+@mechanism_option
+@url_option
 def fk(actuators: tuple[str, ...], deg: bool, mechanism: str | None, url: str | None) -> None:
     """Platform orientations of actuator angles THETA1,THETA2 ... (the body of /v1/fk; it has
     no working mode: forward kinematics gives the home pose's assembly mode).
@@ -453,8 +417,8 @@ def fk(actuators: tuple[str, ...], deg: bool, mechanism: str | None, url: str | 
 @click.option(
     "--max-condition", type=float, help="the usable region: reachable with cond(J) at most this"
 )
-@_mechanism_option
-@_working_mode_option
+@mechanism_option
+@working_mode_option
 @click.option(
     "-o",
     "--output",
@@ -464,7 +428,7 @@ def fk(actuators: tuple[str, ...], deg: bool, mechanism: str | None, url: str | 
 @click.option(
     "-f", "--format", "fmt", type=click.Choice(OUTPUTS), help="the format (default: text)"
 )
-@_url_option
+@url_option
 def workspace(
     request: Path | None, output: Path | None, fmt: str | None, url: str | None, **members: Any
 ) -> None:
@@ -478,8 +442,8 @@ def workspace(
     """
     from api.cli.workspace import answer, summary
 
-    raw = _workspace_request(request, members)
-    kind = fmt or _WORKSPACE_SUFFIXES.get(output.suffix.lower() if output else "", "text")
+    raw = workspace_request(request, members)
+    kind = fmt or SUFFIXES.get(output.suffix.lower() if output else "", "text")
     try:
         if url is None:
             body = answer(raw, kind)
@@ -490,30 +454,8 @@ def workspace(
             if kind == "text":
                 body = summary(json.loads(body)).encode()
     except RequestFailed as failed:
-        _fail(failed)
-    _emit(body, output)
-
-
-_WORKSPACE_SUFFIXES = {".json": "json", ".png": "png", ".txt": "text"}
-
-
-def _workspace_request(request: Path | None, members: dict[str, Any]) -> bytes:
-    """The body of POST /v1/workspace: REQUEST's, with the options given set."""
-    body: dict[str, Any] = {}
-    if request is not None:
-        loaded = json.loads(request.read_text())
-        if not isinstance(loaded, dict):
-            raise click.BadParameter(f"{request} is not a JSON object", param_hint="REQUEST")
-        body = loaded
-    if members.pop("deg"):
-        body["angle_unit"] = "deg"
-    for name in ("phi_y", "phi_x"):
-        bounds = pair(members.pop(name), f"--{name.replace('_', '-')}")
-        if bounds is not None:
-            body[name] = bounds
-    members["mechanism"] = members_of(members["mechanism"], "--mechanism")
-    body.update({name: value for name, value in members.items() if value is not None})
-    return json.dumps(body).encode()
+        fail(failed)
+    emit(body, output)
 
 
 # ------------------------------------------------------------------------------ serve, bench

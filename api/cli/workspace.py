@@ -1,7 +1,8 @@
 """``spm-planner workspace``: the body of ``POST /v1/workspace`` answered in process (or by a
 service, ``--url``) as JSON, as the route's picture, or as a text summary.
 
-``answer`` gives the bytes of each output, computed by the route's own steps
+``workspace_request`` builds the body from a file and the command's options; ``answer`` gives
+the bytes of each output, computed by the route's own steps
 (api.routes.workspace: ``workspace_of``, ``as_response``, ``as_png``); ``summary`` writes the
 text from the JSON body alone, so that a service's answer reads the same: the grid, the share
 reachable and why the rest is not, the range of cond(J) and, with ``max_condition``, the usable
@@ -12,17 +13,41 @@ box a first path can be drawn in.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from api.cli.request import problem, validate
+import click
+
+from api.cli.request import members_of, pair, problem, validate
 
 if TYPE_CHECKING:
     import numpy as np
 
-__all__ = ["OUTPUTS", "answer", "summary"]
+__all__ = ["OUTPUTS", "SUFFIXES", "answer", "summary", "workspace_request"]
 
 OUTPUTS = ("text", "json", "png")
+SUFFIXES = {".json": "json", ".png": "png", ".txt": "text"}  # of -o, and the output each picks
 PATH = "/v1/workspace"
+
+
+def workspace_request(request: Path | None, members: dict[str, Any]) -> bytes:
+    """The body of POST /v1/workspace: REQUEST's, with the command's options ``members``
+    (deg, phi_y, phi_x as text, mechanism as text, the others as they are) set where given."""
+    body: dict[str, Any] = {}
+    if request is not None:
+        loaded = json.loads(request.read_text())
+        if not isinstance(loaded, dict):
+            raise click.BadParameter(f"{request} is not a JSON object", param_hint="REQUEST")
+        body = loaded
+    if members.pop("deg"):
+        body["angle_unit"] = "deg"
+    for name in ("phi_y", "phi_x"):
+        bounds = pair(members.pop(name), f"--{name.replace('_', '-')}")
+        if bounds is not None:
+            body[name] = bounds
+    members["mechanism"] = members_of(members["mechanism"], "--mechanism")
+    body.update({name: value for name, value in members.items() if value is not None})
+    return json.dumps(body).encode()
 
 
 def answer(raw: bytes, output: str) -> bytes:

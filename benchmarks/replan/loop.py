@@ -11,9 +11,14 @@ state (MuJoCo's actuator angles, rates and accelerations) with the waypoints ahe
 tick's index. The robot keeps following the plan it has until an answer arrives; between two
 servo steps every frame received is handled: a plan is spliced in from the next step on, its
 time 0 being the measured state's time (so at time t the reference is the plan at t - t_meas,
-the latency included). A plan older than the one followed is not spliced. After the last
-step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, which count in the
+the latency included). Not spliced: a plan older than the one followed, and a plan that
+arrives more than MAX_PLAN_AGE after its measurement (stale: the robot is no longer where it
+starts, and the reference would jump by what the two plans parted over that time). After the
+last step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, which count in the
 latencies but are not executed.
+
+A simulation that MuJoCo finds unstable (its bad qpos, qvel or qacc warning) ends the run
+there (``LoopRecord.diverged_at``): MuJoCo would reset it and go on from the home pose.
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -50,12 +55,21 @@ from planner.mujoco.replay import DEFAULT_GAINS, PdGains
 from planner.mujoco.simulation import Simulation
 from planner.start import StartState, platform_start
 
-__all__ = ["DRAIN_TIMEOUT", "OPEN_TIMEOUT", "LoopRecord", "Update", "run_loop"]
+__all__ = [
+    "DRAIN_TIMEOUT",
+    "MAX_PLAN_AGE",
+    "OPEN_TIMEOUT",
+    "LoopRecord",
+    "Update",
+    "run_loop",
+]
 
 FloatArray = NDArray[np.float64]
 
 OPEN_TIMEOUT = 10.0  # [s] to open the WebSocket session
 DRAIN_TIMEOUT = 30.0  # [s] after the last step, for the answers still due
+MAX_PLAN_AGE = 2 * TICK  # [s] a plan arriving later than this after its measurement is stale
+UNSTABLE = ("mjWARN_BADQPOS", "mjWARN_BADQVEL", "mjWARN_BADQACC")  # MuJoCo's divergence warnings
 REST_MODEL = "rigid_body"  # the dynamics model of the torque that holds a pose at rest
 DECLINED_FIELD = "start.velocity"  # the field of a path method's 422 for a start it cannot take
 
@@ -81,6 +95,7 @@ class Update:
     fallback: bool = False  # its plan was a fallback (the plan body's fallback member)
     solve_time: float | None = None  # [s] its plan's stats.solve_time (the planner's own)
     switched: float | None = None  # [s] simulated time it was spliced in (None: never)
+    stale: bool = False  # its plan arrived more than MAX_PLAN_AGE after the measurement
     jump: tuple[float, float] | None = None  # [rad, rad/s] reference change at the splice
 
     @property
@@ -106,6 +121,7 @@ class LoopRecord:
     plans: list[tuple[float, FloatArray]] = field(default_factory=list)  # (t0, phi (N, 2))
     wall_seconds: float = 0.0  # [s] the loop's wall time (drain excluded)
     lag_max: float = 0.0  # [s] how far the simulation fell behind the wall clock at worst
+    diverged_at: float | None = None  # [s] when MuJoCo found the simulation unstable (run ended)
 
 
 class _Loop:
@@ -210,7 +226,8 @@ class _Loop:
         if update.t < self.figure_until:
             orientation = np.asarray(plan["platform"]["orientation"], dtype=float)
             self.record.plans.append((update.t, orientation))
-        if not self.running or update.tick <= self.followed:
+        update.stale = self.running and t - update.t > MAX_PLAN_AGE + 1e-9
+        if not self.running or update.stale or update.tick <= self.followed:
             return
         new = from_plan(plan, update.t, self.dt, self.rest_torque(plan))
         old, i = self.reference, new.index(t)
@@ -243,9 +260,14 @@ class _Loop:
                 return
             self.receive(text, time.perf_counter(), t)
 
+    def warnings(self) -> int:
+        """How many times MuJoCo has warned of an unstable simulation so far."""
+        mj = self.sim.mujoco
+        return sum(int(self.sim.data.warning[getattr(mj.mjtWarning, w)].number) for w in UNSTABLE)
+
     def run(self, ws: ClientConnection) -> None:
-        """Every servo step in real time, a request every tick."""
-        started = time.perf_counter()
+        """Every servo step in real time, a request every tick; stops where MuJoCo diverges."""
+        started, warned = time.perf_counter(), self.warnings()
         for k in range(len(self.record.time)):
             t = k * self.dt
             self.pump(ws, started + t, t)
@@ -253,7 +275,17 @@ class _Loop:
             if k % self.per_tick == 0:
                 self.send(ws, k, t, tau)
             self.sim.step(tau)
+            if self.warnings() > warned:
+                self.record.diverged_at = t
+                self.record = _truncated(self.record, k + 1)
+                break
         self.record.wall_seconds = time.perf_counter() - started
+
+
+def _truncated(record: LoopRecord, steps: int) -> LoopRecord:
+    """``record`` with its first ``steps`` servo steps only."""
+    arrays = ("time", "theta", "theta_dot", "theta_ref", "torque", "feedforward")
+    return replace(record, **{name: getattr(record, name)[:steps] for name in arrays})
 
 
 def run_loop(

@@ -16,6 +16,8 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
   tick: TICK after its own), was superseded, or never came.
 - ``tracking_error_rms``, ``tracking_error_max`` [rad]: |theta - theta_ref| (both actuators,
   Euclidean) over every servo step.
+- ``stale``: plans not spliced for arriving more than MAX_PLAN_AGE after their measurement;
+  ``diverged_at`` [s]: where MuJoCo found the simulation unstable (None: it never did).
 - ``declined``: 422s naming start.velocity; ``refused``: the other problems, by type;
   ``fallbacks``: plans that were a fallback.
 """
@@ -106,6 +108,7 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "updates": len(updates),
         "plans": len(plans),
         "spliced": sum(u.switched is not None for u in plans),
+        "stale": sum(u.stale for u in plans),
         "superseded": sum(u.status == "superseded" for u in updates),
         "unanswered": sum(u.status is None for u in updates),
         "declined": sum(u.declined for u in updates),
@@ -121,5 +124,6 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "simulated_seconds": float(len(record.time) * record.dt),
         "wall_seconds": record.wall_seconds,
         "lag_max": record.lag_max,
+        "diverged_at": record.diverged_at,
     }
     return out

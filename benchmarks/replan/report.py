@@ -67,6 +67,10 @@ def _target_lines(results: dict[str, Any]) -> list[str]:
     return lines
 
 
+def _diverged(at: float | None) -> str:
+    return "" if at is None else f" (MuJoCo found it unstable at {at:.3f} s: the run ended there)"
+
+
 def _detail_lines(results: dict[str, Any]) -> list[str]:
     methods = results["methods"]
     lines = [
@@ -84,8 +88,9 @@ def _detail_lines(results: dict[str, Any]) -> list[str]:
     for name, m in methods.items():
         refused = ", ".join(f"{n} {k.rsplit('/', 1)[-1]}" for k, n in m["refused"].items())
         lines.append(
-            f"- {name}: {m['simulated_seconds']:g} s simulated, {m['plans']} plans "
-            f"({m['spliced']} spliced), {m['superseded']} superseded, {m['unanswered']} "
+            f"- {name}: {m['simulated_seconds']:g} s simulated"
+            f"{_diverged(m['diverged_at'])}, {m['plans']} plans ({m['spliced']} spliced, "
+            f"{m['stale']} stale), {m['superseded']} superseded, {m['unanswered']} "
             f"unanswered, refused: {refused or 'none'}; executed steps over the torque limit "
             f"{m['executed_torque_violations']}, over the rate limit "
             f"{m['executed_velocity_violations']}; largest change of the reference at a splice "

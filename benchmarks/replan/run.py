@@ -92,10 +92,11 @@ def _core(repeats: int, log: Callable[[str], None]) -> float:
 
 
 def _method(
-    base_url: str, name: str, seconds: float, seed: int, sim: Simulation, keep: float
+    base_url: str, name: str, seconds: float, seed: int, keep: float
 ) -> tuple[LoopRecord, dict[str, Any]]:
-    """One method's loop (its solver processes warmed first): the record and its figures,
-    with the server's own mean time per plan over the loop."""
+    """One method's loop (its solver processes warmed first) on a simulation of its own: the
+    record and its figures, with the server's own mean time per plan over the loop."""
+    sim = Simulation(TABLE1)
     warm_up(base_url, name, Settings().workers)
     before = server_plan_seconds(base_url, name)
     ws_url = base_url.replace("http://", "ws://", 1) + "/v1/stream"
@@ -122,7 +123,7 @@ def run(
         m: seconds or (METHODS[m].quick_seconds if quick else METHODS[m].seconds) for m in names
     }
     repeats = QUICK_CORE_REPEATS if quick else CORE_REPEATS
-    sim = Simulation(TABLE1)
+    sim = Simulation(TABLE1)  # its settings are every method's (each runs on one of its own)
     load = [os.getloadavg()]
     per_method: dict[str, dict[str, Any]] = {}
     figure_record: LoopRecord | None = None
@@ -130,7 +131,7 @@ def run(
         cores = [_core(repeats, log)]
         for name in names:
             keep = FIGURE_SECONDS if figure_record is None else 0.0
-            record, figures = _method(server.url, name, durations[name], seed, sim, keep)
+            record, figures = _method(server.url, name, durations[name], seed, keep)
             cores.append(_core(repeats, log))
             figures["core_seconds"] = min(cores[-2:])  # the measurements either side
             add_ratios(figures, figures["core_seconds"])

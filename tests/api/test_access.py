@@ -104,6 +104,15 @@ def test_the_token_is_compared_in_constant_time(
 
 def test_no_token_no_access_control(client: TestClient) -> None:
     assert client.get("/v1/mechanism").status_code == 200
+    assert "securitySchemes" not in client.get("/openapi.json").json()["components"]
+
+
+def test_the_schema_says_the_api_needs_the_token(guarded: TestClient) -> None:
+    schema = guarded.get("/openapi.json").json()
+    assert schema["components"]["securitySchemes"]["bearer"] == {"type": "http", "scheme": "bearer"}
+    plan = schema["paths"]["/v1/plan"]["post"]
+    assert plan["security"] == [{"bearer": []}] and "401" in plan["responses"]
+    assert "security" not in schema["paths"]["/healthz"]["get"]
 
 
 def test_the_token_from_a_file_or_the_environment(tmp_path: Path) -> None:

@@ -136,6 +136,21 @@ def test_plan_with_a_mechanism_and_end_on_grid(service: TestClient, tmp_path: Pa
     assert last["nanosec"] % 2_000_000 == 0
 
 
+def test_end_on_grid_over_http(service: TestClient) -> None:
+    body = {**EQ29, "sample_period": 0.002, "end_on_grid": True, "format": "joint_trajectory"}
+    points = service.post("/v1/plan", json=body).json()["points"]
+    stamps = [p["time_from_start"]["nanosec"] for p in points]
+    assert stamps == [2_000_000 * k for k in range(len(stamps))]
+    plain = service.post("/v1/plan", json={**body, "end_on_grid": False}).json()["points"]
+    assert plain[-1]["time_from_start"]["nanosec"] % 2_000_000 != 0  # what it is for
+    for member in ({"start_speed": 0.5}, {"end_speed": 0.5}, {"sample_period": 0.002,
+                   "start": {"position": [72.46, 75.93], "velocity": [10, 0]}}):  # fmt: skip
+        refused = service.post("/v1/plan", json={**body, **member})
+        assert refused.status_code == 422 and refused.json()["field"] == "end_on_grid", member
+    schema = service.get("/openapi.json").json()["components"]["schemas"]["PlanRequest"]
+    assert schema["properties"]["end_on_grid"]["default"] is False
+
+
 def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
     requests = tmp_path / "requests"
     requests.mkdir()

@@ -97,6 +97,7 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
             assert m[f"{key}_ratio"] == pytest.approx(m[key] / m["core_seconds"], rel=1e-12)
         assert 0 <= m["tracking_error_rms"] <= m["tracking_error_max"]
         assert m["simulated_seconds"] == pytest.approx(METHODS[name].quick_seconds)
+        assert m["diverged_at"] is None  # MuJoCo never found the simulation unstable
     judged = {(t.figure, name) for t in TARGETS for name in t.methods if name in results["methods"]}
     assert {(r["figure"], r["method"]) for r in results["targets"]} == judged
     for row in results["targets"]:

@@ -1,8 +1,9 @@
-"""benchmarks.soak, quick: some 15 s of the mixed plans against a server of its own whose
-solver processes are bounded low (SPM_WORKER_MAX_RSS_MB just above a fresh process), so that
-the bound is met within the run: every answer 200, 422 or 503 with Retry-After, processes
-replaced for memory and counted so (``spm_worker_restarts_total{cause="memory"}``), and once the
-load is over every solver process within the bound."""
+"""benchmarks.soak, quick: some 12 s of the mixed plans (their small form, ``--quick``) against
+a server of its own whose solver processes are bounded low (SPM_WORKER_MAX_RSS_MB just above a
+fresh process), so that the bound is met within the run: every answer 200, 422 or 503 with
+Retry-After, processes replaced for memory and counted so
+(``spm_worker_restarts_total{cause="memory"}``), and once the load is over every solver process
+within the bound."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ from tests.conftest import uvicorn_command as command
 pytestmark = [pytest.mark.server, pytest.mark.slow]
 
 BOUND_MB = 280  # [MB] a fresh solver process is ~220 MB; a mid-sized plan takes it past this
-SECONDS = 15.0  # [s] of plans (those in flight at the end finish after it)
+SECONDS = 12.0  # [s] of plans (those in flight at the end finish after it)
 
 
 @pytest.fixture(scope="module")
@@ -42,11 +43,18 @@ def test_the_mix_covers_every_method_and_kind_of_limit() -> None:
     assert any("jerk" in b["limits"] for b in bodies)
     assert {accept for _, accept in drawn} == set(soak.FORMATS.values())
     counts = [len(b["waypoints"]) for b in bodies]
-    assert min(counts) == 2 and max(counts) > 100
+    assert min(counts) == 2 and max(counts) > 100  # toppra's
 
 
 def test_a_quick_soak_keeps_the_solver_processes_bounded(server: Server) -> None:
-    results = soak.run(server.url, SECONDS, clients=2, interval=5.0)
+    results = soak.run(
+        server.url,
+        SECONDS,
+        clients=2,
+        interval=5.0,
+        waypoints=soak.QUICK_WAYPOINTS,
+        time_limit=soak.QUICK_TIME_LIMIT,
+    )
     assert results["errors"] == 0, results["statuses"]
     assert results["plans"] > 0 and "200" in results["statuses"]
     final = results["final"]

@@ -16,12 +16,20 @@ from dataclasses import replace
 
 import numpy as np
 
+from planner.deadline import Deadline
 from planner.errors import PlannerError
+from planner.planners.collocation.guess import _chain
 from planner.planners.path_problem import assemble, stretched_to, timings_of
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
-__all__ = ["FALLBACKS", "START_RATE_TOLERANCE", "START_TOLERANCE", "objective_value"]
+__all__ = [
+    "FALLBACKS",
+    "FALLBACK_MIN_TIME",
+    "START_RATE_TOLERANCE",
+    "START_TOLERANCE",
+    "objective_value",
+]
 
 # The fallbacks, by the name in stats["fallback"]: when each is returned, and what it is
 FALLBACKS: dict[str, str] = {
@@ -34,6 +42,7 @@ FALLBACKS: dict[str, str] = {
     "ruckig_slowed": "a jerk limit, effort or peak_torque: the ruckig chain played slower, "
     "uniformly, to the duration",
 }
+FALLBACK_MIN_TIME = 2.0  # [s] the ruckig chain's budget at least, though Ipopt spent it all
 START_TOLERANCE = 1e-9  # [rad] a returned motion's first pose is the start's to this
 START_RATE_TOLERANCE = 1e-6  # [rad/s], [rad/s^2] ... and its first rates
 
@@ -67,24 +76,22 @@ def labelled(
 
 
 def _fallback(
-    problem: PlanProblem,
-    guide: Trajectory,
-    chain: Trajectory | None,
-    duration: float | None,
-    error: PlannerError,
+    problem: PlanProblem, guide: Trajectory, duration: float | None, error: PlannerError
 ) -> Trajectory:
     """What a feasible request gets when Ipopt fails (FALLBACKS): without a jerk limit the
-    toppra ``guide``, as it is or slowed uniformly to ``duration``; with one, the ruckig
-    ``chain``, as it is or played slower. Raises ``error`` where none applies (module
-    docstring)."""
+    toppra ``guide``, as it is or slowed uniformly to ``duration``; with one, the ruckig chain
+    (``guess._chain``, planned in what is left of the budget, at least FALLBACK_MIN_TIME), as
+    it is or played slower. Raises ``error`` where none applies (module docstring)."""
     if problem.fallback == "never":
         raise error
     if problem.limits.jerk is None:
         name, motion = _toppra(problem, guide, duration)
-    elif chain is not None:
-        name, motion = _ruckig(problem, chain, duration)
     else:
-        raise error
+        budget = Deadline(max(problem.deadline.remaining(), FALLBACK_MIN_TIME))
+        chain = _chain(replace(problem, deadline=budget))
+        if chain is None:
+            raise error
+        name, motion = _ruckig(problem, chain, duration)
     if motion is None:
         raise error
     check = motion.verification if motion.verification is not None else None

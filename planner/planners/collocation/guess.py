@@ -1,13 +1,18 @@
-"""The collocation NLP's starting points: the ``toppra`` guide, or the ``ruckig`` chain.
+"""The collocation NLP's starting point, the ``toppra`` guide, and the ``ruckig`` chain.
 
 ``_guide`` is the toppra motion on the spline through the waypoints (time-optimal along the
-path, jerk not limited); it is also what the free path is measured against (``plan``) and what
-a failed solve without a jerk limit falls back to (``fallback``). Under a jerk limit the
-toppra motion's acceleration jumps, so its jerk at the collocation knots is far above any
-limit; there ``_chain`` is the ruckig chain through the same waypoints (jerk-limited,
-torque-feasible: a start inside every limit), the starting point and the fallback.
-``_initial_guess`` samples either at the collocation knots as a decision vector
+path, jerk not limited); it is the starting point, what the free path is measured against
+(``plan``) and what a failed solve without a jerk limit falls back to (``fallback``).
+``_initial_guess`` samples it at the collocation knots as a decision vector
 (``structure._Layout``), with the start's rates where the motion leaves a moving start.
+
+Under a jerk limit the guide's acceleration jumps, so its jerk at the knots is far above the
+limit; ``_chain``, the ruckig chain through the same waypoints, keeps every limit, but started
+from it Ipopt takes as many iterations as from the guide (on 10 seeded jerk-limited problems
+of benchmarks.perf.collocation 626 against 603 for minimum time, 150 against 148 for peak
+torque, 80 against 82 for effort: an interior-point method leaves a feasible start's
+neighbourhood at once, and L-BFGS learns its curvature anew either way), at 40-130 ms more a
+plan; so the chain is what a failed jerk-limited solve falls back to, not where it starts.
 """
 
 from __future__ import annotations

@@ -82,9 +82,25 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
         solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
         built.append(_Nlp(solver, stop, layout, lbg, ubg))
         if not warm:
-            shared = _derivatives(solver, structure.objective)
+            shared = {**_derivatives(solver, structure.objective), "expand": False}
             problem = solver.oracle().expand()  # the warm solver's: expanded once
     return built[0], built[1]
+
+
+@lru_cache(maxsize=NLP_CACHE_SIZE)
+def _rescue(structure: _Structure) -> _Nlp:
+    """The exact-Hessian solver of a minimum-time ``structure`` that goes on, warm, from an
+    L-BFGS solve that did not converge in LBFGS_MAX_ITER iterations (``solve._solve``); built
+    when first needed (the Hessian is most of its cost)."""
+    cold, _ = _solvers(structure)
+    stop = DeadlineStop(cold.layout.size, len(cold.lbg), cold.solver.size1_in(1))
+    options = {
+        **_solver_options(structure.objective, True, stop, rescue=True),
+        **_derivatives(cold.solver, "time"),
+        "expand": False,
+    }
+    solver = ca.nlpsol("collocation", "ipopt", cold.solver.oracle().expand(), cast(Any, options))
+    return _Nlp(solver, stop, cold.layout, cold.lbg, cold.ubg)
 
 
 def _build(structure: _Structure, warm: bool = False) -> _Nlp:
@@ -182,3 +198,4 @@ def clear_nlp_cache() -> None:
     """Forget every NLP built in this process: the next plan of each structure builds its own
     (what a cold start costs, measured by ``benchmarks.perf.targets``)."""
     _solvers.cache_clear()
+    _rescue.cache_clear()

@@ -16,13 +16,16 @@ from typing import Any
 
 import casadi as ca
 
-__all__ = ["IPOPT_MAX_ITER", "DeadlineStop"]
+__all__ = ["IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "DeadlineStop"]
 
-# Ipopt iterations per solve at the most: on the seeded problems of benchmarks.perf.collocation
-# the first solve takes 15-70 (jerk limits included), a tightening's warm re-solve 5-35; at
-# ~50 ms an iteration (jerk limits, exact Hessian) the bound is reached in 15 s, within the
-# default time_limit of 30 s.
+# Ipopt iterations per solve at the most, with the exact Hessian: on the seeded problems of
+# benchmarks.perf.collocation a solve takes 8-55 (jerk limits included); at ~40 ms an iteration
+# (jerk limits) the bound is reached in 12 s, within the default time_limit of 30 s.
 IPOPT_MAX_ITER = 300
+# ... with the L-BFGS Hessian (minimum time): 20-70 there, but now and then hundreds (a jerk-
+# limited problem: 285), where the curvature it learns is poor; past this many the solve goes
+# on from its last iterate with the exact Hessian (``nlp._rescue``), which takes 15-30 more
+LBFGS_MAX_ITER = 80
 
 
 class DeadlineStop(ca.Callback):  # type: ignore[misc]
@@ -54,11 +57,14 @@ class DeadlineStop(ca.Callback):  # type: ignore[misc]
         return [int(time.perf_counter() >= self.until)]
 
 
-def _solver_options(objective: str, warm: bool, stop: DeadlineStop) -> dict[str, object]:
+def _solver_options(
+    objective: str, warm: bool, stop: DeadlineStop, rescue: bool = False
+) -> dict[str, object]:
     """The options of the Ipopt solver for ``objective``: quiet, within IPOPT_MAX_ITER
-    iterations, stopped by ``stop`` at the deadline, and the objective's own options
-    (``_ipopt_options``)."""
-    return {
+    iterations (LBFGS_MAX_ITER with the L-BFGS Hessian), stopped by ``stop`` at the deadline,
+    and the objective's own options (``_ipopt_options``); ``rescue``: the exact-Hessian solver
+    that goes on from an L-BFGS solve's last iterate (``nlp._rescue``)."""
+    options: dict[str, object] = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
         "print_time": False,
@@ -68,29 +74,42 @@ def _solver_options(objective: str, warm: bool, stop: DeadlineStop) -> dict[str,
         "error_on_fail": False,
         "expand": True,
         "iteration_callback": stop,
-        **_ipopt_options(objective, warm),
+        **_ipopt_options(objective, warm or rescue),
     }
+    if rescue:
+        options.pop("ipopt.hessian_approximation", None)
+        options["ipopt.mu_strategy"] = "monotone"
+    elif options.get("ipopt.hessian_approximation") == "limited-memory":
+        options["ipopt.max_iter"] = LBFGS_MAX_ITER
+    return options
 
 
 def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement
     (docs/nlp_solvers.md).
 
-    Minimum time: a limited-memory (L-BFGS) Hessian and the adaptive barrier update. The exact
-    Hessian of the torques (inverse kinematics and dynamics at every check point) costs more
-    than all else of an iteration; without it the 4-waypoint minimum-time problem of
-    docs/benchmarks.md takes 24 iterations and no Hessian instead of 39 with one, and the seven
-    problems measured (the paper's eq. 29, four and three waypoints) 0.5-0.8 s instead of
-    0.8-1.2 s each, the same optimum to 2e-6. Effort and peak torque: the exact Hessian (9 and
-    14 iterations on eq. 29 and eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the
-    re-solve after a tightening, ``solve_verified``): from the previous primal-dual point, with
-    small pushes of the bounds, the multipliers and the slacks, so the few changed constraints
-    are repaired in a few iterations, not solved anew.
+    Minimum time: a limited-memory (L-BFGS) Hessian, the adaptive barrier update, and the
+    guide taken as it is (Ipopt's warm-start initialisation with zero multipliers: 378 against
+    403 iterations on 8 seeded 4-waypoint problems; for peak torque it doubled them, so there
+    it is not used). The exact Hessian of the torques (inverse kinematics and dynamics at every
+    check point) costs more than all else of an iteration; past LBFGS_MAX_ITER it takes over
+    (``rescue``). Effort and peak torque: the exact Hessian (9 and 14 iterations on eq. 29 and
+    eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the re-solve after a
+    tightening, ``solve_verified``): from the previous primal-dual point, with small pushes of
+    the bounds, the multipliers and the slacks (1e-9: 130 against 164 re-solve iterations on 8
+    seeded 4-waypoint minimum-time problems with the bounds' and multipliers' alone), so the
+    few changed constraints are repaired in a few iterations, not solved anew. The numbers:
+    docs/nlp_solvers.md.
     """
     options: dict[str, object] = {}
     if objective == "time":
         options.update(
-            {"ipopt.hessian_approximation": "limited-memory", "ipopt.mu_strategy": "adaptive"}
+            {
+                "ipopt.hessian_approximation": "limited-memory",
+                "ipopt.mu_strategy": "adaptive",
+                # the guide as it is (pushed 1e-3 into its bounds, not 1e-2), multipliers 0
+                "ipopt.warm_start_init_point": "yes",
+            }
         )
     if warm:
         options.update(

@@ -1,8 +1,7 @@
 """``plan_collocation``, the collocation method's entry point.
 
 It validates the request, brakes first from a start the limits cannot hold (``braking``),
-plans the starting point (``guess``: the toppra guide, and under a jerk limit the ruckig
-chain), checks that a requested duration is not shorter than the shortest motion, solves
+plans the starting point (``guess``: the toppra guide), checks that a requested duration is not shorter than the shortest motion, solves
 (``solve._solve_verified``) and, if Ipopt fails, answers with a fallback (``fallback``) or,
 with ``problem.fallback == "never"``, the error. A minimum-time plan without a jerk limit is
 never slower than the guide: the guide is a feasible motion of the free path.
@@ -16,7 +15,7 @@ from planner.deadline import Deadline
 from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
 from planner.planners.collocation.braking import brake_first, unheld
 from planner.planners.collocation.fallback import _fallback, labelled
-from planner.planners.collocation.guess import _chain, _guide
+from planner.planners.collocation.guess import _guide
 from planner.planners.collocation.solve import _solve_verified
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
@@ -63,16 +62,14 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
     deadline = problem.deadline
     started = time.perf_counter()
     guide = _guide(problem, deadline)
-    chain = _chain(problem)
-    start = guide if chain is None else chain
     duration = None if problem.objective == "time" else problem.duration
-    shortest = _shortest_duration(problem, start, duration, per_segment, deadline)
+    shortest = _shortest_duration(problem, guide, duration, per_segment, deadline)
     try:
         trajectory = _solve_verified(
-            problem, start, problem.objective, duration, per_segment, deadline
+            problem, guide, problem.objective, duration, per_segment, deadline
         )
     except SolverFailed as error:
-        trajectory = _fallback(problem, guide, chain, duration, error)
+        trajectory = _fallback(problem, guide, duration, error)
     comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         trajectory = _refined_or_guide(problem, guide, trajectory, deadline)
@@ -90,16 +87,16 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
 
 def _shortest_duration(
     problem: PlanProblem,
-    start: Trajectory,
+    guide: Trajectory,
     duration: float | None,
     per_segment: int | None,
     deadline: Deadline,
 ) -> float | None:
-    """The shortest duration [s] of the free path, solved for (from ``start``, the guide or the
-    chain) only when the requested ``duration`` is shorter than the start's (else None);
-    raises Infeasible if it is shorter than the shortest too."""
-    if duration is not None and duration < start.duration:
-        shortest = _solve_verified(problem, start, "time", None, per_segment, deadline).duration
+    """The shortest duration [s] of the free path, solved for only when the requested
+    ``duration`` is shorter than the guide's (else None); raises Infeasible if it is shorter
+    than the shortest too."""
+    if duration is not None and duration < guide.duration:
+        shortest = _solve_verified(problem, guide, "time", None, per_segment, deadline).duration
         if duration < shortest * (1 - 1e-6):
             raise Infeasible(
                 f"the requested duration of {duration:.6g} s is too short for these limits: "

@@ -19,7 +19,7 @@ from planner.deadline import Deadline
 from planner.errors import Infeasible, PlannerError, SolverFailed, SolverTimeout, Unreachable
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
-from planner.planners.collocation.nlp import _build
+from planner.planners.collocation.nlp import _build, _Nlp, _rescue
 from planner.planners.collocation.options import IPOPT_MAX_ITER
 from planner.planners.collocation.structure import (
     _Layout,
@@ -59,24 +59,44 @@ def _solve(
     bounds and constraints), stopped at ``deadline``: the solution, its statistics and its
     multipliers."""
     deadline.check("collocation planner")
-    nlp = _build(structure, warm=multipliers is not None)
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
+    bounds = {"p": params, "lbx": lbx, "ubx": ubx}
     started = time.perf_counter()
-    start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
-    nlp.stop.until = deadline.start + deadline.seconds
-    result = nlp.solver(x0=x0, p=params, lbx=lbx, ubx=ubx, lbg=nlp.lbg, ubg=nlp.ubg, **start)
-    stats = nlp.solver.stats()
-    status = str(stats.get("return_status", "unknown"))
+    nlp = _build(structure, warm=multipliers is not None)
+    result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline)
+    rescued = status == "Maximum_Iterations_Exceeded" and structure.objective == "time"
+    if rescued:  # L-BFGS learnt a poor curvature: on with the exact Hessian, from its iterate
+        last = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
+        x_last = np.asarray(result["x"]).ravel()
+        result, status, more = _run(_rescue(structure), x_last, last, bounds, deadline)
+        iterations += more
     info: dict[str, object] = {
-        "iterations": int(stats.get("iter_count", 0)),
+        "iterations": iterations,
         "solver_status": status,
         "objective_value": float(result["f"]),
         "ipopt_time": time.perf_counter() - started,
+        "exact_hessian_rescue": rescued,
     }
     if status not in SUCCESS:
-        raise _status_error(status, int(stats.get("iter_count", 0)), deadline)
+        raise _status_error(status, iterations, deadline)
     lam = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
     return np.asarray(result["x"]).ravel(), info, lam
+
+
+def _run(
+    nlp: _Nlp,
+    x0: FloatArray,
+    multipliers: tuple[FloatArray, FloatArray] | None,
+    bounds: dict[str, FloatArray],
+    deadline: Deadline,
+) -> tuple[dict[str, Any], str, int]:
+    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at ``deadline``:
+    its result, its return status and its iterations."""
+    start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
+    nlp.stop.until = deadline.start + deadline.seconds
+    result = nlp.solver(x0=x0, lbg=nlp.lbg, ubg=nlp.ubg, **bounds, **start)
+    stats = nlp.solver.stats()
+    return result, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
 
 
 def _status_error(status: str, iterations: int, deadline: Deadline) -> PlannerError:

@@ -2,14 +2,19 @@
 
 The waypoints' actuator images are joined by ruckig segments, chained at rest (``"stop"``) or
 through searched waypoint states (``"pass_through"``), then slowed uniformly until the torque
-limits hold. The method, its choices and its ``stats``: docs/ruckig.md. The modules, one
-concern each:
+limits hold; from rest at the first waypoint or from the robot's measured state. The method,
+its choices and its ``stats``: docs/ruckig.md. The modules, one concern each:
 
 - ``motion``: a segment's constant-jerk phases, evaluated exactly; the chain as a JerkMotion;
 - ``segment``: one ruckig segment between two waypoint states, and whether it is admissible;
 - ``reference``: the reference motion and the dynamic programme that starts the search;
 - ``search``: the local search of the pass-through states (why it is built so, measured);
 - ``torque``: the uniform slow-down that meets the torque limits, and the static check;
+- ``start``: a moving start (the measured state as waypoint 0's), and the check that excuses
+  its brake;
+- ``head``: a chain from a moving start made torque-feasible (its tail slowed, its head
+  planned again);
+- ``brake``: the fallback from a moving start, braking to rest first;
 - ``chaining``: ``plan_ruckig``, the entry point.
 """
 

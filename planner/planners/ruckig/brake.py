@@ -21,7 +21,14 @@ from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
-from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchronization
+from ruckig import (
+    ControlInterface,
+    InputParameter,
+    Result,
+    Ruckig,
+    RuckigError,
+    Synchronization,
+)
 from ruckig import Trajectory as RuckigTrajectory
 
 from planner.errors import (
@@ -39,12 +46,13 @@ from planner.problem import PlanProblem
 from planner.start import StartState
 from planner.trajectory import Trajectory
 
-__all__ = ["BRAKE_RTOL", "BRAKE_STEPS", "brake_first", "braked_plan"]
+__all__ = ["BRAKE_MIN_SCALE", "BRAKE_RTOL", "BRAKE_STEPS", "brake_first", "braked_plan"]
 
 FloatArray = NDArray[np.float64]
 
-BRAKE_STEPS = 24  # torque-checked brakings at the most (halvings, then bisection)
+BRAKE_STEPS = 16  # torque-checked brakings at the most (halvings, then bisection)
 BRAKE_RTOL = 1e-3  # the largest passing scale of the braking is known this closely (relative)
+BRAKE_MIN_SCALE = 1.0 / 64  # halvings stop here: gentler braking travels too far to help
 
 
 def brake_first(
@@ -68,7 +76,7 @@ def brake_first(
     stats = dict(after.stats)
     stats["braking"] = {
         "duration": braking.duration,
-        "reason": moving.reason or "braking to rest first is faster than any chain from the start",
+        "reason": moving.reason or "no chain from the start holds the limits",
         "scale": scale,
         "pose": rest.geometry.waypoints[0].tolist(),
     }
@@ -82,34 +90,51 @@ def _braking(problem: PlanProblem, moving: MovingStart) -> tuple[Trajectory, flo
     acceleration = np.maximum(moving.limits.acceleration, np.abs(moving.state[2]))
     low, high = 0.0, 1.0
     best: Trajectory | None = None
+    least: tuple[float, float] | None = None  # the torque ratios of the gentlest failing check
     s = 1.0
     for _ in range(BRAKE_STEPS):
         problem.deadline.check("ruckig planner (braking the start)")
         candidate = _brake(problem, moving, acceleration * s)
-        if candidate is not None and candidate.verification is not None:
+        check = None if candidate is None else candidate.verification
+        if candidate is not None and check is not None and check.ok:
             low, best = s, candidate
         else:
             high = s
+            least = least if check is None else check.max_torque_ratio
         if best is not None and high - low <= BRAKE_RTOL * high:
+            break
+        if best is None and s / 2 < BRAKE_MIN_SCALE:
             break
         s = s / 2 if best is None else (low + high) / 2
     if best is None:
-        velocity = ", ".join(f"{v:.6g}" for v in moving.state[1])
-        raise Infeasible(
-            f"start.velocity ({velocity}) rad/s is too fast to stop within the torque limits "
-            f"{list(problem.limits.torque)} N m: no braking with the acceleration limits "
-            f"scaled down to {high:.3g} holds them; a slower start is needed",
-            field="start.velocity",
-        )
+        raise _too_fast(problem, moving, high, least)
     return best, low
+
+
+def _too_fast(
+    problem: PlanProblem, moving: MovingStart, smallest: float, least: tuple[float, float] | None
+) -> Infeasible:
+    """The error where no braking tried, down to acceleration limits scaled by ``smallest``,
+    holds the torque limits; ``least``: the torque ratios of the last (gentlest) one checked."""
+    velocity = ", ".join(f"{v:.6g}" for v in moving.state[1])
+    torque = np.asarray(problem.limits.torque, dtype=float)
+    message = (
+        f"start.velocity ({velocity}) rad/s is too fast to stop within the torque limits "
+        f"({torque[0]:.4g}, {torque[1]:.4g}) N m: no braking to rest with the acceleration "
+        f"limits scaled down to {smallest:.3g} holds them"
+    )
+    if least is not None:
+        need = np.asarray(least) * torque
+        message += f" (the gentlest needs ({need[0]:.4g}, {need[1]:.4g}) N m)"
+    return Infeasible(message, field="start.velocity")
 
 
 def _brake(
     problem: PlanProblem, moving: MovingStart, acceleration: FloatArray
 ) -> Trajectory | None:
     """The ruckig braking to rest under the ``acceleration`` limits [rad/s^2] and the jerk
-    limits, with its passing dense check; None where ruckig finds none, it leaves the
-    workspace or fails the check."""
+    limits, with its dense check (passing or not); None where ruckig finds none or it leaves
+    the workspace."""
     inp = InputParameter(2)
     inp.control_interface = ControlInterface.Velocity
     inp.synchronization = Synchronization.No
@@ -119,7 +144,10 @@ def _brake(
     inp.max_acceleration = acceleration.tolist()
     inp.max_jerk = moving.limits.jerk.tolist()
     out = RuckigTrajectory(2)
-    if Ruckig(2).calculate(inp, out) != Result.Working or not out.duration > 0.0:
+    try:
+        if Ruckig(2).calculate(inp, out) != Result.Working or not out.duration > 0.0:
+            return None
+    except (RuckigError, ValueError):  # an error code the Python enum lacks: ValueError
         return None
     motion = ActuatorMotion((RuckigSegment.from_ruckig(out),), problem.mech, problem.mode)
     trajectory = ruckig_trajectory(problem, motion)
@@ -128,7 +156,7 @@ def _brake(
         check = verify_excusing(trajectory, problem.limits, (excused[0], excused[1]))
     except Unreachable:
         return None
-    return replace(trajectory, verification=check) if check.ok else None
+    return replace(trajectory, verification=check)
 
 
 def braked_plan(

@@ -123,21 +123,23 @@ def plan_ruckig(problem: PlanProblem, chaining: Chaining = "auto") -> Trajectory
     _check_rest_to_rest(problem)
     check_static_torque(problem)
     moving = MovingStart.of(problem, limits)
-    if moving is None:
-        return _chained(problem, chaining, limits, None, started)
     try:
-        chained: Trajectory | PlannerError = _chained(problem, chaining, limits, moving, started)
+        return _chained(problem, chaining, limits, moving, started)
     except (Unreachable, Infeasible, SolverFailed) as error:
-        if isinstance(error, SolverTimeout):
+        if moving is None or isinstance(error, SolverTimeout):
             raise
-        chained = error
+        chained = error  # from a moving start: brake to rest first
     braked = braked_plan(problem, moving, lambda rest: plan_ruckig(rest, chaining))
-    if isinstance(chained, PlannerError) and isinstance(braked, PlannerError):
-        raise braked if braked.field == "start.velocity" else chained
-    found = [t for t in (chained, braked) if isinstance(t, Trajectory)]
-    trajectory = min(found, key=lambda t: t.duration)  # the chain on a tie
-    trajectory.stats.update(solve_time=time.perf_counter() - started)
-    return trajectory
+    if isinstance(braked, PlannerError):
+        if braked.field != "start.velocity":
+            raise chained
+        raise Infeasible(
+            f"{braked.message}, nor does a chain from it ({chained.message}): possible are a "
+            "slower start, or higher torque limits",
+            field="start.velocity",
+        ) from chained
+    braked.stats.update(solve_time=time.perf_counter() - started, chain_failure=chained.message)
+    return braked
 
 
 def _chained(

@@ -6,19 +6,22 @@ Played 1/sqrt(s) times slower a chain keeps its curve and every torque becomes
 would be scaled too. So the chain is cut at waypoint m (2 where waypoint 1 is passed moving,
 else 1): the tail from waypoint m is slowed as a chain from rest is (``torque_feasible``: the
 largest s, verified); the head from the start to waypoint m is planned again from the exact
-start, under kinematic limits of its own scale h (``MovingStart.limits_at``: velocity
+start under kinematic limits of its own scale h (``MovingStart.limits_at``: velocity
 sqrt(h), acceleration h, the jerk unscaled), to waypoint m's state at s.
 
 Why the head has its own scale: a start taken from a torque-limited plan keeps that plan's
-pace, which the chain's s need not be (re-planned, the chain ahead is another), and a start
-on a limit of its pace leaves no room: re-planning eq. 30's every 4th waypoint (2.5 N m) from
-its own plan's state at half its duration (a plan at s = 0.434), the first segment under the
-limits at s = 0.371 (the tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead,
-and detours for 0.48 s. The head scales tried run from 1 down by HEAD_STEP (a faster head
-needs more torque), the first whose head passes the dense check refined by bisection
-(HEAD_REFINE); a head slower than the tail slows the tail to its scale. A moving waypoint 1
-takes, of its state in the chain paced at h times each of HEAD_PACES (projected onto the
-limits), the one from which the two head segments are admissible and shortest together.
+pace, which the new chain's s need not be, and a start on a limit of its pace leaves no room.
+Measured re-planning eq. 30's every 4th waypoint (2.5 N m) from its own plan's state at half
+its duration (a plan at s = 0.434): the first segment under the limits at s = 0.371 (the
+tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead, and detours for 0.48 s.
+The head scales tried start at 1; after a failing one the next is a HEAD_STEP lower, or just
+below the bound its samples' torques give where that is closer (``scale_bound``: the head
+is no exact time scaling, so an estimate, and a head over it fails without the dense check);
+the first head that passes its dense check is refined by HEAD_REFINE bisections towards the
+failing scale above. A head slower than the tail slows the tail to its scale. A moving
+waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES (projected onto the
+limits) and the states the start reaches directly (``arrivals``), the one from which the two
+head segments are admissible and shortest together.
 """
 
 from __future__ import annotations
@@ -44,6 +47,7 @@ from planner.planners.ruckig.start import MovingStart, combined, verify_from_sta
 from planner.planners.ruckig.torque import (
     Planned,
     ruckig_trajectory,
+    scale_bound,
     torque_feasible,
     verify_chain,
 )
@@ -54,15 +58,19 @@ __all__ = [
     "HEAD_MIN_SCALE",
     "HEAD_PACES",
     "HEAD_REFINE",
+    "HEAD_RTOL",
     "HEAD_STEP",
+    "HEAD_TRIES",
     "head_feasible",
 ]
 
 FloatArray = NDArray[np.float64]
 
 HEAD_STEP = 0.7  # the head scales tried: 1, then each this times the one before
-HEAD_MIN_SCALE = 1e-3  # ... down to this: below it the start is too fast to stop
-HEAD_REFINE = 4  # bisections between the first passing head scale and the one above
+HEAD_MIN_SCALE = 0.05  # ... down to this: slower than that, braking first is the answer
+HEAD_REFINE = 3  # bisections between the first passing head scale and the one above
+HEAD_TRIES = 12  # head scales tried at the most, besides the bisections
+HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried
 # waypoint 1's state in the head at scale h: the chain's paced at h times one of these
 HEAD_PACES = (0.7, 0.85, 1.0, 1.2, 1.4, 1.7, 2.0, 2.5, 3.0)
 
@@ -94,15 +102,15 @@ def head_feasible(
     failures: list[str] = []  # why each head scale failed
     above: float | None = None  # the lowest head scale that failed
     h, tries = 1.0, 0
-    while h >= HEAD_MIN_SCALE:
+    while h >= HEAD_MIN_SCALE and tries < HEAD_TRIES:
         deadline.check(f"ruckig planner (the head of the {name} chain from the start)")
-        head = _checked_head(problem, moving, chain, tail, h, failures)
+        head, bound = _checked_head(problem, moving, chain, tail, h, name, failures)
         tries += 1
         if head is not None:
             for _ in range(HEAD_REFINE if above is not None else 0):
                 assert above is not None
                 mid = math.sqrt(h * above)
-                again = _checked_head(problem, moving, chain, tail, mid, [])
+                again, _ = _checked_head(problem, moving, chain, tail, mid, name, [])
                 tries += 1
                 if again is None:
                     above = mid
@@ -113,7 +121,11 @@ def head_feasible(
                 planned.trajectory.stats.update(head_scale=h, head_tries=tries)
                 return replace(planned, steps=planned.steps + tries)
             failures.append(f"at head scale {h:.3g} the tail slowed to it fails its check")
-        above, h = h, h * HEAD_STEP
+            bound = None
+        # down a step, or to just below the failing head's own bound where that is closer
+        step = h * HEAD_STEP
+        closer = None if bound is None or bound >= h else bound * (1.0 - HEAD_RTOL)
+        above, h = h, step if closer is None else max(closer, step * HEAD_STEP)
     raise _too_fast(problem, moving, failures)
 
 
@@ -141,27 +153,34 @@ def _checked_head(
     chain: Chain,
     tail: _Tail,
     h: float,
+    name: str,
     failures: list[str],
-) -> _Head | None:
+) -> tuple[_Head | None, float | None]:
     """The head at scale h (to the tail at the lower of its scale and h) with its passing
-    dense check, or None where it fails (why, appended to ``failures``)."""
+    dense check, or None where it fails (why, appended to ``failures``); and the bound on h
+    its samples' torques give (``scale_bound``, as if it played slower: an estimate), None
+    where there is none. A head whose bound is below h fails without the dense check."""
     try:
         head = _head(moving, chain, tail.cut, h, min(tail.scale, h))
         if head is None:
             failures.append(f"at head scale {h:.3g} no admissible head")
-            return None
+            return None, None
         played = ruckig_trajectory(problem, ActuatorMotion(head, problem.mech, problem.mode))
+        bound = scale_bound(problem, played, h, name)
+        if bound < h:
+            failures.append(f"at head scale {h:.3g} its torques allow {bound:.3g}")
+            return None, bound
         check = verify_from_start(played, problem.limits, moving.excused)
     except (Unreachable, Infeasible, SolverFailed) as error:
         if isinstance(error, SolverTimeout):
             raise
         failures.append(f"at head scale {h:.3g}: {error.message}")
-        return None
+        return None, None
     if not check.ok:
         ratio = check.max_torque_ratio
         failures.append(f"at head scale {h:.3g} torque ratios ({ratio[0]:.4g}, {ratio[1]:.4g})")
-        return None
-    return head, replace(played, verification=check)
+        return None, None
+    return (head, replace(played, verification=check)), bound
 
 
 def _assembled(
@@ -247,14 +266,12 @@ def _projected(state: State, bounds: StateBounds) -> State:
 
 
 def _too_fast(problem: PlanProblem, moving: MovingStart, failures: list[str]) -> Infeasible:
-    """The error where no head scale held the limits: the start is too fast to stop."""
-    velocity = ", ".join(f"{v:.6g}" for v in moving.state[1])
+    """The error where no head scale held the limits."""
     limit = ", ".join(f"{x:.4g}" for x in problem.limits.torque)
     last = failures[-1] if failures else "none planned"
     return Infeasible(
-        f"start.velocity ({velocity}) rad/s is too fast to stop within the torque limits "
-        f"({limit}) N m: no plan from it holds them, its first segments under kinematic limits "
-        f"scaled by factors down to {HEAD_MIN_SCALE:g} ({last}); a slower start, or higher "
-        "torque limits, is needed",
+        f"no chain from the start holds the torque limits ({limit}) N m with its first "
+        f"segments under kinematic limits scaled by factors down to {HEAD_MIN_SCALE:g} "
+        f"(last: {last})",
         field="start.velocity",
     )

@@ -205,7 +205,7 @@ class SegmentPlanner:
             try:
                 if self.otg.calculate(inp, trajectory) != _WORKING:
                     continue
-            except RuckigError:
+            except (RuckigError, ValueError):  # ValueError: a code the Result enum lacks
                 continue
             found = self._ends_on_target(self._aimed(inp, trajectory, b0, b1), b0, b1, True)
             if found is not None:
@@ -227,7 +227,7 @@ class SegmentPlanner:
             try:
                 if self.otg.calculate(inp, trajectory) != _WORKING:
                     break
-            except RuckigError:
+            except (RuckigError, ValueError):
                 break
         return trajectory
 

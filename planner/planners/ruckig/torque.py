@@ -187,6 +187,12 @@ def _largest_scale(
     return s * float(np.min(ratio))
 
 
+def scale_bound(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:
+    """The largest scale that the torques on the samples of ``trajectory`` (planned at scale
+    s) allow if it were played slower (``_largest_scale``)."""
+    return _largest_scale(problem, trajectory, s, name)
+
+
 @dataclass(frozen=True)
 class Planned:
     trajectory: Trajectory  # carries its passing verification
