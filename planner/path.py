@@ -13,8 +13,8 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.interpolate import CubicSpline, PPoly
 
-from planner.cubic import Cubic, spline
 from planner.errors import InvalidInput, Unreachable
 from planner.model.dynamics import PathTorqueCoefficients, path_torque_coefficients
 from planner.model.kinematics import (
@@ -91,7 +91,7 @@ class PathPiece:
     pose before them).
     """
 
-    spline: Cubic  # a cubic: 4 coefficients per interval, (4, intervals, 2)
+    spline: PPoly  # a cubic: 4 coefficients per interval, (4, intervals, 2)
     knots: FloatArray
     first_waypoint: int
 
@@ -169,16 +169,16 @@ def make_path(
             points[-1] = points[0]
         if moving:
             assert start is not None
-            curve = _spline_leaving(knots, points, start)
+            curve: PPoly = _spline_leaving(knots, points, start)
         else:
-            curve = spline(knots, points, periodic=bool(closed))
+            curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
         pieces: tuple[PathPiece, ...] = (PathPiece(curve, knots, -offset),)
     else:
         pieces = tuple(
             PathPiece(
                 _cubic_leaving(chords[0], points[0], points[1], start)
                 if i == 0 and moving and start is not None
-                else spline([0.0, chords[i]], points[i : i + 2]),
+                else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
                 np.array([0.0, chords[i]]),
                 i - offset,
             )
@@ -190,16 +190,18 @@ def make_path(
     return path
 
 
-def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> Cubic:
+def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
     """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
     derivatives at s = 0 are ``start.tangent`` and ``start.curvature`` (PathStart)."""
     assert start.tangent is not None and start.curvature is not None
     h = START_BREAK_SHARE * knots[1]
     breaks = np.concatenate([[0.0, h], knots[1:]])
 
-    def through(extra: FloatArray) -> Cubic:
+    ends = ((1, start.tangent), (2, np.zeros(2)))
+
+    def through(extra: FloatArray) -> CubicSpline:
         rows = np.vstack([points[:1], extra[None], points[1:]])
-        return spline(breaks, rows, start_slope=start.tangent)
+        return CubicSpline(breaks, rows, axis=0, bc_type=ends)
 
     guess = points[0] + start.tangent * h + 0.5 * start.curvature * h**2
     base = through(guess)(0.0, 2)
@@ -209,13 +211,13 @@ def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> 
     return through(guess + shift)
 
 
-def _cubic_leaving(length: float, p0: FloatArray, p1: FloatArray, start: PathStart) -> Cubic:
+def _cubic_leaving(length: float, p0: FloatArray, p1: FloatArray, start: PathStart) -> PPoly:
     """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and second
     derivatives at s = 0."""
     assert start.tangent is not None and start.curvature is not None
     c1, c2 = start.tangent, 0.5 * start.curvature
     c3 = (p1 - p0 - c1 * length - c2 * length**2) / length**3
-    return Cubic(np.array([0.0, length]), np.stack([c3, c2, c1, p0])[:, None, :])
+    return PPoly(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
 
 
 def _reject_duplicates(points: FloatArray, chords: FloatArray, offset: int) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
 from planner.model.workspace import WorkspaceGrid
@@ -21,10 +22,12 @@ from planner.plotting import ANGLE_UNITS, AngleUnit, figure_png, new_figure
 
 __all__ = ["CONDITION_SHADE_MAX", "WORKSPACE_SIZE", "plot_workspace"]
 
+FloatArray = NDArray[np.float64]
 WORKSPACE_SIZE = (900, 760)  # [pixel] (width, height) of the picture
 CONDITION_SHADE_MAX = 1e3  # [-] cond(J) at the darkest shade: above it, all the same
 UNREACHABLE_COLOR = "0.88"  # light grey
 BOUNDARY_STYLE: dict[str, Any] = {"color": "k", "linewidth": 1.4}
+SINGLE_CELL = 1e-3  # [rad] the width a one-pose axis is drawn with, when no step tells it
 USABLE_STYLE: dict[str, Any] = {"color": "tab:red", "linewidth": 1.4, "linestyle": "--"}
 
 
@@ -49,19 +52,14 @@ def plot_workspace(
     scale = 180.0 / np.pi if angle_unit == "deg" else 1.0
     figure = new_figure(size)
     axes = figure.add_subplot()
-    y, x = grid.phi_y * scale, grid.phi_x * scale
-    axes.pcolormesh(
-        y,
-        x,
-        np.where(grid.reachable, 0.0, 1.0),
-        cmap=ListedColormap(["white", UNREACHABLE_COLOR]),
-    )
+    # each pose the centre of its cell: the edges of the cells along each axis
+    y, x = _edges(grid.phi_y, grid.phi_x) * scale, _edges(grid.phi_x, grid.phi_y) * scale
+    reachable = np.where(grid.reachable, 0.0, 1.0)
+    axes.pcolormesh(y, x, reachable, cmap=ListedColormap(["white", UNREACHABLE_COLOR]))
     condition = np.ma.masked_invalid(grid.condition)
     if condition.count():
         top = float(min(max(condition.max(), 1.0 + 1e-9), CONDITION_SHADE_MAX))
-        mesh = axes.pcolormesh(
-            y, x, condition, cmap="viridis_r", norm=LogNorm(1.0, top), shading="nearest"
-        )
+        mesh = axes.pcolormesh(y, x, condition, cmap="viridis_r", norm=LogNorm(1.0, top))
         figure.colorbar(mesh, ax=axes, label="cond(J) [-]", extend="max")
     for k, ring in enumerate(grid.boundary):
         axes.plot(*(ring * scale).T, label="reachable" if k == 0 else None, **BOUNDARY_STYLE)
@@ -80,3 +78,14 @@ def plot_workspace(
         share += f", {100 * grid.usable_fraction:.1f} % usable"
     axes.set_title(f"{title}: {share}" if title else share)
     return figure_png(figure)
+
+
+def _edges(axis: FloatArray, other: FloatArray) -> FloatArray:
+    """The cell edges (len + 1,) [rad] of an evenly spaced ``axis``, each pose a cell about it;
+    a one-pose axis gets the other axis's step, or SINGLE_CELL."""
+    if len(axis) > 1:
+        step = axis[1] - axis[0]
+    else:
+        step = other[1] - other[0] if len(other) > 1 else SINGLE_CELL
+    edges: FloatArray = np.concatenate([axis - 0.5 * step, axis[-1:] + 0.5 * step])
+    return edges

@@ -27,7 +27,7 @@ import json
 import math
 import signal
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -226,7 +226,7 @@ class Stop:
 
     signals: int = 0
     abandon: asyncio.Event = field(default_factory=asyncio.Event)
-    on_first: Any = None  # called at the first signal (the progress bar says so)
+    on_first: Callable[[], object] | None = None  # at the first signal (the progress bar)
 
     def __call__(self) -> None:
         self.signals += 1
@@ -276,6 +276,8 @@ async def run_batch(
         if feeders:
             everything = asyncio.gather(*feeders)
             await asyncio.wait((everything, abandoned), return_when=asyncio.FIRST_COMPLETED)
+            if everything.done():
+                everything.result()  # a failure of the batch itself (each plan's is caught)
         if stop.abandon.is_set():
             for feeder in feeders:
                 feeder.cancel()

@@ -8,6 +8,7 @@ from api.limits import (
     DEFAULT_CACHE_BYTES,
     DEFAULT_MAX_BODY_BYTES,
     DEFAULT_MAX_TIME_LIMIT,
+    DEFAULT_WORKER_MAX_RSS_MB,
     DEFAULT_WORKERS,
     MAX_DEFAULT_DRAIN_TIMEOUT,
     MAX_TIME_LIMIT,
@@ -111,3 +112,14 @@ def test_invalid_operation_settings(name: str, raw: str) -> None:
     field = name.removeprefix("SPM_").lower()
     with pytest.raises(ValueError, match=f"{field}|{name}"):
         Settings.from_env({name: raw})
+
+
+def test_memory_bound_of_the_solver_processes() -> None:
+    assert Settings().worker_max_rss == DEFAULT_WORKER_MAX_RSS_MB * 2**20
+    assert Settings.from_env({"SPM_WORKER_MAX_RSS_MB": "512"}).worker_max_rss == 512 * 2**20
+    assert Settings.from_env({"SPM_WORKER_MAX_RSS_MB": "0"}).worker_max_rss is None  # never
+    for raw in ("-1", "1.5", "lots"):
+        with pytest.raises(ValueError, match=r"worker_max_rss_mb|SPM_WORKER_MAX_RSS_MB"):
+            Settings.from_env({"SPM_WORKER_MAX_RSS_MB": raw})
+    with pytest.raises(ValueError, match="SPM_CHEAP_WORKERS must be an integer"):
+        Settings.from_env({"SPM_CHEAP_WORKERS": "one"})

@@ -259,3 +259,16 @@ def test_workspace_refuses_an_accept_it_cannot_serve(client: TestClient) -> None
     assert response.status_code == 406
     assert response.headers["content-type"] == "application/problem+json"
     assert "application/json, image/png" in response.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    "bounds",
+    [
+        {"phi_y": [0, 114.59], "phi_x": [0, 0.98], "step": 114.59},
+        {"phi_y": [0, 0], "phi_x": [0, 0]},
+    ],
+)
+def test_a_picture_of_a_grid_one_pose_wide(client: TestClient, bounds: dict[str, Any]) -> None:
+    request = {**grid_request(step=1, max_condition=5.9e76), **bounds}
+    picture = client.post("/v1/workspace.png", json=request)
+    assert picture.status_code == 200 and picture.content.startswith(PNG)

@@ -191,7 +191,10 @@ def _brake(
     inp.max_acceleration = acceleration.tolist()
     inp.max_jerk = jerk.tolist()
     out = RuckigTrajectory(2)
-    if Ruckig(2).calculate(inp, out) != Result.Working or not out.duration > 0.0:
+    try:
+        if Ruckig(2).calculate(inp, out) != Result.Working or not out.duration > 0.0:
+            return None
+    except (RuntimeError, ValueError):  # ruckig's errors (some not even in its Result enum)
         return None
     motion = ActuatorMotion((RuckigSegment.from_ruckig(out),), problem.mech, problem.mode)
     trajectory = Trajectory(

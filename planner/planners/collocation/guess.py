@@ -17,35 +17,49 @@ plan; so the chain is what a failed jerk-limited solve falls back to, not where 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from planner.deadline import Deadline
-from planner.errors import PlannerError, SolverTimeout
+from planner.errors import Infeasible, PlannerError, SolverTimeout
 from planner.planners.collocation.structure import MIN_SEGMENT_TIME, _Layout, _Structure
 from planner.planners.toppra import plan_toppra
 from planner.problem import PlanProblem
+from planner.start import PlatformStart
 from planner.trajectory import Trajectory
 
 __all__: list[str] = []
 
 FloatArray = NDArray[np.float64]
 
+WARP_MAX = 3.0  # the largest duration / guide's duration the warped guess plays (monotone to 3)
+WARP_GRID = 2049  # points of the warp's inverse, interpolated
+
 
 def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
-    """The toppra motion on the spline through the waypoints (jerk is not limited there)."""
-    return plan_toppra(
-        replace(
-            problem,
-            method="toppra",
-            objective="time",
-            duration=None,
-            limits=replace(problem.limits, jerk=None),
-            deadline=deadline,
-        )
+    """The toppra motion on the spline through the waypoints (jerk is not limited there). From
+    a moving start too fast for the path, the motion along the same path from rest at the
+    start pose: a starting point still, the free path may take the start (it then is no
+    feasible motion of the problem: ``fallback.starts_in_the_start`` tells)."""
+    path_problem = replace(
+        problem,
+        method="toppra",
+        objective="time",
+        duration=None,
+        limits=replace(problem.limits, jerk=None),
+        deadline=deadline,
     )
+    try:
+        return plan_toppra(path_problem)
+    except Infeasible as error:
+        platform = problem.platform
+        if error.field != "start.velocity" or platform is None:
+            raise
+        still = PlatformStart(platform.phi, np.zeros(2), np.zeros(2))
+        return plan_toppra(replace(path_problem, platform=still))
 
 
 def _chain(problem: PlanProblem) -> Trajectory | None:
@@ -66,26 +80,24 @@ def _chain(problem: PlanProblem) -> Trajectory | None:
 def _initial_guess(
     guide: Trajectory, structure: _Structure, duration: float | None, problem: PlanProblem
 ) -> FloatArray:
-    """``guide`` sampled at the collocation times (uniformly slowed or sped up to ``duration``
-    when one is given): the decision vector (size,) of ``structure``'s layout, each segment
+    """``guide`` sampled at the collocation times, played in ``duration`` when one is given
+    (``_time_map``): the decision vector (size,) of ``structure``'s layout, each segment
     split into its equal intervals, p = 1; the path speed zero at the end and, at the start,
     the start's platform rate (zero at rest) and, under a jerk limit, its acceleration."""
     layout = _Layout(structure.intervals, structure.segments)
     n = structure.per_segment
-    scale = 1.0 if duration is None else duration / guide.duration
-    seg_t = np.diff(guide.waypoint_times) * scale
+    to_guide, rate, curve, to_plan = _time_map(guide, duration, problem)
+    ends = to_plan(guide.waypoint_times)  # [s] the waypoint times of the guess
+    seg_t = np.diff(ends)
     knots = np.concatenate(
-        [[0.0]]
-        + [
-            guide.waypoint_times[j] * scale + seg_t[j] * np.arange(1, n + 1) / n
-            for j in range(len(seg_t))
-        ]
+        [[0.0]] + [ends[j] + seg_t[j] * np.arange(1, n + 1) / n for j in range(len(seg_t))]
     )
-    at_knots = guide.at(knots / scale)
+    at_knots = guide.at(to_guide(knots))
+    speed, bend = rate(knots)[:, None], curve(knots)[:, None]
     blocks = {
         "phi": at_knots.phi,
-        "dphi": at_knots.phi_dot / scale,
-        "u": at_knots.phi_ddot / scale**2,
+        "dphi": at_knots.phi_dot * speed,
+        "u": at_knots.phi_ddot * speed**2 + at_knots.phi_dot * bend,
         "T": np.maximum(seg_t, 2 * MIN_SEGMENT_TIME),
         "p": np.array([1.0]),
     }
@@ -95,3 +107,39 @@ def _initial_guess(
     if platform is not None and structure.jerk:
         blocks["u"][0] = platform.phi_ddot
     return layout.pack(blocks)
+
+
+Map = Callable[[FloatArray], FloatArray]
+
+
+def _time_map(
+    guide: Trajectory, duration: float | None, problem: PlanProblem
+) -> tuple[Map, Map, Map, Map]:
+    """How the guess plays ``guide`` in ``duration`` [s]: the guide's time s(t) at the guess's
+    times t, ds/dt, d^2s/dt^2, and t(s). Uniformly (s = t D_g / D), but from a moving start
+    the guide leaves at: there s = D_g w(t / D) with w(x) = a x + (1 - a)(3x^2 - 2x^3),
+    a = D / D_g, so that ds/dt = 1 at t = 0 (the guess leaves the start at its speed) and w is
+    monotone (a <= WARP_MAX; beyond it, uniformly)."""
+    d_g = guide.duration
+    d = d_g if duration is None else duration
+    a = d / d_g
+    moving = problem.platform is not None and problem.platform.speed > 0.0
+    leaves = moving and bool(np.allclose(guide.at([0.0]).phi_dot[0], problem.platform.phi_dot))
+    if duration is None or not leaves or a > WARP_MAX:
+        return (
+            lambda t: np.asarray(t) / a,
+            lambda t: np.full(np.shape(t), 1.0 / a),
+            lambda t: np.zeros(np.shape(t)),
+            lambda s: np.asarray(s) * a,
+        )
+    grid = np.linspace(0.0, 1.0, WARP_GRID)
+
+    def w(x: FloatArray) -> FloatArray:
+        return a * x + (1 - a) * (3 * x**2 - 2 * x**3)
+
+    return (
+        lambda t: d_g * w(np.asarray(t) / d),
+        lambda t: (d_g / d) * (a + (1 - a) * 6 * (np.asarray(t) / d) * (1 - np.asarray(t) / d)),
+        lambda t: (d_g / d**2) * (1 - a) * (6 - 12 * np.asarray(t) / d),
+        lambda s: d * np.interp(np.asarray(s) / d_g, w(grid), grid),
+    )

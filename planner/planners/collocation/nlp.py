@@ -7,7 +7,8 @@ ends equal to the waypoints; phi_dot at the start equal to the start's (0 at res
 end 0; from a moving start with a jerk limit, phi_ddot at the start equal to the start's; the
 limits, each divided by its own so that every row reads |value| / limit <= 1 (or <= p), at
 both ends and the midpoint of each interval, once where two meet (the jerk, which jumps at a
-knot, on both sides of each); the closure ratio (c / rho)^2 at the same points, within
+knot, on both sides of each), but for what a moving start fixes at t = 0 (its velocity, and
+under a jerk limit its acceleration and torque); the closure ratio (c / rho)^2 at the same points, within
 1 - CLOSURE_MARGIN; and, but for ``time``, the sum of T equal to the duration. The model's
 functions take the mechanism as numbers (``planner.model.symbolic``), so one NLP serves every
 mechanism.
@@ -164,10 +165,15 @@ def _rows(
         lbg.append(-np.inf * np.ones(2 * values.numel()))
         ubg.append(np.zeros(2 * values.numel()))
 
-    bounded(tau_all[:, once], 0, peak if structure.objective == "peak_torque" else 1.0)
-    bounded(theta_dot[:, once], 1, 1.0)
+    # from a moving start the state at t = 0 is the start's, not the NLP's: its velocity (and
+    # under a jerk limit its acceleration and torque) rows would only refuse a start near a
+    # limit once a tightening lowers it (``braking.unheld`` checks the start itself)
+    free = once[1:] if structure.moving else once  # the points whose state the NLP sets
+    dynamic = free if structure.jerk else once  # ... and whose acceleration it sets
+    bounded(tau_all[:, dynamic], 0, peak if structure.objective == "peak_torque" else 1.0)
+    bounded(theta_dot[:, free], 1, 1.0)
     if structure.acceleration:
-        bounded(theta_ddot[:, once], 2, 1.0)
+        bounded(theta_ddot[:, dynamic], 2, 1.0)
     if structure.jerk:  # it jumps at the knots: imposed on both sides of each
         bounded(theta_dddot, 3, 1.0)
     g.append(ca.vec(ratio))

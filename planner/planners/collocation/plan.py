@@ -14,7 +14,7 @@ import time
 from planner.deadline import Deadline
 from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
 from planner.planners.collocation.braking import brake_first, unheld
-from planner.planners.collocation.fallback import _fallback, labelled
+from planner.planners.collocation.fallback import _fallback, labelled, starts_in_the_start
 from planner.planners.collocation.guess import _guide
 from planner.planners.collocation.solve import _solve_verified
 from planner.problem import PlanProblem
@@ -70,7 +70,8 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
         )
     except SolverFailed as error:
         trajectory = _fallback(problem, guide, duration, error)
-    comparable = problem.limits.jerk is None  # toppra's motion ignores jerk limits
+    # the guide is a motion of the problem (its limits but for jerk, its start)
+    comparable = problem.limits.jerk is None and starts_in_the_start(guide, problem)
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         trajectory = _refined_or_guide(problem, guide, trajectory, deadline)
     trajectory.stats.update(

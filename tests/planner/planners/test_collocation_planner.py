@@ -10,7 +10,8 @@ import pytest
 from planner import Infeasible, InvalidInput
 from planner.model.kinematics import inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS
-from planner.planners.collocation import _build, plan_collocation
+from planner.planners.collocation import plan_collocation
+from planner.planners.collocation.nlp import _solvers
 from planner.planners.socp import plan_socp
 from planner.planners.toppra import plan_toppra
 from planner.problem import PlanInput, PlanProblem
@@ -121,7 +122,7 @@ def test_duration_is_required_for_effort() -> None:
 
 def test_the_nlp_is_built_once_and_reused() -> None:
     colloc(MOVE, 12, objective="effort", duration=1.5)
-    hits = _build.cache_info().hits
+    hits = _solvers.cache_info().hits
     plan_collocation(
         PlanProblem.of(
             PlanInput(
@@ -135,4 +136,4 @@ def test_the_nlp_is_built_once_and_reused() -> None:
         ),
         12,
     )
-    assert _build.cache_info().hits > hits
+    assert _solvers.cache_info().hits > hits
