@@ -75,7 +75,8 @@ MAX_DEFAULT_DRAIN_TIMEOUT = 25.0  # [s] cap of the default grace after SIGTERM: 
 # that Kubernetes gives by default (docker stop gives 10 s: run it with --time 30, see docs)
 DEFAULT_CACHE_BYTES = 64 * 1024 * 1024  # [B] of recent plan results kept in memory (~100 plans)
 DEFAULT_WORKER_MAX_RSS_MB = 1024  # [MB] a solver process resident past this after a plan is
-# replaced: a fresh one is ~265 MB, a mix of small plans keeps it under ~450 MB, a collocation of
-# 300 waypoints takes it to ~1.2 GB and of 1000 to ~2.5 GB (docs/operations.md, measured)
+# replaced: a fresh one is ~216 MB, cheap plans keep it under 300 MB, a mix of expensive ones
+# takes it past 1 GB within a minute and to 2.8 GB unbounded, one collocation of 300 waypoints
+# to ~1.2 GB (docs/operations.md, measured with benchmarks.soak)
 DEFAULT_RATE_BURST_FACTOR = 2.0  # [s] the token bucket's depth by default: 2 s of the rate
 RETRY_AFTER_IN_FLIGHT = 1  # [s] Retry-After of a 429 for too many plans of one client in flight

@@ -37,7 +37,9 @@ Memory: a worker whose resident memory (``/proc/<pid>/statm``, api.plan.memory; 
 ``spm_worker_resident_memory_bytes``) is over ``max_rss`` [B] after a call is replaced once the
 call has returned (its result is not touched): a solver process keeps what a large plan made it
 grow to (CasADi's functions, the allocator's arenas), and so is bounded by how large the largest
-plan since its start was.
+plan since its start was. The bound is never less than MEMORY_FLOOR above what the worker was
+resident in once started and warmed up: replacing it could not make it smaller (a warning says
+when ``max_rss`` is below a fresh process).
 
 Every replacement is counted in ``restarts`` by cause (RESTART_CAUSES: ``timeout``, ``crash``,
 ``cancelled``, ``memory``) and reported to ``on_restart``.
@@ -70,6 +72,7 @@ from api.plan.memory import resident_bytes
 
 __all__ = [
     "BLAS_THREAD_VARIABLES",
+    "MEMORY_FLOOR",
     "RESTART_CAUSES",
     "WORKER_START_TIMEOUT",
     "PoolBusy",
@@ -97,6 +100,9 @@ ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if i
 # why a worker was replaced: past its bound, died, its call cancelled while running, grown past
 # max_rss (the label values of spm_worker_restarts_total)
 RESTART_CAUSES = ("timeout", "crash", "cancelled", "memory")
+# [B] a worker is never replaced for memory within this of its resident memory once started: a
+# fresh process would be as large (the small plans' own growth is less, measured: ~80 MB)
+MEMORY_FLOOR = 128 * 2**20
 
 _numpy_before_initializer: bool | None = None  # set in a worker by initialize_worker
 log = logging.getLogger(__name__)
@@ -143,6 +149,7 @@ class _Worker:
     executor: ProcessPoolExecutor
     lane: str = GENERAL  # api.plan.lanes: CHEAP (kept for cheap calls) or GENERAL
     pid: int | None = None  # known once the process has started
+    fresh_rss: int | None = None  # [B] resident once started (and warmed up)
     starting: asyncio.Task[None] | None = None  # its start-up, once begun
 
     def alive(self) -> bool:
@@ -172,7 +179,8 @@ class SolverPool:
     requests. ``warm_up`` (picklable, no argument) runs once in every new worker process;
     ``on_restart(cause)`` and ``on_queue(seconds)`` are told of replacements and waits.
     ``reserved`` workers (fewer than ``size``) are kept for cheap calls; a worker over
-    ``max_rss`` [B] after a call is replaced (None: never).
+    ``max_rss`` [B] after a call, and ``memory_floor`` [B] over its size once started, is
+    replaced (None: never).
     """
 
     def __init__(
@@ -184,6 +192,7 @@ class SolverPool:
         on_queue: Callable[[float], None] | None = None,
         reserved: int = 0,
         max_rss: int | None = None,
+        memory_floor: int = MEMORY_FLOOR,
     ) -> None:
         if size < 1:
             raise ValueError(f"a solver pool needs at least 1 worker, got {size}")
@@ -194,6 +203,7 @@ class SolverPool:
         self.size = size
         self.reserved = reserved  # [-] workers of the CHEAP lane
         self.max_rss = max_rss  # [B]
+        self.memory_floor = memory_floor  # [B] (MEMORY_FLOOR; a test may take 0)
         self.queue_timeout = queue_timeout  # [s]
         self.warm_up = warm_up
         self.on_restart = on_restart
@@ -254,17 +264,25 @@ class SolverPool:
                 f"{self.queue_timeout:g} s"
             ) from None
 
+    def _memory_bound(self, worker: _Worker) -> int | None:
+        """[B] past which ``worker`` is replaced after a call: ``max_rss``, but never within
+        MEMORY_FLOOR of what it was resident in once started (a fresh one would be as large)."""
+        if self.max_rss is None:
+            return None
+        return max(self.max_rss, (worker.fresh_rss or 0) + self.memory_floor)
+
     def _release(self, worker: _Worker) -> None:
-        """``worker`` back to its lane; replaced first if it has grown past ``max_rss``."""
+        """``worker`` back to its lane; replaced first if it has grown past its bound."""
         started = worker.starting is not None and worker.starting.done()
-        if self.max_rss is not None and not self.closed and started and worker.pid is not None:
+        bound = self._memory_bound(worker)
+        if bound is not None and not self.closed and started and worker.pid is not None:
             rss = resident_bytes(worker.pid)
-            if rss is not None and rss > self.max_rss:
+            if rss is not None and rss > bound:
                 log.info(
                     "solver process %d is resident in %.0f MB, over %.0f MB",
                     worker.pid,
                     rss / 2**20,
-                    self.max_rss / 2**20,
+                    bound / 2**20,
                 )
                 worker = self._replace(worker, "memory")
         self._lanes.put(worker)
@@ -289,7 +307,21 @@ class SolverPool:
             worker.pid = int(info["pid"])
             if self.warm_up is not None:
                 await call(self.warm_up)
-            log.info("solver process %d ready in %.2f s", worker.pid, time.perf_counter() - began)
+            worker.fresh_rss = fresh = resident_bytes(worker.pid)
+            log.info(
+                "solver process %d ready in %.2f s, resident in %.0f MB",
+                worker.pid,
+                time.perf_counter() - began,
+                (fresh or 0) / 2**20,
+            )
+            if self.max_rss is not None and fresh is not None and fresh > self.max_rss:
+                log.warning(
+                    "a fresh solver process is resident in %.0f MB, over the bound of %.0f MB "
+                    "(SPM_WORKER_MAX_RSS_MB): each is replaced only past %.0f MB more",
+                    fresh / 2**20,
+                    self.max_rss / 2**20,
+                    self.memory_floor / 2**20,
+                )
 
         try:
             await asyncio.wait_for(start(), WORKER_START_TIMEOUT)

@@ -9,7 +9,8 @@
 - ``render_solved((result, job))``: another format of a cached plan: render only.
 - ``warm_up()``: run once by every new solver process before it counts as ready: one small
   ``toppra`` plan, solved and rendered as JSON and as a PNG, so that imports (matplotlib
-  included), first-call compilation and caches are paid at start-up, not by a user's plan.
+  included), first-call compilation and caches are paid at start-up, not by a user's plan; and
+  the common collocation NLPs built (``planner.planners.collocation.warm_up``).
 
 What comes back is data and ``Rendered`` bytes with their media type, or a ``PlannerError``.
 """
@@ -92,3 +93,6 @@ def warm_up() -> None:
     job = plan_job(PlanRequest.model_validate(WARM_UP_REQUEST), Settings(), "json")
     result, _ = solve_and_render(job)
     render_result(result, dataclasses.replace(job, output="png"))
+    from planner.planners.collocation import warm_up as warm_collocation  # casadi: here only
+
+    warm_collocation()  # the common collocation NLPs (planner.planners.collocation.warmup)

@@ -105,7 +105,7 @@ def _prepared(case: Case) -> Case:
     problem = case.problem
     structure = col._structure(problem, case.objective, None)
     guide = col._guide(problem, Deadline(problem.time_limit))
-    x0 = col._initial_guess(guide, structure, case.duration)
+    x0 = col._initial_guess(guide, structure, case.duration, problem)
     lbx, ubx, params = col.bounds_and_parameters(problem, structure, problem.limits, case.duration)
     return replace(case, structure=structure, x0=x0, params=params, lbx=lbx, ubx=ubx)
 

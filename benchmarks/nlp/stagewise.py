@@ -21,7 +21,11 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.model.symbolic import actuator_state_function, closure_ratio_function
+from planner.model.symbolic import (
+    MECHANISM_PARAMETERS,
+    parametric_actuator_state_function,
+    parametric_closure_ratio_function,
+)
 from planner.planners import collocation as col
 
 __all__ = ["NU", "Stagewise", "stagewise"]
@@ -54,7 +58,7 @@ def stagewise(structure: Any, gap_sign: float = 1.0) -> Stagewise:
     k_total, s, n = structure.intervals, structure.segments, structure.per_segment
     timed = structure.objective != "time"
     nx = 7 + int(timed)
-    npar = 2 * (s + 1) + 8 + 1
+    npar = col.parameter_count(s)  # the planner's: waypoints, limits, duration, mechanism, start
     stage, last, inner, final = _stage_functions(structure, timed, nx, npar)
     in_lo, in_hi = _bounds(inner)
     fin_lo, fin_hi = _bounds(final)
@@ -64,7 +68,7 @@ def stagewise(structure: Any, gap_sign: float = 1.0) -> Stagewise:
     U = [ca.MX.sym(f"u{k}", NU) for k in range(k_total)]
     p = ca.MX.sym("p", npar)
     waypoints = ca.reshape(p[: 2 * (s + 1)], 2, s + 1)
-    duration = p[npar - 1]
+    duration = p[2 * (s + 1) + 8]
     w: list[ca.MX] = []
     g: list[ca.MX] = []
     lbg: list[FloatArray] = []
@@ -131,8 +135,15 @@ def _stage_functions(
     xs, us, ps = ca.SX.sym("x", nx), ca.SX.sym("u", NU), ca.SX.sym("p", npar)
     phi, dphi, acc, jerk, h = xs[0:2], xs[2:4], xs[4:6], us[0:2], us[2]
     limits = ca.reshape(ps[2 * (s + 1) : 2 * (s + 1) + 8], 2, 4)
-    f = actuator_state_function(structure.model, structure.mech, structure.mode, structure.gravity)
-    closure = closure_ratio_function(structure.mech)
+    mech = ps[2 * (s + 1) + 9 : 2 * (s + 1) + 9 + MECHANISM_PARAMETERS]
+    model = parametric_actuator_state_function(structure.model, structure.mode, structure.gravity)
+    ratio = parametric_closure_ratio_function()
+
+    def f(*state: ca.SX) -> list[ca.SX]:
+        return list(model(*state, mech))
+
+    def closure(phi: ca.SX) -> ca.SX:
+        return ratio(phi, mech)
 
     def at(frac: float) -> tuple[ca.SX, ca.SX, ca.SX]:
         tau = frac * h

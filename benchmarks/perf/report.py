@@ -1,7 +1,8 @@
 """``perf.md``: the results of ``benchmarks.perf`` as Markdown (``render_markdown``).
 
 The speed targets come first (``benchmarks.perf.targets.render_markdown``), then the toppra
-comparison, the scaling of the other methods and the service, with the load and soak tables of
+comparison, the scaling of the other methods, collocation on new problems
+(``benchmarks.perf.collocation.render_markdown``) and the service, with the load and soak tables of
 ``benchmarks.load.render_markdown`` under it. ``benchmarks.readme`` puts the same text, without
 the figures, into docs/benchmarks.md.
 """
@@ -13,6 +14,7 @@ from typing import Any
 
 from benchmarks import load
 from benchmarks.markdown import figures_section
+from benchmarks.perf import collocation
 
 TARGETS_MODULE = "benchmarks.perf.targets"  # measure(quick, log) and render_markdown(r, level)
 
@@ -59,6 +61,9 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
     if top:
         lines += _toppra_lines(top, h)
     lines += _scaling_lines(results, h)
+    new = results.get("collocation_new")
+    if new:
+        lines += collocation.render_markdown(new, h)
     svc = results.get("service")
     if svc:
         lines += _service_lines(svc, h)

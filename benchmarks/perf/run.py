@@ -5,6 +5,8 @@ The sections, in the order they run (all by default; ``--sections`` picks some):
   (``benchmarks.perf.targets.measure``); skipped, saying so, where that module is missing;
 - "toppra", "socp", "collocation", "ruckig": the methods timed and their growth with size
   (``benchmarks.perf.methods``);
+- "collocation_new": collocation on seeded problems new to the process, after the service's
+  warm-up (``benchmarks.perf.collocation``);
 - "service", "load": the real server on loopback, one for both (``benchmarks.perf.service``):
   the mixed-request levels, and ``benchmarks.load``'s latency, 16 and 64 clients and soak.
 
@@ -24,7 +26,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from benchmarks.perf import methods
+from benchmarks.perf import collocation, methods
 from benchmarks.perf.plots import write_plots
 from benchmarks.perf.report import TARGETS_MODULE, render_markdown
 from benchmarks.perf.service import SERVER_SECTIONS, bench_server
@@ -32,7 +34,16 @@ from planner.plain import plain
 
 __all__ = ["SECTIONS", "main", "measure_targets", "run"]
 
-SECTIONS = ("targets", "toppra", "socp", "collocation", "ruckig", "service", "load")
+SECTIONS = (
+    "targets",
+    "toppra",
+    "socp",
+    "collocation",
+    "collocation_new",
+    "ruckig",
+    "service",
+    "load",
+)
 
 
 def measure_targets(quick: bool, log: Callable[[str], None]) -> dict[str, Any]:
@@ -84,6 +95,8 @@ def run(
     if "collocation" in sections:
         per_segment = methods.QUICK_PER_SEGMENT if quick else methods.PER_SEGMENT
         results["collocation"] = methods.bench_collocation(per_segment, log)
+    if "collocation_new" in sections:
+        results["collocation_new"] = collocation.bench_new_problems(quick, log)
     if "ruckig" in sections:
         strides = methods.QUICK_RUCKIG_STRIDES if quick else methods.RUCKIG_STRIDES
         results["ruckig"] = methods.bench_ruckig(strides, budget, log)

@@ -18,7 +18,9 @@ last step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, whic
 latencies but are not executed.
 
 A simulation that MuJoCo finds unstable (its bad qpos, qvel or qacc warning) ends the run
-there (``LoopRecord.diverged_at``): MuJoCo would reset it and go on from the home pose.
+there (``LoopRecord.diverged_at``): MuJoCo would reset it and go on from the home pose. So does a
+robot whose measured angles assemble no orientation of the working mode (``LoopRecord.lost``:
+pushed through a singularity, past the workspace's edge): no request can start from there.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from benchmarks.replan.task import (
     HOME,
     METHODS,
     TICK,
+    at_rest,
     method_limits,
     plan_request,
     target_walk,
@@ -122,6 +125,9 @@ class LoopRecord:
     wall_seconds: float = 0.0  # [s] the loop's wall time (drain excluded)
     lag_max: float = 0.0  # [s] how far the simulation fell behind the wall clock at worst
     diverged_at: float | None = None  # [s] when MuJoCo found the simulation unstable (run ended)
+    # [s] and why, when the measured angles assembled no orientation of the working mode (the
+    # robot was pushed out of it: the run ended)
+    lost: tuple[float, str] | None = None
 
 
 class _Loop:
@@ -170,14 +176,14 @@ class _Loop:
         tick = k // self.per_tick
         theta, theta_dot = self.record.theta[k].copy(), self.record.theta_dot[k].copy()
         theta_ddot = self.sim.engine_acceleration(tau)[self.act]
-        target = self.record.targets[tick]
         try:
-            state = StartState(tuple(theta), tuple(theta_dot))
+            state = StartState(tuple(theta), tuple(at_rest(theta_dot)))
             start = platform_start(state, self.sim.mech, self.sim.mode)
-            count = METHODS[self.method].waypoints
-            ahead = waypoints_ahead(start.phi, start.phi_dot, target, count)
-        except PlannerError:  # no pose to start from: the service says why (counted as refused)
-            ahead = target[None, :]
+        except PlannerError as error:  # the robot left its working mode: nothing to plan from
+            self.record.lost = (t, error.message)
+            return
+        count = METHODS[self.method].waypoints
+        ahead = waypoints_ahead(start.phi, start.phi_dot, self.record.targets[tick], count)
         body = plan_request(self.method, theta, theta_dot, theta_ddot, ahead)
         text = json.dumps({"id": tick, **body})
         update = Update(tick, t, theta, theta_dot)
@@ -266,7 +272,8 @@ class _Loop:
         return sum(int(self.sim.data.warning[getattr(mj.mjtWarning, w)].number) for w in UNSTABLE)
 
     def run(self, ws: ClientConnection) -> None:
-        """Every servo step in real time, a request every tick; stops where MuJoCo diverges."""
+        """Every servo step in real time, a request every tick, until the end, a divergence or
+        the robot's loss (module docstring)."""
         started, warned = time.perf_counter(), self.warnings()
         for k in range(len(self.record.time)):
             t = k * self.dt
@@ -274,6 +281,9 @@ class _Loop:
             tau = self.control(k, t)
             if k % self.per_tick == 0:
                 self.send(ws, k, t, tau)
+            if self.record.lost is not None:
+                self.record = _truncated(self.record, k + 1)
+                break
             self.sim.step(tau)
             if self.warnings() > warned:
                 self.record.diverged_at = t

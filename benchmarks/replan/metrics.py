@@ -17,7 +17,9 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
 - ``tracking_error_rms``, ``tracking_error_max`` [rad]: |theta - theta_ref| (both actuators,
   Euclidean) over every servo step.
 - ``stale``: plans not spliced for arriving more than MAX_PLAN_AGE after their measurement;
-  ``diverged_at`` [s]: where MuJoCo found the simulation unstable (None: it never did).
+  ``diverged_at`` [s]: where MuJoCo found the simulation unstable (None: it never did);
+  ``lost_at`` [s], ``lost_because``: where the robot left its working mode; either ends the run.
+- ``refusal_examples``: the first refusal of each problem type (time, field, detail).
 - ``declined``: 422s naming start.velocity; ``refused``: the other problems, by type;
   ``fallbacks``: plans that were a fallback.
 """
@@ -46,6 +48,16 @@ def _missed(updates: list[Update]) -> int:
         if u.answered is None or u.status == "superseded" or u.answered > due:
             missed += 1
     return missed
+
+
+def _examples(updates: list[Update]) -> dict[str, dict[str, Any]]:
+    """The first refusal of each problem type: when [s] (the measured state's time), its field
+    and detail."""
+    out: dict[str, dict[str, Any]] = {}
+    for u in updates:
+        if u.problem_type is not None and u.problem_type not in out:
+            out[u.problem_type] = {"t": u.t, "field": u.problem_field, "detail": u.problem_detail}
+    return out
 
 
 def _median(values: list[float]) -> float | None:
@@ -125,5 +137,8 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "wall_seconds": record.wall_seconds,
         "lag_max": record.lag_max,
         "diverged_at": record.diverged_at,
+        "lost_at": None if record.lost is None else record.lost[0],
+        "lost_because": None if record.lost is None else record.lost[1],
+        "refusal_examples": _examples(updates),
     }
     return out

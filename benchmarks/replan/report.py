@@ -71,6 +71,14 @@ def _diverged(at: float | None) -> str:
     return "" if at is None else f" (MuJoCo found it unstable at {at:.3f} s: the run ended there)"
 
 
+def _lost(at: float | None) -> str:
+    return "" if at is None else f" (the robot left its working mode at {at:.3f} s: run ended)"
+
+
+def _restarts(restarts: dict[str, int] | None) -> str:
+    return ", ".join(f"{n} ({cause})" for cause, n in (restarts or {}).items()) or "none"
+
+
 def _detail_lines(results: dict[str, Any]) -> list[str]:
     methods = results["methods"]
     lines = [
@@ -89,14 +97,18 @@ def _detail_lines(results: dict[str, Any]) -> list[str]:
         refused = ", ".join(f"{n} {k.rsplit('/', 1)[-1]}" for k, n in m["refused"].items())
         lines.append(
             f"- {name}: {m['simulated_seconds']:g} s simulated"
-            f"{_diverged(m['diverged_at'])}, {m['plans']} plans ({m['spliced']} spliced, "
-            f"{m['stale']} stale), {m['superseded']} superseded, {m['unanswered']} "
+            f"{_diverged(m['diverged_at'])}{_lost(m['lost_at'])}, {m['plans']} plans "
+            f"({m['spliced']} spliced, {m['stale']} stale), {m['superseded']} superseded, "
+            f"{m['unanswered']} "
             f"unanswered, refused: {refused or 'none'}; executed steps over the torque limit "
             f"{m['executed_torque_violations']}, over the rate limit "
             f"{m['executed_velocity_violations']}; largest change of the reference at a splice "
             f"{_sci(m['splice_jump_position_max'])} rad, "
             f"{_sci(m['splice_jump_velocity_max'])} rad/s; the simulation at most "
-            f"{_ms(m['lag_max'])} ms behind the wall clock"
+            f"{_ms(m['lag_max'])} ms behind the wall clock; the server's own time per plan "
+            f"{_ms(m.get('server_plan_mean'))} ms (the planner's solve_time p50 "
+            f"{_ms(m.get('solve_time_p50'))} ms), solver processes replaced: "
+            f"{_restarts(m.get('server_restarts'))}"
         )
     return lines
 

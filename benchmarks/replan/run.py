@@ -13,8 +13,9 @@ tracking error, declined starts and fallbacks (benchmarks.replan.metrics), again
 
 Writes ``DIR/replan.json`` (per method under ``methods``, with the ``core_seconds`` of its
 ratios; ``core_seconds``, the lowest of all, ``core_measurements``, ``settings``, ``targets``),
-``DIR/replan.md`` and ``DIR/replan.png`` (the first method's first seconds). ``--quick``: a few
-simulated seconds of toppra, ruckig and collocation.
+``DIR/replan.md``, ``DIR/replan.png`` (the first method's first seconds) and the server's log,
+``DIR/replan_server.log``. ``--quick``: a few simulated seconds of toppra, ruckig and
+collocation.
 """
 
 from __future__ import annotations
@@ -33,7 +34,7 @@ from api.settings import Settings
 from benchmarks.perf.targets import FLOOR_N, floor_seconds
 from benchmarks.replan.loop import LoopRecord, run_loop
 from benchmarks.replan.metrics import add_ratios, summarize
-from benchmarks.replan.session import server_plan_seconds, warm_up
+from benchmarks.replan.session import server_counts, warm_up
 from benchmarks.replan.targets import verdicts
 from benchmarks.replan.task import (
     HOME,
@@ -42,6 +43,7 @@ from benchmarks.replan.task import (
     METHODS,
     PLAN_SAMPLE_PERIOD,
     QUICK_METHODS,
+    REST_RATE,
     TICK,
     WALK_BOUND,
     WALK_STEP,
@@ -55,6 +57,7 @@ from planner.plain import plain
 
 __all__ = ["FIGURE_SECONDS", "SEED", "main", "run"]
 
+SERVER_LOG = "replan_server.log"  # the server's log (warnings and errors) in DIR
 SEED = 2026  # of the target walk, the same for every method
 FIGURE_SECONDS = 5.0  # [s] of the first method's run drawn in the figure
 CORE_REPEATS, QUICK_CORE_REPEATS = 7, 3  # timed repeats of the core (median), each time
@@ -75,6 +78,7 @@ def _settings(quick: bool, seconds: dict[str, float], seed: int, sim: Simulation
         "home": list(HOME),
         "lead_time": LEAD_TIME,
         "plan_sample_period": PLAN_SAMPLE_PERIOD,
+        "rest_rate": REST_RATE,
         "seconds": seconds,
         "requests": {m: asdict(METHODS[m]) for m in seconds},
         "core_gridpoints": FLOOR_N,
@@ -98,13 +102,17 @@ def _method(
     record and its figures, with the server's own mean time per plan over the loop."""
     sim = Simulation(TABLE1)
     warm_up(base_url, name, Settings().workers)
-    before = server_plan_seconds(base_url, name)
+    before = server_counts(base_url)
     ws_url = base_url.replace("http://", "ws://", 1) + "/v1/stream"
     record = run_loop(ws_url, name, seconds, seed, sim, figure_seconds=keep)
-    after = server_plan_seconds(base_url, name)
+    after = server_counts(base_url)
+    change = {k: v - before.get(k, 0.0) for k, v in after.items()}
     figures = summarize(record)
-    plans = after[1] - before[1]
-    figures["server_plan_mean"] = (after[0] - before[0]) / plans if plans else None
+    plans = change.get(f"plan_count/{name}", 0.0)
+    figures["server_plan_mean"] = change[f"plan_sum/{name}"] / plans if plans else None
+    figures["server_restarts"] = {
+        k.split("/", 1)[1]: int(v) for k, v in change.items() if k.startswith("restarts/") and v
+    }
     return record, figures
 
 
@@ -138,6 +146,7 @@ def run(
             log(f"{name}: {json.dumps(plain(figures))}")
             per_method[name] = figures
             figure_record = figure_record or record
+        server_log = server.log.read_text(errors="replace")  # its warnings and errors
     load.append(os.getloadavg())
     results: dict[str, Any] = {
         "core_seconds": min(cores),
@@ -155,6 +164,7 @@ def run(
         if figure_record is not None:
             results["figures"] = write_figure(figure_record, FIGURE_SECONDS, out)
         (out / "replan.json").write_text(json.dumps(plain(results), indent=2) + "\n")
+        (out / SERVER_LOG).write_text(server_log)
         (out / "replan.md").write_text(render_markdown(results) + "\n")
     return results
 

@@ -4,9 +4,11 @@ processes before a method's loop, and the server's own time per plan (its metric
 - ``warm_up``: one plan of the method from a moving start on every solver process at once
   (``POST /v1/plan``), untimed, so that first-call costs (imports, an NLP's build) are not
   counted as re-plan latency.
-- ``server_plan_seconds``: the sum and count of ``spm_plan_duration_seconds`` (a plan's request
-  to its answer inside the service, api.metrics) of a method's 200s; the difference of two
-  readings gives the server's mean over a loop, to set against the client's latency.
+- ``server_counts``: from the server's metrics (api.metrics), the sum [s] and count of
+  ``spm_plan_duration_seconds`` (a plan's request to its answer inside the service) of each
+  method's 200s, and ``spm_worker_restarts_total`` by cause; the difference of two readings
+  gives the server's mean per plan over a loop, to set against the client's latency, and the
+  solver processes it replaced meanwhile.
 """
 
 from __future__ import annotations
@@ -20,9 +22,10 @@ from benchmarks.replan.task import HOME, METHODS, plan_request, waypoints_ahead
 from planner.model.kinematics import inverse_kinematics
 from planner.model.mechanism import TABLE1
 
-__all__ = ["PLAN_METRIC", "server_plan_seconds", "warm_up"]
+__all__ = ["PLAN_METRIC", "RESTART_METRIC", "server_counts", "warm_up"]
 
 PLAN_METRIC = "spm_plan_duration_seconds"  # api.metrics.PLAN_DURATION
+RESTART_METRIC = "spm_worker_restarts_total"  # api.metrics.WORKER_RESTARTS
 WARM_UP_SPEED = 0.1  # [rad/s] of each actuator at the moving start the warm-up plans leave from
 WARM_UP_TARGET = (0.05, -0.05)  # [rad] where they go
 HTTP_TIMEOUT = 120.0  # [s] of a warm-up plan (a cold NLP build included) or a metrics read
@@ -40,19 +43,28 @@ def warm_up(base_url: str, method: str, workers: int) -> None:
             list(pool.map(lambda _: http.post("/v1/plan", json=body), range(workers)))
 
 
-def server_plan_seconds(base_url: str, method: str) -> tuple[float, int]:
-    """(sum [s], count) of the server's ``spm_plan_duration_seconds`` of ``method``'s 200s, over
-    every objective, since it started."""
+def _labels(text: str) -> dict[str, str]:
+    """``{a="x",b="y"}``'s labels."""
+    pairs = (item.split("=", 1) for item in text.strip("{}").split(",") if "=" in item)
+    return {k: v.strip('"') for k, v in pairs}
+
+
+def server_counts(base_url: str) -> dict[str, float]:
+    """``plan_sum/<method>`` [s], ``plan_count/<method>`` of the 200s (every objective), and
+    ``restarts/<cause>`` since the server started (module docstring)."""
     text = httpx.get(f"{base_url}/metrics", timeout=HTTP_TIMEOUT).text
-    total, count = 0.0, 0
+    out: dict[str, float] = {}
     for line in text.splitlines():
-        name, _, rest = line.partition("{")
-        if name not in (f"{PLAN_METRIC}_sum", f"{PLAN_METRIC}_count"):
+        if line.startswith("#") or " " not in line:
             continue
-        labels, _, value = rest.rpartition("} ")
-        if f'method="{method}"' in labels and 'status="200"' in labels:
-            if name.endswith("_sum"):
-                total += float(value)
-            else:
-                count += int(float(value))
-    return total, count
+        series, _, value = line.rpartition(" ")
+        name, _, labels = series.partition("{")
+        label = _labels(labels)
+        if name in (f"{PLAN_METRIC}_sum", f"{PLAN_METRIC}_count") and label.get("status") == "200":
+            key = f"plan_{name.rsplit('_', 1)[1]}/{label.get('method')}"
+        elif name == RESTART_METRIC:
+            key = f"restarts/{label.get('cause')}"
+        else:
+            continue
+        out[key] = out.get(key, 0.0) + float(value)
+    return out

@@ -25,10 +25,12 @@ __all__ = [
     "METHODS",
     "PLAN_SAMPLE_PERIOD",
     "QUICK_METHODS",
+    "REST_RATE",
     "TICK",
     "WALK_BOUND",
     "WALK_STEP",
     "MethodSetup",
+    "at_rest",
     "method_limits",
     "plan_request",
     "target_walk",
@@ -39,7 +41,9 @@ FloatArray = NDArray[np.float64]
 
 TICK = 0.05  # [s] control tick: the target moves and a re-plan is sent
 WALK_STEP = math.radians(1.0)  # [rad] standard deviation of the target's step per tick and axis
-WALK_BOUND = math.radians(12.0)  # [rad] the target stays in |phi_y|, |phi_x| <= this
+# [rad] the target stays in |phi_y|, |phi_x| <= this: 6 deg inside the corner (-16, -16) deg
+# where the Jacobian's condition number is 12 (the robot overshoots a target by up to ~6 deg)
+WALK_BOUND = math.radians(10.0)
 HOME = (0.0, 0.0)  # [rad] where the robot starts, at rest, and the walk begins
 # Per actuator: torque [N m], velocity [rad/s], acceleration [rad/s^2], jerk [rad/s^3] (the jerk
 # only for the methods that keep it); those of benchmarks.simulate's plans.
@@ -52,6 +56,10 @@ LIMITS: dict[str, list[float]] = {
 # [s] period of the plan's samples: the controller interpolates them at its 1 ms servo step
 # (quintic, from position, velocity and acceleration); 1 ms samples cost ~4 ms more per answer
 PLAN_SAMPLE_PERIOD = 0.01
+# [rad/s] measured rates all below this are sent as 0, the robot at rest: within the splices'
+# own tolerance (1e-6 rad/s), and the path methods build a path of absurd curvature from a start
+# at MuJoCo's 1e-14 rad/s of noise at rest (docs/replan.md, "What does not meet its target")
+REST_RATE = 1e-6
 # [s] how far the platform's velocity reaches when placing the intermediate waypoints: they
 # lie on the quadratic Bezier curve from the pose, bending along its velocity, to the target
 LEAD_TIME = 0.1
@@ -113,6 +121,11 @@ def waypoints_ahead(
     return (1 - s) ** 2 * phi + 2 * (1 - s) * s * control + s**2 * target
 
 
+def at_rest(velocity: FloatArray) -> FloatArray:
+    """``velocity`` (2,) [rad/s], or zeros where both rates are below REST_RATE."""
+    return np.zeros(2) if np.abs(velocity).max() < REST_RATE else velocity
+
+
 def plan_request(
     method: str,
     position: FloatArray,
@@ -120,8 +133,8 @@ def plan_request(
     acceleration: FloatArray,
     waypoints: FloatArray,
 ) -> dict[str, Any]:
-    """The request of a tick (rad): the measured actuator state [rad, rad/s, rad/s^2] (2,) each,
-    and the waypoints ahead [rad] (K, 2)."""
+    """The request of a tick (rad): the measured actuator state [rad, rad/s, rad/s^2] (2,) each
+    (rates all below REST_RATE as 0), and the waypoints ahead [rad] (K, 2)."""
     setup = METHODS[method]
     body: dict[str, Any] = {
         "method": method,
@@ -129,7 +142,7 @@ def plan_request(
         "angle_unit": "rad",
         "start": {
             "position": position.tolist(),
-            "velocity": velocity.tolist(),
+            "velocity": at_rest(velocity).tolist(),
             "acceleration": acceleration.tolist(),
         },
         "waypoints": waypoints.tolist(),

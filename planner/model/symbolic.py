@@ -70,10 +70,21 @@ def _rot_x(a: ca.SX) -> ca.SX:
     return ca.vertcat(ca.horzcat(1, 0, 0), ca.horzcat(0, c, -s), ca.horzcat(0, s, c))
 
 
+@lru_cache(maxsize=1)
+def _leg_pattern() -> tuple[bool, ...]:
+    """Which of the legs' 18 coefficients are not zero by the geometry (for every alpha1 and
+    beta: their zeros are the axes'), so that the parametric functions leave the others out
+    as the numeric ones fold them away."""
+    probes = [Mechanism(alpha1=a, beta=b) for a, b in ((0.4, 0.6), (0.7, 0.5))]
+    values = np.stack([mechanism_parameters(m)[:18] for m in probes])
+    return tuple(bool(x) for x in (np.abs(values) > 1e-12).any(axis=0))
+
+
 def _closure_terms(phi: ca.SX, mech: ca.SX) -> list[tuple[ca.SX, ca.SX, ca.SX]]:
     """``(a, b, c)`` of ``a cos(theta_i) + b sin(theta_i) = c`` for both legs, of the
     mechanism's numbers ``mech`` (``mechanism_parameters``)."""
-    u, v, w = (ca.reshape(mech[6 * k : 6 * k + 6], 3, 2).T for k in range(3))
+    legs = ca.vertcat(*(mech[n] if kept else 0 for n, kept in enumerate(_leg_pattern())))
+    u, v, w = (ca.reshape(legs[6 * k : 6 * k + 6], 3, 2).T for k in range(3))
     cos_alpha2 = mech[18]
     r = _rot_y(phi[0]) @ _rot_x(phi[1])
     points = [r[:, 0], r[:, 1]]  # P1 = R e_x, P2 = R e_y
@@ -133,7 +144,7 @@ def _implicit_rates(
     slope = ca.vertcat(*(ca.jacobian(closure[i], th[0][i]) for i in range(2)))  # dF_i/dtheta_i
     state = ca.vertcat(th[0], th[1], th[2], phi, platform[0], platform[1])
     rates = ca.vertcat(th[1], th[2], th[3], *platform)
-    derivative, found = closure, []
+    derivative, found = closure, list[ca.SX]()
     for n in range(1, 4):
         derivative = ca.jtimes(derivative, state, rates)  # d^n F / dt^n
         rest = ca.substitute(derivative, th[n], ca.SX.zeros(2))  # without its theta^(n) term

@@ -3,7 +3,8 @@ dead workers replaced and their call run once more; a cheap call never waits beh
 ones (the lanes, api.plan.lanes); a worker grown past its memory bound replaced after its call.
 
 The calls sent to the workers are standard-library functions (picklable, importable anywhere):
-``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash; the tests
+``time.sleep`` stands for a solve that overruns its bound, ``os._exit`` for a crash,
+``re.compile`` of a long pattern (kept in re's cache) for a plan that grows its process; the tests
 also kill worker processes with SIGKILL, idle and in the middle of a call.
 """
 
@@ -12,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import math
 import os
+import re
 import signal
 import time
 from collections.abc import Awaitable, Callable
@@ -25,6 +27,7 @@ from api.drain import Drain, Draining
 from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
 from api.plan.pool import (
     BLAS_THREAD_VARIABLES,
+    MEMORY_FLOOR,
     RESTART_CAUSES,
     PoolBusy,
     SolverPool,
@@ -45,11 +48,14 @@ def with_pool(
     queue: float = 30.0,
     reserved: int = 0,
     max_rss: int | None = None,
+    memory_floor: int = MEMORY_FLOOR,
 ) -> T:
     """Run ``test`` on a fresh pool on a fresh event loop; close the pool after."""
 
     async def run() -> T:
-        pool = SolverPool(size, queue_timeout=queue, reserved=reserved, max_rss=max_rss)
+        pool = SolverPool(
+            size, queue, reserved=reserved, max_rss=max_rss, memory_floor=memory_floor
+        )
         try:
             return await test(pool)
         finally:
@@ -337,19 +343,27 @@ def test_reserved_workers_leave_one_for_expensive_calls() -> None:
         SolverPool(2, 1.0, reserved=2)
 
 
-@pytest.mark.parametrize("bound", [1, None], ids=["over", "unbounded"])
-def test_a_worker_over_its_memory_bound_is_replaced_after_its_call(bound: int | None) -> None:
+@pytest.mark.parametrize(
+    ("bound", "floor", "replaced"),
+    [(1, 0, True), (None, 0, False), (1, MEMORY_FLOOR, False)],
+    ids=["over", "unbounded", "no larger than a fresh one"],
+)
+def test_a_worker_over_its_memory_bound_is_replaced_after_its_call(
+    bound: int | None, floor: int, replaced: bool
+) -> None:
     causes: list[str] = []
+    pattern = "spm" * 300_000  # re keeps what it compiles: the worker stays some MB larger
 
-    async def test(pool: SolverPool) -> list[int]:
+    async def test(pool: SolverPool) -> None:
         pool.on_restart = causes.append
-        first = await pool.run(worker_info, None, 60.0)  # its result is whole
-        second = await pool.run(worker_info, None, 60.0)
-        return [int(first["pid"]), int(second["pid"])]
+        await pool.start()
+        (old,) = pool.pids
+        compiled = await pool.run(re.compile, pattern, 60.0)
+        assert compiled.pattern == pattern  # the answer is whole, the replacement after it
+        new = (await pool.run(worker_info, None, 60.0))["pid"]
+        assert (new != old) is replaced
 
-    first, second = with_pool(1, test, max_rss=bound)
-    if bound is None:
-        assert first == second and causes == []
-    else:
-        assert first != second and causes == ["memory", "memory"]
-        assert "memory" in RESTART_CAUSES
+    with_pool(1, test, max_rss=bound, memory_floor=floor)
+    # 1 B is below any process: replaced unless grown by less than the floor since its start
+    assert causes == (["memory"] if replaced else [])
+    assert "memory" in RESTART_CAUSES

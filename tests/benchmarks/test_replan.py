@@ -23,6 +23,7 @@ from planner.mujoco.replay import DEFAULT_GAINS
 pytestmark = [pytest.mark.slow, pytest.mark.server]
 
 FILES = ("replan.json", "replan.md", "replan.png")
+SERVER_LOG = "replan_server.log"  # may be empty: the server logs warnings and errors only
 METHOD_KEYS = (
     "latency_p50", "latency_p99", "latency_p50_ratio", "latency_p99_ratio", "discontinuities",
     "limit_violations", "missed_updates", "updates", "tracking_error_rms", "tracking_error_max",
@@ -50,6 +51,7 @@ def test_files_and_keys(quick: tuple[Path, dict[str, Any]]) -> None:
     out, results = quick
     for name in FILES:
         assert (out / name).stat().st_size > 0, name
+    assert (out / SERVER_LOG).is_file()
     assert list(results["methods"]) == list(QUICK_METHODS)
     assert results["core_seconds"] > 0 and results["settings"]["quick"] is True
     for name, figures in results["methods"].items():
@@ -86,6 +88,8 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
     assert results["core_seconds"] == min(results["core_measurements"])
     assert len(results["core_measurements"]) == len(results["methods"]) + 1
     for name, m in results["methods"].items():
+        assert m["diverged_at"] is None  # MuJoCo never found the simulation unstable
+        assert m["lost_at"] is None, m["lost_because"]  # the robot stayed in its working mode
         assert m["updates"] == round(METHODS[name].quick_seconds / TICK)
         answered = m["plans"] + m["declined"] + sum(m["refused"].values())
         assert answered + m["superseded"] + m["unanswered"] == m["updates"]
@@ -97,7 +101,6 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
             assert m[f"{key}_ratio"] == pytest.approx(m[key] / m["core_seconds"], rel=1e-12)
         assert 0 <= m["tracking_error_rms"] <= m["tracking_error_max"]
         assert m["simulated_seconds"] == pytest.approx(METHODS[name].quick_seconds)
-        assert m["diverged_at"] is None  # MuJoCo never found the simulation unstable
     judged = {(t.figure, name) for t in TARGETS for name in t.methods if name in results["methods"]}
     assert {(r["figure"], r["method"]) for r in results["targets"]} == judged
     for row in results["targets"]:

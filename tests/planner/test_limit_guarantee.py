@@ -172,7 +172,7 @@ def test_collocation_under_a_jerk_limit_falls_back_to_ruckig(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     def failing(*args: Any, **kwargs: Any) -> Any:
-        raise SolverFailed("collocation: Ipopt ended with Maximum_WallTime_Exceeded", field="x")
+        raise SolverFailed("collocation: Ipopt did not converge (Maximum_Iterations_Exceeded)")
 
     # the whole Ipopt stage fails (not only its solve): no jerk-limited NLP is built for nothing
     monkeypatch.setattr(collocation_plan, "_solve_verified", failing)
@@ -270,13 +270,13 @@ def test_socp_tries_clarabel_again_with_each_setting_until_one_solves(
 def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """Ipopt's wall-time limit holds per solve, so a tightening's re-solve can use up the plan's
-    time_limit (a jerk-limited request like the one below): the ruckig chain still gets
+    """The plan's deadline stops Ipopt (a jerk-limited request like the one below can use up
+    the time_limit in its tightening's re-solves): the ruckig chain still gets
     FALLBACK_MIN_TIME, and the feasible request is answered, not refused."""
 
     def spent(problem: PlanProblem, *args: Any, **kwargs: Any) -> Any:
         time.sleep(problem.time_limit)
-        raise SolverTimeout("Ipopt stopped at its budget (Maximum_WallTime_Exceeded)")
+        raise SolverTimeout("Ipopt stopped at the plan's time budget (User_Requested_Stop)")
 
     monkeypatch.setattr(collocation_plan, "_solve_verified", spent)
     # a random jerk-limited request of benchmarks.fuzz, its rates from deg to rad
@@ -291,7 +291,7 @@ def test_collocation_falls_back_to_ruckig_after_ipopt_spent_the_whole_budget(
     )
     chain = plan(PlanInput(waypoints, limits, method="collocation", time_limit=0.5))
     assert chain.stats["fallback"] == "ruckig"
-    assert "Maximum_WallTime_Exceeded" in chain.stats["fallback_reason"]
+    assert "User_Requested_Stop" in chain.stats["fallback_reason"]
     assert chain.verify(limits).ok
 
 

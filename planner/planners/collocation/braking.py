@@ -38,7 +38,13 @@ from ruckig import Trajectory as RuckigTrajectory
 from planner.errors import Infeasible, Unreachable
 from planner.problem import PlanProblem
 from planner.start import StartState
-from planner.trajectory import LIMIT_TOLERANCE, MotionSequence, Trajectory, Verification
+from planner.trajectory import (
+    LIMIT_TOLERANCE,
+    JerkMotion,
+    MotionSequence,
+    Trajectory,
+    Verification,
+)
 
 __all__ = ["BRAKE_SCALE_RTOL", "BRAKE_SCALE_STEPS", "BRAKE_SHORTEST", "brake_first", "unheld"]
 
@@ -84,7 +90,9 @@ class _BrakedMotion(MotionSequence):
         out = np.empty((len(t), 2))
         for k in np.unique(part):
             mask = part == k
-            out[mask] = self.parts[k].actuator_jerk(t[mask] - self.starts[k], left)  # type: ignore[attr-defined]
+            part_k = self.parts[k]
+            assert isinstance(part_k, JerkMotion)
+            out[mask] = part_k.actuator_jerk(t[mask] - self.starts[k], left)
         return out
 
 
@@ -131,11 +139,9 @@ def _unheld_actuators(problem: PlanProblem) -> list[str | None]:
     assert start is not None
     out = []
     for i in range(2):
-        alone = replace(
-            start,
-            velocity=tuple(v if k == i else 0.0 for k, v in enumerate(start.velocity)),
-            acceleration=tuple(a if k == i else 0.0 for k, a in enumerate(start.acceleration)),
-        )
+        keep = np.array([k == i for k in range(2)], dtype=float)
+        v, a = np.asarray(start.velocity) * keep, np.asarray(start.acceleration) * keep
+        alone = replace(start, velocity=(v[0], v[1]), acceleration=(a[0], a[1]))
         out.append(unheld(replace(problem, start=alone)))
     return out
 
@@ -218,7 +224,7 @@ def _holds(check: Verification, excused: tuple[bool, ...]) -> bool:
     the ``excused`` actuators."""
     bound = 1.0 + LIMIT_TOLERANCE
     ratios = [check.max_torque_ratio, check.max_jerk_ratio]
-    kept = [r for r in ratios if r is not None]
+    kept: list[tuple[float, ...]] = [r for r in ratios if r is not None]
     for name in ("max_velocity_ratio", "max_acceleration_ratio"):
         r = getattr(check, name)
         if r is not None:

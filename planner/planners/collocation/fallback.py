@@ -59,9 +59,7 @@ def objective_value(trajectory: Trajectory, problem: PlanProblem) -> float:
     return float(max(check.max_torque_ratio))
 
 
-def labelled(
-    trajectory: Trajectory, problem: PlanProblem, name: str, reason: str
-) -> Trajectory:
+def labelled(trajectory: Trajectory, problem: PlanProblem, name: str, reason: str) -> Trajectory:
     """``trajectory`` as the collocation answer of ``problem``, labelled fallback ``name``
     (a key of FALLBACKS) for ``reason``, its objective value its own."""
     assert name in FALLBACKS
@@ -125,9 +123,7 @@ def _ruckig(
     if not isinstance(motion, ActuatorMotion) or duration < motion.duration:
         return "ruckig_slowed", None
     scaled = motion.time_scaled((motion.duration / duration) ** 2)
-    slowed = replace(
-        chain, motion=scaled, waypoint_times=scaled.boundaries(), verification=None
-    )
+    slowed = replace(chain, motion=scaled, waypoint_times=scaled.boundaries(), verification=None)
     return "ruckig_slowed", slowed
 
 

@@ -35,7 +35,6 @@ __all__: list[str] = []
 
 FloatArray = NDArray[np.float64]
 
-WARP_MAX = 3.0  # the largest duration / guide's duration the warped guess plays (monotone to 3)
 WARP_GRID = 2049  # points of the warp's inverse, interpolated
 
 
@@ -117,29 +116,42 @@ def _time_map(
 ) -> tuple[Map, Map, Map, Map]:
     """How the guess plays ``guide`` in ``duration`` [s]: the guide's time s(t) at the guess's
     times t, ds/dt, d^2s/dt^2, and t(s). Uniformly (s = t D_g / D), but from a moving start
-    the guide leaves at: there s = D_g w(t / D) with w(x) = a x + (1 - a)(3x^2 - 2x^3),
-    a = D / D_g, so that ds/dt = 1 at t = 0 (the guess leaves the start at its speed) and w is
-    monotone (a <= WARP_MAX; beyond it, uniformly)."""
+    the guide leaves at: there s = D_g w(t / D) with w' (0) = a = D / D_g, so that ds/dt = 1 at
+    t = 0 (the guess leaves the start at its speed), and w monotone on [0, 1]:
+    w(x) = 1 - (1 - x)^a slowing down (a > 1), w(x) = a x + (1 - a)(3x^2 - 2x^3) speeding up."""
     d_g = guide.duration
     d = d_g if duration is None else duration
     a = d / d_g
-    moving = problem.platform is not None and problem.platform.speed > 0.0
-    leaves = moving and bool(np.allclose(guide.at([0.0]).phi_dot[0], problem.platform.phi_dot))
-    if duration is None or not leaves or a > WARP_MAX:
+    platform = problem.platform
+    moving = platform is not None and platform.speed > 0.0
+    leaves = moving and bool(np.allclose(guide.at([0.0]).phi_dot[0], platform.phi_dot))  # type: ignore[union-attr]
+    if duration is None or not leaves:
         return (
             lambda t: np.asarray(t) / a,
             lambda t: np.full(np.shape(t), 1.0 / a),
             lambda t: np.zeros(np.shape(t)),
             lambda s: np.asarray(s) * a,
         )
+    w, dw, ddw = _warp(a)
     grid = np.linspace(0.0, 1.0, WARP_GRID)
-
-    def w(x: FloatArray) -> FloatArray:
-        return a * x + (1 - a) * (3 * x**2 - 2 * x**3)
-
     return (
         lambda t: d_g * w(np.asarray(t) / d),
-        lambda t: (d_g / d) * (a + (1 - a) * 6 * (np.asarray(t) / d) * (1 - np.asarray(t) / d)),
-        lambda t: (d_g / d**2) * (1 - a) * (6 - 12 * np.asarray(t) / d),
+        lambda t: (d_g / d) * dw(np.asarray(t) / d),
+        lambda t: (d_g / d**2) * ddw(np.asarray(t) / d),
         lambda s: d * np.interp(np.asarray(s) / d_g, w(grid), grid),
+    )
+
+
+def _warp(a: float) -> tuple[Map, Map, Map]:
+    """w, w' and w'' of ``_time_map``'s warp with w'(0) = a."""
+    if a > 1.0:
+        return (
+            lambda x: 1.0 - (1.0 - x) ** a,
+            lambda x: a * (1.0 - x) ** (a - 1.0),
+            lambda x: -a * (a - 1.0) * (1.0 - x) ** (a - 2.0),
+        )
+    return (
+        lambda x: a * x + (1 - a) * (3 * x**2 - 2 * x**3),
+        lambda x: a + (1 - a) * 6 * x * (1 - x),
+        lambda x: (1 - a) * (6 - 12 * x),
     )

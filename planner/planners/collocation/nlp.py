@@ -8,15 +8,17 @@ end 0; from a moving start with a jerk limit, phi_ddot at the start equal to the
 limits, each divided by its own so that every row reads |value| / limit <= 1 (or <= p), at
 both ends and the midpoint of each interval, once where two meet (the jerk, which jumps at a
 knot, on both sides of each), but for what a moving start fixes at t = 0 (its velocity, and
-under a jerk limit its acceleration and torque); the closure ratio (c / rho)^2 at the same points, within
-1 - CLOSURE_MARGIN; and, but for ``time``, the sum of T equal to the duration. The model's
-functions take the mechanism as numbers (``planner.model.symbolic``), so one NLP serves every
-mechanism.
+under a jerk limit its acceleration and torque); the closure ratio (c / rho)^2 at the same
+points, within 1 - CLOSURE_MARGIN; and, but for ``time``, the sum of T equal to the duration.
+The model's functions take the mechanism as numbers (``planner.model.symbolic``), so one NLP
+serves every mechanism.
 
 Two Ipopt solvers are built per structure: the cold one, from an initial guess, and the warm
 one, for a tightening's re-solve from the previous primal-dual point (its options differ:
 ``options``); the warm one reuses the cold one's derivative functions, which are what building
-costs. Each carries its ``DeadlineStop``. NLP_CACHE_SIZE structures are kept per process.
+costs. A minimum-time structure has a third, built when first needed: the exact-Hessian
+``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
+NLP_CACHE_SIZE structures are kept per process.
 """
 
 from __future__ import annotations
@@ -48,10 +50,11 @@ FloatArray = NDArray[np.float64]
 
 CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics real
 # Structures kept per process (each a cold and a warm solver sharing their derivatives): each
-# costs memory, ~60 MB for 3-5 waypoints and ~500 MB for eq. 30's 73 (CasADi's expanded SX
-# graphs and Ipopt's derivative functions); with 32 kept, a worker that planned many random
-# structures grew to 4.6 GB.
-NLP_CACHE_SIZE = 12
+# costs memory (CasADi's expanded SX graphs and Ipopt's derivative functions): 4 waypoints
+# ~100 MB for minimum time without a jerk limit, ~160 MB with one, ~420 MB for effort or peak
+# torque with one (an exact Hessian of the jerk); eq. 30's 73 waypoints ~500 MB. The four of
+# the service's warm-up (``warmup``) take 1.1 GB; two more are kept for other structures.
+NLP_CACHE_SIZE = 6
 
 
 @dataclass(frozen=True)
@@ -76,7 +79,7 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     g, lbg, ubg, objective = _rows(structure, layout.split(x), par)
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
-    shared: dict[str, ca.Function] = {}
+    shared: dict[str, object] = {}
     for warm in (False, True):
         stop = DeadlineStop(layout.size, g.shape[0], params.shape[0])
         options = {**_solver_options(structure.objective, warm, stop), **shared}
@@ -88,7 +91,7 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     return built[0], built[1]
 
 
-@lru_cache(maxsize=NLP_CACHE_SIZE)
+@lru_cache(maxsize=2)
 def _rescue(structure: _Structure) -> _Nlp:
     """The exact-Hessian solver of a minimum-time ``structure`` that goes on, warm, from an
     L-BFGS solve that did not converge in LBFGS_MAX_ITER iterations (``solve._solve``); built

@@ -28,7 +28,7 @@ IPOPT_MAX_ITER = 300
 LBFGS_MAX_ITER = 80
 
 
-class DeadlineStop(ca.Callback):  # type: ignore[misc]
+class DeadlineStop(ca.Callback):
     """Ipopt's iteration callback: stops the solve once ``time.perf_counter()`` passes
     ``until`` [s] (set per solve: ``_solve``), else lets it run. One per built NLP."""
 

@@ -1,10 +1,11 @@
 """``plan_collocation``, the collocation method's entry point.
 
 It validates the request, brakes first from a start the limits cannot hold (``braking``),
-plans the starting point (``guess``: the toppra guide), checks that a requested duration is not shorter than the shortest motion, solves
-(``solve._solve_verified``) and, if Ipopt fails, answers with a fallback (``fallback``) or,
-with ``problem.fallback == "never"``, the error. A minimum-time plan without a jerk limit is
-never slower than the guide: the guide is a feasible motion of the free path.
+plans the starting point (``guess``: the toppra guide), checks that a requested duration is
+not shorter than the shortest motion, solves (``solve._solve_verified``) and, if Ipopt fails,
+answers with a fallback (``fallback``) or, with ``problem.fallback == "never"``, the error. A
+minimum-time plan without a jerk limit is never slower than the guide: the guide is a feasible
+motion of the free path.
 """
 
 from __future__ import annotations
@@ -49,10 +50,8 @@ def plan_collocation(problem: PlanProblem, per_segment: int | None = None) -> Tr
     try:
         return _plan(problem, per_segment)
     except (Infeasible, SolverFailed) as error:
-        moving = problem.platform is not None and problem.start is not None
-        if not moving or problem.start.at_rest or isinstance(error, SolverTimeout):
-            raise
-        if error.field == "duration":
+        moving = problem.start is not None and not problem.start.at_rest
+        if not moving or isinstance(error, SolverTimeout) or error.field == "duration":
             raise
         return brake_first(problem, again, f"no plan leaves the start: {error.message}")
 
@@ -63,10 +62,11 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
     started = time.perf_counter()
     guide = _guide(problem, deadline)
     duration = None if problem.objective == "time" else problem.duration
-    shortest = _shortest_duration(problem, guide, duration, per_segment, deadline)
+    fastest = _fastest(problem, guide, duration, per_segment, deadline)
+    start = guide if fastest is None or problem.platform is None else fastest
     try:
         trajectory = _solve_verified(
-            problem, guide, problem.objective, duration, per_segment, deadline
+            problem, start, problem.objective, duration, per_segment, deadline
         )
     except SolverFailed as error:
         trajectory = _fallback(problem, guide, duration, error)
@@ -76,7 +76,7 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
         trajectory = _refined_or_guide(problem, guide, trajectory, deadline)
     trajectory.stats.update(
         solve_time=time.perf_counter() - started,
-        shortest_duration=shortest,
+        shortest_duration=None if fastest is None else fastest.duration,
         toppra_duration=guide.duration,
     )
     if problem.objective == "peak_torque":
@@ -86,26 +86,27 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
     return trajectory
 
 
-def _shortest_duration(
+def _fastest(
     problem: PlanProblem,
     guide: Trajectory,
     duration: float | None,
     per_segment: int | None,
     deadline: Deadline,
-) -> float | None:
-    """The shortest duration [s] of the free path, solved for only when the requested
-    ``duration`` is shorter than the guide's (else None); raises Infeasible if it is shorter
-    than the shortest too."""
-    if duration is not None and duration < guide.duration:
-        shortest = _solve_verified(problem, guide, "time", None, per_segment, deadline).duration
-        if duration < shortest * (1 - 1e-6):
-            raise Infeasible(
-                f"the requested duration of {duration:.6g} s is too short for these limits: "
-                f"the shortest feasible duration found is {shortest:.6g} s",
-                field="duration",
-            )
-        return shortest
-    return None
+) -> Trajectory | None:
+    """The minimum-time motion of the free path, solved for only when a ``duration`` is asked
+    and it is shorter than the guide's, or the motion leaves a moving start (it is then where
+    the solve for the duration starts: it leaves the start as the start moves; else None);
+    raises Infeasible if the duration is shorter than the shortest."""
+    if duration is None or (duration >= guide.duration and problem.platform is None):
+        return None
+    fastest = _solve_verified(problem, guide, "time", None, per_segment, deadline)
+    if duration < fastest.duration * (1 - 1e-6):
+        raise Infeasible(
+            f"the requested duration of {duration:.6g} s is too short for these limits: "
+            f"the shortest feasible duration found is {fastest.duration:.6g} s",
+            field="duration",
+        )
+    return fastest
 
 
 def _refined_or_guide(
@@ -124,7 +125,9 @@ def _refined_or_guide(
     except SolverFailed as error:
         if problem.fallback == "never":
             return trajectory
-        reason = f"the free path's optimum was slower; the finer grid's solve failed: {error.message}"
+        reason = (
+            f"the free path's optimum was slower; the finer grid's solve failed: {error.message}"
+        )
     else:
         if refined.duration <= guide.duration:
             return refined

@@ -175,7 +175,9 @@ def bounds_and_parameters(
         [limits.torque, limits.velocity, limits.acceleration or unit, limits.jerk or unit]
     )
     platform = problem.platform
-    start = np.zeros(START_PARAMETERS) if platform is None else [*platform.phi_dot, *platform.phi_ddot]
+    start = (
+        np.zeros(START_PARAMETERS) if platform is None else [*platform.phi_dot, *platform.phi_ddot]
+    )
     params = np.concatenate(
         [
             problem.geometry.waypoints.ravel(),

@@ -7,14 +7,20 @@ from typing import Any
 import numpy as np
 import pytest
 
-from planner import Infeasible, InvalidInput
+from planner import Infeasible, InvalidInput, SolverFailed, SolverTimeout
+from planner.deadline import Deadline
 from planner.model.kinematics import inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS
-from planner.planners.collocation import plan_collocation
+from planner.planners.collocation import FALLBACKS, plan_collocation, warm_up
+from planner.planners.collocation import plan as collocation_plan
+from planner.planners.collocation.guess import _guide, _initial_guess
 from planner.planners.collocation.nlp import _solvers
+from planner.planners.collocation.solve import _solve
+from planner.planners.collocation.structure import _structure
 from planner.planners.socp import plan_socp
 from planner.planners.toppra import plan_toppra
 from planner.problem import PlanInput, PlanProblem
+from planner.start import StartState
 from planner.trajectory import Limits, Trajectory
 
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
@@ -29,7 +35,7 @@ def colloc(
 ) -> Trajectory:
     # a wall-clock budget no load can exhaust: the answer must not depend on the machine's load
     kw.setdefault("time_limit", TEST_TIME_LIMIT)
-    key = (waypoints.tobytes(), per_segment, limits, tuple(sorted(kw.items())))
+    key = (waypoints.tobytes(), per_segment, limits, tuple(sorted(kw.items(), key=str)))
     if key not in _cache:
         _cache[key] = plan_collocation(
             PlanProblem.of(PlanInput(waypoints, limits, method="collocation", **kw)), per_segment
@@ -137,3 +143,117 @@ def test_the_nlp_is_built_once_and_reused() -> None:
         12,
     )
     assert _solvers.cache_info().hits > hits
+
+
+# -- from a moving start ------------------------------------------------------------------------
+
+JERK_LIMITS = Limits((2.5, 2.5), (2.0, 2.0), (35.0, 35.0), (700.0, 700.0))
+START_POSE_TOL = 1e-9  # [rad] the first sample is the start's pose to this
+START_RATE_TOL = 1e-6  # [rad/s], [rad/s^2] ... and its rates
+
+
+def _state_of(trajectory: Trajectory, t: float) -> StartState:
+    """The actuators' state of ``trajectory`` at ``t`` [s], as a measured start."""
+    s = trajectory.at([t])
+    return StartState(tuple(s.theta[0]), tuple(s.theta_dot[0]), tuple(s.theta_ddot[0]))
+
+
+@pytest.mark.parametrize("limits", [LIMITS, JERK_LIMITS], ids=["torque-velocity", "jerk"])
+def test_a_plan_from_a_moving_start_begins_in_the_start_state(limits: Limits) -> None:
+    start = _state_of(colloc(FOUR, limits=limits, objective="time"), 0.5)
+    moving = colloc(FOUR[2:], limits=limits, objective="time", start=start)
+    first = moving.at([0.0])
+    np.testing.assert_allclose(first.theta[0], start.position, atol=START_POSE_TOL)
+    np.testing.assert_allclose(first.theta_dot[0], start.velocity, atol=START_RATE_TOL)
+    if limits.jerk is not None:  # the acceleration may jump only where jerk is not limited
+        np.testing.assert_allclose(first.theta_ddot[0], start.acceleration, atol=START_RATE_TOL)
+    assert "braking" not in moving.stats and moving.stats.get("fallback") is None
+    assert moving.verify(limits).ok
+    np.testing.assert_allclose(moving.at([moving.duration]).phi[0], FOUR[-1], atol=1e-9)
+
+
+def test_a_start_above_the_velocity_limit_brakes_first_and_says_so() -> None:
+    limits = Limits((10.0, 10.0), (2.0, 2.0), (40.0, 40.0), (800.0, 800.0))
+    home = inverse_kinematics(np.zeros((1, 2)))[0]
+    start = StartState((home[0], home[1]), (2.4, -0.5), (0.0, 0.0))  # actuator 1 above 2 rad/s
+    braked = colloc(MOVE[1:], limits=limits, objective="time", start=start)
+    braking = braked.stats["braking"]
+    assert braking["duration"] > 0.0 and "start.velocity of actuator 1" in braking["reason"]
+    first = braked.at([0.0])
+    np.testing.assert_allclose(first.theta[0], start.position, atol=START_POSE_TOL)
+    np.testing.assert_allclose(first.theta_dot[0], start.velocity, atol=START_RATE_TOL)
+    np.testing.assert_allclose(first.theta_ddot[0], start.acceleration, atol=START_RATE_TOL)
+    check = braked.verification
+    assert check is not None and check.ok  # the velocity excused only while it brakes
+    after = braked.at(np.linspace(braking["duration"], braked.duration, 200))
+    assert (np.abs(after.theta_dot) <= np.asarray(limits.velocity) * (1 + 1e-6)).all()
+    assert braked.verify(limits).max_velocity_ratio[0] > 1.0  # what the start itself carries
+    np.testing.assert_allclose(braked.at([braked.duration]).phi[0], MOVE[-1], atol=1e-9)
+
+
+# -- fallbacks and their labels -----------------------------------------------------------------
+
+
+def _failing(*args: Any, **kwargs: Any) -> Any:
+    raise SolverFailed("collocation: Ipopt ended with Restoration_Failed", field="method")
+
+
+def test_fallback_never_raises_the_solvers_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(collocation_plan, "_solve_verified", _failing)
+    request = PlanInput(MOVE, LIMITS, method="collocation", fallback="never")
+    with pytest.raises(SolverFailed, match="Restoration_Failed"):
+        plan_collocation(PlanProblem.of(request))
+
+
+@pytest.mark.parametrize(
+    ("objective", "duration", "name"),
+    [
+        ("time", None, "toppra"),
+        ("effort", 1.0, "toppra_slowed"),
+        ("peak_torque", 1.0, "toppra_slowed"),
+    ],
+)
+def test_a_forced_fallback_says_what_it_returned(
+    monkeypatch: pytest.MonkeyPatch, objective: str, duration: float | None, name: str
+) -> None:
+    monkeypatch.setattr(collocation_plan, "_solve_verified", _failing)
+    request = PlanInput(MOVE, LIMITS, method="collocation", objective=objective, duration=duration)
+    returned = plan_collocation(PlanProblem.of(request))
+    stats = returned.stats
+    assert stats["fallback"] == name and name in FALLBACKS
+    assert "Restoration_Failed" in stats["fallback_reason"]
+    assert stats["solver_status"] == f"fallback: {name}"
+    check = returned.verify(LIMITS)
+    expected = {
+        "time": returned.duration,
+        "effort": returned.effort(),
+        "peak_torque": max(check.max_torque_ratio),
+    }[objective]
+    assert stats["objective_value"] == pytest.approx(expected, rel=1e-9)
+    assert check.ok and returned.method == "collocation" and returned.objective == objective
+
+
+def test_the_deadline_stops_ipopt_with_a_timeout() -> None:
+    """Ipopt is stopped by the plan's deadline (its iteration callback), never by an option of
+    the NLP: a deadline already past turns the solve into SolverTimeout, not another answer."""
+
+    class Spent(Deadline):
+        def check(self, what: str) -> None:  # let the solve start, past its deadline
+            pass
+
+    problem = PlanProblem.of(PlanInput(MOVE, LIMITS, method="collocation", time_limit=60.0))
+    structure = _structure(problem, "time", None)
+    guide = _guide(problem, problem.deadline)
+    x0 = _initial_guess(guide, structure, None, problem)
+    with pytest.raises(SolverTimeout, match="User_Requested_Stop") as caught:
+        _solve(problem, structure, LIMITS, None, x0, Spent(0.0))
+    assert caught.value.field == "time_limit"
+
+
+def test_warm_up_builds_the_structures_it_lists() -> None:
+    cheap = ((2, "time", ()),)
+    warm_up(cheap)
+    problem = PlanProblem.of(PlanInput(MOVE * 0.7, LIMITS, method="collocation"))
+    misses = _solvers.cache_info().misses
+    _solvers(_structure(problem, "time", None))  # the same structure: built already
+    assert _solvers.cache_info().misses == misses
