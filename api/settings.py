@@ -19,7 +19,7 @@ variable                     default                 meaning
                                                      plan, unwarmed, and be ready at once (tests)
 ``SPM_CHEAP_WORKERS``        1 (0 with one worker)   [-] solver processes kept for cheap plans
                                                      (api.plan.cost), fewer than SPM_WORKERS
-``SPM_WORKER_MAX_RSS_MB``    1024                    [MB] a solver process resident past this
+``SPM_WORKER_MAX_RSS_MB``    2048                    [MB] a solver process resident past this
                                                      after a plan is replaced; 0: never
 ``SPM_API_TOKEN``            (none)                  the bearer token every /v1 route requires
 ``SPM_API_TOKEN_FILE``       (none)                  a file holding it (a mounted secret)

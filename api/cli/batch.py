@@ -40,7 +40,14 @@ from api.cli.request import (
     plan_job,
     problem,
 )
-from api.cli.resume import Record, done, remove_stale, request_key, write_whole
+from api.cli.resume import (
+    Record,
+    done,
+    remove_stale,
+    remove_temporaries,
+    request_key,
+    write_whole,
+)
 
 if TYPE_CHECKING:
     from api.cli.runners import Runner
@@ -157,7 +164,8 @@ def collect(paths: Sequence[Path]) -> list[Item]:
 
 def skip_done(items: Sequence[Item], out: Path, output: str | None) -> int:
     """Key every item; take the row of each whose output an earlier run left whole
-    (api.cli.resume.done). The number of them."""
+    (api.cli.resume.done). The number of them. A killed run's temporary files are removed."""
+    remove_temporaries(out)
     skipped = 0
     for item in items:
         item.key = request_key(item.raw, output)

@@ -3,7 +3,8 @@
 - ``write_whole(path, data)``: a file is written to a temporary file in its own directory, flushed
   to disk, then renamed over ``path`` (``os.replace``, atomic on one file system): ``path``
   either does not exist, or holds what an earlier run wrote, or all of ``data``; never part of
-  it, whenever the batch is stopped.
+  it, whenever the batch is stopped. A run killed outright leaves at most a temporary file
+  (``.NAME.*.tmp``), which the next run removes (``remove_temporaries``).
 - ``request_key(raw, output)``: the sha256 of the canonical request (its JSON parsed and written
   again with sorted keys and no spaces; bytes that are not JSON as they are) and of the output
   format asked for. A request changed in any member, or asked in another format, has another key.
@@ -26,7 +27,16 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["RECORDS", "RETRIED", "Record", "done", "remove_stale", "request_key", "write_whole"]
+__all__ = [
+    "RECORDS",
+    "RETRIED",
+    "Record",
+    "done",
+    "remove_stale",
+    "remove_temporaries",
+    "request_key",
+    "write_whole",
+]
 
 RECORDS = ".batch"  # DIR/.batch/NAME.json: what an earlier run made of request NAME
 RETRIED = frozenset({"time-limit", "error", "interrupted"})  # statuses planned again on a rerun
@@ -55,6 +65,18 @@ def write_whole(path: Path, data: bytes) -> None:
         with contextlib.suppress(OSError):
             os.unlink(temporary)
         raise
+
+
+def remove_temporaries(out: Path) -> int:
+    """Remove the temporary files ``write_whole`` left in ``out`` and its records when a run was
+    killed (SIGKILL, a power cut) in the middle of a write; how many."""
+    removed = 0
+    for folder in (out, out / RECORDS):
+        for path in folder.glob(".*.tmp") if folder.is_dir() else ():
+            with contextlib.suppress(OSError):
+                path.unlink()
+                removed += 1
+    return removed
 
 
 def request_key(raw: bytes, output: str | None) -> str:

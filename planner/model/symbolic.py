@@ -77,7 +77,8 @@ def _leg_pattern() -> tuple[bool, ...]:
     as the numeric ones fold them away."""
     probes = [Mechanism(alpha1=a, beta=b) for a, b in ((0.4, 0.6), (0.7, 0.5))]
     values = np.stack([mechanism_parameters(m)[:18] for m in probes])
-    return tuple(bool(x) for x in (np.abs(values) > 1e-12).any(axis=0))
+    kept = np.asarray((np.abs(values) > 1e-12).any(axis=0), dtype=bool)
+    return tuple(bool(x) for x in kept.tolist())
 
 
 def _closure_terms(phi: ca.SX, mech: ca.SX) -> list[tuple[ca.SX, ca.SX, ca.SX]]:

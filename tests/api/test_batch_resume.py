@@ -145,6 +145,7 @@ def test_sigint_then_rerun_plans_every_request_once(tmp_path: Path) -> None:
     changed, cut = names[0], names[-1]
     (tmp_path / "requests" / f"{changed}.json").write_text(json.dumps(request(100)))
     (out / f"{cut}.json").write_bytes((out / f"{cut}.json").read_bytes()[:100])
+    (out / f".{cut}.json.x1y2.tmp").write_bytes(b"{")  # what a killed run would leave
     log = tmp_path / "third.log"
     assert run_to_end(tmp_path / "requests", out, log) == EXIT_OK, log.read_text()
     assert f"skipped {REQUESTS - 2} of {REQUESTS} requests" in log.read_text()

@@ -36,6 +36,7 @@ from ruckig import ControlInterface, InputParameter, Result, Ruckig, Synchroniza
 from ruckig import Trajectory as RuckigTrajectory
 
 from planner.errors import Infeasible, Unreachable
+from planner.planners.collocation.fallback import objective_value
 from planner.problem import PlanProblem
 from planner.start import StartState
 from planner.trajectory import (
@@ -130,7 +131,9 @@ def brake_first(
             "pose": rest.geometry.waypoints[0].tolist(),
         },
     }
-    return replace(after, motion=motion, waypoint_times=times, verification=check, stats=stats)
+    braked = replace(after, motion=motion, waypoint_times=times, verification=check, stats=stats)
+    braked.stats["objective_value"] = objective_value(braked, problem)  # braking included
+    return braked
 
 
 def _unheld_actuators(problem: PlanProblem) -> list[str | None]:
@@ -235,7 +238,7 @@ def _holds(check: Verification, excused: tuple[bool, ...]) -> bool:
 def _merged(braking: Trajectory, second: Verification, excused: tuple[bool, ...]) -> Verification:
     """One verification of the braking (its excused ratios left out) and ``second``, the
     plan's after it."""
-    from planner.planners.ruckig.start import BrakingVerification
+    from planner.planners.ruckig.start import BrakingVerification  # ruckig's: the same excuse
 
     first = braking.verification
     assert first is not None

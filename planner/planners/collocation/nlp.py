@@ -52,8 +52,8 @@ CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics re
 # Structures kept per process (each a cold and a warm solver sharing their derivatives): each
 # costs memory (CasADi's expanded SX graphs and Ipopt's derivative functions): 4 waypoints
 # ~100 MB for minimum time without a jerk limit, ~160 MB with one, ~420 MB for effort or peak
-# torque with one (an exact Hessian of the jerk); eq. 30's 73 waypoints ~500 MB. The four of
-# the service's warm-up (``warmup``) take 1.1 GB; two more are kept for other structures.
+# torque with one (an exact Hessian of the jerk); eq. 30's 73 waypoints ~500 MB. The two of
+# the service's warm-up (``warmup``) take 260 MB; four more are kept for other structures.
 NLP_CACHE_SIZE = 6
 
 

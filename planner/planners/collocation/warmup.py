@@ -4,9 +4,10 @@ An NLP serves every problem of its structure (``structure``), whatever its waypo
 duration, mechanism or start; building one costs 0.2-10 s (most for jerk limits with an exact
 Hessian), once per process. ``WARM_UP_STRUCTURES`` lists the structures built at a service
 solver process's start (``api.plan.worker.warm_up``): the default model (rigid_body, gravity,
-working mode (+1, +1)) from rest, for four waypoints (three segments) each objective under
-acceleration and jerk limits and minimum time without them. Each is built by planning one small
-problem of it, so the first request of each finds its solvers built and their first call made.
+working mode (+1, +1)) from rest, four waypoints (three segments), minimum time with and without
+acceleration and jerk limits (~260 MB, 4-6 s); ``WARM_UP_LATER`` says which common ones are left
+out, and why. Each is built by planning one small problem of it, so the first request of each
+finds its solvers built and their first call made.
 """
 
 from __future__ import annotations
@@ -16,12 +17,18 @@ import numpy as np
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
-__all__ = ["WARM_UP_LIMITS", "WARM_UP_STRUCTURES", "warm_up"]
+__all__ = ["WARM_UP_LATER", "WARM_UP_LIMITS", "WARM_UP_STRUCTURES", "warm_up"]
 
 # (waypoints, objective, limit kinds beyond torque and velocity): the structures built
 WARM_UP_STRUCTURES: tuple[tuple[int, str, tuple[str, ...]], ...] = (
     (4, "time", ()),
     (4, "time", ("acceleration", "jerk")),
+)
+# ... and not: effort and peak torque under acceleration and jerk limits (an exact Hessian of
+# the jerk: ~420 MB each; with them a solver process is at 1.25 GB, past the service's default
+# SPM_WORKER_MAX_RSS_MB of 1024, and would be replaced after every plan). Either builds in
+# 5-9 s on the first request that needs it.
+WARM_UP_LATER: tuple[tuple[int, str, tuple[str, ...]], ...] = (
     (4, "effort", ("acceleration", "jerk")),
     (4, "peak_torque", ("acceleration", "jerk")),
 )
