@@ -75,9 +75,9 @@ MAX_DEFAULT_DRAIN_TIMEOUT = 25.0  # [s] cap of the default grace after SIGTERM: 
 # that Kubernetes gives by default (docker stop gives 10 s: run it with --time 30, see docs)
 DEFAULT_CACHE_BYTES = 64 * 1024 * 1024  # [B] of recent plan results kept in memory (~100 plans)
 DEFAULT_WORKER_MAX_RSS_MB = 2048  # [MB] a solver process resident past this after a plan is
-# replaced. Measured (docs/operations.md, benchmarks.soak): a fresh one is ~1110 MB (the common
-# collocation NLPs built at start-up; ~216 MB without), cheap plans keep it there, a heavy mix of
-# expensive plans takes it to ~1.6 GB within a minute and on past 1.8 GB (2.8 GB without the
-# NLPs built at start-up); a collocation of 1000 waypoints alone to ~2.5 GB
+# replaced. Measured with benchmarks.soak (docs/operations.md): a fresh one is ~425 MB, cheap
+# plans keep it there, a heavy mix of expensive plans holds it at 1.5-1.9 GB; past that it is an
+# outlier (a collocation of 1000 waypoints: ~2.5 GB) or growth without end (2.8 GB in minutes,
+# measured in a version that built no collocation NLPs at start-up)
 DEFAULT_RATE_BURST_FACTOR = 2.0  # [s] the token bucket's depth by default: 2 s of the rate
 RETRY_AFTER_IN_FLIGHT = 1  # [s] Retry-After of a 429 for too many plans of one client in flight

@@ -31,8 +31,9 @@ BIN = Path(sys.executable).parent
 START_TIMEOUT = 90.0  # [s] for the scheduler to listen and the worker to register
 RUN_TIMEOUT = 300.0  # [s] of one batch
 STOP_TIMEOUT = 10.0  # [s] after SIGTERM before SIGKILL
-# the stats that are wall-clock times: the only numbers that differ between two runs
-WALL_CLOCK_STATS = ("solve_time", "clarabel_solve_time", "ipopt_time")
+# the stats that are wall-clock times (solve_time, ipopt_time, clarabel_solve_time, ...): the
+# only numbers that differ between two runs
+WALL_CLOCK_SUFFIX = "_time"
 LIMITS = {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]}
 THREE = [[0.0, 0.0], [6.0, -4.0], [-3.0, 7.0]]
 REQUESTS: dict[str, dict[str, Any]] = {
@@ -141,9 +142,9 @@ def test_the_cluster_gives_the_local_outputs(tmp_path: Path, scheduler: str) -> 
         remote = json.loads((tmp_path / "there" / f"{name}.json").read_bytes())
         assert remote["verification"]["ok"] is True
         local_stats = json.loads(local)["stats"]
-        for key in WALL_CLOCK_STATS:
-            if key in local_stats:
-                remote["stats"][key] = local_stats[key]
+        for key, value in local_stats.items():
+            if key.endswith(WALL_CLOCK_SUFFIX):
+                remote["stats"][key] = value
         assert render.json_bytes(remote) == local, name  # the same bytes but the wall clock
     rows = [json.loads((tmp_path / d / "summary.json").read_text()) for d in ("here", "there")]
     assert without_timing(rows[0]) == without_timing(rows[1])

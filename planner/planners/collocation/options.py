@@ -18,13 +18,14 @@ import casadi as ca
 
 __all__ = ["IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "DeadlineStop"]
 
-# Ipopt iterations per solve at the most, with the exact Hessian: on the seeded problems of
-# benchmarks.perf.collocation a solve takes 8-55 (jerk limits included); at ~40 ms an iteration
-# (jerk limits) the bound is reached in 12 s, within the default time_limit of 30 s.
+# Ipopt iterations per solve at the most, with the exact Hessian (effort, peak torque): on the
+# 100 seeded problems of benchmarks.perf.collocation a plan takes 7-72 over all its solves
+# (jerk limits included); at ~40 ms an iteration (jerk limits) the bound is reached in 12 s,
+# within the default time_limit of 30 s, and it is the same bound on every machine.
 IPOPT_MAX_ITER = 300
-# ... with the L-BFGS Hessian (minimum time): 20-70 there, but now and then hundreds (a jerk-
-# limited problem: 285), where the curvature it learns is poor; past this many the solve goes
-# on from its last iterate with the exact Hessian (``nlp._rescue``), which takes 15-30 more
+# ... with the L-BFGS Hessian (minimum time): 20-70 a solve there, but now and then hundreds (a
+# jerk-limited problem: 285), where the curvature it learns is poor; past this many the solve
+# goes on from its last iterate with the exact Hessian (``nlp._rescue``): 22 more on that one
 LBFGS_MAX_ITER = 80
 
 
