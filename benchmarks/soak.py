@@ -48,6 +48,7 @@ CLIENTS = 3  # [-] threads sending plans: one more than the default solver proce
 SAMPLE_INTERVAL = 10.0  # [s] between two readings of /metrics
 POLL = 0.2  # [s] between two looks at the clients
 HTTP_TIMEOUT = 120.0  # [s] of one request
+SETTLE = 30.0  # [s] at most, after the load, for replaced solver processes to be ready again
 TIME_LIMIT = 10.0  # [s] of each drawn plan
 OK_STATUSES = ("200", "422")
 # [-] the most waypoints drawn, by method: each method's plans up to some seconds (api.plan.cost)
@@ -141,6 +142,17 @@ def _client(
             statuses[status] += 1
 
 
+def _settled(base_url: str, started: float, workers: int) -> dict[str, Any]:
+    """A reading of /metrics once ``workers`` solver processes are running again (those replaced
+    at the end of the load start meanwhile), or after SETTLE seconds."""
+    until = time.monotonic() + SETTLE
+    while True:
+        point = {"t": time.monotonic() - started, **sample_metrics(base_url)}
+        if len(point["workers"]) >= workers or time.monotonic() >= until:
+            return point
+        time.sleep(POLL)
+
+
 def run(
     base_url: str,
     seconds: float,
@@ -170,7 +182,7 @@ def run(
         if time.monotonic() >= reading:
             curve.append({"t": time.monotonic() - started, **sample_metrics(base_url)})
             reading += interval
-    curve.append({"t": time.monotonic() - started, **sample_metrics(base_url)})
+    curve.append(_settled(base_url, started, max(len(p["workers"]) for p in curve)))
     peak = max((max(p["workers"].values(), default=0.0) for p in curve), default=0.0)
     errors = sum(n for s, n in statuses.items() if s not in (*OK_STATUSES, "503"))
     return {

@@ -85,6 +85,8 @@ class Update:
     t: float  # [s] simulated time of the measured state (the plan's time 0)
     position: FloatArray  # (2,) [rad] measured actuator angles sent
     velocity: FloatArray  # (2,) [rad/s] measured rates sent
+    pose: FloatArray  # (2,) [rad] the platform orientation they assemble (phi_y, phi_x)
+    acceleration: FloatArray  # (2,) [rad/s^2] measured accelerations sent
     sent: float = math.nan  # when the frame was sent
     answered: float | None = None  # when its answer was received (None: never)
     status: int | str | None = None  # 200, 4xx, "superseded"; None: unanswered
@@ -94,7 +96,9 @@ class Update:
     position_gap: float | None = None  # [rad] max |first sample - measured| of its plan
     velocity_gap: float | None = None  # [rad/s] the same for the rates
     violations: int = 0  # its plan's samples beyond a torque or velocity limit
-    start_over_limit: bool = False  # the measured rates sent were beyond the velocity limit
+    # the measured state could not keep the velocity limit: beyond it already, or, under a jerk
+    # limit j, accelerating into it too fast to stop in time (|v + a |a| / (2 j)| > the limit)
+    start_over_limit: bool = False
     fallback: bool = False  # its plan was a fallback (the plan body's fallback member)
     solve_time: float | None = None  # [s] its plan's stats.solve_time (the planner's own)
     switched: float | None = None  # [s] simulated time it was spliced in (None: never)
@@ -143,6 +147,7 @@ class _Loop:
         limits = method_limits(method)
         self.torque_limit = np.asarray(limits["torque"]) * (1 + SAMPLE_TOLERANCE)
         self.velocity_limit = np.asarray(limits["velocity"]) * (1 + SAMPLE_TOLERANCE)
+        self.jerk_limit = np.asarray(limits["jerk"]) if "jerk" in limits else None
         phi = np.array([HOME])
         theta0 = inverse_kinematics(phi, sim.mech, sim.mode)[0]
         rest = actuator_torque(phi, 0 * phi, 0 * phi, REST_MODEL, sim.mech, sim.mode)[0]
@@ -186,7 +191,7 @@ class _Loop:
         ahead = waypoints_ahead(start.phi, start.phi_dot, self.record.targets[tick], count)
         body = plan_request(self.method, theta, theta_dot, theta_ddot, ahead)
         text = json.dumps({"id": tick, **body})
-        update = Update(tick, t, theta, theta_dot)
+        update = Update(tick, t, theta, theta_dot, start.phi, theta_ddot)
         self.record.updates.append(update)
         update.sent = time.perf_counter()
         ws.send(text)
@@ -226,7 +231,7 @@ class _Loop:
         torque = np.abs(np.asarray(act["torque"], dtype=float))
         beyond = (torque > self.torque_limit) | (np.abs(velocity) > self.velocity_limit)
         update.violations = int(beyond.any(axis=1).sum()) + (not plan["verification"]["ok"])
-        update.start_over_limit = bool((np.abs(update.velocity) > self.velocity_limit).any())
+        update.start_over_limit = self.over_limit(update)
         update.fallback = plan.get("fallback") is not None
         update.solve_time = plan["stats"].get("solve_time")
         if update.t < self.figure_until:
@@ -243,6 +248,12 @@ class _Loop:
             float(np.abs(new.theta_dot[i] - old.theta_dot[k]).max()),
         )
         self.reference, self.followed, update.switched = new, update.tick, t
+
+    def over_limit(self, update: Update) -> bool:
+        """Whether ``update``'s measured state could not keep the velocity limit (Update)."""
+        v, a = update.velocity, update.acceleration
+        reach = v if self.jerk_limit is None else v + a * np.abs(a) / (2 * self.jerk_limit)
+        return bool((np.maximum(np.abs(v), np.abs(reach)) > self.velocity_limit).any())
 
     def rest_torque(self, plan: dict[str, Any]) -> FloatArray:
         """The torque (2,) [N m] that holds the plan's last pose (the model's gravity torque)."""

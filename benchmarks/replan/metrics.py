@@ -7,8 +7,9 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
   VELOCITY_GAP [rad/s] from the measured state sent.
 - ``limit_violations``: the plans' samples beyond a torque or velocity limit (relative
   SAMPLE_TOLERANCE), and plans whose own verification is not ok; ``_over_limit_starts``: those
-  of plans asked from a measured state already beyond the velocity limit
-  (``starts_over_limit`` counts such requests), which a plan can only brake from.
+  of plans asked from a measured state that could not keep the velocity limit (beyond it, or
+  under the jerk limit accelerating into it too fast to stop in time: ``Update``), which a plan
+  can only brake from; ``starts_over_limit`` counts such plans.
 - ``executed_*``: the simulator's applied torques and measured rates against the limits, per
   servo step: the largest ratio and the steps beyond the limit; ``feedforward_torque_ratio_max``
   the same for the feedforward part alone (the plans' torques as executed).
@@ -19,6 +20,8 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
 - ``stale``: plans not spliced for arriving more than MAX_PLAN_AGE after their measurement;
   ``diverged_at`` [s]: where MuJoCo found the simulation unstable (None: it never did);
   ``lost_at`` [s], ``lost_because``: where the robot left its working mode; either ends the run.
+- ``pose_max`` [rad]: the largest |phi_y| or |phi_x| the robot was measured at (a tick's
+  state); ``last_pose``: the last one (where a run that ended early ended).
 - ``refusal_examples``: the first refusal of each problem type (time, field, detail).
 - ``declined``: 422s naming start.velocity; ``refused``: the other problems, by type;
   ``fallbacks``: plans that were a fallback.
@@ -114,7 +117,7 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "limit_violations_over_limit_starts": sum(
             u.violations for u in plans if u.start_over_limit
         ),
-        "starts_over_limit": sum(u.start_over_limit for u in updates),
+        "starts_over_limit": sum(u.start_over_limit for u in plans),
         **_executed(record),
         "missed_updates": _missed(updates),
         "updates": len(updates),
@@ -136,6 +139,8 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "simulated_seconds": float(len(record.time) * record.dt),
         "wall_seconds": record.wall_seconds,
         "lag_max": record.lag_max,
+        "pose_max": max((float(np.abs(u.pose).max()) for u in updates), default=None),
+        "last_pose": updates[-1].pose.tolist() if updates else None,
         "diverged_at": record.diverged_at,
         "lost_at": None if record.lost is None else record.lost[0],
         "lost_because": None if record.lost is None else record.lost[1],

@@ -41,9 +41,9 @@ FloatArray = NDArray[np.float64]
 
 TICK = 0.05  # [s] control tick: the target moves and a re-plan is sent
 WALK_STEP = math.radians(1.0)  # [rad] standard deviation of the target's step per tick and axis
-# [rad] the target stays in |phi_y|, |phi_x| <= this: 6 deg inside the corner (-16, -16) deg
-# where the Jacobian's condition number is 12 (the robot overshoots a target by up to ~6 deg)
-WALK_BOUND = math.radians(10.0)
+# [rad] the target stays in |phi_y|, |phi_x| <= this: the workspace ends near (-18, -18) deg,
+# and the robot overshoots a target by up to ~7 deg (docs/replan.md)
+WALK_BOUND = math.radians(8.0)
 HOME = (0.0, 0.0)  # [rad] where the robot starts, at rest, and the walk begins
 # Per actuator: torque [N m], velocity [rad/s], acceleration [rad/s^2], jerk [rad/s^3] (the jerk
 # only for the methods that keep it); those of benchmarks.simulate's plans.

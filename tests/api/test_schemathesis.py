@@ -3,7 +3,8 @@
 schemathesis drives the ASGI app in-process with its lifespan, so plans run in the app's real
 solver processes; the app caps ``time_limit`` at PLAN_TIME_LIMIT (a setting, which the schema
 states) so that no plan takes more than a few seconds. Each operation gets at most MAX_EXAMPLES
-generated examples, besides schemathesis's explicit and coverage cases.
+generated examples (RENDERING_EXAMPLES for the renderings), besides schemathesis's explicit and
+coverage cases.
 
 Two default checks are configured, not switched off:
 
@@ -24,6 +25,7 @@ from typing import Any
 
 import pytest
 import schemathesis
+from hypothesis import settings
 from schemathesis.config import SchemathesisConfig
 
 from api.main import create_app
@@ -33,6 +35,11 @@ from api.settings import Settings
 pytestmark = pytest.mark.slow
 
 MAX_EXAMPLES = 100  # generated examples per operation (schemathesis's default)
+# The renderings of a plan or a workspace take the body of their JSON operation, whose schema
+# the JSON operation's MAX_EXAMPLES already explore; each rendering costs a plan plus a picture
+# or a file, so they get fewer (the suite's time budget).
+RENDERINGS = ("/v1/plan.csv", "/v1/plan.png", "/v1/plan.mcap", "/v1/workspace.png")
+RENDERING_EXAMPLES = 30
 PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
 PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
 REQUEST_TIMEOUT = 120.0  # [s] per request
@@ -96,6 +103,7 @@ def _keeps_its_schema(method: str, path: str, name: str) -> Any:
     id, so one test for all would test one operation of eleven."""
 
     @schema.include(method=method.upper(), path=path).parametrize()
+    @settings(max_examples=RENDERING_EXAMPLES if path in RENDERINGS else MAX_EXAMPLES)
     def test(case: schemathesis.Case) -> None:
         case.call_and_validate(
             additional_checks=[refused_by_the_physics, unavailable_as_documented]

@@ -15,6 +15,7 @@ from typing import Any
 
 import pytest
 
+from benchmarks.replan.loop import MAX_PLAN_AGE
 from benchmarks.replan.run import main
 from benchmarks.replan.targets import TARGETS
 from benchmarks.replan.task import LIMITS, METHODS, QUICK_METHODS, TICK
@@ -30,12 +31,15 @@ METHOD_KEYS = (
     "declined", "fallbacks",
 )  # fmt: skip
 PLAN_TOLERANCE = 1e-6  # [-] a plan's torque, as executed, within limit * (1 + this)
-# The executed torque is the plan's plus the PD's answer to the reference's change at a splice
-# (the new plan at t - t_meas against the old one at t: they part by their accelerations over
-# the latency). With both plans within the velocity limit v_max, the rate part of that answer
-# is at most kd * 2 v_max: so |tau| <= tau_max + kd * 2 v_max. Beyond it, the loop diverged.
-KD, V_MAX, TAU_MAX = DEFAULT_GAINS.kd[0], LIMITS["velocity"][0], LIMITS["torque"][0]
-EXECUTED_TORQUE_TOLERANCE = 1 + KD * 2 * V_MAX / TAU_MAX  # [-] of the limit: 9
+# The executed torque is the plan's plus the PD's answer to the reference's change at a splice:
+# the new plan at t - t_meas against the old one at t, which part by what they did over the
+# plan's age (at most MAX_PLAN_AGE, else it is not spliced). Both within the velocity limit
+# v_max, they differ by at most 2 v_max in rate and 2 v_max MAX_PLAN_AGE in angle, so
+# |tau| <= tau_max + kd 2 v_max + kp 2 v_max MAX_PLAN_AGE (17 times the limit). Beyond it, the
+# loop diverged; what a run reaches is the benchmark's figure (5 and 12 in a full run).
+KP, KD = DEFAULT_GAINS.kp[0], DEFAULT_GAINS.kd[0]
+V_MAX, TAU_MAX = LIMITS["velocity"][0], LIMITS["torque"][0]
+EXECUTED_TORQUE_TOLERANCE = 1 + (KD + KP * MAX_PLAN_AGE) * 2 * V_MAX / TAU_MAX  # [-]: 17
 # Methods whose plans do not yet leave a moving start at its velocity (docs/replan.md)
 NOT_FROM_A_MOVING_START = {"collocation": "collocation plans from the start pose at rest"}
 
