@@ -176,7 +176,8 @@ class SolverPool:
     """``size`` worker processes and a queue of the idle ones (see the module's docstring).
 
     Build it, and call ``start``, ``run`` and ``close``, on the event loop that serves the
-    requests. ``warm_up`` (picklable, no argument) runs once in every new worker process;
+    requests. ``warm_up(lane)`` (picklable) runs once in every new worker process, told its
+    lane (api.plan.lanes);
     ``on_restart(cause)`` and ``on_queue(seconds)`` are told of replacements and waits.
     ``reserved`` workers (fewer than ``size``) are kept for cheap calls; a worker over
     ``max_rss`` [B] after a call, and ``memory_floor`` [B] over its size once started, is
@@ -187,7 +188,7 @@ class SolverPool:
         self,
         size: int,
         queue_timeout: float,
-        warm_up: Callable[[], object] | None = None,
+        warm_up: Callable[[str], object] | None = None,
         on_restart: Callable[[str], None] | None = None,
         on_queue: Callable[[float], None] | None = None,
         reserved: int = 0,
@@ -306,7 +307,7 @@ class SolverPool:
             info = await call(worker_info)
             worker.pid = int(info["pid"])
             if self.warm_up is not None:
-                await call(self.warm_up)
+                await call(self.warm_up, worker.lane)
             worker.fresh_rss = fresh = resident_bytes(worker.pid)
             log.info(
                 "solver process %d ready in %.2f s, resident in %.0f MB",

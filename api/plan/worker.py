@@ -7,10 +7,11 @@
 - ``solve_and_render(job)``: a plan not in the cache, solved and rendered in one round trip; the
   ``PlanResult`` comes back too, for the server's cache (api.plan.cache).
 - ``render_solved((result, job))``: another format of a cached plan: render only.
-- ``warm_up()``: run once by every new solver process before it counts as ready: one small
+- ``warm_up(lane)``: run once by every new solver process before it counts as ready: one small
   ``toppra`` plan, solved and rendered as JSON and as a PNG, so that imports (matplotlib
-  included), first-call compilation and caches are paid at start-up, not by a user's plan; and
-  the common collocation NLPs built (``planner.planners.collocation.warm_up``).
+  included), first-call compilation and caches are paid at start-up, not by a user's plan; and,
+  but for a process of the cheap lane (which never runs collocation), the common collocation
+  NLPs built (``planner.planners.collocation.warm_up``).
 
 What comes back is data and ``Rendered`` bytes with their media type, or a ``PlannerError``.
 """
@@ -23,6 +24,7 @@ import numpy as np
 
 from api.plan.formats import FORMATS
 from api.plan.job import PlanJob
+from api.plan.lanes import CHEAP, GENERAL
 from api.plan.request import plan_job
 from api.plan.result import PlanResult, Rendered
 from api.schemas import PlanRequest
@@ -88,11 +90,14 @@ def render_solved(solved: tuple[PlanResult, PlanJob]) -> Rendered:
     return render_result(result, job)
 
 
-def warm_up() -> None:
-    """Plan and render WARM_UP_REQUEST once (see the module's docstring)."""
+def warm_up(lane: str = GENERAL) -> None:
+    """Plan and render WARM_UP_REQUEST once, and in the GENERAL lane build the common
+    collocation NLPs (see the module's docstring)."""
     job = plan_job(PlanRequest.model_validate(WARM_UP_REQUEST), Settings(), "json")
     result, _ = solve_and_render(job)
     render_result(result, dataclasses.replace(job, output="png"))
+    if lane == CHEAP:
+        return  # collocation is never cheap (api.plan.cost): its NLPs would go unused here
     from planner.planners.collocation import warm_up as warm_collocation  # casadi: here only
 
     warm_collocation()  # the common collocation NLPs (planner.planners.collocation.warmup)

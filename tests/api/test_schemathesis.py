@@ -34,12 +34,14 @@ from api.settings import Settings
 
 pytestmark = pytest.mark.slow
 
-MAX_EXAMPLES = 100  # generated examples per operation (schemathesis's default)
+# generated examples per operation: half schemathesis's default 100, for the suite's time budget
+# (its coverage phase adds the boundary cases of every field besides)
+MAX_EXAMPLES = 50
 # The renderings of a plan or a workspace take the body of their JSON operation, whose schema
 # the JSON operation's MAX_EXAMPLES already explore; each rendering costs a plan plus a picture
 # or a file, so they get fewer (the suite's time budget).
 RENDERINGS = ("/v1/plan.csv", "/v1/plan.png", "/v1/plan.mcap", "/v1/workspace.png")
-RENDERING_EXAMPLES = 30
+RENDERING_EXAMPLES = 20
 PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
 PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
 REQUEST_TIMEOUT = 120.0  # [s] per request
@@ -48,7 +50,7 @@ EXPECTED_STATUSES = ["2xx", "3xx", "401", "403", "404", "409", "422", "429", "5x
 CONFIG = SchemathesisConfig.from_dict(
     {
         "generation": {"max-examples": MAX_EXAMPLES},
-        # The first plans wait for the app's solver processes to warm up (seconds, more on a
+        # The first plans wait for the app's solver processes to start (seconds, more on a
         # busy machine): schemathesis's default 10 s would cut them off.
         "request-timeout": REQUEST_TIMEOUT,
         "checks": {
@@ -58,7 +60,12 @@ CONFIG = SchemathesisConfig.from_dict(
     }
 )
 APP = create_app(
-    Settings(max_time_limit=PLAN_TIME_LIMIT, solve_margin=PLAN_MARGIN, queue_timeout=60.0)
+    Settings(
+        max_time_limit=PLAN_TIME_LIMIT,
+        solve_margin=PLAN_MARGIN,
+        queue_timeout=60.0,
+        warm_up=False,  # the solver processes start with the first plan, unwarmed
+    )
 )
 schema = schemathesis.openapi.from_asgi("/openapi.json", APP, config=CONFIG)
 
