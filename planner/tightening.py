@@ -131,7 +131,11 @@ def sampled_within_limits(
         tightened = replace(problem, limits=problem.limits.scaled(factors))
         again = solve(tightened)
         again.stats.update(sample_tightenings=round_ + 1, sample_limit_scale=factors.tolist())
-        trajectory = replace(again, verification=again.verify(problem.limits))
+        # checked against the problem's own limits, the way the planner checked it (its
+        # verification knows how: one from a braking start excuses the brake again)
+        own = again.verification
+        check = again.verify(problem.limits) if own is None else own.redone(again, problem.limits)
+        trajectory = replace(again, verification=check)
     raise SolverFailed(
         f"the samples every {period:g} s still exceeded a limit after {SAMPLE_TIGHTENINGS} "
         "re-solves with it tightened",

@@ -181,6 +181,12 @@ class Verification:
     returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
     effort: float | None = None  # [N^2 m^2 s] integral of |tau|^2 dt from the same samples
 
+    def redone(self, trajectory: Trajectory, limits: Limits) -> Verification:
+        """The same kind of check of ``trajectory`` (a re-solve of the one this checked)
+        against ``limits``: ``trajectory.verify(limits)``; a subclass that excuses part of a
+        motion excuses it again."""
+        return trajectory.verify(limits)
+
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         """This check extended to ``sample``, the states a caller returns: each ratio is the
         larger of the two, so what is returned is within what the check reports."""

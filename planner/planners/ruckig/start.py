@@ -14,6 +14,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass, fields, replace
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -33,6 +34,7 @@ from planner.problem import PlanProblem
 from planner.start import StartState, platform_start
 from planner.trajectory import (
     LIMIT_TOLERANCE,
+    JerkMotion,
     Limits,
     Trajectory,
     TrajectorySample,
@@ -193,6 +195,10 @@ class BrakingVerification(Verification):
 
     brake: tuple[float, float] = (0.0, 0.0)  # [s] per actuator
 
+    def redone(self, trajectory: Trajectory, limits: Limits) -> Verification:
+        """``trajectory``'s check excusing its own brake (a re-solve brakes for as long)."""
+        return verify_excusing(trajectory, limits, self.brake)
+
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         excused = sample.time[:, None] < np.asarray(self.brake)[None, :]  # (N, 2)
         held = replace(
@@ -225,8 +231,7 @@ def verify_excusing(
     b0, b1 = brake
     if not (b0 or b1):
         return trajectory.verify(limits)
-    motion = trajectory.motion
-    assert isinstance(motion, ActuatorMotion)
+    motion = cast(JerkMotion, trajectory.motion)  # a motion without jerk: verify raises
     total: Verification | None = None
     ends = sorted({0.0, b0, b1, trajectory.duration})
     for t0, t1 in itertools.pairwise(e for e in ends if e <= trajectory.duration):
@@ -298,9 +303,9 @@ def _braking(check: Verification, brake: tuple[float, float]) -> BrakingVerifica
 
 
 class Window:
-    """The part [t0, t1] [s] of an ActuatorMotion as a JerkMotion of its own, from time 0."""
+    """The part [t0, t1] [s] of a motion as a JerkMotion of its own, from time 0."""
 
-    def __init__(self, motion: ActuatorMotion, t0: float, t1: float) -> None:
+    def __init__(self, motion: JerkMotion, t0: float, t1: float) -> None:
         self.motion, self.t0, self.t1 = motion, t0, t1
 
     @property

@@ -9,6 +9,7 @@ says so; a start at rest gives the rest-to-rest plan; another mechanism than Tab
 
 from __future__ import annotations
 
+from dataclasses import replace
 from math import radians
 from typing import Any
 
@@ -30,6 +31,7 @@ from planner.planners.ruckig import plan_ruckig
 from planner.planners.ruckig.start import BrakingVerification
 from planner.problem import PlanProblem
 from planner.start import StartState
+from planner.tightening import sampled_within_limits
 from planner.trajectory import LIMIT_TOLERANCE, VERIFY_PERIOD
 
 LIMITS = Limits(
@@ -214,6 +216,29 @@ def test_a_start_the_limits_cannot_hold_brakes_first_and_says_so(
     assert np.all(np.abs(sample.theta_dot[after]) <= np.asarray(OTHER_LIMITS.velocity) * bound)
     assert np.all(np.abs(sample.torque) <= np.asarray(OTHER_LIMITS.torque) * bound)
     assert np.max(np.abs(sample.theta_dot[:, 0])) > OTHER_LIMITS.velocity[0]
+
+
+def test_a_braking_plan_solved_again_for_its_samples_excuses_its_brake_again() -> None:
+    """planner.tightening.sampled_within_limits re-solves a plan whose samples its check does
+    not cover and checks the re-solve the way its planner did: a braking plan's re-solve
+    excuses its brake (BrakingVerification.redone), where a plain check fails on it."""
+    start = other_start((4.2, 0.5), (0.0, 0.0))
+    problem = PlanProblem.of(
+        PlanInput(OTHER_TARGETS, OTHER_LIMITS, method="ruckig", mech=OTHER, start=start)
+    )
+    braking = plan_ruckig(problem)
+    own = braking.verification
+    assert isinstance(own, BrakingVerification) and own.ok
+    assert not braking.verify(OTHER_LIMITS).ok  # over the velocity limit during the brake
+    redone = own.redone(braking, OTHER_LIMITS)
+    assert isinstance(redone, BrakingVerification) and redone.ok and redone.brake == own.brake
+    # handed without its check, the plan fails the plain one, so it is solved again
+    unchecked = replace(braking, verification=None)
+    sampled = sampled_within_limits(problem, plan_ruckig, unchecked, PERIOD)
+    assert isinstance(sampled.verification, BrakingVerification) and sampled.verification.ok
+    assert sampled.stats["sample_tightenings"] == 1
+    assert sampled.samples is not None
+    np.testing.assert_allclose(sampled.samples.theta_dot[0], start.velocity, atol=RATE_TOL)
 
 
 def test_a_start_too_fast_to_stop_is_infeasible_naming_start_velocity() -> None:
