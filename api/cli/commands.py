@@ -25,11 +25,11 @@ threads before numpy is imported (api.plan.pool), and each command imports only 
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
 renders a problem or a picture (benchmarks/perf/cli.py measures it against Python's own import
 of numpy and scipy). ``plan`` also runs the toppra method's two scans interpreted
-(``NUMBA_DISABLE_JIT=1`` unless the environment sets it): loading their compiled code, cached
-or not, costs a one-shot process about half a second of numba's start-up, while one plan's
-scans take milliseconds as Python, with the same results bit for bit (the same double operations
-in the same order, planner.planners.reachability). The service's and ``batch``'s solver
-processes, which plan many times, keep them compiled.
+(``NUMBA_DISABLE_JIT=1`` unless the environment sets it), so that numba is not even imported:
+its import and the loading of their compiled code, cached or not, cost a one-shot process more
+than half a second, while one plan's scans take milliseconds as Python, with the same results
+bit for bit (the same double operations in the same order, planner.planners.reachability). The
+service's and ``batch``'s solver processes, which plan many times, keep them compiled.
 """
 
 from __future__ import annotations
@@ -73,7 +73,6 @@ if TYPE_CHECKING:
 __all__ = ["BENCHMARKS", "cli", "main"]
 
 BENCHMARKS = ("paper", "planners", "perf")
-NO_JIT = "NUMBA_DISABLE_JIT"  # set to 1 by a local ``plan`` (see the module's docstring)
 DEFAULT_BATCH_WORKERS = 2  # [-] solver processes of ``batch`` here
 
 
@@ -175,8 +174,10 @@ def plan(
 
 @contextlib.contextmanager
 def _interpreted_scans() -> Iterator[None]:
-    """NO_JIT set while numba is first imported (see the module's docstring), unless the
-    environment sets it; the environment as it was afterwards, for processes started later."""
+    """The scans' NO_JIT set for this plan (see the module's docstring), unless the environment
+    sets it; the environment as it was afterwards, for processes started later."""
+    from planner.planners.reachability import NO_JIT
+
     if NO_JIT in os.environ or "numba" in sys.modules:
         yield
         return

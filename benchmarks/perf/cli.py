@@ -7,15 +7,20 @@ of each and the ratio of the plan's to the baseline's:
 - ``baseline``: ``python -c "import numpy, scipy"``;
 - ``plan``: ``spm-planner plan REQUEST.json`` (the paper's eq. 29 segment by default), solved in
   its own process as the command does, its JSON written to a pipe;
-- ``numba``: ``python -c "import numba"``, the import the toppra method's compiled scans need
-  (planner.planners.reachability), for the floor of the plan's time.
+- ``splines``: ``python -c "import numpy, scipy.interpolate"``, the import the paths' splines
+  need (scipy's CubicSpline, planner.path), for the floor of the plan's time.
 
-docs/cli.md quotes its figures.
+The project's own modules are byte-compiled first (``compileall``, into their ``__pycache__``,
+as ``pip install`` does), so that a run measures the installed command even where
+PYTHONDONTWRITEBYTECODE is set, not the compilation of its sources: numpy's and scipy's come
+compiled with their wheels. docs/cli.md quotes its output.
 """
 
 from __future__ import annotations
 
 import argparse
+import compileall
+import importlib.util
 import json
 import statistics
 import subprocess
@@ -25,7 +30,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-__all__ = ["COMMANDS", "EQ29", "main", "measure"]
+__all__ = ["COMMANDS", "EQ29", "PACKAGES", "compile_packages", "main", "measure"]
 
 EQ29 = {
     "waypoints": [[10, -10], [-10, 10]],
@@ -37,8 +42,18 @@ CLI = "import sys; from api.cli import main; sys.argv[0] = 'spm-planner'; main()
 COMMANDS = {
     "baseline": ["-c", "import numpy, scipy"],
     "plan": ["-c", CLI, "plan"],  # and the request file
-    "numba": ["-c", "import numba"],
+    "splines": ["-c", "import numpy, scipy.interpolate"],
 }
+PACKAGES = ("api", "planner")  # byte-compiled before the runs
+
+
+def compile_packages() -> None:
+    """Byte-compile PACKAGES where they are imported from, as an installation does."""
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        assert spec is not None and spec.submodule_search_locations is not None, name
+        for folder in spec.submodule_search_locations:
+            compileall.compile_dir(folder, quiet=1)
 
 
 def _seconds(command: Sequence[str]) -> float:
@@ -68,6 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if request is None:
             request = Path(tmp) / "eq29.json"
             request.write_text(json.dumps(EQ29))
+        compile_packages()
         medians = measure(args.runs, request)
     for name, seconds in medians.items():
         print(f"{name:>8}: {seconds:.3f} s (median of {args.runs})")

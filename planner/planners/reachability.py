@@ -20,25 +20,39 @@ stays the reference of both passes in the tests and the floor of the benchmarks.
 
 Both scans run from one gridpoint to the next, so they cannot be vectorised; they are compiled
 with numba (``cache=True``: compiled once per machine, about 0.8 s, then loaded in
-milliseconds; the service's warm-up plan pays it at start). Measured on the circle's final grid
-of 1153 points: the forward pass 2.2 ms as Python on lists against 0.02 ms compiled, the
-backward scan about 2.6 ms against 0.03 ms, the results bitwise the same (the same double
-operations in the same order, no fast-math); that is about a third of a toppra plan of the
-circle.
+milliseconds; the service's warm-up plan pays it at start). numba is imported at a scan's first
+call, not with this module (``_compiled``): with numba's own switch ``NUMBA_DISABLE_JIT`` set
+(as a one-shot ``spm-planner plan`` sets it) the scans run as the Python they are written in,
+which is what numba's dispatcher would run then, without the half second of numba's import.
+Measured on the circle's final grid of 1153 points: the forward pass 2.2 ms as Python on lists
+against 0.02 ms compiled, the backward scan about 2.6 ms against 0.03 ms, the results bitwise
+the same (the same double operations in the same order, no fast-math); that is about a third of
+a toppra plan of the circle.
 """
 
 from __future__ import annotations
 
+import functools
 import math
+import os
+import sys
+from collections.abc import Callable
+from typing import ParamSpec, TypeVar
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from planner.planners.path_problem import GridData
 from planner.trajectory import Limits
 
-__all__ = ["controllable_sets", "forward_pass", "limit_rows", "stage_bounds", "u_bound_rows"]
+__all__ = [
+    "NO_JIT",
+    "controllable_sets",
+    "forward_pass",
+    "limit_rows",
+    "stage_bounds",
+    "u_bound_rows",
+]
 
 FloatArray = NDArray[np.float64]
 URows = tuple[FloatArray, FloatArray, FloatArray]  # lo_p, q, up_p of ``u_bound_rows``
@@ -53,6 +67,10 @@ CROSSING_TOL = 1e-7
 # which rounding can place slightly outside the exact set: from outside, a fine grid needs
 # decelerations beyond the limits to get back (a gap of dx needs du = dx / (2 delta)).
 SET_SHRINK = 1e-7
+NO_JIT = "NUMBA_DISABLE_JIT"  # numba's switch: set (not "0"), the scans run as Python
+
+P = ParamSpec("P")
+R = TypeVar("R")
 
 
 def limit_rows(
@@ -139,7 +157,30 @@ def controllable_sets(
     return sets if len(sets) else None
 
 
-@njit(cache=True)
+def _compiled(scan: Callable[P, R]) -> Callable[P, R]:
+    """``scan`` compiled by numba (``njit(cache=True)``) at its first call, or ``scan`` itself
+    when NO_JIT is set in the environment then and numba is not imported (numba, imported, obeys
+    its own reading of the switch). ``.py_func`` is the Python function, as on numba's
+    dispatcher."""
+    run: Callable[P, R] | None = None
+
+    @functools.wraps(scan)
+    def first_call(*args: P.args, **kwargs: P.kwargs) -> R:
+        nonlocal run
+        if run is None:
+            if "numba" not in sys.modules and os.environ.get(NO_JIT, "0").strip() not in ("", "0"):
+                run = scan
+            else:
+                from numba import njit
+
+                run = njit(cache=True)(scan)
+        return run(*args, **kwargs)
+
+    first_call.py_func = scan  # type: ignore[attr-defined]
+    return first_call
+
+
+@_compiled
 def _backward_scan(
     inv: FloatArray,
     a_lo: FloatArray,
@@ -206,7 +247,7 @@ def forward_pass(
     return x if len(x) else None
 
 
-@njit(cache=True)
+@_compiled
 def _forward_scan(
     two_delta: FloatArray,
     lo_p: FloatArray,

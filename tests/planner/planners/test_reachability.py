@@ -7,6 +7,10 @@ timings as long, on the paper's paths (table) and over random paths and limits (
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import toppra.algorithm as ta
@@ -15,6 +19,7 @@ from hypothesis import strategies as st
 
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path_timing import PathTiming
+from planner.planners import reachability
 from planner.planners.path_problem import grid_data
 from planner.planners.reachability import controllable_sets, stage_bounds
 from planner.planners.toppra import grids_of, solve_piece
@@ -123,3 +128,38 @@ def test_sets_equal_toppra_over_random_paths_and_limits(
     limits = Limits((torque, torque), (velocity, velocity), accel)
     problem = PlanProblem.of(PlanInput(phi, limits, path=kind, model=model))
     assert_sets_match(problem, step, end_share)
+
+
+@pytest.mark.parametrize("name", ["eq29", "eq30"])
+@pytest.mark.parametrize("limits", [PLAIN, ACCELERATION], ids=["torque", "acceleration"])
+def test_the_compiled_scans_equal_the_python_ones_bit_for_bit(
+    name: str, limits: Limits, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The scans compiled (numba) and run as Python (what NUMBA_DISABLE_JIT gives a one-shot
+    CLI plan): the same double operations in the same order, the same bits."""
+    problem = PlanProblem.of(PlanInput(np.asarray(PAPER[name]), limits))
+    apath, grid = problem.actuator_paths()[0], grids_of(problem, 0.004)[0]
+    compiled = solve_piece(apath, grid, limits, 0.0, 0.0)
+    assert "numba" in sys.modules
+    for scan in ("_backward_scan", "_forward_scan"):
+        monkeypatch.setattr(reachability, scan, getattr(reachability, scan).py_func)
+    interpreted = solve_piece(apath, grid, limits, 0.0, 0.0)
+    assert compiled is not None and interpreted is not None
+    np.testing.assert_array_equal(compiled.x, interpreted.x)
+
+
+def test_numba_is_not_imported_with_its_switch_off() -> None:
+    """With NUMBA_DISABLE_JIT set, a toppra plan runs the scans as Python without importing
+    numba (half a second of a one-shot process)."""
+    code = (
+        "import sys, numpy as np\n"
+        "from planner import Limits, PlanInput, plan\n"
+        "from planner.paper_motions import EQ29_WAYPOINTS\n"
+        "plan(PlanInput(np.asarray(EQ29_WAYPOINTS), Limits((2.5, 2.5), (2.0, 2.0))))\n"
+        "print('numba' in sys.modules)\n"
+    )
+    env = {**os.environ, reachability.NO_JIT: "1"}
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True
+    )
+    assert done.stdout.split() == ["False"]
