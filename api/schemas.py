@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema, field_validator
 from typing_extensions import TypeAliasType
 
 from api.limits import (
@@ -71,7 +71,9 @@ AngleUnit = TypeAliasType("AngleUnit", Literal["rad", "deg"])
 # both legs +1, or both legs -1
 WorkingModeName = TypeAliasType("WorkingModeName", Literal["positive", "negative"])
 ModelName = TypeAliasType("ModelName", Literal["rigid_body", "paper"])  # = MODEL_NAMES
-PlanFormat = Literal["default", "joint_trajectory", "mcap"]  # PlanRequest's alone
+# PlanRequest's alone: the JSON bodies of POST /v1/plan. Every other output is an operation of
+# its own (POST /v1/plan.csv, .png, .mcap), so that the JSON operation answers JSON only.
+PlanFormat = Literal["default", "joint_trajectory"]
 # The planning methods and objectives are the library's: a method listed in
 # planner.problem.OBJECTIVES is served without a change here (pydantic reads the Literal at
 # runtime). So are PlanRequest's defaults: those of planner.problem.PlanInput (PLAN_DEFAULTS).
@@ -321,16 +323,28 @@ class PlanRequest(_BranchRequest):
     )
     format: PlanFormat = Field(
         "default",
-        description="default (PlanResponse JSON); joint_trajectory (ROS 2 "
-        "trajectory_msgs/msg/JointTrajectory JSON) or mcap (a ROS 2 bag, as with Accept: "
-        "application/x-mcap): both always SI (REP 103: rad, rad/s, rad/s^2, N m) whatever "
-        "angle_unit, the response's Angle-Unit header says rad",
+        description="the JSON body: default (PlanResponse) or joint_trajectory (ROS 2 "
+        "trajectory_msgs/msg/JointTrajectory), the latter always SI (REP 103: rad, rad/s, "
+        "rad/s^2, N m) whatever angle_unit, the response's Angle-Unit header says rad. CSV, a "
+        "picture and a ROS 2 bag are operations of their own: POST /v1/plan.csv, .png, .mcap",
     )
     joint_names: tuple[JointName, JointName] = Field(
         ("actuator1", "actuator2"),
         description="joint names of actuators 1 and 2 in the ROS-shaped outputs "
         "(JointTrajectory, the bag's /joint_trajectory and /joint_states); distinct",
     )
+
+    @field_validator("format", mode="before")
+    @classmethod
+    def _no_bag_format(cls, value: Any) -> Any:
+        """``format: mcap`` refused with where a bag is served: the JSON operation answers JSON
+        only, and a schema's refusal of an unknown value would not say where to go."""
+        if value == "mcap":
+            raise ValueError(
+                "format mcap is not a JSON body: a ROS 2 bag is POST /v1/plan.mcap (or POST "
+                "/v1/plan with Accept: application/x-mcap)"
+            )
+        return value
 
 
 class IKResponse(BaseModel):

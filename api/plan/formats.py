@@ -71,12 +71,8 @@ FORMATS: dict[Output, OutputFormat] = {
         render.MCAP_MEDIA_TYPE, _mcap, si_only=True, filename="plan.mcap", negotiable=True
     ),
 }
-# The request's ``format`` member and the output it names
-_BY_FORMAT: dict[str, Output] = {
-    "default": "json",
-    "joint_trajectory": "joint_trajectory",
-    "mcap": "mcap",
-}
+# The request's ``format`` member (api.schemas.PlanFormat) and the output it names
+_BY_FORMAT: dict[str, Output] = {"default": "json", "joint_trajectory": "joint_trajectory"}
 
 
 def quality(accept: str, media_type: str) -> float:

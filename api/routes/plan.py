@@ -52,14 +52,14 @@ _HEADERS = {
 _BINARY = {"schema": {"type": "string", "format": "binary"}}
 _OK = {
     "description": "The trajectory as JSON: PlanResponse, or JointTrajectory with format "
-    "joint_trajectory (a ROS 2 bag with format mcap). The same request is also answered as CSV, "
-    f"a picture or a bag to an Accept header that prefers {CSV_MEDIA_TYPE.split(';')[0]}, "
-    f"{PNG_MEDIA_TYPE} or {MCAP_MEDIA_TYPE}; a client generated from this schema calls "
-    f"plan_csv, plan_png or plan_mcap for them. The {ANGLE_UNIT_HEADER} header names the "
-    "unit of the body's angles: rad for the ROS-shaped ones (REP 103) whatever the request's "
-    "angle_unit",
+    "joint_trajectory. CSV, a picture and a ROS 2 bag are the operations plan_csv, plan_png "
+    "and plan_mcap (POST /v1/plan.csv, .png, .mcap); this operation also answers them, by "
+    "content negotiation, to an Accept header that prefers "
+    f"{CSV_MEDIA_TYPE.split(';')[0]}, {PNG_MEDIA_TYPE} or {MCAP_MEDIA_TYPE} to JSON, which a "
+    f"client generated from this schema never sends. The {ANGLE_UNIT_HEADER} header names "
+    "the unit of the body's angles: rad for the ROS-shaped ones (REP 103) whatever the "
+    "request's angle_unit",
     "headers": _HEADERS,
-    "content": {MCAP_MEDIA_TYPE: _BINARY},
 }
 # The outputs with an operation of their own, POST /v1/plan.<suffix>: what it answers, and
 # how the 200 response is described (binary bodies also as application/octet-stream, so that

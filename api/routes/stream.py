@@ -3,8 +3,8 @@
 The protocol (docs/api.md, "Streaming: /v1/stream"):
 
 - Each text frame of the client is a plan request: the body of ``POST /v1/plan`` plus an
-  optional ``id`` (a JSON string or number) that its answer echoes. Only the JSON formats are
-  served (``format`` ``default`` or ``joint_trajectory``; ``mcap`` is a 422 naming ``format``).
+  optional ``id`` (a JSON string or number) that its answer echoes, answered in its
+  ``format`` (both are JSON; an ``Accept`` of the session is not read).
 - Each frame of the service is a text frame: ``{"id", "status": 200, "plan"}`` with ``plan`` the
   very body ``POST`` answers, ``{"id", "status": 4xx or 503, "problem"}`` with the problem
   ``POST`` answers (api.problems.problem_of), or ``{"id", "status": "superseded"}``.
@@ -35,7 +35,7 @@ import logging
 import math
 import time
 from dataclasses import dataclass
-from typing import Any, get_args
+from typing import Any
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 from fastapi.exceptions import RequestValidationError
@@ -45,23 +45,21 @@ from starlette.types import Message
 from api.body import parse_json, validate_body
 from api.deps import PlanServiceDep, SettingsDep
 from api.drain import Drain
-from api.media_type import JSON_MEDIA_TYPE
 from api.metrics import (
     STREAM_SESSIONS,
     STREAM_SESSIONS_OPEN,
     STREAM_UPDATE_SECONDS,
     STREAM_UPDATES,
 )
-from api.plan.formats import FORMATS, preferred_output
-from api.plan.job import Output, PlanJob
+from api.plan.formats import preferred_output
+from api.plan.job import PlanJob
 from api.plan.request import plan_job
 from api.plan.service import PlanService
 from api.problems import BODY_TOO_LARGE, problem_body, problem_of
-from api.schemas import AngleUnit, PlanFormat, PlanRequest
+from api.schemas import AngleUnit, PlanRequest
 from api.settings import Settings
-from planner.errors import InvalidInput
 
-__all__ = ["GOING_AWAY", "JSON_FORMATS", "SUPERSEDED", "TRY_AGAIN_LATER", "Session", "router"]
+__all__ = ["GOING_AWAY", "SUPERSEDED", "TRY_AGAIN_LATER", "Session", "router"]
 
 log = logging.getLogger(__name__)
 router = APIRouter(prefix="/v1", tags=["plan"])
@@ -70,12 +68,6 @@ GOING_AWAY = 1001  # close code at the service's stop (RFC 6455, section 7.4.1)
 TRY_AGAIN_LATER = 1013  # close code of a session refused while draining (IANA registry)
 SUPERSEDED = "superseded"  # the status of a waiting plan that a later one replaced
 NO_ID = "null"  # the id, as JSON, of a frame without one (or whose id could not be read)
-# The request formats served here: those rendered as JSON (api.plan.formats.FORMATS)
-JSON_FORMATS = tuple(
-    name
-    for name in get_args(PlanFormat)
-    if FORMATS[preferred_output(None, name)].media_type == JSON_MEDIA_TYPE
-)
 
 
 @dataclass(frozen=True)
@@ -114,7 +106,7 @@ def read_frame(message: Message, settings: Settings, drain: Drain, arrived: floa
         id_json = _take_id(data)
         body = validate_body(PlanRequest, data)
         unit = body.angle_unit
-        job = plan_job(body, settings, _json_output(body))
+        job = plan_job(body, settings, preferred_output(None, body.format))
         drain.check()
     except Exception as exc:  # each is answered as POST /v1/plan answers it
         raise Refused(_problem(exc, unit), id_json) from None
@@ -136,18 +128,6 @@ def _take_id(data: Any) -> str:
         }
         raise RequestValidationError([error])
     return json.dumps(value)
-
-
-def _json_output(body: PlanRequest) -> Output:
-    """The output of ``body``'s format; InvalidInput naming ``format`` if it is not JSON."""
-    output = preferred_output(None, body.format)
-    if FORMATS[output].media_type != JSON_MEDIA_TYPE:
-        raise InvalidInput(
-            f"format = {body.format!r} is not served over /v1/stream, only the JSON formats "
-            f"({', '.join(JSON_FORMATS)}): ask POST /v1/plan for it",
-            field="format",
-        )
-    return output
 
 
 def _too_large(size: int, limit: int) -> dict[str, Any]:

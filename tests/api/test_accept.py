@@ -78,9 +78,9 @@ def test_what_each_route_serves() -> None:
     routes = {r.path: r for router in routers for r in router.routes if isinstance(r, APIRoute)}
     assert served(routes["/v1/plan"]) == (
         "application/json",
-        "application/x-mcap",
         "text/csv",
         "image/png",
+        "application/x-mcap",
     )
     assert served(routes["/v1/plan.csv"]) == ("text/csv",)
     assert served(routes["/v1/plan.mcap"]) == ("application/x-mcap", "application/octet-stream")

@@ -102,7 +102,9 @@ def test_every_non_json_output_is_an_operation_of_its_own(schema: dict[str, Any]
         content: dict[str, Any] = schema["paths"][path]["post"]["responses"]["200"]["content"]
         return content
 
-    assert set(ok("/v1/plan")) == {"application/json", "application/x-mcap"}  # format mcap
+    assert set(ok("/v1/plan")) == {"application/json"}
+    formats = schema["components"]["schemas"]["PlanRequest"]["properties"]["format"]
+    assert formats["enum"] == ["default", "joint_trajectory"]  # both JSON
     assert ok("/v1/plan.csv") == {"text/csv": {"schema": {"type": "string"}}}
     binary = {"schema": {"type": "string", "format": "binary"}}
     for path, media_type in (

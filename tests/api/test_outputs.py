@@ -213,9 +213,8 @@ def test_joint_names_per_request(client: TestClient) -> None:
         (f"application/json;q=0.5, {MCAP_MEDIA_TYPE}", "default", "mcap"),
         (f"{MCAP_MEDIA_TYPE};q=0.2, application/json", "default", "json"),
         ("application/*", "default", "json"),
-        ("*/*", "mcap", "mcap"),
-        (None, "mcap", "mcap"),
-        ("text/csv", "mcap", "csv"),
+        ("*/*", "joint_trajectory", "joint_trajectory"),
+        (MCAP_MEDIA_TYPE, "joint_trajectory", "mcap"),
         (None, "joint_trajectory", "joint_trajectory"),
     ],
 )
@@ -280,16 +279,24 @@ def test_bag_reads_back_to_the_json(
     np.testing.assert_allclose(rotation_matrices(q), expected_r, rtol=0, atol=SAME)
 
 
-def test_format_mcap_is_the_same_bag(client: TestClient, tmp_path: Path) -> None:
+def test_the_bag_operation_is_the_same_bag(client: TestClient, tmp_path: Path) -> None:
     by_accept = post(client, DEG_REQUEST, accept=MCAP_MEDIA_TYPE)
-    by_format = post(client, {**DEG_REQUEST, "format": "mcap"})
-    assert by_format.headers["content-type"] == MCAP_MEDIA_TYPE
+    by_operation = client.post("/v1/plan.mcap", json=DEG_REQUEST)
+    assert by_operation.headers["content-type"] == MCAP_MEDIA_TYPE
     (tmp_path / "b").mkdir()
-    a, b = read_bag(by_accept.content, tmp_path), read_bag(by_format.content, tmp_path / "b")
+    a, b = read_bag(by_accept.content, tmp_path), read_bag(by_operation.content, tmp_path / "b")
     assert {k: len(v) for k, v in a.items()} == {k: len(v) for k, v in b.items()}
     assert [m.position.tolist() for _, m in a[JOINT_STATES_TOPIC]] == [
         m.position.tolist() for _, m in b[JOINT_STATES_TOPIC]
     ]
+
+
+def test_format_mcap_is_refused_with_where_the_bag_is(client: TestClient) -> None:
+    """The JSON operation's format names JSON bodies only; the old bag value says where to go."""
+    response = client.post("/v1/plan", json={**DEG_REQUEST, "format": "mcap"})
+    assert response.status_code == 422
+    problem = response.json()
+    assert problem["field"] == "format" and "POST /v1/plan.mcap" in problem["detail"]
 
 
 # -- CSV and sample times ----------------------------------------------------------------------
@@ -619,9 +626,12 @@ def test_doc_example(client: TestClient, index: int, tmp_path: Path) -> None:
 def test_openapi_documents_the_outputs(client: TestClient) -> None:
     schema = client.get("/openapi.json").json()
     ok = schema["paths"]["/v1/plan"]["post"]["responses"]["200"]
-    assert MCAP_MEDIA_TYPE in ok["content"] and ANGLE_UNIT_HEADER in ok["headers"]
+    assert list(ok["content"]) == ["application/json"] and ANGLE_UNIT_HEADER in ok["headers"]
+    bag = schema["paths"]["/v1/plan.mcap"]["post"]["responses"]["200"]
+    assert MCAP_MEDIA_TYPE in bag["content"] and ANGLE_UNIT_HEADER in bag["headers"]
     request = schema["components"]["schemas"]["PlanRequest"]["properties"]
-    assert "mcap" in request["format"]["enum"] and "REP 103" in request["format"]["description"]
+    assert "mcap" not in request["format"]["enum"]
+    assert "REP 103" in request["format"]["description"]
     assert request["joint_names"]["default"] == ["actuator1", "actuator2"]
     point = schema["components"]["schemas"]["JointTrajectoryPoint"]["properties"]
     assert point["positions"]["description"].startswith("[rad]")

@@ -249,7 +249,7 @@ def test_a_binary_frame_is_a_400_and_the_session_goes_on(client: TestClient) -> 
     assert (served["id"], served["status"]) == (2, 200)
 
 
-def test_mcap_is_not_served(client: TestClient) -> None:
+def test_mcap_is_not_a_format(client: TestClient) -> None:
     with client.websocket_connect(STREAM) as ws:
         ws.send_json({**plan_body(format="mcap"), "id": "bag"})
         frame = receive(ws)
