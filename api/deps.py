@@ -13,12 +13,15 @@ from fastapi import Depends
 from starlette.requests import HTTPConnection
 
 from api.plan.service import PlanService
+from api.rate_limit import TokenBuckets
 from api.settings import Settings
 
 __all__ = [
     "PlanServiceDep",
+    "RateLimitDep",
     "SettingsDep",
     "get_plan_service",
+    "get_rate_limit",
     "get_settings",
 ]
 
@@ -37,5 +40,12 @@ async def get_plan_service(connection: HTTPConnection) -> PlanService:
     return service
 
 
+async def get_rate_limit(connection: HTTPConnection) -> TokenBuckets | None:
+    """The app's token buckets of the rate limit (api.rate_limit), None without a limit."""
+    buckets: TokenBuckets | None = connection.app.state.rate_limit
+    return buckets
+
+
 SettingsDep = Annotated[Settings, Depends(get_settings)]
 PlanServiceDep = Annotated[PlanService, Depends(get_plan_service)]
+RateLimitDep = Annotated[TokenBuckets | None, Depends(get_rate_limit)]

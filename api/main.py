@@ -40,7 +40,7 @@ from api.plan.pool import SolverPool
 from api.plan.service import PlanService
 from api.plan.worker import warm_up
 from api.problems import PROBLEM_MEDIA_TYPE, add_problem_handlers, internal_error_handler
-from api.rate_limit import RateLimit
+from api.rate_limit import RateLimit, TokenBuckets
 from api.request_id import RequestId
 from api.routes import api_router
 from api.schemas import problem_schemas
@@ -100,6 +100,10 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     app.state.plans = None
+    # one bucket per client, shared by the middleware and the stream's frames (api.rate_limit)
+    app.state.rate_limit = (
+        TokenBuckets(settings.rate_limit, settings.burst) if settings.rate_limit > 0 else None
+    )
     app.include_router(api_router)
     add_problem_handlers(app)
     _add_middleware(app, settings)
@@ -126,13 +130,9 @@ def _add_middleware(app: FastAPI, settings: Settings) -> None:
     token = settings.token()  # read once; a token file that cannot be read stops the start
     if token is not None:
         app.add_middleware(BearerToken, token=token, metrics_public=settings.metrics_public)
-    if settings.rate_limit > 0:  # outside the token: a wrong token costs a request too
-        app.add_middleware(
-            RateLimit,
-            rate=settings.rate_limit,
-            burst=settings.burst,
-            trusted_proxies=settings.trusted_proxies,
-        )
+    buckets = app.state.rate_limit
+    if buckets is not None:  # outside the token: a wrong token costs a request too
+        app.add_middleware(RateLimit, buckets=buckets, trusted_proxies=settings.trusted_proxies)
     add_cors(app, settings.cors_origin_list)  # outside both: preflights carry no token
     app.add_middleware(SecurityHeaders)
     app.add_middleware(ClientAddress, trusted_proxies=settings.trusted_proxies)

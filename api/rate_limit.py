@@ -3,16 +3,20 @@
 One token bucket per client address (api.client.client_address: the connection's peer, or what
 ``SPM_TRUSTED_PROXIES`` trusted proxies say): it holds at most ``burst`` tokens
 (``SPM_RATE_BURST``, by default 2 s of the rate), refills at ``rate`` tokens per second, and
-each request to the API (``/v1`` and below, a ``/v1/stream`` handshake included) takes one. A
-request that finds less than one token is refused with 429, a ``rate-limited`` problem and
-``Retry-After``: the whole seconds, rounded up, until a token is there. The probes, ``/metrics``,
-the playground and the documentation are not counted.
+each request to the API (``/v1`` and below, a ``/v1/stream`` handshake included) takes one, and
+so does each frame of a ``/v1/stream`` session (a plan request, api.routes.stream). A request
+that finds less than one token is refused with 429, a ``rate-limited`` problem (``rate_limited``)
+and ``Retry-After``: the whole seconds, rounded up, until a token is there, also the problem's
+``retry_after`` member; a frame is answered ``{"id", "status": 429, "problem"}`` with the same
+problem, and its session goes on. The probes, ``/metrics``, the playground and the documentation
+are not counted.
 
 ``RateLimit`` (ASGI middleware) sits outside api.access: a request with a wrong token costs a
-token too, so guessing is as slow as asking. The buckets live in the server process (with
-``uvicorn --workers N`` each process has its own: the limit is then N times the rate). Memory is
-bounded: past MAX_TRACKED_CLIENTS addresses, the full buckets (clients idle long enough) are
-forgotten, then the least recently seen.
+token too, so guessing is as slow as asking. The app holds one ``TokenBuckets`` (its state's
+``rate_limit``, None without a limit) that the middleware and the stream's sessions share. The
+buckets live in the server process (with ``uvicorn --workers N`` each process has its own: the
+limit is then N times the rate). Memory is bounded: past MAX_TRACKED_CLIENTS addresses, the full
+buckets (clients idle long enough) are forgotten, then the least recently seen.
 """
 
 from __future__ import annotations
@@ -21,13 +25,15 @@ import math
 import time
 from collections import OrderedDict
 from collections.abc import Callable
+from typing import Any
 
+from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Receive, Scope, Send
 
 from api.client import client_address, is_api
-from api.problems import RATE_LIMITED, problem_response, refuse
+from api.problems import PROBLEM_MEDIA_TYPE, RATE_LIMITED, problem_body, refuse
 
-__all__ = ["MAX_TRACKED_CLIENTS", "RateLimit", "TokenBuckets"]
+__all__ = ["MAX_TRACKED_CLIENTS", "RateLimit", "TokenBuckets", "rate_limited"]
 
 MAX_TRACKED_CLIENTS = 65_536  # [-] client buckets kept at most (~200 B each)
 
@@ -75,12 +81,29 @@ class TokenBuckets:
             self._buckets.popitem(last=False)
 
 
-class RateLimit:
-    """ASGI middleware: at most ``rate`` requests per second to the API per client address."""
+def rate_limited(buckets: TokenBuckets, client: str, wait: float) -> dict[str, Any]:
+    """The problem of a request or stream frame of ``client`` that found no token, ``wait``
+    [s] before one is there: ``retry_after`` [s] is that wait in whole seconds, rounded up
+    (what an HTTP answer's Retry-After says)."""
+    retry_after = max(1, math.ceil(wait))
+    detail = (
+        f"this client ({client}) sent more than {buckets.rate:g} requests per second (a burst "
+        f"of {buckets.burst:g}): try again in {retry_after} s"
+    )
+    extensions = {"field": None, "index": None, "rate_limit": buckets.rate}
+    extensions["retry_after"] = retry_after
+    return problem_body(
+        RATE_LIMITED.status, RATE_LIMITED.title, detail, RATE_LIMITED.uri, extensions
+    )
 
-    def __init__(self, app: ASGIApp, rate: float, burst: float, trusted_proxies: int = 0) -> None:
+
+class RateLimit:
+    """ASGI middleware: at most ``buckets.rate`` requests per second to the API per client
+    address."""
+
+    def __init__(self, app: ASGIApp, buckets: TokenBuckets, trusted_proxies: int = 0) -> None:
         self.app = app
-        self.buckets = TokenBuckets(rate, burst)
+        self.buckets = buckets
         self.trusted_proxies = trusted_proxies
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -92,14 +115,9 @@ class RateLimit:
         if wait == 0.0:
             await self.app(scope, receive, send)
             return
-        retry_after = max(1, math.ceil(wait))
-        response = problem_response(
-            RATE_LIMITED.status,
-            RATE_LIMITED.title,
-            f"this client ({client}) sent more than {self.buckets.rate:g} requests per second "
-            f"(a burst of {self.buckets.burst:g}): try again in {retry_after} s",
-            RATE_LIMITED.uri,
-            {"field": None, "index": None, "rate_limit": self.buckets.rate},
-            headers={"Retry-After": str(retry_after)},
+        problem = rate_limited(self.buckets, client, wait)
+        headers = {"Retry-After": str(problem["retry_after"])}
+        response = JSONResponse(
+            problem, status_code=problem["status"], media_type=PROBLEM_MEDIA_TYPE, headers=headers
         )
         await refuse(scope, receive, send, response)

@@ -15,6 +15,10 @@ The protocol (docs/api.md, "Streaming: /v1/stream"):
   the next frame is read, so it never waits.
 - A frame refused before its solve (not JSON, invalid, binary, too large, the service draining)
   is answered at once by the receiver task and leaves the slot as it is.
+- The rate limit (``SPM_RATE_LIMIT``, api.rate_limit): each frame takes a token of its client's
+  bucket, the one its HTTP requests take (the handshake took one too). A frame that finds none
+  is refused so, ``{"id", "status": 429, "problem"}`` with the ``rate-limited`` problem and its
+  ``retry_after`` [s], before it is read any further; the session goes on.
 - Plans go through the app's PlanService as ``POST``'s do: the same warm solver processes,
   result cache, ``time_limit`` and metrics (api.plan.service).
 - Draining (api.drain): a new session is accepted and closed with 1013 (try again later); an
@@ -43,7 +47,8 @@ from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import Message
 
 from api.body import parse_json, validate_body
-from api.deps import PlanServiceDep, SettingsDep
+from api.client import client_address
+from api.deps import PlanServiceDep, RateLimitDep, SettingsDep
 from api.drain import Drain
 from api.metrics import (
     STREAM_SESSIONS,
@@ -56,6 +61,7 @@ from api.plan.job import PlanJob
 from api.plan.request import plan_job
 from api.plan.service import PlanService
 from api.problems import BODY_TOO_LARGE, problem_body, problem_of
+from api.rate_limit import TokenBuckets, rate_limited
 from api.schemas import AngleUnit, PlanRequest
 from api.settings import Settings
 
@@ -89,10 +95,19 @@ class Refused(Exception):
         self.id_json = id_json
 
 
-def read_frame(message: Message, settings: Settings, drain: Drain, arrived: float) -> Frame:
+def read_frame(
+    message: Message,
+    settings: Settings,
+    drain: Drain,
+    arrived: float,
+    limited: dict[str, Any] | None = None,
+) -> Frame:
     """The plan of a received message; Refused with the problem POST would answer if it has
-    none to solve."""
+    none to solve. ``limited``: the rate limit's problem, when the frame found no token: it is
+    refused with it, its id echoed if it can be read."""
     text = message.get("text")
+    if limited is not None:
+        raise Refused(limited, _id_of(text, settings.max_body_bytes))
     if text is None:
         detail = "a binary frame: send each plan request as a text frame of JSON"
         raise Refused(problem_of(StarletteHTTPException(400, detail)))
@@ -111,6 +126,17 @@ def read_frame(message: Message, settings: Settings, drain: Drain, arrived: floa
     except Exception as exc:  # each is answered as POST /v1/plan answers it
         raise Refused(_problem(exc, unit), id_json) from None
     return Frame(id_json, job, unit, arrived)
+
+
+def _id_of(text: str | None, max_bytes: int) -> str:
+    """The id of a frame's text as JSON text; NO_ID when it has none or cannot be read (binary,
+    over the size limit, not JSON, an id of the wrong type)."""
+    if text is None or len(text.encode()) > max_bytes:
+        return NO_ID
+    try:
+        return _take_id(parse_json(text))
+    except Exception:  # the frame is refused all the same; only its id is missing
+        return NO_ID
 
 
 def _take_id(data: Any) -> str:
@@ -152,10 +178,18 @@ def _dumps(value: Any) -> str:
 class Session:
     """One open ``/v1/stream`` connection: a receiver task, a solver task, one waiting slot."""
 
-    def __init__(self, websocket: WebSocket, plans: PlanService, settings: Settings) -> None:
+    def __init__(
+        self,
+        websocket: WebSocket,
+        plans: PlanService,
+        settings: Settings,
+        buckets: TokenBuckets | None = None,
+    ) -> None:
         self.websocket = websocket
         self.plans = plans
         self.settings = settings
+        self.buckets = buckets  # the rate limit's (api.rate_limit); None: no limit
+        self.client = client_address(websocket.scope, settings.trusted_proxies)
         self.pending: Frame | None = None  # received, not yet started: the one slot
         self.wake = asyncio.Event()  # set when pending is filled, or when the session ends
         self.ending = False  # no more frames: the solver task ends once pending is empty
@@ -193,7 +227,8 @@ class Session:
                 return
             arrived = time.perf_counter()
             try:
-                frame = read_frame(message, self.settings, self.plans.drain, arrived)
+                limited = self._take_token()
+                frame = read_frame(message, self.settings, self.plans.drain, arrived, limited)
             except Refused as refused:
                 await self._send_problem(refused.id_json, refused.problem, arrived)
                 continue
@@ -203,6 +238,14 @@ class Session:
             if superseded is not None:
                 text = f'{{"id":{superseded.id_json},"status":"{SUPERSEDED}"}}'
                 await self._send(text, SUPERSEDED, superseded.arrived)
+
+    def _take_token(self) -> dict[str, Any] | None:
+        """A token of the client's bucket for a frame: None if there was one (or no limit),
+        else the rate limit's problem."""
+        if self.buckets is None:
+            return None
+        wait = self.buckets.take(self.client)
+        return None if wait == 0.0 else rate_limited(self.buckets, self.client, wait)
 
     async def _solve(self) -> None:
         """Solve the waiting plan, one at a time, until the session ends and none waits."""
@@ -246,7 +289,9 @@ class Session:
 
 
 @router.websocket("/stream")
-async def stream(websocket: WebSocket, settings: SettingsDep, plans: PlanServiceDep) -> None:
+async def stream(
+    websocket: WebSocket, settings: SettingsDep, plans: PlanServiceDep, buckets: RateLimitDep
+) -> None:
     """A session of plan requests, one per text frame, each answered in a frame; the latest
     waiting plan wins (see the module's docstring and docs/api.md)."""
     await websocket.accept()
@@ -258,6 +303,6 @@ async def stream(websocket: WebSocket, settings: SettingsDep, plans: PlanService
     STREAM_SESSIONS_OPEN.inc()
     try:
         with plans.drain.session():
-            await Session(websocket, plans, settings).run()
+            await Session(websocket, plans, settings, buckets).run()
     finally:
         STREAM_SESSIONS_OPEN.dec()

@@ -73,6 +73,7 @@ def assert_limited(response: httpx.Response, retry_after: int) -> None:
     problem = response.json()
     assert problem["type"] == TYPE_PREFIX + "rate-limited" and problem["status"] == 429
     assert PEER[0] in problem["detail"]
+    assert problem["retry_after"] == retry_after  # what a stream frame's problem says too
 
 
 def test_past_the_burst_a_client_gets_429_with_retry_after(limited: TestClient) -> None:

@@ -260,6 +260,47 @@ def test_mcap_is_not_a_format(client: TestClient) -> None:
     )
 
 
+class Clock:
+    """A monotonic clock that moves only when told: the rate limit's buckets' ``clock``."""
+
+    def __init__(self) -> None:
+        self.now = 1000.0  # [s]
+
+    def __call__(self) -> float:
+        return self.now
+
+
+def assert_rate_limited(frame: dict[str, Any], frame_id: object, retry_after: int) -> None:
+    assert (frame["id"], frame["status"]) == (frame_id, 429)
+    problem = frame["problem"]
+    assert (problem["type"], problem["status"]) == (TYPE_PREFIX + "rate-limited", 429)
+    assert problem["retry_after"] == retry_after
+
+
+def test_each_frame_takes_a_token_of_the_rate_limit() -> None:
+    """A frame past the limit is a 429 with retry_after, the session goes on, and once the
+    bucket has refilled a frame is planned again."""
+    app = create_app(Settings(workers=1, warm_up=False, rate_limit=1.0, rate_burst=2))
+    clock = Clock()
+    app.state.rate_limit.clock = clock
+    with TestClient(app) as client, client.websocket_connect(STREAM) as ws:  # the handshake: 1
+        ws.send_json({**plan_body(), "id": 1})
+        first = receive(ws)
+        ws.send_json({**plan_body(), "id": 2})
+        limited = receive(ws)
+        ws.send_bytes(b"not even text")  # refused by the limit first: no id to read
+        binary = receive(ws)
+        clock.now += 1.0  # one token back
+        ws.send_json({**plan_body(), "id": 3})
+        again = receive(ws)
+        over_http = client.get("/v1/mechanism")  # the same bucket
+    assert (first["id"], first["status"]) == (1, 200)
+    assert_rate_limited(limited, 2, retry_after=1)
+    assert_rate_limited(binary, None, retry_after=1)
+    assert (again["id"], again["status"]) == (3, 200)
+    assert over_http.status_code == 429 and over_http.json()["retry_after"] == 1
+
+
 def test_a_frame_over_the_body_limit_is_a_413() -> None:
     limit = 2048  # [B]
     with TestClient(create_app(Settings(max_body_bytes=limit, warm_up=False))) as client:
@@ -381,6 +422,24 @@ def test_the_documented_client_prints_what_the_docs_show(
     exec(compile(doc_block("python"), str(API_DOC), "exec"), namespace)
     namespace["replan"](ws_url(live_server))
     assert capsys.readouterr().out.splitlines() == doc_block("text").splitlines()
+
+
+@pytest.mark.server
+def test_the_rate_limit_on_a_real_session(tmp_path: Path) -> None:
+    """A server with SPM_RATE_LIMIT: the handshake and two frames take the burst of 3, the third
+    frame is a 429 with retry_after and leaves the waiting plan in its slot."""
+    port = free_port()
+    env = {**clean_env(), "SPM_WORKERS": "1", "SPM_WARM_UP": "0"}
+    env |= {"SPM_RATE_LIMIT": "0.01", "SPM_RATE_BURST": "3"}  # no token back during the test
+    log = tmp_path / "uvicorn.log"
+    with server_process(uvicorn_command(port), port, REPO_ROOT, env, log) as server:
+        with connect(ws_url(server.url), open_timeout=WAIT, close_timeout=WAIT) as ws:
+            for frame_id in ("a", "b", "c"):
+                ws.send(json.dumps({**plan_body(), "id": frame_id}))
+            frames = [json.loads(ws.recv(timeout=WAIT)) for _ in range(3)]
+    by_id = {frame["id"]: frame for frame in frames}
+    assert (by_id["a"]["status"], by_id["b"]["status"]) == (200, 200)
+    assert_rate_limited(by_id["c"], "c", retry_after=100)  # 1 / 0.01 s
 
 
 @pytest.mark.server
