@@ -595,6 +595,12 @@ class Problem(BaseModel):
     index: int | None = Field(None, description="its row, where it has rows")
     errors: list[ValidationIssue] | None = Field(None, description="each schema violation")
     max_body_bytes: int | None = Field(None, description="the limit, on a 413")
+    rate_limit: float | None = Field(None, description="[1/s] the limit, on a 429 rate-limited")
+    retry_after: int | None = Field(
+        None,
+        description="[s] on a 429 rate-limited: when a token is back, as Retry-After says (a "
+        "/v1/stream frame has no headers)",
+    )
 
 
 def problem_schemas() -> dict[str, Any]:
