@@ -46,6 +46,7 @@ from fastapi.exceptions import RequestValidationError
 from starlette.exceptions import HTTPException as StarletteHTTPException
 from starlette.types import Message
 
+from api.access import accepted_protocol
 from api.body import parse_json, validate_body
 from api.client import client_address
 from api.deps import PlanServiceDep, RateLimitDep, SettingsDep
@@ -294,7 +295,7 @@ async def stream(
 ) -> None:
     """A session of plan requests, one per text frame, each answered in a frame; the latest
     waiting plan wins (see the module's docstring and docs/api.md)."""
-    await websocket.accept()
+    await websocket.accept(accepted_protocol(websocket.scope.get("subprotocols", ())))
     if plans.drain.draining:
         reason = "the service is stopping: connect to another replica, or again later"
         await websocket.close(TRY_AGAIN_LATER, reason)

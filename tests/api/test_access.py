@@ -6,6 +6,7 @@ unless ``SPM_METRICS_PUBLIC=0``, /metrics stay open. In process, and against a r
 
 from __future__ import annotations
 
+import base64
 import hmac
 from collections.abc import Iterator
 from pathlib import Path
@@ -27,6 +28,15 @@ TOKEN = "s3cret-token-of-the-tests"
 AUTHORIZED = {"Authorization": f"Bearer {TOKEN}"}
 OPEN_PATHS = ("/healthz", "/readyz", "/", "/static/playground.js", "/docs", "/openapi.json")
 HTTP_TIMEOUT = 30.0  # [s]
+
+
+def bearer_protocol(token: str) -> str:
+    """The subprotocol a browser carries the token in: ``bearer.`` + unpadded base64url."""
+    return access.BEARER_PROTOCOL + base64.urlsafe_b64encode(token.encode()).decode().rstrip("=")
+
+
+# the subprotocols the playground offers (api/static/token.js)
+OFFERED = [access.STREAM_PROTOCOL, bearer_protocol(TOKEN)]
 
 
 @pytest.fixture(scope="module")
@@ -77,6 +87,33 @@ def test_the_stream_handshake_needs_the_token(guarded: TestClient) -> None:
         ws.close()
 
 
+def test_the_stream_takes_the_token_as_a_subprotocol(guarded: TestClient) -> None:
+    """What a browser can send: accepted with spm-planner named back, never the token's."""
+    with guarded.websocket_connect("/v1/stream", subprotocols=OFFERED) as ws:
+        assert ws.accepted_subprotocol == access.STREAM_PROTOCOL
+        ws.close()
+    odd = "tök+/=n with spaces"  # any token: base64url keeps it to a subprotocol's characters
+    settings = Settings(api_token=odd, warm_up=False)
+    with TestClient(create_app(settings)) as client:
+        offered = [access.STREAM_PROTOCOL, bearer_protocol(odd)]
+        with client.websocket_connect("/v1/stream", subprotocols=offered) as ws:
+            ws.close()
+    for wrong in (bearer_protocol(TOKEN + "x"), access.BEARER_PROTOCOL + "!not base64!"):
+        with pytest.raises(WebSocketDenialResponse) as denied:
+            with guarded.websocket_connect("/v1/stream", subprotocols=["spm-planner", wrong]):
+                pass
+        assert_unauthorized(denied.value, error=True)
+    with pytest.raises(WebSocketDenialResponse) as denied:  # without: the detail says how
+        with guarded.websocket_connect("/v1/stream", subprotocols=[access.STREAM_PROTOCOL]):
+            pass
+    assert "bearer." in denied.value.json()["detail"]
+
+
+def test_http_requests_never_take_the_subprotocol(guarded: TestClient) -> None:
+    offered = {"Sec-WebSocket-Protocol": ", ".join(OFFERED)}
+    assert_unauthorized(guarded.get("/v1/mechanism", headers=offered))
+
+
 def test_metrics_can_be_closed_too() -> None:
     settings = Settings(api_token=TOKEN, metrics_public=False, warm_up=False)
     with TestClient(create_app(settings)) as client:
@@ -99,7 +136,10 @@ def test_the_token_is_compared_in_constant_time(
 
     monkeypatch.setattr(access.hmac, "compare_digest", compare_digest)
     guarded.get("/v1/mechanism", headers={"Authorization": "Bearer guess"})
-    assert compared == [(b"guess", TOKEN.encode())]
+    with pytest.raises(WebSocketDenialResponse):
+        with guarded.websocket_connect("/v1/stream", subprotocols=[bearer_protocol("guess2")]):
+            pass
+    assert compared == [(b"guess", TOKEN.encode()), (b"guess2", TOKEN.encode())]
 
 
 def test_no_token_no_access_control(client: TestClient) -> None:
@@ -158,4 +198,7 @@ def test_a_real_server_refuses_without_the_token(server: Server) -> None:
     assert refused.value.response.status_code == 401
     assert refused.value.response.headers["WWW-Authenticate"].startswith("Bearer")
     with connect(url, additional_headers=AUTHORIZED, open_timeout=HTTP_TIMEOUT) as ws:
+        ws.close()
+    with connect(url, subprotocols=OFFERED, open_timeout=HTTP_TIMEOUT) as ws:  # a browser's way
+        assert ws.subprotocol == access.STREAM_PROTOCOL
         ws.close()
