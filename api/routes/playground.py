@@ -29,6 +29,7 @@ ASSETS = {
     "mechanism.js": "text/javascript; charset=utf-8",
     "animation.js": "text/javascript; charset=utf-8",
     "live.js": "text/javascript; charset=utf-8",
+    "token.js": "text/javascript; charset=utf-8",
     "playground.css": "text/css; charset=utf-8",
 }
 PAGE = "index.html"

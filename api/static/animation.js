@@ -3,6 +3,7 @@
 import { drawMechanism } from "/static/mechanism.js";
 import { frameAt, orientationAt, stateAt } from "/static/motion.js";
 import { moveCursor } from "/static/plots.js";
+import { authorization } from "/static/token.js";
 
 const PLOTS = ["plot-position", "plot-velocity", "plot-torque"];
 const LOOP_REST = 0.8; // [s] a replayed plan rests at its end this long before it starts again
@@ -24,7 +25,7 @@ export async function fetchLinkage(plan, request) {
   if (request.mechanism) body.mechanism = request.mechanism;
   const response = await fetch("/v1/linkage", {
     method: "POST",
-    headers: { "Content-Type": "application/json", Accept: "application/json" },
+    headers: { "Content-Type": "application/json", Accept: "application/json", ...authorization() },
     body: JSON.stringify(body),
   });
   const data = await response.json();

@@ -10,6 +10,7 @@
 // A start the method declines (a 422 naming start.velocity or another start.* field) is
 // tried again RETRY_MS later from the motion's new state, until it is taken or MAX_RETRIES.
 "use strict";
+import { streamProtocols } from "/static/token.js";
 
 export const RETRY_MS = 120; // [ms] a declined start is tried again this much later
 export const MAX_RETRIES = 25; // tries of one move's declined start before it is given up
@@ -48,7 +49,7 @@ export class Live {
   open() {
     if (!this.opening) {
       this.opening = new Promise((resolve, reject) => {
-        const socket = new WebSocket(this.url);
+        const socket = new WebSocket(this.url, streamProtocols()); // the token, if any (token.js)
         socket.addEventListener("open", () => resolve(socket));
         socket.addEventListener("message", (event) => this.receive(event.data));
         socket.addEventListener("close", (event) => this.closed(socket, event));

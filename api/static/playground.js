@@ -4,6 +4,7 @@
 import { fetchLinkage, Player } from "/static/animation.js";
 import { DEMO, Live, runDemo, streamUrl } from "/static/live.js";
 import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
+import { authorization, setToken, token } from "/static/token.js";
 
 {
   const $ = (id) => document.getElementById(id);
@@ -91,6 +92,9 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     } else {
       markField(problem.field, problem.index, problem.detail || problem.title);
     }
+    if (problem.status === 401) {
+      markField("token", null, token() ? "not the service's token" : "this service needs its API token: type it here");
+    }
   }
 
   // ---------------------------------------------------------------------- the request
@@ -172,7 +176,7 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
   async function post(path, body, accept) {
     const response = await fetch(path, {
       method: "POST",
-      headers: { "Content-Type": "application/json", Accept: accept || "application/json" },
+      headers: { "Content-Type": "application/json", Accept: accept || "application/json", ...authorization() },
       body: JSON.stringify(body),
     });
     return response;
@@ -707,9 +711,20 @@ import { bindingLimit, plot, svg, ticks } from "/static/plots.js";
     dot.setAttribute("visibility", "visible");
   }
 
+  async function onToken(value) {
+    // A token typed (or cleared): kept for this tab, the map loaded again with it; a live
+    // session reconnects with it on its next move.
+    setToken(value);
+    if (state.live) state.live.close(); // its next move opens a session with the new token
+    clearErrors();
+    if (await loadMap()) setState(state.plan ? "planned" : "ready");
+  }
+
   async function start() {
     player = new Player($("mechanism-canvas"), $("anim-time"), onFrame);
     setUpMapEvents();
+    $("api-token").value = token();
+    $("api-token").addEventListener("change", (event) => onToken(event.target.value));
     $("live").addEventListener("change", (event) => setLive(event.target.checked));
     $("plan-form").addEventListener("submit", (event) => { event.preventDefault(); plan(); });
     $("update-map").addEventListener("click", () => loadMap());

@@ -114,6 +114,21 @@ def test_http_requests_never_take_the_subprotocol(guarded: TestClient) -> None:
     assert_unauthorized(guarded.get("/v1/mechanism", headers=offered))
 
 
+def test_the_playground_has_a_token_field_and_no_inline_script(guarded: TestClient) -> None:
+    """The page (open) asks for the token; token.js sends it on fetch and offers it to the
+    stream as OFFERED (tests/api/test_playground_browser.py plans with it in Chromium)."""
+    page = guarded.get("/")
+    assert 'id="api-token"' in page.text and 'type="password"' in page.text
+    assert (
+        "<script>" not in page.text
+        and "script-src 'self'" in page.headers["content-security-policy"]
+    )
+    script = guarded.get("/static/token.js")
+    assert script.status_code == 200
+    for used in ("sessionStorage", "Authorization: `Bearer", access.STREAM_PROTOCOL, "bearer."):
+        assert used in script.text, used
+
+
 def test_metrics_can_be_closed_too() -> None:
     settings = Settings(api_token=TOKEN, metrics_public=False, warm_up=False)
     with TestClient(create_app(settings)) as client:

@@ -28,6 +28,7 @@ import httpx
 import pytest
 
 from api.schemas import PlanRequest
+from tests.conftest import REPO_ROOT, clean_env, free_port, server_process, uvicorn_command
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
@@ -52,6 +53,7 @@ START_TOL = 1e-9  # [deg, deg/s] a re-plan's start against the shown motion's st
 REPRODUCED_TOL = 1e-6  # [deg, deg/s] a plan's first sample against its start
 MIN_INKED_PIXELS = 2000  # [-] of the mechanism's canvas (320 x 300) a drawing colours at least
 SCREENSHOT_SIZE = (1500, 1250)  # [px] window of the documentation's screenshot
+TOKEN = "a token/with+characters=base64 changes"  # of a service with SPM_API_TOKEN
 
 webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed")
 if not (CHROMIUM.exists() and CHROMEDRIVER.exists()):
@@ -465,3 +467,38 @@ def test_live_drag_replans_from_the_shown_motion(browser: WebDriver, live_server
     browser.find_element(By.ID, "live").click()
     assert wait_for(browser, "planned") == "planned"
     assert not script_errors(browser, started)
+
+
+def test_with_a_token_the_page_asks_for_it_then_plans_and_streams(
+    browser: WebDriver, tmp_path: Path
+) -> None:
+    """A service with SPM_API_TOKEN: the page's calls are refused (401) and the token field
+    says so; once the token is typed (kept in the tab's sessionStorage) the map, a plan and the
+    live demo over /v1/stream (the token as a subprotocol) all work."""
+    port = free_port()
+    env = {**clean_env(), "SPM_API_TOKEN": TOKEN, "SPM_WORKERS": "1", "SPM_WARM_UP": "0"}
+    log = tmp_path / "uvicorn.log"
+    with server_process(uvicorn_command(port), port, REPO_ROOT, env, log) as server:
+        assert open_page(browser, f"{server.url}/?example=eq29", "error") == "error"
+        assert "API token" in field_error(browser, "token")
+        assert "401" in browser.find_element(By.ID, "problem").text
+        states = len(js(browser, "return window.spmPlayground.state.states"))
+        browser.find_element(By.ID, "api-token").send_keys(TOKEN + "\t")  # the change event
+        WebDriverWait(browser, PLAN_TIMEOUT).until(
+            lambda b: len(js(b, "return window.spmPlayground.state.states")) > states
+        )
+        assert state(browser) == "ready", browser.find_element(By.ID, "problem").text
+        assert field_error(browser, "token") == ""
+        browser.find_element(By.ID, "plan").click()
+        assert wait_for(browser, "planned", "error") == "planned"
+        assert js(browser, "return sessionStorage.getItem('spm-planner.api-token')") == TOKEN
+        before = stream_answers(server.url)
+        browser.get(f"{server.url}/?live=demo")  # the same tab: the token is still there
+        WebDriverWait(browser, LIVE_TIMEOUT).until(lambda b: state(b) in ("streamed", "error"))
+        assert state(browser) == "streamed"
+        assert browser.find_element(By.ID, "api-token").get_attribute("value") == TOKEN
+        counts = body_counts(browser)
+        assert counts["errors"] == 0 and counts["replans"] >= DEMO_MOVES, counts
+        after = stream_answers(server.url)
+        assert after["200"] - before.get("200", 0.0) == counts["replans"]
+    assert TOKEN not in log.read_text()  # neither in a URL nor anywhere else of the log
