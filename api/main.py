@@ -43,7 +43,7 @@ from api.problems import PROBLEM_MEDIA_TYPE, add_problem_handlers, internal_erro
 from api.rate_limit import RateLimit, TokenBuckets
 from api.request_id import RequestId
 from api.routes import api_router
-from api.schemas import problem_schemas
+from api.schemas_problem import problem_schemas
 from api.settings import Settings
 
 __all__ = ["app", "create_app"]
