@@ -16,6 +16,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicSpline, PPoly
 
 from planner.errors import InvalidInput, Unreachable
+from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import PathTorqueCoefficients, path_torque_coefficients
 from planner.model.kinematics import (
     actuator_path,
@@ -290,24 +291,41 @@ class ActuatorPath:
     mode: WorkingMode
     model: str
     gravity: bool = True
+    drive: Drive = NO_DRIVE
 
     def actuators(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """theta(s) [rad], theta'(s) [-], theta''(s) [1/rad]."""
         return actuator_path(*self.piece.evaluate(s), self.mech, self.mode)
 
     def torque_coefficients(self, s: FloatArray) -> PathTorqueCoefficients:
-        """``tau = A s_ddot + B s_dot^2 + C`` [N m] along the piece."""
+        """The mechanism's ``tau = A s_ddot + B s_dot^2 + C`` [N m] along the piece (C: the
+        static torque), without the drive's terms."""
         return path_torque_coefficients(
             *self.piece.evaluate(s), self.model, self.mech, self.mode, self.gravity
         )
 
-    def coefficients(self, s: FloatArray) -> tuple[PathTorqueCoefficients, FloatArray, FloatArray]:
-        """Torque coefficients, theta'(s) and theta''(s), from one evaluation of the path and
-        its kinematics."""
+    def coefficients(
+        self, s: FloatArray
+    ) -> tuple[PathTorqueCoefficients, FloatArray, FloatArray, FloatArray]:
+        """The actuators' torque coefficients, theta'(s), theta''(s) and the viscous
+        coefficient D (N, 2) [N m s/rad], from one evaluation of the path and its kinematics:
+        ``tau = A s_ddot + B s_dot^2 + C + D s_dot`` for s_dot > 0.
+
+        The drive's inertia I adds ``I theta'`` to A and ``I theta''`` to B, its Coulomb
+        friction ``coulomb sign(theta')`` to C (the sign of theta_dot on a forward path), its
+        viscous friction ``viscous theta' s_dot``, which is D.
+        """
         phi, dphi, ddphi = self.piece.evaluate(s)
         state = differential_kinematics(phi, self.mech, self.mode, field="path")
         dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
         coeff = path_torque_coefficients(
             phi, dphi, ddphi, self.model, self.mech, self.mode, self.gravity, state
         )
-        return coeff, dtheta, ddtheta
+        inertia, viscous, coulomb = self.drive.as_arrays()
+        if not self.drive.is_zero:
+            coeff = PathTorqueCoefficients(
+                a=coeff.a + inertia * dtheta,
+                b=coeff.b + inertia * ddtheta,
+                c=coeff.c + coulomb * np.sign(dtheta),
+            )
+        return coeff, dtheta, ddtheta, viscous * dtheta

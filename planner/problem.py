@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from planner.deadline import Deadline
 from planner.errors import InvalidInput
+from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import MODEL_NAMES
 from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
@@ -87,6 +88,9 @@ class PlanInput:
     mech: Mechanism = TABLE1
     mode: WorkingMode = DEFAULT_WORKING_MODE  # the inverse-kinematics branch
     gravity: bool = True  # include the gravity torque
+    # reflected inertia and friction behind each actuator (planner.model.drive): part of the
+    # torque every limit applies to
+    drive: Drive = NO_DRIVE
     # -- where the motion starts: at rest at waypoints[0], or from a measured actuator state
     # (then ``waypoints`` lists the targets still to reach, one or more)
     start: StartState | None = None
@@ -104,6 +108,7 @@ class PlanInput:
     def __post_init__(self) -> None:
         object.__setattr__(self, "waypoints", as_poses(self.waypoints, "waypoints"))
         self._check_method()
+        self._check_drive()
         if self.model not in MODEL_NAMES:
             raise InvalidInput(
                 f"unknown dynamics model {self.model!r}: choose one of {', '.join(MODEL_NAMES)}",
@@ -135,6 +140,24 @@ class PlanInput:
                 field="tolerance",
             )
         self._check_sampling()
+
+    def _check_drive(self) -> None:
+        """A drive's Coulomb friction must leave room under the torque limit: at or above it,
+        the actuator could not move at all."""
+        if not isinstance(self.drive, Drive):
+            raise InvalidInput(
+                f"drive must be a planner.model.drive.Drive, got {self.drive!r}", field="drive"
+            )
+        for i, (friction, limit) in enumerate(
+            zip(self.drive.coulomb, self.limits.torque, strict=True)
+        ):
+            if friction >= limit:
+                raise InvalidInput(
+                    f"drive.coulomb[{i}] (actuator {i + 1}) = {friction:g} N m is not below "
+                    f"limits.torque[{i}] = {limit:g} N m: the actuator could not move",
+                    field="drive.coulomb",
+                    index=i,
+                )
 
     def _check_method(self) -> None:
         if self.method not in OBJECTIVES:
@@ -266,7 +289,7 @@ class PlanProblem(PlanInput):
     def actuator_paths(self) -> list[ActuatorPath]:
         """The model's view of each path piece."""
         return [
-            ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity)
+            ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity, self.drive)
             for piece in self.geometry.pieces
         ]
 

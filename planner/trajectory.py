@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import InvalidInput
+from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.model.kinematics import KinematicState, actuator_rates, differential_kinematics
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
@@ -163,7 +164,7 @@ class TrajectorySample:
     theta: FloatArray
     theta_dot: FloatArray
     theta_ddot: FloatArray
-    torque: FloatArray
+    torque: FloatArray  # the actuators' own: the mechanism's and the drive's (planner.model.drive)
 
 
 @dataclass(frozen=True)
@@ -229,6 +230,7 @@ class Trajectory:
     mech: Mechanism = TABLE1
     mode: WorkingMode = DEFAULT_WORKING_MODE
     gravity: bool = True
+    drive: Drive = NO_DRIVE  # its terms are part of every torque (``TrajectorySample.torque``)
     stats: dict[str, Any] = field(default_factory=dict)
     verification: Verification | None = None  # the planner's own dense check, when it made one
     samples: TrajectorySample | None = None  # at the caller's period, checked (plan(sample_period))
@@ -260,6 +262,8 @@ class Trajectory:
             dynamics_model(self.model, self.mech), phi, phi_dot, phi_ddot, self.gravity
         )
         torque = actuator_forces(state, q)
+        if not self.drive.is_zero:
+            torque = torque + self.drive.torque(theta_dot, theta_ddot)
         return TrajectorySample(
             t, phi, phi_dot, phi_ddot, state.theta, theta_dot, theta_ddot, torque
         )

@@ -48,7 +48,8 @@ MIN_INTERVALS = 8  # grid intervals per path piece at the least
 class GridData:
     """The limits' coefficients on a grid of N + 1 path positions; arrays (N + 1, 2).
 
-    ``tau = a u + b x + c``, ``theta_dot = dtheta sqrt(x)``, ``theta_ddot = dtheta u + ddtheta x``.
+    ``tau = a u + b x + c + d sqrt(x)``, ``theta_dot = dtheta sqrt(x)``,
+    ``theta_ddot = dtheta u + ddtheta x``; d is the drive's viscous friction (0 without).
     """
 
     grid: FloatArray
@@ -57,6 +58,24 @@ class GridData:
     c: FloatArray
     dtheta: FloatArray
     ddtheta: FloatArray
+    d: FloatArray | None = None  # None: no viscous term
+
+    def torque_rows(self, limits: Limits) -> tuple[FloatArray, FloatArray]:
+        """The torque limits as rows linear in (u, x): ``|a u + b x + c + offset| <= bound``,
+        offset and bound (N + 1, 2) [N m], which imply ``|tau| <= limits.torque``.
+
+        The viscous term ``d s_dot`` is not linear in (u, x), but its sign is d's (s_dot >= 0)
+        and its size at most ``|d| s_dot_max``, s_dot_max the path speed the velocity limits
+        allow at the gridpoint: the term lies in [0, d s_dot_max] (or [d s_dot_max, 0]), which
+        the rows keep conservatively by centring on its midpoint (the offset) and shrinking the
+        bound by half its width. Exact (offset 0, bound the limit) without viscous friction.
+        """
+        bound = np.broadcast_to(np.asarray(limits.torque, dtype=float), self.a.shape)
+        if self.d is None or not np.any(self.d):
+            return np.zeros_like(self.a), bound
+        with np.errstate(over="ignore", invalid="ignore"):
+            half = np.where(self.d == 0.0, 0.0, 0.5 * self.d * np.sqrt(self.max_x(limits))[:, None])
+        return half, bound - np.abs(half)
 
     def max_x(self, limits: Limits) -> FloatArray:
         """Largest x [rad^2/s^2] the velocity limits allow at each gridpoint, (N + 1,)."""
@@ -82,8 +101,8 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
-    coeff, dtheta, ddtheta = actuator_path.coefficients(grid)
-    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta)
+    coeff, dtheta, ddtheta, d = actuator_path.coefficients(grid)
+    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta, d if np.any(d) else None)
 
 
 def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | None:
@@ -161,6 +180,7 @@ def assemble(
         mech=problem.mech,
         mode=problem.mode,
         gravity=problem.gravity,
+        drive=problem.drive,
         stats=dict(stats),
     )
 
@@ -175,8 +195,10 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
 
     Slowing by k (t -> k t) divides the velocities by k and the accelerations by k^2, and the
     torque's dynamic part ``tau - tau_static`` by k^2 (it is A u + B x, both scaled by 1/k^2),
-    while the static part stays: every limit then holds for a large enough k wherever the
-    static torque is inside its limit. A path that must start or end moving keeps no boundary
+    or at least by k with the drive's viscous friction (a velocity term), while the static part
+    stays (the mechanism's at rest, and the drive's Coulomb friction, whose sign a slow-down
+    keeps): every limit then holds for a large enough k wherever that part is inside its
+    limit. A path that must start or end moving keeps no boundary
     speed under a slow-down, so there is no fallback for it.
     """
 
@@ -189,15 +211,17 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
         limits = problem.limits
         t = trajectory.dense_times()
         need = 1.0
+        _, viscous, coulomb = problem.drive.as_arrays()
         for left in (False, True):
             sample = trajectory.at(t, left)
-            static = static_torque(problem, sample.phi)
+            static = static_torque(problem, sample.phi) + coulomb * np.sign(sample.theta_dot)
             tau_max = np.asarray(limits.torque)
             if np.any(np.abs(static) >= tau_max):
                 return None
             dynamic = sample.torque - static
             room = np.where(dynamic > 0, tau_max - static, tau_max + static)
-            need = max(need, float(np.max(np.abs(dynamic) / room)))
+            ratio = float(np.max(np.abs(dynamic) / room))
+            need = max(need, ratio**2 if np.any(viscous) else ratio)
             need = max(need, float(np.max(np.abs(sample.theta_dot) / limits.velocity)) ** 2)
             if limits.acceleration is not None:
                 need = max(need, float(np.max(np.abs(sample.theta_ddot) / limits.acceleration)))

@@ -61,17 +61,18 @@ def limit_rows(
     """Every limit of interval i as ``-limit <= alpha u + beta x_i + gamma <= limit``: arrays
     alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends) or 8 (and
     acceleration). At the far end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
-    a, b, c = data.a, data.b, data.c
-    bound = np.asarray(limits.torque, dtype=float)
+    offset, bound = data.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
+    a, b, c = data.a, data.b, data.c + offset
     if limits.acceleration is not None:
         a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
         c = np.hstack([c, np.zeros_like(c)])
-        bound = np.concatenate([bound, np.asarray(limits.acceleration, dtype=float)])
+        accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), bound.shape)
+        bound = np.hstack([bound, accel])
     delta = np.diff(data.grid)[:, None]
     alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])
     beta = np.hstack([b[:-1], b[1:]])
     gamma = np.hstack([c[:-1], c[1:]])
-    limit = np.broadcast_to(np.concatenate([bound, bound]), alpha.shape)
+    limit = np.hstack([bound[:-1], bound[1:]])
     return alpha, beta, gamma, limit
 
 

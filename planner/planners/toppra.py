@@ -170,8 +170,9 @@ def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) ->
         grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
         mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
         x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
+        viscous = 0.0 if mid.d is None else mid.d * np.sqrt(x_mid)
         values = [
-            (0, mid.a * u + mid.b * x_mid + mid.c, limits.torque),
+            (0, mid.a * u + mid.b * x_mid + mid.c + viscous, limits.torque),
             (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
         ]
         if limits.acceleration is not None:

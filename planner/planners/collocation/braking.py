@@ -215,6 +215,7 @@ def _brake(
         mech=problem.mech,
         mode=problem.mode,
         gravity=problem.gravity,
+        drive=problem.drive,
     )
     try:
         return trajectory, trajectory.verify(problem.limits)

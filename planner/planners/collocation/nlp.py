@@ -8,8 +8,10 @@ end 0; from a moving start with a jerk limit, phi_ddot at the start equal to the
 limits, each divided by its own so that every row reads |value| / limit <= 1 (or <= p), at
 both ends and the midpoint of each interval, once where two meet (the jerk, which jumps at a
 knot, on both sides of each), but for what a moving start fixes at t = 0 (its velocity, and
-under a jerk limit its acceleration and torque); the closure ratio (c / rho)^2 at the same
-points, within 1 - CLOSURE_MARGIN; and, but for ``time``, the sum of T equal to the duration.
+under a jerk limit its acceleration and torque), the torque the actuators' own (the drive's
+inertia and viscous friction exactly, its Coulomb friction as ``|tau| <= limit - coulomb``);
+the closure ratio (c / rho)^2 at the same points, within 1 - CLOSURE_MARGIN; and, but for
+``time``, the sum of T equal to the duration.
 The model's functions take the mechanism as numbers (``planner.model.symbolic``), so one NLP
 serves every mechanism.
 
@@ -146,6 +148,8 @@ def _rows(
     cat = [ca.horzcat(*(pt[i] for pt in points)) for i in range(4)]  # (2, 3K): starts, mids, ends
     mech = ca.repmat(par.mech, 1, 3 * k)
     _, theta_dot, theta_ddot, theta_dddot, tau_all = f.map(3 * k)(*cat, mech)
+    inertia, viscous, coulomb = (ca.repmat(par.drive[:, c], 1, 3 * k) for c in range(3))
+    tau_all = tau_all + inertia * theta_ddot + viscous * theta_dot  # and coulomb, in ``torque``
     once = [*range(2 * k), 3 * k - 1]  # one state where two intervals meet: one row (not jerk)
     ratio = parametric_closure_ratio_function().map(2 * k + 1)(cat[0][:, once], mech[:, once])
     ends = [dphi[:, 0] - par.start_rate, dphi[:, -1]]
@@ -173,7 +177,19 @@ def _rows(
     # limit once a tightening lowers it (``braking.unheld`` checks the start itself)
     free = once[1:] if structure.moving else once  # the points whose state the NLP sets
     dynamic = free if structure.jerk else once  # ... and whose acceleration it sets
-    bounded(tau_all[:, dynamic], 0, peak if structure.objective == "peak_torque" else 1.0)
+    # the drive's Coulomb friction c sign(theta_dot) is kept conservatively, smooth:
+    # |tau| + c <= limit, exact wherever the actuator moves (and where it rests, c more)
+    limit = ca.repmat(par.limits[:, 0], 1, len(dynamic))
+    scaled = tau_all[:, dynamic] / limit
+    friction = coulomb[:, dynamic] / limit
+    if structure.objective == "peak_torque":
+        g.extend([ca.vec(scaled + friction - peak), ca.vec(-scaled + friction - peak)])
+        lbg.append(-np.inf * np.ones(2 * scaled.numel()))
+        ubg.append(np.zeros(2 * scaled.numel()))
+    else:  # one two-sided row each: |tau| / (limit - c) <= 1
+        g.append(ca.vec(tau_all[:, dynamic] / (limit - coulomb[:, dynamic])))
+        lbg.append(-np.ones(scaled.numel()))
+        ubg.append(np.ones(scaled.numel()))
     bounded(theta_dot[:, free], 1, 1.0)
     if structure.acceleration:
         bounded(theta_ddot[:, dynamic], 2, 1.0)

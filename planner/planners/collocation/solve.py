@@ -186,6 +186,7 @@ def _solve_verified(
             mech=problem.mech,
             mode=problem.mode,
             gravity=problem.gravity,
+            drive=problem.drive,
             stats=info,
         )
 

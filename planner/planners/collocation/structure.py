@@ -10,7 +10,9 @@ motion leaves a moving start); every number of a problem is a parameter (``param
   jerk [rad/s^3], each actuator a row (1 where a limit is not asked for: its rows are not built);
 - the duration [s] (0 for ``time``);
 - the mechanism: ``planner.model.symbolic.mechanism_parameters`` (MECHANISM_PARAMETERS);
-- the start's platform rates phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2] (0 at rest).
+- the start's platform rates phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2] (0 at rest);
+- the drive (``planner.model.drive``): inertia [kg m^2], viscous [N m s/rad] and Coulomb [N m]
+  friction, each (2,) (0 without a drive).
 
 The decision vector (``_Layout``), for K intervals over S segments: phi, phi_dot and the
 platform acceleration u at the K + 1 knots, each (2, K + 1) [rad], [rad/s], [rad/s^2]; the
@@ -33,6 +35,7 @@ from planner.problem import PlanProblem
 from planner.trajectory import Limits
 
 __all__ = [
+    "DRIVE_PARAMETERS",
     "MIN_INTERVALS",
     "MIN_PER_SEGMENT",
     "MIN_SEGMENT_TIME",
@@ -47,6 +50,7 @@ MIN_INTERVALS = 40  # collocation intervals over the whole trajectory, at the le
 MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, at the least
 MIN_SEGMENT_TIME = 1e-3  # [s] lower bound of a segment's duration
 START_PARAMETERS = 4  # the start's phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2]
+DRIVE_PARAMETERS = 6  # the drive's inertia, viscous and Coulomb friction, each (2,)
 
 
 @dataclass(frozen=True)
@@ -70,7 +74,7 @@ class _Structure:
 
 def parameter_count(segments: int) -> int:
     """The size of the parameter vector of an NLP of ``segments`` segments."""
-    return 2 * (segments + 1) + 8 + 1 + MECHANISM_PARAMETERS + START_PARAMETERS
+    return 2 * (segments + 1) + 8 + 1 + MECHANISM_PARAMETERS + START_PARAMETERS + DRIVE_PARAMETERS
 
 
 @dataclass(frozen=True)
@@ -83,10 +87,11 @@ class _Parameters:
     mech: ca.MX  # (MECHANISM_PARAMETERS,)
     start_rate: ca.MX  # (2,) [rad/s] phi_dot at t = 0
     start_acceleration: ca.MX  # (2,) [rad/s^2] phi_ddot at t = 0
+    drive: ca.MX  # (2, 3): columns inertia [kg m^2], viscous [N m s/rad], Coulomb [N m]
 
     @staticmethod
     def split(params: ca.MX, segments: int) -> _Parameters:
-        sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2]
+        sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2, DRIVE_PARAMETERS]
         offsets = np.concatenate([[0], np.cumsum(sizes)]).tolist()
         block = [params[offsets[i] : offsets[i + 1]] for i in range(len(sizes))]
         return _Parameters(
@@ -96,6 +101,7 @@ class _Parameters:
             block[3],
             block[4],
             block[5],
+            ca.reshape(block[6], 2, 3),
         )
 
 
@@ -185,6 +191,7 @@ def bounds_and_parameters(
             [duration or 0.0],
             mechanism_parameters(problem.mech),
             start,
+            np.ravel(problem.drive.as_arrays()),
         ]
     )
     return lbx, ubx, params

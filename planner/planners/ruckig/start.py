@@ -161,9 +161,9 @@ def _check_start_torque(problem: PlanProblem, start: StartState) -> None:
     def torque(state: StartState) -> FloatArray:
         p = platform_start(state, problem.mech, problem.mode)
         rates = (p.phi[None], p.phi_dot[None], p.phi_ddot[None])
-        return actuator_torque(*rates, problem.model, problem.mech, problem.mode, problem.gravity)[
-            0
-        ]
+        tau = actuator_torque(*rates, problem.model, problem.mech, problem.mode, problem.gravity)
+        rate = np.asarray(state.velocity, dtype=float)[None]
+        return (tau + problem.drive.torque(rate, np.asarray(state.acceleration)[None]))[0]
 
     tau = torque(start)
     ratio = np.abs(tau) / limit

@@ -1,9 +1,12 @@
 """Torque limits of a ruckig chain: the chain played slower, uniformly, until they hold.
 
 Played 1/sqrt(s) times slower (0 < s <= 1) a chain keeps its curve in actuator space and every
-torque becomes ``tau = s tau_dynamic + tau_static`` (no friction in the models), so the dense
-samples of the unscaled chain bound the largest s that can hold the limits; probes near that
-bound are verified densely (docs/ruckig.md, "Torque limits"). The static part never scales away:
+torque becomes ``tau = s tau_dynamic + tau_static`` (the mechanism and the drive's inertia), so
+the dense samples of the unscaled chain bound the largest s that can hold the limits; probes
+near that bound are verified densely (docs/ruckig.md, "Torque limits"). A drive's friction
+does not scale so: its Coulomb term stays and its viscous term scales by sqrt(s). Counted in
+tau_dynamic, they make the bound an estimate, which the probes' verification and their own
+estimates (each exact at its own scale) correct. The static part never scales away:
 where gravity alone exceeds a limit the problem is Infeasible.
 """
 
@@ -17,7 +20,7 @@ from numpy.typing import NDArray
 from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, Unreachable
 from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
-from planner.model.kinematics import differential_kinematics
+from planner.model.kinematics import actuator_rates, differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import PlanProblem
@@ -60,6 +63,7 @@ def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajector
         mech=problem.mech,
         mode=problem.mode,
         gravity=problem.gravity,
+        drive=problem.drive,
     )
 
 
@@ -131,7 +135,12 @@ def _torques(
     zero = np.zeros_like(phi)
     q = generalized_forces(model, phi, phi_dot, phi_ddot, trajectory.gravity)
     q_static = generalized_forces(model, phi, zero, zero, trajectory.gravity)
-    return phi, actuator_forces(state, q), actuator_forces(state, q_static)
+    torque = actuator_forces(state, q)
+    drive = trajectory.drive
+    if not drive.is_zero:
+        theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
+        torque = torque + drive.torque(theta_dot, theta_ddot)
+    return phi, torque, actuator_forces(state, q_static)
 
 
 def _scale_ratios(problem: PlanProblem, torque: FloatArray, static: FloatArray) -> FloatArray:

@@ -65,36 +65,40 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
     where the path moves an actuator."""
     big_n = len(gd.grid) - 1
     i = np.arange(big_n)
-    groups = [(gd.a, gd.b, gd.c, np.asarray(limits.torque, dtype=float), peak)]
+    offset, torque = gd.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
+    groups = [(gd.a, gd.b, gd.c + offset, torque, peak)]
     if limits.acceleration is not None:
         groups.append(
             (
                 gd.dtheta,
                 gd.ddtheta,
                 np.zeros_like(gd.c),
-                np.asarray(limits.acceleration, dtype=float),
+                np.broadcast_to(np.asarray(limits.acceleration, dtype=float), gd.c.shape),
                 None,
             )
         )
+    limit_sizes = [np.asarray(limits.torque, dtype=float)]
+    if limits.acceleration is not None:
+        limit_sizes.append(np.asarray(limits.acceleration, dtype=float))
     found = []
-    for ka, kb, kc, bound, p in groups:
+    for (ka, kb, kc, bound, p), limit in zip(groups, limit_sizes, strict=True):
         for end in (0, 1):
             j = i + end
             for r in range(2):
                 for sign in (1.0, -1.0):
                     cols = [lay.a, lay.b[j]]
                     vals = [sign * ka[j, r], sign * kb[j, r] * lay.wb[j]]
-                    rhs = bound[r] - sign * kc[j, r]
-                    if p is not None:
+                    rhs = bound[j, r] - sign * kc[j, r]
+                    if p is not None:  # sign tau <= p limit - (limit - bound): the same margin
                         cols.append(np.full(big_n, p))
-                        vals.append(np.full(big_n, -bound[r]))
-                        rhs = -sign * kc[j, r]
+                        vals.append(np.full(big_n, -limit[r]))
+                        rhs = -sign * kc[j, r] - (limit[r] - bound[j, r])
                     found.append(
                         _LimitRows(
                             np.stack(cols, axis=1),
                             np.stack(vals, axis=1),
                             rhs,
-                            np.full(big_n, bound[r]),
+                            np.full(big_n, limit[r]),
                         )
                     )
     max_x = gd.max_x(limits)
