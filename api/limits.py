@@ -24,6 +24,7 @@ __all__ = [
     "MAX_ABS_RATE",
     "MAX_COG_HEIGHT",
     "MAX_DEFAULT_DRAIN_TIMEOUT",
+    "MAX_DRIVE_TERM",
     "MAX_DURATION",
     "MAX_EFFORT_WEIGHT",
     "MAX_GRAVITY",
@@ -58,6 +59,7 @@ MAX_GRAVITY = 1.0e2  # [m/s^2] magnitude of gravity
 # POST /v1/plan
 MAX_WAYPOINTS = 1000  # [-] waypoints of one plan
 MAX_TORQUE = 1.0e4  # [N m] torque limits
+MAX_DRIVE_TERM = 1.0e4  # [kg m^2], [N m s/rad], [N m] each term of a drive
 MAX_DURATION = 3600.0  # [s] requested duration
 MAX_EFFORT_WEIGHT = 1.0e6  # [1/(N^2 m^2)] weight of the effort term of time_effort
 MIN_SAMPLE_PERIOD = 1.0e-4  # [s] of the returned samples (10 kHz)

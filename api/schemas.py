@@ -12,12 +12,13 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
 from typing_extensions import TypeAliasType
 
 from api.limits import (
     DEFAULT_SAMPLE_PERIOD,
     MAX_COG_HEIGHT,
+    MAX_DRIVE_TERM,
     MAX_DURATION,
     MAX_EFFORT_WEIGHT,
     MAX_GRAVITY,
@@ -52,6 +53,7 @@ __all__ = [
     "ModelName",
     "ObjectiveName",
     "OnUnreachable",
+    "PlanDrive",
     "PlanFormat",
     "PlanLimits",
     "PlanRequest",
@@ -215,6 +217,46 @@ class PlanLimits(_Request):
     )
 
 
+def _both_actuators(value: Any) -> Any:
+    """A number given for a per-actuator pair: the same for both actuators."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return (value, value)
+    return value
+
+
+_DriveValue = Annotated[Number, Field(ge=0, le=MAX_DRIVE_TERM)]
+_DRIVE_SCHEMA = {
+    "anyOf": [
+        {"type": "number", "minimum": 0, "maximum": MAX_DRIVE_TERM},
+        {
+            "type": "array",
+            "items": {"type": "number", "minimum": 0, "maximum": MAX_DRIVE_TERM},
+            "minItems": 2,
+            "maxItems": 2,
+        },
+    ]
+}
+# a number for both actuators, or a pair (actuator 1, actuator 2)
+DriveTerm = Annotated[
+    tuple[_DriveValue, _DriveValue],
+    BeforeValidator(_both_actuators),
+    WithJsonSchema(_DRIVE_SCHEMA),
+]
+
+
+class PlanDrive(_Request):
+    """The drive behind each actuator, reflected to the joint, always SI whatever angle_unit:
+    the actuator's torque is the mechanism's + inertia theta_ddot + viscous theta_dot +
+    coulomb sign(theta_dot). Each is a number for both actuators or a pair (actuator 1,
+    actuator 2); 0 by default."""
+
+    inertia: DriveTerm = Field((0.0, 0.0), description="[kg m^2] reflected rotor inertia")
+    viscous: DriveTerm = Field((0.0, 0.0), description="[N m s/rad] viscous friction")
+    coulomb: DriveTerm = Field(
+        (0.0, 0.0), description="[N m] Coulomb friction, below the torque limit"
+    )
+
+
 class PlanStart(_Request):
     """The actuators' measured state a plan starts from (a robot in motion)."""
 
@@ -278,6 +320,11 @@ class PlanRequest(_BranchRequest):
     )
     limits: PlanLimits
     model: ModelName = Field(PLAN_DEFAULTS["model"], description="dynamics model")
+    drive: PlanDrive | None = Field(
+        None,
+        description="reflected inertia and friction of each actuator's drive (SI): part of the "
+        "returned torque and of what every limit applies to; default: none",
+    )
     path: PathKind = Field(
         PLAN_DEFAULTS["path"],
         description="spline: C2 cubic through the waypoints; linear: stop at each",

@@ -133,6 +133,11 @@ def cli() -> None:
     is_flag=True,
     help="slow the plan down to a whole number of sample periods: the last sample on the grid",
 )
+@click.option(
+    "--drive",
+    help="the drive's terms, SI: JSON text or a JSON file, e.g. '{\"inertia\": 1e-3, "
+    '"viscous": [0.01, 0.02], "coulomb": 0.05}\' (kg m^2, N m s/rad, N m)',
+)
 @mechanism_option
 @working_mode_option
 @url_option
@@ -154,6 +159,7 @@ def plan(
     """
     flags["path"] = flags.pop("path_kind")
     flags["mechanism"] = members_of(flags["mechanism"], "--mechanism")
+    flags["drive"] = members_of(flags["drive"], "--drive")
     if fmt == "joint_trajectory":
         flags["format"], fmt = "joint_trajectory", "json"
     raw = build_request(request, flags, waypoints)

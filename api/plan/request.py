@@ -21,6 +21,7 @@ from api.plan.job import Output, PlanJob
 from api.schemas import AngleUnit, PlanLimits, PlanRequest, PlanStart
 from api.settings import Settings
 from planner.errors import InvalidInput
+from planner.model.drive import NO_DRIVE, Drive
 from planner.problem import PlanInput
 from planner.start import StartState
 from planner.trajectory import Limits
@@ -59,6 +60,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         mech=mechanism(body.mechanism, unit),
         mode=working_mode(body.working_mode),
         gravity=body.gravity,
+        drive=NO_DRIVE if body.drive is None else Drive(**body.drive.model_dump()),
         start=None if body.start is None else _start(body.start, unit),
         path=body.path,
         start_speed=scalar_to_si(body.start_speed, unit, "start_speed", MAX_ABS_RATE, "rad/s"),
