@@ -17,8 +17,11 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
+from dataclasses import replace
 
+from planner.duty import rms_torque
 from planner.problem import OBJECTIVES, PlanInput, PlanProblem
+from planner.rms_limit import rms_limited
 from planner.tightening import sampled_within_limits
 from planner.time_scaling import ending_on_grid
 from planner.trajectory import Trajectory
@@ -58,16 +61,22 @@ def plan(request: PlanInput) -> Trajectory:
     With ``request.end_on_grid``, every trajectory of the method is first slowed down
     uniformly to a whole number of sample periods and checked again
     (``planner.time_scaling.ending_on_grid``; ``stats["end_on_grid"]`` is the factor), so
-    the last sample lies on the grid too.
+    the last sample lies on the grid too. ``stats["rms_torque"]`` [N m] is the RMS torque of
+    each actuator over the duty cycle (``planner.duty``); with ``limits.rms_torque`` a plan
+    above it is slowed down uniformly until it holds (``planner.rms_limit``).
     Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
     """
     problem = PlanProblem.of(request)
     solve = METHODS[request.method]
-    if request.end_on_grid and request.sample_period is not None:
-        solve = ending_on_grid(solve, request.sample_period)
+    grid = request.sample_period if request.end_on_grid else None
+    if grid is not None:
+        solve = ending_on_grid(solve, grid)
+    if request.limits.rms_torque is not None:
+        solve = rms_limited(solve, grid)
     trajectory = solve(problem)
-    if request.sample_period is None:
-        return trajectory
-    return sampled_within_limits(
-        problem, solve, trajectory, request.sample_period, request.max_samples
-    )
+    if request.sample_period is not None:
+        trajectory = sampled_within_limits(
+            problem, solve, trajectory, request.sample_period, request.max_samples
+        )
+    rms = rms_torque(trajectory, request.duty.dwell)
+    return replace(trajectory, stats={**trajectory.stats, "rms_torque": rms.tolist()})

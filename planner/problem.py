@@ -11,6 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.deadline import Deadline
+from planner.duty import NO_DWELL, Duty
 from planner.errors import InvalidInput
 from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import MODEL_NAMES
@@ -91,6 +92,9 @@ class PlanInput:
     # reflected inertia and friction behind each actuator (planner.model.drive): part of the
     # torque every limit applies to
     drive: Drive = NO_DRIVE
+    # -- the duty cycle: the plan repeated with a rest at its end pose; its RMS torque is
+    # ``stats["rms_torque"]``, bounded by ``limits.rms_torque`` (planner.duty)
+    duty: Duty = NO_DWELL
     # -- where the motion starts: at rest at waypoints[0], or from a measured actuator state
     # (then ``waypoints`` lists the targets still to reach, one or more)
     start: StartState | None = None
@@ -109,6 +113,8 @@ class PlanInput:
         object.__setattr__(self, "waypoints", as_poses(self.waypoints, "waypoints"))
         self._check_method()
         self._check_drive()
+        if not isinstance(self.duty, Duty):
+            raise InvalidInput(f"duty must be a planner.duty.Duty, got {self.duty!r}", field="duty")
         if self.model not in MODEL_NAMES:
             raise InvalidInput(
                 f"unknown dynamics model {self.model!r}: choose one of {', '.join(MODEL_NAMES)}",

@@ -43,15 +43,17 @@ SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``
 class Limits:
     """Symmetric per-actuator limits: |tau_i| <= torque[i] [N m], |theta_dot_i| <= velocity[i]
     [rad/s], optionally |theta_ddot_i| <= acceleration[i] [rad/s^2] and |jerk_i| <= jerk[i]
-    [rad/s^3]."""
+    [rad/s^3], and the RMS torque over a duty cycle at most rms_torque[i] [N m]
+    (planner.duty)."""
 
     torque: tuple[float, float]
     velocity: tuple[float, float]
     acceleration: tuple[float, float] | None = None
     jerk: tuple[float, float] | None = None
+    rms_torque: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
-        for name in ("torque", "velocity", "acceleration", "jerk"):
+        for name in ("torque", "velocity", "acceleration", "jerk", "rms_torque"):
             value = getattr(self, name)
             if value is None:
                 continue
@@ -63,7 +65,7 @@ class Limits:
 
     def scaled(self, factors: FloatArray) -> Limits:
         """These limits with torque, velocity, acceleration and jerk multiplied row by row by
-        ``factors`` (4, 2)."""
+        ``factors`` (4, 2); the RMS torque as it is."""
 
         def scale(value: tuple[float, float] | None, f: FloatArray) -> tuple[float, float] | None:
             return None if value is None else (float(value[0] * f[0]), float(value[1] * f[1]))
@@ -75,6 +77,7 @@ class Limits:
             velocity,
             scale(self.acceleration, factors[2]),
             scale(self.jerk, factors[3]),
+            self.rms_torque,
         )
 
 
@@ -363,7 +366,7 @@ class Trajectory:
             "jerk": limits.jerk,
         }
         checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
-        worst, evaluations, effort = _segment_peaks(self._limited_values, t, is_knot, checked)
+        worst, evaluations, squares = _segment_peaks(self._limited_values, t, is_knot, checked)
         ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
         largest = max(max(r) for r in ratios.values())
         return Verification(
@@ -374,7 +377,7 @@ class Trajectory:
             max_jerk_ratio=ratios.get("jerk"),
             sample_period=period,
             samples=evaluations,
-            effort=effort,
+            effort=None if squares is None else float(squares.sum()),
         )
 
     def _limited_values(
@@ -398,11 +401,22 @@ class Trajectory:
         (``check_times``), each with its own one-sided values, so jumps at knots cost no
         accuracy. ``verify`` computes the same from its own samples (``Verification.effort``).
         """
+        return float(self.torque_squared(period).sum())
+
+    def torque_squared(self, period: float = VERIFY_PERIOD) -> FloatArray:
+        """Integral of tau_i^2 dt per actuator (2,) [N^2 m^2 s], as ``effort`` computes it.
+
+        Simpson's rule on segments at most 2 ``period`` long that end at every knot, each with
+        its own one-sided values: tau^2 is smooth on each, so the error is of order
+        ``segment^4`` times its fourth derivative (below 1e-9 relative on the paper's paths at
+        the default period). A drive's Coulomb friction jumps where an actuator reverses
+        between knots, which costs at most that segment's share of the jump.
+        """
         t, is_knot = self.check_times(period)
         unbounded = {"torque": np.full(2, np.inf)}
-        effort = _segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
-        assert effort is not None  # torque is among the quantities
-        return effort
+        squares = _segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
+        assert squares is not None  # torque is among the quantities
+        return squares
 
 
 def evaluation_times(ends: FloatArray) -> FloatArray:
@@ -419,9 +433,9 @@ REFINE_STEP = 1 / 8  # [-] of a segment: the spacing of the second parabola abou
 
 def _segment_peaks(
     values: Any, t: FloatArray, is_knot: NDArray[np.bool_], bounds: dict[str, FloatArray]
-) -> tuple[dict[str, FloatArray], int, float | None]:
+) -> tuple[dict[str, FloatArray], int, FloatArray | None]:
     """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], the evaluations made,
-    and (with "torque" among the quantities) Simpson's rule of |tau|^2 over the segments.
+    and (with "torque" among the quantities) Simpson's rule of tau_i^2 over the segments (2,).
 
     ``values(times, left_at, names)`` gives |value| (N, 2) per name at ``times`` (N,) from the
     right and (L, 2) at ``times[left_at]`` from the left; ``t`` (M,) are the sorted segment
@@ -478,11 +492,12 @@ def _segment_peaks(
             np.maximum.at(worst[name], actuator[rows], f.max(axis=0)[rows])
             rows = which[again] == k
             np.maximum.at(worst[name], actuator[again][rows], g[rows])
-    effort = None
+    integral = None
     if "torque" in start:
-        squares = [np.sum(v["torque"] ** 2, axis=1) for v in (start, mid, end)]
-        effort = float(np.sum(np.diff(t) / 6.0 * (squares[0] + 4.0 * squares[1] + squares[2])))
-    return worst, len(times) + int(ends.size) + evaluations, effort
+        squares = [v["torque"] ** 2 for v in (start, mid, end)]
+        simpson = squares[0] + 4.0 * squares[1] + squares[2]
+        integral = np.sum(np.diff(t)[:, None] / 6.0 * simpson, axis=0)
+    return worst, len(times) + int(ends.size) + evaluations, integral
 
 
 def _own_ratios(

@@ -114,6 +114,8 @@ def cli() -> None:
 @click.option("--torque", help="torque limits [N m] of actuators 1,2, e.g. 2.5,2.5")
 @click.option("--velocity", help="velocity limits [angle_unit/s] of actuators 1,2, e.g. 2,2")
 @click.option("--acceleration", help="acceleration limits [angle_unit/s^2], e.g. 50,50")
+@click.option("--rms-torque", help="RMS torque limits [N m] over the duty cycle, e.g. 1.2,1.2")
+@click.option("--dwell", type=float, help="[s] rest at the end pose in the duty cycle (duty)")
 @click.option("--duration", type=float, help="[s] for the objectives that take one")
 @click.option("--sample-period", type=float, help="[s] of the returned samples")
 @click.option("--path", "path_kind", type=click.Choice(["spline", "linear"]), help="path type")

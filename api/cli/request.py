@@ -249,10 +249,12 @@ def build_request(request: Path | None, flags: dict[str, Any], waypoints: Path |
     if given.pop("deg", False):
         body["angle_unit"] = "deg"
     limits = body.setdefault("limits", {})
-    for name in ("torque", "velocity", "acceleration"):
-        value = pair(given.pop(name, None), f"--{name}")
+    for name in ("torque", "velocity", "acceleration", "rms_torque"):
+        value = pair(given.pop(name, None), f"--{name.replace('_', '-')}")
         if value is not None:
             limits[name] = value
+    if "dwell" in given:
+        body.setdefault("duty", {})["dwell"] = given.pop("dwell")
     for name in ("position", "velocity", "acceleration"):
         value = pair(given.pop(f"start_{name}", None), f"--start-{name}")
         if value is not None:

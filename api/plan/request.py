@@ -20,6 +20,7 @@ from api.limits import (
 from api.plan.job import Output, PlanJob
 from api.schemas import AngleUnit, PlanLimits, PlanRequest, PlanStart
 from api.settings import Settings
+from planner.duty import NO_DWELL, Duty
 from planner.errors import InvalidInput
 from planner.model.drive import NO_DRIVE, Drive
 from planner.problem import PlanInput
@@ -61,6 +62,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         mode=working_mode(body.working_mode),
         gravity=body.gravity,
         drive=NO_DRIVE if body.drive is None else Drive(**body.drive.model_dump()),
+        duty=NO_DWELL if body.duty is None else Duty(dwell=body.duty.dwell),
         start=None if body.start is None else _start(body.start, unit),
         path=body.path,
         start_speed=scalar_to_si(body.start_speed, unit, "start_speed", MAX_ABS_RATE, "rad/s"),
@@ -100,4 +102,5 @@ def _limits(limits: PlanLimits, unit: AngleUnit) -> Limits:
             limits.acceleration, "limits.acceleration", MAX_ABS_ACCELERATION, "rad/s^2"
         ),
         jerk=optional(limits.jerk, "limits.jerk", MAX_ABS_JERK, "rad/s^3"),
+        rms_torque=limits.rms_torque,
     )

@@ -16,8 +16,9 @@ from api.cli import cli
 from api.main import create_app
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.settings import Settings
+from planner.duty import Duty
 from planner.model.drive import Drive
-from planner.paper_motions import EQ29_WAYPOINTS
+from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.planning import plan
 from planner.problem import PlanInput
 from planner.trajectory import Limits
@@ -88,3 +89,47 @@ def test_the_cli_takes_the_same_drive(tmp_path: Path, client: TestClient) -> Non
     assert result.exit_code == 0, result.output
     served = client.post("/v1/plan", json={**BODY, "drive": DRIVE_JSON}).json()
     assert json.loads(result.stdout_bytes)["actuators"] == served["actuators"]
+
+
+def test_rms_torque_is_always_reported_and_its_limit_holds(client: TestClient) -> None:
+    free = client.post("/v1/plan", json={**BODY, "duty": {"dwell": 0.5}}).json()
+    library = plan(PlanInput(EQ29_WAYPOINTS, LIMITS, duty=Duty(0.5), sample_period=0.01))
+    np.testing.assert_allclose(free["stats"]["rms_torque"], library.stats["rms_torque"], rtol=1e-12)
+    rms = [0.8 * v for v in free["stats"]["rms_torque"]]
+    limits = {**BODY["limits"], "rms_torque": rms}
+    limited = client.post("/v1/plan", json={**BODY, "limits": limits, "duty": {"dwell": 0.5}})
+    assert limited.status_code == 200, limited.text
+    got = limited.json()
+    assert all(g <= r * (1 + 1e-6) for g, r in zip(got["stats"]["rms_torque"], rms, strict=True))
+    assert got["duration"] > free["duration"] * 1.05 and got["stats"]["rms_slowdown"] > 1.05
+    without_dwell = client.post("/v1/plan", json=BODY).json()["stats"]["rms_torque"]
+    assert without_dwell != free["stats"]["rms_torque"]
+
+
+def test_an_unreachable_rms_limit_is_a_422_naming_it(client: TestClient) -> None:
+    limits = {**BODY["limits"], "rms_torque": [0.05, 0.05]}
+    response = client.post(
+        "/v1/plan", json={**BODY, "waypoints": EQ30_WAYPOINTS.tolist(), "limits": limits,
+                          "duty": {"dwell": 10}}
+    )  # fmt: skip
+    assert response.status_code == 422, response.text
+    problem = response.json()
+    assert problem["type"] == TYPE_PREFIX + "infeasible"
+    assert problem["field"] == "limits.rms_torque" and problem["index"] in (0, 1)
+    assert "the smallest a uniform slow-down" in problem["detail"]
+    refused(client.post("/v1/plan", json={**BODY, "duty": {"dwell": -1}}), "duty.dwell", None)
+    bad = {**BODY["limits"], "rms_torque": [1.0, 0]}
+    refused(client.post("/v1/plan", json={**BODY, "limits": bad}), "limits.rms_torque", 1)
+
+
+def test_the_cli_takes_the_same_rms_options(tmp_path: Path, client: TestClient) -> None:
+    request = tmp_path / "eq29.json"
+    request.write_text(json.dumps(BODY))
+    result = CliRunner().invoke(
+        cli, ["plan", str(request), "--rms-torque", "1.2,1.2", "--dwell", "0.5"],
+        catch_exceptions=False,
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    limits = {**BODY["limits"], "rms_torque": [1.2, 1.2]}
+    served = client.post("/v1/plan", json={**BODY, "limits": limits, "duty": {"dwell": 0.5}})
+    assert json.loads(result.stdout_bytes)["actuators"] == served.json()["actuators"]

@@ -83,7 +83,7 @@ def _initial_guess(
     (``_time_map``): the decision vector (size,) of ``structure``'s layout, each segment
     split into its equal intervals, p = 1; the path speed zero at the end and, at the start,
     the start's platform rate (zero at rest) and, under a jerk limit, its acceleration."""
-    layout = _Layout(structure.intervals, structure.segments)
+    layout = _Layout.of(structure)
     n = structure.per_segment
     to_guide, rate, curve, to_plan = _time_map(guide, duration, problem)
     ends = to_plan(guide.waypoint_times)  # [s] the waypoint times of the guess
@@ -100,6 +100,10 @@ def _initial_guess(
         "T": np.maximum(seg_t, 2 * MIN_SEGMENT_TIME),
         "p": np.array([1.0]),
     }
+    if structure.rms:  # the guide's integral of tau^2 dt, by the trapezoid rule
+        squares = at_knots.torque**2
+        steps = 0.5 * np.diff(knots)[:, None] * (squares[:-1] + squares[1:])
+        blocks["E"] = np.vstack([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
     platform = problem.platform
     blocks["dphi"][0] = 0.0 if platform is None else platform.phi_dot
     blocks["dphi"][-1] = 0.0

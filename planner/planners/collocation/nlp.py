@@ -74,7 +74,7 @@ class _Nlp:
 @lru_cache(maxsize=NLP_CACHE_SIZE)
 def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     """The cold and the warm solver of ``structure`` (module docstring)."""
-    layout = _Layout(structure.intervals, structure.segments)
+    layout = _Layout.of(structure)
     x = ca.MX.sym("x", layout.size)
     params = ca.MX.sym("p", parameter_count(structure.segments))
     par = _Parameters.split(params, structure.segments)
@@ -177,24 +177,20 @@ def _rows(
     # limit once a tightening lowers it (``braking.unheld`` checks the start itself)
     free = once[1:] if structure.moving else once  # the points whose state the NLP sets
     dynamic = free if structure.jerk else once  # ... and whose acceleration it sets
-    # the drive's Coulomb friction c sign(theta_dot) is kept conservatively, smooth:
-    # |tau| + c <= limit, exact wherever the actuator moves (and where it rests, c more)
-    limit = ca.repmat(par.limits[:, 0], 1, len(dynamic))
-    scaled = tau_all[:, dynamic] / limit
-    friction = coulomb[:, dynamic] / limit
-    if structure.objective == "peak_torque":
-        g.extend([ca.vec(scaled + friction - peak), ca.vec(-scaled + friction - peak)])
-        lbg.append(-np.inf * np.ones(2 * scaled.numel()))
-        ubg.append(np.zeros(2 * scaled.numel()))
-    else:  # one two-sided row each: |tau| / (limit - c) <= 1
-        g.append(ca.vec(tau_all[:, dynamic] / (limit - coulomb[:, dynamic])))
-        lbg.append(-np.ones(scaled.numel()))
-        ubg.append(np.ones(scaled.numel()))
+    rows, low, high = _torque_rows(structure, tau_all[:, dynamic], coulomb[:, dynamic], par, peak)
+    g.extend(rows)
+    lbg.append(low)
+    ubg.append(high)
     bounded(theta_dot[:, free], 1, 1.0)
     if structure.acceleration:
         bounded(theta_ddot[:, dynamic], 2, 1.0)
     if structure.jerk:  # it jumps at the knots: imposed on both sides of each
         bounded(theta_dddot, 3, 1.0)
+    if structure.rms:
+        energy, limit_rows = _rms_rows(structure, v["E"], tau_all, coulomb, h, seg_t, par)
+        g.extend([energy, limit_rows])
+        lbg.extend([np.zeros(2 * k), -np.inf * np.ones(2)])
+        ubg.extend([np.zeros(2 * k), np.zeros(2)])
     g.append(ca.vec(ratio))
     lbg.append(-np.inf * np.ones(2 * (2 * k + 1)))
     ubg.append((1.0 - CLOSURE_MARGIN) * np.ones(2 * (2 * k + 1)))
@@ -204,6 +200,57 @@ def _rows(
         ubg.append(np.zeros(1))
     objective = _objective(structure, tau_all, h, seg_t, peak)
     return ca.vertcat(*g), np.concatenate(lbg), np.concatenate(ubg), objective
+
+
+def _torque_rows(
+    structure: _Structure, tau: ca.MX, coulomb: ca.MX, par: _Parameters, peak: ca.MX
+) -> tuple[list[ca.MX], FloatArray, FloatArray]:
+    """The torque rows at the points of ``tau`` (2, M) [N m] (the mechanism's, the drive's
+    inertia and viscous friction) and their bounds. The drive's Coulomb friction
+    ``c sign(theta_dot)`` is kept conservatively and smooth, ``|tau| + c <= limit`` (times p
+    for ``peak_torque``): exact wherever the actuator moves, c more where it rests."""
+    limit = ca.repmat(par.limits[:, 0], 1, tau.shape[1])
+    n = tau.numel()
+    if structure.objective == "peak_torque":
+        scaled, friction = tau / limit, coulomb / limit
+        rows = [ca.vec(scaled + friction - peak), ca.vec(-scaled + friction - peak)]
+        return rows, -np.inf * np.ones(2 * n), np.zeros(2 * n)
+    # one two-sided row each: |tau| / (limit - c) <= 1
+    return [ca.vec(tau / (limit - coulomb))], -np.ones(n), np.ones(n)
+
+
+RMS_SMOOTHING = 1e-6  # [N m] |tau| as sqrt(tau^2 + this^2) in the RMS rows' Coulomb term
+
+
+def _rms_rows(
+    structure: _Structure,
+    energy: ca.MX,
+    tau_all: ca.MX,
+    coulomb: ca.MX,
+    h: ca.MX,
+    seg_t: ca.MX,
+    par: _Parameters,
+) -> tuple[ca.MX, ca.MX]:
+    """The RMS limit over the duty cycle: the rows (2K,) that make E (2, K + 1) the integral
+    of tau^2 dt up to each knot (Simpson's rule on each interval, as the effort's), and per
+    actuator (2,) [s], <= 0 where the limit holds,
+    ``(E_K + holding^2 dwell) / rms^2 - (T + dwell)``.
+
+    The integral is carried interval by interval in E rather than summed in one row: a row
+    that depends on every knot's torque would make the constraint Jacobian's forward colouring
+    as wide as the decision vector, and the NLP slow to build. The Coulomb
+    friction c enters as ``(|tau| + c)^2`` (smooth: ``|tau|`` as sqrt(tau^2 +
+    RMS_SMOOTHING^2)), at least the square of ``tau + c sign(theta_dot)``."""
+    k = structure.intervals
+    sq = []
+    for i in range(3):
+        tau = tau_all[:, i * k : (i + 1) * k]
+        c = coulomb[:, i * k : (i + 1) * k]
+        sq.append(tau**2 + 2 * c * ca.sqrt(tau**2 + RMS_SMOOTHING**2) + c**2)
+    simpson = ca.repmat(h[0, :] / 6, 2, 1) * (sq[0] + 4 * sq[1] + sq[2])
+    steps = ca.vec(energy[:, 1:] - energy[:, :-1] - simpson)
+    cycle = ca.sum1(seg_t) + par.dwell
+    return steps, (energy[:, k] + par.holding**2 * par.dwell) / par.rms_limit**2 - cycle
 
 
 def _objective(structure: _Structure, tau_all: ca.MX, h: ca.MX, seg_t: ca.MX, peak: ca.MX) -> ca.MX:

@@ -12,10 +12,13 @@ motion leaves a moving start); every number of a problem is a parameter (``param
 - the mechanism: ``planner.model.symbolic.mechanism_parameters`` (MECHANISM_PARAMETERS);
 - the start's platform rates phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2] (0 at rest);
 - the drive (``planner.model.drive``): inertia [kg m^2], viscous [N m s/rad] and Coulomb [N m]
-  friction, each (2,) (0 without a drive).
+  friction, each (2,) (0 without a drive);
+- the duty cycle (``planner.duty``): the RMS torque limit (2,) [N m] (1 without one), the
+  torque holding the end pose (2,) [N m] and the dwell [s].
 
 The decision vector (``_Layout``), for K intervals over S segments: phi, phi_dot and the
-platform acceleration u at the K + 1 knots, each (2, K + 1) [rad], [rad/s], [rad/s^2]; the
+platform acceleration u at the K + 1 knots, each (2, K + 1) [rad], [rad/s], [rad/s^2]; with
+an RMS limit, E (2, K + 1) [N^2 m^2 s], the integral of tau^2 dt up to each knot; the
 segment durations T (S,) [s]; and p, the peak torque ratio (``peak_torque``; held at 0
 otherwise).
 """
@@ -31,11 +34,13 @@ from numpy.typing import NDArray
 
 from planner.model.mechanism import WorkingMode
 from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
+from planner.planners.path_problem import static_torque
 from planner.problem import PlanProblem
 from planner.trajectory import Limits
 
 __all__ = [
     "DRIVE_PARAMETERS",
+    "DUTY_PARAMETERS",
     "MIN_INTERVALS",
     "MIN_PER_SEGMENT",
     "MIN_SEGMENT_TIME",
@@ -51,6 +56,7 @@ MIN_PER_SEGMENT = 2  # collocation intervals per waypoint-to-waypoint segment, a
 MIN_SEGMENT_TIME = 1e-3  # [s] lower bound of a segment's duration
 START_PARAMETERS = 4  # the start's phi_dot (2,) [rad/s] and phi_ddot (2,) [rad/s^2]
 DRIVE_PARAMETERS = 6  # the drive's inertia, viscous and Coulomb friction, each (2,)
+DUTY_PARAMETERS = 5  # the RMS torque limit (2,), the end pose's holding torque (2,), the dwell
 
 
 @dataclass(frozen=True)
@@ -66,6 +72,7 @@ class _Structure:
     acceleration: bool
     jerk: bool
     moving: bool = False  # from a measured start: phi_dot(0) (and with jerk phi_ddot(0)) fixed
+    rms: bool = False  # with a limit on the RMS torque over the duty cycle
 
     @property
     def intervals(self) -> int:
@@ -74,7 +81,15 @@ class _Structure:
 
 def parameter_count(segments: int) -> int:
     """The size of the parameter vector of an NLP of ``segments`` segments."""
-    return 2 * (segments + 1) + 8 + 1 + MECHANISM_PARAMETERS + START_PARAMETERS + DRIVE_PARAMETERS
+    return (
+        2 * (segments + 1)
+        + 8
+        + 1
+        + MECHANISM_PARAMETERS
+        + START_PARAMETERS
+        + DRIVE_PARAMETERS
+        + DUTY_PARAMETERS
+    )
 
 
 @dataclass(frozen=True)
@@ -88,10 +103,13 @@ class _Parameters:
     start_rate: ca.MX  # (2,) [rad/s] phi_dot at t = 0
     start_acceleration: ca.MX  # (2,) [rad/s^2] phi_ddot at t = 0
     drive: ca.MX  # (2, 3): columns inertia [kg m^2], viscous [N m s/rad], Coulomb [N m]
+    rms_limit: ca.MX  # (2,) [N m]
+    holding: ca.MX  # (2,) [N m] the torque holding the end pose
+    dwell: ca.MX  # [s]
 
     @staticmethod
     def split(params: ca.MX, segments: int) -> _Parameters:
-        sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2, DRIVE_PARAMETERS]
+        sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2, DRIVE_PARAMETERS, 2, 2, 1]
         offsets = np.concatenate([[0], np.cumsum(sizes)]).tolist()
         block = [params[offsets[i] : offsets[i + 1]] for i in range(len(sizes))]
         return _Parameters(
@@ -102,6 +120,9 @@ class _Parameters:
             block[4],
             block[5],
             ca.reshape(block[6], 2, 3),
+            block[7],
+            block[8],
+            block[9],
         )
 
 
@@ -111,10 +132,21 @@ class _Layout:
 
     k: int  # intervals
     s: int  # segments
+    rms: bool = False  # with the block E of the RMS limit (``_Structure.rms``)
+
+    @staticmethod
+    def of(structure: _Structure) -> _Layout:
+        """The layout of ``structure``'s decision vector."""
+        return _Layout(structure.intervals, structure.segments, structure.rms)
 
     @property
     def size(self) -> int:
-        return 2 * (self.k + 1) * 3 + self.s + 1
+        return 2 * (self.k + 1) * (4 if self.rms else 3) + self.s + 1
+
+    @property
+    def energy_offset(self) -> int:
+        """Where the block E begins (with ``rms``)."""
+        return 2 * (self.k + 1) * 3
 
     def split(self, x: ca.MX) -> dict[str, ca.MX]:
         """The symbolic blocks: phi, dphi, u (2, K + 1), T (S,), p (scalar)."""
@@ -144,6 +176,7 @@ class _Layout:
             ("phi", 2 * (k + 1)),
             ("dphi", 2 * (k + 1)),
             ("u", 2 * (k + 1)),
+            *([("E", 2 * (k + 1))] if self.rms else []),
             ("T", s),
             ("p", 1),
         ]
@@ -164,6 +197,7 @@ def _structure(problem: PlanProblem, objective: str, per_segment: int | None) ->
         acceleration=problem.limits.acceleration is not None,
         jerk=problem.limits.jerk is not None,
         moving=problem.platform is not None,
+        rms=problem.limits.rms_torque is not None,
     )
 
 
@@ -172,8 +206,11 @@ def bounds_and_parameters(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The NLP's variable bounds lbx, ubx (size,) and its parameter vector (module docstring)
     for ``problem`` under ``limits`` in ``duration`` [s] (None for ``time``)."""
-    layout = _Layout(structure.intervals, structure.segments)
+    layout = _Layout.of(structure)
     lbx, ubx = np.full(layout.size, -np.inf), np.full(layout.size, np.inf)
+    if structure.rms:  # the integral of tau^2 starts at 0
+        start_energy = slice(layout.energy_offset, layout.energy_offset + 2)
+        lbx[start_energy], ubx[start_energy] = 0.0, 0.0
     lbx[layout.size - 1 - layout.s : layout.size - 1] = MIN_SEGMENT_TIME
     lbx[-1], ubx[-1] = (0.0, np.inf) if structure.objective == "peak_torque" else (0.0, 0.0)
     unit = (1.0, 1.0)  # a limit not asked for: its rows are not built
@@ -192,6 +229,9 @@ def bounds_and_parameters(
             mechanism_parameters(problem.mech),
             start,
             np.ravel(problem.drive.as_arrays()),
+            limits.rms_torque or unit,
+            static_torque(problem, problem.geometry.waypoints[-1:])[0],
+            [problem.duty.dwell],
         ]
     )
     return lbx, ubx, params

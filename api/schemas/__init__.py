@@ -12,13 +12,12 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
+from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
 from typing_extensions import TypeAliasType
 
 from api.limits import (
     DEFAULT_SAMPLE_PERIOD,
     MAX_COG_HEIGHT,
-    MAX_DRIVE_TERM,
     MAX_DURATION,
     MAX_EFFORT_WEIGHT,
     MAX_GRAVITY,
@@ -27,11 +26,12 @@ from api.limits import (
     MAX_RADIUS,
     MAX_SAMPLE_PERIOD,
     MAX_TIME_LIMIT,
-    MAX_TORQUE,
     MAX_WAYPOINTS,
     MIN_MECHANISM_ANGLE,
     MIN_SAMPLE_PERIOD,
 )
+from api.schemas.actuators import PlanDrive, PlanDuty, PlanLimits
+from api.schemas.base import Number, _Request
 from planner.path import PathKind
 from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE, FallbackPolicy
 
@@ -54,6 +54,7 @@ __all__ = [
     "ObjectiveName",
     "OnUnreachable",
     "PlanDrive",
+    "PlanDuty",
     "PlanFormat",
     "PlanLimits",
     "PlanRequest",
@@ -85,8 +86,6 @@ else:
     MethodName = TypeAliasType("MethodName", Literal[tuple(OBJECTIVES)])
     ObjectiveName = Literal[ALL_OBJECTIVES]  # PlanRequest's alone
 
-# A JSON number, finite; strings and booleans are not numbers here.
-Number = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Pair = tuple[Number, Number]
 Pairs = Annotated[list[Pair], Field(min_length=1, max_length=MAX_LIST_LENGTH)]
 # A pair of a response, as a homogeneous array of 2 numbers: the same constraint as the
@@ -98,10 +97,6 @@ OutMatrix = Annotated[
     tuple[OutPair, OutPair],
     WithJsonSchema({"type": "array", "items": _PAIR_SCHEMA, "minItems": 2, "maxItems": 2}),
 ]
-
-
-class _Request(BaseModel):
-    model_config = ConfigDict(extra="forbid")
 
 
 _MechanismAngle = Annotated[Number, Field(ge=MIN_MECHANISM_ANGLE, lt=90)]
@@ -191,70 +186,10 @@ class DynamicsRequest(_BranchRequest):
     gravity: bool = Field(True, strict=True, description="include the gravity torque")
 
 
-PositiveNumber = Annotated[Number, Field(gt=0)]
 # A ROS joint name as URDF and ros2_control write them.
 JointName = Annotated[
     str, Field(strict=True, min_length=1, max_length=128, pattern=r"^[A-Za-z_][A-Za-z0-9_./-]*$")
 ]
-PositivePair = tuple[PositiveNumber, PositiveNumber]
-TorqueLimit = Annotated[Number, Field(gt=0, le=MAX_TORQUE)]
-
-
-class PlanLimits(_Request):
-    """Symmetric limits per actuator, (actuator 1, actuator 2): |value_i| <= limit_i."""
-
-    torque: tuple[TorqueLimit, TorqueLimit] = Field(
-        description="[N m] actuator torque limits, in any angle_unit"
-    )
-    velocity: PositivePair = Field(description="[angle_unit/s] actuator rate limits")
-    acceleration: PositivePair | None = Field(
-        None, description="[angle_unit/s^2] actuator acceleration limits; default: none"
-    )
-    jerk: PositivePair | None = Field(
-        None,
-        description="[angle_unit/s^3] actuator jerk limits; default: none. Only methods whose "
-        "trajectories know their jerk accept them",
-    )
-
-
-def _both_actuators(value: Any) -> Any:
-    """A number given for a per-actuator pair: the same for both actuators."""
-    if isinstance(value, int | float) and not isinstance(value, bool):
-        return (value, value)
-    return value
-
-
-_DriveValue = Annotated[Number, Field(ge=0, le=MAX_DRIVE_TERM)]
-_DRIVE_SCHEMA = {
-    "anyOf": [
-        {"type": "number", "minimum": 0, "maximum": MAX_DRIVE_TERM},
-        {
-            "type": "array",
-            "items": {"type": "number", "minimum": 0, "maximum": MAX_DRIVE_TERM},
-            "minItems": 2,
-            "maxItems": 2,
-        },
-    ]
-}
-# a number for both actuators, or a pair (actuator 1, actuator 2)
-DriveTerm = Annotated[
-    tuple[_DriveValue, _DriveValue],
-    BeforeValidator(_both_actuators),
-    WithJsonSchema(_DRIVE_SCHEMA),
-]
-
-
-class PlanDrive(_Request):
-    """The drive behind each actuator, reflected to the joint, always SI whatever angle_unit:
-    the actuator's torque is the mechanism's + inertia theta_ddot + viscous theta_dot +
-    coulomb sign(theta_dot). Each is a number for both actuators or a pair (actuator 1,
-    actuator 2); 0 by default."""
-
-    inertia: DriveTerm = Field((0.0, 0.0), description="[kg m^2] reflected rotor inertia")
-    viscous: DriveTerm = Field((0.0, 0.0), description="[N m s/rad] viscous friction")
-    coulomb: DriveTerm = Field(
-        (0.0, 0.0), description="[N m] Coulomb friction, below the torque limit"
-    )
 
 
 class PlanStart(_Request):
@@ -324,6 +259,11 @@ class PlanRequest(_BranchRequest):
         None,
         description="reflected inertia and friction of each actuator's drive (SI): part of the "
         "returned torque and of what every limit applies to; default: none",
+    )
+    duty: PlanDuty | None = Field(
+        None,
+        description="the duty cycle stats.rms_torque and limits.rms_torque are taken over: "
+        "the plan, then a rest of dwell at its end pose; default: no rest",
     )
     path: PathKind = Field(
         PLAN_DEFAULTS["path"],
@@ -495,6 +435,11 @@ class PlanStats(BaseModel):
     iterations: int | None = Field(description="[-] of the solver")
     objective_value: float | None = Field(description="the objective at the solution")
     solver_status: str | None
+    rms_torque: OutPair = Field(
+        description="[N m] RMS torque of each actuator over the duty cycle (the plan, then "
+        "duty.dwell at rest at its end pose): sqrt((integral of tau^2 dt + tau_static^2 "
+        "dwell) / (duration + dwell))"
+    )
 
 
 class PlanFallback(BaseModel):
