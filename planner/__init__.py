@@ -7,6 +7,7 @@ Arrays of poses have shape (N, 2): ``phi = (phi_y, phi_x)``, ``theta = (theta1, 
 (kinematics, Jacobians, dynamics) work on many poses at once.
 """
 
+from planner.duty import Duty
 from planner.errors import (
     Infeasible,
     InvalidInput,
@@ -15,6 +16,7 @@ from planner.errors import (
     SolverTimeout,
     Unreachable,
 )
+from planner.model.drive import Drive
 from planner.model.dynamics import (
     MODEL_NAMES,
     PathTorqueCoefficients,
@@ -41,6 +43,8 @@ from planner.trajectory import Limits, Trajectory
 __all__ = [
     "DEFAULT_WORKING_MODE",
     "MODEL_NAMES",
+    "Drive",
+    "Duty",
     "Infeasible",
     "InvalidInput",
     "KinematicState",

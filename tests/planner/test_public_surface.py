@@ -17,7 +17,7 @@ EXPECTED = {
     "differential_kinematics", "jacobian", "inverse_jacobian", "condition_number",
     "actuator_path", "actuator_torque", "path_torque_coefficients", "reachable",
     "PlannerError", "InvalidInput", "Unreachable", "Infeasible", "SolverFailed", "SolverTimeout",
-    "plan", "PlanInput", "Limits", "Trajectory",
+    "plan", "PlanInput", "Limits", "Trajectory", "Drive", "Duty",
 }  # fmt: skip
 
 
