@@ -27,9 +27,11 @@ __all__ = [
     "MAX_DRIVE_TERM",
     "MAX_DURATION",
     "MAX_EFFORT_WEIGHT",
+    "MAX_GEAR_RATIO",
     "MAX_GRAVITY",
     "MAX_LIST_LENGTH",
     "MAX_MASS",
+    "MAX_MOTOR_SPEED",
     "MAX_RADIUS",
     "MAX_SAMPLES",
     "MAX_SAMPLE_PERIOD",
@@ -60,6 +62,9 @@ MAX_GRAVITY = 1.0e2  # [m/s^2] magnitude of gravity
 MAX_WAYPOINTS = 1000  # [-] waypoints of one plan
 MAX_TORQUE = 1.0e4  # [N m] torque limits
 MAX_DRIVE_TERM = 1.0e4  # [kg m^2], [N m s/rad], [N m] each term of a drive
+# POST /v1/sizing
+MAX_GEAR_RATIO = 1.0e4  # [-] a candidate's gear ratio
+MAX_MOTOR_SPEED = 1.0e5  # [rad/s] or [rpm] a candidate motor's maximum speed
 MAX_DURATION = 3600.0  # [s] requested duration
 MAX_EFFORT_WEIGHT = 1.0e6  # [1/(N^2 m^2)] weight of the effort term of time_effort
 MIN_SAMPLE_PERIOD = 1.0e-4  # [s] of the returned samples (10 kHz)

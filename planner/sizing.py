@@ -44,9 +44,9 @@ __all__ = [
     "Candidate",
     "SizingResult",
     "candidate_input",
+    "check_candidates",
     "size",
     "size_candidate",
-    "sizing_table",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -230,24 +230,3 @@ def check_candidates(candidates: Sequence[Candidate]) -> None:
                 field="candidates",
                 index=i,
             )
-
-
-def _pair(values: Pair | None, digits: str) -> str:
-    return "-" if values is None else f"{values[0]:{digits}} {values[1]:{digits}}"
-
-
-def sizing_table(results: Sequence[SizingResult]) -> str:
-    """The results as a Markdown table, one row per candidate."""
-    rows = [
-        "| candidate | N | duration [s] | torque ratio | speed ratio | RMS ratio | works |",
-        "|-----------|---|--------------|--------------|-------------|-----------|-------|",
-    ]
-    for k, r in enumerate(results):
-        name = r.candidate.name or f"{k}"
-        duration = "-" if r.duration is None else f"{r.duration:.4f}"
-        works = "yes" if r.works else f"no: {'' if r.reason is None else r.reason.field}"
-        rows.append(
-            f"| {name} | {r.candidate.gear_ratio:g} | {duration} | {_pair(r.torque_ratio, '.3f')} "
-            f"| {_pair(r.speed_ratio, '.3f')} | {_pair(r.rms_ratio, '.3f')} | {works} |"
-        )
-    return "\n".join(rows) + "\n"

@@ -1,11 +1,12 @@
 """The command line, ``spm-planner`` (the console script ``api.cli:main``).
 
-- ``api.cli.commands``: the click commands, plan, batch, ik, fk, workspace, serve, bench;
+- ``api.cli.commands``: the click commands, plan, batch, ik, fk, workspace, serve, bench (and size);
 - ``api.cli.request``: a body validated, converted and refused exactly as the service does it;
 - ``api.cli.options``: the options several commands share (--mechanism, --working-mode,
   --url) and how an answer or a problem is printed;
 - ``api.cli.remote``: --url, the request sent to a running service (urllib);
 - ``api.cli.workspace``: the workspace command's request, outputs and text summary;
+- ``api.cli.sizing``: the size command: its request, its JSON and its text table;
 - ``api.cli.batch``: many requests in the service's solver processes or on a Dask cluster
   (``api.cli.runners``), resumable (``api.cli.resume``), and their summary.
 

@@ -7,13 +7,16 @@
     spm-planner ik / fk POSE...                quick look-ups (the bodies of /v1/ik, /v1/fk)
     spm-planner workspace [REQUEST.json]       the workspace map (the body of /v1/workspace):
                                                a text summary, its JSON or its picture
+    spm-planner size REQUEST.json --candidates C.json
+                                               candidate drives sized for a plan (the body of
+                                               /v1/sizing): a table or its JSON
     spm-planner serve                          the service (what ``make serve`` runs)
     spm-planner bench paper|planners|perf      the benchmarks
 
 A request is validated by ``api.schemas.PlanRequest`` and converted by ``api.convert`` as the
 route does, planned and rendered by ``api.plan.worker``; an error is rendered by the service's own
 problem handlers (``api.problems``), so the bytes on stdout or stderr are the service's. With
-``--url`` (plan, ik, fk, workspace) the request goes to a running service instead, and what it
+``--url`` (plan, ik, fk, workspace, size) the request goes to a running service instead, and what it
 answers is printed as it is (api.cli.remote). ``--mechanism`` and ``--working-mode`` set those
 members of the request on every command.
 
@@ -63,6 +66,7 @@ from api.cli.request import (
     problem,
     validate,
 )
+from api.cli.sizing import size
 from api.cli.workspace import OUTPUTS, SUFFIXES, workspace_request
 
 if TYPE_CHECKING:
@@ -525,6 +529,9 @@ def _find_benchmarks() -> None:
             if str(root) not in sys.path:
                 sys.path.insert(0, str(root))
             return
+
+
+cli.add_command(size)  # api.cli.sizing
 
 
 def main() -> None:

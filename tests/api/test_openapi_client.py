@@ -37,6 +37,7 @@ OPERATIONS = {
     ("POST", "/v1/plan.csv"): "plan_csv",
     ("POST", "/v1/plan.png"): "plan_png",
     ("POST", "/v1/plan.mcap"): "plan_mcap",
+    ("POST", "/v1/sizing"): "sizing",
     ("POST", "/v1/sense"): "sense",
 }
 SHARED = {

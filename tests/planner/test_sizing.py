@@ -23,7 +23,6 @@ from planner.sizing import (
     candidate_input,
     size,
     size_candidate,
-    sizing_table,
 )
 from planner.trajectory import Limits
 
@@ -168,10 +167,3 @@ def test_the_number_of_candidates_is_bounded() -> None:
         with pytest.raises(InvalidInput) as error:
             size(request(), [CANDIDATE] * count)
         assert error.value.field == "candidates"
-
-
-def test_the_table_has_a_row_per_candidate() -> None:
-    weak = sized(Candidate(1, **MOTOR, max_speed=6000 * RPM, efficiency=0.9))
-    table = sizing_table([sized(), weak]).splitlines()
-    assert len(table) == 4 and "| N=50 | 50 |" in table[2] and table[2].endswith("| yes |")
-    assert table[3].startswith("| 1 | 1 | - |") and "no: limits." in table[3]
