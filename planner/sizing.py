@@ -15,12 +15,13 @@ is always the time-optimal one of the request's method (``objective="time"``, wh
 request asks); a request's ``duration`` is then the time the candidate must meet, not an input
 of the plan.
 
-``size_candidate`` plans one candidate and reports its duration and the ratios of the plan's
-peak |tau|, peak |theta_dot| and RMS torque to the candidate's limits (``SizingResult``). A
-candidate that cannot make the plan (Infeasible, SolverFailed, its Coulomb friction above its
-torque limit) is a result with ``works`` false and the planner's error as ``reason``; every other
-error (the request's own: an unreachable waypoint, a bad option) is raised, for the whole sizing.
-``size`` does it for each candidate, at most MAX_CANDIDATES.
+``check_request`` raises the request's own errors (an unreachable waypoint, a path that leaves
+the workspace), once, for the whole sizing. ``size_candidate`` then plans one candidate and
+reports its duration and the ratios of the plan's peak |tau|, peak |theta_dot| and RMS torque
+to the candidate's limits (``SizingResult``); a candidate whose plan fails (Infeasible,
+SolverFailed, its Coulomb friction at or above its torque limit, a start its limits cannot
+take: any PlannerError, the request's own having been raised before) is a result with ``works``
+false and the planner's error as ``reason``. ``size`` does both, for 1 to MAX_CANDIDATES.
 """
 
 from __future__ import annotations
@@ -32,10 +33,10 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible, InvalidInput, PlannerError, SolverFailed
+from planner.errors import Infeasible, InvalidInput, PlannerError
 from planner.model.drive import Drive
 from planner.planning import plan
-from planner.problem import PlanInput
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "SizingResult",
     "candidate_input",
     "check_candidates",
+    "check_request",
     "size",
     "size_candidate",
 ]
@@ -54,8 +56,6 @@ Pair = tuple[float, float]
 
 MAX_CANDIDATES = 16  # [-] candidates of one sizing: each is one plan
 RPM = 2.0 * math.pi / 60.0  # [rad/s] per revolution per minute
-# the field a candidate's Coulomb friction at or above its torque limit is refused with
-_COULOMB_FIELD = "drive.coulomb"
 
 
 @dataclass(frozen=True)
@@ -181,15 +181,12 @@ def _ratio(values: Pair, used: Pair, limit: float) -> Pair:
 
 
 def size_candidate(request: PlanInput, candidate: Candidate) -> SizingResult:
-    """The time-optimal plan of ``request`` with ``candidate`` (module docstring)."""
+    """The time-optimal plan of ``request`` with ``candidate`` (module docstring); any
+    PlannerError of its plan is its ``reason``: check the request first (``check_request``)."""
     try:
         mapped = candidate_input(request, candidate)
         trajectory = plan(mapped)
-    except (Infeasible, SolverFailed) as exc:
-        return SizingResult(candidate, False, None, None, None, None, None, exc)
-    except InvalidInput as exc:
-        if exc.field != _COULOMB_FIELD:
-            raise
+    except PlannerError as exc:
         return SizingResult(candidate, False, None, None, None, None, None, exc)
     check = trajectory.verification
     assert check is not None and mapped.limits.rms_torque is not None
@@ -205,14 +202,29 @@ def size_candidate(request: PlanInput, candidate: Candidate) -> SizingResult:
             f"{request.duration:g} s",
             field="duration",
         )
-    works = reason is None and max(*torque, *speed, *rms_ratio) <= 1 + LIMIT_TOLERANCE
+    for name, ratios in (("torque", torque), ("velocity", speed), ("rms_torque", rms_ratio)):
+        if reason is None and max(ratios) > 1 + LIMIT_TOLERANCE:  # kept by every method
+            reason = Infeasible(
+                f"the plan reaches {max(ratios):.6g} of the candidate's {name} limit",
+                field=f"limits.{name}",
+                index=int(np.argmax(ratios)),
+            )
+    works = reason is None
     return SizingResult(candidate, works, duration, torque, speed, rms_ratio, rms, reason)
 
 
 def size(request: PlanInput, candidates: Sequence[Candidate]) -> list[SizingResult]:
-    """``size_candidate`` of each of ``candidates`` (1 to MAX_CANDIDATES), in order."""
+    """``size_candidate`` of each of ``candidates`` (1 to MAX_CANDIDATES), in order, after
+    ``check_candidates`` and ``check_request``."""
     check_candidates(candidates)
+    check_request(request)
     return [size_candidate(request, candidate) for candidate in candidates]
+
+
+def check_request(request: PlanInput) -> None:
+    """Raise the request's own errors, which no candidate changes: its path built and checked
+    against the workspace (``PlanProblem.of``)."""
+    PlanProblem.of(request)
 
 
 def check_candidates(candidates: Sequence[Candidate]) -> None:

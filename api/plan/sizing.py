@@ -3,7 +3,9 @@
 ``sizing_input`` is the one place where the request meets ``planner.sizing``: the plan request
 mapped as ``POST /v1/plan`` maps it (api.plan.request.plan_job), each candidate made a
 ``planner.sizing.Candidate`` (a refusal named ``candidates.<member>`` with the candidate's
-index). ``sized`` plans every candidate in the service's solver processes: each one plan,
+index). ``sized`` checks the plan request once (``planner.sizing.check_request``: its errors
+are the whole request's) and plans every candidate, both in the service's solver processes: each
+candidate one plan,
 bounded as a plan is (the plan's ``time_limit`` plus the service's margin), at most as many at
 once as the pool has workers for plans, so that a sizing queues behind other requests no longer
 than a plan; a candidate past its bound is a candidate that does not work (``time_limit``).
@@ -33,7 +35,14 @@ from api.schemas.sizing import (
 from api.settings import Settings
 from planner.errors import InvalidInput, SolverTimeout
 from planner.problem import PlanInput
-from planner.sizing import RPM, Candidate, SizingResult, check_candidates, size_candidate
+from planner.sizing import (
+    RPM,
+    Candidate,
+    SizingResult,
+    check_candidates,
+    check_request,
+    size_candidate,
+)
 
 __all__ = ["size_in_worker", "sized", "sizing_input", "sizing_response"]
 
@@ -102,6 +111,14 @@ async def sized(
                 return SizingResult(candidate, False, None, None, None, None, None, late)
 
     with plans.drain.plan(), plans.clients.hold(current_client()):
+        try:
+            await pool.run(check_request, request, bound, cheap=True)
+        except WorkerTimeout:
+            raise SolverTimeout(
+                f"the plan's path was not checked within its time_limit of "
+                f"{request.time_limit:g} s and the service's margin",
+                field="time_limit",
+            ) from None
         return list(await asyncio.gather(*(one(c) for c in candidates)))
 
 

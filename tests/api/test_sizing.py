@@ -4,24 +4,31 @@ candidate without a plan as a result, invalid input as a 422 naming field and in
 
 from __future__ import annotations
 
+import asyncio
 import copy
 import json
 import warnings
 from collections.abc import Iterator
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import pytest
 from click.testing import CliRunner
 
 from api.cli import cli
+from api.drain import Drain
 from api.main import create_app
+from api.plan.clients import ClientPlans
+from api.plan.pool import WorkerTimeout
+from api.plan.sizing import sized
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.settings import Settings
 from planner.duty import Duty
+from planner.errors import SolverTimeout
 from planner.paper_motions import EQ29_WAYPOINTS
 from planner.problem import PlanInput
-from planner.sizing import MAX_CANDIDATES, RPM, Candidate, size
+from planner.sizing import MAX_CANDIDATES, RPM, Candidate, SizingResult, check_request, size
 from planner.trajectory import Limits
 
 with warnings.catch_warnings():
@@ -204,3 +211,49 @@ def test_the_cli_prints_a_table_and_refuses_as_the_service(tmp_path: Path) -> No
     assert result.exit_code == 2
     problem = json.loads(result.stderr)
     assert (problem["field"], problem["index"]) == ("candidates.gear_ratio", 1)
+
+
+# -- the candidates in the pool ---------------------------------------------------------------
+
+
+class FakePool:
+    """A pool of 3 workers, 1 kept for cheap calls, that answers at once; a candidate of gear
+    ratio LATE runs past its bound."""
+
+    LATE = 7.0
+    size, reserved = 3, 1
+
+    def __init__(self) -> None:
+        self.running = self.most = 0
+        self.bounds: list[float] = []
+
+    async def run(self, fn: Any, arg: Any, timeout: float, cheap: bool = False) -> Any:
+        self.running += 1
+        self.most = max(self.most, self.running)
+        self.bounds.append(timeout)
+        try:
+            await asyncio.sleep(0.01)
+            if fn is check_request:
+                return None
+            candidate = arg[1]
+            if candidate.gear_ratio == self.LATE:
+                raise WorkerTimeout("past its bound")
+            pair = (0.5, 0.5)
+            return SizingResult(candidate, True, 1.0, pair, pair, pair, pair, None)
+        finally:
+            self.running -= 1
+
+
+def test_the_candidates_run_in_the_pool_bounded_as_plans() -> None:
+    pool, settings = FakePool(), Settings(solve_margin=4.0)
+    plans = SimpleNamespace(pool=pool, settings=settings, drain=Drain(1.0), clients=ClientPlans(0))
+    request = PlanInput(EQ29_WAYPOINTS, Limits((1.0, 1.0), (1.0, 1.0)), time_limit=3.0)
+    ratios = [1.0, 2.0, FakePool.LATE, 4.0, 5.0]
+    candidates = [Candidate(n, **MOTOR, max_speed=600.0) for n in ratios]  # type: ignore[arg-type]
+    results = asyncio.run(sized(plans, request, candidates))  # type: ignore[arg-type]
+    assert [r.candidate.gear_ratio for r in results] == ratios  # in order
+    assert [r.works for r in results] == [True, True, False, True, True]
+    late = results[2].reason
+    assert isinstance(late, SolverTimeout) and late.field == "time_limit"
+    assert pool.most == 2  # the workers for plans: 3 less the one kept for cheap calls
+    assert set(pool.bounds) == {3.0 + 4.0}  # time_limit + the service's margin
