@@ -40,6 +40,8 @@ MAX_EXAMPLES = 100  # generated examples per operation (schemathesis's default)
 # or a file, so they get fewer (the suite's time budget).
 RENDERINGS = ("/v1/plan.csv", "/v1/plan.png", "/v1/plan.mcap", "/v1/workspace.png")
 RENDERING_EXAMPLES = 30
+# A sizing takes a plan's body too, and costs up to 16 plans: as few examples as a rendering
+SIZING = "/v1/sizing"
 PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
 PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
 REQUEST_TIMEOUT = 120.0  # [s] per request
@@ -103,7 +105,7 @@ def _keeps_its_schema(method: str, path: str, name: str) -> Any:
     id, so one test for all would test one operation of eleven."""
 
     @schema.include(method=method.upper(), path=path).parametrize()
-    @settings(max_examples=RENDERING_EXAMPLES if path in RENDERINGS else MAX_EXAMPLES)
+    @settings(max_examples=RENDERING_EXAMPLES if path in (*RENDERINGS, SIZING) else MAX_EXAMPLES)
     def test(case: schemathesis.Case) -> None:
         case.call_and_validate(
             additional_checks=[refused_by_the_physics, unavailable_as_documented]
