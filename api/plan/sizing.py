@@ -16,6 +16,8 @@ would answer.
 from __future__ import annotations
 
 import asyncio
+import logging
+import time
 from collections.abc import Sequence
 
 from api.client import current_client
@@ -45,6 +47,8 @@ from planner.sizing import (
 )
 
 __all__ = ["size_in_worker", "sized", "sizing_input", "sizing_response"]
+
+log = logging.getLogger(__name__)
 
 
 def sizing_input(body: SizingRequest, settings: Settings) -> tuple[PlanInput, list[Candidate]]:
@@ -110,6 +114,7 @@ async def sized(
                 )
                 return SizingResult(candidate, False, None, None, None, None, None, late)
 
+    started = time.perf_counter()
     with plans.drain.plan(), plans.clients.hold(current_client()):
         try:
             await pool.run(check_request, request, bound, cheap=True)
@@ -119,7 +124,16 @@ async def sized(
                 f"{request.time_limit:g} s and the service's margin",
                 field="time_limit",
             ) from None
-        return list(await asyncio.gather(*(one(c) for c in candidates)))
+        results = list(await asyncio.gather(*(one(c) for c in candidates)))
+    log.info(
+        "sizing %s of %d candidates: %d work, in %.1f ms",
+        request.method,
+        len(results),
+        sum(r.works for r in results),
+        1e3 * (time.perf_counter() - started),
+        extra={"method": request.method, "candidates": len(results)},
+    )
+    return results
 
 
 def _reason(result: SizingResult, unit: AngleUnit) -> SizingReason | None:

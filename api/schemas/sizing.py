@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
 from api.limits import MAX_DRIVE_TERM, MAX_GEAR_RATIO, MAX_MOTOR_SPEED, MAX_TORQUE
 from api.schemas import OutPair, PlanRequest
@@ -57,6 +57,33 @@ class SizingCandidate(_Request):
 
 class SizingRequest(_Request):
     """A plan to size drives for, and the candidates."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {  # the paper's eq. 29 segment, a motor direct and behind a gearbox of 100
+                    "plan": {
+                        "waypoints": [[10, -10], [-10, 10]],
+                        "angle_unit": "deg",
+                        "limits": {"torque": [1000, 1000], "velocity": [10000, 10000]},
+                        "duty": {"dwell": 1.0},
+                        "sample_period": 0.01,
+                    },
+                    "candidates": [
+                        {
+                            "name": "N = 100",
+                            "gear_ratio": 100,
+                            "rotor_inertia": 3.95e-6,
+                            "peak_torque": 0.477,
+                            "continuous_torque": 0.159,
+                            "max_speed_rpm": 6000,
+                            "efficiency": 0.9,
+                        }
+                    ],
+                }
+            ]
+        }
+    )
 
     plan: PlanRequest = Field(
         description="the body of POST /v1/plan; its limits are the mechanism's own, each "
