@@ -7,13 +7,16 @@
     spm-planner ik / fk POSE...                quick look-ups (the bodies of /v1/ik, /v1/fk)
     spm-planner workspace [REQUEST.json]       the workspace map (the body of /v1/workspace):
                                                a text summary, its JSON or its picture
+    spm-planner size REQUEST.json --candidates C.json
+                                               candidate drives sized for a plan (the body of
+                                               /v1/sizing): a table or its JSON
     spm-planner serve                          the service (what ``make serve`` runs)
     spm-planner bench paper|planners|perf      the benchmarks
 
 A request is validated by ``api.schemas.PlanRequest`` and converted by ``api.convert`` as the
 route does, planned and rendered by ``api.plan.worker``; an error is rendered by the service's own
 problem handlers (``api.problems``), so the bytes on stdout or stderr are the service's. With
-``--url`` (plan, ik, fk, workspace) the request goes to a running service instead, and what it
+``--url`` (plan, ik, fk, workspace, size) the request goes to a running service instead, and what it
 answers is printed as it is (api.cli.remote). ``--mechanism`` and ``--working-mode`` set those
 members of the request on every command.
 
@@ -63,6 +66,7 @@ from api.cli.request import (
     problem,
     validate,
 )
+from api.cli.sizing import size
 from api.cli.workspace import OUTPUTS, SUFFIXES, workspace_request
 
 if TYPE_CHECKING:
@@ -113,6 +117,8 @@ def cli() -> None:
 @click.option("--torque", help="torque limits [N m] of actuators 1,2, e.g. 2.5,2.5")
 @click.option("--velocity", help="velocity limits [angle_unit/s] of actuators 1,2, e.g. 2,2")
 @click.option("--acceleration", help="acceleration limits [angle_unit/s^2], e.g. 50,50")
+@click.option("--rms-torque", help="RMS torque limits [N m] over the duty cycle, e.g. 1.2,1.2")
+@click.option("--dwell", type=float, help="[s] rest at the end pose in the duty cycle (duty)")
 @click.option("--duration", type=float, help="[s] for the objectives that take one")
 @click.option("--sample-period", type=float, help="[s] of the returned samples")
 @click.option("--path", "path_kind", type=click.Choice(["spline", "linear"]), help="path type")
@@ -131,6 +137,11 @@ def cli() -> None:
     "--end-on-grid",
     is_flag=True,
     help="slow the plan down to a whole number of sample periods: the last sample on the grid",
+)
+@click.option(
+    "--drive",
+    help="the drive's terms, SI: JSON text or a JSON file, e.g. '{\"inertia\": 1e-3, "
+    '"viscous": [0.01, 0.02], "coulomb": 0.05}\' (kg m^2, N m s/rad, N m)',
 )
 @mechanism_option
 @working_mode_option
@@ -153,6 +164,7 @@ def plan(
     """
     flags["path"] = flags.pop("path_kind")
     flags["mechanism"] = members_of(flags["mechanism"], "--mechanism")
+    flags["drive"] = members_of(flags["drive"], "--drive")
     if fmt == "joint_trajectory":
         flags["format"], fmt = "joint_trajectory", "json"
     raw = build_request(request, flags, waypoints)
@@ -518,6 +530,9 @@ def _find_benchmarks() -> None:
             if str(root) not in sys.path:
                 sys.path.insert(0, str(root))
             return
+
+
+cli.add_command(size)  # api.cli.sizing
 
 
 def main() -> None:

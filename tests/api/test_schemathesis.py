@@ -3,7 +3,7 @@
 schemathesis drives the ASGI app in-process with its lifespan, so plans run in the app's real
 solver processes; the app caps ``time_limit`` at PLAN_TIME_LIMIT (a setting, which the schema
 states) so that no plan takes more than a few seconds. Each operation gets at most MAX_EXAMPLES
-generated examples (RENDERING_EXAMPLES for the renderings), besides schemathesis's explicit and
+generated examples (fewer for the renderings and the sizing: EXAMPLES), besides schemathesis's explicit and
 coverage cases.
 
 Two default checks are configured, not switched off:
@@ -42,6 +42,10 @@ MAX_EXAMPLES = 50
 # or a file, so they get fewer (the suite's time budget).
 RENDERINGS = ("/v1/plan.csv", "/v1/plan.png", "/v1/plan.mcap", "/v1/workspace.png")
 RENDERING_EXAMPLES = 20
+# A sizing takes a plan's body too, and costs up to 16 plans: fewer examples still
+SIZING = "/v1/sizing"
+SIZING_EXAMPLES = 8
+EXAMPLES = {**dict.fromkeys(RENDERINGS, RENDERING_EXAMPLES), SIZING: SIZING_EXAMPLES}
 PLAN_TIME_LIMIT = 1.0  # [s] largest time_limit of the app under test
 PLAN_MARGIN = 2.0  # [s] past which its solver processes are stopped
 REQUEST_TIMEOUT = 120.0  # [s] per request
@@ -110,7 +114,7 @@ def _keeps_its_schema(method: str, path: str, name: str) -> Any:
     id, so one test for all would test one operation of eleven."""
 
     @schema.include(method=method.upper(), path=path).parametrize()
-    @settings(max_examples=RENDERING_EXAMPLES if path in RENDERINGS else MAX_EXAMPLES)
+    @settings(max_examples=EXAMPLES.get(path, MAX_EXAMPLES))
     def test(case: schemathesis.Case) -> None:
         case.call_and_validate(
             additional_checks=[refused_by_the_physics, unavailable_as_documented]
