@@ -3,8 +3,8 @@
 schemathesis drives the ASGI app in-process with its lifespan, so plans run in the app's real
 solver processes; the app caps ``time_limit`` at PLAN_TIME_LIMIT (a setting, which the schema
 states) so that no plan takes more than a few seconds. Each operation gets at most MAX_EXAMPLES
-generated examples (fewer for the renderings and the sizing: EXAMPLES), besides schemathesis's explicit and
-coverage cases.
+generated examples (fewer for the renderings and the sizing: EXAMPLES), besides
+schemathesis's explicit and coverage cases.
 
 Two default checks are configured, not switched off:
 
