@@ -1,11 +1,11 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
 ``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
-[--paths linear] [--starts]`` draws N requests per method (waypoints in a +-12 deg square, both
-models, both path kinds, torque limits from barely feasible to loose, velocity limits, with and
-without acceleration and jerk limits, random sample periods), plans each as the service does
-(``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
-returned samples (``--paths`` keeps only those path kinds of the same draw):
+[--paths linear] [--starts] [--drives]`` draws N requests per method (waypoints in a +-12 deg
+square, both models, both path kinds, torque limits from barely feasible to loose, velocity
+limits, with and without acceleration and jerk limits, random sample periods), plans each as the
+service does (``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool),
+and audits the returned samples (``--paths`` keeps only those path kinds of the same draw):
 
 - torques recomputed from the returned platform states by ``planner.model.dynamics.actuator_torque``
   (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
@@ -28,6 +28,15 @@ speed it can take; counted as ``declined``, apart from refusals). Measured on 60
 (ruckig, collocation) take any start. The audit then also checks that the first returned
 sample is the start (START_POSITION_TOL, START_RATE_TOL; the acceleration too for the
 jerk-limited methods, which match it).
+
+With ``--drives`` every drawn request is also given, from a generator of its own (the draw of
+the rest stays the same), a drive (reflected inertia, viscous and Coulomb friction, the Coulomb
+term at most half the room between the route's static torque and the torque limit) and, for
+half of them, a duty cycle's dwell and an RMS limit of DRIVE_RMS_ROOM times the route's static
+torque plus the Coulomb friction (what a slow-down tends to, so one exists). The audit then
+recomputes the torque with the drive's terms from the returned rates, and checks
+``stats.rms_torque`` against the RMS limit and against the RMS of the returned samples
+(trapezoid rule, to RMS_AUDIT_TOL: the samples are coarse).
 
 Feasibility is known by construction: every limit but torque can be met by slowing down, and the
 torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
@@ -75,6 +84,8 @@ RATIO_TOL = 1.0 + LIMIT_TOLERANCE  # the guarantee: |value| / limit <= this
 SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned states
 IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
+DRIVE_RMS_ROOM = (1.3, 3.0)  # an RMS limit is drawn between these times static + Coulomb
+RMS_AUDIT_TOL = 0.05  # relative: stats.rms_torque against the trapezoid rule on the samples
 START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
 # The source plan's velocity limits, and its torque limits' room above the route's static
 # torque, are this share of the audited request's (module docstring)
@@ -293,6 +304,26 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
     }
 
 
+def with_drive(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """``request`` with a drive and, for half of them, an RMS limit over a duty cycle, feasible
+    by construction (module docstring)."""
+    waypoints = np.radians(np.asarray(request["waypoints"], dtype=float))
+    static = _route_static_torque(waypoints, request["method"], request["model"], request["path"])
+    torque = np.asarray(request["limits"]["torque"], dtype=float)
+    coulomb = rng.uniform(0.0, 0.5, 2) * np.maximum(torque - static, 0.0)
+    drive = {
+        "inertia": rng.uniform(0.0, 0.02, 2).tolist(),  # [kg m^2]
+        "viscous": rng.uniform(0.0, 0.1, 2).tolist(),  # [N m s/rad]
+        "coulomb": coulomb.tolist(),  # [N m]
+    }
+    out = {**request, "drive": drive}
+    if rng.uniform() < 0.5:
+        rms = (static + coulomb) * rng.uniform(*DRIVE_RMS_ROOM, 2)
+        out["limits"] = {**request["limits"], "rms_torque": rms.tolist()}
+        out["duty"] = {"dwell": float(rng.uniform(0.0, 1.0))}
+    return out
+
+
 def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None:
     """A re-plan of ``source`` from its own plan's state at ``share`` (0 to 1) of its duration
     through the waypoints still ahead (module docstring), or None if the source is refused."""
@@ -396,6 +427,9 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
         job.input.mode,
         job.input.gravity,
     )
+    inertia, viscous, coulomb = job.input.drive.as_arrays()
+    tau = tau + inertia * s.theta_ddot + viscous * s.theta_dot + coulomb * np.sign(s.theta_dot)
+    problems += _rms_problems(job.input, s, tau, result.stats.get("rms_torque"), worst)
     if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
         problems.append(
             f"returned torque differs from the states' by {np.abs(tau - s.torque).max():.3g}"
@@ -453,13 +487,43 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _rms_problems(
+    request: PlanInput, s: Any, tau: FloatArray, reported: Any, worst: dict[str, float]
+) -> list[str]:
+    """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
+    or off the RMS of the samples' torques ``tau`` (N, 2) [N m] (trapezoid rule, the end pose
+    held over the dwell) by more than RMS_AUDIT_TOL."""
+    if reported is None:
+        return ["stats.rms_torque is missing"]
+    rms = np.asarray(reported, dtype=float)
+    dwell = request.duty.dwell
+    zero = np.zeros((1, 2))
+    held = actuator_torque(
+        s.phi[-1:], zero, zero, request.model, request.mech, request.mode, request.gravity
+    )[0]
+    squares = np.sum(0.5 * np.diff(s.time)[:, None] * (tau[:-1] ** 2 + tau[1:] ** 2), axis=0)
+    sampled = np.sqrt((squares + held**2 * dwell) / (s.time[-1] + dwell))
+    problems = []
+    if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > RMS_AUDIT_TOL):
+        problems.append(f"stats.rms_torque {rms.tolist()} against the samples' {sampled.tolist()}")
+    bound = request.limits.rms_torque
+    if bound is not None:
+        ratio = float((rms / np.asarray(bound)).max())
+        worst["rms_torque"] = ratio
+        if ratio > RATIO_TOL:
+            problems.append(f"the RMS torque reaches {ratio:.9g} x its limit")
+    return problems
+
+
 def requests_for(
-    seed: int, count: int, methods: tuple[str, ...], starts: bool = False
+    seed: int, count: int, methods: tuple[str, ...], starts: bool = False, drives: bool = False
 ) -> list[dict[str, Any]]:
     """``count`` feasible requests per method, seeded, then those of EDGE_REQUESTS; with
     ``starts``, each drawn with the share of its source plan to start from (``_start_share``),
-    and no edge requests."""
+    and no edge requests; with ``drives``, each with a drive and maybe an RMS limit
+    (``with_drive``, from a generator seeded apart)."""
     rng = np.random.default_rng(seed)
+    drive_rng = np.random.default_rng([seed, 1])
     out: list[dict[str, Any]] = []
     for method in methods:
         made = 0
@@ -468,7 +532,7 @@ def requests_for(
             if request is not None:
                 if starts:
                     request["_start_share"] = float(rng.uniform(*START_SHARE))
-                out.append(request)
+                out.append(with_drive(request, drive_rng) if drives else request)
                 made += 1
     return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
 
@@ -493,12 +557,15 @@ def run(
     workers: int,
     paths: tuple[str, ...] = PATH_KINDS,
     starts: bool = False,
+    drives: bool = False,
 ) -> dict[str, Any]:
     """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
     filtered: a part of a run can be repeated after a change that only that part can see);
     the report (plain data)."""
     drawn = [
-        r for r in requests_for(seed, count, methods, starts) if r.get("path", "spline") in paths
+        r
+        for r in requests_for(seed, count, methods, starts, drives)
+        if r.get("path", "spline") in paths
     ]
     started = time.perf_counter()
     if workers > 1:
@@ -538,6 +605,7 @@ def run(
             "methods": list(methods),
             "paths": list(paths),
             "starts": starts,
+            "drives": drives,
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -559,10 +627,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--starts", action="store_true", help="re-plans from states of the drawn requests' plans"
     )
+    parser.add_argument(
+        "--drives", action="store_true", help="each request with a drive, some with RMS limits"
+    )
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
     paths = tuple(k for k in args.paths.split(",") if k)
-    report = run(args.seed, args.count, methods, args.workers, paths, args.starts)
+    report = run(args.seed, args.count, methods, args.workers, paths, args.starts, args.drives)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():

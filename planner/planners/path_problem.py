@@ -40,6 +40,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+VISCOUS_SHARE = 0.5  # of the room under a torque limit that the viscous bound may take
 GRID_STEP = 0.02  # [rad] default path length per grid interval before refinement
 MIN_INTERVALS = 8  # grid intervals per path piece at the least
 
@@ -65,10 +66,11 @@ class GridData:
         offset and bound (N + 1, 2) [N m], which imply ``|tau| <= limits.torque``.
 
         The viscous term ``d s_dot`` is not linear in (u, x), but its sign is d's (s_dot >= 0)
-        and its size at most ``|d| s_dot_max``, s_dot_max the path speed the velocity limits
-        allow at the gridpoint: the term lies in [0, d s_dot_max] (or [d s_dot_max, 0]), which
-        the rows keep conservatively by centring on its midpoint (the offset) and shrinking the
-        bound by half its width. Exact (offset 0, bound the limit) without viscous friction.
+        and its size at most ``|d| s_dot_max``, s_dot_max = sqrt(``max_x``), the path speed
+        allowed at the gridpoint: the term lies in [0, d s_dot_max] (or [d s_dot_max, 0]),
+        which the rows keep conservatively by centring on its midpoint (the offset) and
+        shrinking the bound by half its width; at rest the bound keeps room for the static
+        torque (``max_x``). Exact (offset 0, bound the limit) without viscous friction.
         """
         bound = np.broadcast_to(np.asarray(limits.torque, dtype=float), self.a.shape)
         if self.d is None or not np.any(self.d):
@@ -78,9 +80,20 @@ class GridData:
         return half, bound - np.abs(half)
 
     def max_x(self, limits: Limits) -> FloatArray:
-        """Largest x [rad^2/s^2] the velocity limits allow at each gridpoint, (N + 1,)."""
+        """Largest x [rad^2/s^2] allowed at each gridpoint, (N + 1,): what the velocity limits
+        allow and, with viscous friction, the speed at which the viscous torque alone would
+        take VISCOUS_SHARE of the room the static torque c leaves under the torque limit
+        (``|d| s_dot <= VISCOUS_SHARE (limit - |c|)``, where there is room): the bound
+        ``torque_rows`` uses for the viscous term, imposed so that its rows stay conservative,
+        and the rest of the room left to accelerate from rest."""
         with np.errstate(divide="ignore", over="ignore"):  # theta' ~ 0: no bound (inf)
             bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
+            if self.d is not None:
+                room = VISCOUS_SHARE * (np.asarray(limits.torque) - np.abs(self.c))
+                viscous = np.where(
+                    (room > 0.0) & (self.d != 0.0), (room / np.abs(self.d)) ** 2, np.inf
+                )
+                bound = np.minimum(bound, viscous)
         return bound.min(axis=1)
 
 
