@@ -162,6 +162,28 @@ EDGE_REQUESTS: list[dict[str, Any]] = [
 # Clarabel stops with InsufficientProgress (the next three); ruckig's stop chain where its
 # pass-through chain would exceed a static-torque limit (the last).
 REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # socp with a drive, the torque limits 1.02-1.05 times the route's static torque: the
+    # viscous term's bound must leave room to accelerate where the static torque is largest
+    # (``GridData.max_x``), or no timing is found
+    {
+        "waypoints": [[-2.068, 11.471], [-10.968, 5.848]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.625911029523129, 0.6436328036445198],
+            "velocity": [232.6538596965843, 232.6538596965843],
+        },
+        "drive": {
+            "inertia": [0.003825096981431204, 0.010456956634806613],
+            "viscous": [0.08674633039634891, 0.033425361706744275],
+            "coulomb": [0.03241497596982046, 0.024999244905210997],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
     # socp on a linear path: just after a waypoint the samples are 1 + 1.6e-6 of the torque limit
     # unless the dense check takes each one-sided value there from its own piece
     {

@@ -41,6 +41,8 @@ def test_the_issue_requests_are_planned_within_their_limits(request_body: dict[s
 SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig"))[:9] + (
     requests_for(seed=7, count=1, methods=("collocation",))
 )
+# ... and with drives and RMS limits (``benchmarks.fuzz.with_drive``)
+SMALL_FUZZ += requests_for(seed=31, count=2, methods=("toppra", "socp", "ruckig"), drives=True)[:6]
 
 
 @pytest.mark.parametrize(
