@@ -1,0 +1,182 @@
+"""The fuzz's cases kept as data (``benchmarks.fuzz``): requests at the edge of the limit
+guarantee, appended to every run, and seeded draws that once broke it, planned by the tests
+(tests/planner/test_limit_guarantee.py)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["EDGE_REQUESTS", "EDGE_WAYPOINTS", "REGRESSION_REQUESTS"]
+
+
+# Three cases (five requests) at the edge of the limit guarantee, appended to every run and
+# planned by the tests; each case says what it guards.
+EDGE_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
+    [-3.198, -3.964],
+    [7.18, 0.516],
+    [-4.996, 3.781],
+    [-10.271, 9.499],
+    [9.16, -11.116],
+]
+
+
+def _time_optimal(
+    method: str, model: str, waypoints: list[list[float]], torque: float, velocity: float
+) -> dict[str, Any]:
+    """A time-optimal request in degrees: ``torque`` [N m] and ``velocity`` [rad/s] limits."""
+    return {
+        "waypoints": waypoints,
+        "angle_unit": "deg",
+        "method": method,
+        "objective": "time",
+        "model": model,
+        "sample_period": 0.002,
+        "limits": {"torque": [torque] * 2, "velocity": [math.degrees(velocity)] * 2},
+    }
+
+
+EDGE_REQUESTS: list[dict[str, Any]] = [
+    # 1: the returned samples (every 0.002 s) keep the limits wherever the verification says so
+    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.913342122364414, 3.644272582848976),
+    _time_optimal(
+        "socp",
+        "paper",
+        [[-9.148, -1.942], [1.143, 6.31], [-1.869, -7.31], [6.122, -10.205], [-0.953, 1.203]],
+        1.3831484248852082,
+        3.214002293789769,
+    ),
+    # 2: the first with its limits rounded: still feasible, so both methods plan it, not refuse it
+    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
+    _time_optimal("socp", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
+    # 3: ruckig where the platform-space line between the waypoints leaves the workspace: its
+    # motion does not follow that line, so it is planned, not refused
+    {
+        "waypoints": [[12, -44], [-6, -34]],
+        "angle_unit": "deg",
+        "method": "ruckig",
+        "mechanism": {
+            "alpha1": 30,
+            "alpha2": 35,
+            "beta": 40,
+            "mass": 5,
+            "radius": 0.15,
+            "cog_height": 0.01,
+        },
+        "limits": {
+            "torque": [0.8, 0.8],
+            "velocity": [171.887, 171.887],
+            "acceleration": [2000, 2000],
+            "jerk": [50000, 50000],
+        },
+    },
+]
+
+# Seeded draws that each reach one guard of the limit guarantee: the dense check's one-sided
+# values at a waypoint (the first, below); socp's fallback to the verified toppra plan where
+# Clarabel stops with InsufficientProgress (the next three); ruckig's stop chain where its
+# pass-through chain would exceed a static-torque limit (the last).
+REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # socp with a drive, the torque limits 1.02-1.05 times the route's static torque: the
+    # viscous term's bound must leave room to accelerate where the static torque is largest
+    # (``GridData.max_x``), or no timing is found
+    {
+        "waypoints": [[-2.068, 11.471], [-10.968, 5.848]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.625911029523129, 0.6436328036445198],
+            "velocity": [232.6538596965843, 232.6538596965843],
+        },
+        "drive": {
+            "inertia": [0.003825096981431204, 0.010456956634806613],
+            "viscous": [0.08674633039634891, 0.033425361706744275],
+            "coulomb": [0.03241497596982046, 0.024999244905210997],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
+    # socp on a linear path: just after a waypoint the samples are 1 + 1.6e-6 of the torque limit
+    # unless the dense check takes each one-sided value there from its own piece
+    {
+        "waypoints": [
+            [-3.61, -5.221],
+            [-10.112, -4.538],
+            [1.596, -11.787],
+            [-5.952, -9.63],
+            [-5.42, -10.781],
+        ],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [1.0588128809344417, 1.078528948382991],
+            "velocity": [118.16139920732317, 118.16139920732317],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[1.05, -6.622], [-6.673, -10.463], [2.532, 3.397], [-4.954, 7.268]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [1.0957567204826542, 1.0677940958155476],
+            "velocity": [66.68889026287907, 66.68889026287907],
+        },
+        "sample_period": 0.005,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[3.35, 5.903], [-5.014, 4.782]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.3673451627766385, 0.37338475774449653],
+            "velocity": [248.95712752503613, 248.95712752503613],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[-3.33, 4.283], [-1.493, -3.59]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [0.3708994411259365, 0.37176786070686085],
+            "velocity": [218.1745082003537, 218.1745082003537],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+    },
+    {
+        "waypoints": [[-6.213, -4.828], [9.458, -4.04], [-11.994, -8.11], [1.355, 2.458]],
+        "angle_unit": "deg",
+        "method": "ruckig",
+        "objective": "time",
+        "model": "paper",
+        "path": "linear",
+        "limits": {
+            "torque": [0.9723853236502322, 0.9681908476014409],
+            "velocity": [204.89660069735407, 204.89660069735407],
+            "acceleration": [3962.7113183179863, 3962.7113183179863],
+            "jerk": [80073.63908334507, 80073.63908334507],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
+    },
+]
