@@ -17,6 +17,7 @@ from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import MODEL_NAMES
 from planner.model.kinematics import as_poses
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.payload import PayloadRange
 from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind, PathStart, make_path
 from planner.sampling import require_period, require_sample_count
 from planner.start import PlatformStart, StartState, platform_start
@@ -88,6 +89,9 @@ class PlanInput:
     model: str = "rigid_body"  # one of planner.model.dynamics.MODEL_NAMES
     mech: Mechanism = TABLE1
     mode: WorkingMode = DEFAULT_WORKING_MODE  # the inverse-kinematics branch
+    # the mass, radius and cog height as intervals: every limit holds over the whole box, the
+    # plan made for its upper corner and verified over it (planner.model.payload)
+    payload: PayloadRange | None = None
     gravity: bool = True  # include the gravity torque
     # reflected inertia and friction behind each actuator (planner.model.drive): part of the
     # torque every limit applies to
@@ -113,6 +117,7 @@ class PlanInput:
         object.__setattr__(self, "waypoints", as_poses(self.waypoints, "waypoints"))
         self._check_method()
         self._check_drive()
+        self._check_payload()
         if not isinstance(self.duty, Duty):
             raise InvalidInput(f"duty must be a planner.duty.Duty, got {self.duty!r}", field="duty")
         if self.model not in MODEL_NAMES:
@@ -146,6 +151,21 @@ class PlanInput:
                 field="tolerance",
             )
         self._check_sampling()
+
+    def _check_payload(self) -> None:
+        if self.payload is None:
+            return
+        if not isinstance(self.payload, PayloadRange):
+            raise InvalidInput(
+                f"payload must be a planner.model.payload.PayloadRange, got {self.payload!r}",
+                field="payload",
+            )
+        if not self.payload.is_empty and self.limits.rms_torque is not None:
+            raise InvalidInput(
+                "limits.rms_torque is not kept over a payload range: give the mechanism's mass, "
+                "radius and cog_height as numbers, or leave limits.rms_torque out",
+                field="limits.rms_torque",
+            )
 
     def _check_drive(self) -> None:
         """A drive's Coulomb friction must leave room under the torque limit: at or above it,
@@ -280,6 +300,8 @@ class PlanProblem(PlanInput):
             else PathStart.moving(platform.phi, platform.phi_dot, platform.phi_ddot),
         )
         values = {f.name: getattr(request, f.name) for f in fields(PlanInput) if f.init}
+        if request.payload is not None:  # the box's upper corner is planned, the box verified
+            values["mech"] = request.payload.nominal(request.mech)
         return cls(**values, geometry=geometry, platform=platform, deadline=deadline)
 
     def restarted(self) -> PlanProblem:

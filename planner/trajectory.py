@@ -18,6 +18,7 @@ from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
 from planner.model.kinematics import KinematicState, actuator_rates, differential_kinematics
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.payload import RANGED, PayloadRange, worst_torque
 from planner.sampling import require_period, sample_times
 
 __all__ = [
@@ -184,6 +185,9 @@ class Verification:
     samples: int  # evaluations of the trajectory the check made
     returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
     effort: float | None = None  # [N^2 m^2 s] integral of |tau|^2 dt from the same samples
+    # with a payload range: per actuator, the parameter values (mass [kg], radius [m], cog
+    # height [m]) of the largest torque over the box on the check's samples
+    worst_payload: tuple[dict[str, float], dict[str, float]] | None = None
 
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         """This check extended to ``sample``, the states a caller returns: each ratio is the
@@ -234,6 +238,9 @@ class Trajectory:
     mode: WorkingMode = DEFAULT_WORKING_MODE
     gravity: bool = True
     drive: Drive = NO_DRIVE  # its terms are part of every torque (``TrajectorySample.torque``)
+    # the payload's ranges: ``verify`` checks the torque over the whole box (the samples hold
+    # ``mech``'s, the box's upper corner)
+    payload: PayloadRange | None = None
     stats: dict[str, Any] = field(default_factory=dict)
     verification: Verification | None = None  # the planner's own dense check, when it made one
     samples: TrajectorySample | None = None  # at the caller's period, checked (plan(sample_period))
@@ -349,6 +356,9 @@ class Trajectory:
         there (``_segment_peaks``). A peak between samples, where the samples themselves stay
         below the limit, is therefore found, not missed.
 
+        With a payload range the torque checked is the largest over the whole box
+        (``planner.model.payload``), and ``worst_payload`` names where it is reached.
+
         A jerk limit is checked for motions that know their jerk (``JerkMotion``); for any
         other, asking for one raises InvalidInput rather than passing unchecked.
         """
@@ -366,10 +376,12 @@ class Trajectory:
             "jerk": limits.jerk,
         }
         checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
-        worst, evaluations, squares = _segment_peaks(self._limited_values, t, is_knot, checked)
+        worst, evaluations, squares = _segment_peaks(self._boxed_values, t, is_knot, checked)
+        boxed = self.payload is not None and not self.payload.is_empty
         ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
         largest = max(max(r) for r in ratios.values())
         return Verification(
+            worst_payload=self._worst_payload(t),
             ok=largest <= 1.0 + LIMIT_TOLERANCE,
             max_torque_ratio=ratios["torque"],
             max_velocity_ratio=ratios["theta_dot"],
@@ -377,18 +389,60 @@ class Trajectory:
             max_jerk_ratio=ratios.get("jerk"),
             sample_period=period,
             samples=evaluations,
-            effort=None if squares is None else float(squares.sum()),
+            # over a payload box the squares are of the box's largest torques, not a motion's
+            effort=None if squares is None or boxed else float(squares.sum()),
         )
 
-    def _limited_values(
+    def _worst_payload(self, t: FloatArray) -> tuple[dict[str, float], dict[str, float]] | None:
+        """With a payload range, the parameter values of each actuator's largest torque over
+        the box at the check's evaluation times (segment ends ``t`` and midpoints)."""
+        if self.payload is None or self.payload.is_empty:
+            return None
+        size, where = self._box_torque(self.at(evaluation_times(t)))
+        out = []
+        for i in range(2):
+            n = int(np.argmax(size[:, i]))
+            out.append({name: float(where[n, i, k]) for k, name in enumerate(RANGED)})
+        return out[0], out[1]
+
+    def _box_torque(self, sample: TrajectorySample) -> tuple[FloatArray, FloatArray]:
+        """The largest |tau| (N, 2) over the payload box at ``sample``'s states, and where
+        (``planner.model.payload.worst_torque``)."""
+        assert self.payload is not None
+        state = differential_kinematics(sample.phi, self.mech, self.mode, field="trajectory")
+        drive = self.drive.torque(sample.theta_dot, sample.theta_ddot)
+
+        def torque_of(mech: Mechanism) -> FloatArray:
+            q = generalized_forces(
+                dynamics_model(self.model, mech),
+                sample.phi,
+                sample.phi_dot,
+                sample.phi_ddot,
+                self.gravity,
+            )
+            return actuator_forces(state, q) + drive
+
+        return worst_torque(torque_of, self.mech, self.payload)
+
+    def _boxed_values(
         self, t: FloatArray, left_at: NDArray[np.intp], names: Any
     ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
+        """``_limited_values`` with the torque's largest over the payload box."""
+        return self._limited_values(t, left_at, names, box=True)
+
+    def _limited_values(
+        self, t: FloatArray, left_at: NDArray[np.intp], names: Any, box: bool = False
+    ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
         """|value| of each limited quantity in ``names`` at times t (N,) [s] from the right,
-        (N, 2) each, and at ``t[left_at]`` from the left, (L, 2) each."""
+        (N, 2) each, and at ``t[left_at]`` from the left, (L, 2) each; with ``box`` and a
+        payload range, the torque's largest over the box."""
         samples = self._both_sides(t, left_at)
         out: list[dict[str, FloatArray]] = []
+        boxed = box and self.payload is not None and not self.payload.is_empty
         for sample, left, times in zip(samples, (False, True), (t, t[left_at]), strict=True):
             values = {name: np.abs(getattr(sample, name)) for name in names if name != "jerk"}
+            if boxed and "torque" in values and len(times):
+                values["torque"] = self._box_torque(sample)[0]
             if "jerk" in names:
                 assert isinstance(self.motion, JerkMotion)
                 jerk = self.motion.actuator_jerk(times, left) if times.size else np.zeros((0, 2))

@@ -192,6 +192,7 @@ def as_json(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
             "sample_period": float(v.sample_period),
             "samples": int(v.samples),
             "returned_samples": int(v.returned_samples),
+            **({} if v.worst_payload is None else {"worst_payload": list(v.worst_payload)}),
         },
         "stats": _stats(result.stats, unit),
         "effort": result.effort,

@@ -18,11 +18,20 @@ from api.limits import (
     MAX_SAMPLES,
 )
 from api.plan.job import Output, PlanJob
-from api.schemas import AngleUnit, PlanLimits, PlanRequest, PlanStart
+from api.schemas import (
+    AngleUnit,
+    MechanismOverrides,
+    PlanLimits,
+    PlanMechanism,
+    PlanRequest,
+    PlanStart,
+)
 from api.settings import Settings
 from planner.duty import NO_DWELL, Duty
 from planner.errors import InvalidInput
 from planner.model.drive import NO_DRIVE, Drive
+from planner.model.mechanism import Mechanism
+from planner.model.payload import RANGED, PayloadRange
 from planner.problem import PlanInput
 from planner.start import StartState
 from planner.trajectory import Limits
@@ -47,6 +56,7 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
             index=1,
         )
     unit = body.angle_unit
+    mech, payload = _mechanism_and_payload(body.mechanism, unit)
     request = PlanInput(
         pairs_to_si(body.waypoints, unit, "waypoints", MAX_ABS_ANGLE, "rad"),
         _limits(body.limits, unit),
@@ -58,7 +68,8 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         time_limit=time_limit,
         fallback=body.fallback,
         model=body.model,
-        mech=mechanism(body.mechanism, unit),
+        mech=mech,
+        payload=payload,
         mode=working_mode(body.working_mode),
         gravity=body.gravity,
         drive=NO_DRIVE if body.drive is None else Drive(**body.drive.model_dump()),
@@ -72,6 +83,21 @@ def plan_job(body: PlanRequest, settings: Settings, output: Output) -> PlanJob:
         end_on_grid=body.end_on_grid,
     )
     return PlanJob(request, output, unit, body.joint_names)
+
+
+def _mechanism_and_payload(
+    given: PlanMechanism | None, unit: AngleUnit
+) -> tuple[Mechanism, PayloadRange | None]:
+    """The request's mechanism, each ranged parameter at its upper end, and its ranges (None
+    where every parameter is a number)."""
+    if given is None:
+        return mechanism(None, unit), None
+    values = given.model_dump(exclude_none=True)
+    ranges = {name: tuple(values.pop(name)) for name in RANGED if name in values}
+    scalars = {name: pair[1] for name, pair in ranges.items()}
+    mech = mechanism(MechanismOverrides(**values, **scalars), unit)
+    wide = {name: pair for name, pair in ranges.items() if pair[0] != pair[1]}
+    return mech, (PayloadRange(**wide) if wide else None)
 
 
 def _start(start: PlanStart, unit: AngleUnit) -> StartState:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema
 from typing_extensions import TypeAliasType
 
 from api.limits import (
@@ -57,6 +57,7 @@ __all__ = [
     "PlanDuty",
     "PlanFormat",
     "PlanLimits",
+    "PlanMechanism",
     "PlanRequest",
     "PlanResponse",
     "PlanStart",
@@ -127,6 +128,38 @@ class MechanismOverrides(_Request):
     gravity: Annotated[Number, Field(ge=0, le=MAX_GRAVITY)] | None = Field(
         None, description="[m/s^2] magnitude of gravity, acting along -Z"
     )
+
+
+def _range_of_one(value: Any) -> Any:
+    """A number given where a range may be: the range [value, value]."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return (value, value)
+    return value
+
+
+def _ranged(low: float, high: float, exclusive: bool, unit: str) -> Any:
+    """A parameter of a plan's mechanism: a number, or a range [low, high] of it."""
+    bound = Field(gt=low, le=high) if exclusive else Field(ge=low, le=high)
+    item = Annotated[Number, bound]
+    limit = {"exclusiveMinimum" if exclusive else "minimum": low, "maximum": high}
+    schema = {
+        "anyOf": [
+            {"type": "number", **limit},
+            {"type": "array", "items": {"type": "number", **limit}, "minItems": 2, "maxItems": 2},
+        ],
+        "description": f"[{unit}] a number, or a range [low, high]: every limit then holds for "
+        "every value in it (docs/model.md#payload-ranges)",
+    }
+    return Annotated[tuple[item, item], BeforeValidator(_range_of_one), WithJsonSchema(schema)]
+
+
+class PlanMechanism(MechanismOverrides):
+    """A plan's mechanism: as MechanismOverrides, and the mass, radius and cog height each a
+    number or a range [low, high] (a payload known within bounds)."""
+
+    mass: _ranged(0.0, MAX_MASS, True, "kg") | None = None  # type: ignore[valid-type]
+    radius: _ranged(0.0, MAX_RADIUS, True, "m") | None = None  # type: ignore[valid-type]
+    cog_height: _ranged(0.0, MAX_COG_HEIGHT, False, "m") | None = None  # type: ignore[valid-type]
 
 
 class _MechanismRequest(_Request):
@@ -254,6 +287,11 @@ class PlanRequest(_BranchRequest):
         description="[1/(N^2 m^2)] weight of the integral of |tau|^2 dt in time_effort",
     )
     limits: PlanLimits
+    mechanism: PlanMechanism | None = Field(
+        None,
+        description="default: paper Table 1; mass, radius and cog_height may each be a range "
+        "[low, high]",
+    )
     model: ModelName = Field(PLAN_DEFAULTS["model"], description="dynamics model")
     drive: PlanDrive | None = Field(
         None,
@@ -422,6 +460,12 @@ class PlanVerification(BaseModel):
     )
     samples: int = Field(description="[-] states checked, the returned samples included")
     returned_samples: int = Field(description="[-] of those, the samples of this response")
+    worst_payload: list[dict[str, float]] | None = Field(
+        None,
+        description="only with a range of the mechanism's mass, radius or cog_height: per "
+        "actuator, the values {mass [kg], radius [m], cog_height [m]} in the ranges where its "
+        "torque is largest; the torque ratios are over the whole box",
+    )
 
 
 class PlanStats(BaseModel):

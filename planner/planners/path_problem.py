@@ -194,6 +194,7 @@ def assemble(
         mode=problem.mode,
         gravity=problem.gravity,
         drive=problem.drive,
+        payload=problem.payload,
         stats=dict(stats),
     )
 

@@ -1,4 +1,5 @@
-"""POST /v1/plan with a drive and duty-cycle options, and the CLI's same options."""
+"""POST /v1/plan with a drive, duty-cycle options and payload ranges, and the CLI's same
+options."""
 
 from __future__ import annotations
 
@@ -133,3 +134,40 @@ def test_the_cli_takes_the_same_rms_options(tmp_path: Path, client: TestClient) 
     limits = {**BODY["limits"], "rms_torque": [1.2, 1.2]}
     served = client.post("/v1/plan", json={**BODY, "limits": limits, "duty": {"dwell": 0.5}})
     assert json.loads(result.stdout_bytes)["actuators"] == served.json()["actuators"]
+
+
+RANGED = {"alpha1": 35, "alpha2": 40, "beta": 45, "mass": [8, 11], "cog_height": [0, 0.06]}
+
+
+def test_a_payload_range_is_verified_over_its_box_and_names_its_worst(
+    tmp_path: Path, client: TestClient
+) -> None:
+    body = {
+        "waypoints": [[20, -10], [-10, 12]],
+        "angle_unit": "deg",
+        "limits": {"torque": [6, 6], "velocity": [171.9, 171.9]},
+        "sample_period": 0.01,
+        "mechanism": RANGED,
+    }
+    response = client.post("/v1/plan", json=body)
+    assert response.status_code == 200, response.text
+    got = response.json()
+    named = got["verification"]["worst_payload"]
+    assert len(named) == 2 and all(8 <= p["mass"] <= 11 for p in named)
+    assert max(got["verification"]["max_torque_ratio"]) <= 1 + 1e-6
+    single = {**RANGED, "mass": 11, "cog_height": 0.06}  # the upper corner, as numbers
+    alone = client.post("/v1/plan", json={**body, "mechanism": single}).json()
+    assert "worst_payload" not in alone["verification"]
+    request = tmp_path / "ranged.json"
+    request.write_text(json.dumps({**body, "mechanism": {**RANGED, "mass": 9}}))
+    cli_body = CliRunner().invoke(
+        cli, ["plan", str(request), "--mechanism", json.dumps(RANGED)], catch_exceptions=False
+    )
+    assert cli_body.exit_code == 0, cli_body.output
+    assert json.loads(cli_body.stdout_bytes)["verification"] == got["verification"]
+    ranged = {**RANGED, "mass": [11, 8]}
+    refused(client.post("/v1/plan", json={**body, "mechanism": ranged}), "mechanism.mass", None)
+    ranged = {**RANGED, "cog_height": [0, -1]}
+    refused(client.post("/v1/plan", json={**body, "mechanism": ranged}), "mechanism.cog_height", 1)
+    ik = client.post("/v1/ik", json={"orientations": [[0, 0]], "mechanism": {"mass": [1, 2]}})
+    refused(ik, "mechanism.mass", None)  # a range is a plan's alone

@@ -216,6 +216,7 @@ def _brake(
         mode=problem.mode,
         gravity=problem.gravity,
         drive=problem.drive,
+        payload=problem.payload,
     )
     try:
         return trajectory, trajectory.verify(problem.limits)

@@ -187,6 +187,7 @@ def _solve_verified(
             mode=problem.mode,
             gravity=problem.gravity,
             drive=problem.drive,
+            payload=problem.payload,
             stats=info,
         )
 

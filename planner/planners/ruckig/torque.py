@@ -64,6 +64,7 @@ def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajector
         mode=problem.mode,
         gravity=problem.gravity,
         drive=problem.drive,
+        payload=problem.payload,
     )
 
 
