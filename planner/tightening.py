@@ -13,7 +13,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from planner.errors import SolverFailed
+from planner.errors import Infeasible, SolverFailed
 from planner.problem import PlanProblem
 from planner.sampling import require_sample_count
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
@@ -63,14 +63,27 @@ def solve_verified(
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
     MAX_TIGHTENINGS rounds, ``fallback(last)`` (unless ``problem.fallback`` is "never") may give
     a trajectory that is certainly within the limits (a uniformly slowed timing); it is verified
-    too and ``stats["fallback"]`` says so.
+    too and ``stats["fallback"]`` says so. A tightened problem that is Infeasible (the first,
+    with the problem's own limits, was not) raises SolverFailed, which a method's fallbacks
+    answer.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
     factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
     trajectory: Trajectory | None = None
     for round_ in range(MAX_TIGHTENINGS + 1):
         problem.deadline.check(f"{method} planner")
-        trajectory = solve(problem.limits.scaled(factors))
+        try:
+            trajectory = solve(problem.limits.scaled(factors))
+        except Infeasible as error:
+            if round_ == 0:
+                raise
+            # the problem's own limits were met at gridpoints; only their tightening is not
+            raise SolverFailed(
+                f"{method} planner: no solution once the limits were tightened for what the "
+                f"dense check found between gridpoints ({error.message})",
+                field=error.field,
+                index=error.index,
+            ) from error
         check = trajectory.verify(problem.limits)
         if check.ok:
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())

@@ -43,6 +43,10 @@ SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig
 )
 # ... and with drives and RMS limits (``benchmarks.fuzz.with_drive``)
 SMALL_FUZZ += requests_for(seed=31, count=2, methods=("toppra", "socp", "ruckig"), drives=True)[:6]
+# ... and with payload ranges, audited on points of the box (``benchmarks.fuzz.with_payload``)
+SMALL_FUZZ += requests_for(seed=43, count=1, methods=("toppra", "socp", "ruckig"), payloads=True)[
+    :3
+]
 
 
 @pytest.mark.parametrize(
