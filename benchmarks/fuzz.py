@@ -1,11 +1,12 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
 ``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
-[--paths linear] [--starts]`` draws N requests per method (waypoints in a +-12 deg square, both
-models, both path kinds, torque limits from barely feasible to loose, velocity limits, with and
-without acceleration and jerk limits, random sample periods), plans each as the service does
-(``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
-returned samples (``--paths`` keeps only those path kinds of the same draw):
+[--paths linear] [--starts] [--drives] [--payloads]`` draws N requests per method (waypoints in
+a +-12 deg square, both models, both path kinds, torque limits from barely feasible to loose,
+velocity limits, with and without acceleration and jerk limits, random sample periods), plans
+each as the service does (``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a
+process pool), and audits the returned samples (``--paths`` keeps only those path kinds of the
+same draw):
 
 - torques recomputed from the returned platform states by ``planner.model.dynamics.actuator_torque``
   (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
@@ -28,6 +29,19 @@ speed it can take; counted as ``declined``, apart from refusals). Measured on 60
 (ruckig, collocation) take any start. The audit then also checks that the first returned
 sample is the start (START_POSITION_TOL, START_RATE_TOL; the acceleration too for the
 jerk-limited methods, which match it).
+
+With ``--drives`` every drawn request is also given, from a generator of its own (the draw of
+the rest stays the same), a drive (reflected inertia, viscous and Coulomb friction, the Coulomb
+term at most half the room between the route's static torque and the torque limit) and, for
+half of them, a duty cycle's dwell and an RMS limit of DRIVE_RMS_ROOM times the route's static
+torque plus the Coulomb friction (what a slow-down tends to, so one exists). The audit then
+recomputes the torque with the drive's terms from the returned rates, and checks
+``stats.rms_torque`` against the RMS limit and against the RMS of the returned samples
+(trapezoid rule, to RMS_AUDIT_TOL: the samples are coarse).
+
+With ``--payloads`` every drawn request's mass, radius and cog height are ranges below Table 1's
+values (the upper corner is Table 1, so the static torque is what the draw made feasible), and
+the audit checks the torque limits on PAYLOAD_POINTS^3 points of the box.
 
 Feasibility is known by construction: every limit but torque can be met by slowing down, and the
 torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
@@ -54,9 +68,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from benchmarks.fuzz_cases import EDGE_REQUESTS, REGRESSION_REQUESTS
 from planner.errors import PlannerError
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import forward_kinematics, inverse_kinematics, reachable
+from planner.model.mechanism import Mechanism
 from planner.path import make_path
 from planner.planners.path_problem import static_torque
 from planner.problem import PlanInput, PlanProblem
@@ -75,6 +91,10 @@ RATIO_TOL = 1.0 + LIMIT_TOLERANCE  # the guarantee: |value| / limit <= this
 SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned states
 IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
+DRIVE_RMS_ROOM = (1.3, 3.0)  # an RMS limit is drawn between these times static + Coulomb
+RMS_AUDIT_TOL = 0.05  # relative: stats.rms_torque against the trapezoid rule on the samples
+PAYLOAD_POINTS = 3  # per parameter: the box is audited on PAYLOAD_POINTS^3 points
+PAYLOAD_LOW = {"mass": 0.6, "radius": 0.8, "cog_height": 0.0}  # a range's low end, at least
 START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
 # The source plan's velocity limits, and its torque limits' room above the route's static
 # torque, are this share of the audited request's (module docstring)
@@ -83,155 +103,6 @@ START_POSITION_TOL = 1e-9  # [rad] the first sample's actuator angles against th
 START_RATE_TOL = 1e-6  # [rad/s], [rad/s^2] its rates (and, jerk-limited, accelerations)
 JERK_MATCHING = ("ruckig", "collocation")  # the methods that match a start's acceleration
 PATH_DECLINING = ("toppra", "socp")  # the methods that decline a start their path cannot take
-
-# Three cases (five requests) at the edge of the limit guarantee, appended to every run and
-# planned by the tests; each case says what it guards.
-EDGE_WAYPOINTS = [  # [deg] of the first request (and of the rounded-limit ones)
-    [-3.198, -3.964],
-    [7.18, 0.516],
-    [-4.996, 3.781],
-    [-10.271, 9.499],
-    [9.16, -11.116],
-]
-
-
-def _time_optimal(
-    method: str, model: str, waypoints: list[list[float]], torque: float, velocity: float
-) -> dict[str, Any]:
-    """A time-optimal request in degrees: ``torque`` [N m] and ``velocity`` [rad/s] limits."""
-    return {
-        "waypoints": waypoints,
-        "angle_unit": "deg",
-        "method": method,
-        "objective": "time",
-        "model": model,
-        "sample_period": 0.002,
-        "limits": {"torque": [torque] * 2, "velocity": [math.degrees(velocity)] * 2},
-    }
-
-
-EDGE_REQUESTS: list[dict[str, Any]] = [
-    # 1: the returned samples (every 0.002 s) keep the limits wherever the verification says so
-    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.913342122364414, 3.644272582848976),
-    _time_optimal(
-        "socp",
-        "paper",
-        [[-9.148, -1.942], [1.143, 6.31], [-1.869, -7.31], [6.122, -10.205], [-0.953, 1.203]],
-        1.3831484248852082,
-        3.214002293789769,
-    ),
-    # 2: the first with its limits rounded: still feasible, so both methods plan it, not refuse it
-    _time_optimal("toppra", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
-    _time_optimal("socp", "rigid_body", EDGE_WAYPOINTS, 3.91, 3.64),
-    # 3: ruckig where the platform-space line between the waypoints leaves the workspace: its
-    # motion does not follow that line, so it is planned, not refused
-    {
-        "waypoints": [[12, -44], [-6, -34]],
-        "angle_unit": "deg",
-        "method": "ruckig",
-        "mechanism": {
-            "alpha1": 30,
-            "alpha2": 35,
-            "beta": 40,
-            "mass": 5,
-            "radius": 0.15,
-            "cog_height": 0.01,
-        },
-        "limits": {
-            "torque": [0.8, 0.8],
-            "velocity": [171.887, 171.887],
-            "acceleration": [2000, 2000],
-            "jerk": [50000, 50000],
-        },
-    },
-]
-
-# Seeded draws that each reach one guard of the limit guarantee: the dense check's one-sided
-# values at a waypoint (the first, below); socp's fallback to the verified toppra plan where
-# Clarabel stops with InsufficientProgress (the next three); ruckig's stop chain where its
-# pass-through chain would exceed a static-torque limit (the last).
-REGRESSION_REQUESTS: list[dict[str, Any]] = [
-    # socp on a linear path: just after a waypoint the samples are 1 + 1.6e-6 of the torque limit
-    # unless the dense check takes each one-sided value there from its own piece
-    {
-        "waypoints": [
-            [-3.61, -5.221],
-            [-10.112, -4.538],
-            [1.596, -11.787],
-            [-5.952, -9.63],
-            [-5.42, -10.781],
-        ],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "rigid_body",
-        "path": "linear",
-        "limits": {
-            "torque": [1.0588128809344417, 1.078528948382991],
-            "velocity": [118.16139920732317, 118.16139920732317],
-        },
-        "sample_period": 0.002,
-        "time_limit": 60.0,
-    },
-    {
-        "waypoints": [[1.05, -6.622], [-6.673, -10.463], [2.532, 3.397], [-4.954, 7.268]],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "paper",
-        "path": "linear",
-        "limits": {
-            "torque": [1.0957567204826542, 1.0677940958155476],
-            "velocity": [66.68889026287907, 66.68889026287907],
-        },
-        "sample_period": 0.005,
-        "time_limit": 60.0,
-    },
-    {
-        "waypoints": [[3.35, 5.903], [-5.014, 4.782]],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "paper",
-        "path": "linear",
-        "limits": {
-            "torque": [0.3673451627766385, 0.37338475774449653],
-            "velocity": [248.95712752503613, 248.95712752503613],
-        },
-        "sample_period": 0.001,
-        "time_limit": 60.0,
-    },
-    {
-        "waypoints": [[-3.33, 4.283], [-1.493, -3.59]],
-        "angle_unit": "deg",
-        "method": "socp",
-        "objective": "time",
-        "model": "rigid_body",
-        "path": "linear",
-        "limits": {
-            "torque": [0.3708994411259365, 0.37176786070686085],
-            "velocity": [218.1745082003537, 218.1745082003537],
-        },
-        "sample_period": 0.002,
-        "time_limit": 60.0,
-    },
-    {
-        "waypoints": [[-6.213, -4.828], [9.458, -4.04], [-11.994, -8.11], [1.355, 2.458]],
-        "angle_unit": "deg",
-        "method": "ruckig",
-        "objective": "time",
-        "model": "paper",
-        "path": "linear",
-        "limits": {
-            "torque": [0.9723853236502322, 0.9681908476014409],
-            "velocity": [204.89660069735407, 204.89660069735407],
-            "acceleration": [3962.7113183179863, 3962.7113183179863],
-            "jerk": [80073.63908334507, 80073.63908334507],
-        },
-        "sample_period": 0.001,
-        "time_limit": 60.0,
-    },
-]
 
 
 def _route_static_torque(waypoints: FloatArray, method: str, model: str, kind: str) -> float:
@@ -291,6 +162,57 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
         "sample_period": float(rng.choice([0.001, 0.002, 0.005, 0.01])),
         "time_limit": TIME_LIMIT,
     }
+
+
+def with_drive(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """``request`` with a drive and, for half of them, an RMS limit over a duty cycle, feasible
+    by construction (module docstring)."""
+    waypoints = np.radians(np.asarray(request["waypoints"], dtype=float))
+    static = _route_static_torque(waypoints, request["method"], request["model"], request["path"])
+    torque = np.asarray(request["limits"]["torque"], dtype=float)
+    coulomb = rng.uniform(0.0, 0.5, 2) * np.maximum(torque - static, 0.0)
+    drive = {
+        "inertia": rng.uniform(0.0, 0.02, 2).tolist(),  # [kg m^2]
+        "viscous": rng.uniform(0.0, 0.1, 2).tolist(),  # [N m s/rad]
+        "coulomb": coulomb.tolist(),  # [N m]
+    }
+    out = {**request, "drive": drive}
+    if rng.uniform() < 0.5:
+        rms = (static + coulomb) * rng.uniform(*DRIVE_RMS_ROOM, 2)
+        out["limits"] = {**request["limits"], "rms_torque": rms.tolist()}
+        out["duty"] = {"dwell": float(rng.uniform(0.0, 1.0))}
+    return out
+
+
+def with_payload(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """``request`` with its mass, radius and cog height as ranges up to Table 1's values; one
+    with an RMS limit as it is (a plan refuses the two together)."""
+    if "rms_torque" in request["limits"]:
+        return request
+    table = Mechanism()
+    ranges = {
+        name: [float(getattr(table, name) * rng.uniform(low, 1.0)), float(getattr(table, name))]
+        for name, low in PAYLOAD_LOW.items()
+    }
+    return {**request, "mechanism": {**request.get("mechanism", {}), **ranges}}
+
+
+def _payload_problems(request: PlanInput, s: Any) -> list[str]:
+    """The torque limits on PAYLOAD_POINTS^3 points of the request's payload box."""
+    box = request.payload
+    if box is None:
+        return []
+    limit = np.asarray(request.limits.torque)
+    axes = [np.linspace(*box.interval(n, request.mech), PAYLOAD_POINTS) for n in PAYLOAD_LOW]
+    drive = request.drive.torque(s.theta_dot, s.theta_ddot)
+    worst = 0.0
+    for m, r, h in itertools.product(*axes):
+        mech = replace(request.mech, mass=float(m), radius=float(r), cog_height=float(h))
+        tau = actuator_torque(
+            s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
+        )
+        worst = max(worst, float((np.abs(tau + drive) / limit).max()))
+    return [] if worst <= RATIO_TOL else [f"torque reaches {worst:.9g} x its limit in the box"]
 
 
 def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None:
@@ -396,6 +318,10 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
         job.input.mode,
         job.input.gravity,
     )
+    inertia, viscous, coulomb = job.input.drive.as_arrays()
+    tau = tau + inertia * s.theta_ddot + viscous * s.theta_dot + coulomb * np.sign(s.theta_dot)
+    problems += _rms_problems(job.input, s, tau, result.stats.get("rms_torque"), worst)
+    problems += _payload_problems(job.input, s)
     if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
         problems.append(
             f"returned torque differs from the states' by {np.abs(tau - s.torque).max():.3g}"
@@ -453,13 +379,49 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def _rms_problems(
+    request: PlanInput, s: Any, tau: FloatArray, reported: Any, worst: dict[str, float]
+) -> list[str]:
+    """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
+    or off the RMS of the samples' torques ``tau`` (N, 2) [N m] (trapezoid rule, the end pose
+    held over the dwell) by more than RMS_AUDIT_TOL."""
+    if reported is None:
+        return ["stats.rms_torque is missing"]
+    rms = np.asarray(reported, dtype=float)
+    dwell = request.duty.dwell
+    zero = np.zeros((1, 2))
+    held = actuator_torque(
+        s.phi[-1:], zero, zero, request.model, request.mech, request.mode, request.gravity
+    )[0]
+    squares = np.sum(0.5 * np.diff(s.time)[:, None] * (tau[:-1] ** 2 + tau[1:] ** 2), axis=0)
+    sampled = np.sqrt((squares + held**2 * dwell) / (s.time[-1] + dwell))
+    problems = []
+    if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > RMS_AUDIT_TOL):
+        problems.append(f"stats.rms_torque {rms.tolist()} against the samples' {sampled.tolist()}")
+    bound = request.limits.rms_torque
+    if bound is not None:
+        ratio = float((rms / np.asarray(bound)).max())
+        worst["rms_torque"] = ratio
+        if ratio > RATIO_TOL:
+            problems.append(f"the RMS torque reaches {ratio:.9g} x its limit")
+    return problems
+
+
 def requests_for(
-    seed: int, count: int, methods: tuple[str, ...], starts: bool = False
+    seed: int,
+    count: int,
+    methods: tuple[str, ...],
+    starts: bool = False,
+    drives: bool = False,
+    payloads: bool = False,
 ) -> list[dict[str, Any]]:
     """``count`` feasible requests per method, seeded, then those of EDGE_REQUESTS; with
     ``starts``, each drawn with the share of its source plan to start from (``_start_share``),
-    and no edge requests."""
+    and no edge requests; with ``drives``, each with a drive and maybe an RMS limit
+    (``with_drive``), with ``payloads`` with payload ranges (``with_payload``), each from a
+    generator seeded apart."""
     rng = np.random.default_rng(seed)
+    drive_rng, payload_rng = np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])
     out: list[dict[str, Any]] = []
     for method in methods:
         made = 0
@@ -468,7 +430,9 @@ def requests_for(
             if request is not None:
                 if starts:
                     request["_start_share"] = float(rng.uniform(*START_SHARE))
-                out.append(request)
+                if drives:
+                    request = with_drive(request, drive_rng)
+                out.append(with_payload(request, payload_rng) if payloads else request)
                 made += 1
     return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
 
@@ -493,12 +457,16 @@ def run(
     workers: int,
     paths: tuple[str, ...] = PATH_KINDS,
     starts: bool = False,
+    drives: bool = False,
+    payloads: bool = False,
 ) -> dict[str, Any]:
     """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
     filtered: a part of a run can be repeated after a change that only that part can see);
     the report (plain data)."""
     drawn = [
-        r for r in requests_for(seed, count, methods, starts) if r.get("path", "spline") in paths
+        r
+        for r in requests_for(seed, count, methods, starts, drives, payloads)
+        if r.get("path", "spline") in paths
     ]
     started = time.perf_counter()
     if workers > 1:
@@ -538,6 +506,8 @@ def run(
             "methods": list(methods),
             "paths": list(paths),
             "starts": starts,
+            "drives": drives,
+            "payloads": payloads,
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -559,10 +529,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--starts", action="store_true", help="re-plans from states of the drawn requests' plans"
     )
+    parser.add_argument(
+        "--drives", action="store_true", help="each request with a drive, some with RMS limits"
+    )
+    parser.add_argument(
+        "--payloads", action="store_true", help="mass, radius and cog height as ranges"
+    )
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
     paths = tuple(k for k in args.paths.split(",") if k)
-    report = run(args.seed, args.count, methods, args.workers, paths, args.starts)
+    report = run(
+        args.seed, args.count, methods, args.workers, paths, args.starts, args.drives, args.payloads
+    )
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():

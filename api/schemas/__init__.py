@@ -17,21 +17,17 @@ from typing_extensions import TypeAliasType
 
 from api.limits import (
     DEFAULT_SAMPLE_PERIOD,
-    MAX_COG_HEIGHT,
     MAX_DURATION,
     MAX_EFFORT_WEIGHT,
-    MAX_GRAVITY,
     MAX_LIST_LENGTH,
-    MAX_MASS,
-    MAX_RADIUS,
     MAX_SAMPLE_PERIOD,
     MAX_TIME_LIMIT,
     MAX_WAYPOINTS,
-    MIN_MECHANISM_ANGLE,
     MIN_SAMPLE_PERIOD,
 )
 from api.schemas.actuators import PlanDrive, PlanDuty, PlanLimits
 from api.schemas.base import Number, _Request
+from api.schemas.mechanism import MechanismOverrides, PlanMechanism
 from planner.path import PathKind
 from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE, FallbackPolicy
 
@@ -57,6 +53,7 @@ __all__ = [
     "PlanDuty",
     "PlanFormat",
     "PlanLimits",
+    "PlanMechanism",
     "PlanRequest",
     "PlanResponse",
     "PlanStart",
@@ -98,36 +95,6 @@ OutMatrix = Annotated[
     tuple[OutPair, OutPair],
     WithJsonSchema({"type": "array", "items": _PAIR_SCHEMA, "minItems": 2, "maxItems": 2}),
 ]
-
-
-_MechanismAngle = Annotated[Number, Field(ge=MIN_MECHANISM_ANGLE, lt=90)]
-
-
-class MechanismOverrides(_Request):
-    """Any subset of the mechanism's parameters; the others keep their Table 1 values."""
-
-    # [1e-6, 90) holds in both units; the tighter (0, pi/2) rad is checked after conversion.
-    alpha1: _MechanismAngle | None = Field(
-        None, description="[angle_unit] lower (actuated) link angle, in (0, 90) deg, at least 1e-6"
-    )
-    alpha2: _MechanismAngle | None = Field(
-        None, description="[angle_unit] upper link angle, in (0, 90) deg, at least 1e-6"
-    )
-    beta: _MechanismAngle | None = Field(
-        None, description="[angle_unit] tilt of the actuator axes, in (0, 90) deg, at least 1e-6"
-    )
-    mass: Annotated[Number, Field(gt=0, le=MAX_MASS)] | None = Field(
-        None, description="[kg] platform mass"
-    )
-    radius: Annotated[Number, Field(gt=0, le=MAX_RADIUS)] | None = Field(
-        None, description="[m] platform (thin disk) radius"
-    )
-    cog_height: Annotated[Number, Field(ge=0, le=MAX_COG_HEIGHT)] | None = Field(
-        None, description="[m] height of the centre of gravity above the pivot"
-    )
-    gravity: Annotated[Number, Field(ge=0, le=MAX_GRAVITY)] | None = Field(
-        None, description="[m/s^2] magnitude of gravity, acting along -Z"
-    )
 
 
 class _MechanismRequest(_Request):
@@ -255,6 +222,11 @@ class PlanRequest(_BranchRequest):
         description="[1/(N^2 m^2)] weight of the integral of |tau|^2 dt in time_effort",
     )
     limits: PlanLimits
+    mechanism: PlanMechanism | None = Field(
+        None,
+        description="default: paper Table 1; mass, radius and cog_height may each be a range "
+        "[low, high]",
+    )
     model: ModelName = Field(PLAN_DEFAULTS["model"], description="dynamics model")
     drive: PlanDrive | None = Field(
         None,
@@ -435,6 +407,12 @@ class PlanVerification(BaseModel):
     )
     samples: int = Field(description="[-] states checked, the returned samples included")
     returned_samples: int = Field(description="[-] of those, the samples of this response")
+    worst_payload: list[dict[str, float]] | None = Field(
+        None,
+        description="only with a range of the mechanism's mass, radius or cog_height: per "
+        "actuator, the values {mass [kg], radius [m], cog_height [m]} in the ranges where its "
+        "torque is largest; the torque ratios are over the whole box",
+    )
 
 
 class PlanStats(BaseModel):
