@@ -31,6 +31,7 @@ from planner.planners.path_problem import (
     uniform_grid,
 )
 from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
+from planner.planners.start_grid import StartRefinement, refined_grid, start_refinement
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
@@ -131,9 +132,13 @@ def _explain_failure(
     )
 
 
-def grids_of(problem: PlanProblem, step: float) -> list[FloatArray]:
-    """The grid of every path piece for a largest interval of ``step`` [rad]."""
-    return [uniform_grid(piece, step) for piece in problem.geometry.pieces]
+def grids_of(
+    problem: PlanProblem, step: float, start: StartRefinement = StartRefinement()
+) -> list[FloatArray]:
+    """The grid of every path piece for a largest interval of ``step`` [rad], the first piece's
+    refined near a moving start by ``start`` (``planner.planners.start_grid``)."""
+    pieces = problem.geometry.pieces
+    return [refined_grid(pieces[0], step, start)] + [uniform_grid(p, step) for p in pieces[1:]]
 
 
 def mean_interval(grids: list[FloatArray]) -> float:
@@ -141,10 +146,14 @@ def mean_interval(grids: list[FloatArray]) -> float:
     return float(sum(g[-1] - g[0] for g in grids) / sum(len(g) - 1 for g in grids))
 
 
-def grids_for_interval(problem: PlanProblem, target: float) -> tuple[float, list[FloatArray]]:
+def grids_for_interval(
+    problem: PlanProblem, target: float, start: StartRefinement = StartRefinement()
+) -> tuple[float, float, list[FloatArray]]:
     """The largest nominal step [rad] whose grids' mean interval is at most ``target`` [rad],
-    and those grids. Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the mean
-    interval is below the nominal step; a few rescalings find it."""
+    that mean interval, and the grids refined near the start by ``start`` (``grids_of``).
+    Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the mean interval is below
+    the nominal step; a few rescalings find it. The mean interval is the uniform grids': the
+    refinement near a start is the same on every grid, so the duration converges with the rest."""
     step = target
     grids = grids_of(problem, step)
     for _ in range(GRID_SEARCH_ROUNDS):
@@ -153,7 +162,7 @@ def grids_for_interval(problem: PlanProblem, target: float) -> tuple[float, list
             break
         step *= target / mean
         grids = grids_of(problem, step)
-    return step, grids
+    return step, mean_interval(grids), grids_of(problem, step, start)
 
 
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
@@ -241,15 +250,16 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     check_rest_points(problem)
     deadline = problem.deadline
     started = time.perf_counter()
+    start = start_refinement(problem)
     levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
     coarse = GRID_STEP
     for target in (GRID_STEP, GRID_STEP / 2):
         deadline.check("toppra's coarse grids")
         # the second level halves the mean interval, whatever short pieces do to the step
-        _, grids = grids_for_interval(problem, min(target, 0.5 * coarse) if levels else target)
+        target = min(target, 0.5 * coarse) if levels else target
+        _, coarse, grids = grids_for_interval(problem, target, start)
         timings = solve_on_grids(problem, grids, problem.limits)
-        coarse = mean_interval(grids)
         levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
     chosen: Trajectory | None = None
@@ -257,8 +267,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
-        step, grids = grids_for_interval(problem, target)
-        interval = mean_interval(grids)
+        step, interval, grids = grids_for_interval(problem, target, start)
         predicted = excess * (interval / coarse) ** 2
         factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 

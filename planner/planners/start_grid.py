@@ -1,0 +1,115 @@
+"""The grid near a moving start: fine enough that the start's path speed is a speed it takes.
+
+TOPP-RA's discretisation (``planner.planners.reachability``) holds u constant over an interval
+and imposes every limit at both of its ends, so its controllable sets are inside the exact ones,
+by an amount of the order of the interval: on a 0.02 rad grid the fastest speed a path can be
+entered at comes out 1-10% below its limit (that limit is what the grid converges to). A plan
+from rest starts inside its sets anyway and only gets a little slower. A plan from a moving
+start must take the speed it is given: a robot that was moving within the limits, on a path
+that can carry it on, is at a speed near its braking boundary, which the coarse grid cuts off.
+
+So where the start's squared speed is outside the first set, the intervals that matter are made
+finer: those from the start up to where the hardest braking the limits allow from that speed
+meets the controllable sets, or stops meeting the limits (``braking_reach``). They are halved
+until the first set takes the start START_AIM inside its boundary (room for the limits' later
+tightening between gridpoints), at most START_REFINEMENTS times. The result is a
+``StartRefinement`` (a stretch [0, reach] and its largest interval), which every grid of the
+plan keeps (``refined_grid``), whatever its step elsewhere. A start still outside the finest
+sets is one the path cannot take (the planner says so, with the largest speed it can).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from planner.path import PathPiece
+from planner.planners.path_problem import GRID_STEP, grid_data, uniform_grid
+from planner.planners.reachability import controllable_sets, u_bound_rows
+from planner.problem import PlanProblem
+
+__all__ = ["START_AIM", "StartRefinement", "refined_grid", "start_refinement"]
+
+FloatArray = NDArray[np.float64]
+
+START_REFINEMENTS = 8  # halvings of the intervals near the start at the most (GRID_STEP / 256)
+# [-] relative: the start's squared speed is refined to lie this far inside the first set, room
+# for the limits' tightening for their rise between gridpoints (1e-5 to 1e-4)
+START_AIM = 1e-3
+
+
+@dataclass(frozen=True)
+class StartRefinement:
+    """The first piece's grid from its start to ``reach`` [rad] has intervals of at most
+    ``step`` [rad] (a step of inf, or a reach of 0: no refinement)."""
+
+    reach: float = 0.0
+    step: float = math.inf
+
+
+def refined_grid(piece: PathPiece, step: float, refinement: StartRefinement) -> FloatArray:
+    """``uniform_grid(piece, step)`` with each of its intervals up to the first gridpoint at or
+    after ``refinement.reach`` cut into equal intervals of at most ``refinement.step``: the same
+    gridpoints (every waypoint among them) and more near the start."""
+    grid = uniform_grid(piece, step)
+    if refinement.reach <= 0.0 or refinement.step >= step:
+        return grid
+    last = min(int(np.searchsorted(grid, refinement.reach * (1.0 - 1e-12))), len(grid) - 1)
+    lengths = np.diff(grid[: last + 1])
+    counts = np.maximum(1, np.ceil(lengths / refinement.step * (1.0 - 1e-12)).astype(int))
+    head = [a + np.arange(n) / n * d for a, n, d in zip(grid[:last], counts, lengths, strict=True)]
+    return np.concatenate([*head, grid[last:]])
+
+
+def start_refinement(problem: PlanProblem) -> StartRefinement:
+    """The refinement near ``problem``'s start that its first piece's sets need to take the
+    start's speed (module docstring); none for a start at rest."""
+    x0, x1 = problem.boundary_speeds()[0]
+    if x0 == 0.0:
+        return StartRefinement()
+    piece, apath = problem.geometry.pieces[0], problem.actuator_paths()[0]
+    aim = x0 * (1.0 + START_AIM)
+    refinement = StartRefinement()
+    for round_ in range(START_REFINEMENTS + 1):
+        grid = refined_grid(piece, GRID_STEP, refinement)
+        data = grid_data(apath, grid)
+        rows = u_bound_rows(data, problem.limits)
+        sets = controllable_sets(data, problem.limits, x1, rows)
+        if sets is None or aim <= sets[0, 1] or round_ == START_REFINEMENTS:
+            return refinement
+        j = _braking_reach(2.0 * np.diff(grid), *rows, sets[:, 1], aim)
+        head = float(np.diff(grid[: j + 1]).max())
+        refinement = StartRefinement(
+            max(refinement.reach, float(grid[j])), 0.5 * min(refinement.step, head)
+        )
+    return refinement
+
+
+@njit(cache=True)
+def _braking_reach(
+    two_delta: FloatArray,
+    lo_p: FloatArray,
+    q: FloatArray,
+    up_p: FloatArray,
+    k_hi: FloatArray,
+    x0: float,
+) -> int:
+    """The first gridpoint where the hardest braking from x0 that the rows allow is inside the
+    controllable set (x <= ``k_hi``), or the last one it reaches within the limits. ``two_delta``
+    (N,) = 2 delta_i; ``lo_p``, ``q``, ``up_p`` (N, R): ``reachability.u_bound_rows``."""
+    x = x0
+    for i in range(len(two_delta)):
+        u_lo, u_hi = -math.inf, math.inf
+        for r in range(lo_p.shape[1]):
+            u_hi = min(u_hi, up_p[i, r] - q[i, r] * x)
+            u_lo = max(u_lo, lo_p[i, r] - q[i, r] * x)
+        if u_hi < u_lo:
+            return max(i, 1)
+        x = max(x + two_delta[i] * u_lo, 0.0)
+        if x <= k_hi[i + 1]:
+            return i + 1
+    return len(two_delta)
