@@ -1,8 +1,9 @@
 """Geometric paths through platform-orientation waypoints, and their actuator images.
 
 A path ``phi(s)`` [rad] is parameterised by cumulative chord length ``s`` [rad] between the
-waypoints. ``"spline"`` is a C2 cubic spline through all waypoints (natural end conditions; periodic
-when the last waypoint repeats the first); ``"linear"`` is straight segments, and the motion stops
+waypoints (a spline from a moving start: chord length times its lead, ``PathStart``).
+``"spline"`` is a C2 cubic spline through all waypoints (natural end conditions; periodic when
+the last waypoint repeats the first); ``"linear"`` is straight segments, and the motion stops
 at every interior waypoint, so a linear path is planned as one smooth piece per segment.
 """
 
@@ -44,8 +45,9 @@ PATH_KINDS: tuple[PathKind, ...] = ("spline", "linear")
 DUPLICATE_TOL = 1e-9  # [rad] consecutive waypoints closer than this are duplicates
 DENSE_CHECK_STEP = 1e-3  # [rad] of path length between workspace checks
 MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
-# A spline that must leave its start with a given first and second derivative gets one more
-# breakpoint, this share of the way to the first waypoint (module docstring of PathStart)
+# A spline from a moving start is parameterised by chord length times a lead in this range
+# [-], or else gets one more breakpoint, this share of the way to the first waypoint (PathStart)
+LEAD_RANGE = (0.1, 10.0)
 START_BREAK_SHARE = 0.25
 
 
@@ -54,17 +56,28 @@ class PathStart:
     """Where a path begins when the robot is already moving, matched to second order.
 
     ``pose`` (2,) [rad]; ``tangent`` (2,), a unit vector: the path's first derivative at its
-    start, the direction of the platform's velocity; ``curvature`` (2,) [1/rad]: its second
-    derivative there, normal to the tangent. With ``phi_dot = tangent * s_dot`` and ``phi_ddot =
-    tangent * s_ddot + curvature * s_dot^2`` the path reproduces a moving platform's velocity
-    and acceleration at ``s_dot = |phi_dot|``, ``s_ddot = tangent . phi_ddot`` exactly, so its
-    torque there too: the state a verified plan was in stays within the limits on the new path.
+    start, the direction of the platform's velocity; ``curvature`` (2,) [1/rad], normal to the
+    tangent: the normal part of the path's second derivative there (its tangential part ``mu
+    tangent`` only shifts the path acceleration). With ``phi_dot = tangent * s_dot`` and
+    ``phi_ddot = phi'' s_dot^2 + tangent * s_ddot`` the path reproduces a moving platform's
+    velocity and acceleration at ``s_dot = |phi_dot|``, ``s_ddot = tangent . phi_ddot - mu
+    s_dot^2`` exactly, so its torque there too: the state a verified plan was in stays within
+    the limits on the new path.
 
-    A spline gets the two conditions at its start from one extra breakpoint, START_BREAK_SHARE
-    of the way to the first waypoint, placed (a 2 x 2 linear solve: the spline is linear in its
-    points) where the second derivative comes out as ``curvature``; its first derivative is
-    clamped to ``tangent``, its far end natural. A linear path's first piece is the cubic with
-    both conditions at its start. At rest (no tangent), the path's start is natural.
+    A spline is the one through the start pose and the targets, natural at its far end, that
+    leaves along ``tangent``, parameterised by chord length scaled by a lead ``lambda``: on the
+    chord knots its first derivative at the start is ``lambda tangent``, and lambda is the root
+    (nearest 1) of the quadratic that makes the normal part of its second derivative
+    ``curvature`` (the spline is linear in its end derivative). A larger lead carries the path
+    further along the platform's velocity before it bends to the targets, as the path the
+    platform was on did: a spline that came through these targets before is one of this family
+    (it has no other breakpoint than its waypoints). Where no lead in LEAD_RANGE does it, or
+    that spline leaves the workspace, the spline gets the two conditions at its start from one
+    extra breakpoint, START_BREAK_SHARE of the way to the first waypoint, placed (a 2 x 2
+    linear solve: the spline is linear in its points) where the second derivative comes out as
+    ``curvature``; its first derivative clamped to ``tangent``. A linear path's first piece is
+    the cubic with both conditions at its start. At rest (no tangent), the path's start is
+    natural.
     """
 
     pose: FloatArray
@@ -169,9 +182,16 @@ def make_path(
             points[-1] = points[0]
         if moving:
             assert start is not None
-            curve: PPoly = _spline_leaving(knots, points, start)
-        else:
-            curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
+            return _first_inside(
+                [
+                    Path(points, "spline", (PathPiece(curve, at, -offset),))
+                    for curve, at in _splines_leaving(knots, points, start)
+                ],
+                mech,
+                mode,
+                check_workspace,
+            )
+        curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
         pieces: tuple[PathPiece, ...] = (PathPiece(curve, knots, -offset),)
     else:
         pieces = tuple(
@@ -190,9 +210,68 @@ def make_path(
     return path
 
 
-def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
+def _first_inside(
+    candidates: list[Path], mech: Mechanism, mode: WorkingMode, check_workspace: bool
+) -> Path:
+    """The first of ``candidates`` inside the workspace (without ``check_workspace``: the
+    first); the last one's Unreachable if none is."""
+    for k, path in enumerate(candidates):
+        if not check_workspace:
+            return path
+        try:
+            _check_inside_workspace(path, mech, mode)
+        except Unreachable:
+            if k == len(candidates) - 1:
+                raise
+            continue
+        return path
+    raise AssertionError("no candidate path")  # pragma: no cover - candidates is never empty
+
+
+def _splines_leaving(
+    knots: FloatArray, points: FloatArray, start: PathStart
+) -> list[tuple[PPoly, FloatArray]]:
+    """The splines through ``points`` (K, 2) that leave with ``start``'s tangent and curvature,
+    each with the knots [rad] of ``points`` on it, preferred first (PathStart): on the chord
+    ``knots`` (K,) scaled by the lead, where one is in LEAD_RANGE; with an extra breakpoint."""
+    extra = (_spline_with_break(knots, points, start), knots)
+    lead = _lead(knots, points, start)
+    if lead is None:
+        return [extra]
+    ends = ((1, start.tangent), (2, np.zeros(2)))
+    return [(CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead), extra]
+
+
+def _lead(knots: FloatArray, points: FloatArray, start: PathStart) -> float | None:
+    """The lead lambda in LEAD_RANGE nearest 1 (by ratio) at which the spline through
+    ``points`` on ``knots``, leaving with first derivative ``lambda tangent`` and natural at its
+    far end, has a second derivative at 0 whose normal part is ``start.curvature``; None if
+    there is none. That normal part is ``p + q lambda`` (the spline is linear in its end
+    derivative), the curvature's ``k lambda^2``: a quadratic."""
+    assert start.tangent is not None and start.curvature is not None
+    tangent = start.tangent
+    normal = np.array([-tangent[1], tangent[0]])
+
+    def bend(lead: float) -> float:
+        ends = ((1, lead * tangent), (2, np.zeros(2)))
+        return float(CubicSpline(knots, points, axis=0, bc_type=ends)(0.0, 2) @ normal)
+
+    p = bend(0.0)
+    q = bend(1.0) - p
+    k = float(start.curvature @ normal)
+    roots = np.roots([k, -q, -p]) if k != 0.0 else np.roots([-q, -p])
+    leads = [
+        float(r.real)
+        for r in np.atleast_1d(roots)
+        if abs(r.imag) <= 1e-12 * abs(r) and LEAD_RANGE[0] <= r.real <= LEAD_RANGE[1]
+    ]
+    return min(leads, key=lambda lead: abs(np.log(lead))) if leads else None
+
+
+def _spline_with_break(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
     """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
-    derivatives at s = 0 are ``start.tangent`` and ``start.curvature`` (PathStart)."""
+    derivatives at s = 0 are ``start.tangent`` and ``start.curvature``, from an extra
+    breakpoint (PathStart)."""
     assert start.tangent is not None and start.curvature is not None
     h = START_BREAK_SHARE * knots[1]
     breaks = np.concatenate([[0.0, h], knots[1:]])

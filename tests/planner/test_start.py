@@ -84,7 +84,9 @@ def test_the_path_leaves_the_start_with_its_tangent_and_curvature(kind: str, ben
     phi, dphi, ddphi = first.evaluate(np.array([0.0]))
     np.testing.assert_allclose(phi[0], start, atol=1e-15)
     np.testing.assert_allclose(dphi[0], tangent, atol=1e-12)
-    np.testing.assert_allclose(ddphi[0], curvature, atol=1e-9 * (1 + abs(bend)))
+    # the second derivative's normal part (its tangential part only shifts s_ddot)
+    normal = ddphi[0] - float(ddphi[0] @ tangent) * tangent
+    np.testing.assert_allclose(normal, curvature, atol=1e-9 * (1 + abs(bend)))
     # C2 everywhere inside the piece: the values from both sides of every breakpoint agree
     breaks = first.spline.x[1:-1]
     for order in (0, 1, 2):
