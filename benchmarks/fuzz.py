@@ -62,7 +62,16 @@ from planner.planners.path_problem import static_torque
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
-__all__ = ["EDGE_REQUESTS", "REGRESSION_REQUESTS", "audit", "main", "random_request", "run"]
+__all__ = [
+    "EDGE_REQUESTS",
+    "REGRESSION_REQUESTS",
+    "audit",
+    "audit_drawn",
+    "main",
+    "random_request",
+    "run",
+    "start_request",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -473,7 +482,7 @@ def requests_for(
     return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
 
 
-def _audit_drawn(drawn: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+def audit_drawn(drawn: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     """The request audited for ``drawn`` (its start re-plan, if it has a start share) and its
     audit; a source the planner refuses is a refusal of its own."""
     share = drawn.get("_start_share")
@@ -503,9 +512,9 @@ def run(
     started = time.perf_counter()
     if workers > 1:
         with ProcessPoolExecutor(workers) as pool:
-            pairs = list(pool.map(_audit_drawn, drawn, chunksize=4))
+            pairs = list(pool.map(audit_drawn, drawn, chunksize=4))
     else:
-        pairs = [_audit_drawn(r) for r in drawn]
+        pairs = [audit_drawn(r) for r in drawn]
     requests = [request for request, _ in pairs]
     audits = [audited for _, audited in pairs]
     summary: dict[str, Any] = {}

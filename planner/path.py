@@ -69,9 +69,10 @@ class PathStart:
     chord knots its first derivative at the start is ``lambda tangent``, and lambda is the root
     (nearest 1) of the quadratic that makes the normal part of its second derivative
     ``curvature`` (the spline is linear in its end derivative). A larger lead carries the path
-    further along the platform's velocity before it bends to the targets, as the path the
-    platform was on did: a spline that came through these targets before is one of this family
-    (it has no other breakpoint than its waypoints). Where no lead in LEAD_RANGE does it, or
+    further along the platform's velocity before it bends to the targets. The rest of a spline
+    the platform came along through these targets has the same form (clamped, natural, no
+    breakpoint but the waypoints), only its first interval is what was left of its own, not the
+    chord from the start: the new path stays close to it. Where no lead in LEAD_RANGE does it, or
     that spline leaves the workspace, the spline gets the two conditions at its start from one
     extra breakpoint, START_BREAK_SHARE of the way to the first waypoint, placed (a 2 x 2
     linear solve: the spline is linear in its points) where the second derivative comes out as

@@ -15,7 +15,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from benchmarks.fuzz import EDGE_REQUESTS, REGRESSION_REQUESTS, audit, requests_for
+from benchmarks.fuzz import (
+    EDGE_REQUESTS,
+    REGRESSION_REQUESTS,
+    audit,
+    audit_drawn,
+    requests_for,
+)
 from planner import InvalidInput, Mechanism, SolverFailed, SolverTimeout, Unreachable
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
@@ -48,6 +54,20 @@ SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig
 )
 def test_seeded_random_requests_pass_the_audit(request_body: dict[str, Any]) -> None:
     result = audit(request_body)
+    assert result["status"] == "ok", result
+
+
+# seeded re-plans from states of valid plans (benchmarks.fuzz --starts), for every method
+SMALL_START_FUZZ = requests_for(seed=21, count=2, methods=("toppra", "socp", "ruckig"), starts=True)
+SMALL_START_FUZZ += requests_for(seed=21, count=1, methods=("collocation",), starts=True)
+
+
+@pytest.mark.parametrize("drawn", SMALL_START_FUZZ, ids=lambda r: r["method"])
+def test_seeded_starts_from_valid_plans_are_planned_within_the_limits(
+    drawn: dict[str, Any],
+) -> None:
+    request, result = audit_drawn(drawn)
+    assert "start" in request
     assert result["status"] == "ok", result
 
 
