@@ -317,7 +317,10 @@ def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None
     limits = job.input.limits
     torque = tuple(static + SOURCE_ROOM * (tau - static) for tau in limits.torque)
     velocity = tuple(SOURCE_ROOM * v for v in limits.velocity)
-    room = replace(limits, torque=torque, velocity=velocity)
+    acceleration = (
+        None if limits.acceleration is None else tuple(SOURCE_ROOM * a for a in limits.acceleration)
+    )
+    room = replace(limits, torque=torque, velocity=velocity, acceleration=acceleration)
     try:
         trajectory = plan(replace(job.input, limits=room))
     except PlannerError:

@@ -36,6 +36,7 @@ __all__ = [
     "PathPiece",
     "PathStart",
     "make_path",
+    "start_paths",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -46,9 +47,11 @@ DUPLICATE_TOL = 1e-9  # [rad] consecutive waypoints closer than this are duplica
 DENSE_CHECK_STEP = 1e-3  # [rad] of path length between workspace checks
 MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
 # A spline from a moving start is parameterised by chord length times a lead in this range
-# [-], or else gets one more breakpoint, this share of the way to the first waypoint (PathStart)
+# [-], or gets one more breakpoint, one of these shares of the way to the first waypoint
+# (PathStart)
 LEAD_RANGE = (0.1, 10.0)
-START_BREAK_SHARE = 0.25
+LEAD_TOL = 1e-9  # [1/rad] a lead whose curvature misses the start's by less meets it
+START_BREAK_SHARES = (0.25, 0.5, 0.75)
 
 
 @dataclass(frozen=True)
@@ -64,21 +67,22 @@ class PathStart:
     s_dot^2`` exactly, so its torque there too: the state a verified plan was in stays within
     the limits on the new path.
 
-    A spline is the one through the start pose and the targets, natural at its far end, that
+    A spline is one through the start pose and the targets, natural at its far end, that
     leaves along ``tangent``, parameterised by chord length scaled by a lead ``lambda``: on the
-    chord knots its first derivative at the start is ``lambda tangent``, and lambda is the root
-    (nearest 1) of the quadratic that makes the normal part of its second derivative
-    ``curvature`` (the spline is linear in its end derivative). A larger lead carries the path
-    further along the platform's velocity before it bends to the targets. The rest of a spline
-    the platform came along through these targets has the same form (clamped, natural, no
-    breakpoint but the waypoints), only its first interval is what was left of its own, not the
-    chord from the start: the new path stays close to it. Where no lead in LEAD_RANGE does it, or
-    that spline leaves the workspace, the spline gets the two conditions at its start from one
-    extra breakpoint, START_BREAK_SHARE of the way to the first waypoint, placed (a 2 x 2
+    chord knots its first derivative at the start is ``lambda tangent``, and lambda is a root
+    of the quadratic that makes the normal part of its second derivative ``curvature`` (the
+    spline is linear in its end derivative). A larger lead carries the path further along the
+    platform's velocity before it bends to the targets. The rest of a spline the platform came
+    along through these targets has the same form (clamped, natural, no breakpoint but the
+    waypoints), only its first interval is what was left of its own, not the chord from the
+    start. After the roots in LEAD_RANGE (nearest 1 first: 1 itself where the start is straight
+    and the targets in line) come the splines that get the two conditions from one extra
+    breakpoint, at each of START_BREAK_SHARES of the way to the first waypoint, placed (a 2 x 2
     linear solve: the spline is linear in its points) where the second derivative comes out as
-    ``curvature``; its first derivative clamped to ``tangent``. A linear path's first piece is
-    the cubic with both conditions at its start. At rest (no tangent), the path's start is
-    natural.
+    ``curvature``, the first clamped to ``tangent``. ``make_path`` builds the first of them
+    inside the workspace, ``start_paths`` lists them all (a path method tries the next where it
+    cannot take the start on one). A linear path's first piece is the cubic with both
+    conditions at its start. At rest (no tangent), the path's start is natural.
     """
 
     pose: FloatArray
@@ -151,13 +155,50 @@ def make_path(
     """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
 
     ``start``: a pose before the waypoints where the path begins, with the direction and
-    curvature it leaves in (a moving robot's: ``PathStart``); otherwise the ends are natural.
-    Rejects fewer than 2 poses, non-finite values, waypoints outside the workspace,
-    consecutive duplicates, and (with ``check_workspace``) a path that leaves the workspace
-    between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment and the
-    index in ``waypoints`` (segment k ends at waypoint k; with a start, segment 0 leaves it). A
-    method that does not follow the path (ruckig) checks its own motion instead.
+    curvature it leaves in (a moving robot's: ``PathStart``; the preferred of ``start_paths``);
+    otherwise the ends are natural. Rejects fewer than 2 poses, non-finite values, waypoints
+    outside the workspace, consecutive duplicates, and (with ``check_workspace``) a path that
+    leaves the workspace between waypoints (checked every DENSE_CHECK_STEP of length), naming
+    the segment and the index in ``waypoints`` (segment k ends at waypoint k; with a start,
+    segment 0 leaves it). A method that does not follow the path (ruckig) checks its own
+    motion instead.
     """
+    return start_paths(waypoints, kind, mech, mode, check_workspace, start)[0]
+
+
+def start_paths(
+    waypoints: object,
+    kind: str = "spline",
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    check_workspace: bool = True,
+    start: PathStart | None = None,
+) -> list[Path]:
+    """Every path ``make_path`` may build (one, but from a moving start along a spline each
+    that leaves it as ``PathStart`` says, preferred first), those inside the workspace with
+    ``check_workspace``; raises as ``make_path`` does, the preferred path's Unreachable where
+    none is inside."""
+    candidates = _candidates(waypoints, kind, mech, mode, start)
+    if not check_workspace:
+        return candidates
+    inside, first_error = [], None
+    for path in candidates:
+        try:
+            _check_inside_workspace(path, mech, mode)
+        except Unreachable as error:
+            first_error = first_error or error
+            continue
+        inside.append(path)
+    if not inside:
+        assert first_error is not None
+        raise first_error
+    return inside
+
+
+def _candidates(
+    waypoints: object, kind: str, mech: Mechanism, mode: WorkingMode, start: PathStart | None
+) -> list[Path]:
+    """The paths of ``start_paths``, unchecked against the workspace."""
     if kind not in PATH_KINDS:
         raise InvalidInput(
             f"unknown path {kind!r}: choose one of {', '.join(PATH_KINDS)}", field="path"
@@ -183,50 +224,23 @@ def make_path(
             points[-1] = points[0]
         if moving:
             assert start is not None
-            return _first_inside(
-                [
-                    Path(points, "spline", (PathPiece(curve, at, -offset),))
-                    for curve, at in _splines_leaving(knots, points, start)
-                ],
-                mech,
-                mode,
-                check_workspace,
-            )
+            return [
+                Path(points, "spline", (PathPiece(curve, at, -offset),))
+                for curve, at in _splines_leaving(knots, points, start)
+            ]
         curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
-        pieces: tuple[PathPiece, ...] = (PathPiece(curve, knots, -offset),)
-    else:
-        pieces = tuple(
-            PathPiece(
-                _cubic_leaving(chords[0], points[0], points[1], start)
-                if i == 0 and moving and start is not None
-                else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
-                np.array([0.0, chords[i]]),
-                i - offset,
-            )
-            for i in range(len(chords))
+        return [Path(points, "spline", (PathPiece(curve, knots, -offset),))]
+    pieces = tuple(
+        PathPiece(
+            _cubic_leaving(chords[0], points[0], points[1], start)
+            if i == 0 and moving and start is not None
+            else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+            np.array([0.0, chords[i]]),
+            i - offset,
         )
-    path = Path(waypoints=points, kind=kind, pieces=pieces)
-    if check_workspace:
-        _check_inside_workspace(path, mech, mode)
-    return path
-
-
-def _first_inside(
-    candidates: list[Path], mech: Mechanism, mode: WorkingMode, check_workspace: bool
-) -> Path:
-    """The first of ``candidates`` inside the workspace (without ``check_workspace``: the
-    first); the last one's Unreachable if none is."""
-    for k, path in enumerate(candidates):
-        if not check_workspace:
-            return path
-        try:
-            _check_inside_workspace(path, mech, mode)
-        except Unreachable:
-            if k == len(candidates) - 1:
-                raise
-            continue
-        return path
-    raise AssertionError("no candidate path")  # pragma: no cover - candidates is never empty
+        for i in range(len(chords))
+    )
+    return [Path(waypoints=points, kind="linear", pieces=pieces)]
 
 
 def _splines_leaving(
@@ -234,21 +248,26 @@ def _splines_leaving(
 ) -> list[tuple[PPoly, FloatArray]]:
     """The splines through ``points`` (K, 2) that leave with ``start``'s tangent and curvature,
     each with the knots [rad] of ``points`` on it, preferred first (PathStart): on the chord
-    ``knots`` (K,) scaled by the lead, where one is in LEAD_RANGE; with an extra breakpoint."""
-    extra = (_spline_with_break(knots, points, start), knots)
-    lead = _lead(knots, points, start)
-    if lead is None:
-        return [extra]
+    ``knots`` (K,) scaled by each lead in LEAD_RANGE, nearest 1 first; then with an extra
+    breakpoint at each of START_BREAK_SHARES."""
+    assert start.tangent is not None
     ends = ((1, start.tangent), (2, np.zeros(2)))
-    return [(CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead), extra]
+    leads = [
+        (CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead)
+        for lead in _leads(knots, points, start)
+    ]
+    breaks = [
+        (_spline_with_break(knots, points, start, share), knots) for share in START_BREAK_SHARES
+    ]
+    return leads + breaks
 
 
-def _lead(knots: FloatArray, points: FloatArray, start: PathStart) -> float | None:
-    """The lead lambda in LEAD_RANGE nearest 1 (by ratio) at which the spline through
+def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[float]:
+    """The leads lambda in LEAD_RANGE, nearest 1 (by ratio) first, at which the spline through
     ``points`` on ``knots``, leaving with first derivative ``lambda tangent`` and natural at its
-    far end, has a second derivative at 0 whose normal part is ``start.curvature``; None if
-    there is none. That normal part is ``p + q lambda`` (the spline is linear in its end
-    derivative), the curvature's ``k lambda^2``: a quadratic."""
+    far end, has a second derivative at 0 whose normal part is ``start.curvature``. That normal
+    part is ``p + q lambda`` (the spline is linear in its end derivative), the curvature's
+    ``k lambda^2``: a quadratic."""
     assert start.tangent is not None and start.curvature is not None
     tangent = start.tangent
     normal = np.array([-tangent[1], tangent[0]])
@@ -260,21 +279,27 @@ def _lead(knots: FloatArray, points: FloatArray, start: PathStart) -> float | No
     p = bend(0.0)
     q = bend(1.0) - p
     k = float(start.curvature @ normal)
+    # nearly straight (the targets in line with the tangent, no curvature): every lead meets
+    # the curvature to rounding, and the roots are noise; 1 is the chord-length spline
+    if abs(k - q - p) <= LEAD_TOL * (1.0 + abs(k)):
+        return [1.0]
     roots = np.roots([k, -q, -p]) if k != 0.0 else np.roots([-q, -p])
     leads = [
         float(r.real)
         for r in np.atleast_1d(roots)
         if abs(r.imag) <= 1e-12 * abs(r) and LEAD_RANGE[0] <= r.real <= LEAD_RANGE[1]
     ]
-    return min(leads, key=lambda lead: abs(np.log(lead))) if leads else None
+    return sorted(leads, key=lambda lead: abs(np.log(lead)))
 
 
-def _spline_with_break(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
+def _spline_with_break(
+    knots: FloatArray, points: FloatArray, start: PathStart, share: float
+) -> PPoly:
     """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
     derivatives at s = 0 are ``start.tangent`` and ``start.curvature``, from an extra
-    breakpoint (PathStart)."""
+    breakpoint ``share`` of the way to the first waypoint (PathStart)."""
     assert start.tangent is not None and start.curvature is not None
-    h = START_BREAK_SHARE * knots[1]
+    h = share * knots[1]
     breaks = np.concatenate([[0.0, h], knots[1:]])
 
     ends = ((1, start.tangent), (2, np.zeros(2)))

@@ -13,8 +13,8 @@ finer: those from the start up to where the hardest braking the limits allow fro
 meets the controllable sets, or stops meeting the limits (``braking_reach``). They are halved
 until the first set takes the start START_AIM inside its boundary (room for the limits' later
 tightening between gridpoints), at most START_REFINEMENTS times. The result is a
-``StartRefinement`` (a stretch [0, reach] and its largest interval), which every grid of the
-plan keeps (``refined_grid``), whatever its step elsewhere. A start still outside the finest
+``StartRefinement`` (a stretch [0, reach] and its largest interval) of each grid the plan
+solves (``refined_grid``). A start still outside the finest
 sets is one the path cannot take (the planner says so, with the largest speed it can).
 """
 
@@ -36,7 +36,7 @@ __all__ = ["START_AIM", "StartRefinement", "refined_grid", "start_refinement"]
 
 FloatArray = NDArray[np.float64]
 
-START_REFINEMENTS = 8  # halvings of the intervals near the start at the most (GRID_STEP / 256)
+START_REFINEMENTS = 8  # halvings of the intervals near the start at the most (step / 256)
 # [-] relative: the start's squared speed is refined to lie this far inside the first set, room
 # for the limits' tightening for their rise between gridpoints (1e-5 to 1e-4)
 START_AIM = 1e-3
@@ -65,9 +65,11 @@ def refined_grid(piece: PathPiece, step: float, refinement: StartRefinement) -> 
     return np.concatenate([*head, grid[last:]])
 
 
-def start_refinement(problem: PlanProblem) -> StartRefinement:
-    """The refinement near ``problem``'s start that its first piece's sets need to take the
-    start's speed (module docstring); none for a start at rest."""
+def start_refinement(problem: PlanProblem, step: float = GRID_STEP) -> StartRefinement:
+    """The refinement near ``problem``'s start that the sets of its first piece's grid of
+    ``step`` [rad] need to take the start's speed (module docstring); none for a start at rest.
+    Each grid needs its own: a coarse grid can miss a narrow bend between its gridpoints and
+    take a start that a finer one cuts off."""
     x0, x1 = problem.boundary_speeds()[0]
     if x0 == 0.0:
         return StartRefinement()
@@ -75,7 +77,7 @@ def start_refinement(problem: PlanProblem) -> StartRefinement:
     aim = x0 * (1.0 + START_AIM)
     refinement = StartRefinement()
     for round_ in range(START_REFINEMENTS + 1):
-        grid = refined_grid(piece, GRID_STEP, refinement)
+        grid = refined_grid(piece, step, refinement)
         data = grid_data(apath, grid)
         rows = u_bound_rows(data, problem.limits)
         sets = controllable_sets(data, problem.limits, x1, rows)

@@ -32,11 +32,12 @@ from planner.planners.path_problem import (
 )
 from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
 from planner.planners.start_grid import StartRefinement, refined_grid, start_refinement
+from planner.planners.start_paths import on_start_paths
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids"]
+__all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids", "toppra_on_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -147,13 +148,13 @@ def mean_interval(grids: list[FloatArray]) -> float:
 
 
 def grids_for_interval(
-    problem: PlanProblem, target: float, start: StartRefinement = StartRefinement()
+    problem: PlanProblem, target: float
 ) -> tuple[float, float, list[FloatArray]]:
     """The largest nominal step [rad] whose grids' mean interval is at most ``target`` [rad],
-    that mean interval, and the grids refined near the start by ``start`` (``grids_of``).
-    Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the mean interval is below
-    the nominal step; a few rescalings find it. The mean interval is the uniform grids': the
-    refinement near a start is the same on every grid, so the duration converges with the rest."""
+    that mean interval, and the grids, refined near a moving start (``grids_of``,
+    ``start_refinement``). Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the
+    mean interval is below the nominal step; a few rescalings find it. The mean interval is the
+    uniform grids': the refinement near a start stays, so the duration converges with the rest."""
     step = target
     grids = grids_of(problem, step)
     for _ in range(GRID_SEARCH_ROUNDS):
@@ -162,7 +163,7 @@ def grids_for_interval(
             break
         step *= target / mean
         grids = grids_of(problem, step)
-    return step, mean_interval(grids), grids_of(problem, step, start)
+    return step, mean_interval(grids), grids_of(problem, step, start_refinement(problem, step))
 
 
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
@@ -236,6 +237,12 @@ def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
+    """``toppra_on_path``, from a moving start on the first of the paths that leave it which
+    takes its speed (``planner.planners.start_paths``)."""
+    return on_start_paths(problem, toppra_on_path)
+
+
+def toppra_on_path(problem: PlanProblem) -> Trajectory:
     """The time-optimal trajectory along ``problem.geometry``, within ``problem.tolerance`` of the
     grid limit of its duration, verified against its limits.
 
@@ -250,7 +257,6 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     check_rest_points(problem)
     deadline = problem.deadline
     started = time.perf_counter()
-    start = start_refinement(problem)
     levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
     coarse = GRID_STEP
@@ -258,7 +264,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         deadline.check("toppra's coarse grids")
         # the second level halves the mean interval, whatever short pieces do to the step
         target = min(target, 0.5 * coarse) if levels else target
-        _, coarse, grids = grids_for_interval(problem, target, start)
+        _, coarse, grids = grids_for_interval(problem, target)
         timings = solve_on_grids(problem, grids, problem.limits)
         levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
@@ -267,7 +273,7 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
-        step, interval, grids = grids_for_interval(problem, target, start)
+        step, interval, grids = grids_for_interval(problem, target)
         predicted = excess * (interval / coarse) ** 2
         factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 

@@ -25,7 +25,8 @@ from planner.planners.path_problem import (
     uniform_grid,
 )
 from planner.planners.socp.solve import solve_socp
-from planner.planners.toppra import plan_toppra
+from planner.planners.start_paths import on_start_paths
+from planner.planners.toppra import toppra_on_path
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
@@ -36,6 +37,12 @@ FloatArray = NDArray[np.float64]
 
 
 def plan_socp(problem: PlanProblem) -> Trajectory:
+    """``socp_on_path``, from a moving start on the first of the paths that leave it which
+    takes its speed (``planner.planners.start_paths``)."""
+    return on_start_paths(problem, socp_on_path)
+
+
+def socp_on_path(problem: PlanProblem) -> Trajectory:
     """The ``socp`` plan of ``problem``, on the grid that the ``toppra`` planner chooses.
 
     ``stats["certificate"]`` compares the two methods' minimum times on that grid.
@@ -44,7 +51,7 @@ def plan_socp(problem: PlanProblem) -> Trajectory:
     check_rest_points(problem)
     started = time.perf_counter()
     deadline = problem.deadline
-    reference = plan_toppra(replace(problem, method="toppra", objective="time", duration=None))
+    reference = toppra_on_path(replace(problem, method="toppra", objective="time", duration=None))
     step = float(reference.stats["grid_step"])
     near = timings_of(reference)  # on the grids toppra solved, near the optimum of "time"
     grids = (
