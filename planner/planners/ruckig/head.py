@@ -15,8 +15,9 @@ Measured re-planning eq. 30's every 4th waypoint (2.5 N m) from its own plan's s
 its duration (a plan at s = 0.434): the first segment under the limits at s = 0.371 (the
 tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead, and detours for 0.48 s.
 The head scales tried start at 1; after a failing one the next is a HEAD_STEP lower, or just
-below the bound its samples' torques give where that is closer (``scale_bound``: the head
-is no exact time scaling, so an estimate, and a head over it fails without the dense check);
+below the bound its samples' torques give where that is closer (``scale_bound``: the head is
+no exact time scaling, so an estimate, and a head over it fails without the dense check), and
+below HEAD_MIN_SCALE only that bound, down to HEAD_FLOOR;
 the first head that passes its dense check is refined by HEAD_REFINE bisections towards the
 failing scale above. A head slower than the tail slows the tail to its scale. A moving
 waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES (projected onto the
@@ -55,6 +56,7 @@ from planner.problem import PlanProblem
 from planner.trajectory import Trajectory, Verification
 
 __all__ = [
+    "HEAD_FLOOR",
     "HEAD_MIN_SCALE",
     "HEAD_PACES",
     "HEAD_REFINE",
@@ -67,7 +69,11 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 HEAD_STEP = 0.7  # the head scales tried: 1, then each this times the one before
-HEAD_MIN_SCALE = 0.05  # ... down to this: slower than that, braking first is the answer
+HEAD_MIN_SCALE = 0.05  # ... down to this: slower than that, braking first is the answer,
+# unless a failing head's torques bound the scale lower: then that bound is tried, down to
+# HEAD_FLOOR (a start from a plan whose torque limits leave little room above gravity keeps
+# that plan's pace, scales of 0.002 to 0.01)
+HEAD_FLOOR = 1e-4
 HEAD_REFINE = 3  # bisections between the first passing head scale and the one above
 HEAD_TRIES = 12  # head scales tried at the most, besides the bisections
 HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried
@@ -97,12 +103,13 @@ def head_feasible(
 ) -> Planned:
     """The chain ``unit`` (unscaled, through ``chain``'s waypoints and states) from the moving
     start, torque-feasible (module docstring; ``stats["head_scale"]``: h); Infeasible naming
-    ``start.velocity`` where no head scale down to HEAD_MIN_SCALE holds the limits."""
+    ``start.velocity`` where no head scale down to HEAD_MIN_SCALE (or lower, to a failing
+    head's torque bound) holds the limits."""
     tail = _tail(problem, unit, chain, deadline, name)
     failures: list[str] = []  # why each head scale failed
     above: float | None = None  # the lowest head scale that failed
     h, tries = 1.0, 0
-    while h >= HEAD_MIN_SCALE and tries < HEAD_TRIES:
+    while h >= HEAD_FLOOR and tries < HEAD_TRIES:
         deadline.check(f"ruckig planner (the head of the {name} chain from the start)")
         head, bound = _checked_head(problem, moving, chain, tail, h, name, failures)
         tries += 1
@@ -122,10 +129,15 @@ def head_feasible(
                 return replace(planned, steps=planned.steps + tries)
             failures.append(f"at head scale {h:.3g} the tail slowed to it fails its check")
             bound = None
-        # down a step, or to just below the failing head's own bound where that is closer
+        # down a step, or to just below the failing head's own bound where that is closer;
+        # below HEAD_MIN_SCALE only to that bound
         step = h * HEAD_STEP
         closer = None if bound is None or bound >= h else bound * (1.0 - HEAD_RTOL)
         above, h = h, step if closer is None else max(closer, step * HEAD_STEP)
+        if h < HEAD_MIN_SCALE:
+            if closer is None:
+                break
+            h = closer
     raise _too_fast(problem, moving, failures)
 
 
