@@ -1,9 +1,10 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
 ``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
-[--paths linear] [--starts]`` draws N requests per method (waypoints in a +-12 deg square, both
-models, both path kinds, torque limits from barely feasible to loose, velocity limits, with and
-without acceleration and jerk limits, random sample periods), plans each as the service does
+[--paths linear] [--starts [--anywhere]]`` draws N requests per method (waypoints in a +-12 deg
+square, both models, both path kinds, torque limits from barely feasible to loose, velocity
+limits, with and without acceleration and jerk limits, random sample periods), plans each as
+the service does
 (``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
 returned samples (``--paths`` keeps only those path kinds of the same draw):
 
@@ -17,17 +18,27 @@ returned samples (``--paths`` keeps only those path kinds of the same draw):
 With ``--starts`` every drawn request is first planned (the source plan), and the request
 audited is a re-plan from the source plan's state at a random time (``start``: its actuator
 angles, rates and accelerations) through the waypoints still ahead, under the drawn limits. The
-source plan is made with SOURCE_ROOM of the room: its velocity limits, and its torque limits'
-room above the route's static torque, are 90% of the audited request's. A time-optimal plan
-rides the boundary of what its path allows, and the new path through the targets ahead is not
-the old one (it leaves the start along the platform's velocity and curvature, but its shape
-further on is its own), so a state near the old path's boundary can lie outside the new path's:
-a path method then declines the start (Infeasible naming ``start.velocity``, with the largest
-speed it can take; counted as ``declined``, apart from refusals). Measured on 60 toppra starts:
-14 declined at full room, by 0.1-15% of the speed, 3 at 80% of it. The methods that can brake
-(ruckig, collocation) take any start. The audit then also checks that the first returned
-sample is the start (START_POSITION_TOL, START_RATE_TOL; the acceleration too for the
-jerk-limited methods, which match it).
+source plan is made with SOURCE_ROOM of the room: its velocity and acceleration limits, and its
+torque limits' room above the route's static torque, are 90% of the audited request's.
+
+Such a start is feasible by construction: the rest of the source plan is a motion from it
+through the targets within the limits, with room. For ruckig and collocation, which leave any
+path, that is the whole argument. A path method must follow the path it builds from the start
+(``planner.path.PathStart``), and the source's rest is a witness only if it runs along that
+path: so a path method's start is where the source passes an interior waypoint (the one nearest
+the drawn time), on a spline of three or more waypoints. From there the source's path is a
+spline through the same targets on the same chord knots, natural at its end, leaving along the
+start's velocity with its curvature: one of the splines ``planner.path.start_paths`` lists (the
+lead that is the source's |phi'| there), which a path method tries in turn. Elsewhere on a
+spline its first interval would be what is left of the source's, not the chord from the start,
+and the new path only close to the old one: a time-optimal source rides its own path's
+boundary, and a state on it can be just outside the new path's (``--anywhere`` draws such
+starts; a path method declines them with Infeasible naming ``start.velocity`` and the largest
+speed it can take, counted as ``declined``, apart from refusals). On a linear path, and on a
+spline of two waypoints, the new path is the old one from any point (a straight line, no
+curvature). The audit then also checks that the first returned sample is the start
+(START_POSITION_TOL, START_RATE_TOL; the acceleration too for the jerk-limited methods, which
+match it).
 
 Feasibility is known by construction: every limit but torque can be met by slowing down, and the
 torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
@@ -302,9 +313,13 @@ def random_request(rng: np.random.Generator, method: str) -> dict[str, Any] | No
     }
 
 
-def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None:
+def start_request(
+    source: dict[str, Any], share: float, anywhere: bool = False
+) -> dict[str, Any] | None:
     """A re-plan of ``source`` from its own plan's state at ``share`` (0 to 1) of its duration
-    through the waypoints still ahead (module docstring), or None if the source is refused."""
+    through the waypoints still ahead (module docstring), or None if the source is refused.
+    A path method's spline source of three or more waypoints is re-planned from where it passes
+    the interior waypoint nearest that time, unless ``anywhere`` (module docstring)."""
     from api.plan.request import plan_job
     from api.schemas import PlanRequest
     from api.settings import Settings
@@ -326,6 +341,10 @@ def start_request(source: dict[str, Any], share: float) -> dict[str, Any] | None
     except PlannerError:
         return None
     t = share * trajectory.duration
+    passes = np.asarray(trajectory.waypoint_times)[1:-1]
+    at_pass = source["method"] in PATH_DECLINING and source["path"] == "spline"
+    if at_pass and not anywhere and len(passes):
+        t = float(passes[np.argmin(np.abs(passes - t))])
     ahead = [
         w
         for w, passed in zip(source["waypoints"], trajectory.waypoint_times, strict=True)
@@ -466,11 +485,15 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
 
 
 def requests_for(
-    seed: int, count: int, methods: tuple[str, ...], starts: bool = False
+    seed: int,
+    count: int,
+    methods: tuple[str, ...],
+    starts: bool = False,
+    anywhere: bool = False,
 ) -> list[dict[str, Any]]:
     """``count`` feasible requests per method, seeded, then those of EDGE_REQUESTS; with
-    ``starts``, each drawn with the share of its source plan to start from (``_start_share``),
-    and no edge requests."""
+    ``starts``, each drawn with the share of its source plan to start from (``_start_share``;
+    ``anywhere``: not at a waypoint pass, ``start_request``), and no edge requests."""
     rng = np.random.default_rng(seed)
     out: list[dict[str, Any]] = []
     for method in methods:
@@ -480,6 +503,8 @@ def requests_for(
             if request is not None:
                 if starts:
                     request["_start_share"] = float(rng.uniform(*START_SHARE))
+                    if anywhere:
+                        request["_start_anywhere"] = True
                 out.append(request)
                 made += 1
     return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
@@ -491,8 +516,8 @@ def audit_drawn(drawn: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
     share = drawn.get("_start_share")
     if share is None:
         return drawn, audit(drawn)
-    source = {k: v for k, v in drawn.items() if k != "_start_share"}
-    request = start_request(source, share)
+    source = {k: v for k, v in drawn.items() if not k.startswith("_start")}
+    request = start_request(source, share, bool(drawn.get("_start_anywhere")))
     if request is None:
         return source, {"status": "refused", "error": "the source plan was refused", "wall": 0.0}
     return request, audit(request)
@@ -505,12 +530,15 @@ def run(
     workers: int,
     paths: tuple[str, ...] = PATH_KINDS,
     starts: bool = False,
+    anywhere: bool = False,
 ) -> dict[str, Any]:
     """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
     filtered: a part of a run can be repeated after a change that only that part can see);
     the report (plain data)."""
     drawn = [
-        r for r in requests_for(seed, count, methods, starts) if r.get("path", "spline") in paths
+        r
+        for r in requests_for(seed, count, methods, starts, anywhere)
+        if r.get("path", "spline") in paths
     ]
     started = time.perf_counter()
     if workers > 1:
@@ -550,6 +578,7 @@ def run(
             "methods": list(methods),
             "paths": list(paths),
             "starts": starts,
+            "starts_anywhere": anywhere,
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -571,10 +600,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--starts", action="store_true", help="re-plans from states of the drawn requests' plans"
     )
+    parser.add_argument(
+        "--anywhere",
+        action="store_true",
+        help="with --starts: path methods' spline starts at any time, not at a waypoint pass",
+    )
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
     paths = tuple(k for k in args.paths.split(",") if k)
-    report = run(args.seed, args.count, methods, args.workers, paths, args.starts)
+    report = run(args.seed, args.count, methods, args.workers, paths, args.starts, args.anywhere)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():

@@ -49,7 +49,7 @@ MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
 # A spline from a moving start is parameterised by chord length times a lead in this range
 # [-], or gets one more breakpoint, one of these shares of the way to the first waypoint
 # (PathStart)
-LEAD_RANGE = (0.1, 10.0)
+LEAD_RANGE = (1e-3, 1e3)
 LEAD_TOL = 1e-9  # [1/rad] a lead whose curvature misses the start's by less meets it
 START_BREAK_SHARES = (0.25, 0.5, 0.75)
 
