@@ -17,9 +17,13 @@ tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead, and detour
 The head scales tried start at 1; after a failing one the next is a HEAD_STEP lower, or just
 below the bound its samples' torques give where that is closer (``scale_bound``: the head is
 no exact time scaling, so an estimate, and a head over it fails without the dense check), and
-below HEAD_MIN_SCALE only that bound, down to HEAD_FLOOR;
+below HEAD_MIN_SCALE only while failing heads give such a bound, down to HEAD_FLOOR;
 the first head that passes its dense check is refined by HEAD_REFINE bisections towards the
-failing scale above. A head slower than the tail slows the tail to its scale. A moving
+failing scale above. Where no head scale passes with the jerk unscaled, the search is run again
+with it paced (``MovingStart.limits_at``): a start from a plan played slow to meet its torques
+(scales of 0.002 to 0.01, where the torque limits leave little room above gravity) keeps that
+plan's pace, and a head under the full jerk turns its acceleration round too hard to follow it
+(``stats["head_jerk"]``). A head slower than the tail slows the tail to its scale. A moving
 waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES (projected onto the
 limits) and the states the start reaches directly (``arrivals``), the one from which the two
 head segments are admissible and shortest together.
@@ -70,12 +74,12 @@ FloatArray = NDArray[np.float64]
 
 HEAD_STEP = 0.7  # the head scales tried: 1, then each this times the one before
 HEAD_MIN_SCALE = 0.05  # ... down to this: slower than that, braking first is the answer,
-# unless a failing head's torques bound the scale lower: then that bound is tried, down to
+# unless the failing heads' torques bound the scale: then the search goes on, down to
 # HEAD_FLOOR (a start from a plan whose torque limits leave little room above gravity keeps
 # that plan's pace, scales of 0.002 to 0.01)
 HEAD_FLOOR = 1e-4
 HEAD_REFINE = 3  # bisections between the first passing head scale and the one above
-HEAD_TRIES = 12  # head scales tried at the most, besides the bisections
+HEAD_TRIES = 16  # head scales tried at the most, besides the bisections
 HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried
 # waypoint 1's state in the head at scale h: the chain's paced at h times one of these
 HEAD_PACES = (0.7, 0.85, 1.0, 1.2, 1.4, 1.7, 2.0, 2.5, 3.0)
@@ -106,18 +110,39 @@ def head_feasible(
     ``start.velocity`` where no head scale down to HEAD_MIN_SCALE (or lower, to a failing
     head's torque bound) holds the limits."""
     tail = _tail(problem, unit, chain, deadline, name)
+    try:
+        return _head_search(problem, unit, chain, moving, deadline, name, tail, False)
+    except Infeasible as unscaled:
+        try:
+            return _head_search(problem, unit, chain, moving, deadline, name, tail, True)
+        except Infeasible:
+            raise unscaled from None
+
+
+def _head_search(
+    problem: PlanProblem,
+    unit: ActuatorMotion,
+    chain: Chain,
+    moving: MovingStart,
+    deadline: Deadline,
+    name: str,
+    tail: _Tail,
+    paced: bool,
+) -> Planned:
+    """``head_feasible``'s search of the head scale, the head's jerk limit unscaled or
+    ``paced`` (``MovingStart.limits_at``)."""
     failures: list[str] = []  # why each head scale failed
     above: float | None = None  # the lowest head scale that failed
     h, tries = 1.0, 0
     while h >= HEAD_FLOOR and tries < HEAD_TRIES:
         deadline.check(f"ruckig planner (the head of the {name} chain from the start)")
-        head, bound = _checked_head(problem, moving, chain, tail, h, name, failures)
+        head, bound = _checked_head(problem, moving, chain, tail, h, name, failures, paced)
         tries += 1
         if head is not None:
             for _ in range(HEAD_REFINE if above is not None else 0):
                 assert above is not None
                 mid = math.sqrt(h * above)
-                again, _ = _checked_head(problem, moving, chain, tail, mid, name, [])
+                again, _ = _checked_head(problem, moving, chain, tail, mid, name, [], paced)
                 tries += 1
                 if again is None:
                     above = mid
@@ -125,19 +150,19 @@ def head_feasible(
                     h, head = mid, again
             planned = _assembled(problem, unit, tail, head, h, name)
             if planned is not None:
-                planned.trajectory.stats.update(head_scale=h, head_tries=tries)
+                planned.trajectory.stats.update(
+                    head_scale=h, head_tries=tries, head_jerk="paced" if paced else "unscaled"
+                )
                 return replace(planned, steps=planned.steps + tries)
             failures.append(f"at head scale {h:.3g} the tail slowed to it fails its check")
             bound = None
         # down a step, or to just below the failing head's own bound where that is closer;
-        # below HEAD_MIN_SCALE only to that bound
+        # below HEAD_MIN_SCALE only while the failing heads' torques bound the scale
         step = h * HEAD_STEP
         closer = None if bound is None or bound >= h else bound * (1.0 - HEAD_RTOL)
         above, h = h, step if closer is None else max(closer, step * HEAD_STEP)
-        if h < HEAD_MIN_SCALE:
-            if closer is None:
-                break
-            h = closer
+        if h < HEAD_MIN_SCALE and closer is None:
+            break
     raise _too_fast(problem, moving, failures)
 
 
@@ -167,13 +192,14 @@ def _checked_head(
     h: float,
     name: str,
     failures: list[str],
+    paced: bool,
 ) -> tuple[_Head | None, float | None]:
     """The head at scale h (to the tail at the lower of its scale and h) with its passing
     dense check, or None where it fails (why, appended to ``failures``); and the bound on h
     its samples' torques give (``scale_bound``, as if it played slower: an estimate), None
     where there is none. A head whose bound is below h fails without the dense check."""
     try:
-        head = _head(moving, chain, tail.cut, h, min(tail.scale, h))
+        head = _head(moving, chain, tail.cut, h, min(tail.scale, h), paced)
         if head is None:
             failures.append(f"at head scale {h:.3g} no admissible head")
             return None, None
@@ -224,11 +250,11 @@ def _assembled(
 
 
 def _head(
-    moving: MovingStart, chain: Chain, cut: int, h: float, s: float
+    moving: MovingStart, chain: Chain, cut: int, h: float, s: float, paced_jerk: bool
 ) -> tuple[RuckigSegment, ...] | None:
-    """The head's segments at scale h to waypoint ``cut``'s state paced at s, or None where
-    none is admissible."""
-    limits = moving.limits_at(h)
+    """The head's segments at scale h (its jerk limit paced or not, ``paced_jerk``) to
+    waypoint ``cut``'s state paced at s, or None where none is admissible."""
+    limits = moving.limits_at(h, paced_jerk)
     end = _paced(chain.ends(cut - 1)[1], s)
     if cut == 1:
         first = _plan(moving.state, end, limits, True)

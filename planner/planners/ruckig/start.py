@@ -117,14 +117,15 @@ class MovingStart:
         found = [r for r in self.reasons if r is not None]
         return "; ".join(found) if found else None
 
-    def limits_at(self, s: float) -> KinematicLimits:
+    def limits_at(self, s: float, paced: bool = False) -> KinematicLimits:
         """The limits of the segments from the start at scale s: velocity sqrt(s),
-        acceleration s, and the jerk unscaled. A jerk limit scaled too (s^1.5) would let a
-        start's acceleration carry its velocity further, by a^2 / (2 jerk), above the
-        velocity limit than at s = 1."""
-        return KinematicLimits(
-            self.limits.velocity * s**0.5, self.limits.acceleration * s, self.limits.jerk
-        )
+        acceleration s, and the jerk unscaled, or with ``paced`` s^1.5 (the limits of a chain
+        played 1 / sqrt(s) times slower). A jerk limit scaled too lets a start's acceleration
+        carry its velocity further, by a^2 / (2 jerk), above the velocity limit than at s = 1;
+        but a start from a chain played so keeps that chain's pace, which only such a head
+        can follow (``planner.planners.ruckig.head``)."""
+        jerk = self.limits.jerk * s**1.5 if paced else self.limits.jerk
+        return KinematicLimits(self.limits.velocity * s**0.5, self.limits.acceleration * s, jerk)
 
 
 def _unheld(start: StartState, limits: KinematicLimits, i: int) -> str | None:
