@@ -4,9 +4,8 @@
 [--paths linear] [--starts [--anywhere]]`` draws N requests per method (waypoints in a +-12 deg
 square, both models, both path kinds, torque limits from barely feasible to loose, velocity
 limits, with and without acceleration and jerk limits, random sample periods), plans each as
-the service does
-(``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process pool), and audits the
-returned samples (``--paths`` keeps only those path kinds of the same draw):
+the service does (``api.plan.request.plan_job`` then ``api.plan.worker.solve``, in a process
+pool), and audits the returned samples (``--paths`` keeps only those path kinds of the same draw):
 
 - torques recomputed from the returned platform states by ``planner.model.dynamics.actuator_torque``
   (not through ``Trajectory``) must equal the returned torques and keep the torque limits;
@@ -76,6 +75,7 @@ from planner.trajectory import LIMIT_TOLERANCE, Limits
 __all__ = [
     "EDGE_REQUESTS",
     "REGRESSION_REQUESTS",
+    "START_REGRESSION_REQUESTS",
     "audit",
     "audit_drawn",
     "main",
@@ -250,6 +250,101 @@ REGRESSION_REQUESTS: list[dict[str, Any]] = [
         },
         "sample_period": 0.001,
         "time_limit": 60.0,
+    },
+]
+
+
+# Re-plans from moving starts (benchmarks.fuzz --starts) that each reach one guard of a start
+# from a valid plan; each comment says which.
+START_REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # toppra, linear path: the 0.02 rad grid's controllable set cut the start's speed off by
+    # 0.6% (the grid near the start is refined until it takes it)
+    {
+        "waypoints": [[0.737, -5.428], [-9.265, 9.548]],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [1.103911016939861, 1.1390671121037843],
+            "velocity": [237.47682573541624, 237.47682573541624],
+            "acceleration": [3370.1872689635197, 3370.1872689635197],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
+        "start": {
+            "position": [54.533372526616525, 57.38086417461935],
+            "velocity": [22.371996460745564, 58.70865031453461],
+            "acceleration": [-106.75880349179107, -269.3494929954184],
+        },
+    },
+    # toppra, spline: the spline with an extra breakpoint turned too soon for the start's
+    # speed, by 2.4% (a lead spline takes it)
+    {
+        "waypoints": [[7.399, 11.439], [3.44, 6.712]],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "spline",
+        "limits": {
+            "torque": [3.025982006728072, 3.042545739031129],
+            "velocity": [214.45738983203273, 214.45738983203273],
+            "acceleration": [3566.565137211909, 3566.565137211909],
+        },
+        "sample_period": 0.01,
+        "time_limit": 60.0,
+        "start": {
+            "position": [73.05405490901664, 42.631685929888754],
+            "velocity": [-23.147560799422223, -154.65315057795925],
+            "acceleration": [-71.6555367903079, 801.401572917563],
+        },
+    },
+    # toppra from a near-cusp of its source's spline (|phi'| 0.007, curvature 8e4 1/rad):
+    # only a lead of 0.007 stays in the workspace
+    {
+        "waypoints": [[2.299, 0.521]],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "spline",
+        "limits": {
+            "torque": [2.696802065729765, 2.6523764775142973],
+            "velocity": [140.30841472098462, 140.30841472098462],
+            "acceleration": [1544.3870538727183, 1544.3870538727183],
+        },
+        "sample_period": 0.005,
+        "time_limit": 60.0,
+        "start": {
+            "position": [53.81833736084296, 74.75565981696118],
+            "velocity": [0.013945281516924807, 0.36946229308053713],
+            "acceleration": [117.66514617751093, -326.0166672530956],
+        },
+    },
+    # ruckig from a plan played at scale 0.01 under torque limits barely above gravity:
+    # only a head with its jerk limit paced follows it
+    {
+        "waypoints": [[-3.251, 0.296]],
+        "angle_unit": "deg",
+        "method": "ruckig",
+        "objective": "time",
+        "model": "paper",
+        "path": "spline",
+        "limits": {
+            "torque": [0.2522174711794315, 0.242757521699748],
+            "velocity": [117.53874545751981, 117.53874545751981],
+            "acceleration": [3435.274402439656, 3435.274402439656],
+            "jerk": [37225.77169174753, 37225.77169174753],
+        },
+        "sample_period": 0.005,
+        "time_limit": 60.0,
+        "start": {
+            "position": [51.16366916114143, 56.185630562369475],
+            "velocity": [-3.6485647318932455, -1.7476478995088105],
+            "acceleration": [12.788591875889724, -1.2424041724466862e-17],
+        },
     },
 ]
 

@@ -18,6 +18,7 @@ import pytest
 from benchmarks.fuzz import (
     EDGE_REQUESTS,
     REGRESSION_REQUESTS,
+    START_REGRESSION_REQUESTS,
     audit,
     audit_drawn,
     requests_for,
@@ -68,6 +69,12 @@ def test_seeded_starts_from_valid_plans_are_planned_within_the_limits(
 ) -> None:
     request, result = audit_drawn(drawn)
     assert "start" in request
+    assert result["status"] == "ok", result
+
+
+@pytest.mark.parametrize("request_body", START_REGRESSION_REQUESTS, ids=lambda r: r["method"])
+def test_regression_starts_are_planned_within_the_limits(request_body: dict[str, Any]) -> None:
+    result = audit(request_body)
     assert result["status"] == "ok", result
 
 
