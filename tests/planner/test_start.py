@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from planner import InvalidInput, Mechanism, Unreachable, WorkingMode, inverse_kinematics
-from planner.path import PathStart, make_path
+from planner.path import Path, PathStart, make_path, start_paths
 from planner.start import StartState, platform_start
 from tests.helpers.workspace import TABLE1, closure, interior_poses
 
@@ -79,7 +79,22 @@ def test_the_path_leaves_the_start_with_its_tangent_and_curvature(kind: str, ben
     targets = np.radians([[8.0, 4.0], [-6.0, 9.0], [-9.0, -2.0]])
     tangent = np.array([0.6, -0.8])
     curvature = bend * np.array([0.8, 0.6])
-    path = make_path(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
+    paths = start_paths(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
+    made = make_path(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
+    np.testing.assert_array_equal(made.pieces[0].spline.c, paths[0].pieces[0].spline.c)
+    assert len(paths) >= (3 if kind == "spline" else 1)  # lead splines, three with a break
+    for path in paths:
+        _leaves_with(path, start, tangent, curvature, targets, bend)
+
+
+def _leaves_with(
+    path: Path,
+    start: np.ndarray,
+    tangent: np.ndarray,
+    curvature: np.ndarray,
+    targets: np.ndarray,
+    bend: float,
+) -> None:
     first = path.pieces[0]
     phi, dphi, ddphi = first.evaluate(np.array([0.0]))
     np.testing.assert_allclose(phi[0], start, atol=1e-15)
