@@ -53,6 +53,8 @@ SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundar
 # for their rise between gridpoints (1e-5 to 1e-4 of a limit): a moving robot's start at its
 # limit is taken, and the dense check against the true limits decides
 START_SLACK = 1e-4
+SPLIT_TOL = 1e-6  # [-] relative rise between gridpoints that split_where_exceeded leaves
+SPLIT_ROUNDS = 12  # halvings at the most (the rise shrinks 4 times with each)
 
 
 def solve_piece(
@@ -174,22 +176,53 @@ def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) ->
     near the midpoint, by an amount that shrinks with the square of the interval: evaluated
     there, once, for the whole grid. Rows: torque, velocity, acceleration, jerk (always 0).
     """
-    limits = problem.limits
     excess = np.zeros((4, 2))
     for apath, timing in zip(problem.actuator_paths(), timings, strict=True):
-        grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
-        mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
-        x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
-        values = [
-            (0, mid.a * u + mid.b * x_mid + mid.c, limits.torque),
-            (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
-        ]
-        if limits.acceleration is not None:
-            values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
-        for row, value, bound in values:
-            over = np.abs(value).max(axis=0) / np.asarray(bound, dtype=float) - 1.0
-            excess[row] = np.maximum(excess[row], over)
+        for row, over in _midpoint_excess(problem, apath, timing):
+            excess[row] = np.maximum(excess[row], over.max(axis=0))
     return excess
+
+
+def _midpoint_excess(
+    problem: PlanProblem, apath: ActuatorPath, timing: PathTiming
+) -> list[tuple[int, FloatArray]]:
+    """(row, relative excess (N, 2) at each interval's midpoint) of each limited quantity
+    (``between_gridpoint_excess``' rows)."""
+    limits = problem.limits
+    grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
+    mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
+    x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
+    values = [
+        (0, mid.a * u + mid.b * x_mid + mid.c, limits.torque),
+        (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
+    ]
+    if limits.acceleration is not None:
+        values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
+    return [(row, np.abs(v) / np.asarray(b, dtype=float) - 1.0) for row, v, b in values]
+
+
+def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[FloatArray]:
+    """``grids`` with every interval halved where the time-optimal timing under the problem's
+    own limits exceeds one at its midpoint by more than SPLIT_TOL, until none does (at most
+    SPLIT_ROUNDS times): the limits then need tightening by no more than that.
+
+    For a moving start: the margin for the rise between gridpoints tightens a limit along the
+    whole path, by the worst interval's rise (6% on an actuator's torque on one random start
+    whose speed the path takes with 2% to spare), and a start near its boundary is cut off;
+    finer intervals where the rise is remove it where it is."""
+    for _ in range(SPLIT_ROUNDS):
+        timings = solve_on_grids(problem, grids, problem.limits)
+        over = [
+            np.max([e.max(axis=1) for _, e in _midpoint_excess(problem, apath, timing)], axis=0)
+            for apath, timing in zip(problem.actuator_paths(), timings, strict=True)
+        ]
+        if all(o.max() <= SPLIT_TOL for o in over):
+            break
+        grids = [
+            np.sort(np.concatenate([g, 0.5 * (g[:-1] + g[1:])[o > SPLIT_TOL]]))
+            for g, o in zip(grids, over, strict=True)
+        ]
+    return grids
 
 
 def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
@@ -280,7 +313,18 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
-        chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
+        try:
+            chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
+        except Infeasible as error:
+            if error.field != "start.velocity" or problem.platform is None:
+                raise
+            split = split_where_exceeded(problem, grids)
+
+            def solve_split(limits: Limits, grids: list[FloatArray] = split) -> Trajectory:
+                return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
+
+            chosen = solve_verified(problem, solve_split, "toppra", None, slowed_uniformly(problem))
+            grids = split
         levels.append((interval, chosen.duration))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
         limit, order = duration_model(levels)
