@@ -79,10 +79,15 @@ class PathStart:
     and the targets in line) come the splines that get the two conditions from one extra
     breakpoint, at each of START_BREAK_SHARES of the way to the first waypoint, placed (a 2 x 2
     linear solve: the spline is linear in its points) where the second derivative comes out as
-    ``curvature``, the first clamped to ``tangent``. ``make_path`` builds the first of them
-    inside the workspace, ``start_paths`` lists them all (a path method tries the next where it
-    cannot take the start on one). A linear path's first piece is the cubic with both
-    conditions at its start. At rest (no tangent), the path's start is natural.
+    ``curvature``, the first clamped to ``tangent``. A linear path's first piece is the cubic
+    with both conditions at its start. Last comes the spline (the cubic) clamped to ``tangent``
+    alone, for a start whose curvature every other path bends out of the workspace with (a
+    start at low speed with a large normal acceleration): it keeps the start's velocity, not
+    its normal acceleration (the spline's start is free, the cubic's straight), so a path
+    method's first sample has the path's. ``make_path``
+    builds the first of them inside the workspace, ``start_paths`` lists them all (a path
+    method tries the next where it cannot take the start on one). At rest (no tangent), the
+    path's start is natural.
     """
 
     pose: FloatArray
@@ -230,17 +235,21 @@ def _candidates(
             ]
         curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
         return [Path(points, "spline", (PathPiece(curve, knots, -offset),))]
-    pieces = tuple(
+    rest = tuple(
         PathPiece(
-            _cubic_leaving(chords[0], points[0], points[1], start)
-            if i == 0 and moving and start is not None
-            else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+            CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
             np.array([0.0, chords[i]]),
             i - offset,
         )
         for i in range(len(chords))
     )
-    return [Path(waypoints=points, kind="linear", pieces=pieces)]
+    if not moving or start is None:
+        return [Path(waypoints=points, kind="linear", pieces=rest)]
+    firsts = [_cubic_leaving(chords[0], points[0], points[1], start, b) for b in (True, False)]
+    return [
+        Path(points, "linear", (PathPiece(first, rest[0].knots, -offset), *rest[1:]))
+        for first in firsts
+    ]
 
 
 def _splines_leaving(
@@ -259,7 +268,8 @@ def _splines_leaving(
     breaks = [
         (_spline_with_break(knots, points, start, share), knots) for share in START_BREAK_SHARES
     ]
-    return leads + breaks
+    straight = CubicSpline(knots, points, axis=0, bc_type=((1, start.tangent), (2, np.zeros(2))))
+    return leads + breaks + [(straight, knots)]
 
 
 def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[float]:
@@ -316,11 +326,13 @@ def _spline_with_break(
     return through(guess + shift)
 
 
-def _cubic_leaving(length: float, p0: FloatArray, p1: FloatArray, start: PathStart) -> PPoly:
-    """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and second
-    derivatives at s = 0."""
+def _cubic_leaving(
+    length: float, p0: FloatArray, p1: FloatArray, start: PathStart, bent: bool = True
+) -> PPoly:
+    """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and (``bent``)
+    second derivatives at s = 0, else a second derivative of 0 there."""
     assert start.tangent is not None and start.curvature is not None
-    c1, c2 = start.tangent, 0.5 * start.curvature
+    c1, c2 = start.tangent, 0.5 * start.curvature if bent else np.zeros(2)
     c3 = (p1 - p0 - c1 * length - c2 * length**2) / length**3
     return PPoly(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
 

@@ -82,16 +82,18 @@ def test_the_path_leaves_the_start_with_its_tangent_and_curvature(kind: str, ben
     paths = start_paths(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
     made = make_path(targets, kind, TABLE1, start=PathStart(start, tangent, curvature))
     np.testing.assert_array_equal(made.pieces[0].spline.c, paths[0].pieces[0].spline.c)
-    assert len(paths) >= (3 if kind == "spline" else 1)  # lead splines, three with a break
-    for path in paths:
+    # lead splines and three with a break, or the bent cubic; then the one without the curvature
+    assert len(paths) >= (4 if kind == "spline" else 2)
+    for path in paths[:-1]:
         _leaves_with(path, start, tangent, curvature, targets, bend)
+    _leaves_with(paths[-1], start, tangent, None, targets, bend)
 
 
 def _leaves_with(
     path: Path,
     start: np.ndarray,
     tangent: np.ndarray,
-    curvature: np.ndarray,
+    curvature: np.ndarray | None,
     targets: np.ndarray,
     bend: float,
 ) -> None:
@@ -101,7 +103,8 @@ def _leaves_with(
     np.testing.assert_allclose(dphi[0], tangent, atol=1e-12)
     # the second derivative's normal part (its tangential part only shifts s_ddot)
     normal = ddphi[0] - float(ddphi[0] @ tangent) * tangent
-    np.testing.assert_allclose(normal, curvature, atol=1e-9 * (1 + abs(bend)))
+    if curvature is not None:
+        np.testing.assert_allclose(normal, curvature, atol=1e-9 * (1 + abs(bend)))
     # C2 everywhere inside the piece: the values from both sides of every breakpoint agree
     breaks = first.spline.x[1:-1]
     for order in (0, 1, 2):
