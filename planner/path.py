@@ -1,8 +1,9 @@
 """Geometric paths through platform-orientation waypoints, and their actuator images.
 
 A path ``phi(s)`` [rad] is parameterised by cumulative chord length ``s`` [rad] between the
-waypoints. ``"spline"`` is a C2 cubic spline through all waypoints (natural end conditions; periodic
-when the last waypoint repeats the first); ``"linear"`` is straight segments, and the motion stops
+waypoints (a spline from a moving start: chord length times its lead, ``PathStart``).
+``"spline"`` is a C2 cubic spline through all waypoints (natural end conditions; periodic when
+the last waypoint repeats the first); ``"linear"`` is straight segments, and the motion stops
 at every interior waypoint, so a linear path is planned as one smooth piece per segment.
 """
 
@@ -36,6 +37,7 @@ __all__ = [
     "PathPiece",
     "PathStart",
     "make_path",
+    "start_paths",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -45,9 +47,12 @@ PATH_KINDS: tuple[PathKind, ...] = ("spline", "linear")
 DUPLICATE_TOL = 1e-9  # [rad] consecutive waypoints closer than this are duplicates
 DENSE_CHECK_STEP = 1e-3  # [rad] of path length between workspace checks
 MIN_CHECKS_PER_SEGMENT = 20  # workspace checks per segment at the least
-# A spline that must leave its start with a given first and second derivative gets one more
-# breakpoint, this share of the way to the first waypoint (module docstring of PathStart)
-START_BREAK_SHARE = 0.25
+# A spline from a moving start is parameterised by chord length times a lead in this range
+# [-], or gets one more breakpoint, one of these shares of the way to the first waypoint
+# (PathStart)
+LEAD_RANGE = (1e-3, 1e3)
+LEAD_TOL = 1e-9  # [1/rad] a lead whose curvature misses the start's by less meets it
+START_BREAK_SHARES = (0.25, 0.5, 0.75)
 
 
 @dataclass(frozen=True)
@@ -55,17 +60,35 @@ class PathStart:
     """Where a path begins when the robot is already moving, matched to second order.
 
     ``pose`` (2,) [rad]; ``tangent`` (2,), a unit vector: the path's first derivative at its
-    start, the direction of the platform's velocity; ``curvature`` (2,) [1/rad]: its second
-    derivative there, normal to the tangent. With ``phi_dot = tangent * s_dot`` and ``phi_ddot =
-    tangent * s_ddot + curvature * s_dot^2`` the path reproduces a moving platform's velocity
-    and acceleration at ``s_dot = |phi_dot|``, ``s_ddot = tangent . phi_ddot`` exactly, so its
-    torque there too: the state a verified plan was in stays within the limits on the new path.
+    start, the direction of the platform's velocity; ``curvature`` (2,) [1/rad], normal to the
+    tangent: the normal part of the path's second derivative there (its tangential part ``mu
+    tangent`` only shifts the path acceleration). With ``phi_dot = tangent * s_dot`` and
+    ``phi_ddot = phi'' s_dot^2 + tangent * s_ddot`` the path reproduces a moving platform's
+    velocity and acceleration at ``s_dot = |phi_dot|``, ``s_ddot = tangent . phi_ddot - mu
+    s_dot^2`` exactly, so its torque there too: the state a verified plan was in stays within
+    the limits on the new path.
 
-    A spline gets the two conditions at its start from one extra breakpoint, START_BREAK_SHARE
-    of the way to the first waypoint, placed (a 2 x 2 linear solve: the spline is linear in its
-    points) where the second derivative comes out as ``curvature``; its first derivative is
-    clamped to ``tangent``, its far end natural. A linear path's first piece is the cubic with
-    both conditions at its start. At rest (no tangent), the path's start is natural.
+    A spline is one through the start pose and the targets, natural at its far end, that
+    leaves along ``tangent``, parameterised by chord length scaled by a lead ``lambda``: on the
+    chord knots its first derivative at the start is ``lambda tangent``, and lambda is a root
+    of the quadratic that makes the normal part of its second derivative ``curvature`` (the
+    spline is linear in its end derivative). A larger lead carries the path further along the
+    platform's velocity before it bends to the targets. The rest of a spline the platform came
+    along through these targets has the same form (clamped, natural, no breakpoint but the
+    waypoints), only its first interval is what was left of its own, not the chord from the
+    start. After the roots in LEAD_RANGE (nearest 1 first: 1 itself where the start is straight
+    and the targets in line) come the splines that get the two conditions from one extra
+    breakpoint, at each of START_BREAK_SHARES of the way to the first waypoint, placed (a 2 x 2
+    linear solve: the spline is linear in its points) where the second derivative comes out as
+    ``curvature``, the first clamped to ``tangent``. A linear path's first piece is the cubic
+    with both conditions at its start. Last comes the spline (the cubic) clamped to ``tangent``
+    alone, for a start whose curvature every other path bends out of the workspace with (a
+    start at low speed with a large normal acceleration): it keeps the start's velocity, not
+    its normal acceleration (the spline's start is free, the cubic's straight), so a path
+    method's first sample has the path's. ``make_path``
+    builds the first of them inside the workspace, ``start_paths`` lists them all (a path
+    method tries the next where it cannot take the start on one). At rest (no tangent), the
+    path's start is natural.
     """
 
     pose: FloatArray
@@ -138,13 +161,50 @@ def make_path(
     """Build and validate the path of ``kind`` through ``waypoints`` (K, 2) [rad].
 
     ``start``: a pose before the waypoints where the path begins, with the direction and
-    curvature it leaves in (a moving robot's: ``PathStart``); otherwise the ends are natural.
-    Rejects fewer than 2 poses, non-finite values, waypoints outside the workspace,
-    consecutive duplicates, and (with ``check_workspace``) a path that leaves the workspace
-    between waypoints (checked every DENSE_CHECK_STEP of length), naming the segment and the
-    index in ``waypoints`` (segment k ends at waypoint k; with a start, segment 0 leaves it). A
-    method that does not follow the path (ruckig) checks its own motion instead.
+    curvature it leaves in (a moving robot's: ``PathStart``; the preferred of ``start_paths``);
+    otherwise the ends are natural. Rejects fewer than 2 poses, non-finite values, waypoints
+    outside the workspace, consecutive duplicates, and (with ``check_workspace``) a path that
+    leaves the workspace between waypoints (checked every DENSE_CHECK_STEP of length), naming
+    the segment and the index in ``waypoints`` (segment k ends at waypoint k; with a start,
+    segment 0 leaves it). A method that does not follow the path (ruckig) checks its own
+    motion instead.
     """
+    return start_paths(waypoints, kind, mech, mode, check_workspace, start)[0]
+
+
+def start_paths(
+    waypoints: object,
+    kind: str = "spline",
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    check_workspace: bool = True,
+    start: PathStart | None = None,
+) -> list[Path]:
+    """Every path ``make_path`` may build (one, but from a moving start along a spline each
+    that leaves it as ``PathStart`` says, preferred first), those inside the workspace with
+    ``check_workspace``; raises as ``make_path`` does, the preferred path's Unreachable where
+    none is inside."""
+    candidates = _candidates(waypoints, kind, mech, mode, start)
+    if not check_workspace:
+        return candidates
+    inside, first_error = [], None
+    for path in candidates:
+        try:
+            _check_inside_workspace(path, mech, mode)
+        except Unreachable as error:
+            first_error = first_error or error
+            continue
+        inside.append(path)
+    if not inside:
+        assert first_error is not None
+        raise first_error
+    return inside
+
+
+def _candidates(
+    waypoints: object, kind: str, mech: Mechanism, mode: WorkingMode, start: PathStart | None
+) -> list[Path]:
+    """The paths of ``start_paths``, unchecked against the workspace."""
     if kind not in PATH_KINDS:
         raise InvalidInput(
             f"unknown path {kind!r}: choose one of {', '.join(PATH_KINDS)}", field="path"
@@ -170,32 +230,87 @@ def make_path(
             points[-1] = points[0]
         if moving:
             assert start is not None
-            curve: PPoly = _spline_leaving(knots, points, start)
-        else:
-            curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
-        pieces: tuple[PathPiece, ...] = (PathPiece(curve, knots, -offset),)
-    else:
-        pieces = tuple(
-            PathPiece(
-                _cubic_leaving(chords[0], points[0], points[1], start)
-                if i == 0 and moving and start is not None
-                else CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
-                np.array([0.0, chords[i]]),
-                i - offset,
-            )
-            for i in range(len(chords))
+            return [
+                Path(points, "spline", (PathPiece(curve, at, -offset),))
+                for curve, at in _splines_leaving(knots, points, start)
+            ]
+        curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
+        return [Path(points, "spline", (PathPiece(curve, knots, -offset),))]
+    rest = tuple(
+        PathPiece(
+            CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+            np.array([0.0, chords[i]]),
+            i - offset,
         )
-    path = Path(waypoints=points, kind=kind, pieces=pieces)
-    if check_workspace:
-        _check_inside_workspace(path, mech, mode)
-    return path
+        for i in range(len(chords))
+    )
+    if not moving or start is None:
+        return [Path(waypoints=points, kind="linear", pieces=rest)]
+    firsts = [_cubic_leaving(chords[0], points[0], points[1], start, b) for b in (True, False)]
+    return [
+        Path(points, "linear", (PathPiece(first, rest[0].knots, -offset), *rest[1:]))
+        for first in firsts
+    ]
 
 
-def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> PPoly:
-    """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
-    derivatives at s = 0 are ``start.tangent`` and ``start.curvature`` (PathStart)."""
+def _splines_leaving(
+    knots: FloatArray, points: FloatArray, start: PathStart
+) -> list[tuple[PPoly, FloatArray]]:
+    """The splines through ``points`` (K, 2) that leave with ``start``'s tangent and curvature,
+    each with the knots [rad] of ``points`` on it, preferred first (PathStart): on the chord
+    ``knots`` (K,) scaled by each lead in LEAD_RANGE, nearest 1 first; then with an extra
+    breakpoint at each of START_BREAK_SHARES."""
+    assert start.tangent is not None
+    ends = ((1, start.tangent), (2, np.zeros(2)))
+    leads = [
+        (CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead)
+        for lead in _leads(knots, points, start)
+    ]
+    breaks = [
+        (_spline_with_break(knots, points, start, share), knots) for share in START_BREAK_SHARES
+    ]
+    straight = CubicSpline(knots, points, axis=0, bc_type=((1, start.tangent), (2, np.zeros(2))))
+    return leads + breaks + [(straight, knots)]
+
+
+def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[float]:
+    """The leads lambda in LEAD_RANGE, nearest 1 (by ratio) first, at which the spline through
+    ``points`` on ``knots``, leaving with first derivative ``lambda tangent`` and natural at its
+    far end, has a second derivative at 0 whose normal part is ``start.curvature``. That normal
+    part is ``p + q lambda`` (the spline is linear in its end derivative), the curvature's
+    ``k lambda^2``: a quadratic."""
     assert start.tangent is not None and start.curvature is not None
-    h = START_BREAK_SHARE * knots[1]
+    tangent = start.tangent
+    normal = np.array([-tangent[1], tangent[0]])
+
+    def bend(lead: float) -> float:
+        ends = ((1, lead * tangent), (2, np.zeros(2)))
+        return float(CubicSpline(knots, points, axis=0, bc_type=ends)(0.0, 2) @ normal)
+
+    p = bend(0.0)
+    q = bend(1.0) - p
+    k = float(start.curvature @ normal)
+    # nearly straight (the targets in line with the tangent, no curvature): every lead meets
+    # the curvature to rounding, and the roots are noise; 1 is the chord-length spline
+    if abs(k - q - p) <= LEAD_TOL * (1.0 + abs(k)):
+        return [1.0]
+    roots = np.roots([k, -q, -p]) if k != 0.0 else np.roots([-q, -p])
+    leads = [
+        float(r.real)
+        for r in np.atleast_1d(roots)
+        if abs(r.imag) <= 1e-12 * abs(r) and LEAD_RANGE[0] <= r.real <= LEAD_RANGE[1]
+    ]
+    return sorted(leads, key=lambda lead: abs(np.log(lead)))
+
+
+def _spline_with_break(
+    knots: FloatArray, points: FloatArray, start: PathStart, share: float
+) -> PPoly:
+    """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
+    derivatives at s = 0 are ``start.tangent`` and ``start.curvature``, from an extra
+    breakpoint ``share`` of the way to the first waypoint (PathStart)."""
+    assert start.tangent is not None and start.curvature is not None
+    h = share * knots[1]
     breaks = np.concatenate([[0.0, h], knots[1:]])
 
     ends = ((1, start.tangent), (2, np.zeros(2)))
@@ -212,11 +327,13 @@ def _spline_leaving(knots: FloatArray, points: FloatArray, start: PathStart) -> 
     return through(guess + shift)
 
 
-def _cubic_leaving(length: float, p0: FloatArray, p1: FloatArray, start: PathStart) -> PPoly:
-    """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and second
-    derivatives at s = 0."""
+def _cubic_leaving(
+    length: float, p0: FloatArray, p1: FloatArray, start: PathStart, bent: bool = True
+) -> PPoly:
+    """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and (``bent``)
+    second derivatives at s = 0, else a second derivative of 0 there."""
     assert start.tangent is not None and start.curvature is not None
-    c1, c2 = start.tangent, 0.5 * start.curvature
+    c1, c2 = start.tangent, 0.5 * start.curvature if bent else np.zeros(2)
     c3 = (p1 - p0 - c1 * length - c2 * length**2) / length**3
     return PPoly(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
 

@@ -31,11 +31,13 @@ from planner.planners.path_problem import (
     uniform_grid,
 )
 from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
+from planner.planners.start_grid import StartRefinement, refined_grid, start_refinement
+from planner.planners.start_paths import on_start_paths
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
 
-__all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids"]
+__all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids", "toppra_on_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -51,6 +53,8 @@ SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundar
 # for their rise between gridpoints (1e-5 to 1e-4 of a limit): a moving robot's start at its
 # limit is taken, and the dense check against the true limits decides
 START_SLACK = 1e-4
+SPLIT_TOL = 1e-6  # [-] relative rise between gridpoints that split_where_exceeded leaves
+SPLIT_ROUNDS = 12  # halvings at the most (the rise shrinks 4 times with each)
 
 
 def solve_piece(
@@ -131,9 +135,13 @@ def _explain_failure(
     )
 
 
-def grids_of(problem: PlanProblem, step: float) -> list[FloatArray]:
-    """The grid of every path piece for a largest interval of ``step`` [rad]."""
-    return [uniform_grid(piece, step) for piece in problem.geometry.pieces]
+def grids_of(
+    problem: PlanProblem, step: float, start: StartRefinement = StartRefinement()
+) -> list[FloatArray]:
+    """The grid of every path piece for a largest interval of ``step`` [rad], the first piece's
+    refined near a moving start by ``start`` (``planner.planners.start_grid``)."""
+    pieces = problem.geometry.pieces
+    return [refined_grid(pieces[0], step, start)] + [uniform_grid(p, step) for p in pieces[1:]]
 
 
 def mean_interval(grids: list[FloatArray]) -> float:
@@ -141,10 +149,14 @@ def mean_interval(grids: list[FloatArray]) -> float:
     return float(sum(g[-1] - g[0] for g in grids) / sum(len(g) - 1 for g in grids))
 
 
-def grids_for_interval(problem: PlanProblem, target: float) -> tuple[float, list[FloatArray]]:
+def grids_for_interval(
+    problem: PlanProblem, target: float
+) -> tuple[float, float, list[FloatArray]]:
     """The largest nominal step [rad] whose grids' mean interval is at most ``target`` [rad],
-    and those grids. Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the mean
-    interval is below the nominal step; a few rescalings find it."""
+    that mean interval, and the grids, refined near a moving start (``grids_of``,
+    ``start_refinement``). Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the
+    mean interval is below the nominal step; a few rescalings find it. The mean interval is the
+    uniform grids': the refinement near a start stays, so the duration converges with the rest."""
     step = target
     grids = grids_of(problem, step)
     for _ in range(GRID_SEARCH_ROUNDS):
@@ -153,7 +165,7 @@ def grids_for_interval(problem: PlanProblem, target: float) -> tuple[float, list
             break
         step *= target / mean
         grids = grids_of(problem, step)
-    return step, grids
+    return step, mean_interval(grids), grids_of(problem, step, start_refinement(problem, step))
 
 
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
@@ -164,23 +176,54 @@ def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) ->
     near the midpoint, by an amount that shrinks with the square of the interval: evaluated
     there, once, for the whole grid. Rows: torque, velocity, acceleration, jerk (always 0).
     """
-    limits = problem.limits
     excess = np.zeros((4, 2))
     for apath, timing in zip(problem.actuator_paths(), timings, strict=True):
-        grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
-        mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
-        x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
-        viscous = 0.0 if mid.d is None else mid.d * np.sqrt(x_mid)
-        values = [
-            (0, mid.a * u + mid.b * x_mid + mid.c + viscous, limits.torque),
-            (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
-        ]
-        if limits.acceleration is not None:
-            values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
-        for row, value, bound in values:
-            over = np.abs(value).max(axis=0) / np.asarray(bound, dtype=float) - 1.0
-            excess[row] = np.maximum(excess[row], over)
+        for row, over in _midpoint_excess(problem, apath, timing):
+            excess[row] = np.maximum(excess[row], over.max(axis=0))
     return excess
+
+
+def _midpoint_excess(
+    problem: PlanProblem, apath: ActuatorPath, timing: PathTiming
+) -> list[tuple[int, FloatArray]]:
+    """(row, relative excess (N, 2) at each interval's midpoint) of each limited quantity
+    (``between_gridpoint_excess``' rows)."""
+    limits = problem.limits
+    grid, x, u = timing.grid, timing.x, timing.accelerations[:, None]
+    mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
+    x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
+    viscous = 0.0 if mid.d is None else mid.d * np.sqrt(x_mid)  # the drive's, linear in s_dot
+    values = [
+        (0, mid.a * u + mid.b * x_mid + mid.c + viscous, limits.torque),
+        (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
+    ]
+    if limits.acceleration is not None:
+        values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
+    return [(row, np.abs(v) / np.asarray(b, dtype=float) - 1.0) for row, v, b in values]
+
+
+def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[FloatArray]:
+    """``grids`` with every interval halved where the time-optimal timing under the problem's
+    own limits exceeds one at its midpoint by more than SPLIT_TOL, until none does (at most
+    SPLIT_ROUNDS times): the limits then need tightening by no more than that.
+
+    For a moving start: the margin for the rise between gridpoints tightens a limit along the
+    whole path, by the worst interval's rise (6% on an actuator's torque on one random start
+    whose speed the path takes with 2% to spare), and a start near its boundary is cut off;
+    finer intervals where the rise is remove it where it is."""
+    for _ in range(SPLIT_ROUNDS):
+        timings = solve_on_grids(problem, grids, problem.limits)
+        over = [
+            np.max([e.max(axis=1) for _, e in _midpoint_excess(problem, apath, timing)], axis=0)
+            for apath, timing in zip(problem.actuator_paths(), timings, strict=True)
+        ]
+        if all(o.max() <= SPLIT_TOL for o in over):
+            break
+        grids = [
+            np.sort(np.concatenate([g, 0.5 * (g[:-1] + g[1:])[o > SPLIT_TOL]]))
+            for g, o in zip(grids, over, strict=True)
+        ]
+    return grids
 
 
 def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
@@ -228,6 +271,12 @@ def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
+    """``toppra_on_path``, from a moving start on the first of the paths that leave it which
+    takes its speed (``planner.planners.start_paths``)."""
+    return on_start_paths(problem, toppra_on_path)
+
+
+def toppra_on_path(problem: PlanProblem) -> Trajectory:
     """The time-optimal trajectory along ``problem.geometry``, within ``problem.tolerance`` of the
     grid limit of its duration, verified against its limits.
 
@@ -248,9 +297,9 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
     for target in (GRID_STEP, GRID_STEP / 2):
         deadline.check("toppra's coarse grids")
         # the second level halves the mean interval, whatever short pieces do to the step
-        _, grids = grids_for_interval(problem, min(target, 0.5 * coarse) if levels else target)
+        target = min(target, 0.5 * coarse) if levels else target
+        _, coarse, grids = grids_for_interval(problem, target)
         timings = solve_on_grids(problem, grids, problem.limits)
-        coarse = mean_interval(grids)
         levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
     chosen: Trajectory | None = None
@@ -258,15 +307,25 @@ def plan_toppra(problem: PlanProblem) -> Trajectory:
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
-        step, grids = grids_for_interval(problem, target)
-        interval = mean_interval(grids)
+        step, interval, grids = grids_for_interval(problem, target)
         predicted = excess * (interval / coarse) ** 2
         factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
 
-        chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
+        try:
+            chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
+        except Infeasible as error:
+            if error.field != "start.velocity" or problem.platform is None:
+                raise
+            split = split_where_exceeded(problem, grids)
+
+            def solve_split(limits: Limits, grids: list[FloatArray] = split) -> Trajectory:
+                return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
+
+            chosen = solve_verified(problem, solve_split, "toppra", None, slowed_uniformly(problem))
+            grids = split
         levels.append((interval, chosen.duration))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
         limit, order = duration_model(levels)
