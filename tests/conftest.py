@@ -93,3 +93,11 @@ def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
     log = tmp_path_factory.mktemp("live_server") / "uvicorn.log"
     with running_server(uvicorn_command(port), port, REPO_ROOT, clean_env(), log) as url:
         yield url
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The files marked slow first (a stable sort: each file's tests stay together and in
+    order), so that under pytest-xdist's ``--dist loadfile`` (``make test``) the longest files
+    start early and the many short ones fill in after them, instead of one long file running
+    alone at the end while the other process idles."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -8,12 +8,10 @@ fresh virtual environment in place of the base image's Python, runs the RUN line
 and rm; ``useradd`` is skipped, the test runs as the current user), and starts the server with
 the Dockerfile's own CMD, parsed from the file, from its WORKDIR and with its ENV.
 
-Three substitutions, to run on a shared machine within the suite's time: ``--host 0.0.0.0`` becomes
+Two substitutions, both needed to run on a shared machine: ``--host 0.0.0.0`` becomes
 ``127.0.0.1`` and ``--port 8000`` a free port (the HEALTHCHECK's URL gets the same port); and
-pip's ``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast, and
-``--no-compile`` added (the image's byte-compiling, half of the install's time, is pip's own
-work, not what the test proves). The install itself is real: every dependency goes into the
-new environment, none comes from the test's own.
+pip's ``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast. The install
+itself is real: every dependency goes into the new environment, none comes from the test's own.
 """
 
 from __future__ import annotations
@@ -209,7 +207,7 @@ class ImageReplay:
             words = shlex.split(part)
             if words[:4] == ["python", "-m", "pip", "install"]:
                 targets = [w if w.startswith("-") else str(self.path(w)) for w in words[4:]]
-                targets = [w for w in targets if w != "--no-cache-dir"] + ["--no-compile"]
+                targets = [w for w in targets if w != "--no-cache-dir"]
                 subprocess.run(
                     [str(self.venv / "bin" / "python"), "-m", "pip", "install", *targets],
                     check=True,

@@ -365,6 +365,8 @@ class SolverPool:
         try:
             for attempt in range(1, ATTEMPTS + 1):
                 worker = await self._ready_worker(worker)
+                if self.closed:  # closed while the worker started: its executor is shut down
+                    raise WorkerFailed("the service stopped its solver processes")
                 try:
                     future: Future[R] = worker.executor.submit(fn, arg)
                 except BrokenProcessPool:  # died between the check and the hand-over

@@ -21,7 +21,7 @@ stays the reference of both passes in the tests and the floor of the benchmarks.
 Both scans run from one gridpoint to the next, so they cannot be vectorised; they are compiled
 with numba (``cache=True``: compiled once per machine, about 0.8 s, then loaded in
 milliseconds; the service's warm-up plan pays it at start). numba is imported at a scan's first
-call, not with this module (``_compiled``): with numba's own switch ``NUMBA_DISABLE_JIT`` set
+call, not with this module (``compiled``): with numba's own switch ``NUMBA_DISABLE_JIT`` set
 (as a one-shot ``spm-planner plan`` sets it) the scans run as the Python they are written in,
 which is what numba's dispatcher would run then, without the half second of numba's import.
 Measured on the circle's final grid of 1153 points: the forward pass 2.2 ms as Python on lists
@@ -47,6 +47,7 @@ from planner.trajectory import Limits
 
 __all__ = [
     "NO_JIT",
+    "compiled",
     "controllable_sets",
     "forward_pass",
     "limit_rows",
@@ -158,7 +159,7 @@ def controllable_sets(
     return sets if len(sets) else None
 
 
-def _compiled(scan: Callable[P, R]) -> Callable[P, R]:
+def compiled(scan: Callable[P, R]) -> Callable[P, R]:
     """``scan`` compiled by numba (``njit(cache=True)``) at its first call, or ``scan`` itself
     when NO_JIT is set in the environment then and numba is not imported (numba, imported, obeys
     its own reading of the switch). ``.py_func`` is the Python function, as on numba's
@@ -181,7 +182,7 @@ def _compiled(scan: Callable[P, R]) -> Callable[P, R]:
     return first_call
 
 
-@_compiled
+@compiled
 def _backward_scan(
     inv: FloatArray,
     a_lo: FloatArray,
@@ -248,7 +249,7 @@ def forward_pass(
     return x if len(x) else None
 
 
-@_compiled
+@compiled
 def _forward_scan(
     two_delta: FloatArray,
     lo_p: FloatArray,

@@ -24,12 +24,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import NDArray
 
 from planner.path import PathPiece
 from planner.planners.path_problem import GRID_STEP, grid_data, uniform_grid
-from planner.planners.reachability import controllable_sets, u_bound_rows
+from planner.planners.reachability import compiled, controllable_sets, u_bound_rows
 from planner.problem import PlanProblem
 
 __all__ = ["START_AIM", "StartRefinement", "refined_grid", "start_refinement"]
@@ -91,7 +90,7 @@ def start_refinement(problem: PlanProblem, step: float = GRID_STEP) -> StartRefi
     return refinement
 
 
-@njit(cache=True)
+@compiled
 def _braking_reach(
     two_delta: FloatArray,
     lo_p: FloatArray,

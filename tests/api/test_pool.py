@@ -19,7 +19,7 @@ import time
 from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import pytest
 
@@ -223,6 +223,27 @@ def test_close_stops_every_process() -> None:
 def test_a_pool_needs_a_worker() -> None:
     with pytest.raises(ValueError, match="at least 1"):
         SolverPool(0, 1.0)
+
+
+def test_a_close_just_as_a_worker_is_ready_fails_the_call_as_stopped(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The pool closed between its worker's start and the hand-over of the call (a race the
+    suite once met): the call raises WorkerFailed, never the executor's RuntimeError."""
+
+    async def test(pool: SolverPool) -> None:
+        ready = pool._ready_worker
+
+        async def closing(worker: Any) -> Any:
+            started = await ready(worker)
+            pool.close()
+            return started
+
+        monkeypatch.setattr(pool, "_ready_worker", closing)
+        with pytest.raises(WorkerFailed, match="stopped"):
+            await pool.run(math.sqrt, 4.0, 60.0)
+
+    with_pool(1, test)
 
 
 @pytest.mark.parametrize("warm", [True, False], ids=["running", "starting"])
