@@ -9,6 +9,7 @@ at every interior waypoint, so a linear path is planned as one smooth piece per 
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Literal
 
@@ -37,6 +38,7 @@ __all__ = [
     "PathPiece",
     "PathStart",
     "make_path",
+    "paths_from",
     "start_paths",
 ]
 
@@ -169,7 +171,7 @@ def make_path(
     segment 0 leaves it). A method that does not follow the path (ruckig) checks its own
     motion instead.
     """
-    return start_paths(waypoints, kind, mech, mode, check_workspace, start)[0]
+    return next(paths_from(waypoints, kind, mech, mode, check_workspace, start))
 
 
 def start_paths(
@@ -184,27 +186,41 @@ def start_paths(
     that leaves it as ``PathStart`` says, preferred first), those inside the workspace with
     ``check_workspace``; raises as ``make_path`` does, the preferred path's Unreachable where
     none is inside."""
+    return list(paths_from(waypoints, kind, mech, mode, check_workspace, start))
+
+
+def paths_from(
+    waypoints: object,
+    kind: str = "spline",
+    mech: Mechanism = Mechanism(),
+    mode: WorkingMode = DEFAULT_WORKING_MODE,
+    check_workspace: bool = True,
+    start: PathStart | None = None,
+) -> Iterator[Path]:
+    """``start_paths`` one at a time, each built and checked when it is asked for: a plan
+    that takes the preferred path (``make_path``) builds and checks no other. The input is
+    validated at the first."""
     candidates = _candidates(waypoints, kind, mech, mode, start)
-    if not check_workspace:
-        return candidates
-    inside, first_error = [], None
+    first_error, found = None, False
     for path in candidates:
-        try:
-            _check_inside_workspace(path, mech, mode)
-        except Unreachable as error:
-            first_error = first_error or error
-            continue
-        inside.append(path)
-    if not inside:
+        if check_workspace:
+            try:
+                _check_inside_workspace(path, mech, mode)
+            except Unreachable as error:
+                first_error = first_error or error
+                continue
+        found = True
+        yield path
+    if not found:
         assert first_error is not None
         raise first_error
-    return inside
 
 
 def _candidates(
     waypoints: object, kind: str, mech: Mechanism, mode: WorkingMode, start: PathStart | None
-) -> list[Path]:
-    """The paths of ``start_paths``, unchecked against the workspace."""
+) -> Iterator[Path]:
+    """The paths of ``start_paths``, unchecked against the workspace, the input validated
+    first."""
     if kind not in PATH_KINDS:
         raise InvalidInput(
             f"unknown path {kind!r}: choose one of {', '.join(PATH_KINDS)}", field="path"
@@ -230,12 +246,12 @@ def _candidates(
             points[-1] = points[0]
         if moving:
             assert start is not None
-            return [
+            return (
                 Path(points, "spline", (PathPiece(curve, at, -offset),))
                 for curve, at in _splines_leaving(knots, points, start)
-            ]
+            )
         curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
-        return [Path(points, "spline", (PathPiece(curve, knots, -offset),))]
+        return iter([Path(points, "spline", (PathPiece(curve, knots, -offset),))])
     rest = tuple(
         PathPiece(
             CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
@@ -245,32 +261,28 @@ def _candidates(
         for i in range(len(chords))
     )
     if not moving or start is None:
-        return [Path(waypoints=points, kind="linear", pieces=rest)]
-    firsts = [_cubic_leaving(chords[0], points[0], points[1], start, b) for b in (True, False)]
-    return [
+        return iter([Path(waypoints=points, kind="linear", pieces=rest)])
+    firsts = (_cubic_leaving(chords[0], points[0], points[1], start, b) for b in (True, False))
+    return (
         Path(points, "linear", (PathPiece(first, rest[0].knots, -offset), *rest[1:]))
         for first in firsts
-    ]
+    )
 
 
 def _splines_leaving(
     knots: FloatArray, points: FloatArray, start: PathStart
-) -> list[tuple[PPoly, FloatArray]]:
+) -> Iterator[tuple[PPoly, FloatArray]]:
     """The splines through ``points`` (K, 2) that leave with ``start``'s tangent and curvature,
     each with the knots [rad] of ``points`` on it, preferred first (PathStart): on the chord
     ``knots`` (K,) scaled by each lead in LEAD_RANGE, nearest 1 first; then with an extra
     breakpoint at each of START_BREAK_SHARES."""
     assert start.tangent is not None
     ends = ((1, start.tangent), (2, np.zeros(2)))
-    leads = [
-        (CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead)
-        for lead in _leads(knots, points, start)
-    ]
-    breaks = [
-        (_spline_with_break(knots, points, start, share), knots) for share in START_BREAK_SHARES
-    ]
-    straight = CubicSpline(knots, points, axis=0, bc_type=((1, start.tangent), (2, np.zeros(2))))
-    return leads + breaks + [(straight, knots)]
+    for lead in _leads(knots, points, start):
+        yield CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead
+    for share in START_BREAK_SHARES:
+        yield _spline_with_break(knots, points, start, share), knots
+    yield CubicSpline(knots, points, axis=0, bc_type=ends), knots
 
 
 def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[float]:

@@ -17,7 +17,7 @@ from collections.abc import Callable
 from dataclasses import replace
 
 from planner.errors import Infeasible, SolverFailed, SolverTimeout
-from planner.path import PathStart, start_paths
+from planner.path import PathStart, paths_from
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
 
@@ -26,7 +26,8 @@ __all__ = ["on_start_paths"]
 
 def on_start_paths(problem: PlanProblem, solve: Callable[[PlanProblem], Trajectory]) -> Trajectory:
     """``solve(problem)``, or where it declines a moving start (Infeasible naming
-    ``start.velocity``), ``solve`` on the first other path of ``start_paths`` it plans
+    ``start.velocity``), ``solve`` on the first other path of ``start_paths`` it plans, each
+    built when it is tried
     (module docstring); the first error where none is planned."""
     try:
         return solve(problem)
@@ -36,8 +37,9 @@ def on_start_paths(problem: PlanProblem, solve: Callable[[PlanProblem], Trajecto
         declined = error
     platform = problem.platform
     start = PathStart.moving(platform.phi, platform.phi_dot, platform.phi_ddot)
-    paths = start_paths(problem.waypoints, problem.path, problem.mech, problem.mode, True, start)
-    for path in paths[1:]:
+    paths = paths_from(problem.waypoints, problem.path, problem.mech, problem.mode, True, start)
+    next(paths)  # the problem's own (make_path's), declined
+    for path in paths:
         problem.deadline.check("a path method on the next path from the start")
         try:
             return solve(replace(problem, geometry=path))
