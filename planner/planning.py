@@ -19,7 +19,7 @@ import importlib
 from collections.abc import Callable
 from dataclasses import replace
 
-from planner.duty import rms_torque
+from planner.duty import duty_rms
 from planner.problem import OBJECTIVES, PlanInput, PlanProblem
 from planner.rms_limit import rms_limited
 from planner.tightening import sampled_within_limits
@@ -62,8 +62,9 @@ def plan(request: PlanInput) -> Trajectory:
     uniformly to a whole number of sample periods and checked again
     (``planner.time_scaling.ending_on_grid``; ``stats["end_on_grid"]`` is the factor), so
     the last sample lies on the grid too. ``stats["rms_torque"]`` [N m] is the RMS torque of
-    each actuator over the duty cycle (``planner.duty``); with ``limits.rms_torque`` a plan
-    above it is slowed down uniformly until it holds (``planner.rms_limit``).
+    each actuator over the duty cycle (``planner.duty``), with a payload range the largest over
+    the box (where: ``stats["rms_worst_payload"]``); with ``limits.rms_torque`` a plan above
+    it is slowed down uniformly until it holds (``planner.rms_limit``).
     Raises InvalidInput, Unreachable, Infeasible or SolverFailed (planner.errors).
     """
     problem = PlanProblem.of(request)
@@ -78,5 +79,8 @@ def plan(request: PlanInput) -> Trajectory:
         trajectory = sampled_within_limits(
             problem, solve, trajectory, request.sample_period, request.max_samples
         )
-    rms = rms_torque(trajectory, request.duty.dwell)
-    return replace(trajectory, stats={**trajectory.stats, "rms_torque": rms.tolist()})
+    rms = duty_rms(trajectory, request.duty.dwell)
+    stats = {**trajectory.stats, "rms_torque": rms.rms.tolist()}
+    if rms.worst_payload is not None:
+        stats["rms_worst_payload"] = list(rms.worst_payload)
+    return replace(trajectory, stats=stats)

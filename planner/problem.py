@@ -160,12 +160,6 @@ class PlanInput:
                 f"payload must be a planner.model.payload.PayloadRange, got {self.payload!r}",
                 field="payload",
             )
-        if not self.payload.is_empty and self.limits.rms_torque is not None:
-            raise InvalidInput(
-                "limits.rms_torque is not kept over a payload range: give the mechanism's mass, "
-                "radius and cog_height as numbers, or leave limits.rms_torque out",
-                field="limits.rms_torque",
-            )
 
     def _check_drive(self) -> None:
         """A drive's Coulomb friction must leave room under the torque limit: at or above it,

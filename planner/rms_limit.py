@@ -5,7 +5,8 @@ method here: a plan above it is played uniformly k times slower (t -> k t), k th
 RMS allows. Slowed, the torque at the same pose is ``S + D / k^2 + V / k``: S the static part
 (gravity and Coulomb friction, whose sign a slow-down keeps), D the inertial part (the
 mechanism's and the drive's inertia), V the drive's viscous friction; all three are computed
-once on the plan's Simpson nodes, so the RMS of every k is a sum over them (``_Parts``). The
+once on the plan's Simpson nodes, so the RMS of every k is a sum over them
+(``planner.duty.TorqueParts``; with a payload range, the largest over the box). The
 RMS is not monotone in k (slower plans hold poses longer, whose static torque may be larger
 than the end pose's), so the smallest k is found on a geometric grid and refined by
 bisection; the slowed plan is verified and its RMS recomputed from its own samples
@@ -15,17 +16,17 @@ bisection; the slowed plan is verified and its RMS recomputed from its own sampl
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.duty import holding_torque, rms_torque, static_torque_at
+from planner.duty import TorqueParts, rms_torque
 from planner.errors import Infeasible
 from planner.problem import PlanProblem
 from planner.sampling import grid_time, periods_covering
 from planner.time_scaling import slowed
-from planner.trajectory import LIMIT_TOLERANCE, VERIFY_PERIOD, Limits, Trajectory
+from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 __all__ = ["MAX_RMS_SLOWDOWN", "RMS_METHODS", "rms_limited", "slowdown_refused"]
 
@@ -39,51 +40,9 @@ RMS_MARGIN = 1e-6  # [-] the slow-down aims this far (relative) below the RMS li
 RMS_ROUNDS = 4  # slowed plans tried, each a little slower, before giving up
 
 
-@dataclass(frozen=True)
-class _Parts:
-    """A plan's torque on its Simpson nodes, split by how it scales under a slow-down by k:
-    ``tau = static + inertial / k^2 + viscous / k``, each (M, 2) [N m]; ``weights`` (M,) [s]
-    make ``sum(weights f)`` Simpson's rule of f over the plan."""
-
-    static: FloatArray
-    inertial: FloatArray
-    viscous: FloatArray
-    weights: FloatArray
-
-    @staticmethod
-    def of(trajectory: Trajectory) -> _Parts:
-        t, _ = trajectory.check_times(VERIFY_PERIOD)
-        h = np.diff(t)
-        mids = 0.5 * (t[:-1] + t[1:])
-        samples = [
-            trajectory.at(t[:-1]),
-            trajectory.at(mids),
-            trajectory.at(t[1:], left=True),  # a knot's value from the left: its segment's
-        ]
-        _, viscous, coulomb = trajectory.drive.as_arrays()
-        parts = []
-        for sample in samples:
-            static = static_torque_at(trajectory, sample.phi) + coulomb * np.sign(sample.theta_dot)
-            friction = viscous * sample.theta_dot
-            parts.append((static, sample.torque - static - friction, friction))
-        weights = np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
-        static, inertial, friction = (np.concatenate([p[k] for p in parts]) for k in range(3))
-        return _Parts(static, inertial, friction, weights)
-
-    def squared(self, k: FloatArray) -> FloatArray:
-        """Integral of tau_i^2 dt (K, 2) [N^2 m^2 s] of the plan slowed by each k (K,)."""
-        k = k[:, None, None]
-        tau = self.static[None] + self.inertial[None] / k**2 + self.viscous[None] / k
-        return k[:, :, 0] * np.einsum("m,kmi->ki", self.weights, tau**2)
-
-
-def _rms_of(
-    parts: _Parts, k: FloatArray, duration: float, held: FloatArray, dwell: float
-) -> FloatArray:
-    """RMS (K, 2) [N m] of the plan of ``duration`` [s] slowed by each k (K,)."""
-    total = k[:, None] * duration + dwell
-    rms: FloatArray = np.sqrt((parts.squared(k) + held**2 * dwell) / total)
-    return rms
+def _rms_of(parts: TorqueParts, k: FloatArray, dwell: float) -> FloatArray:
+    """The largest RMS (K, 2) [N m] over the payload box of the plan slowed by each k (K,)."""
+    return parts.rms(k, dwell)[0]
 
 
 def rms_limited(
@@ -141,20 +100,19 @@ def _slowed_within(
     trajectory: Trajectory, limits: Limits, bound: FloatArray, dwell: float, period: float | None
 ) -> Trajectory:
     """``trajectory`` slowed by the smallest factor that keeps the RMS ``bound`` (2,) [N m]."""
-    parts = _Parts.of(trajectory)
-    held = holding_torque(trajectory)
+    parts = TorqueParts.of(trajectory)
     duration = trajectory.duration
     ks = np.geomspace(1.0, MAX_RMS_SLOWDOWN, SLOWDOWN_GRID)
-    ratio = (_rms_of(parts, ks, duration, held, dwell) / bound).max(axis=1)
+    ratio = (_rms_of(parts, ks, dwell) / bound).max(axis=1)
     target = 1.0 - RMS_MARGIN
     passing = np.flatnonzero(ratio <= target)
     if passing.size == 0:
-        raise _unreachable(parts, ks, ratio, duration, held, dwell, bound)
+        raise _unreachable(parts, ks, ratio, dwell, bound)
     j = int(passing[0])
     low, high = (ks[j - 1], ks[j]) if j > 0 else (1.0, 1.0)
     for _ in range(BISECTIONS if j > 0 else 0):
         mid = 0.5 * (low + high)
-        worst = float((_rms_of(parts, np.array([mid]), duration, held, dwell)[0] / bound).max())
+        worst = float((_rms_of(parts, np.array([mid]), dwell)[0] / bound).max())
         low, high = (mid, high) if worst > target else (low, mid)
     k = float(high)
     for round_ in range(RMS_ROUNDS):
@@ -182,24 +140,14 @@ def _slowed_within(
 
 
 def _unreachable(
-    parts: _Parts,
-    ks: FloatArray,
-    ratio: FloatArray,
-    duration: float,
-    held: FloatArray,
-    dwell: float,
-    bound: FloatArray,
+    parts: TorqueParts, ks: FloatArray, ratio: FloatArray, dwell: float, bound: FloatArray
 ) -> Infeasible:
     """The error of an RMS limit no slow-down reaches: the smallest RMS, and whether the
     static torque alone exceeds the limit."""
     best = int(np.argmin(ratio))
-    rms = _rms_of(parts, ks[best : best + 1], duration, held, dwell)[0]
+    rms = _rms_of(parts, ks[best : best + 1], dwell)[0]
     i = int(np.argmax(rms / bound))
-    # the static part alone: its RMS over k is a weighted mean of the path's (k -> inf) and
-    # the end pose's over the dwell, so its smallest value is at k = 1 or in the limit
-    path_static = np.einsum("m,mi->i", parts.weights, parts.static**2)
-    at_one = np.sqrt((path_static + held**2 * dwell) / (duration + dwell))
-    static = np.minimum(at_one, np.sqrt(path_static / duration))
+    static = parts.static_floor(dwell)
     why = (
         f"; the static torque alone (gravity along the path and at the end pose over the "
         f"dwell, and Coulomb friction) gives at least {static[i]:.6g} N m"

@@ -429,7 +429,13 @@ class PlanStats(BaseModel):
     rms_torque: OutPair = Field(
         description="[N m] RMS torque of each actuator over the duty cycle (the plan, then "
         "duty.dwell at rest at its end pose): sqrt((integral of tau^2 dt + tau_static^2 "
-        "dwell) / (duration + dwell))"
+        "dwell) / (duration + dwell)); with a payload range, the largest over the whole box"
+    )
+    rms_worst_payload: list[dict[str, float]] | None = Field(
+        None,
+        description="with a payload range (mechanism.mass, radius or cog_height as [low, "
+        "high]): per actuator, the parameter values (mass [kg], radius [m], cog_height [m]) "
+        "where the RMS torque over the box is largest; absent without a range",
     )
 
 

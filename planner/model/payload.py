@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from planner.errors import InvalidInput
 from planner.model.mechanism import PARAMETERS, Mechanism
 
-__all__ = ["RANGED", "PayloadRange", "worst_torque"]
+__all__ = ["RANGED", "PayloadRange", "heights", "worst_torque"]
 
 FloatArray = NDArray[np.float64]
 
@@ -91,7 +91,7 @@ class PayloadRange:
         return replace(mech, **{name: self.interval(name, mech)[1] for name in RANGED})
 
 
-def _heights(low: float, high: float) -> tuple[float, ...]:
+def heights(low: float, high: float) -> tuple[float, ...]:
     """The three heights the quadratic in h is fitted on (one where the interval is a point)."""
     return (low,) if low == high else (low, 0.5 * (low + high), high)
 
@@ -110,19 +110,19 @@ def worst_torque(
     masses = sorted(set(payload.interval("mass", mech)))
     radii = sorted(set(payload.interval("radius", mech)))
     h_low, h_high = payload.interval("cog_height", mech)
-    heights = _heights(h_low, h_high)
+    cog_heights = heights(h_low, h_high)
     best: FloatArray | None = None
     where: FloatArray | None = None
     for m in masses:
         for r in radii:
             values = [
                 np.asarray(torque_of(replace(mech, mass=m, radius=r, cog_height=h)), dtype=float)
-                for h in heights
+                for h in cog_heights
             ]
             candidates = [
-                (np.abs(v), np.full(v.shape, h)) for v, h in zip(values, heights, strict=True)
+                (np.abs(v), np.full(v.shape, h)) for v, h in zip(values, cog_heights, strict=True)
             ]
-            if len(heights) == 3:
+            if len(cog_heights) == 3:
                 candidates.append(_vertex(values, h_low, h_high))
             for size, h in candidates:
                 if best is None or where is None:

@@ -171,3 +171,33 @@ def test_a_payload_range_is_verified_over_its_box_and_names_its_worst(
     refused(client.post("/v1/plan", json={**body, "mechanism": ranged}), "mechanism.cog_height", 1)
     ik = client.post("/v1/ik", json={"orientations": [[0, 0]], "mechanism": {"mass": [1, 2]}})
     refused(ik, "mechanism.mass", None)  # a range is a plan's alone
+
+
+def test_an_rms_limit_holds_over_a_payload_range(client: TestClient) -> None:
+    body = {
+        "waypoints": [[20, -10], [-10, 12]],
+        "angle_unit": "deg",
+        "limits": {"torque": [6, 6], "velocity": [171.9, 171.9]},
+        "mechanism": RANGED,
+        "duty": {"dwell": 0.3},
+    }
+    free = client.post("/v1/plan", json=body).json()
+    rms = [0.9 * v for v in free["stats"]["rms_torque"]]
+    assert [set(p) for p in free["stats"]["rms_worst_payload"]] == [
+        {"mass", "radius", "cog_height"}
+    ] * 2
+    limited = client.post(
+        "/v1/plan", json={**body, "limits": {**body["limits"], "rms_torque": rms}}
+    )
+    assert limited.status_code == 200, limited.text
+    got = limited.json()["stats"]
+    assert all(g <= r * (1 + 1e-6) for g, r in zip(got["rms_torque"], rms, strict=True))
+    assert got["rms_slowdown"] > 1.0
+    # the upper corner alone gives no more than the box
+    corner = {**RANGED, "mass": 11, "cog_height": 0.06}
+    alone = client.post("/v1/plan", json={**body, "mechanism": corner}).json()["stats"]
+    assert "rms_worst_payload" not in alone
+    assert all(
+        a <= b * (1 + 1e-9)
+        for a, b in zip(alone["rms_torque"], free["stats"]["rms_torque"], strict=True)
+    )

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import InvalidInput
+from planner.duty import Duty, _largest_on_unit_interval, duty_rms, rms_torque
 from planner.model.dynamics import actuator_torque
 from planner.model.mechanism import Mechanism
 from planner.model.payload import PayloadRange, worst_torque
@@ -107,13 +108,6 @@ def test_bad_ranges_name_the_field(
     assert (raised.value.field, raised.value.index) == (field, index)
 
 
-def test_an_rms_limit_over_a_payload_range_is_refused() -> None:
-    limits = Limits((6.0, 6.0), (3.0, 3.0), rms_torque=(2.0, 2.0))
-    with pytest.raises(InvalidInput) as raised:
-        PlanInput(np.radians([[20.0, -10.0], [-10.0, 12.0]]), limits, mech=MECH, payload=BOX)
-    assert raised.value.field == "limits.rms_torque"
-
-
 WAYPOINTS = np.radians([[20.0, -10.0], [-10.0, 12.0]])
 KINEMATIC = {"acceleration": (50.0, 50.0), "jerk": (500.0, 500.0)}
 
@@ -146,3 +140,64 @@ def test_every_limit_holds_on_a_dense_grid_of_the_box(method: str) -> None:
         assert 8.0 <= values["mass"] <= 11.0 and 0.0 <= values["cog_height"] <= 0.06
     # planned for the mechanism's own values alone, the motion is faster (and unsafe)
     assert planned(method, None).duration < trajectory.duration
+
+
+def rms_at(trajectory: Trajectory, mech: Mechanism, dwell: float) -> np.ndarray:
+    """The RMS (2,) of the same motion under one mechanism of the box (no range)."""
+    return rms_torque(replace(trajectory, mech=mech, payload=None), dwell)
+
+
+@pytest.mark.parametrize("dwell", [0.0, 0.4])
+def test_the_rms_over_the_box_is_the_largest_of_a_dense_grid_and_is_reached(dwell: float) -> None:
+    trajectory = replace(planned("toppra"), payload=BOX)
+    box = duty_rms(trajectory, dwell)
+    assert box.worst_payload is not None
+    grid = np.array([rms_at(trajectory, m, dwell) for m in box_grid(BOX, MECH, grid=3)])
+    assert np.all(grid <= box.rms * (1 + 1e-9))  # no value of the box above it
+    assert np.all(grid.max(axis=0) >= box.rms * (1 - 1e-3))  # and the grid comes close
+    for i in range(2):  # at the parameters it names, one mechanism's RMS is the box's
+        worst = replace(MECH, **box.worst_payload[i])
+        assert rms_at(trajectory, worst, dwell)[i] == pytest.approx(box.rms[i], rel=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.lists(st.floats(-10.0, 10.0), min_size=5, max_size=5),
+)
+def test_the_quartic_s_largest_value_on_the_interval_is_found(coefficients: list[float]) -> None:
+    poly = np.array([coefficients])
+    best, at = _largest_on_unit_interval(poly)
+    t = np.linspace(-1.0, 1.0, 20001)
+    dense = np.polynomial.polynomial.polyval(t, poly[0])
+    assert best[0] >= dense.max() - 1e-9 * (1 + abs(dense.max()))
+    assert np.polynomial.polynomial.polyval(at[0], poly[0]) == pytest.approx(best[0], abs=1e-12)
+    assert -1.0 <= at[0] <= 1.0
+
+
+@pytest.mark.parametrize("method", ["toppra", "collocation"])
+def test_an_rms_limit_holds_over_the_whole_payload_box(method: str) -> None:
+    dwell = 0.3
+    free = plan(
+        PlanInput(
+            WAYPOINTS,
+            Limits((6.0, 6.0), (3.0, 3.0)),
+            mech=MECH,
+            payload=BOX,
+            method=method,
+            duty=Duty(dwell),
+        )
+    )
+    rms = tuple(0.85 * np.asarray(free.stats["rms_torque"]))
+    limits = Limits((6.0, 6.0), (3.0, 3.0), rms_torque=rms)  # type: ignore[arg-type]
+    limited = plan(
+        PlanInput(WAYPOINTS, limits, mech=MECH, payload=BOX, method=method, duty=Duty(dwell))
+    )
+    got = np.asarray(limited.stats["rms_torque"])
+    assert np.all(got <= np.asarray(rms) * (1 + LIMIT_TOLERANCE))
+    assert np.max(got / rms) >= 1 - 1e-3  # just enough: the limit is reached somewhere
+    assert limited.duration > free.duration
+    grid = np.array([rms_at(limited, m, dwell) for m in box_grid(BOX, MECH, grid=3)])
+    assert np.all(grid <= np.asarray(rms) * (1 + LIMIT_TOLERANCE))
+    assert limited.verification is not None and limited.verification.ok
+    worst = limited.stats["rms_worst_payload"]
+    assert [set(w) for w in worst] == [{"mass", "radius", "cog_height"}] * 2
