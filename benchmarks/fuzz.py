@@ -50,8 +50,10 @@ recomputes the torque with the drive's terms from the returned rates, and checks
 (trapezoid rule, to RMS_AUDIT_TOL: the samples are coarse).
 
 With ``--payloads`` every drawn request's mass, radius and cog height are ranges below Table 1's
-values (the upper corner is Table 1, so the static torque is what the draw made feasible), and
-the audit checks the torque limits on PAYLOAD_POINTS^3 points of the box.
+values (the upper corner is Table 1, so the static torque is what the draw made feasible, and
+an RMS limit drawn with ``--drives`` stays within reach), and the audit checks the torque limits
+on PAYLOAD_POINTS^3 points of the box, and ``stats.rms_torque`` against the largest RMS of the
+samples over the same points.
 
 Feasibility is known by construction: every limit but torque can be met by slowing down, and the
 torque limits are drawn above FEASIBLE_MARGIN times the largest static (gravity) torque along
@@ -113,7 +115,7 @@ IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientatio
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
 DRIVE_RMS_ROOM = (1.3, 3.0)  # an RMS limit is drawn between these times static + Coulomb
 RMS_AUDIT_TOL = 0.05  # relative: stats.rms_torque against the trapezoid rule on the samples
-PAYLOAD_POINTS = 3  # per parameter: the box is audited on PAYLOAD_POINTS^3 points
+PAYLOAD_POINTS = 3  # per parameter: the box is audited on PAYLOAD_POINTS^3 (27) points
 PAYLOAD_LOW = {"mass": 0.6, "radius": 0.8, "cog_height": 0.0}  # a range's low end, at least
 START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
 # The source plan's velocity limits, and its torque limits' room above the route's static
@@ -205,10 +207,7 @@ def with_drive(request: dict[str, Any], rng: np.random.Generator) -> dict[str, A
 
 
 def with_payload(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
-    """``request`` with its mass, radius and cog height as ranges up to Table 1's values; one
-    with an RMS limit as it is (a plan refuses the two together)."""
-    if "rms_torque" in request["limits"]:
-        return request
+    """``request`` with its mass, radius and cog height as ranges up to Table 1's values."""
     table = Mechanism()
     ranges = {
         name: [float(getattr(table, name) * rng.uniform(low, 1.0)), float(getattr(table, name))]
@@ -217,17 +216,26 @@ def with_payload(request: dict[str, Any], rng: np.random.Generator) -> dict[str,
     return {**request, "mechanism": {**request.get("mechanism", {}), **ranges}}
 
 
+def _box_points(request: PlanInput) -> list[Mechanism]:
+    """The request's mechanism at PAYLOAD_POINTS^3 points of its payload box, or alone."""
+    box = request.payload
+    if box is None or box.is_empty:
+        return [request.mech]
+    axes = [np.linspace(*box.interval(n, request.mech), PAYLOAD_POINTS) for n in PAYLOAD_LOW]
+    return [
+        replace(request.mech, mass=float(m), radius=float(r), cog_height=float(h))
+        for m, r, h in itertools.product(*axes)
+    ]
+
+
 def _payload_problems(request: PlanInput, s: Any) -> list[str]:
     """The torque limits on PAYLOAD_POINTS^3 points of the request's payload box."""
-    box = request.payload
-    if box is None:
+    if request.payload is None or request.payload.is_empty:
         return []
     limit = np.asarray(request.limits.torque)
-    axes = [np.linspace(*box.interval(n, request.mech), PAYLOAD_POINTS) for n in PAYLOAD_LOW]
     drive = request.drive.torque(s.theta_dot, s.theta_ddot)
     worst = 0.0
-    for m, r, h in itertools.product(*axes):
-        mech = replace(request.mech, mass=float(m), radius=float(r), cog_height=float(h))
+    for mech in _box_points(request):
         tau = actuator_torque(
             s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
         )
@@ -351,7 +359,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     )
     inertia, viscous, coulomb = job.input.drive.as_arrays()
     tau = tau + inertia * s.theta_ddot + viscous * s.theta_dot + coulomb * np.sign(s.theta_dot)
-    problems += _rms_problems(job.input, s, tau, result.stats.get("rms_torque"), worst)
+    problems += _rms_problems(job.input, s, result.stats.get("rms_torque"), worst)
     problems += _payload_problems(job.input, s)
     if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
         problems.append(
@@ -410,22 +418,27 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def _rms_problems(
-    request: PlanInput, s: Any, tau: FloatArray, reported: Any, worst: dict[str, float]
-) -> list[str]:
+def _rms_problems(request: PlanInput, s: Any, reported: Any, worst: dict[str, float]) -> list[str]:
     """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
-    or off the RMS of the samples' torques ``tau`` (N, 2) [N m] (trapezoid rule, the end pose
-    held over the dwell) by more than RMS_AUDIT_TOL."""
+    or off the largest RMS over the payload box's points (``_box_points``) of the samples'
+    torques (recomputed with the drive's terms; trapezoid rule, the end pose held over the
+    dwell) by more than RMS_AUDIT_TOL."""
     if reported is None:
         return ["stats.rms_torque is missing"]
     rms = np.asarray(reported, dtype=float)
     dwell = request.duty.dwell
     zero = np.zeros((1, 2))
-    held = actuator_torque(
-        s.phi[-1:], zero, zero, request.model, request.mech, request.mode, request.gravity
-    )[0]
-    squares = np.sum(0.5 * np.diff(s.time)[:, None] * (tau[:-1] ** 2 + tau[1:] ** 2), axis=0)
-    sampled = np.sqrt((squares + held**2 * dwell) / (s.time[-1] + dwell))
+    drive = request.drive.torque(s.theta_dot, s.theta_ddot)
+    sampled = np.zeros(2)
+    for mech in _box_points(request):
+        tau = drive + actuator_torque(
+            s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
+        )
+        held = actuator_torque(
+            s.phi[-1:], zero, zero, request.model, mech, request.mode, request.gravity
+        )[0]
+        squares = np.sum(0.5 * np.diff(s.time)[:, None] * (tau[:-1] ** 2 + tau[1:] ** 2), axis=0)
+        sampled = np.maximum(sampled, np.sqrt((squares + held**2 * dwell) / (s.time[-1] + dwell)))
     problems = []
     if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > RMS_AUDIT_TOL):
         problems.append(f"stats.rms_torque {rms.tolist()} against the samples' {sampled.tolist()}")

@@ -180,6 +180,35 @@ REGRESSION_REQUESTS: list[dict[str, Any]] = [
         "sample_period": 0.001,
         "time_limit": 60.0,
     },
+    # socp over a payload box (and a drive), the torque limits 1.02 times the route's static
+    # torque: the box's worst torque at a lower mass and cog height is above the upper corner's
+    # while braking, and tightening the limit by that excess left no timing; the path methods
+    # now impose the box's own rows (``ActuatorPath.box_coefficients``)
+    {
+        "waypoints": [[8.593, 7.891], [-8.645, 0.651], [-5.805, -0.197]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [0.7284727457824239, 0.7080239494221979],
+            "velocity": [144.9534310991309, 144.9534310991309],
+            "acceleration": [512.3534288370703, 512.3534288370703],
+        },
+        "sample_period": 0.005,
+        "drive": {
+            "inertia": [0.0015572995872059803, 0.002452817424631415],
+            "viscous": [0.04632711939889464, 0.0015182470193116804],
+            "coulomb": [0.04905229832566181, 0.04881706208020919],
+        },
+        "mechanism": {
+            "mass": [21.409747125951725, 27.0],
+            "radius": [0.2804319082257796, 0.3],
+            "cog_height": [0.010492578483817284, 0.026],
+        },
+        "time_limit": 60.0,
+    },
 ]
 
 

@@ -29,6 +29,7 @@ from planner.model.kinematics import (
     reachable,
 )
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.model.payload import PayloadRange, hull_values
 
 __all__ = [
     "PATH_KINDS",
@@ -421,6 +422,7 @@ class ActuatorPath:
     model: str
     gravity: bool = True
     drive: Drive = NO_DRIVE
+    payload: PayloadRange | None = None  # ranges of the mechanism's, whose upper corner is mech
 
     def actuators(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """theta(s) [rad], theta'(s) [-], theta''(s) [1/rad]."""
@@ -458,3 +460,26 @@ class ActuatorPath:
                 c=coeff.c + coulomb * np.sign(dtheta),
             )
         return coeff, dtheta, ddtheta, viscous * dtheta
+
+    def box_coefficients(self, s: FloatArray) -> PathTorqueCoefficients | None:
+        """With a payload range, torque coefficients (N, 2 P) [N m], P sets of both actuators'
+        (column 2 p + i: actuator i), such that a torque limit kept by each set (and by
+        ``coefficients``', the box's upper corner) is kept over the whole box
+        (``planner.model.payload.hull_values``); the drive's terms included. None without.
+        """
+        if self.payload is None or self.payload.is_empty:
+            return None
+        phi, dphi, ddphi = self.piece.evaluate(s)
+        state = differential_kinematics(phi, self.mech, self.mode, field="path")
+        dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
+        inertia, _, coulomb = self.drive.as_arrays()
+        drive = np.stack([inertia * dtheta, inertia * ddtheta, coulomb * np.sign(dtheta)])
+
+        def stacked(mech: Mechanism) -> FloatArray:
+            coeff = path_torque_coefficients(
+                phi, dphi, ddphi, self.model, mech, self.mode, self.gravity, state
+            )
+            return np.stack([coeff.a, coeff.b, coeff.c]) + drive
+
+        hull = np.concatenate(hull_values(stacked, self.mech, self.payload), axis=-1)
+        return PathTorqueCoefficients(a=hull[0], b=hull[1], c=hull[2])

@@ -311,7 +311,9 @@ class PlanProblem(PlanInput):
     def actuator_paths(self) -> list[ActuatorPath]:
         """The model's view of each path piece."""
         return [
-            ActuatorPath(piece, self.mech, self.mode, self.model, self.gravity, self.drive)
+            ActuatorPath(
+                piece, self.mech, self.mode, self.model, self.gravity, self.drive, self.payload
+            )
             for piece in self.geometry.pieces
         ]
 

@@ -24,6 +24,7 @@ interior cog height.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -32,7 +33,7 @@ from numpy.typing import NDArray
 from planner.errors import InvalidInput
 from planner.model.mechanism import PARAMETERS, Mechanism
 
-__all__ = ["RANGED", "PayloadRange", "heights", "worst_torque"]
+__all__ = ["RANGED", "PayloadRange", "heights", "hull_values", "worst_torque"]
 
 FloatArray = NDArray[np.float64]
 
@@ -152,3 +153,34 @@ def _vertex(values: list[FloatArray], low: float, high: float) -> tuple[FloatArr
     t = np.where(inside, t, -1.0)
     value = f1 + b * t + a * t**2
     return np.abs(value), low + half * (t + 1.0)
+
+
+def hull_values(
+    value_of: Callable[[Mechanism], FloatArray], mech: Mechanism, payload: PayloadRange
+) -> list[FloatArray]:
+    """Values whose convex hull holds ``value_of``'s over the whole payload box, elementwise.
+
+    ``value_of(mech)`` is any quantity (an array) affine in the mass and in r^2 and quadratic
+    in the cog height, as the torque and each of its path coefficients are (module
+    docstring). Over each (m, r) corner it is a quadratic in h, whose Bernstein coefficients on
+    [h_low, h_high], ``f(h_low)``, ``2 f(h_mid) - (f(h_low) + f(h_high)) / 2`` and
+    ``f(h_high)``, hold it between their smallest and largest (a convex combination of them
+    for every h); over m and r it is a convex combination of the corners. So a bound that
+    holds for every returned value, and is convex in the quantity, holds over the box: exactly
+    at the box's corners, conservatively by the middle coefficient where the quadratic bends.
+    The upper corner (``nominal``) is left out: the caller's own value.
+    """
+    masses = sorted(set(payload.interval("mass", mech)))
+    radii = sorted(set(payload.interval("radius", mech)))
+    cog = heights(*payload.interval("cog_height", mech))
+    top = payload.nominal(mech)
+    out = []
+    for m in masses:
+        for r in radii:
+            values = [value_of(replace(mech, mass=m, radius=r, cog_height=h)) for h in cog]
+            if len(values) == 3:
+                low, mid, high = values
+                values = [low, 2.0 * mid - 0.5 * (low + high), high]
+            corner = (m, r) == (top.mass, top.radius)
+            out.extend(values[:-1] if corner else values)
+    return out

@@ -18,7 +18,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import Infeasible
-from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
+from planner.model.dynamics import (
+    PathTorqueCoefficients,
+    actuator_forces,
+    dynamics_model,
+    generalized_forces,
+)
 from planner.model.kinematics import differential_kinematics
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
@@ -60,6 +65,9 @@ class GridData:
     dtheta: FloatArray
     ddtheta: FloatArray
     d: FloatArray | None = None  # None: no viscous term
+    # with a payload range: the coefficients (a, b, c) (N + 1, 2 P) of P more sets of both
+    # actuators' torques that keep a limit over the whole box (``ActuatorPath.box_coefficients``)
+    box: PathTorqueCoefficients | None = None
 
     def torque_rows(self, limits: Limits) -> tuple[FloatArray, FloatArray]:
         """The torque limits as rows linear in (u, x): ``|a u + b x + c + offset| <= bound``,
@@ -79,6 +87,18 @@ class GridData:
             half = np.where(self.d == 0.0, 0.0, 0.5 * self.d * np.sqrt(self.max_x(limits))[:, None])
         return half, bound - np.abs(half)
 
+    def box_rows(
+        self, limits: Limits
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None:
+        """The payload box's torque rows ``|a u + b x + c| <= bound``: a, b, c, bound, each
+        (N + 1, 2 P), the drive's viscous term kept as ``torque_rows`` keeps it; None without
+        a payload range."""
+        if self.box is None:
+            return None
+        sets = self.box.a.shape[1] // 2
+        offset, bound = (np.tile(v, (1, sets)) for v in self.torque_rows(limits))
+        return self.box.a, self.box.b, self.box.c + offset, bound
+
     def max_x(self, limits: Limits) -> FloatArray:
         """Largest x [rad^2/s^2] allowed at each gridpoint, (N + 1,): what the velocity limits
         allow and, with viscous friction, the speed at which the viscous torque alone would
@@ -89,7 +109,11 @@ class GridData:
         with np.errstate(divide="ignore", over="ignore"):  # theta' ~ 0: no bound (inf)
             bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
             if self.d is not None:
-                room = VISCOUS_SHARE * (np.asarray(limits.torque) - np.abs(self.c))
+                static = np.abs(self.c)
+                if self.box is not None:  # the largest static torque over the box
+                    sets = np.abs(self.box.c).reshape(len(self.c), -1, 2).max(axis=1)
+                    static = np.maximum(static, sets)
+                room = VISCOUS_SHARE * (np.asarray(limits.torque) - static)
                 viscous = np.where(
                     (room > 0.0) & (self.d != 0.0), (room / np.abs(self.d)) ** 2, np.inf
                 )
@@ -115,7 +139,9 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
     coeff, dtheta, ddtheta, d = actuator_path.coefficients(grid)
-    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta, d if np.any(d) else None)
+    viscous = d if np.any(d) else None
+    box = actuator_path.box_coefficients(grid)
+    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta, viscous, box)
 
 
 def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | None:

@@ -78,14 +78,18 @@ def limit_rows(
     data: GridData, limits: Limits
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Every limit of interval i as ``-limit <= alpha u + beta x_i + gamma <= limit``: arrays
-    alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends) or 8 (and
-    acceleration). At the far end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
+    alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends), 4 more per set of a
+    payload box's torque rows (``GridData.box_rows``) and 4 more with acceleration. At the far
+    end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
     offset, bound = data.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     a, b, c = data.a, data.b, data.c + offset
+    box = data.box_rows(limits)  # a payload range's: more torque rows
+    if box is not None:
+        a, b, c, bound = (np.hstack([v, w]) for v, w in zip((a, b, c, bound), box, strict=True))
     if limits.acceleration is not None:
         a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
-        c = np.hstack([c, np.zeros_like(c)])
-        accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), bound.shape)
+        c = np.hstack([c, np.zeros_like(data.c)])
+        accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), data.c.shape)
         bound = np.hstack([bound, accel])
     delta = np.diff(data.grid)[:, None]
     alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])

@@ -67,6 +67,9 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
     i = np.arange(big_n)
     offset, torque = gd.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     groups = [(gd.a, gd.b, gd.c + offset, torque, peak)]
+    box = gd.box_rows(limits)  # a payload range's: more torque rows, as the torque's
+    if box is not None:
+        groups.append((*box, peak))
     if limits.acceleration is not None:
         groups.append(
             (
@@ -77,28 +80,28 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
                 None,
             )
         )
-    limit_sizes = [np.asarray(limits.torque, dtype=float)]
+    limit_sizes = [np.asarray(limits.torque, dtype=float)] * (2 if box is not None else 1)
     if limits.acceleration is not None:
         limit_sizes.append(np.asarray(limits.acceleration, dtype=float))
     found = []
     for (ka, kb, kc, bound, p), limit in zip(groups, limit_sizes, strict=True):
         for end in (0, 1):
             j = i + end
-            for r in range(2):
+            for r in range(ka.shape[1]):  # column r: actuator r % 2
                 for sign in (1.0, -1.0):
                     cols = [lay.a, lay.b[j]]
                     vals = [sign * ka[j, r], sign * kb[j, r] * lay.wb[j]]
                     rhs = bound[j, r] - sign * kc[j, r]
                     if p is not None:  # sign tau <= p limit - (limit - bound): the same margin
                         cols.append(np.full(big_n, p))
-                        vals.append(np.full(big_n, -limit[r]))
-                        rhs = -sign * kc[j, r] - (limit[r] - bound[j, r])
+                        vals.append(np.full(big_n, -limit[r % 2]))
+                        rhs = -sign * kc[j, r] - (limit[r % 2] - bound[j, r])
                     found.append(
                         _LimitRows(
                             np.stack(cols, axis=1),
                             np.stack(vals, axis=1),
                             rhs,
-                            np.full(big_n, limit[r]),
+                            np.full(big_n, limit[r % 2]),
                         )
                     )
     max_x = gd.max_x(limits)

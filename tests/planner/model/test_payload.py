@@ -18,7 +18,7 @@ from planner.model.dynamics import actuator_torque
 from planner.model.mechanism import Mechanism
 from planner.model.payload import PayloadRange, worst_torque
 from planner.planning import plan
-from planner.problem import PlanInput
+from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
@@ -201,3 +201,45 @@ def test_an_rms_limit_holds_over_the_whole_payload_box(method: str) -> None:
     assert limited.verification is not None and limited.verification.ok
     worst = limited.stats["rms_worst_payload"]
     assert [set(w) for w in worst] == [{"mass", "radius", "cog_height"}] * 2
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.0, 1.0), st.floats(0.0, 1.0), st.floats(0.0, 1.0))
+def test_the_box_rows_hold_every_torque_coefficient_of_the_box(
+    fm: float, fr: float, fh: float
+) -> None:
+    """``ActuatorPath.box_coefficients``: each path coefficient (a, b, c) of any mechanism of
+    the box lies between the smallest and largest of the upper corner's and the box rows'."""
+    problem = PlanProblem.of(
+        PlanInput(WAYPOINTS, Limits((6.0, 6.0), (3.0, 3.0)), mech=MECH, payload=BOX)
+    )
+    path = problem.actuator_paths()[0]
+    s = np.linspace(0.0, path.piece.length, 40)
+    top, box = path.coefficients(s)[0], path.box_coefficients(s)
+    assert box is not None
+    point = {
+        name: lo + f * (hi - lo)
+        for (name, (lo, hi)), f in zip(
+            ((n, BOX.interval(n, MECH)) for n in ("mass", "radius", "cog_height")),
+            (fm, fr, fh),
+            strict=True,
+        )
+    }
+    inside = replace(path, mech=replace(path.mech, **point), payload=None).coefficients(s)[0]
+    for name in ("a", "b", "c"):
+        sets = np.concatenate([getattr(top, name), getattr(box, name)], axis=1)
+        sets = sets.reshape(len(s), -1, 2)
+        value = getattr(inside, name)
+        scale = 1e-12 * (1.0 + np.abs(sets).max())
+        assert np.all(value >= sets.min(axis=1) - scale)
+        assert np.all(value <= sets.max(axis=1) + scale)
+    # and so every torque of a path motion (u, x): a convex combination of the sets', the
+    # same weights for a, b and c, so never larger than the largest of them
+    u, x = 3.0 * (fm - 0.5), 2.0 * fr
+
+    def torque(c: object) -> np.ndarray:
+        return c.a * u + c.b * x + c.c  # type: ignore[attr-defined,no-any-return]
+
+    sets = np.concatenate([torque(top), torque(box)], axis=1).reshape(len(s), -1, 2)
+    largest = np.abs(sets).max(axis=1)
+    assert np.all(np.abs(torque(inside)) <= largest * (1 + 1e-12) + 1e-12)
