@@ -23,6 +23,56 @@ COLUMNS = (  # key in a motion's figures, heading, format
 )
 
 
+DRIVE_COLUMNS = (  # key in a plan's drive figures, heading, format
+    ("duration", "duration [s]", "{:.4f}"),
+    ("torque_agreement_max_abs", "MuJoCo vs ours [N m]", "{:.1e}"),
+    ("friction_band_samples", "band samples", "{:d}"),
+    ("friction_band_max_abs", "in the band [N m]", "{:.3f}"),
+    ("tracking_error_max_no_drive", "no drive: max [rad]", "{:.1e}"),
+    ("tracking_error_rms_no_drive", "RMS [rad]", "{:.1e}"),
+    ("tracking_error_max_feedforward", "drive: max [rad]", "{:.1e}"),
+    ("tracking_error_rms_feedforward", "RMS [rad]", "{:.1e}"),
+    ("tracking_error_max_omitted", "drive left out: max [rad]", "{:.1e}"),
+    ("tracking_error_rms_omitted", "RMS [rad]", "{:.1e}"),
+    ("saturated_steps", "saturated steps", "{:d}"),
+    ("max_torque_ratio", "peak / range", "{:.5f}"),
+)
+
+
+def render_drive(drive: dict[str, Any]) -> list[str]:
+    """The drive table (benchmarks.simulate.drive) as markdown lines."""
+    d, t = drive["drive"], drive["thresholds"]
+    met = (
+        drive["tracking_factor_max"] <= t["tracking_factor"]
+        and drive["omitted_ratio_min"] >= t["omitted_ratio"]
+        and drive["saturated_steps"] == t["saturated_steps"]
+    )
+    lines = [
+        f"Every plan made with a drive (inertia {d['inertia'][0]:g} kg m^2, viscous "
+        f"{d['viscous'][0]:g} N m s/rad, coulomb {d['coulomb'][0]:g} N m on both actuators) and "
+        f"replayed in the model with it, the torque limit as force range: the drive's "
+        f"feedforward tracks within {drive['tracking_factor_max']:.2g} times the no-drive "
+        f"plan's error (at most {t['tracking_factor']:g}), leaving the drive out of it is "
+        f"{drive['omitted_ratio_min']:.0f} times worse or more (at least "
+        f"{t['omitted_ratio']:g}), {drive['saturated_steps']} saturated steps "
+        f"({'met' if met else 'NOT met'}).",
+        "",
+        "| plan | " + " | ".join(c[1] for c in DRIVE_COLUMNS) + " |",
+        "|---" * (len(DRIVE_COLUMNS) + 1) + "|",
+    ]
+    for name, m in drive["plans"].items():
+        cells = [_cell(m.get(key), fmt) for key, _, fmt in DRIVE_COLUMNS]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    b = drive["friction_rate"]
+    lines += [
+        "",
+        "Inverse dynamics apart from the friction band, the samples where MuJoCo's dry friction "
+        f"takes the side of theta_ddot + {b:.0f} theta_dot instead of theta_dot (at rest and "
+        "just before a stop); in the band the two differ by up to 2 coulomb.",
+    ]
+    return lines
+
+
 def _cell(value: Any, fmt: str) -> str:
     return "-" if value is None else fmt.format(value)
 
@@ -78,6 +128,8 @@ def render_markdown(results: dict[str, Any], detail: bool = True, level: int = 1
         ]
         for name, m in results["motions"].items():
             lines.append(f"- {name}: {m['source']}, {m['duration']:g} s, {m['samples']} samples")
+    if "drive" in results:
+        lines += ["", *render_drive(results["drive"])]
     figures = results.get("figures", {}) if detail else {}
     if figures:
         lines.append("")

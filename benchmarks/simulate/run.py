@@ -12,10 +12,14 @@ and the toppra plan), three checks (planner.mujoco.replay) and one what-if:
 3. tracking: PD on the actuator angles, with and without our torques as feedforward, same gains
    (``tracking_error_max_feedforward`` at least 10 times below ``tracking_error_max_pd_only``,
    [rad]); open loop (torques only) drift reported;
-4. links with real masses (LINK_MASS_REAL each): what the massless-link model leaves out.
+4. links with real masses (LINK_MASS_REAL each): what the massless-link model leaves out;
+5. every plan made with a drive and replayed in the model with it (benchmarks.simulate.drive):
+   inverse dynamics, tracking against the no-drive plan's and with the drive left out of the
+   feedforward, saturation of the force range.
 
 Writes ``DIR/simulate.json`` (the four keys at the top level, worst case over the motions, SI
-units; per-motion details under ``motions``), ``DIR/simulate.md`` and the figures.
+units; per-motion details under ``motions``, the drive's under ``drive``), ``DIR/simulate.md``
+and the figures.
 """
 
 from __future__ import annotations
@@ -31,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from benchmarks.simulate.drive import DRIVE_OMITTED_RATIO, DRIVE_TRACKING_FACTOR, measure_drives
+from benchmarks.simulate.plans import PLAN_WAYPOINTS_DEG, PLANS, plan_input
 from planner.model.dynamics import actuator_torque
 from planner.model.mechanism import TABLE1
 from planner.mujoco.mjcf import DAMPING_RATIO, IMPEDANCE, REFERENCE_STEPS, MjcfOptions
@@ -44,7 +50,7 @@ from planner.mujoco.replay import (
 )
 from planner.mujoco.simulation import Simulation
 from planner.paper_motions import PAPER_DURATION, eq29, eq30
-from planner.trajectory import Limits, TrajectorySample
+from planner.trajectory import TrajectorySample
 
 __all__ = [
     "KINEMATICS_THRESHOLD",
@@ -64,17 +70,6 @@ TRACKING_RATIO = 10.0  # PD-only error over feedforward error, at least
 LINK_MASS_REAL = 0.2  # [kg] of each link in the what-if model
 ID_STRIDE = 1  # inverse dynamics on every sample of the full run ...
 QUICK_ID_STRIDE = 10  # ... and on every 10th of --quick
-# The planning problem of every method: three waypoints [deg] and the limits it plans under.
-PLAN_WAYPOINTS_DEG = ((10.0, -10.0), (0.0, 5.0), (-10.0, 10.0))
-PLAN_LIMITS = Limits(
-    torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0), jerk=(400.0, 400.0)
-)  # [N m], [rad/s], [rad/s^2], [rad/s^3]; the jerk limit for the methods that keep it
-PLANS: dict[str, tuple[str, float | None]] = {  # method: (objective, duration [s])
-    "toppra": ("time", None),
-    "socp": ("time", None),
-    "collocation": ("effort", 2.0),
-    "ruckig": ("time", None),
-}
 PHI_X_ZERO = 1e-12  # [rad] samples with |phi_x| below this are where the paper model is exact
 
 
@@ -89,20 +84,12 @@ class ReferenceMotion:
 
 def _plan(method: str, period: float) -> ReferenceMotion:
     from planner.planning import plan
-    from planner.problem import JERK_METHODS, PlanInput
 
-    objective, duration = PLANS[method]
-    limits = PLAN_LIMITS
-    if method not in JERK_METHODS:
-        limits = Limits(PLAN_LIMITS.torque, PLAN_LIMITS.velocity, PLAN_LIMITS.acceleration)
-    trajectory = plan(PlanInput(
-        np.radians(PLAN_WAYPOINTS_DEG), limits, method=method, objective=objective,
-        duration=duration,
-    ))  # fmt: skip
+    inp = plan_input(method)
     return ReferenceMotion(
         f"plan_{method}",
-        f"{method} ({objective}) through {list(PLAN_WAYPOINTS_DEG)} deg",
-        reference(trajectory, period),
+        f"{method} ({inp.objective}) through {list(PLAN_WAYPOINTS_DEG)} deg",
+        reference(plan(inp), period),
     )
 
 
@@ -200,6 +187,7 @@ def run(quick: bool = False, out: Path | None = None) -> dict[str, Any]:
         )
     }
     ratio = min(m["tracking_ratio"] for m in per_motion.values())
+    drive = measure_drives(quick, stride)
     results: dict[str, Any] = {
         **worst,
         "open_loop_drift_max": max(m["open_loop_drift_max"] for m in per_motion.values()),
@@ -208,6 +196,10 @@ def run(quick: bool = False, out: Path | None = None) -> dict[str, Any]:
             "kinematics": worst["kinematics_max_error"] <= KINEMATICS_THRESHOLD,
             "inverse_dynamics": worst["torque_agreement_max_abs"] <= TORQUE_THRESHOLD,
             "tracking": ratio >= TRACKING_RATIO,
+            "drive": drive["torque_agreement_max_abs"] <= TORQUE_THRESHOLD
+            and drive["tracking_factor_max"] <= DRIVE_TRACKING_FACTOR
+            and drive["omitted_ratio_min"] >= DRIVE_OMITTED_RATIO
+            and drive["saturated_steps"] == 0,
         },
         "thresholds": {
             "kinematics_max_error": KINEMATICS_THRESHOLD,
@@ -227,6 +219,7 @@ def run(quick: bool = False, out: Path | None = None) -> dict[str, Any]:
             "mujoco": sim.mujoco.__version__,
         },
         "motions": per_motion,
+        "drive": drive,
         "figures": {},
     }
     if out is not None:
@@ -248,7 +241,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="eq. 30 and one plan only")
     args = parser.parse_args(argv)
     results = run(args.quick, args.out)
-    summary = {k: v for k, v in results.items() if k not in ("motions", "figures")}
+    summary = {k: v for k, v in results.items() if k not in ("motions", "figures", "drive")}
     sys.stdout.write(json.dumps(summary, indent=2) + "\n")
     return 0 if all(results["passed"].values()) else 1
 

@@ -17,7 +17,14 @@ No MuJoCo import is needed to write it. The model follows the paper's geometry (
   radius r, so each connect's 3 rows hold 2 independent conditions (MuJoCo's regularised solver
   takes redundant rows).
 - Motors ``motor1``, ``motor2`` apply the actuator torques [N m] to ``theta1``, ``theta2``
-  (gear 1, control unlimited). Gravity ``g0`` along -Z. Contacts are disabled.
+  (gear 1, control unlimited; with ``MjcfOptions.force_range``, the force is clamped to it).
+  Gravity ``g0`` along -Z. Contacts are disabled.
+- With ``MjcfOptions.drive`` (planner.model.drive, per actuator, reflected to the joint), each
+  actuator joint ``theta<i>`` carries ``armature`` = inertia_i (added to the joint's diagonal of
+  the mass matrix), ``damping`` = viscous_i (the passive force ``-viscous_i theta_dot_i``) and
+  ``frictionloss`` = coulomb_i: MuJoCo's dry friction, a constraint whose force is bounded by
+  coulomb_i and makes the joint's velocity decay with ``solreffriction``'s time constant; it
+  equals ``-coulomb_i sign(theta_dot_i)`` wherever it is at its bound (docs/simulation.md).
 
 Every joint's ``ref`` is its value at the home pose ``phi = 0`` of the working mode, so the
 model's reference configuration ``qpos0`` is assembled, and ``qpos`` of ``theta_i`` and
@@ -42,6 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
+from planner.model.drive import NO_DRIVE, Drive
 from planner.model.kinematics import inverse_kinematics
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
@@ -66,6 +74,8 @@ LINK_GYRATION = 1e-2  # [m] radius of gyration of a link's (point-like) mass abo
 IMPEDANCE = 0.9999  # [-] solimp dmin = dmax: MuJoCo's largest (mjMAXIMP)
 IMPEDANCE_WIDTH = 1e-3  # [m] solimp width (irrelevant when dmin = dmax)
 REFERENCE_STEPS = 10.0  # solref time constant in time steps (MuJoCo's minimum is 2)
+FRICTION_STEPS = 2.0  # solreffriction time constant in time steps: MuJoCo's minimum, the
+# narrowest velocity band where its dry friction is below its bound (docs/simulation.md)
 DAMPING_RATIO = 1.0  # solref damping ratio: critically damped
 PLATFORM_JOINTS = ("phi_y", "phi_x")  # qpos of these = phi [rad]
 ACTUATOR_JOINTS = ("theta1", "theta2")  # qpos of these = theta [rad]
@@ -83,12 +93,16 @@ class MjcfOptions:
     ``link_mass`` [kg] of each of the four links, a point-like mass at the middle of its arc at
     radius r (0: negligible, ``LINK_MASS_NEGLIGIBLE``, as the library's model assumes);
     ``timestep`` [s]; ``integrator``: a MuJoCo integrator name (``RK4``, ``Euler``,
-    ``implicitfast``, ``implicit``).
+    ``implicitfast``, ``implicit``); ``drive``: each actuator joint's armature, damping and
+    frictionloss (module docstring); ``force_range`` [N m] per actuator: each motor's force
+    clamped to +-it (None: unlimited).
     """
 
     link_mass: float = 0.0
     timestep: float = DEFAULT_TIMESTEP
     integrator: str = "RK4"
+    drive: Drive = NO_DRIVE
+    force_range: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.link_mass) and self.link_mass >= 0):
@@ -104,6 +118,28 @@ class MjcfOptions:
                 f"integrator must be RK4, Euler, implicitfast or implicit, got {self.integrator!r}",
                 field="integrator",
             )
+        if not isinstance(self.drive, Drive):
+            raise InvalidInput(
+                f"drive must be a planner.model.drive.Drive, got {self.drive!r}", field="drive"
+            )
+        if self.force_range is not None:
+            pair = tuple(self.force_range)
+            if len(pair) != 2:
+                raise InvalidInput(
+                    f"force_range must be a pair (actuator 1, actuator 2), got {list(pair)}",
+                    field="force_range",
+                )
+            for i, v in enumerate(pair):
+                if isinstance(v, bool) or not (
+                    isinstance(v, int | float) and math.isfinite(v) and v > 0
+                ):
+                    raise InvalidInput(
+                        f"force_range[{i}] (actuator {i + 1}) must be finite and > 0 N m, "
+                        f"got {v!r}",
+                        field="force_range",
+                        index=i,
+                    )
+            object.__setattr__(self, "force_range", (float(pair[0]), float(pair[1])))
 
 
 def _vec(v: FloatArray) -> str:
@@ -151,14 +187,17 @@ def _leg(
     tip_home: FloatArray,
     mech: Mechanism,
     link_mass: float,
+    drive: str,
 ) -> str:
-    """One leg's bodies; vectors in the proximal link's frame, ``frame`` its rotation at home."""
+    """One leg's bodies; vectors in the proximal link's frame, ``frame`` its rotation at home;
+    ``drive`` the actuator joint's drive attributes (``_drive_attributes``)."""
     r = mech.radius
     mass = link_mass if link_mass > 0 else LINK_MASS_NEGLIGIBLE
     tip = r * tip_home
     return f"""
     <body name="proximal{index}" quat="{_quat(frame)}">
-      <joint name="theta{index}" type="hinge" axis="{_vec(actuator_axis)}" ref="{theta_home:.17g}"/>
+      <joint name="theta{index}" type="hinge" axis="{_vec(actuator_axis)}"
+             ref="{theta_home:.17g}"{drive}/>
       {_link_inertial(mass, actuator_axis + distal_axis, r)}
       <geom type="capsule" fromto="{_vec(0.8 * r * actuator_axis)} {_vec(0.8 * r * distal_axis)}"
             size="{0.03 * r:.6g}" rgba="0.2 0.4 0.8 1"/>
@@ -170,6 +209,32 @@ def _leg(
         <site name="distal{index}_tip" pos="{_vec(tip)}" size="{0.02 * r:.6g}"/>
       </body>
     </body>"""
+
+
+def _drive_attributes(options: MjcfOptions, index: int) -> str:
+    """Actuator ``index``'s (0 or 1) joint attributes of ``options.drive`` (none when 0)."""
+    inertia, viscous, coulomb = (float(a[index]) for a in options.drive.as_arrays())
+    if inertia == viscous == coulomb == 0.0:
+        return ""
+    attributes = f' armature="{inertia:.17g}" damping="{viscous:.17g}"'
+    if coulomb > 0.0:
+        solref = f"{FRICTION_STEPS * options.timestep:.17g} {DAMPING_RATIO:g}"
+        solimp = f"{IMPEDANCE:g} {IMPEDANCE:g} {IMPEDANCE_WIDTH:g} 0.5 2"
+        attributes += (
+            f'\n             frictionloss="{coulomb:.17g}" solreffriction="{solref}" '
+            f'solimpfriction="{solimp}"'
+        )
+    return attributes
+
+
+def _motor(options: MjcfOptions, index: int) -> str:
+    """Motor ``index`` (0 or 1) on its actuator joint, force-limited with a force range."""
+    name, joint = f"motor{index + 1}", ACTUATOR_JOINTS[index]
+    limit = ""
+    if options.force_range is not None:
+        peak = options.force_range[index]
+        limit = f' forcelimited="true" forcerange="{-peak:.17g} {peak:.17g}"'
+    return f'    <motor name="{name}" joint="{joint}" gear="1"{limit}/>'
 
 
 def mjcf(
@@ -186,9 +251,14 @@ def mjcf(
     # Leg 2: frame Rx(-beta) Ry(-theta2); the distal axis Rx(alpha1) e_y in it.
     frame2 = axis_rotation(AXIS_X, -mech.beta) @ axis_rotation(AXIS_Y, -theta_home[1])
     axis2 = axis_rotation(AXIS_X, mech.alpha1) @ _E[1]
+    link = options.link_mass
     legs = _leg(
-        1, frame1, _E[0], theta_home[0], axis1, frame1.T @ _E[0], mech, options.link_mass
-    ) + _leg(2, frame2, -_E[1], theta_home[1], axis2, frame2.T @ _E[1], mech, options.link_mass)
+        1, frame1, _E[0], theta_home[0], axis1, frame1.T @ _E[0], mech, link,
+        _drive_attributes(options, 0),
+    ) + _leg(
+        2, frame2, -_E[1], theta_home[1], axis2, frame2.T @ _E[1], mech, link,
+        _drive_attributes(options, 1),
+    )  # fmt: skip
     small = LINK_MASS_NEGLIGIBLE
     tiny = _vec(np.full(3, small * LINK_GYRATION**2))
     disk = _vec(np.array([m * r**2 / 4, m * r**2 / 4, m * r**2 / 2]))
@@ -200,9 +270,20 @@ def mjcf(
         for i, (a, b) in enumerate(LOOP_SITES)
     )
     params = ", ".join(f"{k}={v:.17g}" for k, v in mech.as_dict().items())
+    motors = "\n".join(_motor(options, i) for i in range(2))
+    drive = options.drive
+    extras = ""
+    if not drive.is_zero:
+        extras = (
+            f", drive inertia {list(drive.inertia)} kg m^2, viscous {list(drive.viscous)}"
+            f" N m s/rad, coulomb {list(drive.coulomb)} N m"
+        )
+    if options.force_range is not None:
+        extras += f", force range {list(options.force_range)} N m"
     return f"""<mujoco model="spm_2dof">
   <!-- Generated by planner.mujoco.mjcf from Mechanism({params}), working mode
-       ({mode.leg1:+d}, {mode.leg2:+d}), link mass {options.link_mass:g} kg. SI units, radians. -->
+       ({mode.leg1:+d}, {mode.leg2:+d}), link mass {options.link_mass:g} kg{extras}.
+       SI units, radians. -->
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
   <option timestep="{options.timestep:.17g}" integrator="{options.integrator}"
           gravity="0 0 {-mech.gravity:.17g}" jacobian="dense">
@@ -230,8 +311,7 @@ def mjcf(
 {eq}
   </equality>
   <actuator>
-    <motor name="motor1" joint="theta1" gear="1"/>
-    <motor name="motor2" joint="theta2" gear="1"/>
+{motors}
   </actuator>
 </mujoco>
 """

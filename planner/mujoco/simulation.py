@@ -14,6 +14,12 @@ MuJoCo's ``qacc`` to the rigid limit with MuJoCo's own quantities: with ``e = J 
 one correction in the span of the constraint forces that makes ``J qacc* = -Jdot v`` hold.
 The result is exact rigid constrained dynamics of MuJoCo's multibody model (its mass matrix,
 bias forces and gravity), affine in the actuator torques.
+
+A drive (``MjcfOptions.drive``) keeps it affine except for its dry friction: MuJoCo's
+``frictionloss`` is a constraint whose force ``f`` is clipped to ``|f| <= coulomb``, so
+``inverse_dynamics`` solves the affine part with friction disabled and then finds the side
+of each actuator's friction bound at which MuJoCo's forward dynamics reproduce the
+accelerations (``FRICTION_SIDE_ITERATIONS``).
 """
 
 from __future__ import annotations
@@ -51,6 +57,9 @@ FloatArray = NDArray[np.float64]
 ASSEMBLY_TOLERANCE = 1e-13  # [m] largest loop-closure residual an assembly must reach
 ASSEMBLY_ITERATIONS = 50  # Gauss-Newton iterations before an assembly fails
 PSEUDO_INVERSE_RCOND = 1e-10  # relative cut-off of J M^-1 J^T's redundant directions
+FRICTION_SIDE_ITERATIONS = 4  # trials of the friction bound's side per inverse dynamics
+FRICTION_AT_BOUND = 1e-9  # relative: |f| >= (1 - this) coulomb is a friction at its bound
+FRICTION_AT_REST = 1e-6  # relative: |f| <= this coulomb holds a joint that needs no friction
 
 
 def import_mujoco() -> Any:
@@ -73,11 +82,18 @@ def stiffen_loops(model: Any) -> None:
     way by centimetres under the platform's load (the soft constraint leaks 1e-4 of the links'
     acceleration). Giving every link body the platform's ``body_invweight0`` (the body whose
     load the loops carry) keeps MuJoCo's soft model and makes it as stiff as the platform's
-    scale asks. Apply it to a model compiled from ``planner.mujoco.mjcf`` text before making data.
+    scale asks. A drive's dry friction (``frictionloss``) is regularised in the same way by its
+    joint's ``dof_invweight0``, which the links' make huge too: each actuator joint gets at most
+    the platform's rotational one. Apply it to a model compiled from ``planner.mujoco.mjcf``
+    text before making data.
     """
     platform = model.body("platform").id
     for name in LINK_BODIES:
         model.body_invweight0[model.body(name).id] = model.body_invweight0[platform]
+    rotational = model.body_invweight0[platform][1]
+    for name in ACTUATOR_JOINTS:
+        dof = int(model.joint(name).dofadr[0])
+        model.dof_invweight0[dof] = min(model.dof_invweight0[dof], rotational)
 
 
 def platform_angles(rot: FloatArray) -> FloatArray:
@@ -135,6 +151,7 @@ class Simulation:
         self._sites = [(self.model.site(a).id, self.model.site(b).id) for a, b in LOOP_SITES]
         self._platform_body = self.model.body("platform").id
         self.nv = int(self.model.nv)
+        self.coulomb = np.array([self.model.dof_frictionloss[i] for i in act], dtype=float)
 
     # --- positions and velocities -------------------------------------------------------
 
@@ -245,13 +262,54 @@ class Simulation:
         correction = np.linalg.pinv(gram, rcond=PSEUDO_INVERSE_RCOND, hermitian=True) @ violation
         return soft, soft - minv_jt.T @ correction
 
+    def friction_torque(self) -> FloatArray:
+        """MuJoCo's dry-friction torque (2,) [N m] on the actuator joints (its frictionloss
+        constraints' forces, after a forward evaluation); zeros without a drive's friction."""
+        out = np.zeros(self.nv)
+        rows = np.flatnonzero(
+            self.data.efc_type[: self.data.nefc] == self.mujoco.mjtConstraint.mjCNSTR_FRICTION_DOF
+        )
+        out[self.data.efc_id[rows]] = self.data.efc_force[rows]
+        return np.asarray(out[list(self.dofs.actuators)], dtype=float)
+
     def inverse_dynamics(
         self, theta_ddot: FloatArray, moment: FloatArray | None = None
     ) -> tuple[FloatArray, FloatArray]:
         """The actuator torques (2,) [N m] for which MuJoCo's forward dynamics gives the actuator
         accelerations ``theta_ddot`` (2,) [rad/s^2] at the current state: rigid limit, and the
-        soft engine as it is. Forward dynamics is affine in the torques, so three evaluations
-        (torque 0 and the two unit torques) give them exactly."""
+        soft engine as it is. Without dry friction, forward dynamics is affine in the torques,
+        so three evaluations (torque 0 and the two unit torques) give them exactly. With it,
+        the friction at the solution is at its bound ``-coulomb * side`` (the accelerations
+        differ from those of a stuck joint): each trial adds ``coulomb * side`` to the
+        frictionless torques and reads MuJoCo's friction; a friction at its bound gives the
+        side, one below it (a joint held) the other side, and a joint at rest that needs no
+        friction (its planned acceleration is MuJoCo's without it) side 0. Starts from
+        ``sign(theta_dot)``."""
+        if not self.coulomb.any():
+            return self._affine_inverse(theta_ddot, moment)
+        flags = self.model.opt.disableflags
+        self.model.opt.disableflags = flags | self.mujoco.mjtDisableBit.mjDSBL_FRICTIONLOSS
+        try:
+            rigid, soft = self._affine_inverse(theta_ddot, moment)
+        finally:
+            self.model.opt.disableflags = flags
+        side = np.sign(self.data.qvel[list(self.dofs.actuators)])
+        for _ in range(FRICTION_SIDE_ITERATIONS):
+            self.engine_acceleration(soft + self.coulomb * side, moment)
+            friction = self.friction_torque()
+            held = np.abs(friction) < (1.0 - FRICTION_AT_BOUND) * self.coulomb
+            found = np.where(held & (side != 0.0), -side, -np.sign(friction))
+            idle = held & (side == 0.0) & (np.abs(friction) <= FRICTION_AT_REST * self.coulomb)
+            found[idle | (self.coulomb == 0.0)] = 0.0
+            if np.array_equal(found, side):
+                break
+            side = found
+        return rigid + self.coulomb * side, soft + self.coulomb * side
+
+    def _affine_inverse(
+        self, theta_ddot: FloatArray, moment: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray]:
+        """``inverse_dynamics`` of forward dynamics affine in the torques (no dry friction)."""
         act = list(self.dofs.actuators)
         base_soft, base_rigid = self.forward(np.zeros(2), moment)
         gain_soft, gain_rigid = np.empty((2, 2)), np.empty((2, 2))

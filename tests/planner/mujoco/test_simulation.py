@@ -106,7 +106,14 @@ def test_benchmark_quick_writes_the_four_keys_and_meets_the_thresholds(tmp_path:
     assert set(results["motions"]) == {"eq30", "plan_toppra"}
     assert results["motions"]["eq30"]["torque_agreement_paper_max_abs"] > 1e-3
     assert results["open_loop_drift_max"] > 0
+    drive = results["drive"]  # the toppra plan with a drive, in the model with it
+    assert results["passed"]["drive"] and set(drive["plans"]) == {"toppra"}
+    toppra = drive["plans"]["toppra"]
+    assert toppra["duration"] > toppra["duration_no_drive"]  # the drive's torque slows it
+    assert toppra["torque_agreement_max_abs"] <= 1e-3 and toppra["saturated_steps"] == 0
+    assert toppra["tracking_error_max_omitted"] >= 10 * toppra["tracking_error_max_feedforward"]
     markdown = (tmp_path / "simulate.md").read_text()
     assert "| eq30 |" in markdown and "| plan_toppra |" in markdown
+    assert "| toppra | 0.5" in markdown  # the drive table's row
     for name in results["figures"]:
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
