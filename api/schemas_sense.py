@@ -10,7 +10,15 @@ from typing import Annotated
 
 from pydantic import BaseModel, Field, WithJsonSchema
 
-from api.limits import MAX_COG_HEIGHT, MAX_GRAVITY, MAX_MASS, MAX_RADIUS, MIN_MECHANISM_ANGLE
+from api.limits import (
+    MAX_COG_HEIGHT,
+    MAX_DRIVE_TERM,
+    MAX_GRAVITY,
+    MAX_MASS,
+    MAX_RADIUS,
+    MAX_TORQUE,
+    MIN_MECHANISM_ANGLE,
+)
 from api.schemas import (
     AngleUnit,
     ModelName,
@@ -26,6 +34,13 @@ _TRIPLE_SCHEMA = {"type": "array", "items": {"type": "number"}, "minItems": 3, "
 OutTriple = Annotated[tuple[float, float, float], WithJsonSchema(_TRIPLE_SCHEMA)]
 MAX_LINK_MASS = 1.0e3  # [kg] of each link in an exported model
 MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 0.1  # [s] of an exported model
+# one value for both actuators or two (actuator 1, actuator 2), a query parameter repeated
+DriveQuery = Annotated[
+    list[Annotated[float, Field(ge=0, le=MAX_DRIVE_TERM)]], Field(min_length=1, max_length=2)
+]
+TorqueQuery = Annotated[
+    list[Annotated[float, Field(gt=0, le=MAX_TORQUE)]], Field(min_length=1, max_length=2)
+]
 
 
 class SenseRequest(_BranchRequest):
@@ -105,4 +120,17 @@ class MjcfQuery(BaseModel):
     )
     timestep: float = Field(
         1e-3, ge=MIN_TIMESTEP, le=MAX_TIMESTEP, description="[s] simulation time step"
+    )
+    inertia: DriveQuery | None = Field(
+        None, description="[kg m^2] the plan's drive.inertia: the actuator joints' armature"
+    )
+    viscous: DriveQuery | None = Field(
+        None, description="[N m s/rad] the plan's drive.viscous: the actuator joints' damping"
+    )
+    coulomb: DriveQuery | None = Field(
+        None, description="[N m] the plan's drive.coulomb: the actuator joints' frictionloss"
+    )
+    torque: TorqueQuery | None = Field(
+        None,
+        description="[N m] the plan's limits.torque: the motors' force range (none: unlimited)",
     )

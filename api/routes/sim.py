@@ -15,6 +15,7 @@ from api.limits import MAX_ABS_ACCELERATION, MAX_ABS_ANGLE, MAX_ABS_RATE, MAX_TO
 from api.problems import PROBLEM_RESPONSES
 from api.schemas import MechanismOverrides
 from api.schemas_sense import MjcfQuery, SenseRequest, SenseResponse
+from planner.model.drive import Drive
 from planner.model.sensing import sense
 from planner.mujoco.mjcf import MjcfOptions, mjcf
 
@@ -32,6 +33,11 @@ def _torques(values: list[tuple[float, float]] | None) -> np.ndarray | None:
     if values is None:
         return None
     return convert.pairs_to_si(values, "rad", "torques", MAX_TORQUE, "N m")
+
+
+def _both(values: list[float]) -> tuple[float, float]:
+    """A query's one value for both actuators, or its two."""
+    return (values[0], values[-1])
 
 
 @router.post("/sense", operation_id="sense", responses=PROBLEM_RESPONSES)
@@ -113,11 +119,17 @@ def mechanism_mjcf(query: Annotated[MjcfQuery, Query()]) -> Response:
         exclude_none=True,
     )
     mech = convert.mechanism(MechanismOverrides(**params), query.angle_unit)
-    text = mjcf(
-        mech,
-        convert.working_mode(query.working_mode),
-        MjcfOptions(link_mass=query.link_mass, timestep=query.timestep),
+    drive = Drive(**{
+        name: _both(value) for name in ("inertia", "viscous", "coulomb")
+        if (value := getattr(query, name)) is not None
+    })  # fmt: skip
+    options = MjcfOptions(
+        link_mass=query.link_mass,
+        timestep=query.timestep,
+        drive=drive,
+        force_range=None if query.torque is None else _both(query.torque),
     )
+    text = mjcf(mech, convert.working_mode(query.working_mode), options)
     return Response(
         text,
         media_type=MJCF_MEDIA_TYPE,

@@ -109,6 +109,31 @@ def test_mjcf_export_is_the_library_text_and_mujoco_loads_it(client: TestClient)
     assert bad.status_code == 422 and bad.json()["field"] == "link_mass"
 
 
+def test_mjcf_export_carries_the_plans_drive_and_torque_limit(client: TestClient) -> None:
+    from planner import Limits, PlanInput
+    from planner.model.drive import Drive
+    from planner.mujoco.actuators import plan_options
+
+    drive = Drive(inertia=(0.01, 0.02), viscous=0.5, coulomb=(0.2, 0.1))
+    inp = PlanInput(
+        math.radians(1.0) * np.array([[5.0, -5.0], [-5.0, 5.0]]),
+        Limits((5.0, 6.0), (2.0, 2.0)),
+        drive=drive,
+    )
+    params = {"inertia": [0.01, 0.02], "viscous": 0.5, "coulomb": [0.2, 0.1], "torque": [5, 6]}
+    response = client.get("/v1/mechanism/mjcf", params=params)
+    assert response.status_code == 200
+    assert response.text == mjcf(options=plan_options(inp))
+    for params, field, index in (
+        ({"coulomb": [0.1, 0.2, 0.3]}, "coulomb", None),
+        ({"torque": [5.0, 0.0]}, "torque", 1),
+        ({"inertia": -1.0}, "inertia", 0),
+    ):
+        bad = client.get("/v1/mechanism/mjcf", params=params)
+        assert bad.status_code == 422
+        assert (bad.json()["field"], bad.json()["index"]) == (field, index)
+
+
 def _doc_examples() -> list[tuple[str, object]]:
     blocks = BLOCK.findall(DOC.read_text())
     found = []
