@@ -4,7 +4,11 @@ drive, without saturating the force range."""
 
 from __future__ import annotations
 
+import contextlib
+import io
+import re
 from dataclasses import astuple
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -116,3 +120,28 @@ def test_the_step_feedforward_takes_the_dry_friction_over_the_step(
     assert held[0, 0] == pytest.approx(1.0 + linear + 0.2 * mean_side, rel=1e-12)
     assert held[0, 1] == pytest.approx(-0.5, rel=1e-12)  # at rest throughout: no friction
     assert step_feedforward(ref)[0] == pytest.approx(ref.torque.mean(axis=0), rel=1e-12)
+
+
+DOC = Path(__file__).resolve().parents[3] / "docs" / "simulation.md"
+DOC_RTOL = 1e-2  # the doc prints 3 significant digits
+NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
+
+
+def test_the_documented_replay_prints_what_the_doc_shows() -> None:
+    blocks = re.findall(r"^```(\w*)\n(.*?)^```", DOC.read_text(), re.S | re.M)
+    found = [
+        (code, blocks[k + 1][1])
+        for k, (lang, code) in enumerate(blocks[:-1])
+        if lang == "python" and "plan_options(inp)" in code and blocks[k + 1][0] == "text"
+    ]
+    assert len(found) == 1, "docs/simulation.md has no drive replay example and its output"
+    code, shown_output = found[0]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        exec(compile(code, str(DOC), "exec"), {})
+    got, want = out.getvalue().splitlines(), shown_output.splitlines()
+    assert len(got) == len(want)
+    for line, shown in zip(got, want, strict=True):
+        assert NUMBER.sub("#", line) == NUMBER.sub("#", shown)
+        values = [float(x) for x in NUMBER.findall(line)]
+        assert values == pytest.approx([float(x) for x in NUMBER.findall(shown)], rel=DOC_RTOL)
