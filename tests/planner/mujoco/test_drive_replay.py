@@ -60,7 +60,8 @@ def test_mujoco_with_the_drive_needs_our_torques_but_in_the_friction_band(method
     sub = TrajectorySample(*(getattr(ref, f)[rows] for f in ref.__dataclass_fields__))
     ident = check_inverse_dynamics(sim, sub)
     band = friction_band(sub, sim.options.timestep)
-    assert band[0].all() or method == "ruckig"  # toppra starts at rest accelerating
+    # toppra leaves rest accelerating (MuJoCo holds against it), ruckig with no acceleration
+    assert band[0].all() if method == "toppra" else not band[0].any()
     assert band[-1].all()  # both actuators brake into the stop faster than b |theta_dot|
     difference = ident.rigid - sub.torque
     assert np.abs(difference[~band]).max() < TORQUE_TOL
