@@ -129,7 +129,8 @@ class Simulation:
     """One MuJoCo model and data of the mechanism, and the operations the checks use.
 
     Angles [rad], rates [rad/s], accelerations [rad/s^2], torques and moments [N m]; a moment
-    is in base coordinates and acts on the platform.
+    is in base coordinates and acts on the platform. ``coulomb`` (2,) [N m]: the actuator
+    joints' dry friction (``frictionloss``, from ``MjcfOptions.drive``).
     """
 
     def __init__(
