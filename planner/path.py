@@ -15,7 +15,6 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.interpolate import CubicSpline, PPoly
 
 from planner.errors import InvalidInput, Unreachable
 from planner.model.drive import NO_DRIVE, Drive
@@ -29,6 +28,7 @@ from planner.model.kinematics import (
     reachable,
 )
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
+from planner.spline import PiecewiseCubic, cubic_spline
 
 __all__ = [
     "PATH_KINDS",
@@ -117,7 +117,7 @@ class PathPiece:
     pose before them).
     """
 
-    spline: PPoly  # a cubic: 4 coefficients per interval, (4, intervals, 2)
+    spline: PiecewiseCubic  # a cubic: 4 coefficients per interval, (4, intervals, 2)
     knots: FloatArray
     first_waypoint: int
 
@@ -250,11 +250,11 @@ def _candidates(
                 Path(points, "spline", (PathPiece(curve, at, -offset),))
                 for curve, at in _splines_leaving(knots, points, start)
             )
-        curve = CubicSpline(knots, points, axis=0, bc_type="periodic" if closed else "natural")
+        curve = cubic_spline(knots, points, "periodic" if closed else "natural")
         return iter([Path(points, "spline", (PathPiece(curve, knots, -offset),))])
     rest = tuple(
         PathPiece(
-            CubicSpline([0.0, chords[i]], points[i : i + 2], axis=0, bc_type="natural"),
+            cubic_spline([0.0, chords[i]], points[i : i + 2], "natural"),
             np.array([0.0, chords[i]]),
             i - offset,
         )
@@ -271,7 +271,7 @@ def _candidates(
 
 def _splines_leaving(
     knots: FloatArray, points: FloatArray, start: PathStart
-) -> Iterator[tuple[PPoly, FloatArray]]:
+) -> Iterator[tuple[PiecewiseCubic, FloatArray]]:
     """The splines through ``points`` (K, 2) that leave with ``start``'s tangent and curvature,
     each with the knots [rad] of ``points`` on it, preferred first (PathStart): on the chord
     ``knots`` (K,) scaled by each lead in LEAD_RANGE, nearest 1 first; then with an extra
@@ -279,10 +279,10 @@ def _splines_leaving(
     assert start.tangent is not None
     ends = ((1, start.tangent), (2, np.zeros(2)))
     for lead in _leads(knots, points, start):
-        yield CubicSpline(knots * lead, points, axis=0, bc_type=ends), knots * lead
+        yield cubic_spline(knots * lead, points, ends), knots * lead
     for share in START_BREAK_SHARES:
         yield _spline_with_break(knots, points, start, share), knots
-    yield CubicSpline(knots, points, axis=0, bc_type=ends), knots
+    yield cubic_spline(knots, points, ends), knots
 
 
 def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[float]:
@@ -297,7 +297,7 @@ def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[floa
 
     def bend(lead: float) -> float:
         ends = ((1, lead * tangent), (2, np.zeros(2)))
-        return float(CubicSpline(knots, points, axis=0, bc_type=ends)(0.0, 2) @ normal)
+        return float(cubic_spline(knots, points, ends)(0.0, 2) @ normal)
 
     p = bend(0.0)
     q = bend(1.0) - p
@@ -317,7 +317,7 @@ def _leads(knots: FloatArray, points: FloatArray, start: PathStart) -> list[floa
 
 def _spline_with_break(
     knots: FloatArray, points: FloatArray, start: PathStart, share: float
-) -> PPoly:
+) -> PiecewiseCubic:
     """The C2 cubic spline through ``points`` (K, 2) at ``knots`` (K,) whose first and second
     derivatives at s = 0 are ``start.tangent`` and ``start.curvature``, from an extra
     breakpoint ``share`` of the way to the first waypoint (PathStart)."""
@@ -327,9 +327,9 @@ def _spline_with_break(
 
     ends = ((1, start.tangent), (2, np.zeros(2)))
 
-    def through(extra: FloatArray) -> CubicSpline:
+    def through(extra: FloatArray) -> PiecewiseCubic:
         rows = np.vstack([points[:1], extra[None], points[1:]])
-        return CubicSpline(breaks, rows, axis=0, bc_type=ends)
+        return cubic_spline(breaks, rows, ends)
 
     guess = points[0] + start.tangent * h + 0.5 * start.curvature * h**2
     base = through(guess)(0.0, 2)
@@ -341,13 +341,13 @@ def _spline_with_break(
 
 def _cubic_leaving(
     length: float, p0: FloatArray, p1: FloatArray, start: PathStart, bent: bool = True
-) -> PPoly:
+) -> PiecewiseCubic:
     """The cubic from p0 (s = 0) to p1 (s = ``length``) with the start's first and (``bent``)
     second derivatives at s = 0, else a second derivative of 0 there."""
     assert start.tangent is not None and start.curvature is not None
     c1, c2 = start.tangent, 0.5 * start.curvature if bent else np.zeros(2)
     c3 = (p1 - p0 - c1 * length - c2 * length**2) / length**3
-    return PPoly(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
+    return PiecewiseCubic(np.stack([c3, c2, c1, p0])[:, None, :], np.array([0.0, length]))
 
 
 def _reject_duplicates(points: FloatArray, chords: FloatArray, offset: int) -> None:

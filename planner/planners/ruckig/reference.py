@@ -11,7 +11,6 @@ import numpy as np
 from numpy.typing import NDArray
 from ruckig import InputParameter, Ruckig
 from ruckig import Trajectory as RuckigTrajectory
-from scipy.interpolate import CubicSpline
 
 from planner.deadline import Deadline
 from planner.errors import SolverFailed
@@ -28,6 +27,7 @@ from planner.planners.ruckig.segment import (
     StateBounds,
     WaypointStates,
 )
+from planner.spline import PiecewiseCubic, cubic_spline
 
 __all__ = [
     "DP_SLOWDOWNS",
@@ -59,7 +59,7 @@ DP_ACCELERATIONS = (1.0,)
 
 def _reference_path(
     theta: FloatArray, first: Candidate
-) -> tuple[FloatArray, CubicSpline, float, float]:
+) -> tuple[FloatArray, PiecewiseCubic, float, float]:
     """The reference's path: knots u (K,) [rad] (chord lengths) and the cubic spline through
     theta (K, 2) [rad] in u, natural, or from a moving start (``first``: its velocity and
     acceleration) leaving along the start's velocity (its acceleration where it is at rest);
@@ -69,10 +69,10 @@ def _reference_path(
     velocity, acceleration = (np.asarray(x, dtype=float) for x in first)
     lead = velocity if velocity.any() else acceleration
     if not lead.any():
-        return knots, CubicSpline(knots, theta, axis=0, bc_type="natural"), 0.0, 0.0
+        return knots, cubic_spline(knots, theta, "natural"), 0.0, 0.0
     tangent = lead / np.linalg.norm(lead)
     ends = ((1, tangent), (2, np.zeros(2)))
-    spline = CubicSpline(knots, theta, axis=0, bc_type=ends)
+    spline = cubic_spline(knots, theta, ends)
     return knots, spline, float(tangent @ velocity), float(tangent @ acceleration)
 
 
