@@ -14,11 +14,12 @@ import re
 import uuid
 from collections.abc import Awaitable, Callable
 from contextvars import ContextVar
+from typing import TYPE_CHECKING
 
-from starlette.datastructures import MutableHeaders
-from starlette.requests import Request
-from starlette.responses import Response
-from starlette.types import ASGIApp, Message, Receive, Scope, Send
+if TYPE_CHECKING:
+    from starlette.requests import Request
+    from starlette.responses import Response
+    from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 __all__ = ["HEADER", "WELL_FORMED", "RequestId", "current_request_id"]
 
@@ -58,6 +59,11 @@ class RequestId:
         if scope["type"] != "http":
             await self.app(scope, receive, send)
             return
+        # starlette's here, not at the top: api.logs reads the id, and api.settings imports
+        # api.logs into processes that serve nothing (a CLI plan: 40 ms of it)
+        from starlette.datastructures import MutableHeaders
+        from starlette.requests import Request
+
         request_id = _chosen(scope)
         token = _request_id.set(request_id)
         started = False

@@ -12,10 +12,12 @@ free. A cheap worker is never given to an expensive plan: that is what keeps it 
 
 from __future__ import annotations
 
-import asyncio
 from collections import deque
 from collections.abc import Sequence
-from typing import Generic, Protocol, TypeVar
+from typing import TYPE_CHECKING, Generic, Protocol, TypeVar
+
+if TYPE_CHECKING:
+    import asyncio
 
 __all__ = ["CHEAP", "CHEAP_CALL", "GENERAL", "GENERAL_CALL", "LANES", "Laned", "Lanes"]
 
@@ -64,6 +66,8 @@ class Lanes(Generic[W]):
     async def get(self, lanes: Sequence[str], timeout: float) -> W:
         """An idle worker of the first of ``lanes`` that has one, or the first to come back
         within ``timeout`` [s]; TimeoutError after that."""
+        import asyncio  # here: the lane names come with api.plan.worker into a CLI plan's process
+
         for lane in lanes:
             if self._idle[lane]:
                 return self._idle[lane].popleft()
