@@ -3,8 +3,13 @@ Accept header it cannot serve (api.accept)."""
 
 from fastapi import APIRouter, Depends
 
+import api.schemas.sizing  # noqa: F401  # every body's model, before build_deferred
 from api.accept import acceptable
-from api.routes import (
+from api.schemas.base import build_deferred
+
+build_deferred()  # before a route declares a body (api.schemas.base)
+
+from api.routes import (  # noqa: E402
     health,
     linkage,
     model,

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, WithJsonSchema, field_validator
+from pydantic import ConfigDict, Field, WithJsonSchema, field_validator
 from typing_extensions import TypeAliasType
 
 from api.limits import (
@@ -26,7 +26,7 @@ from api.limits import (
     MIN_SAMPLE_PERIOD,
 )
 from api.schemas.actuators import PlanDrive, PlanDuty, PlanLimits
-from api.schemas.base import Number, _Request
+from api.schemas.base import Number, _Request, _Response
 from api.schemas.mechanism import MechanismOverrides, PlanMechanism
 from planner.path import PathKind
 from planner.problem import OBJECTIVES, PLAN_DEFAULTS, TOLERANCE_RANGE, FallbackPolicy
@@ -305,7 +305,7 @@ class PlanRequest(_BranchRequest):
         return value
 
 
-class IKResponse(BaseModel):
+class IKResponse(_Response):
     actuators: list[OutPair | None] = Field(
         description="[angle_unit] (theta1, theta2) of each pose; null where unreachable "
         "(on_unreachable null)"
@@ -316,12 +316,12 @@ class IKResponse(BaseModel):
     )
 
 
-class FKResponse(BaseModel):
+class FKResponse(_Response):
     orientations: list[OutPair] = Field(description="[angle_unit] (phi_y, phi_x) of each pose")
     angle_unit: AngleUnit
 
 
-class JacobianResponse(BaseModel):
+class JacobianResponse(_Response):
     jacobian: list[OutMatrix | None] = Field(
         description="[-] J[n][i][j] = d theta_i / d phi_j, the same in rad and deg; null where "
         "unreachable (on_unreachable null)"
@@ -334,7 +334,7 @@ class JacobianResponse(BaseModel):
     )
 
 
-class WorkspaceResponse(BaseModel):
+class WorkspaceResponse(_Response):
     """The grid's poses, row j and column i being (phi_y[i], phi_x[j])."""
 
     angle_unit: AngleUnit
@@ -374,24 +374,24 @@ class WorkspaceResponse(BaseModel):
     )
 
 
-class DynamicsResponse(BaseModel):
+class DynamicsResponse(_Response):
     torque: list[OutPair] = Field(description="[N m] (tau1, tau2) of each state")
 
 
-class ActuatorSamples(BaseModel):
+class ActuatorSamples(_Response):
     position: list[OutPair] = Field(description="[angle_unit] (theta1, theta2)")
     velocity: list[OutPair] = Field(description="[angle_unit/s]")
     acceleration: list[OutPair] = Field(description="[angle_unit/s^2]")
     torque: list[OutPair] = Field(description="[N m] (tau1, tau2)")
 
 
-class PlatformSamples(BaseModel):
+class PlatformSamples(_Response):
     orientation: list[OutPair] = Field(description="[angle_unit] (phi_y, phi_x)")
     velocity: list[OutPair] = Field(description="[angle_unit/s]")
     acceleration: list[OutPair] = Field(description="[angle_unit/s^2]")
 
 
-class PlanVerification(BaseModel):
+class PlanVerification(_Response):
     """The returned trajectory checked against the request's limits over its whole duration,
     the response's own samples included: every returned value is within these ratios."""
 
@@ -415,7 +415,7 @@ class PlanVerification(BaseModel):
     )
 
 
-class PlanStats(BaseModel):
+class PlanStats(_Response):
     """The solver's statistics as the method reports them, and the method's extras: times in s,
     angle-based ones (grid_step, ruckig's kinematic_limits) in the request's angle_unit."""
 
@@ -433,7 +433,7 @@ class PlanStats(BaseModel):
     )
 
 
-class PlanFallback(BaseModel):
+class PlanFallback(_Response):
     """What a plan returned instead of its method's own optimum, and why."""
 
     returned: str = Field(
@@ -444,7 +444,7 @@ class PlanFallback(BaseModel):
     reason: str = Field(description="why the method's own solve was not returned")
 
 
-class PlanResponse(BaseModel):
+class PlanResponse(_Response):
     """A planned trajectory, sampled every sample_period from 0 and at its end."""
 
     method: str
@@ -468,19 +468,19 @@ class PlanResponse(BaseModel):
     )
 
 
-class Time(BaseModel):
+class Time(_Response):
     """builtin_interfaces/Time: sec + nanosec * 1e-9 [s]."""
 
     sec: int
     nanosec: int = Field(ge=0, lt=1_000_000_000)
 
 
-class Header(BaseModel):
+class Header(_Response):
     stamp: Time
     frame_id: str
 
 
-class JointTrajectoryPoint(BaseModel):
+class JointTrajectoryPoint(_Response):
     positions: OutPair = Field(description="[rad] (theta1, theta2), always SI (REP 103)")
     velocities: OutPair = Field(description="[rad/s], always SI")
     accelerations: OutPair = Field(description="[rad/s^2], always SI")
@@ -488,7 +488,7 @@ class JointTrajectoryPoint(BaseModel):
     time_from_start: Time = Field(description="the sample's time, to the nanosecond")
 
 
-class JointTrajectory(BaseModel):
+class JointTrajectory(_Response):
     """The plan as ROS 2 trajectory_msgs/msg/JointTrajectory (stamp 0: start on receipt),
     always SI (REP 103) whatever the request's angle_unit."""
 
@@ -497,11 +497,11 @@ class JointTrajectory(BaseModel):
     points: list[JointTrajectoryPoint]
 
 
-class Health(BaseModel):
+class Health(_Response):
     status: Literal["ok"]
 
 
-class ParameterInfo(BaseModel):
+class ParameterInfo(_Response):
     """One mechanism parameter: default (paper Table 1), unit and accepted range, SI."""
 
     default: float
@@ -514,12 +514,12 @@ class ParameterInfo(BaseModel):
     description: str
 
 
-class WorkingModeInfo(BaseModel):
+class WorkingModeInfo(_Response):
     leg1: int
     leg2: int
 
 
-class ServiceMaxima(BaseModel):
+class ServiceMaxima(_Response):
     """The service's maxima for one request (angles, rates, accelerations in SI): not the
     mechanism's physical limits (``planner.trajectory.Limits``, given in a plan request)."""
 
@@ -531,7 +531,7 @@ class ServiceMaxima(BaseModel):
     max_abs_acceleration: float = Field(description="[rad/s^2] |phi_ddot| componentwise")
 
 
-class MechanismInfo(BaseModel):
+class MechanismInfo(_Response):
     parameters: dict[str, ParameterInfo]
     units: dict[str, str] = Field(description="SI unit of each request and response member")
     units_deg: dict[str, str] = Field(description="their units with angle_unit = deg")

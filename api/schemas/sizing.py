@@ -6,11 +6,11 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import ConfigDict, Field
 
 from api.limits import MAX_DRIVE_TERM, MAX_GEAR_RATIO, MAX_MOTOR_SPEED, MAX_TORQUE
 from api.schemas import OutPair, PlanRequest
-from api.schemas.base import Number, _Request
+from api.schemas.base import Number, _Request, _Response
 from planner.sizing import MAX_CANDIDATES
 
 __all__ = [
@@ -94,7 +94,7 @@ class SizingRequest(_Request):
     candidates: Annotated[list[SizingCandidate], Field(min_length=1, max_length=MAX_CANDIDATES)]
 
 
-class JointLimits(BaseModel):
+class JointLimits(_Response):
     """A candidate mapped to the joint, SI whatever the plan's angle_unit."""
 
     torque: float = Field(description="[N m] N eta peak_torque")
@@ -103,7 +103,7 @@ class JointLimits(BaseModel):
     inertia: float = Field(description="[kg m^2] N^2 rotor_inertia, added to the plan's drive")
 
 
-class SizingReason(BaseModel):
+class SizingReason(_Response):
     """Why a candidate does not work: the problem its plan answers (as POST /v1/plan would)."""
 
     type: str
@@ -113,7 +113,7 @@ class SizingReason(BaseModel):
     index: int | None
 
 
-class CandidateSizing(BaseModel):
+class CandidateSizing(_Response):
     """One candidate's answer; the ratios are per actuator, to the candidate's own limits."""
 
     name: str
@@ -133,7 +133,7 @@ class CandidateSizing(BaseModel):
     reason: SizingReason | None = Field(description="why it does not work; null if it does")
 
 
-class SizingResponse(BaseModel):
+class SizingResponse(_Response):
     method: str = Field(description="the plan's method, which planned every candidate")
     objective: str = Field(description="time: sizing answers the time-optimal duration")
     required_duration: float | None = Field(description="[s] the plan's duration, if any")
