@@ -38,6 +38,7 @@ service's and ``batch``'s solver processes, which plan many times, keep them com
 from __future__ import annotations
 
 import contextlib
+import gc
 import json
 import os
 import sys
@@ -176,12 +177,31 @@ def plan(
             body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
         else:
             with _interpreted_scans():
-                from api.plan.worker import solve_and_render
+                with _uncollected():
+                    from api.plan.worker import solve_and_render
 
-                body = _run_plan(solve_and_render, plan_job(raw, wanted), raw).body
+                    job = plan_job(raw, wanted)
+                body = _run_plan(solve_and_render, job, raw).body
     except RequestFailed as failed:
         fail(failed)
     emit(body, output)
+    gc.freeze()  # the process ends here: its last collection need not walk every object
+
+
+@contextlib.contextmanager
+def _uncollected() -> Iterator[None]:
+    """The garbage collector off while a one-shot plan imports its modules and builds its
+    request's validators (collections that find nothing: 5 to 10 % of that time), then those
+    objects frozen out of every later collection (``gc.freeze``), the collector on again."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.freeze()
+        gc.enable()
 
 
 @contextlib.contextmanager

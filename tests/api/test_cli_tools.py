@@ -177,9 +177,10 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 def test_a_plan_imports_only_what_it_uses(tmp_path: Path) -> None:
     request = tmp_path / "eq29.json"
     request.write_text(json.dumps(EQ29))
-    # (scipy.interpolate is imported: the paths' splines are scipy's CubicSpline; numba is not,
-    # the toppra method's scans run as Python in a one-shot plan)
-    heavy = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba")
+    # numba: the toppra method's scans run as Python in a one-shot plan; scipy: the paths'
+    # splines are planner.spline's; asyncio and starlette's requests: no event loop, no route
+    heavy = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "scipy", "asyncio")
+    heavy += ("starlette.requests", "casadi", "clarabel", "ruckig")
     out = tmp_path / "plan.json"
     script = (
         "import sys\n"
