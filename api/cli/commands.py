@@ -26,13 +26,16 @@ when any request failed, 130 when it was stopped (SIGINT, SIGTERM). Heavy import
 planner) happen inside the commands, so that a solver process of ``batch`` pins its BLAS
 threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
-renders a problem or a picture (benchmarks/perf/cli.py measures it against Python's own import
-of numpy and scipy). ``plan`` also runs the toppra method's two scans interpreted
-(``NUMBA_DISABLE_JIT=1`` unless the environment sets it), so that numba is not even imported:
-its import and the loading of their compiled code, cached or not, cost a one-shot process more
-than half a second, while one plan's scans take milliseconds as Python, with the same results
-bit for bit (the same double operations in the same order, planner.planners.reachability). The
-service's and ``batch``'s solver processes, which plan many times, keep them compiled.
+renders a problem or a picture, and without scipy (the paths' splines are planner.spline's);
+its imports and its request's validation run with the garbage collector off, their objects then
+frozen out of later collections and of the last one at exit (benchmarks/perf/cli.py measures
+it against Python's own import of numpy and scipy, docs/cli.md the breakdown). ``plan`` also
+runs the toppra method's two scans interpreted (``NUMBA_DISABLE_JIT=1`` unless the environment
+sets it), so that numba is not even imported: its import and the loading of their compiled
+code, cached or not, cost a one-shot process more than half a second, while one plan's scans
+take milliseconds as Python, with the same results bit for bit (the same double operations in
+the same order, planner.planners.reachability). The service's and ``batch``'s solver
+processes, which plan many times, keep them compiled.
 """
 
 from __future__ import annotations

@@ -7,8 +7,11 @@ of each and the ratio of the plan's to the baseline's:
 - ``baseline``: ``python -c "import numpy, scipy"``;
 - ``plan``: ``spm-planner plan REQUEST.json`` (the paper's eq. 29 segment by default), solved in
   its own process as the command does, its JSON written to a pipe;
-- ``splines``: ``python -c "import numpy, scipy.interpolate"``, the import the paths' splines
-  need (scipy's CubicSpline, planner.path), for the floor of the plan's time.
+- ``libraries``: ``python -c "import numpy, click, orjson, pydantic.main,
+  pydantic.plugin._loader"``, the libraries the plan cannot do without (the arrays, the
+  command line, the JSON writer, the request models' validation and the plugin loader it
+  runs, which imports importlib.metadata): the floor of the plan's time, the rest being the
+  project's own modules, the validation, the solve and the output.
 
 The project's own modules are byte-compiled first (``compileall``, into their ``__pycache__``,
 as ``pip install`` does), so that a run measures the installed command even where
@@ -42,7 +45,7 @@ CLI = "import sys; from api.cli import main; sys.argv[0] = 'spm-planner'; main()
 COMMANDS = {
     "baseline": ["-c", "import numpy, scipy"],
     "plan": ["-c", CLI, "plan"],  # and the request file
-    "splines": ["-c", "import numpy, scipy.interpolate"],
+    "libraries": ["-c", "import numpy, click, orjson, pydantic.main, pydantic.plugin._loader"],
 }
 PACKAGES = ("api", "planner")  # byte-compiled before the runs
 
@@ -86,7 +89,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         compile_packages()
         medians = measure(args.runs, request)
     for name, seconds in medians.items():
-        print(f"{name:>8}: {seconds:.3f} s (median of {args.runs})")
+        print(f"{name:>9}: {seconds:.3f} s (median of {args.runs})")
     print(f"plan / baseline: {medians['plan'] / medians['baseline']:.2f}")
     return 0
 
