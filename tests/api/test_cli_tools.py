@@ -174,13 +174,28 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
     assert own["duration"] != pytest.approx(json.loads(table1.stdout)["duration"], rel=1e-3)
 
 
-def test_a_plan_imports_only_what_it_uses(tmp_path: Path) -> None:
-    request = tmp_path / "eq29.json"
-    request.write_text(json.dumps(EQ29))
-    # numba: the toppra method's scans run as Python in a one-shot plan; scipy: the paths'
-    # splines are planner.spline's; asyncio and starlette's requests: no event loop, no route
-    heavy = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "scipy", "asyncio")
-    heavy += ("starlette.requests", "casadi", "clarabel", "ruckig")
+# numba: the toppra method's scans run as Python in a one-shot plan; scipy: the paths' and the
+# ruckig reference's splines are planner.spline's (socp's program needs scipy.sparse alone);
+# asyncio and starlette's requests: no event loop, no route
+HEAVY = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "asyncio")
+HEAVY += ("starlette.requests", "casadi", "scipy.interpolate", "scipy.optimize", "scipy.linalg")
+HEAVY += ("scipy.special",)
+
+
+RUCKIG_LIMITS = {"acceleration": [3000, 3000], "jerk": [1e5, 1e5]}  # [deg/s^2], [deg/s^3]
+
+
+@pytest.mark.parametrize(
+    ("method", "limits", "also_unused"),
+    [("toppra", {}, ("scipy", "clarabel", "ruckig")), ("ruckig", RUCKIG_LIMITS, ("scipy",))],
+)
+def test_a_plan_imports_only_what_it_uses(
+    tmp_path: Path, method: str, limits: dict[str, Any], also_unused: tuple[str, ...]
+) -> None:
+    request = tmp_path / "request.json"
+    body = {**EQ29, "method": method, "limits": {**EQ29["limits"], **limits}}
+    request.write_text(json.dumps(body))
+    heavy = HEAVY + also_unused
     out = tmp_path / "plan.json"
     script = (
         "import sys\n"
@@ -192,7 +207,7 @@ def test_a_plan_imports_only_what_it_uses(tmp_path: Path) -> None:
         [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
     )
     assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
-    assert json.loads(out.read_text())["method"] == "toppra"
+    assert json.loads(out.read_text())["method"] == method
 
 
 # -- --url: a running service ---------------------------------------------------------------
