@@ -33,14 +33,17 @@ TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 def tighten(factors: np.ndarray, check: Verification) -> None:
     """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
-    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN."""
+    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN. The
+    torque-speed envelope's excess tightens the torque row (``Limits.scaled`` scales the
+    envelope's torques by it)."""
     ratios = [
         check.max_torque_ratio,
         check.max_velocity_ratio,
         check.max_acceleration_ratio,
         check.max_jerk_ratio,
+        check.max_envelope_ratio,
     ]
-    for row, ratio in enumerate(ratios):
+    for row, ratio in zip((0, 1, 2, 3, 0), ratios, strict=True):
         if ratio is None:
             continue
         for i in range(2):

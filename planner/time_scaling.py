@@ -119,6 +119,7 @@ def _worst(check: Verification) -> str:
         "velocity": check.max_velocity_ratio,
         "acceleration": check.max_acceleration_ratio,
         "jerk": check.max_jerk_ratio,
+        "torque-speed envelope": check.max_envelope_ratio,
     }
     name, ratio = max(
         ((n, r) for n, r in ratios.items() if r is not None), key=lambda item: max(item[1])

@@ -20,6 +20,9 @@ from planner.model.kinematics import KinematicState, actuator_rates, differentia
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.model.payload import RANGED, PayloadRange, worst_torque
 from planner.sampling import require_period, sample_times
+from planner.segment_peaks import evaluation_times, segment_peaks
+from planner.torque_speed import FIELD as TORQUE_SPEED
+from planner.torque_speed import TorqueSpeed
 
 __all__ = [
     "LIMIT_TOLERANCE",
@@ -44,14 +47,19 @@ SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``
 class Limits:
     """Symmetric per-actuator limits: |tau_i| <= torque[i] [N m], |theta_dot_i| <= velocity[i]
     [rad/s], optionally |theta_ddot_i| <= acceleration[i] [rad/s^2] and |jerk_i| <= jerk[i]
-    [rad/s^3], and the RMS torque over a duty cycle at most rms_torque[i] [N m]
-    (planner.duty)."""
+    [rad/s^3], the RMS torque over a duty cycle at most rms_torque[i] [N m]
+    (planner.duty), and |tau_i| within the torque-speed envelope at |theta_dot_i|
+    (planner.torque_speed).
+
+    The envelope's last speed is a speed limit: ``velocity`` holds the smaller of the two, so
+    every method and check that keeps the velocity limit keeps it."""
 
     torque: tuple[float, float]
     velocity: tuple[float, float]
     acceleration: tuple[float, float] | None = None
     jerk: tuple[float, float] | None = None
     rms_torque: tuple[float, float] | None = None
+    torque_speed: TorqueSpeed | None = None
 
     def __post_init__(self) -> None:
         for name in ("torque", "velocity", "acceleration", "jerk", "rms_torque"):
@@ -63,10 +71,30 @@ class Limits:
                     f"limits.{name} must be two finite values > 0, got {list(value)}",
                     field=f"limits.{name}",
                 )
+        if self.torque_speed is not None:
+            if not isinstance(self.torque_speed, TorqueSpeed):
+                raise InvalidInput(
+                    f"{TORQUE_SPEED} must be a planner.torque_speed.TorqueSpeed (see "
+                    f"planner.torque_speed.torque_speed), got {self.torque_speed!r}",
+                    field=TORQUE_SPEED,
+                )
+            top = self.torque_speed.top_speed
+            velocity = (float(min(self.velocity[0], top[0])), float(min(self.velocity[1], top[1])))
+            object.__setattr__(self, "velocity", velocity)
+
+    @property
+    def stall_torque(self) -> tuple[float, float]:
+        """The largest |tau_i| [N m] an actuator may hold at rest: the torque limit, or the
+        envelope's torque at speed 0 where it is smaller."""
+        if self.torque_speed is None:
+            return self.torque
+        peak = self.torque_speed.peak
+        return float(min(self.torque[0], peak[0])), float(min(self.torque[1], peak[1]))
 
     def scaled(self, factors: FloatArray) -> Limits:
         """These limits with torque, velocity, acceleration and jerk multiplied row by row by
-        ``factors`` (4, 2); the RMS torque as it is."""
+        ``factors`` (4, 2), the envelope's torques by the torque row; the RMS torque as it
+        is."""
 
         def scale(value: tuple[float, float] | None, f: FloatArray) -> tuple[float, float] | None:
             return None if value is None else (float(value[0] * f[0]), float(value[1] * f[1]))
@@ -79,6 +107,7 @@ class Limits:
             scale(self.acceleration, factors[2]),
             scale(self.jerk, factors[3]),
             self.rms_torque,
+            None if self.torque_speed is None else self.torque_speed.scaled(factors[0]),
         )
 
 
@@ -188,12 +217,20 @@ class Verification:
     # with a payload range: per actuator, the parameter values (mass [kg], radius [m], cog
     # height [m]) of the largest torque over the box on the check's samples
     worst_payload: tuple[dict[str, float], dict[str, float]] | None = None
+    # with a torque-speed envelope: the largest ``TorqueSpeed.ratio`` per actuator (<= 1 inside)
+    max_envelope_ratio: tuple[float, float] | None = None
 
     def redone(self, trajectory: Trajectory, limits: Limits) -> Verification:
         """The same kind of check of ``trajectory`` (a re-solve of the one this checked)
         against ``limits``: ``trajectory.verify(limits)``; a subclass that excuses part of a
         motion excuses it again."""
         return trajectory.verify(limits)
+
+    def envelope_ratios(self, sample: TrajectorySample, limits: Limits) -> FloatArray:
+        """The torque-speed envelope's ratio (N, 2) of each of ``sample``'s states, which
+        ``covering`` holds to the limit (a subclass that excuses part of a motion, 0 there)."""
+        assert limits.torque_speed is not None
+        return limits.torque_speed.ratio(sample.torque, sample.theta_dot)
 
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         """This check extended to ``sample``, the states a caller returns: each ratio is the
@@ -210,14 +247,24 @@ class Verification:
         tau = worst(self.max_torque_ratio, sample.torque, limits.torque)
         vel = worst(self.max_velocity_ratio, sample.theta_dot, limits.velocity)
         acc = worst(self.max_acceleration_ratio, sample.theta_ddot, limits.acceleration)
+        env = self.max_envelope_ratio
+        if limits.torque_speed is not None and len(sample.time):
+            env = worst(env or (0.0, 0.0), self.envelope_ratios(sample, limits), (1.0, 1.0))
         assert tau is not None and vel is not None
-        largest = max(*tau, *vel, *(acc or (0.0, 0.0)), *(self.max_jerk_ratio or (0.0, 0.0)))
+        largest = max(
+            *tau,
+            *vel,
+            *(acc or (0.0, 0.0)),
+            *(self.max_jerk_ratio or (0.0, 0.0)),
+            *(env or (0.0, 0.0)),
+        )
         return replace(
             self,
             ok=largest <= 1.0 + LIMIT_TOLERANCE,
             max_torque_ratio=tau,
             max_velocity_ratio=vel,
             max_acceleration_ratio=acc,
+            max_envelope_ratio=env,
             samples=self.samples + len(sample.time),
             returned_samples=len(sample.time),
         )
@@ -359,7 +406,7 @@ class Trajectory:
         every ``period``. No knot lies inside a segment, so every quantity is smooth there: a
         peak near a limit on the segment is located by the parabola through those three values
         and, more closely, by a second parabola about its vertex, and the quantity is evaluated
-        there (``_segment_peaks``). A peak between samples, where the samples themselves stay
+        there (``planner.segment_peaks``). A peak between samples, where the samples themselves stay
         below the limit, is therefore found, not missed.
 
         With a payload range the torque checked is the largest over the whole box
@@ -382,7 +429,15 @@ class Trajectory:
             "jerk": limits.jerk,
         }
         checked = {name: np.asarray(b, dtype=float) for name, b in bounds.items() if b is not None}
-        worst, evaluations, squares = _segment_peaks(self._boxed_values, t, is_knot, checked)
+        if limits.torque_speed is not None:  # a ratio already: bound 1
+            checked["envelope"] = np.ones(2)
+
+        def values(
+            times: FloatArray, left_at: NDArray[np.intp], names: Any
+        ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
+            return self._limited_values(times, left_at, names, True, limits.torque_speed)
+
+        worst, evaluations, squares = segment_peaks(values, t, is_knot, checked)
         boxed = self.payload is not None and not self.payload.is_empty
         ratios = {name: (float(worst[name][0]), float(worst[name][1])) for name in checked}
         largest = max(max(r) for r in ratios.values())
@@ -393,6 +448,7 @@ class Trajectory:
             max_velocity_ratio=ratios["theta_dot"],
             max_acceleration_ratio=ratios.get("theta_ddot"),
             max_jerk_ratio=ratios.get("jerk"),
+            max_envelope_ratio=ratios.get("envelope"),
             sample_period=period,
             samples=evaluations,
             # over a payload box the squares are of the box's largest torques, not a motion's
@@ -430,25 +486,34 @@ class Trajectory:
 
         return worst_torque(torque_of, self.mech, self.payload)
 
-    def _boxed_values(
-        self, t: FloatArray, left_at: NDArray[np.intp], names: Any
-    ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
-        """``_limited_values`` with the torque's largest over the payload box."""
-        return self._limited_values(t, left_at, names, box=True)
-
     def _limited_values(
-        self, t: FloatArray, left_at: NDArray[np.intp], names: Any, box: bool = False
+        self,
+        t: FloatArray,
+        left_at: NDArray[np.intp],
+        names: Any,
+        box: bool = False,
+        envelope: TorqueSpeed | None = None,
     ) -> tuple[dict[str, FloatArray], dict[str, FloatArray]]:
         """|value| of each limited quantity in ``names`` at times t (N,) [s] from the right,
         (N, 2) each, and at ``t[left_at]`` from the left, (L, 2) each; with ``box`` and a
-        payload range, the torque's largest over the box."""
+        payload range, the torque's largest over the box; "envelope": ``envelope``'s ratio
+        of that torque at theta_dot."""
         samples = self._both_sides(t, left_at)
         out: list[dict[str, FloatArray]] = []
         boxed = box and self.payload is not None and not self.payload.is_empty
         for sample, left, times in zip(samples, (False, True), (t, t[left_at]), strict=True):
-            values = {name: np.abs(getattr(sample, name)) for name in names if name != "jerk"}
-            if boxed and "torque" in values and len(times):
-                values["torque"] = self._box_torque(sample)[0]
+            own = [name for name in names if name not in ("jerk", "envelope")]
+            values = {name: np.abs(getattr(sample, name)) for name in own}
+            torque = np.abs(sample.torque)
+            if boxed and len(times) and ("torque" in values or "envelope" in names):
+                torque = self._box_torque(sample)[0]
+                if "torque" in values:
+                    values["torque"] = torque
+            if "envelope" in names:
+                assert envelope is not None
+                values["envelope"] = (
+                    envelope.ratio(torque, sample.theta_dot) if len(times) else np.zeros((0, 2))
+                )
             if "jerk" in names:
                 assert isinstance(self.motion, JerkMotion)
                 jerk = self.motion.actuator_jerk(times, left) if times.size else np.zeros((0, 2))
@@ -474,117 +539,6 @@ class Trajectory:
         """
         t, is_knot = self.check_times(period)
         unbounded = {"torque": np.full(2, np.inf)}
-        squares = _segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
+        squares = segment_peaks(self._limited_values, t, is_knot, unbounded)[2]
         assert squares is not None  # torque is among the quantities
         return squares
-
-
-def evaluation_times(ends: FloatArray) -> FloatArray:
-    """Segment ends (M,) [s] interleaved with the segments' midpoints, sorted, shape (2M - 1,):
-    the times the dense check evaluates first (``_segment_peaks``)."""
-    times = np.empty(2 * len(ends) - 1)
-    times[0::2], times[1::2] = ends, 0.5 * (ends[:-1] + ends[1:])
-    return times
-
-
-PEAK_BAND = 1e-2  # segments whose parabola peaks above (1 - this) x the limit are evaluated there
-REFINE_STEP = 1 / 8  # [-] of a segment: the spacing of the second parabola about a first vertex
-
-
-def _segment_peaks(
-    values: Any, t: FloatArray, is_knot: NDArray[np.bool_], bounds: dict[str, FloatArray]
-) -> tuple[dict[str, FloatArray], int, FloatArray | None]:
-    """Largest |value| / bound (2,) of each quantity over [t[0], t[-1]], the evaluations made,
-    and (with "torque" among the quantities) Simpson's rule of tau_i^2 over the segments (2,).
-
-    ``values(times, left_at, names)`` gives |value| (N, 2) per name at ``times`` (N,) from the
-    right and (L, 2) at ``times[left_at]`` from the left; ``t`` (M,) are the sorted segment
-    ends with every knot among them, ``is_knot`` (M,) marks those (only there do the left
-    values differ from the right ones). Each segment [t_j, t_j+1] is smooth: its right value at
-    t_j, its left value at t_j+1 and its midpoint, all from one evaluation, define a parabola.
-    Where the parabola's vertex lies inside the segment and above (1 - PEAK_BAND) of the bound,
-    the quantity is evaluated at the vertex and REFINE_STEP of the segment either side of it,
-    and then at the vertex of the parabola through those three: a peak that the half-segment
-    parabola places off by a fraction of the segment (a skewed one, which a single parabola
-    over a 2 ms segment can place a few 1e-6 too low) is found. The result is the largest of
-    every value computed.
-    """
-    names = tuple(bounds)
-    times = evaluation_times(t)
-    ends = np.flatnonzero(is_knot[1:])  # segments that end at a knot
-    right, at_left = values(times, 2 * (ends + 1), names)
-    start = {name: v[0:-1:2] for name, v in right.items()}
-    mid = {name: v[1::2] for name, v in right.items()}
-    end = {name: v[2::2].copy() for name, v in right.items()}
-    for name in names:
-        end[name][ends] = at_left[name]
-    worst = {}
-    found: list[tuple[NDArray[np.intp], NDArray[np.intp], FloatArray]] = []
-    for k, name in enumerate(names):
-        a, m, b = (v[name] / bounds[name] for v in (start, mid, end))
-        worst[name] = np.maximum(np.maximum(a.max(axis=0), b.max(axis=0)), m.max(axis=0))
-        # parabola through (0, a), (1/2, m), (1, b): vertex at w = (3a - 4m + b) / (4(a - 2m + b))
-        curvature = a - 2.0 * m + b
-        with np.errstate(divide="ignore", invalid="ignore"):
-            w = (3.0 * a - 4.0 * m + b) / (4.0 * curvature)
-            peak = m - (b - a) ** 2 / (8.0 * curvature)
-        inside = (curvature < 0) & (w > 0) & (w < 1) & (peak > 1.0 - PEAK_BAND)
-        j, i = np.nonzero(inside)
-        found.append((np.full(len(j), k), i, j + w[j, i]))  # quantity, actuator, segment + w
-    which, actuator, where = (np.concatenate(parts) for parts in zip(*found, strict=True))
-    segment = where.astype(np.intp)
-    lo, hi = t[segment], t[segment + 1]
-    vertex = lo + (where - segment) * (hi - lo)
-    # each first vertex with REFINE_STEP of its segment either side (within it): the parabola
-    # through those three, REFINE_STEP apart instead of a half segment, locates the peak again
-    step = REFINE_STEP * (hi - lo)
-    near = np.stack([np.clip(vertex - step, lo, hi), vertex, np.clip(vertex + step, lo, hi)])
-    evaluations = 0
-    if vertex.size:
-        f = _own_ratios(values, near.ravel(), np.tile(which, 3), np.tile(actuator, 3), bounds)
-        f = f.reshape(3, -1)
-        second, concave = _parabola_vertex(near, f)
-        again = concave & (second >= lo) & (second <= hi)
-        g = _own_ratios(values, second[again], which[again], actuator[again], bounds)
-        evaluations = 3 * vertex.size + int(again.sum())
-        for k, name in enumerate(names):
-            rows = which == k
-            np.maximum.at(worst[name], actuator[rows], f.max(axis=0)[rows])
-            rows = which[again] == k
-            np.maximum.at(worst[name], actuator[again][rows], g[rows])
-    integral = None
-    if "torque" in start:
-        squares = [v["torque"] ** 2 for v in (start, mid, end)]
-        simpson = squares[0] + 4.0 * squares[1] + squares[2]
-        integral = np.sum(np.diff(t)[:, None] / 6.0 * simpson, axis=0)
-    return worst, len(times) + int(ends.size) + evaluations, integral
-
-
-def _own_ratios(
-    values: Any,
-    times: FloatArray,
-    which: NDArray[np.intp],
-    actuator: NDArray[np.intp],
-    bounds: dict[str, FloatArray],
-) -> FloatArray:
-    """|value| / bound at each of times (V,) of its own quantity (``which``, an index into
-    ``bounds``) and actuator, from one evaluation, (V,)."""
-    out = np.empty(len(times))
-    if not times.size:  # a motion need not take an empty set of times
-        return out
-    got = values(times, np.zeros(0, dtype=np.intp), tuple(bounds))[0]
-    for k, (name, bound) in enumerate(bounds.items()):
-        rows = np.flatnonzero(which == k)
-        out[rows] = got[name][rows, actuator[rows]] / bound[actuator[rows]]
-    return out
-
-
-def _parabola_vertex(x: FloatArray, f: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
-    """The vertex abscissa of the parabola through (x[0], f[0]), (x[1], f[1]), (x[2], f[2]),
-    each row (V,), and whether it is a maximum (finite, concave)."""
-    d0, d2 = x[1] - x[0], x[1] - x[2]
-    g0, g2 = f[1] - f[0], f[1] - f[2]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vertex = x[1] - 0.5 * (d0**2 * g2 - d2**2 * g0) / (d0 * g2 - d2 * g0)
-        curvature = (g0 / d0 - g2 / d2) / (x[2] - x[0])  # -(second divided difference)
-    return vertex, np.isfinite(vertex) & (curvature > 0)

@@ -119,6 +119,11 @@ def cli() -> None:
 @click.option("--acceleration", help="acceleration limits [angle_unit/s^2], e.g. 50,50")
 @click.option("--rms-torque", help="RMS torque limits [N m] over the duty cycle, e.g. 1.2,1.2")
 @click.option("--dwell", type=float, help="[s] rest at the end pose in the duty cycle (duty)")
+@click.option(
+    "--torque-speed",
+    help="torque-speed envelope (limits.torque_speed) as JSON, [[speed, torque], ...] or a "
+    "pair of such curves, e.g. '[[0,6],[1.5,6],[3,2]]'; speed in the angle unit per s",
+)
 @click.option("--duration", type=float, help="[s] for the objectives that take one")
 @click.option("--sample-period", type=float, help="[s] of the returned samples")
 @click.option("--path", "path_kind", type=click.Choice(["spline", "linear"]), help="path type")

@@ -253,6 +253,14 @@ def build_request(request: Path | None, flags: dict[str, Any], waypoints: Path |
         value = pair(given.pop(name, None), f"--{name.replace('_', '-')}")
         if value is not None:
             limits[name] = value
+    envelope = given.pop("torque_speed", None)
+    if envelope is not None:
+        try:
+            limits["torque_speed"] = json.loads(envelope)
+        except ValueError as exc:
+            raise click.BadParameter(
+                f"not JSON ([[speed, torque], ...]): {exc}", param_hint="--torque-speed"
+            ) from None
     if "dwell" in given:
         body.setdefault("duty", {})["dwell"] = given.pop("dwell")
     for name in ("position", "velocity", "acceleration"):

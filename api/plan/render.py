@@ -138,7 +138,13 @@ def _require_finite(result: PlanResult) -> None:
     json_bytes would write them as null. The statistics are finite by construction
     (planner.plain makes non-finite floats None)."""
     v = result.verification
-    ratios = (v.max_torque_ratio, v.max_velocity_ratio, v.max_acceleration_ratio, v.max_jerk_ratio)
+    ratios = (
+        v.max_torque_ratio,
+        v.max_velocity_ratio,
+        v.max_acceleration_ratio,
+        v.max_jerk_ratio,
+        v.max_envelope_ratio,
+    )
     arrays: list[ArrayLike] = [result.sample.time, result.waypoint_times]
     arrays += [[result.duration, result.sample_period, result.effort, v.sample_period]]
     arrays += [pair for pair in ratios if pair is not None]
@@ -193,6 +199,11 @@ def as_json(result: PlanResult, unit: AngleUnit) -> dict[str, Any]:
             "samples": int(v.samples),
             "returned_samples": int(v.returned_samples),
             **({} if v.worst_payload is None else {"worst_payload": list(v.worst_payload)}),
+            **(
+                {}
+                if v.max_envelope_ratio is None
+                else {"max_envelope_ratio": _pair(v.max_envelope_ratio)}
+            ),
         },
         "stats": _stats(result.stats, unit),
         "effort": result.effort,

@@ -9,13 +9,23 @@ of the options is the library's, made once when the ``PlanInput`` is built.
 
 from __future__ import annotations
 
-from api.convert import limit_pair_to_si, mechanism, pairs_to_si, scalar_to_si, working_mode
+from typing import Any
+
+from api.convert import (
+    RAD_PER_UNIT,
+    limit_pair_to_si,
+    mechanism,
+    pairs_to_si,
+    scalar_to_si,
+    working_mode,
+)
 from api.limits import (
     MAX_ABS_ACCELERATION,
     MAX_ABS_ANGLE,
     MAX_ABS_JERK,
     MAX_ABS_RATE,
     MAX_SAMPLES,
+    MAX_TORQUE,
 )
 from api.plan.job import Output, PlanJob
 from api.schemas import (
@@ -34,6 +44,8 @@ from planner.model.mechanism import Mechanism
 from planner.model.payload import RANGED, PayloadRange
 from planner.problem import PlanInput
 from planner.start import StartState
+from planner.torque_speed import FIELD as TORQUE_SPEED
+from planner.torque_speed import TorqueSpeed, torque_speed
 from planner.trajectory import Limits
 
 __all__ = ["plan_job"]
@@ -129,4 +141,22 @@ def _limits(limits: PlanLimits, unit: AngleUnit) -> Limits:
         ),
         jerk=optional(limits.jerk, "limits.jerk", MAX_ABS_JERK, "rad/s^3"),
         rms_torque=limits.rms_torque,
+        torque_speed=None if limits.torque_speed is None else _envelope(limits.torque_speed, unit),
     )
+
+
+def _envelope(curves: list[Any], unit: AngleUnit) -> TorqueSpeed:
+    """The request's torque-speed envelope in SI (planner.torque_speed checks its shape and
+    order, naming the point), its speeds and torques within the service's limits."""
+    envelope = torque_speed(curves, RAD_PER_UNIT[unit], f"{unit}/s")
+    for i, points in enumerate(envelope.points):
+        if points[-1, 0] > MAX_ABS_RATE or points[0, 1] > MAX_TORQUE:
+            raise InvalidInput(
+                f"{TORQUE_SPEED} (actuator {i + 1}): speeds up to "
+                f"{MAX_ABS_RATE / RAD_PER_UNIT[unit]:.6g} {unit}/s and torques up to "
+                f"{MAX_TORQUE:g} N m, got {points[-1, 0] / RAD_PER_UNIT[unit]:g} {unit}/s and "
+                f"{points[0, 1]:g} N m",
+                field=TORQUE_SPEED,
+                index=len(points) - 1 if points[-1, 0] > MAX_ABS_RATE else 0,
+            )
+    return envelope

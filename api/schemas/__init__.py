@@ -400,6 +400,12 @@ class PlanVerification(BaseModel):
     max_velocity_ratio: OutPair = Field(description="[-] largest |theta_dot_i| / limit_i")
     max_acceleration_ratio: OutPair | None = Field(description="[-] null without the limit")
     max_jerk_ratio: OutPair | None = Field(description="[-] null without the limit")
+    max_envelope_ratio: OutPair | None = Field(
+        None,
+        description="[-] only with limits.torque_speed: per actuator the largest of "
+        "(|tau_i| + b |theta_dot_i|) / a over the envelope's segments |tau| <= a - b |theta_dot| "
+        "(<= 1: within the envelope)",
+    )
     sample_period: float = Field(
         description="[s] largest gap between the times the check evaluates: every knot (both "
         "one-sided values), segments between them at most twice this long, each segment's "

@@ -10,12 +10,29 @@ from pydantic import BeforeValidator, Field, WithJsonSchema
 
 from api.limits import MAX_DRIVE_TERM, MAX_DURATION, MAX_TORQUE
 from api.schemas.base import Number, _Request
+from planner.torque_speed import MAX_POINTS as MAX_CURVE_POINTS
 
 __all__ = ["DriveTerm", "PlanDrive", "PlanDuty", "PlanLimits"]
 
 PositiveNumber = Annotated[Number, Field(gt=0)]
 PositivePair = tuple[PositiveNumber, PositiveNumber]
 TorqueLimit = Annotated[Number, Field(gt=0, le=MAX_TORQUE)]
+
+
+_CURVE_SCHEMA = {
+    "type": "array",
+    "items": {"type": "array", "items": {"type": "number"}, "minItems": 2, "maxItems": 2},
+    "minItems": 2,
+    "maxItems": MAX_CURVE_POINTS,
+}
+# one curve for both actuators, or a pair (actuator 1, actuator 2); checked by the library
+# (planner.torque_speed), which names the offending point
+_TORQUE_SPEED_SCHEMA = {
+    "anyOf": [
+        _CURVE_SCHEMA,
+        {"type": "array", "items": _CURVE_SCHEMA, "minItems": 2, "maxItems": 2},
+    ]
+}
 
 
 class PlanLimits(_Request):
@@ -38,6 +55,15 @@ class PlanLimits(_Request):
         description="[N m] limits of the RMS torque over the duty cycle (see duty), in any "
         "angle_unit; default: none. collocation imposes it in its solve; every method slows "
         "its plan down uniformly until it holds",
+    )
+    torque_speed: Annotated[list[Any], WithJsonSchema(_TORQUE_SPEED_SCHEMA)] | None = Field(
+        None,
+        description="the torque-speed envelope: [[speed, torque], ...] for both actuators, or "
+        "a pair of such curves (actuator 1, actuator 2); speed [angle_unit/s] from 0, strictly "
+        "increasing, torque [N m] > 0, non-increasing, the curve concave (flat, then falling "
+        "ever faster). |tau_i| stays within the curve, piecewise linear, at |theta_dot_i|; "
+        "its last speed is a velocity limit (the smaller of it and velocity holds). A curve "
+        "that is not concave is refused (422 naming the point); default: none",
     )
 
 

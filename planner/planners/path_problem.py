@@ -23,6 +23,7 @@ from planner.model.kinematics import differential_kinematics
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
 from planner.problem import PlanProblem
+from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.trajectory import Limits, MotionSequence, Trajectory
 
 __all__ = [
@@ -42,6 +43,9 @@ FloatArray = NDArray[np.float64]
 
 VISCOUS_SHARE = 0.5  # of the room under a torque limit that the viscous bound may take
 GRID_STEP = 0.02  # [rad] default path length per grid interval before refinement
+# [-] the envelope's tangent of sqrt(x) is taken at x0 >= this^2 times the fastest x (max_x):
+# at rest (x = 0) a tangent at 0 would be vertical
+TANGENT_FLOOR = 1e-3
 MIN_INTERVALS = 8  # grid intervals per path piece at the least
 
 
@@ -51,6 +55,8 @@ class GridData:
 
     ``tau = a u + b x + c + d sqrt(x)``, ``theta_dot = dtheta sqrt(x)``,
     ``theta_ddot = dtheta u + ddtheta x``; d is the drive's viscous friction (0 without).
+    ``tangent`` (N + 1,) [rad^2/s^2]: the x at which ``envelope_rows`` linearise sqrt(x)
+    (None: at the fastest x the velocity limits allow, ``max_x``).
     """
 
     grid: FloatArray
@@ -60,6 +66,47 @@ class GridData:
     dtheta: FloatArray
     ddtheta: FloatArray
     d: FloatArray | None = None  # None: no viscous term
+    tangent: FloatArray | None = None
+
+    def envelope_rows(
+        self, limits: Limits
+    ) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray] | None:
+        """The torque-speed envelope as rows linear in (u, x), None without one:
+        ``|a[:, i] u + (b[:, i] + slope) x + c[:, i] + offset| <= bound``, with actuator i
+        of each row (R,) and offset, slope, bound (N + 1, R) [N m], [N m s^2/rad^2], [N m].
+
+        The envelope is ``|tau| + b_k |dtheta| sqrt(x) <= a_k`` per segment k
+        (``TorqueSpeed.lines``). sqrt is concave, so its tangent at x0 = ``tangent``,
+        ``sqrt(x0) / 2 + x / (2 sqrt(x0))``, lies above it: with it the row is linear and
+        implies the exact one (exact at x = x0). Each row is kept as two symmetric rows, one
+        per sign of tau, whose other side the torque rows (``torque_rows``) already imply:
+        ``-B <= tau' + e x <= A'`` and ``-A' <= tau' - e x <= B``, tau' the torque with the
+        viscous term's midpoint (its half width taken off A'), B the torque rows' bound."""
+        if limits.torque_speed is None:
+            return None
+        offset, bound = self.torque_rows(limits)
+        line_a, line_b = limits.torque_speed.lines()  # (K, 2)
+        max_x = self.max_x(limits)
+        fastest = np.where(np.isfinite(max_x), max_x, 1.0)
+        x0 = fastest if self.tangent is None else np.minimum(self.tangent, fastest)
+        s0 = np.sqrt(np.maximum(x0, TANGENT_FLOOR**2 * fastest))[:, None]  # (N + 1, 1)
+        speed = np.abs(self.dtheta)  # (N + 1, 2): |theta_dot| per unit of s_dot
+        acts, offsets, slopes, bounds = [], [], [], []
+        for k in range(len(line_a)):
+            e = line_b[k] * speed / (2.0 * s0)
+            room = line_a[k] - np.abs(offset) - line_b[k] * speed * s0 / 2.0  # A'
+            middle, half = 0.5 * (room - bound), 0.5 * (room + bound)
+            for sign in (1.0, -1.0):
+                acts.append(np.arange(2))
+                offsets.append(offset - sign * middle)
+                slopes.append(sign * e)
+                bounds.append(half)
+        return (
+            np.concatenate(acts),
+            np.hstack(offsets),
+            np.hstack(slopes),
+            np.hstack(bounds),
+        )
 
     def torque_rows(self, limits: Limits) -> tuple[FloatArray, FloatArray]:
         """The torque limits as rows linear in (u, x): ``|a u + b x + c + offset| <= bound``,
@@ -128,7 +175,7 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
     """
     if not problem.gravity:
         return None
-    tau_max = np.asarray(problem.limits.torque)
+    tau_max = np.asarray(problem.limits.stall_torque)
     worst: tuple[float, Infeasible] | None = None
     speeds = problem.boundary_speeds()
     for piece, apath, (x0, x1) in zip(
@@ -160,7 +207,7 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
         error = Infeasible(
             f"the static gravity torque of actuator {i + 1} {where} is {static[n, i]:.4g} N m, "
             f"above its {tau_max[i]:.4g} N m limit",
-            field="limits.torque",
+            field="limits.torque" if tau_max[i] == problem.limits.torque[i] else TORQUE_SPEED,
             index=i,
         )
         worst = (float(excess[n, i]), error)
@@ -237,6 +284,11 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
             ratio = float(np.max(np.abs(dynamic) / room))
             need = max(need, ratio**2 if np.any(viscous) else ratio)
             need = max(need, float(np.max(np.abs(sample.theta_dot) / limits.velocity)) ** 2)
+            if limits.torque_speed is not None:
+                slower = _envelope_slowdown(limits, static, dynamic, sample.theta_dot)
+                if slower is None:
+                    return None
+                need = max(need, slower**2)
             if limits.acceleration is not None:
                 need = max(need, float(np.max(np.abs(sample.theta_ddot) / limits.acceleration)))
         margin = SLOWDOWN_MARGIN
@@ -251,6 +303,23 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
         return None
 
     return fallback
+
+
+def _envelope_slowdown(
+    limits: Limits, static: FloatArray, dynamic: FloatArray, theta_dot: FloatArray
+) -> float | None:
+    """The slow-down k that brings states (N, 2) within the torque-speed envelope, or None
+    where the static torque alone is outside it: slowed by k >= 1 the dynamic torque is at most
+    ``|dynamic| / k`` and the rate ``|theta_dot| / k``, so each line
+    ``|tau| + b |theta_dot| <= a`` holds once ``k >= (|dynamic| + b |theta_dot|) / (a -
+    |static|)``."""
+    assert limits.torque_speed is not None
+    a, b = limits.torque_speed.lines()  # (K, 2)
+    room = a[:, None, :] - np.abs(static)[None]
+    if np.any(room <= 0.0):
+        return None
+    need = (np.abs(dynamic)[None] + b[:, None, :] * np.abs(theta_dot)[None]) / room
+    return float(need.max())
 
 
 def static_torque(problem: PlanProblem, phi: FloatArray) -> FloatArray:

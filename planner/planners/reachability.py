@@ -79,9 +79,15 @@ def limit_rows(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Every limit of interval i as ``-limit <= alpha u + beta x_i + gamma <= limit``: arrays
     alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends) or 8 (and
-    acceleration). At the far end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
+    acceleration), and the torque-speed envelope's rows (``GridData.envelope_rows``). At the
+    far end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
     offset, bound = data.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     a, b, c = data.a, data.b, data.c + offset
+    envelope = data.envelope_rows(limits)
+    if envelope is not None:  # (N + 1, R) each: the torque-speed envelope's tangent rows
+        act, e_offset, slope, e_bound = envelope
+        a, b = np.hstack([a, data.a[:, act]]), np.hstack([b, data.b[:, act] + slope])
+        c, bound = np.hstack([c, data.c[:, act] + e_offset]), np.hstack([bound, e_bound])
     if limits.acceleration is not None:
         a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
         c = np.hstack([c, np.zeros_like(c)])

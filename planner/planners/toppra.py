@@ -14,6 +14,7 @@ the limits tightened by the predicted rise between its gridpoints (``plan_toppra
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,6 +24,7 @@ from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
     GRID_STEP,
+    GridData,
     assemble,
     check_rest_points,
     grid_data,
@@ -55,6 +57,10 @@ SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundar
 START_SLACK = 1e-4
 SPLIT_TOL = 1e-6  # [-] relative rise between gridpoints that split_where_exceeded leaves
 SPLIT_ROUNDS = 12  # halvings at the most (the rise shrinks 4 times with each)
+# the torque-speed envelope: solves per piece, each linearised at the last one's speeds, at the
+# most; they stop when one gains less than ENVELOPE_TOL (relative) in duration
+ENVELOPE_ROUNDS = 4
+ENVELOPE_TOL = 1e-4
 
 
 def solve_piece(
@@ -66,6 +72,27 @@ def solve_piece(
     (toppra's seidel LPs, solved exactly) and the greedy forward pass.
     """
     data = grid_data(actuator_path, grid)
+    timing = _solve_rows(actuator_path, data, limits, x0, x1)
+    if limits.torque_speed is None or timing is None:
+        return timing
+    # the envelope's rows are tangents of sqrt(x) at ``data.tangent``: each solve is feasible,
+    # and the next, linearised at its speeds (which it therefore admits), at least as fast
+    for _ in range(ENVELOPE_ROUNDS - 1):
+        again = _solve_rows(actuator_path, replace(data, tangent=timing.x), limits, x0, x1)
+        if again is None:
+            break
+        done = again.duration >= timing.duration * (1.0 - ENVELOPE_TOL)
+        timing = again if again.duration < timing.duration else timing
+        if done:
+            break
+        data = replace(data, tangent=timing.x)
+    return timing
+
+
+def _solve_rows(
+    actuator_path: ActuatorPath, data: GridData, limits: Limits, x0: float, x1: float
+) -> PathTiming | None:
+    """Both passes on ``data``'s rows: the timing from x0 to x1, or None."""
     rows = u_bound_rows(data, limits)
     sets = controllable_sets(data, limits, x1, rows)
     if sets is None or not sets[0, 0] - SLACK <= x0 <= sets[0, 1] * (1 + START_SLACK) + SLACK:
@@ -74,7 +101,7 @@ def solve_piece(
     if x is None:
         return None
     x[0], x[-1] = x0, x1
-    return PathTiming(actuator_path.piece, grid, x)
+    return PathTiming(actuator_path.piece, data.grid, x)
 
 
 def solve_on_grids(
@@ -174,7 +201,8 @@ def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) ->
     The discretisation imposes the limits at both ends of each interval only. On an interval
     every quantity is smooth, so where both ends sit at a limit the quantity overshoots it most
     near the midpoint, by an amount that shrinks with the square of the interval: evaluated
-    there, once, for the whole grid. Rows: torque, velocity, acceleration, jerk (always 0).
+    there, once, for the whole grid. Rows: torque (and the torque-speed envelope's ratio),
+    velocity, acceleration, jerk (always 0).
     """
     excess = np.zeros((4, 2))
     for apath, timing in zip(problem.actuator_paths(), timings, strict=True):
@@ -193,10 +221,14 @@ def _midpoint_excess(
     mid = grid_data(apath, 0.5 * (grid[:-1] + grid[1:]))
     x_mid = (0.5 * (x[:-1] + x[1:]))[:, None]
     viscous = 0.0 if mid.d is None else mid.d * np.sqrt(x_mid)  # the drive's, linear in s_dot
+    torque = mid.a * u + mid.b * x_mid + mid.c + viscous
     values = [
-        (0, mid.a * u + mid.b * x_mid + mid.c + viscous, limits.torque),
+        (0, torque, limits.torque),
         (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
     ]
+    if limits.torque_speed is not None:  # a ratio already; its excess tightens the torque row
+        ratio = limits.torque_speed.ratio(torque, mid.dtheta * np.sqrt(x_mid))
+        values.append((0, ratio, (1.0, 1.0)))
     if limits.acceleration is not None:
         values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
     return [(row, np.abs(v) / np.asarray(b, dtype=float) - 1.0) for row, v, b in values]

@@ -361,7 +361,7 @@ def test_the_fuzz_repeats_a_part_of_its_draw(tmp_path: Path) -> None:
 
 # a request with a skewed torque peak: a sample 0.28 ms from it reaches 1 + 1.2e-6 of the limit
 # where the dense check places peaks by one parabola per 2 ms segment (without its second
-# parabola about each vertex near a limit, planner.trajectory.PEAK_BAND)
+# parabola about each vertex near a limit, planner.segment_peaks.PEAK_BAND)
 SKEWED_PEAK = {
     "waypoints": [[-4.814, 8.498], [0.491, 11.494], [11.871, 3.312], [11.834, 9.503]],
     "model": "paper",
@@ -387,7 +387,7 @@ def test_samples_above_a_limit_the_dense_check_passed_are_solved_again(
 ) -> None:
     # without the peak search (no segment's parabola counts as near a limit) the dense check
     # passes the plan, its 1 ms samples do not: the limit is tightened by the samples' excess
-    monkeypatch.setattr("planner.trajectory.PEAK_BAND", -np.inf)
+    monkeypatch.setattr("planner.segment_peaks.PEAK_BAND", -np.inf)
     limits = SKEWED_PEAK["limits"]
     unsampled = _skewed_peak_plan()
     seen = unsampled.at(np.arange(0.0, unsampled.duration, 1e-3))

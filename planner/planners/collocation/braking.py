@@ -230,7 +230,7 @@ def _holds(check: Verification, excused: tuple[bool, ...]) -> bool:
     bound = 1.0 + LIMIT_TOLERANCE
     ratios = [check.max_torque_ratio, check.max_jerk_ratio]
     kept: list[tuple[float, ...]] = [r for r in ratios if r is not None]
-    for name in ("max_velocity_ratio", "max_acceleration_ratio"):
+    for name in ("max_velocity_ratio", "max_acceleration_ratio", "max_envelope_ratio"):
         r = getattr(check, name)
         if r is not None:
             kept.append(tuple(0.0 if e else x for x, e in zip(r, excused, strict=True)))
@@ -256,8 +256,11 @@ def _merged(braking: Trajectory, second: Verification, excused: tuple[bool, ...]
     velocity = worst("max_velocity_ratio", True)
     acceleration = worst("max_acceleration_ratio", True)
     jerk = worst("max_jerk_ratio", False)
+    envelope = worst("max_envelope_ratio", True)  # a speed-dependent limit, as the velocity
     assert torque is not None and velocity is not None
-    largest = max(*torque, *velocity, *(acceleration or (0.0,)), *(jerk or (0.0,)))
+    largest = max(
+        *torque, *velocity, *(acceleration or (0.0,)), *(jerk or (0.0,)), *(envelope or (0.0,))
+    )
     efforts = (first.effort, second.effort)
     brake = tuple(braking.duration if e else 0.0 for e in excused)
     return BrakingVerification(
@@ -266,6 +269,7 @@ def _merged(braking: Trajectory, second: Verification, excused: tuple[bool, ...]
         max_velocity_ratio=velocity,
         max_acceleration_ratio=acceleration,
         max_jerk_ratio=jerk,
+        max_envelope_ratio=envelope,
         sample_period=first.sample_period,
         samples=first.samples + second.samples,
         effort=None if None in efforts else float(sum(e for e in efforts if e is not None)),

@@ -76,8 +76,8 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     """The cold and the warm solver of ``structure`` (module docstring)."""
     layout = _Layout.of(structure)
     x = ca.MX.sym("x", layout.size)
-    params = ca.MX.sym("p", parameter_count(structure.segments))
-    par = _Parameters.split(params, structure.segments)
+    params = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
+    par = _Parameters.split(params, structure.segments, structure.envelope_lines)
     g, lbg, ubg, objective = _rows(structure, layout.split(x), par)
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
@@ -177,7 +177,9 @@ def _rows(
     # limit once a tightening lowers it (``braking.unheld`` checks the start itself)
     free = once[1:] if structure.moving else once  # the points whose state the NLP sets
     dynamic = free if structure.jerk else once  # ... and whose acceleration it sets
-    rows, low, high = _torque_rows(structure, tau_all[:, dynamic], coulomb[:, dynamic], par, peak)
+    rows, low, high = _torque_rows(
+        structure, tau_all[:, dynamic], theta_dot[:, dynamic], coulomb[:, dynamic], par, peak
+    )
     g.extend(rows)
     lbg.append(low)
     ubg.append(high)
@@ -203,20 +205,48 @@ def _rows(
 
 
 def _torque_rows(
-    structure: _Structure, tau: ca.MX, coulomb: ca.MX, par: _Parameters, peak: ca.MX
+    structure: _Structure,
+    tau: ca.MX,
+    theta_dot: ca.MX,
+    coulomb: ca.MX,
+    par: _Parameters,
+    peak: ca.MX,
 ) -> tuple[list[ca.MX], FloatArray, FloatArray]:
     """The torque rows at the points of ``tau`` (2, M) [N m] (the mechanism's, the drive's
-    inertia and viscous friction) and their bounds. The drive's Coulomb friction
+    inertia and viscous friction), with the torque-speed envelope's (``_envelope_rows``, at
+    the rates ``theta_dot`` (2, M) [rad/s]), and their bounds. The drive's Coulomb friction
     ``c sign(theta_dot)`` is kept conservatively and smooth, ``|tau| + c <= limit`` (times p
     for ``peak_torque``): exact wherever the actuator moves, c more where it rests."""
     limit = ca.repmat(par.limits[:, 0], 1, tau.shape[1])
     n = tau.numel()
+    envelope = _envelope_rows(structure, tau, theta_dot, coulomb, par)
+    lines = len(envelope) * n  # two-sided rows, each |value| <= 1
     if structure.objective == "peak_torque":
         scaled, friction = tau / limit, coulomb / limit
-        rows = [ca.vec(scaled + friction - peak), ca.vec(-scaled + friction - peak)]
-        return rows, -np.inf * np.ones(2 * n), np.zeros(2 * n)
+        rows = [ca.vec(scaled + friction - peak), ca.vec(-scaled + friction - peak), *envelope]
+        low = np.concatenate([-np.inf * np.ones(2 * n), -np.ones(lines)])
+        return rows, low, np.concatenate([np.zeros(2 * n), np.ones(lines)])
     # one two-sided row each: |tau| / (limit - c) <= 1
-    return [ca.vec(tau / (limit - coulomb))], -np.ones(n), np.ones(n)
+    rows = [ca.vec(tau / (limit - coulomb)), *envelope]
+    return rows, -np.ones(n + lines), np.ones(n + lines)
+
+
+def _envelope_rows(
+    structure: _Structure, tau: ca.MX, theta_dot: ca.MX, coulomb: ca.MX, par: _Parameters
+) -> list[ca.MX]:
+    """The torque-speed envelope, exactly, at the points of ``tau``, ``theta_dot`` (2, M):
+    per line l, ``|tau| + b_l |theta_dot| + c <= a_l`` as the two two-sided rows
+    ``|tau +- b_l theta_dot| / (a_l - c) <= 1`` (|theta_dot| split into both signs: the larger
+    of the two is |tau| + b_l |theta_dot|), linear in tau and theta_dot; the Coulomb friction
+    c kept as the torque rows keep it."""
+    m = tau.shape[1]
+    rows = []
+    for line in range(structure.envelope_lines):
+        a = ca.repmat(par.envelope_a[:, line], 1, m)
+        b = ca.repmat(par.envelope_b[:, line], 1, m)
+        room = a - coulomb
+        rows += [ca.vec((tau + b * theta_dot) / room), ca.vec((tau - b * theta_dot) / room)]
+    return rows
 
 
 RMS_SMOOTHING = 1e-6  # [N m] |tau| as sqrt(tau^2 + this^2) in the RMS rows' Coulomb term

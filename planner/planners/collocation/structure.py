@@ -14,7 +14,9 @@ motion leaves a moving start); every number of a problem is a parameter (``param
 - the drive (``planner.model.drive``): inertia [kg m^2], viscous [N m s/rad] and Coulomb [N m]
   friction, each (2,) (0 without a drive);
 - the duty cycle (``planner.duty``): the RMS torque limit (2,) [N m] (1 without one), the
-  torque holding the end pose (2,) [N m] and the dwell [s].
+  torque holding the end pose (2,) [N m] and the dwell [s];
+- the torque-speed envelope's L lines (``planner.torque_speed``): a [N m] and b [N m s/rad],
+  each (2, L), ``|tau| + b |theta_dot| <= a`` (none without an envelope).
 
 The decision vector (``_Layout``), for K intervals over S segments: phi, phi_dot and the
 platform acceleration u at the K + 1 knots, each (2, K + 1) [rad], [rad/s], [rad/s^2]; with
@@ -73,14 +75,16 @@ class _Structure:
     jerk: bool
     moving: bool = False  # from a measured start: phi_dot(0) (and with jerk phi_ddot(0)) fixed
     rms: bool = False  # with a limit on the RMS torque over the duty cycle
+    envelope_lines: int = 0  # the torque-speed envelope's lines per actuator (0: none)
 
     @property
     def intervals(self) -> int:
         return self.segments * self.per_segment
 
 
-def parameter_count(segments: int) -> int:
-    """The size of the parameter vector of an NLP of ``segments`` segments."""
+def parameter_count(segments: int, envelope_lines: int = 0) -> int:
+    """The size of the parameter vector of an NLP of ``segments`` segments (and
+    ``envelope_lines`` lines of a torque-speed envelope)."""
     return (
         2 * (segments + 1)
         + 8
@@ -89,6 +93,7 @@ def parameter_count(segments: int) -> int:
         + START_PARAMETERS
         + DRIVE_PARAMETERS
         + DUTY_PARAMETERS
+        + 4 * envelope_lines
     )
 
 
@@ -106,10 +111,13 @@ class _Parameters:
     rms_limit: ca.MX  # (2,) [N m]
     holding: ca.MX  # (2,) [N m] the torque holding the end pose
     dwell: ca.MX  # [s]
+    envelope_a: ca.MX  # (2, L) [N m]
+    envelope_b: ca.MX  # (2, L) [N m s/rad]
 
     @staticmethod
-    def split(params: ca.MX, segments: int) -> _Parameters:
+    def split(params: ca.MX, segments: int, lines: int = 0) -> _Parameters:
         sizes = [2 * (segments + 1), 8, 1, MECHANISM_PARAMETERS, 2, 2, DRIVE_PARAMETERS, 2, 2, 1]
+        sizes += [2 * lines, 2 * lines]
         offsets = np.concatenate([[0], np.cumsum(sizes)]).tolist()
         block = [params[offsets[i] : offsets[i + 1]] for i in range(len(sizes))]
         return _Parameters(
@@ -123,6 +131,8 @@ class _Parameters:
             block[7],
             block[8],
             block[9],
+            ca.reshape(block[10], 2, lines),
+            ca.reshape(block[11], 2, lines),
         )
 
 
@@ -186,6 +196,7 @@ def _structure(problem: PlanProblem, objective: str, per_segment: int | None) ->
     """The structure of ``problem``'s NLP for ``objective``, with ``per_segment`` intervals per
     segment (or enough for MIN_INTERVALS in all, at least MIN_PER_SEGMENT each)."""
     segments = len(problem.geometry.waypoints) - 1
+    envelope = problem.limits.torque_speed
     n = per_segment or max(MIN_PER_SEGMENT, math.ceil(MIN_INTERVALS / segments))
     return _Structure(
         model=problem.model,
@@ -198,6 +209,7 @@ def _structure(problem: PlanProblem, objective: str, per_segment: int | None) ->
         jerk=problem.limits.jerk is not None,
         moving=problem.platform is not None,
         rms=problem.limits.rms_torque is not None,
+        envelope_lines=0 if envelope is None else len(envelope.lines()[0]),
     )
 
 
@@ -232,6 +244,17 @@ def bounds_and_parameters(
             limits.rms_torque or unit,
             static_torque(problem, problem.geometry.waypoints[-1:])[0],
             [problem.duty.dwell],
+            *_envelope_parameters(structure, limits),
         ]
     )
     return lbx, ubx, params
+
+
+def _envelope_parameters(structure: _Structure, limits: Limits) -> list[FloatArray]:
+    """The envelope's lines a, b, each (2, L) flattened column by column (``_Parameters``);
+    none without an envelope. ``limits``' envelope, scaled as its torque limit is."""
+    if not structure.envelope_lines:
+        return []
+    assert limits.torque_speed is not None
+    a, b = limits.torque_speed.lines()  # (L, 2): the transposes, column-major = row-major here
+    return [a.ravel(), b.ravel()]

@@ -200,6 +200,10 @@ class BrakingVerification(Verification):
         """``trajectory``'s check excusing its own brake (a re-solve brakes for as long)."""
         return verify_excusing(trajectory, limits, self.brake)
 
+    def envelope_ratios(self, sample: TrajectorySample, limits: Limits) -> NDArray[np.float64]:
+        ratios = super().envelope_ratios(sample, limits)
+        return np.where(sample.time[:, None] < np.asarray(self.brake)[None, :], 0.0, ratios)
+
     def covering(self, sample: TrajectorySample, limits: Limits) -> Verification:
         excused = sample.time[:, None] < np.asarray(self.brake)[None, :]  # (N, 2)
         held = replace(
@@ -244,17 +248,22 @@ def verify_excusing(
 
 
 def _excusing(check: Verification, excused: tuple[bool, bool]) -> Verification:
-    """``check`` with the velocity and acceleration ratios of the ``excused`` actuators 0."""
+    """``check`` with the velocity, acceleration and torque-speed envelope ratios of the
+    ``excused`` actuators 0 (the envelope is a limit at speed, as the velocity's)."""
 
-    def kept(ratio: tuple[float, float]) -> tuple[float, float]:
+    def kept(ratio: tuple[float, float] | None) -> tuple[float, float] | None:
+        if ratio is None:
+            return None
         return (0.0 if excused[0] else ratio[0]), (0.0 if excused[1] else ratio[1])
 
-    acceleration = check.max_acceleration_ratio
+    velocity = kept(check.max_velocity_ratio)
+    assert velocity is not None
     return _with_ok(
         replace(
             check,
-            max_velocity_ratio=kept(check.max_velocity_ratio),
-            max_acceleration_ratio=None if acceleration is None else kept(acceleration),
+            max_velocity_ratio=velocity,
+            max_acceleration_ratio=kept(check.max_acceleration_ratio),
+            max_envelope_ratio=kept(check.max_envelope_ratio),
         )
     )
 
@@ -279,6 +288,7 @@ def combined(first: Verification, second: Verification) -> Verification:
             max_velocity_ratio=velocity,
             max_acceleration_ratio=worst("max_acceleration_ratio"),
             max_jerk_ratio=worst("max_jerk_ratio"),
+            max_envelope_ratio=worst("max_envelope_ratio"),
             samples=first.samples + second.samples,
             effort=None if None in efforts else float(sum(e for e in efforts if e is not None)),
         )
@@ -292,6 +302,7 @@ def _with_ok(check: Verification) -> Verification:
         check.max_velocity_ratio,
         check.max_acceleration_ratio,
         check.max_jerk_ratio,
+        check.max_envelope_ratio,
     )
     largest = max(max(r) for r in ratios if r is not None)
     return replace(check, ok=largest <= 1.0 + LIMIT_TOLERANCE)

@@ -24,12 +24,12 @@ from planner.model.kinematics import actuator_rates, differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import PlanProblem
+from planner.segment_peaks import evaluation_times
 from planner.trajectory import (
     LIMIT_TOLERANCE,
     Limits,
     Trajectory,
     Verification,
-    evaluation_times,
 )
 
 __all__ = [
@@ -72,7 +72,7 @@ def _static_excess(problem: PlanProblem, static: FloatArray) -> tuple[int, int, 
     """The pose index and actuator (n, i) where the static gravity torques ``static`` (N, 2)
     [N m] exceed their limit the most, and those torques; None where none does. The one
     static-torque test of this planner, with the tolerance of ``Trajectory.verify``."""
-    excess = np.abs(static) / np.asarray(problem.limits.torque, dtype=float)
+    excess = np.abs(static) / np.asarray(problem.limits.stall_torque, dtype=float)
     n, i = (int(x) for x in np.unravel_index(int(np.argmax(excess)), excess.shape))
     return (n, i, static) if excess[n, i] > 1.0 + LIMIT_TOLERANCE else None
 
@@ -125,11 +125,12 @@ def verify_chain(
 
 def _torques(
     problem: PlanProblem, trajectory: Trajectory, t: FloatArray
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Poses phi [rad], ``trajectory.at(t).torque`` and ``static_torque`` at phi [N m], each
-    (N, 2), at times t (N,) [s] within the motion, from one kinematic state (``at`` and
-    ``static_torque`` each solve their own: 3 differential-kinematics passes become 1 + 1,
-    the numbers the same). Unreachable where the motion leaves the working mode."""
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Poses phi [rad], ``trajectory.at(t).torque`` and ``static_torque`` at phi [N m] and the
+    actuator rates [rad/s], each (N, 2), at times t (N,) [s] within the motion, from one
+    kinematic state (``at`` and ``static_torque`` each solve their own: 3
+    differential-kinematics passes become 1 + 1, the numbers the same). Unreachable where the
+    motion leaves the working mode."""
     phi, phi_dot, phi_ddot = trajectory.motion.platform_state(t)
     state = differential_kinematics(phi, trajectory.mech, trajectory.mode, field="trajectory")
     model = dynamics_model(trajectory.model, trajectory.mech)
@@ -138,21 +139,33 @@ def _torques(
     q_static = generalized_forces(model, phi, zero, zero, trajectory.gravity)
     torque = actuator_forces(state, q)
     drive = trajectory.drive
+    theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
     if not drive.is_zero:
-        theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
         torque = torque + drive.torque(theta_dot, theta_ddot)
-    return phi, torque, actuator_forces(state, q_static)
+    return phi, torque, actuator_forces(state, q_static), theta_dot
 
 
-def _scale_ratios(problem: PlanProblem, torque: FloatArray, static: FloatArray) -> FloatArray:
+def _scale_ratios(
+    problem: PlanProblem, torque: FloatArray, static: FloatArray, theta_dot: FloatArray
+) -> FloatArray:
     """The largest factor (N,) on each sample's dynamic torque that keeps both actuators'
-    ``tau = s tau_dynamic + tau_static`` within the torque limits (inf where it is 0)."""
+    ``tau = s tau_dynamic + tau_static`` within the torque limits (inf where it is 0) and,
+    with a torque-speed envelope, each of its lines ``|tau| + b |theta_dot| <= a``, its rate
+    term taken as scaling by s too (it scales by sqrt(s) >= s: the bound stays one from
+    above, which the probes' verification corrects)."""
     limit = np.asarray(problem.limits.torque, dtype=float)
     dynamic = torque - static
     headroom = np.where(dynamic > 0, limit - static, limit + static)
     ratio = np.divide(
         headroom, np.abs(dynamic), out=np.full_like(headroom, np.inf), where=dynamic != 0
     )
+    envelope = problem.limits.torque_speed
+    if envelope is not None:
+        a, b = envelope.lines()  # (K, 2)
+        room = a[:, None, :] - np.where(dynamic > 0, static, -static)[None]
+        moving = np.abs(dynamic)[None] + b[:, None, :] * np.abs(theta_dot)[None]
+        lines = np.divide(room, moving, out=np.full_like(room, np.inf), where=moving != 0)
+        ratio = np.minimum(ratio, lines.min(axis=0))
     return np.min(ratio, axis=1)
 
 
@@ -171,8 +184,8 @@ def _largest_scale(
     probes: one on each of the 42; on eq. 30 the same bound to 16 digits.)"""
     t = trajectory.dense_times(BOUND_PERIOD)
     try:
-        poses, torque, static = _torques(problem, trajectory, t)
-        ratio = _scale_ratios(problem, torque, static)
+        poses, torque, static, rates = _torques(problem, trajectory, t)
+        ratio = _scale_ratios(problem, torque, static, rates)
         near = np.flatnonzero(ratio <= np.min(ratio) * (1.0 + BOUND_BAND))
         before, after = near[near > 0], near[near < len(t) - 1]
         pairs = np.concatenate([t[before - 1] + t[before], t[after] + t[after + 1]])
@@ -180,10 +193,11 @@ def _largest_scale(
         if extra.size:
             more = _torques(problem, trajectory, extra)
             t = np.concatenate([t, extra])
-            poses, torque, static = (
-                np.concatenate([x, y]) for x, y in zip((poses, torque, static), more, strict=True)
+            poses, torque, static, rates = (
+                np.concatenate([x, y])
+                for x, y in zip((poses, torque, static, rates), more, strict=True)
             )
-            ratio = np.concatenate([ratio, _scale_ratios(problem, more[1], more[2])])
+            ratio = np.concatenate([ratio, _scale_ratios(problem, *more[1:])])
     except Unreachable:
         verify_chain(trajectory, problem.limits, name, offset)  # names the segment leaving it
         raise

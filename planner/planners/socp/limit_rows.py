@@ -1,10 +1,11 @@
 """The cone program's limit rows: linear in (a, b), each with the size of its limit.
 
-Torque and, when set, acceleration, at both ends of each interval with the interval's a, as
-the ``toppra`` planner imposes them: ``sign (k_a a_i + k_b b_j + k_c) <= bound`` (times p for
-``peak_torque``); and the velocity as ``b_i <= max_x_i`` where the path moves an actuator.
-They are kept apart from the other rows (``_LimitRows``) because most have room to spare at the
-optimum: ``solve`` leaves out those with room at a reference timing, and checks them after.
+Torque, the torque-speed envelope's tangent rows and, when set, acceleration, at both ends of
+each interval with the interval's a, as the ``toppra`` planner imposes them:
+``sign (k_a a_i + k_b b_j + k_c) <= bound`` (times p for ``peak_torque``); and the velocity
+as ``b_i <= max_x_i`` where the path moves an actuator. They are kept apart from the other rows
+(``_LimitRows``) because most have room to spare at the optimum: ``solve`` leaves out those
+with room at a reference timing, and checks them after.
 """
 
 from __future__ import annotations
@@ -67,6 +68,7 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
     i = np.arange(big_n)
     offset, torque = gd.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     groups = [(gd.a, gd.b, gd.c + offset, torque, peak)]
+    limit_sizes = [np.asarray(limits.torque, dtype=float)]
     if limits.acceleration is not None:
         groups.append(
             (
@@ -77,14 +79,17 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
                 None,
             )
         )
-    limit_sizes = [np.asarray(limits.torque, dtype=float)]
-    if limits.acceleration is not None:
         limit_sizes.append(np.asarray(limits.acceleration, dtype=float))
+    envelope = gd.envelope_rows(limits)
+    if envelope is not None:  # the torque-speed envelope's tangent rows: not scaled by p
+        act, e_offset, slope, e_bound = envelope
+        groups.append((gd.a[:, act], gd.b[:, act] + slope, gd.c[:, act] + e_offset, e_bound, None))
+        limit_sizes.append(np.asarray(limits.torque, dtype=float)[act])
     found = []
     for (ka, kb, kc, bound, p), limit in zip(groups, limit_sizes, strict=True):
         for end in (0, 1):
             j = i + end
-            for r in range(2):
+            for r in range(ka.shape[1]):
                 for sign in (1.0, -1.0):
                     cols = [lay.a, lay.b[j]]
                     vals = [sign * ka[j, r], sign * kb[j, r] * lay.wb[j]]

@@ -65,7 +65,7 @@ def socp_on_path(problem: PlanProblem) -> Trajectory:
 
     try:
         same_grid, same_stats = solve_socp(
-            problem, grids, toppra_limits, "time", None, deadline, near
+            problem, grids, toppra_limits, "time", None, deadline, near, near
         )
     except SolverFailed as error:
         return _fallback(problem, reference, error, started)
@@ -77,7 +77,14 @@ def socp_on_path(problem: PlanProblem) -> Trajectory:
         else:
             screen_by = near if problem.objective == "time" else None  # still near, tightened
             timings, stats = solve_socp(
-                problem, grids, limits, problem.objective, problem.duration, deadline, screen_by
+                problem,
+                grids,
+                limits,
+                problem.objective,
+                problem.duration,
+                deadline,
+                screen_by,
+                near,  # the torque-speed envelope linearised at toppra's speeds first
             )
         if problem.objective == "peak_torque":
             timings = stretched_to(timings, float(problem.duration or 0.0))

@@ -11,6 +11,7 @@ same (the optimum of a relaxation that meets every row is optimal).
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from typing import Any
 
 import clarabel
@@ -57,6 +58,8 @@ SOLVED = (clarabel.SolverStatus.Solved, clarabel.SolverStatus.AlmostSolved)
 KEEP_BAND = 0.5  # rows with more than this share of their limit to spare at the reference: left out
 SCREEN_VIOLATION = 1e-6  # a left-out row broken by more than this share of its limit is added back
 SCREEN_ROUNDS = 2  # solves with rows left out at the most; then one with every row
+ENVELOPE_ROUNDS = 3  # solves linearising the torque-speed envelope, at the most
+ENVELOPE_TOL = 1e-4  # [-] relative gain in the objective below which they stop
 
 
 def solve_socp(
@@ -67,6 +70,7 @@ def solve_socp(
     duration: float | None,
     deadline: Deadline,
     reference: list[PathTiming] | None = None,
+    tangent: list[PathTiming] | None = None,
 ) -> tuple[list[PathTiming], dict[str, object]]:
     """Solve the SOCP for ``objective`` on ``grids`` (one per path piece) under ``limits``.
 
@@ -74,8 +78,45 @@ def solve_socp(
     rows with more than KEEP_BAND of their limit to spare there are left out of the program;
     those the solution then breaks are added back and the program solved again, so the answer
     is the full program's (a relaxation whose optimum is feasible is optimal).
+
+    With a torque-speed envelope its rows are tangents of sqrt(x) (``GridData.envelope_rows``)
+    at ``tangent``'s speeds (a feasible timing on the same grids: toppra's), then at each
+    solution's own, ENVELOPE_ROUNDS solves at the most, until the objective gains less than
+    ENVELOPE_TOL: each solution is feasible, and admitted by the next program.
     """
+    timings, stats = _solve_at(
+        problem, grids, limits, objective, duration, deadline, reference, tangent
+    )
+    if limits.torque_speed is None:
+        return timings, stats
+    for rounds in range(2, ENVELOPE_ROUNDS + 1):
+        again, again_stats = _solve_at(
+            problem, grids, limits, objective, duration, deadline, reference, timings
+        )
+        gain = float(stats["objective_value"]) - float(again_stats["objective_value"])  # type: ignore[arg-type]
+        if gain > 0.0:
+            timings, stats = again, again_stats
+        stats["envelope_rounds"] = rounds
+        if gain <= ENVELOPE_TOL * abs(float(stats["objective_value"])):  # type: ignore[arg-type]
+            break
+    return timings, stats
+
+
+def _solve_at(
+    problem: PlanProblem,
+    grids: list[FloatArray],
+    limits: Limits,
+    objective: str,
+    duration: float | None,
+    deadline: Deadline,
+    reference: list[PathTiming] | None,
+    tangent: list[PathTiming] | None,
+) -> tuple[list[PathTiming], dict[str, object]]:
+    """``solve_socp``'s one solve, the envelope linearised at ``tangent`` (None: at the
+    fastest speeds, ``GridData.envelope_rows``)."""
     data = [grid_data(ap, g) for ap, g in zip(problem.actuator_paths(), grids, strict=True)]
+    if limits.torque_speed is not None and tangent is not None:
+        data = [replace(gd, tangent=t.x) for gd, t in zip(data, tangent, strict=True)]
     speeds = problem.boundary_speeds()
     layouts, n = _layouts(grids, data, limits, speeds, objective == "time_effort")
     peak = n if objective == "peak_torque" else None
