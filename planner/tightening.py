@@ -35,7 +35,7 @@ def tighten(factors: np.ndarray, check: Verification) -> None:
     """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
     that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN. The
     torque-speed envelope's excess tightens the torque row (``Limits.scaled`` scales the
-    envelope's torques by it)."""
+    envelope's lines by it, ``TorqueSpeed.scaled``)."""
     ratios = [
         check.max_torque_ratio,
         check.max_velocity_ratio,

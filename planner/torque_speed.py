@@ -96,10 +96,11 @@ class TorqueSpeed:
         return ((tau[None] + b[:, None, :] * rate[None]) / a[:, None, :]).max(axis=0)
 
     def scaled(self, factors: Any) -> TorqueSpeed:
-        """Every torque of actuator i times ``factors[i]`` (> 0): still concave."""
-        first, second = (
-            p * np.array([1.0, float(f)]) for p, f in zip(self.points, factors, strict=True)
-        )
+        """The envelope tightened by ``factors[i]`` (<= 1) for actuator i: every line's a times
+        the factor, its b kept (every point's speed and torque times it: still concave), so a
+        state's ``ratio`` grows by exactly 1 / factor. Scaling the torques alone would move the
+        curve's low end, near the top speed, by almost nothing."""
+        first, second = (p * float(f) for p, f in zip(self.points, factors, strict=True))
         return TorqueSpeed((first, second))
 
     def as_lists(self, speed_unit: float = 1.0) -> list[list[list[float]]]:

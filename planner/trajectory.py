@@ -93,8 +93,8 @@ class Limits:
 
     def scaled(self, factors: FloatArray) -> Limits:
         """These limits with torque, velocity, acceleration and jerk multiplied row by row by
-        ``factors`` (4, 2), the envelope's torques by the torque row; the RMS torque as it
-        is."""
+        ``factors`` (4, 2), the torque-speed envelope by the torque row
+        (``TorqueSpeed.scaled``); the RMS torque as it is."""
 
         def scale(value: tuple[float, float] | None, f: FloatArray) -> tuple[float, float] | None:
             return None if value is None else (float(value[0] * f[0]), float(value[1] * f[1]))

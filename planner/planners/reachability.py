@@ -90,8 +90,8 @@ def limit_rows(
         c, bound = np.hstack([c, data.c[:, act] + e_offset]), np.hstack([bound, e_bound])
     if limits.acceleration is not None:
         a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
-        c = np.hstack([c, np.zeros_like(c)])
-        accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), bound.shape)
+        c = np.hstack([c, np.zeros_like(data.c)])
+        accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), data.c.shape)
         bound = np.hstack([bound, accel])
     delta = np.diff(data.grid)[:, None]
     alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])

@@ -1,5 +1,5 @@
-"""POST /v1/plan with a drive, duty-cycle options and payload ranges, and the CLI's same
-options."""
+"""POST /v1/plan with a drive, duty-cycle options, payload ranges and a torque-speed envelope,
+and the CLI's same options."""
 
 from __future__ import annotations
 
@@ -22,6 +22,7 @@ from planner.model.drive import Drive
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.planning import plan
 from planner.problem import PlanInput
+from planner.torque_speed import torque_speed
 from planner.trajectory import Limits
 
 with warnings.catch_warnings():
@@ -171,3 +172,100 @@ def test_a_payload_range_is_verified_over_its_box_and_names_its_worst(
     refused(client.post("/v1/plan", json={**body, "mechanism": ranged}), "mechanism.cog_height", 1)
     ik = client.post("/v1/ik", json={"orientations": [[0, 0]], "mechanism": {"mass": [1, 2]}})
     refused(ik, "mechanism.mass", None)  # a range is a plan's alone
+
+
+# -- the torque-speed envelope (limits.torque_speed)
+
+# in deg: flat to 57.3 deg/s (1 rad/s), then falling to 1 N m at 171.9 deg/s (3 rad/s)
+CURVE_DEG = [[0.0, 6.0], [57.29577951308232, 5.0], [171.88733853924697, 1.0]]
+ENVELOPE_BODY: dict[str, Any] = {
+    "waypoints": [[0.0, 0.0], [20.0, -10.0], [30.0, 5.0]],
+    "angle_unit": "deg",
+    "limits": {"torque": [6.0, 6.0], "velocity": [200.0, 200.0], "torque_speed": CURVE_DEG},
+    "sample_period": 0.01,
+}
+
+
+def envelope_body(curve: Any) -> dict[str, Any]:
+    return {**ENVELOPE_BODY, "limits": {**ENVELOPE_BODY["limits"], "torque_speed": curve}}
+
+
+def test_a_plan_keeps_the_envelope_and_names_its_ratio(client: TestClient) -> None:
+    response = client.post("/v1/plan", json=ENVELOPE_BODY)
+    assert response.status_code == 200, response.text
+    got = response.json()
+    ratio = got["verification"]["max_envelope_ratio"]
+    assert 0.999 < max(ratio) <= 1.0 + 1e-6
+    # the returned samples, in deg/s, within the curve given in deg/s
+    speed = np.abs(np.array(got["actuators"]["velocity"]))
+    torque = np.abs(np.array(got["actuators"]["torque"]))
+    curve = np.array(CURVE_DEG)
+    allowed = np.interp(speed, curve[:, 0], curve[:, 1], right=0.0)
+    assert np.all(torque <= allowed * (1.0 + 1e-6) + 1e-12)
+    # the envelope's last speed is the velocity limit (below limits.velocity's 200 deg/s)
+    assert speed.max() <= curve[-1, 0] * (1.0 + 1e-6)
+    without = client.post(
+        "/v1/plan", json={**ENVELOPE_BODY, "limits": {"torque": [6, 6], "velocity": [200, 200]}}
+    )
+    assert "max_envelope_ratio" not in without.json()["verification"]
+    assert got["duration"] > without.json()["duration"] * 1.01
+
+
+def test_a_pair_of_curves_is_one_per_actuator(client: TestClient) -> None:
+    loose = [[0.0, 6.0], [171.88733853924697, 6.0]]  # actuator 2: only the speed limit
+    got = client.post("/v1/plan", json=envelope_body([CURVE_DEG, loose])).json()
+    both = client.post("/v1/plan", json=ENVELOPE_BODY).json()
+    assert got["duration"] < both["duration"]
+    assert max(got["verification"]["max_envelope_ratio"]) <= 1.0 + 1e-6
+
+
+@pytest.mark.parametrize(
+    ("curve", "index"),
+    [
+        ([[10.0, 6.0], [100.0, 3.0]], 0),  # the first speed is not 0
+        ([[0.0, 6.0], [100.0, 4.0], [90.0, 3.0]], 2),  # unsorted
+        ([[0.0, 6.0], [100.0, 6.5]], 1),  # rising torque
+        ([[0.0, 6.0]], 1),  # fewer than 2 points
+        ([[0.0, 6.0], [50.0, 3.0], [150.0, 2.0]], 1),  # not concave at point 1
+        ([[0.0, 6.0], [50.0, "3"]], 1),  # not a number
+        ([[0.0, 6.0], [50.0]], 1),  # not a pair
+        ([[0.0, 6.0], [1e9, 3.0]], 1),  # beyond the service's rate limit
+        ([CURVE_DEG, [[0.0, 6.0], [50.0, 3.0], [150.0, 2.0]]], 1),  # actuator 2's
+        ([], None),
+    ],
+)
+def test_a_bad_curve_is_a_422_naming_the_point(
+    client: TestClient, curve: Any, index: int | None
+) -> None:
+    refused(client.post("/v1/plan", json=envelope_body(curve)), "limits.torque_speed", index)
+
+
+def test_nan_is_a_422_naming_the_point(client: TestClient) -> None:
+    text = json.dumps(envelope_body([[0.0, 6.0], [50.0, 3.0]])).replace("3.0]", "NaN]")
+    response = client.post(
+        "/v1/plan", content=text.encode(), headers={"content-type": "application/json"}
+    )
+    assert response.status_code == 422, response.text
+    problem = response.json()
+    assert problem["field"] == "limits.torque_speed" and problem["index"] in (1, None), problem
+
+
+def test_the_openapi_description_names_the_field(client: TestClient) -> None:
+    schema = client.get("/openapi.json").json()["components"]["schemas"]["PlanLimits"]
+    field = schema["properties"]["torque_speed"]
+    assert "concave" in field["description"]
+    assert torque_speed(CURVE_DEG, np.pi / 180.0).top_speed[0] == pytest.approx(3.0)
+
+
+def test_the_cli_takes_a_torque_speed_envelope(client: TestClient, tmp_path: Path) -> None:
+    request = tmp_path / "request.json"
+    plain = {**ENVELOPE_BODY, "limits": {"torque": [6.0, 6.0], "velocity": [200.0, 200.0]}}
+    request.write_text(json.dumps(plain))
+    result = CliRunner().invoke(
+        cli, ["plan", str(request), "--torque-speed", json.dumps(CURVE_DEG)], catch_exceptions=False
+    )
+    assert result.exit_code == 0, result.output
+    served = client.post("/v1/plan", json=ENVELOPE_BODY).json()
+    assert json.loads(result.stdout_bytes)["verification"] == served["verification"]
+    bad = CliRunner().invoke(cli, ["plan", str(request), "--torque-speed", "[[0, 6], "])
+    assert bad.exit_code != 0 and "--torque-speed" in bad.output

@@ -48,9 +48,10 @@ def test_the_issue_requests_are_planned_within_their_limits(request_body: dict[s
 SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig"))[:9] + (
     requests_for(seed=7, count=1, methods=("collocation",))
 )
-# ... and with drives and RMS limits (``benchmarks.fuzz.with_drive``)
+# ... and with drives and RMS limits (``benchmarks.fuzz.run.with_drive``)
 SMALL_FUZZ += requests_for(seed=31, count=2, methods=("toppra", "socp", "ruckig"), drives=True)[:6]
-# ... and with payload ranges, audited on points of the box (``benchmarks.fuzz.with_payload``)
+# ... and with payload ranges, audited on points of the box
+# (``benchmarks.fuzz.payloads.with_payload``)
 SMALL_FUZZ += requests_for(seed=43, count=1, methods=("toppra", "socp", "ruckig"), payloads=True)[
     :3
 ]

@@ -256,6 +256,18 @@ def test_toppra_s_relinearisations_only_shorten_the_plan(monkeypatch: pytest.Mon
     assert durations[2] <= durations[-1] * (1.0 + 1e-3)  # the default rounds: near the fixed point
 
 
+@pytest.mark.parametrize("method", ["toppra", "socp"])
+def test_the_envelope_holds_with_an_acceleration_limit(method: str) -> None:
+    # the acceleration rows come after the envelope's among a path method's rows
+    limits = Limits((6.0, 6.0), (3.0, 3.0), (40.0, 40.0), torque_speed=ENVELOPE)
+    trajectory = plan(PlanInput(WAYPOINTS, limits, method=method, sample_period=PERIOD))
+    check, samples = trajectory.verification, trajectory.samples
+    assert check is not None and samples is not None and check.ok
+    assert check.max_acceleration_ratio is not None and max(check.max_acceleration_ratio) > 0.999
+    allowed = ENVELOPE.torque_at(samples.theta_dot)
+    assert np.all(np.abs(samples.torque) <= allowed * (1.0 + LIMIT_TOLERANCE) + 1e-12)
+
+
 def test_the_envelope_holds_with_a_drive() -> None:
     drive = Drive(inertia=(0.002, 0.002), viscous=(0.2, 0.1), coulomb=(0.1, 0.1))
     trajectory = planned("toppra", True, drive)

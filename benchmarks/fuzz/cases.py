@@ -1,4 +1,4 @@
-"""The fuzz's cases kept as data (``benchmarks.fuzz``): requests at the edge of the limit
+"""The fuzz's cases kept as data (``benchmarks.fuzz.run``): requests at the edge of the limit
 guarantee, appended to every run, seeded draws that once broke it, and re-plans from moving
 starts that each reach one guard of a start from a valid plan, planned by the tests
 (tests/planner/test_limit_guarantee.py)."""

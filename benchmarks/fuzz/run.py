@@ -1,10 +1,10 @@
 """Seeded random plan requests, each response audited independently of the planner's ``verify``.
 
 ``python -m benchmarks.fuzz --out DIR [--seed S] [--count N] [--methods toppra,socp]
-[--paths linear] [--starts [--anywhere]] [--drives] [--payloads]`` draws N requests per method
-(waypoints in a +-12 deg square, both models, both path kinds, torque limits from barely
-feasible to loose, velocity limits, with and without acceleration and jerk limits, random sample
-periods), plans each as the service does (``api.plan.request.plan_job`` then
+[--paths linear] [--starts [--anywhere]] [--drives] [--payloads] [--envelopes]`` draws N
+requests per method (waypoints in a +-12 deg square, both models, both path kinds, torque limits
+from barely feasible to loose, velocity limits, with and without acceleration and jerk limits,
+random sample periods), plans each as the service does (``api.plan.request.plan_job`` then
 ``api.plan.worker.solve``, in a process pool), and audits the returned samples (``--paths``
 keeps only those path kinds of the same draw):
 
@@ -49,6 +49,9 @@ recomputes the torque with the drive's terms from the returned rates, and checks
 ``stats.rms_torque`` against the RMS limit and against the RMS of the returned samples
 (trapezoid rule, to RMS_AUDIT_TOL: the samples are coarse).
 
+With ``--envelopes`` every drawn request gets a concave torque-speed envelope
+(``benchmarks.fuzz.envelopes``), and the audit checks the samples' torques against its curve.
+
 With ``--payloads`` every drawn request's mass, radius and cog height are ranges below Table 1's
 values (the upper corner is Table 1, so the static torque is what the draw made feasible), and
 the audit checks the torque limits on PAYLOAD_POINTS^3 points of the box.
@@ -68,7 +71,6 @@ import argparse
 import itertools
 import json
 import math
-import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
@@ -78,24 +80,23 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from benchmarks.fuzz_cases import EDGE_REQUESTS, REGRESSION_REQUESTS, START_REGRESSION_REQUESTS
+from benchmarks.fuzz.cases import EDGE_REQUESTS
+from benchmarks.fuzz.envelopes import envelope_problems, with_envelope
+from benchmarks.fuzz.payloads import payload_problems, with_payload
 from planner.errors import PlannerError
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import forward_kinematics, inverse_kinematics, reachable
-from planner.model.mechanism import Mechanism
 from planner.path import make_path
 from planner.planners.path_problem import static_torque
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
 __all__ = [
-    "EDGE_REQUESTS",
-    "REGRESSION_REQUESTS",
-    "START_REGRESSION_REQUESTS",
     "audit",
     "audit_drawn",
     "main",
     "random_request",
+    "requests_for",
     "run",
     "start_request",
 ]
@@ -113,8 +114,6 @@ IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientatio
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
 DRIVE_RMS_ROOM = (1.3, 3.0)  # an RMS limit is drawn between these times static + Coulomb
 RMS_AUDIT_TOL = 0.05  # relative: stats.rms_torque against the trapezoid rule on the samples
-PAYLOAD_POINTS = 3  # per parameter: the box is audited on PAYLOAD_POINTS^3 points
-PAYLOAD_LOW = {"mass": 0.6, "radius": 0.8, "cog_height": 0.0}  # a range's low end, at least
 START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
 # The source plan's velocity limits, and its torque limits' room above the route's static
 # torque, are this share of the audited request's (module docstring)
@@ -204,35 +203,11 @@ def with_drive(request: dict[str, Any], rng: np.random.Generator) -> dict[str, A
     return out
 
 
-def with_payload(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
-    """``request`` with its mass, radius and cog height as ranges up to Table 1's values; one
-    with an RMS limit as it is (a plan refuses the two together)."""
-    if "rms_torque" in request["limits"]:
-        return request
-    table = Mechanism()
-    ranges = {
-        name: [float(getattr(table, name) * rng.uniform(low, 1.0)), float(getattr(table, name))]
-        for name, low in PAYLOAD_LOW.items()
-    }
-    return {**request, "mechanism": {**request.get("mechanism", {}), **ranges}}
-
-
-def _payload_problems(request: PlanInput, s: Any) -> list[str]:
-    """The torque limits on PAYLOAD_POINTS^3 points of the request's payload box."""
-    box = request.payload
-    if box is None:
-        return []
-    limit = np.asarray(request.limits.torque)
-    axes = [np.linspace(*box.interval(n, request.mech), PAYLOAD_POINTS) for n in PAYLOAD_LOW]
-    drive = request.drive.torque(s.theta_dot, s.theta_ddot)
-    worst = 0.0
-    for m, r, h in itertools.product(*axes):
-        mech = replace(request.mech, mass=float(m), radius=float(r), cog_height=float(h))
-        tau = actuator_torque(
-            s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
-        )
-        worst = max(worst, float((np.abs(tau + drive) / limit).max()))
-    return [] if worst <= RATIO_TOL else [f"torque reaches {worst:.9g} x its limit in the box"]
+def _with_envelope(request: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
+    """``request`` with a torque-speed envelope above its route's static torque."""
+    waypoints = np.radians(np.asarray(request["waypoints"], dtype=float))
+    static = _route_static_torque(waypoints, request["method"], request["model"], request["path"])
+    return with_envelope(request, static, rng)
 
 
 def start_request(
@@ -352,7 +327,13 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     inertia, viscous, coulomb = job.input.drive.as_arrays()
     tau = tau + inertia * s.theta_ddot + viscous * s.theta_dot + coulomb * np.sign(s.theta_dot)
     problems += _rms_problems(job.input, s, tau, result.stats.get("rms_torque"), worst)
-    problems += _payload_problems(job.input, s)
+    problems += payload_problems(job.input, s, RATIO_TOL)
+    found, envelope = envelope_problems(
+        job.input, s.theta_dot, tau, result.verification.max_envelope_ratio, RATIO_TOL
+    )
+    problems += found
+    if envelope is not None:
+        worst["envelope"] = envelope
     if np.abs(tau - s.torque).max() > SAME_TORQUE_TOL:
         problems.append(
             f"returned torque differs from the states' by {np.abs(tau - s.torque).max():.3g}"
@@ -446,14 +427,17 @@ def requests_for(
     anywhere: bool = False,
     drives: bool = False,
     payloads: bool = False,
+    envelopes: bool = False,
 ) -> list[dict[str, Any]]:
     """``count`` feasible requests per method, seeded, then those of EDGE_REQUESTS; with
     ``starts``, each drawn with the share of its source plan to start from (``_start_share``;
     ``anywhere``: not at a waypoint pass, ``start_request``), and no edge requests; with
     ``drives``, each with a drive and maybe an RMS limit (``with_drive``), with ``payloads``
-    with payload ranges (``with_payload``), each from a generator seeded apart."""
+    with payload ranges (``with_payload``), with ``envelopes`` with a torque-speed envelope
+    (``with_envelope``), each from a generator seeded apart."""
     rng = np.random.default_rng(seed)
     drive_rng, payload_rng = np.random.default_rng([seed, 1]), np.random.default_rng([seed, 2])
+    envelope_rng = np.random.default_rng([seed, 3])
     out: list[dict[str, Any]] = []
     for method in methods:
         made = 0
@@ -466,6 +450,8 @@ def requests_for(
                         request["_start_anywhere"] = True
                 if drives:
                     request = with_drive(request, drive_rng)
+                if envelopes:
+                    request = _with_envelope(request, envelope_rng)
                 out.append(with_payload(request, payload_rng) if payloads else request)
                 made += 1
     return out if starts else out + [r for r in EDGE_REQUESTS if r["method"] in methods]
@@ -494,13 +480,14 @@ def run(
     anywhere: bool = False,
     drives: bool = False,
     payloads: bool = False,
+    envelopes: bool = False,
 ) -> dict[str, Any]:
     """Plan and audit every request whose path kind is in ``paths`` (the same seeded draw,
     filtered: a part of a run can be repeated after a change that only that part can see);
     the report (plain data)."""
     drawn = [
         r
-        for r in requests_for(seed, count, methods, starts, anywhere, drives, payloads)
+        for r in requests_for(seed, count, methods, starts, anywhere, drives, payloads, envelopes)
         if r.get("path", "spline") in paths
     ]
     started = time.perf_counter()
@@ -544,6 +531,7 @@ def run(
             "starts_anywhere": anywhere,
             "drives": drives,
             "payloads": payloads,
+            "envelopes": envelopes,
             "box_deg": BOX_DEG,
             "feasible_margin": FEASIBLE_MARGIN,
             "ratio_tol": RATIO_TOL,
@@ -576,22 +564,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--payloads", action="store_true", help="mass, radius and cog height as ranges"
     )
+    parser.add_argument(
+        "--envelopes", action="store_true", help="each request with a torque-speed envelope"
+    )
     args = parser.parse_args(argv)
     methods = tuple(m for m in args.methods.split(",") if m)
     paths = tuple(k for k in args.paths.split(",") if k)
-    flags = {name: getattr(args, name) for name in ("starts", "anywhere", "drives", "payloads")}
+    names = ("starts", "anywhere", "drives", "payloads", "envelopes")
+    flags = {name: getattr(args, name) for name in names}
     report = run(args.seed, args.count, methods, args.workers, paths, **flags)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "fuzz.json").write_text(json.dumps(report, indent=1))
     for method, s in report["summary"].items():
         print(
             f"{method}: {s['requests']} requests, {s['violations']} violations, "
-            f"{s['refused']} refused, {s['declined']} declined starts, {s['fallbacks']} "
+            f"{s['refused']} refused, {s['crashed']} crashed, {s['declined']} declined starts, "
+            f"{s['fallbacks']} "
             f"fallbacks, worst {s['worst_ratio']}"
         )
     bad = sum(s["violations"] + s["refused"] + s["crashed"] for s in report["summary"].values())
     return 1 if bad else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

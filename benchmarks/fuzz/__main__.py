@@ -1,0 +1,3 @@
+from benchmarks.fuzz.run import main
+
+raise SystemExit(main())
