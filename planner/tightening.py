@@ -16,7 +16,7 @@ import numpy as np
 from planner.errors import Infeasible, SolverFailed
 from planner.problem import PlanProblem
 from planner.sampling import require_sample_count
-from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+from planner.trajectory import LIMIT_ROWS, LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
     "MAX_TIGHTENINGS",
@@ -32,10 +32,9 @@ TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
 def tighten(factors: np.ndarray, check: Verification) -> None:
-    """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
-    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN. The
-    torque-speed envelope's excess tightens the torque row (``Limits.scaled`` scales the
-    envelope's lines by it, ``TorqueSpeed.scaled``)."""
+    """Divide, in place, each limit's factor (5, 2) (rows LIMIT_ROWS: torque, velocity,
+    acceleration, jerk, torque-speed envelope) that ``check`` found exceeded by the measured
+    ratio, times 1 + TIGHTEN_MARGIN."""
     ratios = [
         check.max_torque_ratio,
         check.max_velocity_ratio,
@@ -43,7 +42,7 @@ def tighten(factors: np.ndarray, check: Verification) -> None:
         check.max_jerk_ratio,
         check.max_envelope_ratio,
     ]
-    for row, ratio in zip((0, 1, 2, 3, 0), ratios, strict=True):
+    for row, ratio in enumerate(ratios):
         if ratio is None:
             continue
         for i in range(2):
@@ -61,7 +60,7 @@ def solve_verified(
     """Solve, verify densely, and tighten-and-resolve until every limit holds.
 
     A discretised method imposes its limits at gridpoints only. ``solve`` is first called with
-    the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
+    the problem's limits scaled by ``factors`` (5, 2) (default 1: a margin the caller predicted);
     where the verified trajectory still exceeds a limit, that limit's factor is divided by the
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
     MAX_TIGHTENINGS rounds, ``fallback(last)`` (unless ``problem.fallback`` is "never") may give
@@ -71,7 +70,7 @@ def solve_verified(
     answer.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
-    factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
+    factors = np.ones((len(LIMIT_ROWS), 2)) if factors is None else np.array(factors, dtype=float)
     trajectory: Trajectory | None = None
     for round_ in range(MAX_TIGHTENINGS + 1):
         problem.deadline.check(f"{method} planner")
@@ -131,7 +130,7 @@ def sampled_within_limits(
     against the problem's own limits. The returned verification covers the samples; a sampling
     of more than ``max_samples`` is refused (InvalidInput naming ``sample_period``).
     """
-    factors = np.ones((4, 2))
+    factors = np.ones((len(LIMIT_ROWS), 2))
     for round_ in range(SAMPLE_TIGHTENINGS + 1):
         if max_samples is not None:
             require_sample_count(trajectory.duration, period, "the planned trajectory", max_samples)

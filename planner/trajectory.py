@@ -25,6 +25,7 @@ from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.torque_speed import TorqueSpeed
 
 __all__ = [
+    "LIMIT_ROWS",
     "LIMIT_TOLERANCE",
     "VERIFY_PERIOD",
     "JerkMotion",
@@ -39,6 +40,8 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 
 LIMIT_TOLERANCE = 1e-6  # a returned trajectory keeps every |value| / limit <= 1 + this
+# the rows of a limits' scale (``Limits.scaled``, planner.tightening), in order
+LIMIT_ROWS = ("torque", "velocity", "acceleration", "jerk", "torque_speed")
 VERIFY_PERIOD = 1e-3  # [s] verification samples at least this densely (1 kHz), plus every knot
 SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``_both_sides``)
 
@@ -92,8 +95,8 @@ class Limits:
         return float(min(self.torque[0], peak[0])), float(min(self.torque[1], peak[1]))
 
     def scaled(self, factors: FloatArray) -> Limits:
-        """These limits with torque, velocity, acceleration and jerk multiplied row by row by
-        ``factors`` (4, 2), the torque-speed envelope by the torque row
+        """These limits scaled row by row by ``factors`` (5, 2), rows LIMIT_ROWS: torque,
+        velocity, acceleration and jerk multiplied, the torque-speed envelope's lines
         (``TorqueSpeed.scaled``); the RMS torque as it is."""
 
         def scale(value: tuple[float, float] | None, f: FloatArray) -> tuple[float, float] | None:
@@ -107,7 +110,7 @@ class Limits:
             scale(self.acceleration, factors[2]),
             scale(self.jerk, factors[3]),
             self.rms_torque,
-            None if self.torque_speed is None else self.torque_speed.scaled(factors[0]),
+            None if self.torque_speed is None else self.torque_speed.scaled(factors[4]),
         )
 
 

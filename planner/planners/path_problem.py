@@ -135,8 +135,8 @@ class GridData:
         and the rest of the room left to accelerate from rest."""
         with np.errstate(divide="ignore", over="ignore"):  # theta' ~ 0: no bound (inf)
             bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
-            if self.d is not None:
-                room = VISCOUS_SHARE * (np.asarray(limits.torque) - np.abs(self.c))
+            if self.d is not None:  # under the envelope's stall torque, where it is lower
+                room = VISCOUS_SHARE * (np.asarray(limits.stall_torque) - np.abs(self.c))
                 viscous = np.where(
                     (room > 0.0) & (self.d != 0.0), (room / np.abs(self.d)) ** 2, np.inf
                 )

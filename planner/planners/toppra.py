@@ -37,7 +37,7 @@ from planner.planners.start_grid import StartRefinement, refined_grid, start_ref
 from planner.planners.start_paths import on_start_paths
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
-from planner.trajectory import Limits, Trajectory
+from planner.trajectory import LIMIT_ROWS, Limits, Trajectory
 
 __all__ = ["largest_start_speed", "plan_toppra", "solve_on_grids", "toppra_on_path"]
 
@@ -196,15 +196,15 @@ def grids_for_interval(
 
 
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
-    """How far each limited quantity exceeds its limit between gridpoints, relative, (4, 2).
+    """How far each limited quantity exceeds its limit between gridpoints, relative, (5, 2).
 
     The discretisation imposes the limits at both ends of each interval only. On an interval
     every quantity is smooth, so where both ends sit at a limit the quantity overshoots it most
     near the midpoint, by an amount that shrinks with the square of the interval: evaluated
-    there, once, for the whole grid. Rows: torque (and the torque-speed envelope's ratio),
-    velocity, acceleration, jerk (always 0).
+    there, once, for the whole grid. Rows LIMIT_ROWS: torque, velocity, acceleration, jerk
+    (always 0), the torque-speed envelope's ratio.
     """
-    excess = np.zeros((4, 2))
+    excess = np.zeros((len(LIMIT_ROWS), 2))
     for apath, timing in zip(problem.actuator_paths(), timings, strict=True):
         for row, over in _midpoint_excess(problem, apath, timing):
             excess[row] = np.maximum(excess[row], over.max(axis=0))
@@ -226,9 +226,9 @@ def _midpoint_excess(
         (0, torque, limits.torque),
         (1, mid.dtheta * np.sqrt(x_mid), limits.velocity),
     ]
-    if limits.torque_speed is not None:  # a ratio already; its excess tightens the torque row
+    if limits.torque_speed is not None:  # a ratio already
         ratio = limits.torque_speed.ratio(torque, mid.dtheta * np.sqrt(x_mid))
-        values.append((0, ratio, (1.0, 1.0)))
+        values.append((4, ratio, (1.0, 1.0)))
     if limits.acceleration is not None:
         values.append((2, mid.dtheta * u + mid.ddtheta * x_mid, limits.acceleration))
     return [(row, np.abs(v) / np.asarray(b, dtype=float) - 1.0) for row, v, b in values]
