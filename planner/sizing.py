@@ -160,6 +160,7 @@ def candidate_input(request: PlanInput, candidate: Candidate) -> PlanInput:
         acceleration=limits.acceleration,
         jerk=limits.jerk,
         rms_torque=_smaller(limits.rms_torque, candidate.joint_rms_torque),
+        torque_speed=limits.torque_speed,  # the plan's own, at the joint, kept with them
     )
     own = request.drive
     drive = Drive(
