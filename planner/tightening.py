@@ -63,29 +63,29 @@ def solve_verified(
     the problem's limits scaled by ``factors`` (5, 2) (default 1: a margin the caller predicted);
     where the verified trajectory still exceeds a limit, that limit's factor is divided by the
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
-    MAX_TIGHTENINGS rounds, ``fallback(last)`` (unless ``problem.fallback`` is "never") may give
-    a trajectory that is certainly within the limits (a uniformly slowed timing); it is verified
-    too and ``stats["fallback"]`` says so. A tightened problem that is Infeasible (the first,
-    with the problem's own limits, was not) raises SolverFailed, which a method's fallbacks
-    answer.
+    MAX_TIGHTENINGS rounds, or as soon as a tightened problem is Infeasible (the first, with the
+    problem's own limits, was not), ``fallback(last)`` (unless ``problem.fallback`` is "never")
+    may give a trajectory that is certainly within the limits (a uniformly slowed timing); it is
+    verified too and ``stats["fallback"]`` says so. Without one, SolverFailed, which a method's
+    fallbacks answer.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
     factors = np.ones((len(LIMIT_ROWS), 2)) if factors is None else np.array(factors, dtype=float)
     trajectory: Trajectory | None = None
+    infeasible: Infeasible | None = None
+    solved = factors.copy()  # the scale of the last solve that had a solution
     for round_ in range(MAX_TIGHTENINGS + 1):
         problem.deadline.check(f"{method} planner")
         try:
             trajectory = solve(problem.limits.scaled(factors))
+            solved = factors.copy()
         except Infeasible as error:
             if round_ == 0:
                 raise
-            # the problem's own limits were met at gridpoints; only their tightening is not
-            raise SolverFailed(
-                f"{method} planner: no solution once the limits were tightened for what the "
-                f"dense check found between gridpoints ({error.message})",
-                field=error.field,
-                index=error.index,
-            ) from error
+            # the problem's own limits were met at gridpoints; only their tightening is not:
+            # the last solution, slowed down, may still answer
+            infeasible = error
+            break
         check = trajectory.verify(problem.limits)
         if check.ok:
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
@@ -99,10 +99,17 @@ def solve_verified(
         if check.ok:
             slowed.stats.update(
                 tightenings=MAX_TIGHTENINGS,
-                limit_scale=factors.tolist(),
+                limit_scale=solved.tolist(),  # a scale the method solves (socp's reference)
                 fallback="uniform_slowdown",
             )
             return replace(slowed, verification=check)
+    if infeasible is not None:
+        raise SolverFailed(
+            f"{method} planner: no solution once the limits were tightened for what the "
+            f"dense check found between gridpoints ({infeasible.message})",
+            field=infeasible.field,
+            index=infeasible.index,
+        ) from infeasible
     raise SolverFailed(
         f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
         f"{MAX_TIGHTENINGS} tightenings",

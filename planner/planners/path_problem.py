@@ -56,7 +56,9 @@ class GridData:
     ``tau = a u + b x + c + d sqrt(x)``, ``theta_dot = dtheta sqrt(x)``,
     ``theta_ddot = dtheta u + ddtheta x``; d is the drive's viscous friction (0 without).
     ``tangent`` (N + 1,) [rad^2/s^2]: the x at which ``envelope_rows`` linearise sqrt(x)
-    (None: at the fastest x the velocity limits allow, ``max_x``).
+    (None: at the fastest x the velocity limits allow, ``max_x``). ``reversing`` (N + 1, 2)
+    [N m]: the drive's Coulomb term ``coulomb sign(theta')`` (in c) at the gridpoints beside a
+    reversal of theta', 0 elsewhere (None: no reversal, or no Coulomb friction).
     """
 
     grid: FloatArray
@@ -67,6 +69,7 @@ class GridData:
     ddtheta: FloatArray
     d: FloatArray | None = None  # None: no viscous term
     tangent: FloatArray | None = None
+    reversing: FloatArray | None = None
 
     def envelope_rows(
         self, limits: Limits
@@ -81,10 +84,12 @@ class GridData:
         implies the exact one (exact at x = x0). Each row is kept as two symmetric rows, one
         per sign of tau, whose other side the torque rows (``torque_rows``) already imply:
         ``-B <= tau' + e x <= A'`` and ``-A' <= tau' - e x <= B``, tau' the torque with the
-        viscous term's midpoint (its half width taken off A'), B the torque rows' bound."""
+        viscous term's midpoint and without a reversal's Coulomb term (both their sizes taken
+        off A', as the torque rows take them off the limit), B the torque rows' bound."""
         if limits.torque_speed is None:
             return None
         offset, bound = self.torque_rows(limits)
+        torque = np.asarray(limits.torque, dtype=float)  # the torque rows' own margin: below
         line_a, line_b = limits.torque_speed.lines()  # (K, 2)
         max_x = self.max_x(limits)
         fastest = np.where(np.isfinite(max_x), max_x, 1.0)
@@ -94,7 +99,7 @@ class GridData:
         acts, offsets, slopes, bounds = [], [], [], []
         for k in range(len(line_a)):
             e = line_b[k] * speed / (2.0 * s0)
-            room = line_a[k] - np.abs(offset) - line_b[k] * speed * s0 / 2.0  # A'
+            room = line_a[k] - (torque - bound) - line_b[k] * speed * s0 / 2.0  # A'
             middle, half = 0.5 * (room - bound), 0.5 * (room + bound)
             for sign in (1.0, -1.0):
                 acts.append(np.arange(2))
@@ -117,14 +122,24 @@ class GridData:
         allowed at the gridpoint: the term lies in [0, d s_dot_max] (or [d s_dot_max, 0]),
         which the rows keep conservatively by centring on its midpoint (the offset) and
         shrinking the bound by half its width; at rest the bound keeps room for the static
-        torque (``max_x``). Exact (offset 0, bound the limit) without viscous friction.
+        torque (``max_x``).
+
+        Where an actuator reverses between two gridpoints (theta' changes sign), its Coulomb
+        term ``coulomb sign(theta')`` jumps by twice its size between them, and each
+        gridpoint's row sees only its own sign: there (``reversing``) the rows keep
+        ``|tau without it| + coulomb <= limit``, either sign. Exact (offset 0, bound the limit)
+        without viscous friction and reversals.
         """
         bound = np.broadcast_to(np.asarray(limits.torque, dtype=float), self.a.shape)
-        if self.d is None or not np.any(self.d):
-            return np.zeros_like(self.a), bound
-        with np.errstate(over="ignore", invalid="ignore"):
-            half = np.where(self.d == 0.0, 0.0, 0.5 * self.d * np.sqrt(self.max_x(limits))[:, None])
-        return half, bound - np.abs(half)
+        offset = np.zeros_like(self.a)
+        if self.d is not None and np.any(self.d):
+            with np.errstate(over="ignore", invalid="ignore"):
+                root = np.sqrt(self.max_x(limits))[:, None]
+                offset = np.where(self.d == 0.0, 0.0, 0.5 * self.d * root)
+            bound = bound - np.abs(offset)
+        if self.reversing is not None:
+            offset, bound = offset - self.reversing, bound - np.abs(self.reversing)
+        return offset, bound
 
     def max_x(self, limits: Limits) -> FloatArray:
         """Largest x [rad^2/s^2] allowed at each gridpoint, (N + 1,): what the velocity limits
@@ -162,7 +177,23 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
     coeff, dtheta, ddtheta, d = actuator_path.coefficients(grid)
-    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta, d if np.any(d) else None)
+    coulomb = actuator_path.drive.as_arrays()[2]
+    side = np.sign(dtheta)
+    flips = side[1:] != side[:-1]  # (N, 2): theta' changes sign within the interval
+    beside = np.zeros_like(dtheta, dtype=bool)
+    beside[:-1] |= flips
+    beside[1:] |= flips
+    reversing = np.where(beside, coulomb * side, 0.0)
+    return GridData(
+        grid,
+        coeff.a,
+        coeff.b,
+        coeff.c,
+        dtheta,
+        ddtheta,
+        d if np.any(d) else None,
+        reversing=reversing if np.any(reversing) else None,
+    )
 
 
 def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | None:

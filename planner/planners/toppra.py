@@ -72,11 +72,20 @@ def solve_piece(
     (toppra's seidel LPs, solved exactly) and the greedy forward pass.
     """
     data = grid_data(actuator_path, grid)
+    if limits.torque_speed is None:
+        return _solve_rows(actuator_path, data, limits, x0, x1)
+    # the envelope's rows are tangents of sqrt(x) at ``data.tangent``: first at the speeds of
+    # the relaxation that keeps only its stall torque (and its top speed, in the velocity
+    # limit), which allows at least what the envelope does; then at each solve's own speeds,
+    # which the next therefore admits: each solve is feasible, and the next at least as fast
+    relaxed = replace(limits, torque=limits.stall_torque, torque_speed=None)
+    guide = _solve_rows(actuator_path, data, relaxed, x0, x1)
+    if guide is None:
+        return None
+    data = replace(data, tangent=guide.x)
     timing = _solve_rows(actuator_path, data, limits, x0, x1)
-    if limits.torque_speed is None or timing is None:
-        return timing
-    # the envelope's rows are tangents of sqrt(x) at ``data.tangent``: each solve is feasible,
-    # and the next, linearised at its speeds (which it therefore admits), at least as fast
+    if timing is None:
+        return None
     for _ in range(ENVELOPE_ROUNDS - 1):
         again = _solve_rows(actuator_path, replace(data, tangent=timing.x), limits, x0, x1)
         if again is None:

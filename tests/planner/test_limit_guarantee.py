@@ -55,6 +55,11 @@ SMALL_FUZZ += requests_for(seed=31, count=2, methods=("toppra", "socp", "ruckig"
 SMALL_FUZZ += requests_for(seed=43, count=1, methods=("toppra", "socp", "ruckig"), payloads=True)[
     :3
 ]
+# ... and with torque-speed envelopes, audited on the curve (``benchmarks.fuzz.envelopes``;
+# toppra's rides its envelope at this seed)
+SMALL_FUZZ += requests_for(seed=62, count=1, methods=("toppra", "socp", "ruckig"), envelopes=True)[
+    :3
+]
 
 
 @pytest.mark.parametrize(

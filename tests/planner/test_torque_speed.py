@@ -252,7 +252,7 @@ def test_toppra_s_relinearisations_only_shorten_the_plan(monkeypatch: pytest.Mon
         assert trajectory.verification is not None and trajectory.verification.ok
         durations.append(trajectory.duration)
     assert all(b <= a * (1.0 + 1e-9) for a, b in itertools.pairwise(durations))
-    assert durations[0] > durations[-1]  # the first tangent, at the top speed, costs time
+    assert durations[0] > durations[-1]  # the first tangent, at the relaxation's speeds, costs time
     assert durations[2] <= durations[-1] * (1.0 + 1e-3)  # the default rounds: near the fixed point
 
 
