@@ -130,6 +130,8 @@ def test_torque_rows_imply_the_limit_at_every_allowed_speed(
     true = row + data.d[point] * np.sqrt(x)
     within_rows = np.abs(row + offset[point]) <= bound[point]
     assert np.all(np.abs(true[within_rows]) <= 2.5 * (1 + 1e-12))
-    # the rows lose at most the viscous term's size at the fastest allowed speed
+    # the rows lose half the viscous term's size at the fastest allowed speed and, beside a
+    # reversal of the actuator (where its Coulomb term changes sign), that term's size
     width = np.abs(data.d[point]) * np.sqrt(data.max_x(limits)[point])
-    np.testing.assert_allclose(2.5 - bound[point], width / 2, rtol=1e-12, atol=1e-15)
+    reversal = 0.0 if data.reversing is None else np.abs(data.reversing[point])
+    np.testing.assert_allclose(2.5 - bound[point], width / 2 + reversal, rtol=1e-12, atol=1e-15)
