@@ -16,7 +16,7 @@ import numpy as np
 from planner.errors import Infeasible, SolverFailed
 from planner.problem import PlanProblem
 from planner.sampling import require_sample_count
-from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory, Verification
+from planner.trajectory import LIMIT_ROWS, LIMIT_TOLERANCE, Limits, Trajectory, Verification
 
 __all__ = [
     "MAX_TIGHTENINGS",
@@ -32,13 +32,15 @@ TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
 def tighten(factors: np.ndarray, check: Verification) -> None:
-    """Divide, in place, each limit's factor (4, 2) (rows torque, velocity, acceleration, jerk)
-    that ``check`` found exceeded by the measured ratio, times 1 + TIGHTEN_MARGIN."""
+    """Divide, in place, each limit's factor (5, 2) (rows LIMIT_ROWS: torque, velocity,
+    acceleration, jerk, torque-speed envelope) that ``check`` found exceeded by the measured
+    ratio, times 1 + TIGHTEN_MARGIN."""
     ratios = [
         check.max_torque_ratio,
         check.max_velocity_ratio,
         check.max_acceleration_ratio,
         check.max_jerk_ratio,
+        check.max_envelope_ratio,
     ]
     for row, ratio in enumerate(ratios):
         if ratio is None:
@@ -58,32 +60,32 @@ def solve_verified(
     """Solve, verify densely, and tighten-and-resolve until every limit holds.
 
     A discretised method imposes its limits at gridpoints only. ``solve`` is first called with
-    the problem's limits scaled by ``factors`` (4, 2) (default 1: a margin the caller predicted);
+    the problem's limits scaled by ``factors`` (5, 2) (default 1: a margin the caller predicted);
     where the verified trajectory still exceeds a limit, that limit's factor is divided by the
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
-    MAX_TIGHTENINGS rounds, ``fallback(last)`` (unless ``problem.fallback`` is "never") may give
-    a trajectory that is certainly within the limits (a uniformly slowed timing); it is verified
-    too and ``stats["fallback"]`` says so. A tightened problem that is Infeasible (the first,
-    with the problem's own limits, was not) raises SolverFailed, which a method's fallbacks
-    answer.
+    MAX_TIGHTENINGS rounds, or as soon as a tightened problem is Infeasible (the first, with the
+    problem's own limits, was not), ``fallback(last)`` (unless ``problem.fallback`` is "never")
+    may give a trajectory that is certainly within the limits (a uniformly slowed timing); it is
+    verified too and ``stats["fallback"]`` says so. Without one, SolverFailed, which a method's
+    fallbacks answer.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
-    factors = np.ones((4, 2)) if factors is None else np.array(factors, dtype=float)
+    factors = np.ones((len(LIMIT_ROWS), 2)) if factors is None else np.array(factors, dtype=float)
     trajectory: Trajectory | None = None
+    infeasible: Infeasible | None = None
+    solved = factors.copy()  # the scale of the last solve that had a solution
     for round_ in range(MAX_TIGHTENINGS + 1):
         problem.deadline.check(f"{method} planner")
         try:
             trajectory = solve(problem.limits.scaled(factors))
+            solved = factors.copy()
         except Infeasible as error:
             if round_ == 0:
                 raise
-            # the problem's own limits were met at gridpoints; only their tightening is not
-            raise SolverFailed(
-                f"{method} planner: no solution once the limits were tightened for what the "
-                f"dense check found between gridpoints ({error.message})",
-                field=error.field,
-                index=error.index,
-            ) from error
+            # the problem's own limits were met at gridpoints; only their tightening is not:
+            # the last solution, slowed down, may still answer
+            infeasible = error
+            break
         check = trajectory.verify(problem.limits)
         if check.ok:
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
@@ -97,10 +99,17 @@ def solve_verified(
         if check.ok:
             slowed.stats.update(
                 tightenings=MAX_TIGHTENINGS,
-                limit_scale=factors.tolist(),
+                limit_scale=solved.tolist(),  # a scale the method solves (socp's reference)
                 fallback="uniform_slowdown",
             )
             return replace(slowed, verification=check)
+    if infeasible is not None:
+        raise SolverFailed(
+            f"{method} planner: no solution once the limits were tightened for what the "
+            f"dense check found between gridpoints ({infeasible.message})",
+            field=infeasible.field,
+            index=infeasible.index,
+        ) from infeasible
     raise SolverFailed(
         f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
         f"{MAX_TIGHTENINGS} tightenings",
@@ -128,7 +137,7 @@ def sampled_within_limits(
     against the problem's own limits. The returned verification covers the samples; a sampling
     of more than ``max_samples`` is refused (InvalidInput naming ``sample_period``).
     """
-    factors = np.ones((4, 2))
+    factors = np.ones((len(LIMIT_ROWS), 2))
     for round_ in range(SAMPLE_TIGHTENINGS + 1):
         if max_samples is not None:
             require_sample_count(trajectory.duration, period, "the planned trajectory", max_samples)

@@ -28,6 +28,7 @@ from planner.model.kinematics import differential_kinematics
 from planner.path import ActuatorPath, PathPiece
 from planner.path_timing import PathTiming
 from planner.problem import PlanProblem
+from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.trajectory import Limits, MotionSequence, Trajectory
 
 __all__ = [
@@ -47,6 +48,9 @@ FloatArray = NDArray[np.float64]
 
 VISCOUS_SHARE = 0.5  # of the room under a torque limit that the viscous bound may take
 GRID_STEP = 0.02  # [rad] default path length per grid interval before refinement
+# [-] the envelope's tangent of sqrt(x) is taken at x0 >= this^2 times the fastest x (max_x):
+# at rest (x = 0) a tangent at 0 would be vertical
+TANGENT_FLOOR = 1e-3
 MIN_INTERVALS = 8  # grid intervals per path piece at the least
 
 
@@ -56,6 +60,10 @@ class GridData:
 
     ``tau = a u + b x + c + d sqrt(x)``, ``theta_dot = dtheta sqrt(x)``,
     ``theta_ddot = dtheta u + ddtheta x``; d is the drive's viscous friction (0 without).
+    ``tangent`` (N + 1,) [rad^2/s^2]: the x at which ``envelope_rows`` linearise sqrt(x)
+    (None: at the fastest x the velocity limits allow, ``max_x``). ``reversing`` (N + 1, 2)
+    [N m]: the drive's Coulomb term ``coulomb sign(theta')`` (in c) at the gridpoints beside a
+    reversal of theta', 0 elsewhere (None: no reversal, or no Coulomb friction).
     """
 
     grid: FloatArray
@@ -65,9 +73,53 @@ class GridData:
     dtheta: FloatArray
     ddtheta: FloatArray
     d: FloatArray | None = None  # None: no viscous term
+    tangent: FloatArray | None = None
+    reversing: FloatArray | None = None
     # with a payload range: the coefficients (a, b, c) (N + 1, 2 P) of P more sets of both
     # actuators' torques that keep a limit over the whole box (``ActuatorPath.box_coefficients``)
     box: PathTorqueCoefficients | None = None
+
+    def envelope_rows(
+        self, limits: Limits
+    ) -> tuple[NDArray[np.intp], FloatArray, FloatArray, FloatArray] | None:
+        """The torque-speed envelope as rows linear in (u, x), None without one:
+        ``|a[:, i] u + (b[:, i] + slope) x + c[:, i] + offset| <= bound``, with actuator i
+        of each row (R,) and offset, slope, bound (N + 1, R) [N m], [N m s^2/rad^2], [N m].
+
+        The envelope is ``|tau| + b_k |dtheta| sqrt(x) <= a_k`` per segment k
+        (``TorqueSpeed.lines``). sqrt is concave, so its tangent at x0 = ``tangent``,
+        ``sqrt(x0) / 2 + x / (2 sqrt(x0))``, lies above it: with it the row is linear and
+        implies the exact one (exact at x = x0). Each row is kept as two symmetric rows, one
+        per sign of tau, whose other side the torque rows (``torque_rows``) already imply:
+        ``-B <= tau' + e x <= A'`` and ``-A' <= tau' - e x <= B``, tau' the torque with the
+        viscous term's midpoint and without a reversal's Coulomb term (both their sizes taken
+        off A', as the torque rows take them off the limit), B the torque rows' bound."""
+        if limits.torque_speed is None:
+            return None
+        offset, bound = self.torque_rows(limits)
+        torque = np.asarray(limits.torque, dtype=float)  # the torque rows' own margin: below
+        line_a, line_b = limits.torque_speed.lines()  # (K, 2)
+        max_x = self.max_x(limits)
+        fastest = np.where(np.isfinite(max_x), max_x, 1.0)
+        x0 = fastest if self.tangent is None else np.minimum(self.tangent, fastest)
+        s0 = np.sqrt(np.maximum(x0, TANGENT_FLOOR**2 * fastest))[:, None]  # (N + 1, 1)
+        speed = np.abs(self.dtheta)  # (N + 1, 2): |theta_dot| per unit of s_dot
+        acts, offsets, slopes, bounds = [], [], [], []
+        for k in range(len(line_a)):
+            e = line_b[k] * speed / (2.0 * s0)
+            room = line_a[k] - (torque - bound) - line_b[k] * speed * s0 / 2.0  # A'
+            middle, half = 0.5 * (room - bound), 0.5 * (room + bound)
+            for sign in (1.0, -1.0):
+                acts.append(np.arange(2))
+                offsets.append(offset - sign * middle)
+                slopes.append(sign * e)
+                bounds.append(half)
+        return (
+            np.concatenate(acts),
+            np.hstack(offsets),
+            np.hstack(slopes),
+            np.hstack(bounds),
+        )
 
     def torque_rows(self, limits: Limits) -> tuple[FloatArray, FloatArray]:
         """The torque limits as rows linear in (u, x): ``|a u + b x + c + offset| <= bound``,
@@ -78,14 +130,24 @@ class GridData:
         allowed at the gridpoint: the term lies in [0, d s_dot_max] (or [d s_dot_max, 0]),
         which the rows keep conservatively by centring on its midpoint (the offset) and
         shrinking the bound by half its width; at rest the bound keeps room for the static
-        torque (``max_x``). Exact (offset 0, bound the limit) without viscous friction.
+        torque (``max_x``).
+
+        Where an actuator reverses between two gridpoints (theta' changes sign), its Coulomb
+        term ``coulomb sign(theta')`` jumps by twice its size between them, and each
+        gridpoint's row sees only its own sign: there (``reversing``) the rows keep
+        ``|tau without it| + coulomb <= limit``, either sign. Exact (offset 0, bound the limit)
+        without viscous friction and reversals.
         """
         bound = np.broadcast_to(np.asarray(limits.torque, dtype=float), self.a.shape)
-        if self.d is None or not np.any(self.d):
-            return np.zeros_like(self.a), bound
-        with np.errstate(over="ignore", invalid="ignore"):
-            half = np.where(self.d == 0.0, 0.0, 0.5 * self.d * np.sqrt(self.max_x(limits))[:, None])
-        return half, bound - np.abs(half)
+        offset = np.zeros_like(self.a)
+        if self.d is not None and np.any(self.d):
+            with np.errstate(over="ignore", invalid="ignore"):
+                root = np.sqrt(self.max_x(limits))[:, None]
+                offset = np.where(self.d == 0.0, 0.0, 0.5 * self.d * root)
+            bound = bound - np.abs(offset)
+        if self.reversing is not None:
+            offset, bound = offset - self.reversing, bound - np.abs(self.reversing)
+        return offset, bound
 
     def box_rows(
         self, limits: Limits
@@ -108,12 +170,12 @@ class GridData:
         and the rest of the room left to accelerate from rest."""
         with np.errstate(divide="ignore", over="ignore"):  # theta' ~ 0: no bound (inf)
             bound = (np.asarray(limits.velocity) / np.abs(self.dtheta)) ** 2
-            if self.d is not None:
+            if self.d is not None:  # under the envelope's stall torque, where it is lower
                 static = np.abs(self.c)
                 if self.box is not None:  # the largest static torque over the box
                     sets = np.abs(self.box.c).reshape(len(self.c), -1, 2).max(axis=1)
                     static = np.maximum(static, sets)
-                room = VISCOUS_SHARE * (np.asarray(limits.torque) - static)
+                room = VISCOUS_SHARE * (np.asarray(limits.stall_torque) - static)
                 viscous = np.where(
                     (room > 0.0) & (self.d != 0.0), (room / np.abs(self.d)) ** 2, np.inf
                 )
@@ -139,9 +201,24 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
     coeff, dtheta, ddtheta, d = actuator_path.coefficients(grid)
-    viscous = d if np.any(d) else None
-    box = actuator_path.box_coefficients(grid)
-    return GridData(grid, coeff.a, coeff.b, coeff.c, dtheta, ddtheta, viscous, box)
+    coulomb = actuator_path.drive.as_arrays()[2]
+    side = np.sign(dtheta)
+    flips = side[1:] != side[:-1]  # (N, 2): theta' changes sign within the interval
+    beside = np.zeros_like(dtheta, dtype=bool)
+    beside[:-1] |= flips
+    beside[1:] |= flips
+    reversing = np.where(beside, coulomb * side, 0.0)
+    return GridData(
+        grid,
+        coeff.a,
+        coeff.b,
+        coeff.c,
+        dtheta,
+        ddtheta,
+        d if np.any(d) else None,
+        reversing=reversing if np.any(reversing) else None,
+        box=actuator_path.box_coefficients(grid),
+    )
 
 
 def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | None:
@@ -154,7 +231,7 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
     """
     if not problem.gravity:
         return None
-    tau_max = np.asarray(problem.limits.torque)
+    tau_max = np.asarray(problem.limits.stall_torque)
     worst: tuple[float, Infeasible] | None = None
     speeds = problem.boundary_speeds()
     for piece, apath, (x0, x1) in zip(
@@ -186,7 +263,7 @@ def static_torque_excess(problem: PlanProblem, rest_only: bool) -> Infeasible | 
         error = Infeasible(
             f"the static gravity torque of actuator {i + 1} {where} is {static[n, i]:.4g} N m, "
             f"above its {tau_max[i]:.4g} N m limit",
-            field="limits.torque",
+            field="limits.torque" if tau_max[i] == problem.limits.torque[i] else TORQUE_SPEED,
             index=i,
         )
         worst = (float(excess[n, i]), error)
@@ -263,6 +340,11 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
             ratio = float(np.max(np.abs(dynamic) / room))
             need = max(need, ratio**2 if np.any(viscous) else ratio)
             need = max(need, float(np.max(np.abs(sample.theta_dot) / limits.velocity)) ** 2)
+            if limits.torque_speed is not None:
+                slower = _envelope_slowdown(limits, static, dynamic, sample.theta_dot)
+                if slower is None:
+                    return None
+                need = max(need, slower**2)
             if limits.acceleration is not None:
                 need = max(need, float(np.max(np.abs(sample.theta_ddot) / limits.acceleration)))
         margin = SLOWDOWN_MARGIN
@@ -277,6 +359,23 @@ def slowed_uniformly(problem: PlanProblem) -> Callable[[Trajectory], Trajectory 
         return None
 
     return fallback
+
+
+def _envelope_slowdown(
+    limits: Limits, static: FloatArray, dynamic: FloatArray, theta_dot: FloatArray
+) -> float | None:
+    """The slow-down k that brings states (N, 2) within the torque-speed envelope, or None
+    where the static torque alone is outside it: slowed by k >= 1 the dynamic torque is at most
+    ``|dynamic| / k`` and the rate ``|theta_dot| / k``, so each line
+    ``|tau| + b |theta_dot| <= a`` holds once ``k >= (|dynamic| + b |theta_dot|) / (a -
+    |static|)``."""
+    assert limits.torque_speed is not None
+    a, b = limits.torque_speed.lines()  # (K, 2)
+    room = a[:, None, :] - np.abs(static)[None]
+    if np.any(room <= 0.0):
+        return None
+    need = (np.abs(dynamic)[None] + b[:, None, :] * np.abs(theta_dot)[None]) / room
+    return float(need.max())
 
 
 def static_torque(problem: PlanProblem, phi: FloatArray) -> FloatArray:

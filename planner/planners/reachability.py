@@ -79,10 +79,16 @@ def limit_rows(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Every limit of interval i as ``-limit <= alpha u + beta x_i + gamma <= limit``: arrays
     alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends), 4 more per set of a
-    payload box's torque rows (``GridData.box_rows``) and 4 more with acceleration. At the far
-    end x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
+    payload box's torque rows (``GridData.box_rows``), the torque-speed envelope's rows
+    (``GridData.envelope_rows``) and 4 more with acceleration. At the far end
+    x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
     offset, bound = data.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     a, b, c = data.a, data.b, data.c + offset
+    envelope = data.envelope_rows(limits)
+    if envelope is not None:  # (N + 1, R) each: the torque-speed envelope's tangent rows
+        act, e_offset, slope, e_bound = envelope
+        a, b = np.hstack([a, data.a[:, act]]), np.hstack([b, data.b[:, act] + slope])
+        c, bound = np.hstack([c, data.c[:, act] + e_offset]), np.hstack([bound, e_bound])
     box = data.box_rows(limits)  # a payload range's: more torque rows
     if box is not None:
         a, b, c, bound = (np.hstack([v, w]) for v, w in zip((a, b, c, bound), box, strict=True))

@@ -48,10 +48,16 @@ def test_the_issue_requests_are_planned_within_their_limits(request_body: dict[s
 SMALL_FUZZ = requests_for(seed=2026, count=3, methods=("toppra", "socp", "ruckig"))[:9] + (
     requests_for(seed=7, count=1, methods=("collocation",))
 )
-# ... and with drives and RMS limits (``benchmarks.fuzz.with_drive``)
+# ... and with drives and RMS limits (``benchmarks.fuzz.run.with_drive``)
 SMALL_FUZZ += requests_for(seed=31, count=2, methods=("toppra", "socp", "ruckig"), drives=True)[:6]
-# ... and with payload ranges, audited on points of the box (``benchmarks.fuzz.with_payload``)
+# ... and with payload ranges, audited on points of the box
+# (``benchmarks.fuzz.payloads.with_payload``)
 SMALL_FUZZ += requests_for(seed=43, count=1, methods=("toppra", "socp", "ruckig"), payloads=True)[
+    :3
+]
+# ... and with torque-speed envelopes, audited on the curve (``benchmarks.fuzz.envelopes``;
+# toppra's rides its envelope at this seed)
+SMALL_FUZZ += requests_for(seed=62, count=1, methods=("toppra", "socp", "ruckig"), envelopes=True)[
     :3
 ]
 
@@ -361,7 +367,7 @@ def test_the_fuzz_repeats_a_part_of_its_draw(tmp_path: Path) -> None:
 
 # a request with a skewed torque peak: a sample 0.28 ms from it reaches 1 + 1.2e-6 of the limit
 # where the dense check places peaks by one parabola per 2 ms segment (without its second
-# parabola about each vertex near a limit, planner.trajectory.PEAK_BAND)
+# parabola about each vertex near a limit, planner.segment_peaks.PEAK_BAND)
 SKEWED_PEAK = {
     "waypoints": [[-4.814, 8.498], [0.491, 11.494], [11.871, 3.312], [11.834, 9.503]],
     "model": "paper",
@@ -387,7 +393,7 @@ def test_samples_above_a_limit_the_dense_check_passed_are_solved_again(
 ) -> None:
     # without the peak search (no segment's parabola counts as near a limit) the dense check
     # passes the plan, its 1 ms samples do not: the limit is tightened by the samples' excess
-    monkeypatch.setattr("planner.trajectory.PEAK_BAND", -np.inf)
+    monkeypatch.setattr("planner.segment_peaks.PEAK_BAND", -np.inf)
     limits = SKEWED_PEAK["limits"]
     unsampled = _skewed_peak_plan()
     seen = unsampled.at(np.arange(0.0, unsampled.duration, 1e-3))

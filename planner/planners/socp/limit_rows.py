@@ -1,10 +1,11 @@
 """The cone program's limit rows: linear in (a, b), each with the size of its limit.
 
-Torque and, when set, acceleration, at both ends of each interval with the interval's a, as
-the ``toppra`` planner imposes them: ``sign (k_a a_i + k_b b_j + k_c) <= bound`` (times p for
-``peak_torque``); and the velocity as ``b_i <= max_x_i`` where the path moves an actuator.
-They are kept apart from the other rows (``_LimitRows``) because most have room to spare at the
-optimum: ``solve`` leaves out those with room at a reference timing, and checks them after.
+Torque, the torque-speed envelope's tangent rows and, when set, acceleration, at both ends of
+each interval with the interval's a, as the ``toppra`` planner imposes them:
+``sign (k_a a_i + k_b b_j + k_c) <= bound`` (times p for ``peak_torque``); and the velocity
+as ``b_i <= max_x_i`` where the path moves an actuator. They are kept apart from the other rows
+(``_LimitRows``) because most have room to spare at the optimum: ``solve`` leaves out those
+with room at a reference timing, and checks them after.
 """
 
 from __future__ import annotations
@@ -67,9 +68,11 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
     i = np.arange(big_n)
     offset, torque = gd.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     groups = [(gd.a, gd.b, gd.c + offset, torque, peak)]
+    limit_sizes = [np.asarray(limits.torque, dtype=float)]
     box = gd.box_rows(limits)  # a payload range's: more torque rows, as the torque's
     if box is not None:
         groups.append((*box, peak))
+        limit_sizes.append(np.tile(limit_sizes[0], box[0].shape[1] // 2))
     if limits.acceleration is not None:
         groups.append(
             (
@@ -80,28 +83,31 @@ def _limit_rows(lay: _Layout, gd: GridData, limits: Limits, peak: int | None) ->
                 None,
             )
         )
-    limit_sizes = [np.asarray(limits.torque, dtype=float)] * (2 if box is not None else 1)
-    if limits.acceleration is not None:
         limit_sizes.append(np.asarray(limits.acceleration, dtype=float))
+    envelope = gd.envelope_rows(limits)
+    if envelope is not None:  # the torque-speed envelope's tangent rows: not scaled by p
+        act, e_offset, slope, e_bound = envelope
+        groups.append((gd.a[:, act], gd.b[:, act] + slope, gd.c[:, act] + e_offset, e_bound, None))
+        limit_sizes.append(np.asarray(limits.torque, dtype=float)[act])
     found = []
     for (ka, kb, kc, bound, p), limit in zip(groups, limit_sizes, strict=True):
         for end in (0, 1):
             j = i + end
-            for r in range(ka.shape[1]):  # column r: actuator r % 2
+            for r in range(ka.shape[1]):
                 for sign in (1.0, -1.0):
                     cols = [lay.a, lay.b[j]]
                     vals = [sign * ka[j, r], sign * kb[j, r] * lay.wb[j]]
                     rhs = bound[j, r] - sign * kc[j, r]
                     if p is not None:  # sign tau <= p limit - (limit - bound): the same margin
                         cols.append(np.full(big_n, p))
-                        vals.append(np.full(big_n, -limit[r % 2]))
-                        rhs = -sign * kc[j, r] - (limit[r % 2] - bound[j, r])
+                        vals.append(np.full(big_n, -limit[r]))
+                        rhs = -sign * kc[j, r] - (limit[r] - bound[j, r])
                     found.append(
                         _LimitRows(
                             np.stack(cols, axis=1),
                             np.stack(vals, axis=1),
                             rhs,
-                            np.full(big_n, limit[r % 2]),
+                            np.full(big_n, limit[r]),
                         )
                     )
     max_x = gd.max_x(limits)
