@@ -12,6 +12,7 @@ that a path is one object whichever way it was built. Importing it costs nothing
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -45,19 +46,18 @@ class PiecewiseCubic:
         flat = t.reshape(-1)
         i = np.clip(np.searchsorted(self.x, flat, side="right") - 1, 0, len(self.x) - 2)
         h = (flat - self.x[i])[:, None]
-        c3, c2, c1, c0 = self.c[0, i], self.c[1, i], self.c[2, i], self.c[3, i]
-        if nu == 0:
-            value = ((c3 * h + c2) * h + c1) * h + c0
-        elif nu == 1:
-            value = (3.0 * c3 * h + 2.0 * c2) * h + c1
-        elif nu == 2:
-            value = 6.0 * c3 * h + 2.0 * c2
-        elif nu == 3:
-            value = 6.0 * c3
-        elif nu > 3:
-            value = np.zeros_like(c3)
-        else:
+        if nu < 0:
             raise ValueError(f"derivative order nu = {nu} must be >= 0")
+        # scipy's PPoly evaluation, term by term from the lowest power up with the power of h
+        # built by repeated products, so that values agree with scipy's to the last bit (a
+        # search over a path's values, ruckig's reference, can turn on one)
+        value = np.zeros((len(flat), self.c.shape[2]))
+        power = np.ones_like(h)
+        for k in range(nu, 4):  # the term of h^(k - nu), from c[3 - k] h^k
+            factor = float(math.prod(range(k, k - nu, -1)))
+            value = value + self.c[3 - k, i] * power * factor
+            if k < 3:
+                power = power * h
         return value.reshape(t.shape + self.c.shape[2:])
 
 
