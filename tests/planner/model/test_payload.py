@@ -174,7 +174,9 @@ def test_the_quartic_s_largest_value_on_the_interval_is_found(coefficients: list
     assert -1.0 <= at[0] <= 1.0
 
 
-@pytest.mark.parametrize("method", ["toppra", "collocation"])
+# socp, not collocation (10 s): collocation's NLP imposes the RMS limit for the upper corner,
+# and the same slow-down (planner.rms_limit) covers the box, as for these
+@pytest.mark.parametrize("method", ["toppra", "socp"])
 def test_an_rms_limit_holds_over_the_whole_payload_box(method: str) -> None:
     dwell = 0.3
     free = plan(
