@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.path import PathPiece
+from planner.unique import unique
 
 __all__ = ["PathTiming"]
 
@@ -58,7 +59,7 @@ class PathTiming:
             nearest,
         )
         same = np.abs(self.times[nearest] - passes) <= KNOT_SNAP * max(1.0, self.duration)
-        return np.union1d(self.times, passes[~same])
+        return unique(np.concatenate([self.times, passes[~same]]))
 
     def path_state(self, t: FloatArray, left: bool = False) -> tuple[FloatArray, ...]:
         """s [rad], s_dot [rad/s], s_ddot [rad/s^2] at times t (N,) [s]."""

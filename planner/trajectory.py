@@ -23,6 +23,7 @@ from planner.sampling import require_period, sample_times
 from planner.segment_peaks import evaluation_times, segment_peaks
 from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.torque_speed import TorqueSpeed
+from planner.unique import in_sorted, unique
 
 __all__ = [
     "LIMIT_ROWS",
@@ -163,7 +164,7 @@ class MotionSequence:
         return float(sum(m.duration for m in self.parts))
 
     def knots(self) -> FloatArray:
-        return np.unique(
+        return unique(
             np.concatenate([m.knots() + t0 for m, t0 in zip(self.parts, self.starts, strict=True)])
         )
 
@@ -178,7 +179,7 @@ class MotionSequence:
         index = np.searchsorted(starts, t, side="left" if left else "right")
         part = np.clip(index - 1, 0, len(self.parts) - 1)
         out = [np.empty((len(t), 2)) for _ in range(3)]
-        for k in np.unique(part):
+        for k in unique(part):
             mask = part == k
             values = self.parts[k].platform_state(t[mask] - starts[k], left)
             for o, v in zip(out, values, strict=True):
@@ -367,7 +368,7 @@ class Trajectory:
         times at most ``period`` apart: sorted, shape (M,), no gap above ``period``.
         ``knots``: the motion's, when the caller has them already."""
         knots = self.motion.knots() if knots is None else knots
-        knots = np.unique(np.concatenate([[0.0, self.duration], knots]))
+        knots = unique(np.concatenate([[0.0, self.duration], knots]))
         knots = knots[(knots >= 0.0) & (knots <= self.duration)]
         gaps = np.diff(knots)
         cuts = np.ceil(gaps / period * (1.0 - 1e-12)).astype(int)
@@ -376,7 +377,7 @@ class Trajectory:
             return knots
         gap = np.repeat(np.arange(len(gaps)), extra)
         k = np.arange(len(gap)) - np.repeat(np.cumsum(extra) - extra, extra) + 1  # 1 .. cuts - 1
-        return np.unique(np.concatenate([knots, knots[gap] + gaps[gap] * k / cuts[gap]]))
+        return unique(np.concatenate([knots, knots[gap] + gaps[gap] * k / cuts[gap]]))
 
     def check_times(
         self, period: float = VERIFY_PERIOD, include: ArrayLike | None = None
@@ -388,12 +389,12 @@ class Trajectory:
         segment's two ends and its midpoint, so no two evaluated times are more than ``period``
         apart (their ``evaluation_times``).
         """
-        knots = self.motion.knots()
+        knots = unique(self.motion.knots())
         t = self.dense_times(2.0 * period, knots)
         if include is not None:
             extra = np.clip(np.asarray(include, dtype=float).ravel(), 0.0, self.duration)
-            t = np.unique(np.concatenate([t, extra]))
-        return t, np.isin(t, knots)
+            t = unique(np.concatenate([t, extra]))
+        return t, in_sorted(t, knots)
 
     def verify(
         self,

@@ -179,7 +179,7 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 # asyncio and starlette's requests: no event loop, no route
 HEAVY = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "asyncio")
 HEAVY += ("starlette.requests", "casadi", "scipy.interpolate", "scipy.optimize", "scipy.linalg")
-HEAVY += ("scipy.special",)
+HEAVY += ("scipy.special", "numpy.ma")
 
 
 RUCKIG_LIMITS = {"acceleration": [3000, 3000], "jerk": [1e5, 1e5]}  # [deg/s^2], [deg/s^3]

@@ -46,6 +46,7 @@ from planner.trajectory import (
     Trajectory,
     Verification,
 )
+from planner.unique import unique
 
 __all__ = ["BRAKE_SCALE_RTOL", "BRAKE_SCALE_STEPS", "BRAKE_SHORTEST", "brake_first", "unheld"]
 
@@ -89,7 +90,7 @@ class _BrakedMotion(MotionSequence):
         t = np.asarray(t, dtype=float)
         part = np.clip(np.searchsorted(self.starts, t, side="left" if left else "right") - 1, 0, 1)
         out = np.empty((len(t), 2))
-        for k in np.unique(part):
+        for k in unique(part):
             mask = part == k
             part_k = self.parts[k]
             assert isinstance(part_k, JerkMotion)

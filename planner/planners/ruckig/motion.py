@@ -19,6 +19,7 @@ from planner.errors import InvalidInput, Unreachable
 from planner.model.kinematics import differential_kinematics, forward_kinematics, platform_rates
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.trajectory import Trajectory
+from planner.unique import unique
 
 __all__ = [
     "BRAKE_PHASES",
@@ -228,7 +229,7 @@ class ActuatorMotion:
         """The segment boundaries and every jerk switch of either actuator, shape (M,)."""
         switches = (self.starts[:, None, None] + self._phases[0]).ravel()
         times = np.concatenate([self.boundaries(), switches])
-        return np.unique(np.clip(times, 0.0, self._duration))
+        return unique(np.clip(times, 0.0, self._duration))
 
     def actuator_state(
         self, t: ArrayLike, left: bool = False

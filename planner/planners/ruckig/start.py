@@ -40,6 +40,7 @@ from planner.trajectory import (
     TrajectorySample,
     Verification,
 )
+from planner.unique import unique
 
 __all__ = [
     "BrakingVerification",
@@ -327,7 +328,7 @@ class Window:
     def knots(self) -> FloatArray:
         knots = self.motion.knots()
         inside = knots[(knots > self.t0) & (knots < self.t1)] - self.t0
-        return np.unique(np.concatenate([[0.0, self.duration], inside]))
+        return unique(np.concatenate([[0.0, self.duration], inside]))
 
     def _times(self, t: FloatArray) -> FloatArray:
         """The motion's times [s] of the window's t (N,), its end exactly t1 (a knot)."""

@@ -31,6 +31,7 @@ from planner.trajectory import (
     Trajectory,
     Verification,
 )
+from planner.unique import unique
 
 __all__ = [
     "BOUND_BAND",
@@ -189,7 +190,7 @@ def _largest_scale(
         near = np.flatnonzero(ratio <= np.min(ratio) * (1.0 + BOUND_BAND))
         before, after = near[near > 0], near[near < len(t) - 1]
         pairs = np.concatenate([t[before - 1] + t[before], t[after] + t[after + 1]])
-        extra = np.unique(0.5 * pairs)  # [s] midpoints beside the samples near the peak
+        extra = unique(0.5 * pairs)  # [s] midpoints beside the samples near the peak
         if extra.size:
             more = _torques(problem, trajectory, extra)
             t = np.concatenate([t, extra])
