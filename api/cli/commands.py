@@ -10,6 +10,10 @@
     spm-planner size REQUEST.json --candidates C.json
                                                candidate drives sized for a plan (the body of
                                                /v1/sizing): a table or its JSON
+    spm-planner replay REQUEST.json            the plan replayed in MuJoCo with its drive and
+                                               force range: tracking and saturation
+    spm-planner mjcf                           the mechanism's MuJoCo model (GET
+                                               /v1/mechanism/mjcf)
     spm-planner serve                          the service (what ``make serve`` runs)
     spm-planner bench paper|planners|perf      the benchmarks
 
@@ -21,8 +25,9 @@ answers is printed as it is (api.cli.remote). ``--mechanism`` and ``--working-mo
 members of the request on every command.
 
 Exit status: 0 success; 2 bad input (the service's 422 invalid-input or unreachable, or a
-usage error); 3 the solver failed (infeasible, solver-failed, time limit); ``batch`` exits 1
-when any request failed, 130 when it was stopped (SIGINT, SIGTERM). Heavy imports (numpy, the
+usage error; ``replay`` without mujoco); 3 the solver failed (infeasible, solver-failed, time
+limit); ``batch`` exits 1 when any request failed, 130 when it was stopped (SIGINT, SIGTERM);
+``replay`` exits 4 when a step of the run saturated. Heavy imports (numpy, the
 planner) happen inside the commands, so that a solver process of ``batch`` pins its BLAS
 threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
@@ -51,21 +56,24 @@ from typing import TYPE_CHECKING, Any
 
 import click
 
+from api.cli.mjcf import mjcf
 from api.cli.options import (
     WORKING_MODES,
     emit,
     fail,
     mechanism_option,
+    plan_request_options,
     url_option,
     working_mode_option,
 )
+from api.cli.replay import replay
 from api.cli.request import (
     RequestFailed,
-    build_request,
     members_of,
     output_for,
     outputs,
     pair,
+    plan_body,
     plan_job,
     problem,
     validate,
@@ -110,50 +118,7 @@ def cli() -> None:
     help="the format, whatever the suffix (default: from -o, else json; joint_trajectory: "
     "the JSON of format joint_trajectory)",
 )
-@click.option(
-    "--waypoints",
-    type=click.Path(exists=True, dir_okay=False, path_type=Path),
-    help="CSV of waypoints phi_y,phi_x (one per line; a header is skipped)",
-)
-@click.option("--deg", is_flag=True, help="angles in deg (angle_unit deg)")
-@click.option("--method", help="toppra, socp, collocation or ruckig")
-@click.option("--objective", help="time, time_effort, peak_torque or effort")
-@click.option("--torque", help="torque limits [N m] of actuators 1,2, e.g. 2.5,2.5")
-@click.option("--velocity", help="velocity limits [angle_unit/s] of actuators 1,2, e.g. 2,2")
-@click.option("--acceleration", help="acceleration limits [angle_unit/s^2], e.g. 50,50")
-@click.option("--rms-torque", help="RMS torque limits [N m] over the duty cycle, e.g. 1.2,1.2")
-@click.option("--dwell", type=float, help="[s] rest at the end pose in the duty cycle (duty)")
-@click.option(
-    "--torque-speed",
-    help="torque-speed envelope (limits.torque_speed) as JSON, [[speed, torque], ...] or a "
-    "pair of such curves, e.g. '[[0,6],[1.5,6],[3,2]]'; speed in the angle unit per s",
-)
-@click.option("--duration", type=float, help="[s] for the objectives that take one")
-@click.option("--sample-period", type=float, help="[s] of the returned samples")
-@click.option("--path", "path_kind", type=click.Choice(["spline", "linear"]), help="path type")
-@click.option("--model", type=click.Choice(["rigid_body", "paper"]), help="dynamics model")
-@click.option(
-    "--start-position", help="start at these actuator angles [angle_unit] (a moving robot's)"
-)
-@click.option("--start-velocity", help="the start's actuator rates [angle_unit/s], e.g. 0.5,-1")
-@click.option("--start-acceleration", help="the start's actuator accelerations [angle_unit/s^2]")
-@click.option(
-    "--fallback",
-    type=click.Choice(["allow", "never"]),
-    help="never: the method's error instead of another method's plan",
-)
-@click.option(
-    "--end-on-grid",
-    is_flag=True,
-    help="slow the plan down to a whole number of sample periods: the last sample on the grid",
-)
-@click.option(
-    "--drive",
-    help="the drive's terms, SI: JSON text or a JSON file, e.g. '{\"inertia\": 1e-3, "
-    '"viscous": [0.01, 0.02], "coulomb": 0.05}\' (kg m^2, N m s/rad, N m)',
-)
-@mechanism_option
-@working_mode_option
+@plan_request_options
 @url_option
 def plan(
     request: Path | None,
@@ -171,12 +136,9 @@ def plan(
       spm-planner plan --waypoints path.csv --deg --torque 2.5,2.5 --velocity 114.6,114.6
       spm-planner plan request.json --url http://127.0.0.1:8000 -o plan.json
     """
-    flags["path"] = flags.pop("path_kind")
-    flags["mechanism"] = members_of(flags["mechanism"], "--mechanism")
-    flags["drive"] = members_of(flags["drive"], "--drive")
     if fmt == "joint_trajectory":
         flags["format"], fmt = "joint_trajectory", "json"
-    raw = build_request(request, flags, waypoints)
+    raw = plan_body(request, flags, waypoints)
     wanted = output_for(output, fmt)
     try:
         if url is not None:
@@ -561,6 +523,8 @@ def _find_benchmarks() -> None:
 
 
 cli.add_command(size)  # api.cli.sizing
+cli.add_command(replay)  # api.cli.replay
+cli.add_command(mjcf)  # api.cli.mjcf
 
 
 def main() -> None:

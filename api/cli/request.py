@@ -6,7 +6,9 @@ python mode, locations under ``body``); ``plan_job`` converts a plan request wit
 ``api.plan.request.plan_job``; every refusal is rendered by the service's own problem handlers
 (``api.problems``) into a ``RequestFailed`` carrying the service's status and bytes, and the
 exit status: EXIT_INVALID for invalid input, EXIT_SOLVER for a plan the solver could not make.
-``build_request`` applies the ``plan`` command's convenience flags to a request body.
+``build_request`` applies the ``plan`` command's convenience flags to a request body, and
+``plan_body`` the flags of ``api.cli.options.plan_request_options`` as ``plan`` and ``replay``
+take them.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ __all__ = [
     "EXIT_INTERRUPTED",
     "EXIT_INVALID",
     "EXIT_OK",
+    "EXIT_SATURATED",
     "EXIT_SOLVER",
     "EXIT_SOME_FAILED",
     "SUFFIX_OUTPUTS",
@@ -35,6 +38,7 @@ __all__ = [
     "output_for",
     "outputs",
     "pair",
+    "plan_body",
     "plan_job",
     "problem",
     "validate",
@@ -44,6 +48,7 @@ EXIT_OK = 0
 EXIT_SOME_FAILED = 1  # batch: at least one request failed (each is in the summary)
 EXIT_INVALID = 2  # the request is invalid or unreachable (also click's usage errors)
 EXIT_SOLVER = 3  # the solver failed: infeasible, solver-failed, time limit
+EXIT_SATURATED = 4  # replay: a step of the run commanded more torque than the actuator gives
 EXIT_INTERRUPTED = 130  # batch: stopped by SIGINT or SIGTERM (128 + SIGINT, as a shell says)
 SUFFIX_OUTPUTS: dict[str, str] = {".csv": "csv", ".png": "png", ".mcap": "mcap"}  # else JSON
 R = TypeVar("R")
@@ -269,3 +274,12 @@ def build_request(request: Path | None, flags: dict[str, Any], waypoints: Path |
             body.setdefault("start", {})[name] = value
     body.update(given)
     return json.dumps(body).encode()
+
+
+def plan_body(request: Path | None, flags: dict[str, Any], waypoints: Path | None) -> bytes:
+    """The body of a plan request from REQUEST and the flags of
+    ``api.cli.options.plan_request_options`` (``flags`` as click passes them; changed)."""
+    flags["path"] = flags.pop("path_kind")
+    flags["mechanism"] = members_of(flags["mechanism"], "--mechanism")
+    flags["drive"] = members_of(flags["drive"], "--drive")
+    return build_request(request, flags, waypoints)
