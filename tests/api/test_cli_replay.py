@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import json
 import math
+import re
+import shlex
 import sys
 from pathlib import Path
 from typing import Any
@@ -20,6 +22,8 @@ from api.cli import EXIT_INVALID, EXIT_SATURATED, cli
 from api.cli.replay import NO_MUJOCO
 from api.cli.request import plan_job
 
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SECTION = "## `replay`, `mjcf`"  # of docs/cli.md
 # A 3.6 deg ruckig move of 0.21 s with a drive (a 1e-4 kg m^2 rotor behind a 22:1 gearbox), SI
 REQUEST: dict[str, Any] = {
     "waypoints": np.radians([[2.0, -2.0], [-1.0, 1.0]]).tolist(),
@@ -180,3 +184,34 @@ def test_mjcf_refuses_what_the_route_refuses(client: TestClient) -> None:
     route = client.get("/v1/mechanism/mjcf", params={"torque": -1})
     assert route.status_code == 422
     assert json.loads(refused.stderr) == route.json()
+
+
+def cli_md_blocks() -> list[tuple[str, str]]:
+    """The (language, text) blocks of docs/cli.md's replay and mjcf section."""
+    page = (REPO_ROOT / "docs" / "cli.md").read_text()
+    section = page.split(SECTION, 1)[1].split("\n## ", 1)[0]
+    return re.findall(r"```(\w+)\n(.*?)```", section, flags=re.S)
+
+
+def test_cli_md_shows_what_replay_prints(monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("mujoco")
+    (sh, command), (text, printed) = cli_md_blocks()[:2]  # the command, then what it prints
+    assert (sh, text) == ("sh", "text")
+    monkeypatch.chdir(REPO_ROOT)
+    result = run(*shlex.split(command)[1:])
+    assert result.exit_code == 0, result.stderr
+    assert result.stdout == printed, "docs/cli.md shows another replay summary: paste its output"
+
+
+def test_cli_md_mjcf_and_curl_write_the_same_file(
+    client: TestClient, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    block = next(text for lang, text in cli_md_blocks() if lang == "sh" and "mjcf" in text)
+    mjcf_line, curl_line = block.splitlines()
+    monkeypatch.chdir(tmp_path)
+    result = run(*shlex.split(mjcf_line)[1:])
+    assert result.exit_code == 0, result.stderr
+    url = shlex.split(curl_line)[2]
+    route = client.get(url.removeprefix("http://127.0.0.1:8000"))
+    assert route.status_code == 200
+    assert (tmp_path / "spm_2dof.xml").read_bytes() == route.content
