@@ -24,7 +24,7 @@ from api.cli.request import plan_job
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 SECTION = "## `replay`, `mjcf`"  # of docs/cli.md
-# A 3.6 deg ruckig move of 0.21 s with a drive (a 1e-4 kg m^2 rotor behind a 22:1 gearbox), SI
+# A 4.2 deg ruckig move of 0.21 s with a drive (a 1e-4 kg m^2 rotor behind a 22:1 gearbox), SI
 REQUEST: dict[str, Any] = {
     "waypoints": np.radians([[2.0, -2.0], [-1.0, 1.0]]).tolist(),
     "method": "ruckig",
