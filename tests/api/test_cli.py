@@ -50,7 +50,7 @@ TIMING_STATS = ("solve_time",)  # wall-clock times: the only numbers that differ
 @pytest.fixture(scope="module")
 def service() -> Iterator[TestClient]:
     """One app (and its solver processes) for the whole module."""
-    with TestClient(create_app(Settings(workers=1))) as client:
+    with TestClient(create_app(Settings(workers=1, warm_up=False))) as client:
         yield client
 
 

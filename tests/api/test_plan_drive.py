@@ -41,7 +41,7 @@ DRIVE = Drive(inertia=(0.01, 0.01), viscous=(0.1, 0.2), coulomb=(0.05, 0.05))
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(workers=1))) as test_client:
+    with TestClient(create_app(Settings(workers=1, warm_up=False))) as test_client:
         yield test_client
 
 

@@ -31,7 +31,7 @@ RATE_TOL = 1e-6  # [rad/s]
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings())) as test_client:
+    with TestClient(create_app(Settings(warm_up=False))) as test_client:
         yield test_client
 
 

@@ -267,7 +267,7 @@ def test_unknown_route_and_method(client: TestClient) -> None:
 
 
 def small_client(limit: int) -> TestClient:
-    return TestClient(create_app(Settings(max_body_bytes=limit)))
+    return TestClient(create_app(Settings(max_body_bytes=limit, warm_up=False)))
 
 
 def test_body_over_the_declared_limit(client: TestClient) -> None:

@@ -36,7 +36,7 @@ FOREIGN = re.compile(r"(?:https?:|wss?:|ftp:)?//[A-Za-z0-9.-]+\.[A-Za-z]{2,}|url
 
 @pytest.fixture(scope="module")
 def client() -> Iterator[TestClient]:
-    with TestClient(create_app(Settings(workers=1))) as test_client:
+    with TestClient(create_app(Settings(workers=1, warm_up=False))) as test_client:
         yield test_client
 
 
