@@ -15,7 +15,7 @@ from click.testing import CliRunner
 
 from api.cli import cli
 from api.main import create_app
-from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
+from api.problems import TYPE_PREFIX
 from api.settings import Settings
 from planner.duty import Duty
 from planner.model.drive import Drive
@@ -24,6 +24,7 @@ from planner.planning import plan
 from planner.problem import PlanInput
 from planner.torque_speed import torque_speed
 from planner.trajectory import Limits
+from tests.helpers.problems import refused
 
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
@@ -43,15 +44,6 @@ DRIVE = Drive(inertia=(0.01, 0.01), viscous=(0.1, 0.2), coulomb=(0.05, 0.05))
 def client() -> Iterator[TestClient]:
     with TestClient(create_app(Settings(workers=1, warm_up=False))) as test_client:
         yield test_client
-
-
-def refused(response: Any, field: str, index: int | None) -> dict[str, Any]:
-    assert response.status_code == 422, response.text
-    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
-    problem: dict[str, Any] = response.json()
-    assert problem["type"] == TYPE_PREFIX + "invalid-input", problem
-    assert (problem["field"], problem["index"]) == (field, index), problem
-    return problem
 
 
 def test_a_drive_is_in_the_returned_torque(client: TestClient) -> None:

@@ -22,7 +22,7 @@ from api.main import create_app
 from api.plan.clients import ClientPlans
 from api.plan.pool import WorkerTimeout
 from api.plan.sizing import sized
-from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
+from api.problems import TYPE_PREFIX
 from api.settings import Settings
 from planner.duty import Duty
 from planner.errors import SolverTimeout
@@ -30,6 +30,7 @@ from planner.paper_motions import EQ29_WAYPOINTS
 from planner.problem import PlanInput
 from planner.sizing import MAX_CANDIDATES, RPM, Candidate, SizingResult, check_request, size
 from planner.trajectory import Limits
+from tests.helpers.problems import refused
 
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
@@ -64,15 +65,6 @@ def answered(client: TestClient) -> dict[str, Any]:
     assert response.status_code == 200, response.text
     body: dict[str, Any] = response.json()
     return body
-
-
-def refused(response: Any, field: str, index: int | None) -> dict[str, Any]:
-    assert response.status_code == 422, response.text
-    assert response.headers["content-type"] == PROBLEM_MEDIA_TYPE
-    problem: dict[str, Any] = response.json()
-    assert problem["type"] == TYPE_PREFIX + "invalid-input", problem
-    assert (problem["field"], problem["index"]) == (field, index), problem
-    return problem
 
 
 def test_the_route_answers_the_librarys_sizing(answered: dict[str, Any]) -> None:
