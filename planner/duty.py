@@ -284,13 +284,27 @@ def _joined(samples: list[TrajectorySample]) -> TrajectorySample:
 def duty_rms(trajectory: Trajectory, dwell: float = 0.0) -> DutyRms:
     """The RMS torque over the duty cycle (module docstring), the largest over the payload
     box, and where it is reached."""
+    if trajectory.payload is None or trajectory.payload.is_empty:
+        return DutyRms(_mechanism_rms(trajectory, dwell), None)
     rms, where = TorqueParts.of(trajectory).rms(np.ones(1), dwell)
-    boxed = trajectory.payload is not None and not trajectory.payload.is_empty
-    worst = None
-    if boxed:
-        pair = [{name: float(where[0, i, j]) for j, name in enumerate(RANGED)} for i in range(2)]
-        worst = (pair[0], pair[1])
-    return DutyRms(rms[0], worst)
+    pair = [{name: float(where[0, i, j]) for j, name in enumerate(RANGED)} for i in range(2)]
+    return DutyRms(rms[0], (pair[0], pair[1]))
+
+
+def _mechanism_rms(
+    trajectory: Trajectory, dwell: float, period: float = VERIFY_PERIOD
+) -> FloatArray:
+    """The RMS (2,) [N m] of one mechanism (no payload range): what ``TorqueParts`` gives at
+    k = 1, from the trajectory's own torques on the same Simpson nodes, without their split."""
+    t, _ = trajectory.check_times(period)
+    h = np.diff(t)
+    right = trajectory.at(np.concatenate([t[:-1], 0.5 * (t[:-1] + t[1:])]))
+    left = trajectory.at(t[1:], left=True)
+    weights = np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
+    squares = weights @ np.concatenate([right.torque, left.torque]) ** 2
+    held = holding_torque(trajectory)
+    rms: FloatArray = np.sqrt((squares + dwell * held**2) / (trajectory.duration + dwell))
+    return rms
 
 
 def rms_torque(trajectory: Trajectory, dwell: float = 0.0) -> FloatArray:

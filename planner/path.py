@@ -10,7 +10,7 @@ at every interior waypoint, so a linear path is planned as one smooth piece per 
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
@@ -29,6 +29,7 @@ from planner.model.kinematics import (
 )
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 from planner.model.payload import PayloadRange, hull_values
+from planner.point_memo import PointMemo
 from planner.spline import PiecewiseCubic, cubic_spline
 
 __all__ = [
@@ -413,7 +414,9 @@ def _check_inside_workspace(path: Path, mech: Mechanism, mode: WorkingMode) -> N
 class ActuatorPath:
     """A path piece seen from the actuators: what the path planners need on a grid.
 
-    Every method takes s (N,) [rad] and returns arrays of shape (N, 2).
+    Every method takes s (N,) [rad] and returns arrays of shape (N, 2). ``coefficients`` and
+    ``box_coefficients`` compute each point once (``planner.point_memo``): the path methods ask
+    for them on many grids that share most points.
     """
 
     piece: PathPiece
@@ -423,6 +426,8 @@ class ActuatorPath:
     gravity: bool = True
     drive: Drive = NO_DRIVE
     payload: PayloadRange | None = None  # ranges of the mechanism's, whose upper corner is mech
+    _coefficients: PointMemo = field(default_factory=PointMemo, compare=False, repr=False)
+    _box: PointMemo = field(default_factory=PointMemo, compare=False, repr=False)
 
     def actuators(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """theta(s) [rad], theta'(s) [-], theta''(s) [1/rad]."""
@@ -446,6 +451,12 @@ class ActuatorPath:
         friction ``coulomb sign(theta')`` to C (the sign of theta_dot on a forward path), its
         viscous friction ``viscous theta' s_dot``, which is D.
         """
+        rows = self._coefficients(s, self._coefficient_rows)  # (N, 12)
+        a, b, c, dtheta, ddtheta, d = (rows[:, k : k + 2] for k in range(0, 12, 2))
+        return PathTorqueCoefficients(a=a, b=b, c=c), dtheta, ddtheta, d
+
+    def _coefficient_rows(self, s: FloatArray) -> FloatArray:
+        """``coefficients`` as one array (N, 12): A, B, C, theta', theta'', D."""
         phi, dphi, ddphi = self.piece.evaluate(s)
         state = differential_kinematics(phi, self.mech, self.mode, field="path")
         dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
@@ -459,7 +470,7 @@ class ActuatorPath:
                 b=coeff.b + inertia * ddtheta,
                 c=coeff.c + coulomb * np.sign(dtheta),
             )
-        return coeff, dtheta, ddtheta, viscous * dtheta
+        return np.hstack([coeff.a, coeff.b, coeff.c, dtheta, ddtheta, viscous * dtheta])
 
     def box_coefficients(self, s: FloatArray) -> PathTorqueCoefficients | None:
         """With a payload range, torque coefficients (N, 2 P) [N m], P sets of both actuators'
@@ -469,6 +480,13 @@ class ActuatorPath:
         """
         if self.payload is None or self.payload.is_empty:
             return None
+        rows = self._box(s, self._box_rows)  # (N, 3 (2 P))
+        a, b, c = np.split(rows, 3, axis=1)
+        return PathTorqueCoefficients(a=a, b=b, c=c)
+
+    def _box_rows(self, s: FloatArray) -> FloatArray:
+        """``box_coefficients`` as one array (N, 3 (2 P)): A, B, C."""
+        assert self.payload is not None
         phi, dphi, ddphi = self.piece.evaluate(s)
         state = differential_kinematics(phi, self.mech, self.mode, field="path")
         dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
@@ -482,4 +500,4 @@ class ActuatorPath:
             return np.stack([coeff.a, coeff.b, coeff.c]) + drive
 
         hull = np.concatenate(hull_values(stacked, self.mech, self.payload), axis=-1)
-        return PathTorqueCoefficients(a=hull[0], b=hull[1], c=hull[2])
+        return np.hstack([hull[0], hull[1], hull[2]])

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import KW_ONLY, MISSING, dataclass, field, fields, replace
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -309,13 +310,18 @@ class PlanProblem(PlanInput):
         return self.start_speed if self.platform is None else self.platform.speed
 
     def actuator_paths(self) -> list[ActuatorPath]:
-        """The model's view of each path piece."""
-        return [
+        """The model's view of each path piece, the same objects at every call (each keeps
+        the coefficients it computed: ``ActuatorPath``)."""
+        return list(self._actuator_paths)
+
+    @cached_property
+    def _actuator_paths(self) -> tuple[ActuatorPath, ...]:
+        return tuple(
             ActuatorPath(
                 piece, self.mech, self.mode, self.model, self.gravity, self.drive, self.payload
             )
             for piece in self.geometry.pieces
-        ]
+        )
 
     def boundary_speeds(self) -> list[tuple[float, float]]:
         """(start, end) squared path speed [rad^2/s^2] of each piece."""

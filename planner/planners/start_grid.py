@@ -64,17 +64,21 @@ def refined_grid(piece: PathPiece, step: float, refinement: StartRefinement) -> 
     return np.concatenate([*head, grid[last:]])
 
 
-def start_refinement(problem: PlanProblem, step: float = GRID_STEP) -> StartRefinement:
+def start_refinement(
+    problem: PlanProblem, step: float = GRID_STEP, first: StartRefinement = StartRefinement()
+) -> StartRefinement:
     """The refinement near ``problem``'s start that the sets of its first piece's grid of
     ``step`` [rad] need to take the start's speed (module docstring); none for a start at rest.
     Each grid needs its own: a coarse grid can miss a narrow bend between its gridpoints and
-    take a start that a finer one cuts off."""
+    take a start that a finer one cuts off. The search begins at ``first``, the refinement a
+    coarser grid of the same plan needed (what the finer grid most likely needs too: one round
+    then checks it); the result is at least as fine as ``first``."""
     x0, x1 = problem.boundary_speeds()[0]
     if x0 == 0.0:
         return StartRefinement()
     piece, apath = problem.geometry.pieces[0], problem.actuator_paths()[0]
     aim = x0 * (1.0 + START_AIM)
-    refinement = StartRefinement()
+    refinement = first
     for round_ in range(START_REFINEMENTS + 1):
         grid = refined_grid(piece, step, refinement)
         data = grid_data(apath, grid)

@@ -186,13 +186,15 @@ def mean_interval(grids: list[FloatArray]) -> float:
 
 
 def grids_for_interval(
-    problem: PlanProblem, target: float
-) -> tuple[float, float, list[FloatArray]]:
+    problem: PlanProblem, target: float, coarser: StartRefinement = StartRefinement()
+) -> tuple[float, float, list[FloatArray], StartRefinement]:
     """The largest nominal step [rad] whose grids' mean interval is at most ``target`` [rad],
     that mean interval, and the grids, refined near a moving start (``grids_of``,
     ``start_refinement``). Waypoints are gridpoints and short pieces keep MIN_INTERVALS, so the
     mean interval is below the nominal step; a few rescalings find it. The mean interval is the
-    uniform grids': the refinement near a start stays, so the duration converges with the rest."""
+    uniform grids': the refinement near a start stays, so the duration converges with the rest.
+    The refinement's search starts from ``coarser``, a coarser grid's (``start_refinement``),
+    and is returned too."""
     step = target
     grids = grids_of(problem, step)
     for _ in range(GRID_SEARCH_ROUNDS):
@@ -201,7 +203,8 @@ def grids_for_interval(
             break
         step *= target / mean
         grids = grids_of(problem, step)
-    return step, mean_interval(grids), grids_of(problem, step, start_refinement(problem, step))
+    start = start_refinement(problem, step, coarser)
+    return step, mean_interval(grids), grids_of(problem, step, start), start
 
 
 def between_gridpoint_excess(problem: PlanProblem, timings: list[PathTiming]) -> FloatArray:
@@ -335,11 +338,12 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
     levels: list[tuple[float, float]] = []  # (mean interval [rad], duration [s])
     timings: list[PathTiming] = []
     coarse = GRID_STEP
+    start = StartRefinement()  # near a moving start, the last grid's (start_grid)
     for target in (GRID_STEP, GRID_STEP / 2):
         deadline.check("toppra's coarse grids")
         # the second level halves the mean interval, whatever short pieces do to the step
         target = min(target, 0.5 * coarse) if levels else target
-        _, coarse, grids = grids_for_interval(problem, target)
+        _, coarse, grids, start = grids_for_interval(problem, target, start)
         timings = solve_on_grids(problem, grids, problem.limits)
         levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
@@ -348,7 +352,7 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
-        step, interval, grids = grids_for_interval(problem, target)
+        step, interval, grids, start = grids_for_interval(problem, target, start)
         predicted = excess * (interval / coarse) ** 2
         factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
 

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from planner import Infeasible, InvalidInput
-from planner.duty import Duty, holding_torque, rms_torque
+from planner.duty import Duty, TorqueParts, holding_torque, rms_torque
 from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import actuator_torque
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
@@ -79,6 +79,21 @@ def test_rms_is_exact_to_a_dense_quadrature(method: str, drive: Drive) -> None:
     # without a dwell: the plan's own RMS
     bare = np.sqrt(reference / trajectory.duration)
     np.testing.assert_allclose(rms_torque(trajectory), bare, rtol=RMS_RTOL)
+
+
+@pytest.mark.parametrize(
+    ("method", "drive"), [("toppra", NO_DRIVE), ("toppra", DRIVE), ("ruckig", DRIVE)]
+)
+@pytest.mark.parametrize("dwell", [0.0, DWELL])
+def test_one_mechanism_rms_is_the_split_torques_rms(
+    method: str, drive: Drive, dwell: float
+) -> None:
+    """Without a payload range the RMS comes from the trajectory's own torques: the same value
+    as the static, inertial and viscous split of TorqueParts (what a payload box and the RMS
+    limit's slow-down use) at k = 1."""
+    trajectory = planned(method, drive=drive)
+    split, _ = TorqueParts.of(trajectory).rms(np.ones(1), dwell)
+    np.testing.assert_allclose(rms_torque(trajectory, dwell), split[0], rtol=1e-12)
 
 
 @pytest.mark.parametrize("method", ["toppra", "socp", "ruckig"])
