@@ -12,7 +12,8 @@ So where the start's squared speed is outside the first set, the intervals that 
 finer: those from the start up to where the hardest braking the limits allow from that speed
 meets the controllable sets, or stops meeting the limits (``braking_reach``). They are halved
 until the first set takes the start START_AIM inside its boundary (room for the limits' later
-tightening between gridpoints), at most START_REFINEMENTS times. The result is a
+tightening between gridpoints), at most START_REFINEMENTS times, and no more once the gains of
+the last halvings say the rest cannot get there (``_out_of_reach``). The result is a
 ``StartRefinement`` (a stretch [0, reach] and its largest interval) of each grid the plan
 solves (``refined_grid``). A start still outside the finest
 sets is one the path cannot take (the planner says so, with the largest speed it can).
@@ -39,6 +40,11 @@ START_REFINEMENTS = 8  # halvings of the intervals near the start at the most (s
 # [-] relative: the start's squared speed is refined to lie this far inside the first set, room
 # for the limits' tightening for their rise between gridpoints (1e-5 to 1e-4)
 START_AIM = 1e-3
+# the search stops early where STALL_ROUNDS halvings in a row gained less each time and the
+# start lies more than STALL_FACTOR times the last gain beyond the first set (``_out_of_reach``:
+# a first-order convergence has about the last gain left; 4 allows a rate up to 0.8 a round)
+STALL_ROUNDS = 2
+STALL_FACTOR = 4.0
 
 
 @dataclass(frozen=True)
@@ -79,6 +85,7 @@ def start_refinement(
     piece, apath = problem.geometry.pieces[0], problem.actuator_paths()[0]
     aim = x0 * (1.0 + START_AIM)
     refinement = first
+    highs: list[float] = []  # the first set's upper bound [rad^2/s^2] after each round
     for round_ in range(START_REFINEMENTS + 1):
         grid = refined_grid(piece, step, refinement)
         data = grid_data(apath, grid)
@@ -86,12 +93,27 @@ def start_refinement(
         sets = controllable_sets(data, problem.limits, x1, rows)
         if sets is None or aim <= sets[0, 1] or round_ == START_REFINEMENTS:
             return refinement
+        highs.append(float(sets[0, 1]))
+        if _out_of_reach(highs, aim):
+            return refinement
         j = _braking_reach(2.0 * np.diff(grid), *rows, sets[:, 1], aim)
         head = float(np.diff(grid[: j + 1]).max())
         refinement = StartRefinement(
             max(refinement.reach, float(grid[j])), 0.5 * min(refinement.step, head)
         )
     return refinement
+
+
+def _out_of_reach(highs: list[float], aim: float) -> bool:
+    """Whether the halvings converge below ``aim``: the first set grows with each by about
+    half the last gain (TOPP-RA's sets are first order in the interval), so all further
+    halvings together add about the last gain; beyond STALL_FACTOR times it, after
+    STALL_ROUNDS rounds that each gained less than the one before, the start is out of reach."""
+    if len(highs) < STALL_ROUNDS + 1:
+        return False
+    gains = np.diff(highs[-(STALL_ROUNDS + 1) :])
+    shrinking = bool(np.all(gains >= 0.0) and np.all(gains[1:] <= gains[:-1]))
+    return shrinking and aim - highs[-1] > STALL_FACTOR * gains[-1]
 
 
 @compiled
