@@ -139,3 +139,38 @@ def test_a_start_of_another_assembly_is_refused(client: TestClient) -> None:
     )
     assert response.status_code == 422
     assert response.json()["field"] == "start.position"
+
+
+def test_a_start_acceleration_over_the_torque_limit_is_planned_braking_it(
+    client: TestClient,
+) -> None:
+    """ruckig from a state of its own plan whose acceleration of actuator 1 is scaled until
+    it needs 1.2 times the torque limit: a 200 leaving the start exactly, whose
+    stats.braking says why and for how long the torque is excused."""
+    from planner import Limits, PlanInput, plan
+    from tests.helpers.starts import torque_over_start
+
+    limits = {"torque": [2.5, 2.5], "velocity": [2.0, 2.0], "acceleration": [20.0, 20.0],
+              "jerk": [200.0, 200.0]}  # fmt: skip
+    source = plan(PlanInput(np.array(WAYPOINTS), Limits(**limits), method="ruckig"))
+    t, start = torque_over_start(source, 0, 1.0, 1.2, 2.5)
+    ahead = [w for w, wt in zip(WAYPOINTS, source.waypoint_times, strict=True) if wt > t]
+    measured = {"position": list(start.position), "velocity": list(start.velocity),
+                "acceleration": list(start.acceleration)}  # fmt: skip
+    body = planned(
+        client,
+        {"waypoints": ahead, "start": measured, "limits": limits, "method": "ruckig",
+         "sample_period": 0.002},
+    )  # fmt: skip
+    a = body["actuators"]
+    assert np.abs(np.subtract(a["position"][0], start.position)).max() <= POSITION_TOL
+    assert np.abs(np.subtract(a["velocity"][0], start.velocity)).max() <= RATE_TOL
+    assert np.abs(np.subtract(a["acceleration"][0], start.acceleration)).max() <= RATE_TOL
+    braking = body["stats"]["braking"]
+    assert "of actuator 1 needs 3 N m, above its 2.5 N m torque limit" in braking["reason"]
+    window = braking["torque_durations"][0]
+    assert window > 0.0 and braking["torque_durations"][1] == 0.0
+    assert body["verification"]["ok"]
+    after = np.asarray(body["time"]) >= window
+    assert np.all(np.abs(np.asarray(a["torque"])[after]) <= 2.5 * (1 + 1e-6))
+    assert abs(a["torque"][0][0]) == pytest.approx(3.0, rel=1e-6)

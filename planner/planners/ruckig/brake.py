@@ -11,7 +11,10 @@ largest s <= 1 (bisected, BRAKE_STEPS) whose braking holds the torque limits, de
 checked; the jerk limit stays (a lower one would carry a start's acceleration further). From
 rest at the braked pose the chain through the same targets is an ordinary plan from rest.
 An actuator whose start the limits cannot hold is above its velocity or acceleration limit
-while it brakes: the check excuses those there (``verify_excusing``), never torque or jerk.
+while it brakes: the check excuses those there (``verify_excusing``), never torque or jerk;
+one whose start acceleration needs more torque than its limit has its torque excused during
+the torque window (``torque_windows``: the time the accelerations need at the jerk limit to
+come down to the braking's acceleration limits), never after it.
 """
 
 from __future__ import annotations
@@ -40,7 +43,14 @@ from planner.errors import (
     Unreachable,
 )
 from planner.planners.ruckig.motion import ActuatorMotion, RuckigSegment
-from planner.planners.ruckig.start import MovingStart, combined, verify_excusing
+from planner.planners.ruckig.segment import KinematicLimits
+from planner.planners.ruckig.start import (
+    BrakingVerification,
+    MovingStart,
+    combined,
+    torque_windows,
+    verify_excusing,
+)
 from planner.planners.ruckig.torque import ruckig_trajectory
 from planner.problem import PlanProblem
 from planner.start import StartState
@@ -60,7 +70,8 @@ def brake_first(
 ) -> Trajectory:
     """The braking to rest (module docstring), then ``plan`` of the same targets from rest at
     the braked pose, as one verified trajectory with ``stats["braking"]`` (its ``duration``
-    [s], ``reason``, ``scale`` s and the ``pose`` [rad] it ends at). Infeasible naming
+    [s], each actuator's ``torque_durations`` [s] (``torque_windows``), ``reason``, ``scale``
+    s and the ``pose`` [rad] it ends at). Infeasible naming
     ``start.velocity`` where no braking holds the torque limits."""
     braking, scale = _braking(problem, moving)
     motion = braking.motion
@@ -74,8 +85,11 @@ def brake_first(
     times = np.concatenate([[0.0], braking.duration + after.waypoint_times[1:]])
     check = combined(braking.verification, after.verification or after.verify(problem.limits))
     stats = dict(after.stats)
+    own = braking.verification
+    torque = own.torque_brake if isinstance(own, BrakingVerification) else (0.0, 0.0)
     stats["braking"] = {
         "duration": braking.duration,
+        "torque_durations": list(torque),
         "reason": moving.reason or "no chain from the start holds the limits",
         "scale": scale,
         "pose": rest.geometry.waypoints[0].tolist(),
@@ -152,8 +166,12 @@ def _brake(
     motion = ActuatorMotion((RuckigSegment.from_ruckig(out),), problem.mech, problem.mode)
     trajectory = ruckig_trajectory(problem, motion)
     excused = tuple(trajectory.duration if e else 0.0 for e in moving.excused)
+    braked = KinematicLimits(moving.limits.velocity, acceleration, moving.limits.jerk)
+    torque = torque_windows(moving, braked)
+    if moving.torque_braking and not max(torque):
+        return None  # its acceleration not braked: the start's torque, over a limit, stays
     try:
-        check = verify_excusing(trajectory, problem.limits, (excused[0], excused[1]))
+        check = verify_excusing(trajectory, problem.limits, (excused[0], excused[1]), torque)
     except Unreachable:
         return None
     return replace(trajectory, verification=check)

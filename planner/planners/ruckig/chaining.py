@@ -36,7 +36,13 @@ from planner.planners.ruckig.segment import (
     kinematic_limits,
     plan_chain,
 )
-from planner.planners.ruckig.start import MovingStart, chain_planner, start_angles, start_rates
+from planner.planners.ruckig.start import (
+    BrakingVerification,
+    MovingStart,
+    chain_planner,
+    start_angles,
+    start_rates,
+)
 from planner.planners.ruckig.torque import (
     Planned,
     check_static_torque,
@@ -280,17 +286,21 @@ def _stop_duration_at(
 
 def _braking(moving: MovingStart, chosen: Planned) -> dict[str, Any] | None:
     """``stats["braking"]`` of a chain from a start the limits cannot hold: ruckig's brake
-    pre-trajectory in its first segment (``duration`` [s], the longer of the actuators',
-    ``durations`` [s] of each), why it brakes and the ``scale`` of the head's limits; None
-    where they hold it."""
+    pre-trajectory in its first segment (``duration`` [s], the longest of the actuators' brakes
+    and torque windows, ``durations`` [s] of each brake), the torque window of each actuator
+    (``torque_durations`` [s], 0 where its torque is not excused: ``torque_windows``), why it
+    brakes and the ``scale`` of the head's limits; None where they hold it."""
     if moving.reason is None:
         return None
     motion = chosen.trajectory.motion
     assert isinstance(motion, ActuatorMotion)
     brake = motion.segments[0].brake
+    check = chosen.trajectory.verification
+    torque = check.torque_brake if isinstance(check, BrakingVerification) else (0.0, 0.0)
     return {
-        "duration": max(brake),
+        "duration": max(*brake, *torque),
         "durations": list(brake),
+        "torque_durations": list(torque),
         "reason": moving.reason,
         "scale": _head_scale(chosen),
     }

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,7 +49,14 @@ from planner.planners.ruckig.segment import (
     StateBounds,
     arrivals,
 )
-from planner.planners.ruckig.start import MovingStart, combined, verify_from_start
+from planner.planners.ruckig.start import (
+    MovingStart,
+    Window,
+    braking_scale,
+    combined,
+    torque_windows,
+    verify_from_start,
+)
 from planner.planners.ruckig.torque import (
     Planned,
     ruckig_trajectory,
@@ -57,7 +65,7 @@ from planner.planners.ruckig.torque import (
     verify_chain,
 )
 from planner.problem import PlanProblem
-from planner.trajectory import Trajectory, Verification
+from planner.trajectory import JerkMotion, Trajectory, Verification
 
 __all__ = [
     "HEAD_FLOOR",
@@ -198,17 +206,26 @@ def _checked_head(
     dense check, or None where it fails (why, appended to ``failures``); and the bound on h
     its samples' torques give (``scale_bound``, as if it played slower: an estimate), None
     where there is none. A head whose bound is below h fails without the dense check."""
+    limits = moving.limits_at(h, paced)
+    window = max(torque_windows(moving, limits))
+    if moving.torque_braking and window == 0.0:
+        failures.append(
+            f"at head scale {h:.3g} the head does not brake the start's acceleration, whose "
+            "torque is over a limit"
+        )
+        return None, braking_scale(moving)
     try:
         head = _head(moving, chain, tail.cut, h, min(tail.scale, h), paced)
         if head is None:
             failures.append(f"at head scale {h:.3g} no admissible head")
             return None, None
-        played = ruckig_trajectory(problem, ActuatorMotion(head, problem.mech, problem.mode))
-        bound = scale_bound(problem, played, h, name)
+        motion = ActuatorMotion(head, problem.mech, problem.mode)
+        played = ruckig_trajectory(problem, motion)
+        bound = _bound_after(problem, played, window, h, name)
         if bound < h:
             failures.append(f"at head scale {h:.3g} its torques allow {bound:.3g}")
             return None, bound
-        check = verify_from_start(played, problem.limits, moving.excused)
+        check = verify_from_start(played, problem.limits, moving, limits)
     except (Unreachable, Infeasible, SolverFailed) as error:
         if isinstance(error, SolverTimeout):
             raise
@@ -219,6 +236,21 @@ def _checked_head(
         failures.append(f"at head scale {h:.3g} torque ratios ({ratio[0]:.4g}, {ratio[1]:.4g})")
         return None, None
     return (head, replace(played, verification=check)), bound
+
+
+def _bound_after(
+    problem: PlanProblem, played: Trajectory, window: float, h: float, name: str
+) -> float:
+    """``scale_bound`` of the head ``played`` at scale h on its torques after the torque
+    ``window`` [s] (those during it are the start's: no scale changes them); inf where the
+    window is the whole head."""
+    if window == 0.0:
+        return scale_bound(problem, played, h, name)
+    if window >= played.duration:
+        return math.inf
+    motion = cast(JerkMotion, played.motion)
+    after = replace(played, motion=Window(motion, window, played.duration), verification=None)
+    return scale_bound(problem, after, h, name)
 
 
 def _assembled(

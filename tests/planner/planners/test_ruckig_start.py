@@ -4,7 +4,9 @@ Starts are taken from valid ruckig plans at several times (the plan's own theta,
 theta_ddot there) and planned again to the waypoints still ahead, or to new ones: the first
 returned sample is the start, every limit holds (the plan's own dense check), the actuator
 velocity and acceleration are continuous; a start the limits cannot hold brakes first and
-says so; a start at rest gives the rest-to-rest plan; another mechanism than Table 1.
+says so; one whose acceleration needs more torque than its limit brakes that acceleration and
+holds the torque limit after its torque window; a start at rest gives the rest-to-rest plan;
+another mechanism than Table 1.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from planner.problem import PlanProblem
 from planner.start import StartState
 from planner.tightening import sampled_within_limits
 from planner.trajectory import LIMIT_TOLERANCE, VERIFY_PERIOD
+from tests.helpers.starts import start_torque, torque_over_start
 
 LIMITS = Limits(
     torque=(2.5, 2.5), velocity=(2.0, 2.0), acceleration=(20.0, 20.0), jerk=(200.0, 200.0)
@@ -249,17 +252,80 @@ def test_a_start_too_fast_to_stop_is_infeasible_naming_start_velocity() -> None:
     assert "slower start" in error.value.message
 
 
-@pytest.mark.parametrize(
-    ("velocity", "acceleration", "field"),
-    [((30.0, 0.0), (0.0, 0.0), "start.velocity"), ((1.0, 0.0), (80.0, 0.0), "start.acceleration")],
-)
-def test_a_start_over_the_torque_limits_itself_is_infeasible(
-    velocity: tuple[float, float], acceleration: tuple[float, float], field: str
-) -> None:
+def test_a_start_over_the_torque_limits_coasting_is_infeasible_naming_start_velocity() -> None:
+    """No plan changes the state it starts in: a start whose torque is over a limit even
+    without its acceleration is refused."""
     with pytest.raises(Infeasible) as error:
-        replanned(OTHER_TARGETS, OTHER_LIMITS, other_start(velocity, acceleration), OTHER)
-    assert error.value.field == field and error.value.index == 0
+        replanned(OTHER_TARGETS, OTHER_LIMITS, other_start((30.0, 0.0), (0.0, 0.0)), OTHER)
+    assert error.value.field == "start.velocity" and error.value.index == 0
     assert "the start state itself needs" in error.value.message
+
+
+TORQUE_OVER = 1.2  # the start's torque over the limit, relative (the test's starts)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0], ids=["positive", "negative"])
+@pytest.mark.parametrize("actuator", [0, 1])
+def test_a_start_acceleration_over_the_torque_limit_brakes_it_and_says_so(
+    actuator: int, sign: float
+) -> None:
+    """A state of a plan at its largest acceleration of one sign, that acceleration scaled
+    until its torque is TORQUE_OVER times the limit (coasting within): the plan leaves it
+    exactly, excuses that actuator's torque only during its torque window, where the torque
+    comes down to the limit, and holds every limit after it, the jerk limit everywhere."""
+    plan_before = source(SMALL, LIMITS)
+    t, start = torque_over_start(plan_before, actuator, sign, TORQUE_OVER, LIMITS.torque[0])
+    measured = start_torque(plan_before, start)
+    np.testing.assert_allclose(abs(measured[actuator]), TORQUE_OVER * 2.5, rtol=1e-9)
+    assert abs(start.acceleration[actuator]) < LIMITS.acceleration[actuator]  # a kinematic start
+    ahead = SMALL[int(np.searchsorted(plan_before.waypoint_times, t, side="right")) :]
+    trajectory = replanned(ahead, LIMITS, start)
+    assert_from_start(trajectory, start, ahead)  # first sample, own check ok, targets reached
+    braking = trajectory.stats["braking"]
+    n = actuator + 1
+    named = f"start.acceleration {start.acceleration[actuator]:.6g} rad/s^2 of actuator {n}"
+    assert named in braking["reason"]
+    assert "needs 3 N m, above its 2.5 N m torque limit" in braking["reason"]
+    window = braking["torque_durations"][actuator]
+    assert 0.0 < window <= braking["duration"] and braking["torque_durations"][1 - actuator] == 0
+    check = trajectory.verification
+    assert isinstance(check, BrakingVerification) and check.brake == (0.0, 0.0)
+    assert check.torque_brake == tuple(braking["torque_durations"])
+    # the window is the time the accelerations need at the jerk limit to reach the head's
+    # acceleration limits: the start's acceleration over them, over the jerk limit
+    head = braking["scale"] * LIMITS.acceleration[0]
+    over = np.max(np.abs(start.acceleration) - head) / LIMITS.jerk[0]
+    assert window == pytest.approx(over, rel=1e-12)
+    dense = trajectory.dense_times(VERIFY_PERIOD)
+    sample = trajectory.at(dense)
+    bound = 1.0 + LIMIT_TOLERANCE
+    limit = np.asarray(LIMITS.torque)
+    after = dense >= window
+    assert np.all(np.abs(sample.torque[after]) <= limit * bound)
+    inside = np.abs(sample.torque[~after, actuator])  # over the limit at first, then down
+    assert inside[0] == pytest.approx(TORQUE_OVER * 2.5, rel=1e-9)
+    assert np.all(np.diff(inside) <= 1e-12)
+    end = trajectory.at([window]).torque[0, actuator]
+    assert abs(end) <= limit[actuator] * bound
+    jerks = [trajectory.motion.actuator_jerk(dense, left) for left in (False, True)]
+    for jerk in jerks:
+        assert np.all(np.abs(jerk) <= np.asarray(LIMITS.jerk) * bound)
+    # honest: unexcused, the check sees the start's own torque
+    assert trajectory.verify(LIMITS).max_torque_ratio[actuator] >= TORQUE_OVER * (1 - 1e-9)
+
+
+def test_a_start_over_the_acceleration_and_the_torque_limit_brakes_for_both() -> None:
+    """Above its acceleration limit and needing more torque than its limit: the velocity and
+    acceleration excused during the brake, the torque during the torque window."""
+    start = other_start((1.0, 0.0), (80.0, 0.0))
+    trajectory = replanned(OTHER_TARGETS, OTHER_LIMITS, start, OTHER)
+    braking = trajectory.stats["braking"]
+    assert "start.acceleration of actuator 1 is 80 rad/s^2, above its limit" in braking["reason"]
+    assert "torque limit" in braking["reason"]
+    check = trajectory.verification
+    assert isinstance(check, BrakingVerification) and check.ok
+    assert check.brake[0] > 0.0 and check.torque_brake[0] > 0.0
+    assert check.torque_brake[0] == pytest.approx(braking["torque_durations"][0], rel=0)
 
 
 def test_a_moving_start_ends_at_rest_only() -> None:
@@ -328,3 +394,26 @@ def test_a_braking_segment_is_evaluated_exactly_as_ruckig_does() -> None:
         np.testing.assert_allclose(ours[order], theirs[:, order], rtol=0, atol=1e-12)
     copy = pickle.loads(pickle.dumps(trajectory))
     assert copy.motion.segments[0].brake == first.brake
+
+
+def test_braking_to_rest_first_from_a_start_acceleration_over_the_torque_limit() -> None:
+    """The fallback braking to rest excuses the torque only during its torque window too."""
+    from planner.planners.ruckig.brake import brake_first
+    from planner.planners.ruckig.segment import kinematic_limits
+    from planner.planners.ruckig.start import MovingStart
+
+    _, start = torque_over_start(source(SMALL, LIMITS), 0, 1.0, TORQUE_OVER, LIMITS.torque[0])
+    problem = PlanProblem.of(PlanInput(SMALL[1:], LIMITS, method="ruckig", start=start))
+    moving = MovingStart.of(problem, kinematic_limits(LIMITS))
+    assert moving is not None and moving.torque_excused == (True, False)
+    trajectory = brake_first(problem, moving, plan_ruckig)
+    window = trajectory.stats["braking"]["torque_durations"][0]
+    check = trajectory.verification
+    assert isinstance(check, BrakingVerification) and check.ok and window > 0.0
+    assert check.torque_brake == (window, 0.0)
+    dense = trajectory.dense_times(VERIFY_PERIOD)
+    torque = trajectory.at(dense[dense >= window]).torque
+    assert np.all(np.abs(torque) <= np.asarray(LIMITS.torque) * (1.0 + LIMIT_TOLERANCE))
+    np.testing.assert_allclose(
+        trajectory.at([0.0]).theta_ddot[0], start.acceleration, atol=RATE_TOL
+    )
