@@ -96,8 +96,10 @@ class Update:
     position_gap: float | None = None  # [rad] max |first sample - measured| of its plan
     velocity_gap: float | None = None  # [rad/s] the same for the rates
     violations: int = 0  # its plan's samples beyond a torque or velocity limit
-    # the measured state could not keep the velocity limit: beyond it already, or, under a jerk
-    # limit j, accelerating into it too fast to stop in time (|v + a |a| / (2 j)| > the limit)
+    # the measured state could not keep the limits: beyond the velocity limit already, or,
+    # under a jerk limit j, accelerating into it too fast to stop in time (|v + a |a| / (2 j)|
+    # > the limit), or its acceleration needing more torque than the limit (the plan says so:
+    # a torque window in its stats.braking.torque_durations)
     start_over_limit: bool = False
     fallback: bool = False  # its plan was a fallback (the plan body's fallback member)
     solve_time: float | None = None  # [s] its plan's stats.solve_time (the planner's own)
@@ -109,6 +111,13 @@ class Update:
     def declined(self) -> bool:
         """A refusal of the start (a path method's 422 naming start.velocity)."""
         return isinstance(self.status, int) and self.problem_field == DECLINED_FIELD
+
+
+def _torque_braked(plan: dict[str, Any]) -> bool:
+    """Whether ``plan`` (a plan body) excuses a start's torque: a torque window in its
+    ``stats.braking.torque_durations`` (docs/ruckig.md, "From a moving start")."""
+    braking = plan["stats"].get("braking") or {}
+    return any(w > 0.0 for w in braking.get("torque_durations") or ())
 
 
 @dataclass
@@ -231,7 +240,7 @@ class _Loop:
         torque = np.abs(np.asarray(act["torque"], dtype=float))
         beyond = (torque > self.torque_limit) | (np.abs(velocity) > self.velocity_limit)
         update.violations = int(beyond.any(axis=1).sum()) + (not plan["verification"]["ok"])
-        update.start_over_limit = self.over_limit(update)
+        update.start_over_limit = self.over_limit(update) or _torque_braked(plan)
         update.fallback = plan.get("fallback") is not None
         update.solve_time = plan["stats"].get("solve_time")
         if update.t < self.figure_until:

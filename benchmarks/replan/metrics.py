@@ -8,8 +8,9 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
 - ``limit_violations``: the plans' samples beyond a torque or velocity limit (relative
   SAMPLE_TOLERANCE), and plans whose own verification is not ok; ``_over_limit_starts``: those
   of plans asked from a measured state that could not keep the velocity limit (beyond it, or
-  under the jerk limit accelerating into it too fast to stop in time: ``Update``), which a plan
-  can only brake from; ``starts_over_limit`` counts such plans.
+  under the jerk limit accelerating into it too fast to stop in time) or whose acceleration
+  needs more torque than the limit (a torque window in the plan's braking stats: ``Update``),
+  which a plan can only brake from; ``starts_over_limit`` counts such plans.
 - ``executed_*``: the simulator's applied torques and measured rates against the limits, per
   servo step: the largest ratio and the steps beyond the limit; ``feedforward_torque_ratio_max``
   the same for the feedforward part alone (the plans' torques as executed).
