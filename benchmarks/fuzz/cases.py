@@ -215,6 +215,28 @@ REGRESSION_REQUESTS: list[dict[str, Any]] = [
 # Re-plans from moving starts (benchmarks.fuzz --starts) that each reach one guard of a start
 # from a valid plan; each comment says which.
 START_REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # toppra, 0.04 s in 22 samples from a fast start: the audit's trapezoid rule on the samples
+    # was 7% off the exact RMS where the torque switches between its limits within a period
+    # (the audit now allows the rule's own error, estimated on every other sample)
+    {
+        "waypoints": [[7.543, 2.32]],
+        "angle_unit": "deg",
+        "method": "toppra",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "spline",
+        "limits": {
+            "torque": [2.1977607603257767, 2.2652473411486995],
+            "velocity": [190.40097899243713, 190.40097899243713],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+        "start": {
+            "position": [68.63939924247242, 51.07891282427091],
+            "velocity": [-6.742011635764149, 33.32192467043432],
+            "acceleration": [162.0535720631345, -812.7327130689602],
+        },
+    },
     # toppra, linear path: the 0.02 rad grid's controllable set cut the start's speed off by
     # 0.6% (the grid near the start is refined until it takes it)
     {

@@ -397,14 +397,20 @@ def _rms_problems(request: PlanInput, s: Any, reported: Any, worst: dict[str, fl
     """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
     or off the largest RMS over the payload box's points (``box_points``) of the samples'
     torques (recomputed with the drive's terms; trapezoid rule, the end pose held over the
-    dwell) by more than RMS_AUDIT_TOL."""
+    dwell) by more than RMS_AUDIT_TOL plus the trapezoid rule's own error on these samples.
+
+    That error is estimated from the same rule on every other sample: a time-optimal plan's
+    torque switches between its limits within a sample period, where the rule is first order
+    and off by about the difference of the two (a 0.04 s plan in 22 samples: 7%)."""
     if reported is None:
         return ["stats.rms_torque is missing"]
     rms = np.asarray(reported, dtype=float)
     dwell = request.duty.dwell
     zero = np.zeros((1, 2))
     drive = request.drive.torque(s.theta_dot, s.theta_ddot)
-    sampled = np.zeros(2)
+    every = np.arange(len(s.time))
+    other = np.unique(np.append(every[::2], every[-1]))  # every other sample, both ends kept
+    sampled, coarse = np.zeros(2), np.zeros(2)
     for mech in box_points(request):
         tau = drive + actuator_torque(
             s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
@@ -412,10 +418,13 @@ def _rms_problems(request: PlanInput, s: Any, reported: Any, worst: dict[str, fl
         held = actuator_torque(
             s.phi[-1:], zero, zero, request.model, mech, request.mode, request.gravity
         )[0]
-        squares = np.sum(0.5 * np.diff(s.time)[:, None] * (tau[:-1] ** 2 + tau[1:] ** 2), axis=0)
-        sampled = np.maximum(sampled, np.sqrt((squares + held**2 * dwell) / (s.time[-1] + dwell)))
+        for keep, best in ((every, sampled), (other, coarse)):
+            t, squares = s.time[keep], tau[keep] ** 2
+            integral = np.sum(0.5 * np.diff(t)[:, None] * (squares[:-1] + squares[1:]), axis=0)
+            np.maximum(best, np.sqrt((integral + held**2 * dwell) / (t[-1] + dwell)), out=best)
     problems = []
-    if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > RMS_AUDIT_TOL):
+    allowed = RMS_AUDIT_TOL + np.abs(sampled - coarse) / rms
+    if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > allowed):
         problems.append(f"stats.rms_torque {rms.tolist()} against the samples' {sampled.tolist()}")
     bound = request.limits.rms_torque
     if bound is not None:
