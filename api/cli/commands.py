@@ -178,7 +178,7 @@ def _uncollected() -> Iterator[None]:
 def _interpreted_scans() -> Iterator[None]:
     """The scans' NO_JIT set for this plan (see the module's docstring), unless the environment
     sets it; the environment as it was afterwards, for processes started later."""
-    from planner.planners.reachability import NO_JIT
+    from planner.jit import NO_JIT
 
     if NO_JIT in os.environ or "numba" in sys.modules:
         yield

@@ -397,11 +397,9 @@ def _rms_problems(request: PlanInput, s: Any, reported: Any, worst: dict[str, fl
     """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
     or off the largest RMS over the payload box's points (``box_points``) of the samples'
     torques (recomputed with the drive's terms; trapezoid rule, the end pose held over the
-    dwell) by more than RMS_AUDIT_TOL plus the trapezoid rule's own error on these samples.
-
-    That error is estimated from the same rule on every other sample: a time-optimal plan's
-    torque switches between its limits within a sample period, where the rule is first order
-    and off by about the difference of the two (a 0.04 s plan in 22 samples: 7%)."""
+    dwell) by more than RMS_AUDIT_TOL plus the rule's own error, the difference from the rule
+    on every other sample (first order where the torque switches between its limits within a
+    period: a 0.04 s plan in 22 samples was 7% off)."""
     if reported is None:
         return ["stats.rms_torque is missing"]
     rms = np.asarray(reported, dtype=float)

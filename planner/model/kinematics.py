@@ -21,6 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InvalidInput, Unreachable
+from planner.jit import jit_enabled
+from planner.model.closure_kernel import closures
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
 
@@ -321,7 +323,10 @@ def inverse_kinematics(
 
     Raises Unreachable naming the first pose index and the closure without a real solution.
     """
-    return np.ascontiguousarray(_solve(as_poses(phi, field), mech, mode, field).theta.T)
+    phi = as_poses(phi, field)
+    if jit_enabled():
+        return _compiled_closures(phi, mech, mode, field, derivatives=False)[0]
+    return np.ascontiguousarray(_solve(phi, mech, mode, field).theta.T)
 
 
 def _solve(
@@ -330,8 +335,16 @@ def _solve(
     """The closures of validated poses phi (N, 2) (``_closures``), else Unreachable naming the
     first pose without a real root or beyond a forward-kinematic singularity."""
     terms = _closures(phi, mech, mode, second)
-    _check_ratio(terms.ratio.T, phi, field, "T{leg} . P{leg} = cos(alpha2)")
-    bad = ~(terms.margins > SINGULAR_RHO)
+    _check_closures(terms.ratio.T, terms.margins, phi, field)
+    return terms
+
+
+def _check_closures(ratio: FloatArray, margins: FloatArray, phi: FloatArray, field: str) -> None:
+    """Unreachable naming the first of poses phi (N, 2) whose closure has no real root (its
+    ``ratio`` (N, 2) beyond 1) or that lies beyond a forward-kinematic singularity (its
+    ``margins`` (N, 2), ``_Closures.margins``, not positive)."""
+    _check_ratio(ratio, phi, field, "T{leg} . P{leg} = cos(alpha2)")
+    bad = ~(margins > SINGULAR_RHO)
     if bad.any():
         i, leg = (int(k) for k in np.argwhere(bad)[0])
         raise Unreachable(
@@ -342,7 +355,27 @@ def _solve(
             field=field,
             index=i,
         )
-    return terms
+
+
+def _compiled_closures(
+    phi: FloatArray, mech: Mechanism, mode: WorkingMode, field: str, derivatives: bool = True
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """theta (N, 2), J (N, 2, 2) and H (N, 2, 2, 2) of validated poses phi (N, 2) by the
+    compiled loop (``planner.model.closure_kernel``), checked as ``_solve`` checks theta and,
+    for the ``derivatives``, as ``differential_kinematics`` checks its own."""
+    u, v, w = _leg_coefficients(mech)
+    theta, ratio, margins, f_theta, jac, hess = closures(
+        phi, u, v, w, float(np.cos(mech.alpha2)), _signs(mode), SINGULAR_RHO
+    )
+    _check_closures(ratio, margins, phi, field)
+    if derivatives:
+        _check_singular(f_theta, phi, field)
+    return theta, jac, hess
+
+
+@lru_cache(maxsize=8)
+def _signs(mode: WorkingMode) -> FloatArray:
+    return np.asarray(mode.signs, dtype=float)
 
 
 def forward_kinematics(
@@ -408,6 +441,9 @@ def differential_kinematics(
     / F_theta``, every partial being a dot product of T_i's and P_i's derivatives.
     """
     phi = as_poses(phi, field)
+    if jit_enabled():
+        theta, jac, hess = _compiled_closures(phi, mech, mode, field)
+        return KinematicState(theta=theta, jacobian=jac, hessian=hess)
     f = _solve(phi, mech, mode, field, second=True)
     f_tt = f.f_tt
     assert f_tt is not None and f.f_ty is not None and f.f_tx is not None

@@ -21,8 +21,9 @@ stays the reference of both passes in the tests and the floor of the benchmarks.
 Both scans run from one gridpoint to the next, so they cannot be vectorised; they are compiled
 with numba (``cache=True``: compiled once per machine, about 0.8 s, then loaded in
 milliseconds; the service's warm-up plan pays it at start). numba is imported at a scan's first
-call, not with this module (``compiled``): with numba's own switch ``NUMBA_DISABLE_JIT`` set
-(as a one-shot ``spm-planner plan`` sets it) the scans run as the Python they are written in,
+call, not with this module (``planner.jit.compiled``): with numba's own switch
+``NUMBA_DISABLE_JIT`` set (as a one-shot ``spm-planner plan`` sets it) the scans run as the
+Python they are written in,
 which is what numba's dispatcher would run then, without the half second of numba's import.
 Measured on the circle's final grid of 1153 points: the forward pass 2.2 ms as Python on lists
 against 0.02 ms compiled, the backward scan about 2.6 ms against 0.03 ms, the results bitwise
@@ -32,16 +33,12 @@ a toppra plan of the circle.
 
 from __future__ import annotations
 
-import functools
 import math
-import os
-import sys
-from collections.abc import Callable
-from typing import ParamSpec, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.jit import NO_JIT, compiled, jit_enabled
 from planner.planners.path_problem import GridData
 from planner.trajectory import Limits
 
@@ -68,10 +65,6 @@ CROSSING_TOL = 1e-7
 # which rounding can place slightly outside the exact set: from outside, a fine grid needs
 # decelerations beyond the limits to get back (a gap of dx needs du = dx / (2 delta)).
 SET_SHRINK = 1e-7
-NO_JIT = "NUMBA_DISABLE_JIT"  # numba's switch: set (not "0"), the scans run as Python
-
-P = ParamSpec("P")
-R = TypeVar("R")
 
 
 def limit_rows(
@@ -128,11 +121,14 @@ def stage_bounds(data: GridData, limits: Limits, rows: URows | None = None) -> F
     """
     _, beta, gamma, limit = limit_rows(data, limits)
     lo_p, q, up_p = rows or u_bound_rows(data, limits)
+    max_x = data.max_x(limits)[:-1]
+    if jit_enabled():  # the same bounds in one compiled loop (``_stage_scan``)
+        return _stage_scan(beta, gamma, limit, lo_p, q, up_p, max_x, NO_BOUND)
     free = (lo_p == -NO_BOUND) & (beta != 0.0)
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # beta ~ 0: no bound
         ends = np.stack([(-limit - gamma) / beta, (limit - gamma) / beta])  # (2, N, R)
     ends.sort(axis=0)
-    hi = np.minimum(data.max_x(limits)[:-1], np.where(free, ends[1], np.inf).min(axis=1))
+    hi = np.minimum(max_x, np.where(free, ends[1], np.inf).min(axis=1))
     lo = np.maximum(0.0, np.where(free, ends[0], -np.inf).max(axis=1))
     unmet = (lo_p == -NO_BOUND) & (beta == 0.0) & (np.abs(gamma) > limit)
     dq = q[:, None, :] - q[:, :, None]  # [i, l, m] = q_m - q_l
@@ -144,6 +140,47 @@ def stage_bounds(data: GridData, limits: Limits, rows: URows | None = None) -> F
     empty = unmet.any(axis=1) | ((dq == 0) & (dp < 0)).any(axis=(1, 2))
     hi[empty] = -np.inf
     return np.column_stack([lo, hi])
+
+
+@compiled
+def _stage_scan(
+    beta: FloatArray,
+    gamma: FloatArray,
+    limit: FloatArray,
+    lo_p: FloatArray,
+    q: FloatArray,
+    up_p: FloatArray,
+    max_x: FloatArray,
+    no_bound: float,
+) -> FloatArray:
+    """``stage_bounds``' arithmetic as one loop over the intervals and their rows (N, R),
+    compiled: the same divisions, so the same bounds, without the (N, R, R) arrays of the pairs
+    (where numpy's fixed cost per operation is most of a small grid's time)."""
+    n, rows = beta.shape
+    out = np.empty((n, 2))
+    for i in range(n):
+        lo, hi, empty = 0.0, max_x[i], False
+        for r in range(rows):
+            if lo_p[i, r] != -no_bound:
+                continue
+            if beta[i, r] != 0.0:  # a row bounding x alone
+                a = (-limit[i, r] - gamma[i, r]) / beta[i, r]
+                b = (limit[i, r] - gamma[i, r]) / beta[i, r]
+                lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+            elif abs(gamma[i, r]) > limit[i, r]:
+                empty = True
+        for low in range(rows):
+            for up in range(rows):
+                dq = q[i, up] - q[i, low]
+                dp = up_p[i, up] - lo_p[i, low]
+                if dq > 0.0:
+                    hi = min(hi, dp / dq)
+                elif dq < 0.0:
+                    lo = max(lo, dp / dq)
+                elif dp < 0.0:
+                    empty = True
+        out[i, 0], out[i, 1] = lo, -math.inf if empty else hi
+    return out
 
 
 def controllable_sets(
@@ -167,29 +204,6 @@ def controllable_sets(
         inv, two_delta * lo_p, two_delta * up_p, parallel, stage, float(x_end), SET_TOL
     )
     return sets if len(sets) else None
-
-
-def compiled(scan: Callable[P, R]) -> Callable[P, R]:
-    """``scan`` compiled by numba (``njit(cache=True)``) at its first call, or ``scan`` itself
-    when NO_JIT is set in the environment then and numba is not imported (numba, imported, obeys
-    its own reading of the switch). ``.py_func`` is the Python function, as on numba's
-    dispatcher."""
-    run: Callable[P, R] | None = None
-
-    @functools.wraps(scan)
-    def first_call(*args: P.args, **kwargs: P.kwargs) -> R:
-        nonlocal run
-        if run is None:
-            if "numba" not in sys.modules and os.environ.get(NO_JIT, "0").strip() not in ("", "0"):
-                run = scan
-            else:
-                from numba import njit
-
-                run = njit(cache=True)(scan)
-        return run(*args, **kwargs)
-
-    first_call.py_func = scan  # type: ignore[attr-defined]
-    return first_call
 
 
 @compiled

@@ -27,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.jit import compiled
 from planner.path import PathPiece
 from planner.planners.path_problem import GRID_STEP, grid_data, uniform_grid
-from planner.planners.reachability import compiled, controllable_sets, u_bound_rows
+from planner.planners.reachability import controllable_sets, u_bound_rows
 from planner.problem import PlanProblem
 
 __all__ = ["START_AIM", "StartRefinement", "refined_grid", "start_refinement"]

@@ -304,7 +304,7 @@ def test_a_start_acceleration_over_the_torque_limit_brakes_it_and_says_so(
     assert np.all(np.abs(sample.torque[after]) <= limit * bound)
     inside = np.abs(sample.torque[~after, actuator])  # over the limit at first, then down
     assert inside[0] == pytest.approx(TORQUE_OVER * 2.5, rel=1e-9)
-    assert np.all(np.diff(inside) <= 1e-12)
+    assert np.all(np.diff(inside) <= 1e-9)  # [N m]: rounding where two dense times nearly meet
     end = trajectory.at([window]).torque[0, actuator]
     assert abs(end) <= limit[actuator] * bound
     jerks = [trajectory.motion.actuator_jerk(dense, left) for left in (False, True)]
