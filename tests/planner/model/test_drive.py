@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from planner import InvalidInput
@@ -96,6 +96,8 @@ def test_path_coefficients_match_finite_differences_of_the_motion(
     accel, accel_bound = derivative(theta_dot, zero, step=1e-3)
     rate, accel = rate[..., 0], accel[..., 0]
     np.testing.assert_array_less(np.abs(rate - dtheta[0] * s_dot), rate_bound[..., 0] + 1e-9)
+    # at a reversal the Coulomb term's sign is that of a rate the differences cannot resolve
+    assume(bool(np.all(np.abs(dtheta[0] * s_dot) > 10.0 * rate_bound[..., 0] + 1e-9)))
     phi, dphi, ddphi = PIECE.evaluate(np.array([s0]))
     mechanism = actuator_torque(
         phi,
