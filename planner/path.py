@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -426,8 +426,13 @@ class ActuatorPath:
     gravity: bool = True
     drive: Drive = NO_DRIVE
     payload: PayloadRange | None = None  # ranges of the mechanism's, whose upper corner is mech
-    _coefficients: PointMemo = field(default_factory=PointMemo, compare=False, repr=False)
-    _box: PointMemo = field(default_factory=PointMemo, compare=False, repr=False)
+    _coefficients: PointMemo = field(
+        default_factory=PointMemo, init=False, compare=False, repr=False
+    )
+    _box: PointMemo = field(default_factory=PointMemo, init=False, compare=False, repr=False)
+    # what the path methods derive from a whole grid, by the grid's bytes
+    # (``planner.planners.path_problem.grid_data``): a grid solved again is not evaluated again
+    grids: dict[bytes, Any] = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def actuators(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """theta(s) [rad], theta'(s) [-], theta''(s) [1/rad]."""

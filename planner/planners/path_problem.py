@@ -12,7 +12,8 @@ the problem is solved again (``problem.solve_verified``).
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,6 +79,10 @@ class GridData:
     # with a payload range: the coefficients (a, b, c) (N + 1, 2 P) of P more sets of both
     # actuators' torques that keep a limit over the whole box (``ActuatorPath.box_coefficients``)
     box: PathTorqueCoefficients | None = None
+    # what ``planner.planners.reachability`` derives from these rows, by what it depends on
+    # (the limits, the end speed): computed once per grid and limits
+    # (not copied by ``dataclasses.replace``: a GridData with another tangent has other rows)
+    derived: dict[Any, Any] = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def envelope_rows(
         self, limits: Limits
@@ -199,7 +204,18 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
 
 
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
-    """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]."""
+    """Evaluate every coefficient at once on ``grid`` (N + 1,) [rad]; a grid of the path seen
+    before gets the same GridData (``ActuatorPath.grids``), and with it the rows and sets the
+    passes derived from it (``GridData.derived``)."""
+    key = np.asarray(grid, dtype=float).tobytes()
+    known = actuator_path.grids.get(key)
+    if known is None:
+        known = actuator_path.grids[key] = _grid_data(actuator_path, grid)
+    data: GridData = known
+    return data
+
+
+def _grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:
     coeff, dtheta, ddtheta, d = actuator_path.coefficients(grid)
     coulomb = actuator_path.drive.as_arrays()[2]
     side = np.sign(dtheta)

@@ -34,6 +34,8 @@ a toppra plan of the circle.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,6 +55,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+T = TypeVar("T")
 URows = tuple[FloatArray, FloatArray, FloatArray]  # lo_p, q, up_p of ``u_bound_rows``
 
 NO_BOUND = 1e300  # a row that does not bound u
@@ -101,7 +104,25 @@ def limit_rows(
 def u_bound_rows(data: GridData, limits: Limits) -> URows:
     """Every limit of interval i as bounds on u linear in x_i: ``lo_p - q x <= u <= up_p - q x``;
     arrays (N, R). A row that does not bound u (alpha ~ 0: it bounds x alone, ``stage_bounds``)
-    holds -/+NO_BOUND and q = 0. The passes take them as ``rows``, computed once per grid."""
+    holds -/+NO_BOUND and q = 0. The passes take them as ``rows``, computed once per grid and
+    limits (kept in ``data.derived``)."""
+    return _derived(data, ("rows", limits), lambda: _u_bound_rows(data, limits))
+
+
+def _derived(data: GridData, key: tuple[Any, ...], compute: Callable[[], T]) -> T:
+    """``compute()``, kept in ``data.derived`` under ``key`` (computed each time where the
+    key does not hash: limits with a torque-speed envelope's arrays)."""
+    try:
+        known = data.derived.get(key)
+    except TypeError:
+        return compute()
+    if known is None:
+        known = data.derived[key] = compute()
+    value: T = known
+    return value
+
+
+def _u_bound_rows(data: GridData, limits: Limits) -> URows:
     alpha, beta, gamma, limit = limit_rows(data, limits)
     bounding = np.abs(alpha) > 1e-12 * (np.abs(beta) + np.abs(gamma) + limit)
     safe = np.where(bounding, alpha, 1.0)
@@ -193,8 +214,21 @@ def controllable_sets(
     A = 2 delta p_r, its lower bound on u against K_hi gives ``c x <= K_hi - A_lo`` and its upper
     bound against K_lo gives ``c x >= K_lo - A_up``. A row with c ~ 0 (parallel to K's own
     bounds) bounds x_{i+1} alone, which K_{i+1} already respects; checked, not divided by.
+    Computed once per grid, limits and x_end (kept in ``data.derived``) where ``rows`` are
+    the limits' own (``u_bound_rows``).
     """
-    lo_p, q, up_p = rows = rows or u_bound_rows(data, limits)
+    own = u_bound_rows(data, limits)
+    if rows is not None and rows is not own:
+        return _controllable_sets(data, limits, x_end, rows)
+    return _derived(
+        data, ("sets", limits, x_end), lambda: _controllable_sets(data, limits, x_end, own)
+    )
+
+
+def _controllable_sets(
+    data: GridData, limits: Limits, x_end: float, rows: URows
+) -> FloatArray | None:
+    lo_p, q, up_p = rows
     two_delta = 2.0 * np.diff(data.grid)[:, None]
     c = 1.0 - two_delta * q
     parallel = np.abs(c) < PARALLEL
