@@ -45,9 +45,8 @@ the rest stays the same), a drive (reflected inertia, viscous and Coulomb fricti
 term at most half the room between the route's static torque and the torque limit) and, for
 half of them, a duty cycle's dwell and an RMS limit of DRIVE_RMS_ROOM times the route's static
 torque plus the Coulomb friction (what a slow-down tends to, so one exists). The audit then
-recomputes the torque with the drive's terms from the returned rates, and checks
-``stats.rms_torque`` against the RMS limit and against the RMS of the returned samples
-(trapezoid rule, to RMS_AUDIT_TOL: the samples are coarse).
+recomputes the torque with the drive's terms, and checks ``stats.rms_torque`` against the RMS
+limit and the samples' RMS (``benchmarks.fuzz.rms``: fine samples only).
 
 With ``--envelopes`` every drawn request gets a concave torque-speed envelope
 (``benchmarks.fuzz.envelopes``), and the audit checks the samples' torques against its curve.
@@ -84,7 +83,8 @@ from numpy.typing import NDArray
 
 from benchmarks.fuzz.cases import EDGE_REQUESTS
 from benchmarks.fuzz.envelopes import envelope_problems, with_envelope
-from benchmarks.fuzz.payloads import box_points, payload_problems, with_payload
+from benchmarks.fuzz.payloads import payload_problems, with_payload
+from benchmarks.fuzz.rms import rms_problems
 from planner.errors import PlannerError
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import forward_kinematics, inverse_kinematics, reachable
@@ -115,7 +115,6 @@ SAME_TORQUE_TOL = 1e-9  # [N m] returned torque vs recomputed from the returned 
 IK_TOL = 1e-9  # [rad] returned actuator angles vs IK of the returned orientations
 TIME_LIMIT = 60.0  # [s] of one plan (generous: the machine is shared)
 DRIVE_RMS_ROOM = (1.3, 3.0)  # an RMS limit is drawn between these times static + Coulomb
-RMS_AUDIT_TOL = 0.05  # relative: stats.rms_torque against the trapezoid rule on the samples
 START_SHARE = (0.05, 0.95)  # a start is the source plan's state at this share of its duration
 # The source plan's velocity limits, and its torque limits' room above the route's static
 # torque, are this share of the audited request's (module docstring)
@@ -328,7 +327,7 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
     )
     inertia, viscous, coulomb = job.input.drive.as_arrays()
     tau = tau + inertia * s.theta_ddot + viscous * s.theta_dot + coulomb * np.sign(s.theta_dot)
-    problems += _rms_problems(job.input, s, result.stats.get("rms_torque"), worst)
+    problems += rms_problems(job.input, s, result.stats.get("rms_torque"), worst, RATIO_TOL)
     problems += payload_problems(job.input, s, RATIO_TOL)
     found, envelope = envelope_problems(
         job.input, s.theta_dot, tau, result.verification.max_envelope_ratio, RATIO_TOL
@@ -391,46 +390,6 @@ def audit(request: dict[str, Any]) -> dict[str, Any]:
         "fallback": result.stats.get("fallback"),
         "tightenings": result.stats.get("tightenings"),
     }
-
-
-def _rms_problems(request: PlanInput, s: Any, reported: Any, worst: dict[str, float]) -> list[str]:
-    """What is wrong with ``stats.rms_torque`` (``reported``): missing, above the RMS limit,
-    or off the largest RMS over the payload box's points (``box_points``) of the samples'
-    torques (recomputed with the drive's terms; trapezoid rule, the end pose held over the
-    dwell) by more than RMS_AUDIT_TOL plus the rule's own error, the difference from the rule
-    on every other sample (first order where the torque switches between its limits within a
-    period: a 0.04 s plan in 22 samples was 7% off)."""
-    if reported is None:
-        return ["stats.rms_torque is missing"]
-    rms = np.asarray(reported, dtype=float)
-    dwell = request.duty.dwell
-    zero = np.zeros((1, 2))
-    drive = request.drive.torque(s.theta_dot, s.theta_ddot)
-    every = np.arange(len(s.time))
-    other = np.unique(np.append(every[::2], every[-1]))  # every other sample, both ends kept
-    sampled, coarse = np.zeros(2), np.zeros(2)
-    for mech in box_points(request):
-        tau = drive + actuator_torque(
-            s.phi, s.phi_dot, s.phi_ddot, request.model, mech, request.mode, request.gravity
-        )
-        held = actuator_torque(
-            s.phi[-1:], zero, zero, request.model, mech, request.mode, request.gravity
-        )[0]
-        for keep, best in ((every, sampled), (other, coarse)):
-            t, squares = s.time[keep], tau[keep] ** 2
-            integral = np.sum(0.5 * np.diff(t)[:, None] * (squares[:-1] + squares[1:]), axis=0)
-            np.maximum(best, np.sqrt((integral + held**2 * dwell) / (t[-1] + dwell)), out=best)
-    problems = []
-    allowed = RMS_AUDIT_TOL + np.abs(sampled - coarse) / rms
-    if len(s.time) > 20 and np.any(np.abs(sampled / rms - 1.0) > allowed):
-        problems.append(f"stats.rms_torque {rms.tolist()} against the samples' {sampled.tolist()}")
-    bound = request.limits.rms_torque
-    if bound is not None:
-        ratio = float((rms / np.asarray(bound)).max())
-        worst["rms_torque"] = ratio
-        if ratio > RATIO_TOL:
-            problems.append(f"the RMS torque reaches {ratio:.9g} x its limit")
-    return problems
 
 
 def requests_for(
