@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from planner.errors import SolverFailed
 from planner.path import PathPiece
 from planner.unique import unique
 
@@ -26,7 +27,8 @@ KNOT_SNAP = 1e-12  # [s] per s of duration: a waypoint passed this close to a gr
 class PathTiming:
     """A ``Motion``: ``piece`` timed by squared path speeds ``x`` [rad^2/s^2] at ``grid`` [rad].
 
-    grid: (N + 1,) increasing, from 0 to the piece's length; x: (N + 1,) >= 0.
+    grid: (N + 1,) increasing, from 0 to the piece's length; x: (N + 1,) >= 0, never 0 at
+    both ends of an interval (SolverFailed: such a motion stops there for good).
     """
 
     piece: PathPiece
@@ -40,6 +42,15 @@ class PathTiming:
         object.__setattr__(self, "x", x)
         speed = np.sqrt(x)
         ds = np.diff(self.grid)
+        stalled = speed[:-1] + speed[1:] <= 0.0
+        if stalled.any():  # a solver's speeds at 0 to its tolerance: never a motion
+            i = int(np.argmax(stalled))
+            raise SolverFailed(
+                f"the timing rests on path interval {i} ({self.grid[i]:.6g} to "
+                f"{self.grid[i + 1]:.6g} rad): both its ends have path speed 0, so the motion "
+                "never leaves it",
+                field="method",
+            )
         dt = 2.0 * ds / (speed[:-1] + speed[1:])
         object.__setattr__(self, "times", np.concatenate([[0.0], np.cumsum(dt)]))
         object.__setattr__(self, "accelerations", (x[1:] - x[:-1]) / (2.0 * ds))

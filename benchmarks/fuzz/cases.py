@@ -215,6 +215,29 @@ REGRESSION_REQUESTS: list[dict[str, Any]] = [
 # Re-plans from moving starts (benchmarks.fuzz --starts) that each reach one guard of a start
 # from a valid plan; each comment says which.
 START_REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # socp, linear path, a slow start braking hard: Clarabel's speeds were 0 (to its
+    # tolerance) at both ends of an interval, a timing of infinite duration that crashed the
+    # dense check (now SolverFailed in PathTiming, which the fallback answers)
+    {
+        "waypoints": [[5.021, 8.842], [3.685, 8.682]],
+        "angle_unit": "deg",
+        "method": "socp",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "linear",
+        "limits": {
+            "torque": [2.085123242071779, 2.024153393065135],
+            "velocity": [159.29465914186528, 159.29465914186528],
+            "acceleration": [1685.847391142963, 1685.847391142963],
+        },
+        "sample_period": 0.001,
+        "time_limit": 60.0,
+        "start": {
+            "position": [64.45375131724698, 38.56040220281307],
+            "velocity": [0.21297000645949335, -0.058587669619734176],
+            "acceleration": [-381.67414918005755, 104.99784992048738],
+        },
+    },
     # toppra, 0.04 s in 22 samples from a fast start: the audit's trapezoid rule on the samples
     # was 7% off the exact RMS where the torque switches between its limits within a period
     # (the audit now allows the rule's own error, estimated on every other sample)

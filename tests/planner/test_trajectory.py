@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planner import InvalidInput, actuator_torque
+from planner import InvalidInput, SolverFailed, actuator_torque
 from planner.model.mechanism import TABLE1
 from planner.paper_motions import EQ29_WAYPOINTS
 from planner.path import make_path
@@ -211,3 +211,17 @@ def test_a_sequence_takes_each_one_sided_value_from_the_part_on_that_side() -> N
                 np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-12)
         right, from_left = trajectory.at(t), trajectory.at(t, left=True)
         assert np.abs(right.phi_ddot - from_left.phi_ddot).max() > 1e-3
+
+
+@pytest.mark.parametrize("at", [0, 4, 9])
+def test_a_timing_at_rest_on_both_ends_of_an_interval_is_a_solver_failure(at: int) -> None:
+    """Speeds at 0 on both ends of an interval (a solver's, to its tolerance) would never leave
+    it: an infinite duration. PathTiming refuses it as SolverFailed naming the interval."""
+    piece = make_path(EQ29_WAYPOINTS, "linear").pieces[0]
+    grid = np.linspace(0.0, piece.length, 11)
+    x = np.full(11, 0.5)
+    x[at : at + 2] = [0.0, -1e-12]  # below 0 by rounding: 0
+    with pytest.raises(SolverFailed, match=f"interval {at} "):
+        PathTiming(piece, grid, x)
+    x[at + 1] = 1e-12
+    assert np.isfinite(PathTiming(piece, grid, x).duration)
