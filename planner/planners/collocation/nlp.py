@@ -18,7 +18,9 @@ serves every mechanism.
 Two Ipopt solvers are built per structure: the cold one, from an initial guess, and the warm
 one, for a tightening's re-solve from the previous primal-dual point (its options differ:
 ``options``); the warm one reuses the cold one's derivative functions, which are what building
-costs. A minimum-time structure has a third, built when first needed: the exact-Hessian
+costs. A minimum-time structure's constraint Jacobian is built by reverse-mode AD, block by
+block (``_reverse_jacobian``: half the instructions of CasADi's own choice, forward). A
+minimum-time structure has a third solver, built when first needed: the exact-Hessian
 ``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
 NLP_CACHE_SIZE structures are kept per process.
 """
@@ -46,7 +48,7 @@ from planner.planners.collocation.structure import (
     parameter_count,
 )
 
-__all__ = ["CLOSURE_MARGIN", "NLP_CACHE_SIZE", "clear_nlp_cache"]
+__all__ = ["CLOSURE_MARGIN", "JACOBIAN_BLOCK_ROWS", "NLP_CACHE_SIZE", "clear_nlp_cache"]
 
 FloatArray = NDArray[np.float64]
 
@@ -57,6 +59,10 @@ CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics re
 # torque with one (an exact Hessian of the jerk); eq. 30's 73 waypoints ~500 MB. The two of
 # the service's warm-up (``warmup``) take 260 MB; four more are kept for other structures.
 NLP_CACHE_SIZE = 6
+# Constraint rows whose Jacobian the reverse mode builds at a time (``_reverse_jacobian``):
+# the Jacobian's build 0.25-0.34 s for 4 waypoints, 0.9-1.2 s under jerk limits, with 5-35
+# rows a block (all at once: 1.4 and 6.5 s)
+JACOBIAN_BLOCK_ROWS = 20
 
 
 @dataclass(frozen=True)
@@ -82,6 +88,8 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
+    if structure.objective == "time":  # L-BFGS: the Jacobian is most of the evaluations' time
+        shared["jac_g"] = _reverse_jacobian(ca.Function("nlp", [x, params], [objective, g]))
     for warm in (False, True):
         stop = DeadlineStop(layout.size, g.shape[0], params.shape[0])
         options = {**_solver_options(structure.objective, warm, stop), **shared}
@@ -114,6 +122,24 @@ def _build(structure: _Structure, warm: bool = False) -> _Nlp:
     starts from a previous solution's multipliers (``_solve``)."""
     cold, hot = _solvers(structure)
     return hot if warm else cold
+
+
+def _reverse_jacobian(nlp: ca.Function) -> ca.Function:
+    """The constraint Jacobian of ``nlp`` ((x, p) -> (f, g)) by reverse-mode AD, expanded, as
+    nlpsol's ``jac_g`` ((x, p) -> (g, dg/dx)): half the instructions of the forward mode
+    CasADi's heuristic picks for these rows (4 waypoints: 151,409 against 271,818; under jerk
+    limits 426,625 against 880,489) and 2-3x faster an evaluation. Built JACOBIAN_BLOCK_ROWS
+    rows at a time (the same sparsity): CasADi's reverse sweep over all the rows at once takes
+    1.4 and 6.5 s to build, in blocks a structure builds 0.2-0.3 s longer than before."""
+    expanded = nlp.expand()
+    x, p = expanded.sx_in()
+    g = expanded.call([x, p])[1]
+    blocks = []
+    for start in range(0, g.shape[0], JACOBIAN_BLOCK_ROWS):
+        rows = g[start : min(start + JACOBIAN_BLOCK_ROWS, g.shape[0])]
+        block = ca.Function("rows", [x, p], [rows], ["x", "p"], ["g"], {"ad_weight": 1.0})
+        blocks.append(block.factory("rows_jac", ["x", "p"], ["jac:g:x"])(x, p))
+    return ca.Function("nlp_jac_g", [x, p], [g, ca.vertcat(*blocks)], ["x", "p"], ["g", "jac_g_x"])
 
 
 def _derivatives(solver: ca.Function, objective: str) -> dict[str, ca.Function]:

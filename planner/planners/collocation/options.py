@@ -89,7 +89,10 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     """Ipopt's Hessian, barrier and start options for ``objective``, chosen by measurement
     (docs/nlp_solvers.md).
 
-    Minimum time: a limited-memory (L-BFGS) Hessian, the adaptive barrier update, and the
+    Every objective: MUMPS without its scaling and the steps without their residuals (the
+    same iterations, each cheaper). Minimum time: a limited-memory (L-BFGS) Hessian, solved in
+    the extended system (its update's columns factorised with the rest: 1.25x on 20 seeded
+    4-waypoint problems, the same iterations), the adaptive barrier update, and the
     guide taken as it is (Ipopt's warm-start initialisation with zero multipliers: 378 against
     403 iterations on 8 seeded 4-waypoint problems; for peak torque it doubled them, so there
     it is not used). The exact Hessian of the torques (inverse kinematics and dynamics at every
@@ -102,11 +105,21 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     few changed constraints are repaired in a few iterations, not solved anew. The numbers:
     docs/nlp_solvers.md.
     """
-    options: dict[str, object] = {}
+    options: dict[str, object] = {
+        # MUMPS without its own scaling (the rows are already divided by their limits) and
+        # the steps taken without their residuals checked: the same iterates, 1.03-1.09x
+        # (exact Hessian) and, with the extended system below, 1.2-1.3x faster iterations
+        "ipopt.mumps_permuting_scaling": 0,
+        "ipopt.mumps_scaling": 0,
+        "ipopt.fast_step_computation": "yes",
+    }
     if objective == "time":
         options.update(
             {
                 "ipopt.hessian_approximation": "limited-memory",
+                # the L-BFGS update's columns in the factorised system, not by the
+                # Sherman-Morrison formula: one back-solve a step instead of 2 x history + 1
+                "ipopt.limited_memory_aug_solver": "extended",
                 "ipopt.mu_strategy": "adaptive",
                 # the guide as it is (pushed 1e-3 into its bounds, not 1e-2), multipliers 0
                 "ipopt.warm_start_init_point": "yes",
