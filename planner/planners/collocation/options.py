@@ -91,7 +91,7 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
 
     Every objective: MUMPS without its scaling and the steps without their residuals (the
     same iterations, each cheaper). Minimum time: a limited-memory (L-BFGS) Hessian, solved in
-    the extended system (its update's columns factorised with the rest: 1.25x on 20 seeded
+    the extended system (its update's columns factorised with the rest: 1.25-1.29x on seeded
     4-waypoint problems, the same iterations), the adaptive barrier update, and the
     guide taken as it is (Ipopt's warm-start initialisation with zero multipliers: 378 against
     403 iterations on 8 seeded 4-waypoint problems; for peak torque it doubled them, so there
@@ -107,7 +107,7 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     """
     options: dict[str, object] = {
         # MUMPS without its own scaling (the rows are already divided by their limits) and
-        # the steps taken without their residuals checked: the same iterates, 1.03-1.09x
+        # the steps taken without their residuals checked: the same iterations, 1.03-1.09x
         # (exact Hessian) and, with the extended system below, 1.2-1.3x faster iterations
         "ipopt.mumps_permuting_scaling": 0,
         "ipopt.mumps_scaling": 0,
