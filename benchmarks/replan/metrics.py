@@ -10,7 +10,9 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
   of plans asked from a measured state that could not keep the velocity limit (beyond it, or
   under the jerk limit accelerating into it too fast to stop in time) or whose acceleration
   needs more torque than the limit (a torque window in the plan's braking stats: ``Update``),
-  which a plan can only brake from; ``starts_over_limit`` counts such plans.
+  which a plan can only brake from; ``starts_over_limit`` counts such plans;
+  ``limit_violations_held_starts``: the rest, of plans from starts the limits can hold (the
+  target: a plan from a start already over a limit is over it at its first sample).
 - ``executed_*``: the simulator's applied torques and measured rates against the limits, per
   servo step: the largest ratio and the steps beyond the limit; ``feedforward_torque_ratio_max``
   the same for the feedforward part alone (the plans' torques as executed).
@@ -117,6 +119,9 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "limit_violations": sum(u.violations for u in plans),
         "limit_violations_over_limit_starts": sum(
             u.violations for u in plans if u.start_over_limit
+        ),
+        "limit_violations_held_starts": sum(
+            u.violations for u in plans if not u.start_over_limit
         ),
         "starts_over_limit": sum(u.start_over_limit for u in plans),
         **_executed(record),

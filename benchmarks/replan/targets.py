@@ -1,6 +1,9 @@
 """The targets of ``benchmarks.replan``, one table, and their verdicts on a run's figures.
 
 Latency ratios are to toppra's bare core at N = 1000 measured in the same run (2 shared cores).
+Limit violations are judged on the plans from starts the limits can hold: a start already over
+a limit (a velocity, or an acceleration whose torque is over the torque limit) is over it at
+its plan's first sample, which only braking can bring back (reported apart).
 Missed updates are held to 0 over FULL_UPDATES updates: a shorter run reports them, without a
 verdict on that target.
 """
@@ -32,7 +35,7 @@ TARGETS = (
     Target("latency_p99_ratio", 0.5, ("ruckig",)),
     Target("latency_p99_ratio", 10.0, ("collocation",)),
     Target("discontinuities", 0, ALL),
-    Target("limit_violations", 0, ALL),
+    Target("limit_violations_held_starts", 0, ALL),
     Target("missed_updates", 0, ("toppra", "ruckig"), full_run=True),
 )
 

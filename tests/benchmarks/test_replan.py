@@ -82,6 +82,7 @@ def test_the_torques_stay_within_the_limits(
     figures = quick[1]["methods"][method]
     # the plans' samples: only a plan asked from a state already beyond a limit may exceed it
     assert figures["limit_violations"] == figures["limit_violations_over_limit_starts"]
+    assert figures["limit_violations_held_starts"] == 0
     if not figures["starts_over_limit"]:
         assert figures["feedforward_torque_ratio_max"] <= 1 + PLAN_TOLERANCE
     assert figures["executed_torque_ratio_max"] <= EXECUTED_TORQUE_TOLERANCE, figures
