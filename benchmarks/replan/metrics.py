@@ -120,9 +120,7 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "limit_violations_over_limit_starts": sum(
             u.violations for u in plans if u.start_over_limit
         ),
-        "limit_violations_held_starts": sum(
-            u.violations for u in plans if not u.start_over_limit
-        ),
+        "limit_violations_held_starts": sum(u.violations for u in plans if not u.start_over_limit),
         "starts_over_limit": sum(u.start_over_limit for u in plans),
         **_executed(record),
         "missed_updates": _missed(updates),
