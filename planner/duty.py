@@ -295,14 +295,17 @@ def _mechanism_rms(
     trajectory: Trajectory, dwell: float, period: float = VERIFY_PERIOD
 ) -> FloatArray:
     """The RMS (2,) [N m] of one mechanism (no payload range): what ``TorqueParts`` gives at
-    k = 1, from the trajectory's own torques on the same Simpson nodes, without their split;
-    the integral its dense check made already where it has one (``Verification.torque_squared``:
-    Simpson's rule on the check's segments, the samples' times among their ends)."""
-    check = trajectory.verification
-    if check is not None and check.torque_squared is not None:
-        squares = np.asarray(check.torque_squared)
-    else:
-        squares = trajectory.torque_squared(period)
+    k = 1, from the trajectory's own torques on the same Simpson nodes (each segment's end
+    from the left), without their split. Not ``Trajectory.torque_squared`` nor the dense
+    check's integral, whose segment ends are right-hand values but at knots: where a drive's
+    Coulomb term changes sign between knots they differ by up to 1e-4 relative, and the value
+    reported must be the one the RMS limit's slow-down kept (``planner.rms_limit``)."""
+    t, _ = trajectory.check_times(period)
+    h = np.diff(t)
+    right = trajectory.at(np.concatenate([t[:-1], 0.5 * (t[:-1] + t[1:])]))
+    left = trajectory.at(t[1:], left=True)
+    weights = np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
+    squares = weights @ np.concatenate([right.torque, left.torque]) ** 2
     held = holding_torque(trajectory)
     rms: FloatArray = np.sqrt((squares + dwell * held**2) / (trajectory.duration + dwell))
     return rms

@@ -36,7 +36,6 @@ __all__ = [
     "Trajectory",
     "TrajectorySample",
     "Verification",
-    "summed_squares",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -219,8 +218,6 @@ class Verification:
     samples: int  # evaluations of the trajectory the check made
     returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
     effort: float | None = None  # [N^2 m^2 s] integral of |tau|^2 dt from the same samples
-    # [N^2 m^2 s] that integral per actuator (its sum is ``effort``; None with ``effort``)
-    torque_squared: tuple[float, float] | None = None
     # with a payload range: per actuator, the parameter values (mass [kg], radius [m], cog
     # height [m]) of the largest torque over the box on the check's samples
     worst_payload: tuple[dict[str, float], dict[str, float]] | None = None
@@ -275,15 +272,6 @@ class Verification:
             samples=self.samples + len(sample.time),
             returned_samples=len(sample.time),
         )
-
-
-def summed_squares(first: Verification, second: Verification) -> tuple[float, float] | None:
-    """The integral of tau_i^2 dt over two parts of a motion that two checks covered (2,)
-    [N^2 m^2 s], None unless both have theirs (``Verification.torque_squared``)."""
-    a, b = first.torque_squared, second.torque_squared
-    if a is None or b is None:
-        return None
-    return a[0] + b[0], a[1] + b[1]
 
 
 @dataclass(frozen=True)
@@ -469,9 +457,6 @@ class Trajectory:
             samples=evaluations,
             # over a payload box the squares are of the box's largest torques, not a motion's
             effort=None if squares is None or boxed else float(squares.sum()),
-            torque_squared=None
-            if squares is None or boxed
-            else (float(squares[0]), float(squares[1])),
         )
 
     def _worst_payload(self, t: FloatArray) -> tuple[dict[str, float], dict[str, float]] | None:

@@ -89,16 +89,13 @@ def test_rms_is_exact_to_a_dense_quadrature(method: str, drive: Drive) -> None:
 def test_one_mechanism_rms_is_the_split_torques_rms(
     method: str, drive: Drive, dwell: float, sample_period: float | None
 ) -> None:
-    """Without a payload range the RMS comes from the trajectory's own torques, the integral of
-    its dense check where it has one (with the samples' times among its segments' ends): the
-    same value as the static, inertial and viscous split of TorqueParts (what a payload box and
-    the RMS limit's slow-down use) at k = 1, to Simpson's accuracy on 1 ms segments."""
+    """Without a payload range the RMS comes from the trajectory's own torques on the Simpson
+    nodes of its dense check's segments (not the check's own integral, whose segments end at
+    the samples too): the same sums as the static, inertial and viscous split of TorqueParts
+    (what a payload box and the RMS limit's slow-down use) at k = 1."""
     trajectory = planned(method, drive=drive, sample_period=sample_period)
-    assert trajectory.verification is not None and trajectory.verification.torque_squared
     split, _ = TorqueParts.of(trajectory).rms(np.ones(1), dwell)
-    np.testing.assert_allclose(rms_torque(trajectory, dwell), split[0], rtol=1e-9)
-    if sample_period is None:  # the same nodes: the same sums
-        np.testing.assert_allclose(rms_torque(trajectory, dwell), split[0], rtol=1e-12)
+    np.testing.assert_allclose(rms_torque(trajectory, dwell), split[0], rtol=1e-12)
 
 
 @pytest.mark.parametrize("method", ["toppra", "socp", "ruckig"])

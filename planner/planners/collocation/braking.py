@@ -45,7 +45,6 @@ from planner.trajectory import (
     MotionSequence,
     Trajectory,
     Verification,
-    summed_squares,
 )
 from planner.unique import unique
 
@@ -275,6 +274,5 @@ def _merged(braking: Trajectory, second: Verification, excused: tuple[bool, ...]
         sample_period=first.sample_period,
         samples=first.samples + second.samples,
         effort=None if None in efforts else float(sum(e for e in efforts if e is not None)),
-        torque_squared=summed_squares(first, second),
         brake=(brake[0], brake[1]),
     )

@@ -52,7 +52,6 @@ from planner.trajectory import (
     Trajectory,
     TrajectorySample,
     Verification,
-    summed_squares,
 )
 from planner.unique import unique
 
@@ -375,7 +374,6 @@ def combined(first: Verification, second: Verification) -> Verification:
             max_envelope_ratio=worst("max_envelope_ratio"),
             samples=first.samples + second.samples,
             effort=None if None in efforts else float(sum(e for e in efforts if e is not None)),
-            torque_squared=summed_squares(first, second),
         )
     )
 
