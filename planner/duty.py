@@ -126,12 +126,7 @@ class TorqueParts:
     def of(trajectory: Trajectory, period: float = VERIFY_PERIOD) -> TorqueParts:
         """The parts of ``trajectory`` on the Simpson nodes of its dense check's segments
         (ends and midpoints, a segment's end taken from the left: its own value)."""
-        t, _ = trajectory.check_times(period)
-        h = np.diff(t)
-        mids = 0.5 * (t[:-1] + t[1:])
-        nodes = [trajectory.at(t[:-1]), trajectory.at(mids), trajectory.at(t[1:], left=True)]
-        sample = _joined(nodes)
-        weights = np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
+        sample, weights = _simpson_nodes(trajectory, period)
         payload = trajectory.payload or PayloadRange()
         mech = trajectory.mech
         masses = sorted(set(payload.interval("mass", mech)))
@@ -270,6 +265,19 @@ def _largest_on_unit_interval(poly: FloatArray) -> tuple[FloatArray, FloatArray]
 ROOT_LEAD = 1e-12  # [-] a derivative whose leading coefficient is this small has a lower degree
 
 
+def _simpson_nodes(
+    trajectory: Trajectory, period: float = VERIFY_PERIOD
+) -> tuple[TrajectorySample, FloatArray]:
+    """The states at the Simpson nodes of the dense check's segments (M): every segment's start,
+    its midpoint, its end from the left (its own value), in that order; and their weights
+    (M,) [s], ``sum(weights f)`` Simpson's rule of f over the plan."""
+    t, _ = trajectory.check_times(period)
+    h = np.diff(t)
+    mids = 0.5 * (t[:-1] + t[1:])
+    nodes = [trajectory.at(t[:-1]), trajectory.at(mids), trajectory.at(t[1:], left=True)]
+    return _joined(nodes), np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
+
+
 def _joined(samples: list[TrajectorySample]) -> TrajectorySample:
     """The samples' states one after the other."""
     first = samples[0]
@@ -300,12 +308,8 @@ def _mechanism_rms(
     check's integral, whose segment ends are right-hand values but at knots: where a drive's
     Coulomb term changes sign between knots they differ by up to 1e-4 relative, and the value
     reported must be the one the RMS limit's slow-down kept (``planner.rms_limit``)."""
-    t, _ = trajectory.check_times(period)
-    h = np.diff(t)
-    right = trajectory.at(np.concatenate([t[:-1], 0.5 * (t[:-1] + t[1:])]))
-    left = trajectory.at(t[1:], left=True)
-    weights = np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
-    squares = weights @ np.concatenate([right.torque, left.torque]) ** 2
+    sample, weights = _simpson_nodes(trajectory, period)
+    squares = weights @ sample.torque**2
     held = holding_torque(trajectory)
     rms: FloatArray = np.sqrt((squares + dwell * held**2) / (trajectory.duration + dwell))
     return rms

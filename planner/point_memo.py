@@ -16,7 +16,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.unique import unique
+from planner.unique import in_sorted, unique
 
 __all__ = ["PointMemo"]
 
@@ -34,25 +34,11 @@ class PointMemo:
         """``compute(s)`` (N, K), its rows for the points not seen before computed by one call
         of ``compute`` on those points alone (sorted, distinct)."""
         s = np.asarray(s, dtype=float)
-        at = self._where(s)
-        if at is None:
-            self._add(unique(s[~self._found(s)]), compute)
-            at = self._where(s)
-            assert at is not None
+        found = in_sorted(s, self._s)
+        if not found.all():
+            self._add(unique(s[~found]), compute)
         assert self._rows is not None
-        return self._rows[at]
-
-    def _found(self, s: FloatArray) -> NDArray[np.bool_]:
-        if len(self._s) == 0:
-            return np.zeros(s.shape, dtype=bool)
-        return self._s[np.minimum(np.searchsorted(self._s, s), len(self._s) - 1)] == s
-
-    def _where(self, s: FloatArray) -> NDArray[np.intp] | None:
-        """The stored row of each of ``s``, None unless every one has one."""
-        if len(self._s) == 0:
-            return None
-        at = np.minimum(np.searchsorted(self._s, s), len(self._s) - 1)
-        return at if bool(np.all(self._s[at] == s)) else None
+        return self._rows[np.searchsorted(self._s, s)]  # every one of s stored now, exactly
 
     def _add(self, points: FloatArray, compute: Callable[[FloatArray], FloatArray]) -> None:
         rows = np.asarray(compute(points), dtype=float).reshape(len(points), -1)
