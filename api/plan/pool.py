@@ -1,10 +1,10 @@
 """The solver processes of ``POST /v1/plan``: one process per worker, spawned, BLAS pinned.
 
 CasADi and Ipopt are not thread-safe and a solve is CPU-bound, so every plan runs in a process of
-its own pool, never on the event loop or in a thread. The pool is ``size`` workers, each a
-``concurrent.futures.ProcessPoolExecutor`` of one process (``spawn`` start method) rather than
-one executor of ``size`` processes: a solve that overruns its bound can then be stopped by
-killing its own process, without breaking the solves of the other requests.
+its own pool, never on the event loop or in a thread. The pool is ``size`` workers, each one
+process (``spawn`` start method) with a socket to it (api.plan.process, which says why not a
+``ProcessPoolExecutor``): a solve that overruns its bound can then be stopped by killing its
+own process, without breaking the solves of the other requests.
 
 Start-up (``SolverPool.start``): every worker's process is spawned, its initializer imports the
 planner, and it runs the pool's ``warm_up`` call (one small plan), all before ``ready`` turns
@@ -53,7 +53,6 @@ imports only the standard library at its top (``api/__init__.py`` imports nothin
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import logging
 import multiprocessing
 import os
@@ -62,13 +61,12 @@ import sys
 import time
 from collections import Counter
 from collections.abc import Callable
-from concurrent.futures import Future, ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
-from typing import Any, TypeVar
+from typing import Any, Literal, TypeVar
 
 from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
 from api.plan.memory import resident_bytes
+from api.plan.process import ProcessDied, SolverProcess
 
 __all__ = [
     "BLAS_THREAD_VARIABLES",
@@ -95,7 +93,9 @@ BLAS_THREAD_VARIABLES = (
     "NUMEXPR_NUM_THREADS",
 )
 WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn, import the planner and warm up
-START_METHOD = "spawn"  # no fork: the server's threads and event loop stay out of the workers
+START_METHOD: Literal["spawn"] = (
+    "spawn"  # no fork: the server's threads and event loop stay out of the workers
+)
 ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if its process died
 # why a worker was replaced: past its bound, died, its call cancelled while running, grown past
 # max_rss (the label values of spm_worker_restarts_total)
@@ -144,9 +144,9 @@ class WorkerFailed(Exception):
 
 @dataclass(eq=False)  # hashed by identity: the pool keeps a set of them
 class _Worker:
-    """One solver process, behind an executor of its own."""
+    """One solver process (api.plan.process)."""
 
-    executor: ProcessPoolExecutor
+    process: SolverProcess
     lane: str = GENERAL  # api.plan.lanes: CHEAP (kept for cheap calls) or GENERAL
     pid: int | None = None  # known once the process has started
     fresh_rss: int | None = None  # [B] resident once started (and warmed up)
@@ -154,20 +154,11 @@ class _Worker:
 
     def alive(self) -> bool:
         """Whether the process is running (True before it has been spawned)."""
-        processes = getattr(self.executor, "_processes", None) or {}
-        if getattr(self.executor, "_broken", False):
-            return False
-        return all(p.is_alive() for p in processes.values())
+        return self.process.alive()
 
     def stop(self) -> None:
-        """Kill the process, whatever it is doing, and drop the executor."""
-        pids = {self.pid} if self.pid is not None else set()
-        # Before the pid is known (a start that timed out) only the executor knows the process.
-        pids |= set(getattr(self.executor, "_processes", None) or {})
-        for pid in pids:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
-        self.executor.shutdown(wait=False, cancel_futures=True)
+        """Kill the process, whatever it is doing: a call it is answering raises ProcessDied."""
+        self.process.stop()
         if self.starting is not None:
             self.starting.cancel()
 
@@ -229,10 +220,7 @@ class SolverPool:
         return sorted(w.pid for w in self._workers if w.pid is not None)
 
     def _new_worker(self, lane: str) -> _Worker:
-        executor = ProcessPoolExecutor(
-            max_workers=1, mp_context=self._context, initializer=initialize_worker
-        )
-        worker = _Worker(executor, lane)
+        worker = _Worker(SolverProcess(self._context, initialize_worker), lane)
         self._workers.add(worker)
         return worker
 
@@ -300,7 +288,7 @@ class SolverPool:
 
     async def _start(self, worker: _Worker) -> None:
         async def call(fn: Callable[..., Any], *args: Any) -> Any:
-            return await asyncio.wrap_future(worker.executor.submit(fn, *args))
+            return await worker.process.call(fn, *args)
 
         async def start() -> None:
             began = time.perf_counter()
@@ -339,7 +327,7 @@ class SolverPool:
             try:
                 await self._ensure_started(worker)
                 return worker
-            except BrokenProcessPool:  # died while starting
+            except ProcessDied:  # died while starting
                 worker = self._replace(worker, "crash")
             except asyncio.CancelledError:
                 starting = worker.starting
@@ -365,30 +353,24 @@ class SolverPool:
         try:
             for attempt in range(1, ATTEMPTS + 1):
                 worker = await self._ready_worker(worker)
-                if self.closed:  # closed while the worker started: its executor is shut down
+                if self.closed:  # closed while the worker started: its process is stopped
                     raise WorkerFailed("the service stopped its solver processes")
                 try:
-                    future: Future[R] = worker.executor.submit(fn, arg)
-                except BrokenProcessPool:  # died between the check and the hand-over
-                    worker = self._replace(worker, "crash")
-                    continue
-                try:
-                    return await asyncio.wait_for(asyncio.wrap_future(future), timeout)
+                    result: R = await asyncio.wait_for(worker.process.call(fn, arg), timeout)
+                    return result
                 except TimeoutError:
                     worker = self._replace(worker, "timeout")
                     raise WorkerTimeout(f"the call did not finish within {timeout:g} s") from None
-                except BrokenProcessPool:
+                except ProcessDied:
                     worker = self._replace(worker, "crash")
                     if attempt == ATTEMPTS:
                         raise WorkerFailed(
                             f"the solver process died during the call, {ATTEMPTS} times in a row"
                         ) from None
-                except asyncio.CancelledError:
-                    # Not yet running: the worker is free. Running: it is busy; replace it.
-                    if not future.cancel():
-                        worker = self._replace(worker, "cancelled")
+                except asyncio.CancelledError:  # the process is busy with it: replace it
+                    worker = self._replace(worker, "cancelled")
                     raise
-            raise WorkerFailed("the solver processes died before the call was handed over")
+            raise AssertionError("unreachable: the last attempt returns or raises")
         finally:
             self._release(worker)
 

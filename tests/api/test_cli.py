@@ -14,6 +14,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import numba  # noqa: F401  # see below
 import numpy as np
 import pytest
 from click.testing import CliRunner, Result
@@ -28,6 +29,12 @@ with warnings.catch_warnings():
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")
     from fastapi.testclient import TestClient
 
+# numba imported: the in-process plans of ``run("plan", ...)`` take the compiled kernels, as the
+# service's solver processes do (api.cli.commands' ``_interpreted_scans`` keeps them where numba
+# is loaded already), so that both give the same bits. Without it, whether they did depended on
+# which test file had imported numba into this process before: the numpy form of a one-shot
+# plan agrees with the compiled one to rounding, not to the bit
+# (tests/planner/model/test_closure_kernel.py).
 REPO_ROOT = Path(__file__).resolve().parents[2]
 EQ29 = {
     "waypoints": [[10, -10], [-10, 10]],
