@@ -94,6 +94,20 @@ def test_an_error_in_the_worker_is_raised_and_the_worker_kept() -> None:
     with_pool(1, test)
 
 
+def test_messages_larger_than_the_sockets_buffers_pass_whole_both_ways() -> None:
+    """A call's argument and its value of megabytes (a cached plan rendered again, a large
+    plan's arrays) cross the socket intact, as do the 4-byte length headers around them."""
+
+    async def test(pool: SolverPool) -> None:
+        size = 3 * 2**20 + 7  # [B] far past a socket's buffer, not a multiple of a page
+        assert await pool.run(len, b"x" * size, 60.0) == size
+        assert await pool.run(bytes, size, 60.0) == bytes(size)
+        assert await pool.run(math.sqrt, 4.0, 60.0) == 2.0  # the stream stays in step
+        assert pool.replaced == 0
+
+    with_pool(1, test)
+
+
 def test_a_call_past_its_bound_is_stopped_and_its_worker_replaced() -> None:
     async def test(pool: SolverPool) -> None:
         old = int((await pool.run(worker_info, None, 60.0))["pid"])
