@@ -271,22 +271,20 @@ def _simpson_nodes(
     """The states at the Simpson nodes of the dense check's segments (M): every segment's start,
     its midpoint, its end from the left (its own value), in that order; and their weights
     (M,) [s], ``sum(weights f)`` Simpson's rule of f over the plan."""
-    t, _ = trajectory.check_times(period)
+    t, knot = trajectory.check_times(period)
     h = np.diff(t)
-    mids = 0.5 * (t[:-1] + t[1:])
-    nodes = [trajectory.at(t[:-1]), trajectory.at(mids), trajectory.at(t[1:], left=True)]
-    return _joined(nodes), np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
-
-
-def _joined(samples: list[TrajectorySample]) -> TrajectorySample:
-    """The samples' states one after the other."""
-    first = samples[0]
-    return type(first)(
-        **{
-            name: np.concatenate([getattr(s, name) for s in samples])
-            for name in first.__dataclass_fields__
-        }
-    )
+    m = len(t)
+    # One evaluation: every segment end and midpoint from the right, and from the left only the
+    # ends that are knots; elsewhere a motion's two sides are the same polynomial, its own value.
+    left_ends = np.flatnonzero(knot[1:]) + 1
+    right, left = trajectory.both_sides(np.concatenate([t, 0.5 * (t[:-1] + t[1:])]), left_ends)
+    order = np.concatenate([np.arange(m - 1), np.arange(m, 2 * m - 1), np.arange(1, m)])
+    fields = {}
+    for name in right.__dataclass_fields__:
+        values = getattr(right, name)[order]
+        values[2 * (m - 1) + left_ends - 1] = getattr(left, name)  # those ends from the left
+        fields[name] = values
+    return type(right)(**fields), np.concatenate([h / 6.0, 4.0 * h / 6.0, h / 6.0])
 
 
 def duty_rms(trajectory: Trajectory, dwell: float = 0.0) -> DutyRms:

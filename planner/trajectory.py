@@ -44,7 +44,7 @@ LIMIT_TOLERANCE = 1e-6  # a returned trajectory keeps every |value| / limit <= 1
 # the rows of a limits' scale (``Limits.scaled``, planner.tightening), in order
 LIMIT_ROWS = ("torque", "velocity", "acceleration", "jerk", "torque_speed")
 VERIFY_PERIOD = 1e-3  # [s] verification samples at least this densely (1 kHz), plus every knot
-SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``_both_sides``)
+SAME_POSE = 1e-12  # [rad] one-sided poses this close share their kinematics (``both_sides``)
 
 
 @dataclass(frozen=True)
@@ -335,7 +335,7 @@ class Trajectory:
             t, phi, phi_dot, phi_ddot, state.theta, theta_dot, theta_ddot, torque
         )
 
-    def _both_sides(
+    def both_sides(
         self, t: FloatArray, left_at: NDArray[np.intp]
     ) -> tuple[TrajectorySample, TrajectorySample]:
         """The state at times t (N,) [s] in [0, duration] from the right, and at ``t[left_at]``
@@ -502,7 +502,7 @@ class Trajectory:
         (N, 2) each, and at ``t[left_at]`` from the left, (L, 2) each; with ``box`` and a
         payload range, the torque's largest over the box; "envelope": ``envelope``'s ratio
         of that torque at theta_dot."""
-        samples = self._both_sides(t, left_at)
+        samples = self.both_sides(t, left_at)
         out: list[dict[str, FloatArray]] = []
         boxed = box and self.payload is not None and not self.payload.is_empty
         for sample, left, times in zip(samples, (False, True), (t, t[left_at]), strict=True):
