@@ -167,8 +167,9 @@ def render_page(results: Path, docs: Path, page: Path) -> tuple[str, list[str]]:
 
 def render_headline(results: Path) -> str:
     """The README's section (markers excluded): the planners' summary table of the first limit
-    set of ``DIR/planners.json``, the speed targets and the soak of ``DIR/perf.json``, and where
-    the rest is."""
+    set of ``DIR/planners.json``, the speed targets, collocation on new problems and the soak of
+    ``DIR/perf.json``, and where the rest is."""
+    from benchmarks.perf import collocation
     from benchmarks.planners.report import summary_table
 
     h = "#" * SECTION_LEVEL
@@ -197,6 +198,7 @@ def render_headline(results: Path) -> str:
         ]
     speed = _load(results / "perf.json")
     parts += speed_headline((speed or {}).get("targets") or {})
+    parts += collocation.headline_markdown((speed or {}).get("collocation_new") or {})
     parts += soak_headline((speed or {}).get("load") or {})
     return _tidy(parts)
 

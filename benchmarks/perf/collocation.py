@@ -31,7 +31,14 @@ from planner.planning import plan
 from planner.problem import PlanInput
 from planner.trajectory import Limits
 
-__all__ = ["KINDS", "PROBLEMS", "QUICK_PROBLEMS", "bench_new_problems", "render_markdown"]
+__all__ = [
+    "KINDS",
+    "PROBLEMS",
+    "QUICK_PROBLEMS",
+    "bench_new_problems",
+    "headline_markdown",
+    "render_markdown",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -252,3 +259,25 @@ def render_markdown(section: dict[str, Any], h: str) -> list[str]:
         )
     lines.append("")
     return lines
+
+
+def headline_markdown(section: dict[str, Any]) -> list[str]:
+    """The README's lines of the section: each kind's first, median and worst plan and its
+    targets, wall clock (none when the section is missing)."""
+    if not section.get("kinds"):
+        return []
+    lines = [
+        f"Collocation on problems new to the process (`benchmarks.perf.collocation`: "
+        f"{section['problems_per_kind']} seeded problems per kind, after the service's "
+        "warm-up; *first*: the first request of the kind, median and worst of the others; "
+        "wall clock, 2 cores):",
+        "",
+        "| kind | first [ms] | median [ms] | worst [ms] | fallbacks | targets |",
+        "|---|---|---|---|---|---|",
+    ]
+    for s in section["kinds"]:
+        lines.append(
+            f"| {s['kind']} | {_ms(s['first'])} | {_ms(s['median'])} | {_ms(s['worst'])} | "
+            f"{s['fallbacks']} | {_target(s)} |"
+        )
+    return [*lines, ""]

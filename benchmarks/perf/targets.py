@@ -9,8 +9,9 @@ is shared and noisy: ratios travel better than milliseconds), with its target:
   (target: ratio <= 2);
 - a 3-waypoint ``toppra`` plan over HTTP at 1 client, p50, against the floor at N = 1000
   (target: below it), and plans/s at 16 clients (target: >= 40, every answer 200 or 503);
-- ``collocation`` warm, in-process: minimum time through (0,0), (10,-10), (-5,-12), (-10,8) deg
-  (target <= 0.4 s) and minimum effort through eq. 30 in 2 s (target <= 2 s);
+- ``collocation`` in-process, the same problem solved again (no target: a user's requests are
+  new problems, whose targets are benchmarks.perf.collocation's): minimum time through (0,0),
+  (10,-10), (-5,-12), (-10,8) deg and minimum effort through eq. 30 in 2 s;
 - ``socp`` against ``toppra`` at the same tolerance (target: median ratio <= 2);
 - ``ruckig`` through eq. 30 (target <= 100 ms);
 - one dense verification (``Trajectory.verify``) of the circle's and of the 3-waypoint
@@ -305,11 +306,11 @@ def _figures(
             http["toppra_three"] < floor_n["seconds"],
         ),
         _figure(
-            "collocation min-time, 4 waypoints, warm, in-process",
+            "collocation min-time, 4 waypoints, the same problem again, in-process",
             in_process["collocation_four_time"],
             floor_s,
-            "<= 0.4 s",
-            in_process["collocation_four_time"] <= 0.4,
+            "-",
+            None,
         ),
         _figure(
             "collocation min-time, 4 waypoints, cold (its NLP built first), in-process",
@@ -326,11 +327,11 @@ def _figures(
             None,
         ),
         _figure(
-            "collocation min-effort, eq. 30 in 2 s, warm, in-process",
+            "collocation min-effort, eq. 30 in 2 s, the same problem again, in-process",
             in_process["collocation_circle_effort"],
             floor_s,
-            "<= 2 s",
-            in_process["collocation_circle_effort"] <= 2.0,
+            "-",
+            None,
         ),
         _figure(
             "socp, eq. 30 circle, in-process",

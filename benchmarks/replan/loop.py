@@ -7,8 +7,18 @@ acts on the robot as it would on a real one. Each servo step holds ``tau = tau_f
 reference torques at the step's two ends (as planner.mujoco.replay.track does).
 
 Every TICK the target moves (benchmarks.replan.task) and the client sends the robot's measured
-state (MuJoCo's actuator angles, rates and accelerations) with the waypoints ahead, id = the
-tick's index. The robot keeps following the plan it has until an answer arrives; between two
+state (MuJoCo's actuator angles and rates) and the acceleration of the reference it follows
+at that instant, with the waypoints ahead, id = the tick's index. Not the engine's
+acceleration: that is the PD's answer to the tracking error, and a jerk-limited plan must
+carry an acceleration on for a / j_max before it can change it, so feeding it back closed a
+positive loop (measured with MuJoCo's qacc sent, 2026-12-21: ruckig's loop diverged, MuJoCo
+unstable after 15.5 s of a 30 s run, and a 60 s run reached 17.8 deg from home with torques 148
+times the limit; with the reference's, the same 30 s stayed within 8.1 deg of home, torques
+within 1.5 times the limit, tracking within 7e-3 rad). A real controller knows its
+reference's acceleration and seldom measures its own; the reference's acceleration is
+continuous at a splice, as jerk-limited motion means it to be.
+
+The robot keeps following the plan it has until an answer arrives; between two
 servo steps every frame received is handled: a plan is spliced in from the next step on, its
 time 0 being the measured state's time (so at time t the reference is the plan at t - t_meas,
 the latency included). Not spliced: a plan older than the one followed, and a plan that
@@ -86,7 +96,7 @@ class Update:
     position: FloatArray  # (2,) [rad] measured actuator angles sent
     velocity: FloatArray  # (2,) [rad/s] measured rates sent
     pose: FloatArray  # (2,) [rad] the platform orientation they assemble (phi_y, phi_x)
-    acceleration: FloatArray  # (2,) [rad/s^2] measured accelerations sent
+    acceleration: FloatArray  # (2,) [rad/s^2] the reference's accelerations sent (module doc)
     sent: float = math.nan  # when the frame was sent
     answered: float | None = None  # when its answer was received (None: never)
     status: int | str | None = None  # 200, 4xx, "superseded"; None: unanswered
@@ -185,11 +195,12 @@ class _Loop:
         r.torque[k], r.feedforward[k] = tau, ff
         return np.asarray(tau)
 
-    def send(self, ws: ClientConnection, k: int, t: float, tau: FloatArray) -> None:
-        """Measure the state at step ``k`` (its acceleration under ``tau``) and send its request."""
+    def send(self, ws: ClientConnection, k: int, t: float) -> None:
+        """Measure the state at step ``k`` and send its request (with the reference's
+        acceleration at ``t``: the module's docstring says why)."""
         tick = k // self.per_tick
         theta, theta_dot = self.record.theta[k].copy(), self.record.theta_dot[k].copy()
-        theta_ddot = self.sim.engine_acceleration(tau)[self.act]
+        theta_ddot = self.reference.theta_ddot[self.reference.index(t)].copy()
         try:
             state = StartState(tuple(theta), tuple(at_rest(theta_dot)))
             start = platform_start(state, self.sim.mech, self.sim.mode)
@@ -300,7 +311,7 @@ class _Loop:
             self.pump(ws, started + t, t)
             tau = self.control(k, t)
             if k % self.per_tick == 0:
-                self.send(ws, k, t, tau)
+                self.send(ws, k, t)
             if self.record.lost is not None:
                 self.record = _truncated(self.record, k + 1)
                 break

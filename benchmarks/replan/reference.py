@@ -38,13 +38,14 @@ PLAN_ARRAYS = ("position", "velocity", "acceleration", "torque")  # of a plan's 
 
 @dataclass(frozen=True)
 class Reference:
-    """The reference on the servo grid from ``t0`` [s] on: theta, theta_dot (M, 2) [rad, rad/s]
-    and the feedforward torque (M, 2) [N m] at t0 + k dt."""
+    """The reference on the servo grid from ``t0`` [s] on: theta, theta_dot, theta_ddot (M, 2)
+    [rad, rad/s, rad/s^2] and the feedforward torque (M, 2) [N m] at t0 + k dt."""
 
     t0: float
     dt: float
     theta: FloatArray
     theta_dot: FloatArray
+    theta_ddot: FloatArray
     torque: FloatArray
 
     def index(self, t: float) -> int:
@@ -55,14 +56,14 @@ class Reference:
 
 def hold(theta: FloatArray, torque: FloatArray, dt: float) -> Reference:
     """Rest at ``theta`` (2,) [rad] with ``torque`` (2,) [N m]: before the first plan."""
-    return Reference(0.0, dt, theta[None, :], np.zeros((1, 2)), torque[None, :])
+    return Reference(0.0, dt, theta[None, :], np.zeros((1, 2)), np.zeros((1, 2)), torque[None, :])
 
 
 def _quintic(
     t: FloatArray, p: FloatArray, v: FloatArray, a: FloatArray, grid: FloatArray
-) -> tuple[FloatArray, FloatArray]:
-    """Position and velocity on ``grid`` (M,) of the quintic Hermite interpolant of samples at
-    ``t`` (N,) with positions, velocities, accelerations (N, 2)."""
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Position, velocity and acceleration on ``grid`` (M,) of the quintic Hermite interpolant
+    of samples at ``t`` (N,) with positions, velocities, accelerations (N, 2)."""
     i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, len(t) - 2)
     h = (t[i + 1] - t[i])[:, None]
     s = ((grid - t[i])[:, None]) / h
@@ -74,7 +75,8 @@ def _quintic(
     c5 = 6 * (p1 - p0) - 3 * v0 - 3 * v1 - 0.5 * a0 + 0.5 * a1
     pos = p0 + s * (v0 + s * (a0 / 2 + s * (c3 + s * (c4 + s * c5))))
     vel = v0 + s * (a0 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
-    return pos, vel / h
+    acc = a0 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
+    return pos, vel / h, acc / h**2
 
 
 def from_plan(plan: dict[str, Any], t0: float, dt: float, rest: FloatArray) -> Reference:
@@ -85,11 +87,12 @@ def from_plan(plan: dict[str, Any], t0: float, dt: float, rest: FloatArray) -> R
     p, v, a, tau = (np.asarray(act[k], dtype=float) for k in PLAN_ARRAYS)
     grid = np.arange(int(np.floor(t[-1] / dt + 1e-9)) + 1) * dt
     if len(t) == 1:
-        return Reference(t0, dt, p[:1], 0 * v[:1], rest[None, :])
-    theta, theta_dot = _quintic(t, p, v, a, grid)
+        return Reference(t0, dt, p[:1], 0 * v[:1], 0 * a[:1], rest[None, :])
+    theta, theta_dot, theta_ddot = _quintic(t, p, v, a, grid)
     torque = np.column_stack([np.interp(grid, t, tau[:, j]) for j in range(2)])
     # at rest at the plan's last pose from there on
     theta = np.vstack([theta, p[-1]])
     theta_dot = np.vstack([theta_dot, np.zeros(2)])
+    theta_ddot = np.vstack([theta_ddot, np.zeros(2)])
     torque = np.vstack([torque, rest])
-    return Reference(t0, dt, theta, theta_dot, torque)
+    return Reference(t0, dt, theta, theta_dot, theta_ddot, torque)

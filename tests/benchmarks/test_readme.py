@@ -74,6 +74,19 @@ TARGETS = {  # the members benchmarks.perf.targets.render_markdown and readme.sp
     "growth_waypoints": [{"waypoints": 19, "seconds": 0.05}, {"waypoints": 73, "seconds": 0.1}],
 }  # fmt: skip
 
+COLLOCATION_NEW = {  # the members benchmarks.perf.collocation's markdown reads, for one kind
+    "problems_per_kind": 20, "seed": 2027, "warm_up_structures": [[4, 5, ["time"]]],
+    "warm_up_seconds": 4.5, "load_average": {"before": [0.1, 0.2, 0.3], "after": [1, 1, 1]},
+    "kinds": [{
+        "kind": "min-time, 4 waypoints", "objective": "time", "problems": 20, "first": 0.223,
+        "median": 0.16, "worst": 0.553, "median_cpu": 0.159, "fallbacks": 0, "errors": 0,
+        "rescued": 0, "median_iterations": 42.5,
+        "targets": {"median": 0.15, "worst": 0.45, "no_fallback": False, "first": 1.0},
+        "met": {"median": False, "worst": False, "no_fallback": None, "first": True},
+        "rows": [],
+    }],
+}  # fmt: skip
+
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
@@ -82,7 +95,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert planners.main([*args, "--methods", "toppra", "socp", "--workers", "1"]) == 0
     assert perf.main(["--out", str(out), "--quick", "--sections", "toppra"]) == 0
     speed = json.loads((out / "perf.json").read_text())
-    (out / "perf.json").write_text(json.dumps({**speed, "targets": TARGETS}))
+    speed = {**speed, "targets": TARGETS, "collocation_new": COLLOCATION_NEW}
+    (out / "perf.json").write_text(json.dumps(speed))
     (out / "paper.md").write_text(PAPER_MD)
     (out / "paper.json").write_text(json.dumps({"figures": PAPER_FIGURES}))
     for name in PAPER_FIGURES:
@@ -111,6 +125,11 @@ def test_page_and_headline(results: Path, tmp_path: Path) -> None:
         headline
     )
     assert "in-process | 70.0" not in headline and "41.5 plans/s" in headline
+    # collocation from its new problems: first, median, worst and the targets met or not
+    assert (
+        "| min-time, 4 waypoints | 223 | 160 | 553 | 0 | median <= 150 ms: **no**; "
+        "worst <= 450 ms: **no**; first <= 1000 ms: yes |"
+    ) in headline
     page = (tmp_path / DOCS_PAGE).read_text()
     assert page.startswith("# Benchmarks\n")
     for heading in (
