@@ -16,7 +16,6 @@ from api.media_type import JSON_MEDIA_TYPE
 from api.plan import render
 from api.plan.job import Output, PlanJob
 from api.plan.result import PlanResult
-from planner.plotting import plot_trajectory
 
 __all__ = ["FORMATS", "OutputFormat", "preferred_output", "quality"]
 
@@ -45,6 +44,8 @@ def _csv(result: PlanResult, job: PlanJob) -> bytes:
 
 
 def _png(result: PlanResult, job: PlanJob) -> bytes:
+    from planner.plotting import plot_trajectory  # matplotlib's figure code only for a picture
+
     return plot_trajectory(
         result.sample,
         job.input.limits,

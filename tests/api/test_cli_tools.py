@@ -176,10 +176,11 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 
 # numba: the toppra method's scans run as Python in a one-shot plan; scipy: the paths' and the
 # ruckig reference's splines are planner.spline's (socp's program needs scipy.sparse alone);
-# asyncio and starlette's requests: no event loop, no route
+# asyncio and starlette's requests: no event loop, no route; the response bodies' models: the
+# body is rendered without them
 HEAVY = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "asyncio")
 HEAVY += ("starlette.requests", "casadi", "scipy.interpolate", "scipy.optimize", "scipy.linalg")
-HEAVY += ("scipy.special", "numpy.ma")
+HEAVY += ("scipy.special", "numpy.ma", "api.schemas.responses")
 
 
 RUCKIG_LIMITS = {"acceleration": [3000, 3000], "jerk": [1e5, 1e5]}  # [deg/s^2], [deg/s^3]
@@ -208,6 +209,19 @@ def test_a_plan_imports_only_what_it_uses(
     )
     assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
     assert json.loads(out.read_text())["method"] == method
+
+
+def test_the_response_models_are_api_schemas_own_when_named() -> None:
+    """api.schemas names every response body of api.schemas.responses (imported when one is
+    first asked for), the same classes, and nothing else."""
+    import api.schemas
+    from api.schemas import responses
+
+    assert api.schemas._RESPONSES == set(responses.__all__)
+    for name in responses.__all__:
+        assert getattr(api.schemas, name) is getattr(responses, name), name
+    with pytest.raises(AttributeError, match="no attribute 'PlanReply'"):
+        api.schemas.PlanReply  # noqa: B018
 
 
 # -- --url: a running service ---------------------------------------------------------------
