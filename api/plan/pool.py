@@ -93,9 +93,8 @@ BLAS_THREAD_VARIABLES = (
     "NUMEXPR_NUM_THREADS",
 )
 WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn, import the planner and warm up
-START_METHOD: Literal["spawn"] = (
-    "spawn"  # no fork: the server's threads and event loop stay out of the workers
-)
+# no fork: the server's threads and event loop stay out of the workers
+START_METHOD: Literal["spawn"] = "spawn"
 ATTEMPTS = 2  # runs of one plan: the first, and one more on a fresh worker if its process died
 # why a worker was replaced: past its bound, died, its call cancelled while running, grown past
 # max_rss (the label values of spm_worker_restarts_total)
