@@ -318,7 +318,8 @@ class PlanRequest(_BranchRequest):
         return value
 
 
-# The response bodies live in api.schemas.responses, imported when one is first named here.
+# The response bodies live in api.schemas.responses, imported when one is first named here:
+# their names, the one list of them (that module's ``__all__``).
 _RESPONSES = frozenset(
     {
         "ActuatorSamples",

@@ -11,31 +11,10 @@ from typing import Literal
 
 from pydantic import ConfigDict, Field
 
-from api.schemas import AngleUnit, OutMatrix, OutPair, WorkingModeName
+from api.schemas import _RESPONSES, AngleUnit, OutMatrix, OutPair, WorkingModeName
 from api.schemas.base import _Response
 
-__all__ = [
-    "ActuatorSamples",
-    "DynamicsResponse",
-    "FKResponse",
-    "Header",
-    "Health",
-    "IKResponse",
-    "JacobianResponse",
-    "JointTrajectory",
-    "JointTrajectoryPoint",
-    "MechanismInfo",
-    "ParameterInfo",
-    "PlanFallback",
-    "PlanResponse",
-    "PlanStats",
-    "PlanVerification",
-    "PlatformSamples",
-    "ServiceMaxima",
-    "Time",
-    "WorkingModeInfo",
-    "WorkspaceResponse",
-]
+__all__ = sorted(_RESPONSES)  # the one list of their names is api.schemas'
 
 
 class IKResponse(_Response):

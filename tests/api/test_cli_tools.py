@@ -217,7 +217,12 @@ def test_the_response_models_are_api_schemas_own_when_named() -> None:
     import api.schemas
     from api.schemas import responses
 
-    assert api.schemas._RESPONSES == set(responses.__all__)
+    defined = {
+        name
+        for name, value in vars(responses).items()
+        if isinstance(value, type) and value.__module__ == responses.__name__
+    }
+    assert api.schemas._RESPONSES == defined == set(responses.__all__)
     for name in responses.__all__:
         assert getattr(api.schemas, name) is getattr(responses, name), name
     with pytest.raises(AttributeError, match="no attribute 'PlanReply'"):
