@@ -68,6 +68,7 @@ from api.cli.options import (
 )
 from api.cli.replay import replay
 from api.cli.request import (
+    EXIT_OK,
     RequestFailed,
     members_of,
     output_for,
@@ -138,24 +139,25 @@ def plan(
     """
     if fmt == "joint_trajectory":
         flags["format"], fmt = "joint_trajectory", "json"
-    raw = plan_body(request, flags, waypoints)
-    wanted = output_for(output, fmt)
-    try:
-        if url is not None:
-            from api.cli.remote import post
+    with _one_blas_thread():
+        raw = plan_body(request, flags, waypoints)
+        wanted = output_for(output, fmt)
+        try:
+            if url is not None:
+                from api.cli.remote import post
 
-            body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
-        else:
-            with _interpreted_scans():
-                with _uncollected():
-                    from api.plan.worker import solve_and_render
+                body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
+            else:
+                with _interpreted_scans():
+                    with _uncollected():
+                        from api.plan.worker import solve_and_render
 
-                    job = plan_job(raw, wanted)
-                body = _run_plan(solve_and_render, job, raw).body
-    except RequestFailed as failed:
-        fail(failed)
+                        job = plan_job(raw, wanted)
+                    body = _run_plan(solve_and_render, job, raw).body
+        except RequestFailed as failed:
+            fail(failed)
     emit(body, output)
-    gc.freeze()  # the process ends here: its last collection need not walk every object
+    _end_one_shot()
 
 
 @contextlib.contextmanager
@@ -172,6 +174,20 @@ def _uncollected() -> Iterator[None]:
     finally:
         gc.freeze()
         gc.enable()
+
+
+@contextlib.contextmanager
+def _one_blas_thread() -> Iterator[None]:
+    """numpy imported with one BLAS thread in this process (api.plan.blas), unless it is imported
+    already or the environment sets the thread count; the environment as it was afterwards."""
+    from api.plan.blas import pin_blas_threads
+
+    added = pin_blas_threads(keep_set=True) if "numpy" not in sys.modules else []
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
 
 
 @contextlib.contextmanager
@@ -527,8 +543,27 @@ cli.add_command(replay)  # api.cli.replay
 cli.add_command(mjcf)  # api.cli.mjcf
 
 
+_console_script = False  # set by ``main``: only the console script's own process may end early
+
+
+def _end_one_shot() -> None:
+    """A one-shot plan's process ended once its output is out (``emit`` flushed stdout and
+    closed any file): ``os._exit(0)`` after stdout and stderr are flushed, sparing the 20 to 30 ms
+    the interpreter's teardown of every module takes (benchmarks/perf/cli.py). Nothing is left to
+    run at exit: no pool, no log handler with a buffer, no temporary file. Inside another program
+    (``cli`` called by a test's CliRunner or a script) it returns, with the plan's objects frozen
+    out of later collections."""
+    gc.freeze()
+    if _console_script:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(EXIT_OK)
+
+
 def main() -> None:
     """The console script ``spm-planner``."""
+    global _console_script
+    _console_script = True
     cli(prog_name="spm-planner")
 
 

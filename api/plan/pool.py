@@ -44,10 +44,10 @@ when ``max_rss`` is below a fresh process).
 Every replacement is counted in ``restarts`` by cause (RESTART_CAUSES: ``timeout``, ``crash``,
 ``cancelled``, ``memory``) and reported to ``on_restart``.
 
-BLAS threads: each worker sets BLAS_THREAD_VARIABLES to 1 in its initializer, before it imports
+BLAS threads: each worker sets them to 1 in its initializer (api.plan.blas), before it imports
 numpy. That holds because this module, which a spawned process imports to find the initializer,
-imports only the standard library at its top (``api/__init__.py`` imports nothing either);
-``worker_info`` reports it.
+imports only the standard library and its own light modules at its top (``api/__init__.py``
+imports nothing); ``worker_info`` reports it.
 """
 
 from __future__ import annotations
@@ -64,12 +64,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal, TypeVar
 
+from api.plan.blas import BLAS_THREAD_VARIABLES, pin_blas_threads
 from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
 from api.plan.memory import resident_bytes
 from api.plan.process import ProcessDied, SolverProcess
 
 __all__ = [
-    "BLAS_THREAD_VARIABLES",
     "MEMORY_FLOOR",
     "RESTART_CAUSES",
     "WORKER_START_TIMEOUT",
@@ -84,14 +84,6 @@ __all__ = [
 A = TypeVar("A")
 R = TypeVar("R")
 
-BLAS_THREAD_VARIABLES = (
-    "OMP_NUM_THREADS",
-    "OPENBLAS_NUM_THREADS",
-    "MKL_NUM_THREADS",
-    "BLIS_NUM_THREADS",
-    "VECLIB_MAXIMUM_THREADS",
-    "NUMEXPR_NUM_THREADS",
-)
 WORKER_START_TIMEOUT = 120.0  # [s] for a new process to spawn, import the planner and warm up
 # no fork: the server's threads and event loop stay out of the workers
 START_METHOD: Literal["spawn"] = "spawn"
@@ -111,8 +103,7 @@ def initialize_worker() -> None:
     """Runs first in every worker process: pin BLAS threads, ignore Ctrl-C, import the planner."""
     global _numpy_before_initializer
     _numpy_before_initializer = "numpy" in sys.modules
-    for name in BLAS_THREAD_VARIABLES:
-        os.environ[name] = "1"
+    pin_blas_threads()
     # The server stops its workers itself; a terminal's Ctrl-C reaches the whole process group.
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     import planner.planning  # noqa: F401  # numpy, scipy and the solvers, once per process

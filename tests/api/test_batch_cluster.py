@@ -21,7 +21,7 @@ import pytest
 
 from api.cli import EXIT_SOME_FAILED
 from api.plan import render
-from api.plan.pool import BLAS_THREAD_VARIABLES
+from api.plan.blas import BLAS_THREAD_VARIABLES
 from tests.conftest import LOOPBACK, REPO_ROOT, clean_env, free_port
 
 pytest.importorskip("distributed")

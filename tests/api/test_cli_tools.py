@@ -211,6 +211,42 @@ def test_a_plan_imports_only_what_it_uses(
     assert json.loads(out.read_text())["method"] == method
 
 
+def test_the_console_script_pins_blas_and_ends_with_its_whole_output(tmp_path: Path) -> None:
+    """``spm-planner plan`` (``api.cli.main``) imports numpy with one BLAS thread unless the
+    environment says otherwise, and ends at once after its output (``os._exit``): the output
+    whole, on a pipe and in a file, and the exit status 0."""
+    request = tmp_path / "request.json"
+    request.write_text(json.dumps(EQ29))
+    script = (
+        "import os, sys\n"
+        "def seen(event, args):\n"
+        "    if event == 'import' and args[0] == 'numpy':\n"
+        "        print(os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('OMP_NUM_THREADS'),"
+        " file=sys.stderr, flush=True)\n"
+        "sys.addaudithook(seen)\n"
+        "from api.cli import main\n"
+        "sys.argv[0] = 'spm-planner'\n"
+        "main()\n"
+    )
+    env = {k: v for k, v in os.environ.items() if not k.endswith("_NUM_THREADS")}
+    command = [sys.executable, "-c", script, "plan", str(request)]
+    piped = subprocess.run(command, capture_output=True, cwd=REPO_ROOT, env=env)
+    assert piped.returncode == 0, piped.stderr
+    assert piped.stderr.decode().split() == ["1", "1"]
+    body = json.loads(piped.stdout)
+    assert body["method"] == "toppra" and len(body["time"]) == len(body["actuators"]["torque"]) > 10
+    out = tmp_path / "plan.csv"
+    chosen = {**env, "OPENBLAS_NUM_THREADS": "2"}
+    written = subprocess.run(
+        [*command, "-o", str(out)], capture_output=True, cwd=REPO_ROOT, env=chosen
+    )
+    assert written.returncode == 0, written.stderr
+    assert written.stderr.decode().split()[:2] == ["2", "1"]
+    assert f"wrote {out} ({out.stat().st_size} bytes)" in written.stderr.decode()
+    rows = out.read_text().splitlines()
+    assert len(rows) == len(body["time"]) + 1 and rows[-1].count(",") == rows[0].count(",")
+
+
 def test_the_response_models_are_api_schemas_own_when_named() -> None:
     """api.schemas names every response body of api.schemas.responses (imported when one is
     first asked for), the same classes, and nothing else."""

@@ -24,9 +24,9 @@ from typing import Any, TypeVar
 import pytest
 
 from api.drain import Drain, Draining
+from api.plan.blas import BLAS_THREAD_VARIABLES
 from api.plan.lanes import CHEAP, CHEAP_CALL, GENERAL, GENERAL_CALL, Lanes
 from api.plan.pool import (
-    BLAS_THREAD_VARIABLES,
     MEMORY_FLOOR,
     RESTART_CAUSES,
     PoolBusy,
