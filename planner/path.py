@@ -128,6 +128,13 @@ class PathPiece:
         """Path length [rad]."""
         return float(self.knots[-1])
 
+    @property
+    def breaks(self) -> FloatArray:
+        """s [rad] of every breakpoint of the spline (K',): its waypoints' knots and, on a
+        spline from a moving start with an extra breakpoint (PathStart), that one too. The
+        third derivative jumps at each."""
+        return self.spline.x
+
     def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """phi(s) [rad], phi'(s) [-], phi''(s) [1/rad], each (N, 2), for s (N,)."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)

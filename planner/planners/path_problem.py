@@ -189,17 +189,22 @@ class GridData:
 
 
 def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
-    """Gridpoints 0 .. length [rad]: every waypoint of the piece, and each stretch between two
-    waypoints cut into equal intervals of at most ``step``; at least MIN_INTERVALS in all.
+    """Gridpoints 0 .. length [rad]: every breakpoint of the piece's spline (its waypoints, and
+    a moving start's extra breakpoint), and each stretch between two cut into equal intervals
+    of at most ``step``; at least MIN_INTERVALS in all.
 
-    The waypoints must be gridpoints: there the spline's third derivative jumps, so the
-    torque has a kink that a constraint imposed only on either side would cut off.
+    The breakpoints must be gridpoints: there the spline's third derivative jumps, so the
+    torque and the acceleration have a kink that a constraint imposed only on either side
+    would cut off. (Measured on a re-plan whose path had the extra breakpoint between two
+    gridpoints: the actuators' acceleration 14% over its limit mid-interval, and no tightening
+    that kept the start's speed.)
     """
-    lengths = np.diff(piece.knots)
+    breaks = piece.breaks
+    lengths = np.diff(breaks)
     step = min(step, piece.length / MIN_INTERVALS)
     counts = np.maximum(1, np.ceil(lengths / step * (1.0 - 1e-12)).astype(int))
     fractions = [np.arange(n) / n for n in counts]
-    inner = [k0 + f * d for k0, f, d in zip(piece.knots[:-1], fractions, lengths, strict=True)]
+    inner = [k0 + f * d for k0, f, d in zip(breaks[:-1], fractions, lengths, strict=True)]
     return np.concatenate([*inner, [piece.length]])
 
 

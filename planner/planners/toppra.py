@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible
+from planner.errors import Infeasible, SolverFailed, SolverTimeout
 from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
@@ -270,6 +270,21 @@ def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[
     return grids
 
 
+def _split_may_help(problem: PlanProblem, error: Infeasible | SolverFailed) -> bool:
+    """Whether a plan from a moving start that failed on a predicted grid may be the grid's
+    failure, which ``split_where_exceeded`` removes: the start cut off by limits tightened along
+    the whole path for a rise between two gridpoints (Infeasible, or a tightened round's
+    SolverFailed, naming start.velocity), or tightenings that did not converge (SolverFailed
+    naming limits). Measured on 1,200 re-plans of benchmarks.replan: 4 failed so, on paths whose
+    first waypoint, 2e-3 rad from the start, bends the platform's velocity round within one
+    interval (torque 2.4 times its limit there)."""
+    if problem.platform is None or isinstance(error, SolverTimeout):
+        return False
+    return error.field == "start.velocity" or (
+        isinstance(error, SolverFailed) and error.field == "limits"
+    )
+
+
 def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
     """The grid limit T* [s] and the convergence order p of durations T(h) = T* + c h^p.
 
@@ -361,8 +376,8 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
 
         try:
             chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
-        except Infeasible as error:
-            if error.field != "start.velocity" or problem.platform is None:
+        except (Infeasible, SolverFailed) as error:
+            if not _split_may_help(problem, error):
                 raise
             split = split_where_exceeded(problem, grids)
 

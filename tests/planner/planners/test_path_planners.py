@@ -10,12 +10,13 @@ import pytest
 from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.deadline import Deadline
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
-from planner.path import make_path
+from planner.path import PathStart, make_path, start_paths
 from planner.planners.path_problem import uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
 from planner.planning import plan
 from planner.problem import PlanInput, PlanProblem
+from planner.start import StartState
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 from tests.helpers.workspace import random_workspace_poses
 
@@ -220,3 +221,73 @@ def test_invalid_requests_name_their_field(kwargs: dict[str, Any], field: str) -
 def test_a_solver_out_of_time_says_so() -> None:
     with pytest.raises(SolverTimeout):
         plan(PlanInput(EQ30_WAYPOINTS, LIMITS, time_limit=1e-3))
+
+
+def test_every_breakpoint_of_a_start_spline_is_a_gridpoint() -> None:
+    """A spline from a moving start with an extra breakpoint (PathStart) has its third
+    derivative jump there too: the grid must hold it, as it holds the waypoints."""
+    start = PathStart(np.radians([2.0, -3.0]), np.array([0.6, -0.8]), 20.0 * np.array([0.8, 0.6]))
+    targets = np.radians([[8.0, 4.0], [-6.0, 9.0], [-9.0, -2.0]])
+    pieces = [path.pieces[0] for path in start_paths(targets, "spline", start=start)]
+    broken = [piece for piece in pieces if len(piece.breaks) > len(piece.knots)]
+    assert len(broken) >= 2  # START_BREAK_SHARES' splines
+    for piece in broken:
+        grid = uniform_grid(piece, 0.02)
+        assert set(piece.breaks) <= set(grid)
+        assert piece.breaks[1] not in piece.knots  # the extra one, which the knots lack
+
+
+# Re-plans recorded in benchmarks.replan's loop (2026-12-21) that toppra refused with a
+# SolverFailed before (position, velocity, acceleration of the start [rad, rad/s, rad/s^2],
+# the waypoints ahead [rad]): the path's extra breakpoint between two gridpoints, the
+# acceleration 14% over its limit there and no tightening that kept the start's speed; a first
+# waypoint 2e-3 rad ahead round which the platform's velocity turns within one interval (torque
+# 2.4 times its limit); tightenings that each halved the excess, 8 of them not enough.
+REPLANS = {
+    "extra breakpoint": (
+        (1.0966376366420463, 0.7993540730432154),
+        (0.421181783659333, -0.07619231856048587),
+        (13.587702342884564, 18.59800017396738),
+        [[0.08386450257392417, 0.09986998975863895], [0.09048156556160344, 0.10753288207321046],
+         [0.08992467938256916, 0.11937315634937781]],
+    ),
+    "hairpin": (
+        (1.1433790759077525, 1.1066115693403211),
+        (-0.14826355220175141, -0.09714901448679253),
+        (19.932832424662983, 8.97483590656875),
+        [[0.09889720467971225, -0.06842465477084028], [0.11054548911251254, -0.07348060064990122],
+         [0.13406718693253986, -0.08403736878292688]],
+    ),
+    "slow tightening": (
+        (1.031764591759522, 1.1922229688714985),
+        (0.01857373735765663, 0.21374401339379298),
+        (3.403375003960798, -19.50783873134108),
+        [[0.03293993718018478, -0.12678447933929737], [0.03938826987449401, -0.11559141072322876],
+         [0.04963484960197844, -0.09133937758826682]],
+    ),
+}  # fmt: skip
+REPLAN_LIMITS = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0))
+
+
+@pytest.mark.parametrize("case", sorted(REPLANS))
+def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
+    position, velocity, acceleration, waypoints = REPLANS[case]
+    trajectory = plan(
+        PlanInput(
+            np.array(waypoints),
+            REPLAN_LIMITS,
+            start=StartState(position, velocity, acceleration),
+            tolerance=0.01,
+            sample_period=0.01,
+        )
+    )
+    assert trajectory.verification is not None and trajectory.verification.ok
+    sample = trajectory.samples
+    assert sample is not None
+    np.testing.assert_allclose(sample.theta[0], position, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sample.theta_dot[0], velocity, rtol=0, atol=1e-6)
+    bound = 1.0 + LIMIT_TOLERANCE
+    assert (np.abs(sample.torque).max(axis=0) <= 5.0 * bound).all()
+    assert (np.abs(sample.theta_dot).max(axis=0) <= 2.0 * bound).all()
+    assert (np.abs(sample.theta_ddot).max(axis=0) <= 20.0 * bound).all()
+    assert "fallback" not in trajectory.stats
