@@ -17,20 +17,23 @@ tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead, and detour
 The head scales tried start at 1; after a failing one the next is a HEAD_STEP lower, or just
 below the bound its samples' torques give where that is closer (``scale_bound``: the head is
 no exact time scaling, so an estimate, and a head over it fails without the dense check), and
-below HEAD_MIN_SCALE only while failing heads give such a bound, down to HEAD_FLOOR;
-the first head that passes its dense check is refined by HEAD_REFINE bisections towards the
-failing scale above. Where no head scale passes with the jerk unscaled, the search is run again
-with it paced (``MovingStart.limits_at``): a start from a plan played slow to meet its torques
-(scales of 0.002 to 0.01, where the torque limits leave little room above gravity) keeps that
-plan's pace, and a head under the full jerk turns its acceleration round too hard to follow it
-(``stats["head_jerk"]``). A head slower than the tail slows the tail to its scale. A moving
-waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES (projected onto the
-limits) and the states the start reaches directly (``arrivals``), the one from which the two
-head segments are admissible and shortest together.
+below HEAD_MIN_SCALE only while failing heads give such a bound, down to HEAD_FLOOR; after
+HEAD_STALL such steps that each came down as far as the one before, a HEAD_STEP (the bounds
+recede with the scale and guide it no more). The first head that passes its dense check is
+refined by up to HEAD_REFINE bisections towards the failing scale above, while that is more
+than HEAD_REFINE_GAP above it. Where no head scale passes with the jerk unscaled, the search
+is run again with it paced (``MovingStart.limits_at``): a start from a plan played slow to
+meet its torques (scales of 0.002 to 0.01, where the torque limits leave little room above
+gravity) keeps that plan's pace, and a head under the full jerk turns its acceleration round
+too hard to follow it (``stats["head_jerk"]``). A head slower than the tail slows the tail to
+its scale. A moving waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES
+(projected onto the limits) and the states the start reaches directly (``arrivals``), the one
+from which the two head segments are admissible and shortest together.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, replace
 from typing import cast
@@ -72,7 +75,10 @@ __all__ = [
     "HEAD_MIN_SCALE",
     "HEAD_PACES",
     "HEAD_REFINE",
+    "HEAD_REFINE_GAP",
     "HEAD_RTOL",
+    "HEAD_STALL",
+    "HEAD_STALL_RATE",
     "HEAD_STEP",
     "HEAD_TRIES",
     "head_feasible",
@@ -86,9 +92,20 @@ HEAD_MIN_SCALE = 0.05  # ... down to this: slower than that, braking first is th
 # HEAD_FLOOR (a start from a plan whose torque limits leave little room above gravity keeps
 # that plan's pace, scales of 0.002 to 0.01)
 HEAD_FLOOR = 1e-4
-HEAD_REFINE = 3  # bisections between the first passing head scale and the one above
+HEAD_REFINE = 3  # bisections between the first passing head scale and the one above,
+HEAD_REFINE_GAP = 1e-2  # while that one is more than this (relative) above: closer, a head's
+# duration (as 1/sqrt(h)) would gain under half of it, for a dense check each (measured on
+# 1,200 re-plans of benchmarks.replan: 15% of them landed within 0.1-0.5% of the failing scale
+# from a failing head's bound and spent 3 passing checks, 8 ms, on 0.05% of the head's time)
 HEAD_TRIES = 16  # head scales tried at the most, besides the bisections
-HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried
+HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried,
+# unless HEAD_STALL such steps in a row each went down no less than HEAD_STALL_RATE times the
+# one before: the bounds recede as fast as the scale comes down, and the search takes a
+# HEAD_STEP instead (measured on 1,200 re-plans of benchmarks.replan: 15% of them lowered an
+# unscaled head by 0.5-1.3% a try, each bound as far below, some for all of HEAD_TRIES; a
+# converging search's steps shrink by 0.6-0.7 a try)
+HEAD_STALL = 3
+HEAD_STALL_RATE = 0.9
 # waypoint 1's state in the head at scale h: the chain's paced at h times one of these
 HEAD_PACES = (0.7, 0.85, 1.0, 1.2, 1.4, 1.7, 2.0, 2.5, 3.0)
 
@@ -141,6 +158,7 @@ def _head_search(
     ``paced`` (``MovingStart.limits_at``)."""
     failures: list[str] = []  # why each head scale failed
     above: float | None = None  # the lowest head scale that failed
+    gaps: list[float] = []  # 1 - next / h of the bound-guided steps in a row
     h, tries = 1.0, 0
     while h >= HEAD_FLOOR and tries < HEAD_TRIES:
         deadline.check(f"ruckig planner (the head of the {name} chain from the start)")
@@ -149,6 +167,8 @@ def _head_search(
         if head is not None:
             for _ in range(HEAD_REFINE if above is not None else 0):
                 assert above is not None
+                if above <= h * (1.0 + HEAD_REFINE_GAP):
+                    break
                 mid = math.sqrt(h * above)
                 again, _ = _checked_head(problem, moving, chain, tail, mid, name, [], paced)
                 tries += 1
@@ -164,14 +184,28 @@ def _head_search(
                 return replace(planned, steps=planned.steps + tries)
             failures.append(f"at head scale {h:.3g} the tail slowed to it fails its check")
             bound = None
-        # down a step, or to just below the failing head's own bound where that is closer;
-        # below HEAD_MIN_SCALE only while the failing heads' torques bound the scale
+        # down a step, or to just below the failing head's own bound where that is closer,
+        # unless those bounds have stalled; below HEAD_MIN_SCALE only while the failing heads'
+        # torques bound the scale
         step = h * HEAD_STEP
         closer = None if bound is None or bound >= h else bound * (1.0 - HEAD_RTOL)
+        gaps = [*gaps, 1.0 - closer / h] if closer is not None else []
+        if _stalled(gaps):
+            closer, gaps = None, []
         above, h = h, step if closer is None else max(closer, step * HEAD_STEP)
         if h < HEAD_MIN_SCALE and closer is None:
             break
     raise _too_fast(problem, moving, failures)
+
+
+def _stalled(gaps: list[float]) -> bool:
+    """Whether the bound-guided steps ``gaps`` (each 1 - next scale / scale) have stalled: the
+    last HEAD_STALL of them each no smaller than HEAD_STALL_RATE times the one before, the
+    failing heads' bounds receding as fast as the scale comes down."""
+    if len(gaps) < HEAD_STALL:
+        return False
+    last = gaps[-HEAD_STALL:]
+    return all(b > HEAD_STALL_RATE * a for a, b in itertools.pairwise(last))
 
 
 def _tail(

@@ -11,8 +11,10 @@ another mechanism than Table 1.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 from math import radians
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -28,9 +30,12 @@ from planner import (
     inverse_kinematics,
     plan,
 )
+from planner.deadline import Deadline
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.planners.ruckig import head as head_search
 from planner.planners.ruckig import plan_ruckig
 from planner.planners.ruckig.start import BrakingVerification
+from planner.planners.ruckig.torque import Planned
 from planner.problem import PlanProblem
 from planner.start import StartState
 from planner.tightening import sampled_within_limits
@@ -417,3 +422,107 @@ def test_braking_to_rest_first_from_a_start_acceleration_over_the_torque_limit()
     np.testing.assert_allclose(
         trajectory.at([0.0]).theta_ddot[0], start.acceleration, atol=RATE_TOL
     )
+
+
+# Re-plans recorded in benchmarks.replan's loop (2026-12-21; limits REPLAN_LIMITS): a start
+# whose first failing head's bound puts the next scale within HEAD_REFINE_GAP of it (6 head
+# checks before, 3 bisections among them), and one whose bound-guided steps stall (19 checks
+# before: 16 scales each 0.6-0.8% lower than the one before, its bound as far below). Start
+# (position, velocity, acceleration) [rad, rad/s, rad/s^2], target [rad], head checks at most.
+REPLAN_LIMITS = Limits(
+    torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0), jerk=(400.0, 400.0)
+)
+RECORDED = {
+    "bound lands close": (
+        StartState((1.122211371473488, 0.7289432397745514),
+                   (0.5862989943982289, -0.4449709391922189), (0.0, 20.0)),
+        (0.036884734891665744, 0.13880124423697918), 3,
+    ),
+    "bounds stall": (
+        StartState((1.1422846365023156, 1.1112639660607015),
+                   (0.7734739342304312, -0.570424440186879),
+                   (3.8870690010704734, -5.2891318688720395)),
+        (0.1265413219302127, -0.052633591690982945), 8,
+    ),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("case", sorted(RECORDED))
+def test_recorded_replans_spend_few_head_checks(case: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    start, target, most = RECORDED[case]
+    scales: list[float] = []  # of each head check
+    checked = head_search._checked_head
+
+    def counted(*args: Any) -> Any:
+        scales.append(args[4])
+        return checked(*args)
+
+    monkeypatch.setattr(head_search, "_checked_head", counted)
+    targets = np.array([target])
+    request = PlanInput(
+        targets, REPLAN_LIMITS, method="ruckig", start=start, sample_period=0.01
+    )  # the loop's period
+    trajectory = plan(request)
+    assert_from_start(trajectory, start, targets)
+    assert trajectory.stats["head_jerk"] == "unscaled"
+    assert len(scales) <= most
+    if case == "bounds stall":  # HEAD_STALL bound-guided steps, then a HEAD_STEP
+        stall = head_search.HEAD_STALL
+        assert all(0.99 < b / a < 1.0 for a, b in itertools.pairwise(scales[:stall]))
+        assert scales[stall] == pytest.approx(head_search.HEAD_STEP * scales[stall - 1])
+
+
+BOUNDS = {  # a failing stand-in head's bound at scale h; its heads pass at 0.93 or below
+    "receding": lambda h: 0.99 * h,  # as far below at every scale: the steps stall
+    "converging": lambda h: 0.5 * (h + 0.93),  # half the gap to 0.93 a step
+    "none": lambda h: None,  # no bound: HEAD_STEPs
+}
+
+
+@pytest.mark.parametrize("bounds", sorted(BOUNDS))
+def test_the_head_search_follows_converging_bounds_and_steps_past_stalled_ones(
+    bounds: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The search's logic on stand-in heads (BOUNDS): bounds that recede with the scale are
+    followed until HEAD_STALL failing heads have given them, then a HEAD_STEP is taken;
+    converging ones are followed to the passing scale; without bounds the scale goes down by
+    HEAD_STEPs; a passing scale is refined towards the failing one above while that is more
+    than HEAD_REFINE_GAP above it, at most HEAD_REFINE times."""
+    passes_at, bound = 0.93, BOUNDS[bounds]
+    scales: list[float] = []
+
+    def stand_in(*args: Any) -> tuple[Any, float | None]:
+        h, failures = args[4], args[6]
+        scales.append(h)
+        if h <= passes_at:
+            return ("head", None), None
+        failures.append("fails")
+        return None, bound(h)
+
+    def assembled(*args: Any) -> Planned:
+        stand_in_trajectory: Any = SimpleNamespace(stats={})
+        return Planned(stand_in_trajectory, args[4], 0)
+
+    monkeypatch.setattr(head_search, "_checked_head", stand_in)
+    monkeypatch.setattr(head_search, "_assembled", assembled)
+    unused: Any = None
+    planned = head_search._head_search(
+        unused, unused, unused, unused, Deadline(60.0), "x", unused, False
+    )
+    assert planned.trajectory.stats["head_tries"] == len(scales)
+    ratios = [b / a for a, b in itertools.pairwise(scales)]
+    stall, step, rtol = head_search.HEAD_STALL, head_search.HEAD_STEP, head_search.HEAD_RTOL
+    if bounds == "receding":
+        guided = 0.99 * (1.0 - rtol)
+        assert ratios[: stall - 1] == pytest.approx([guided] * (stall - 1))
+        assert ratios[stall - 1] == pytest.approx(step)
+    elif bounds == "converging":
+        assert min(ratios) > step
+    else:
+        assert ratios[0] == pytest.approx(step)
+    first_pass = next(i for i, h in enumerate(scales) if h <= passes_at)
+    refined = len(scales) - 1 - first_pass
+    above = min(h for h in scales if h > passes_at)
+    assert planned.scale <= passes_at < above
+    gap_left = above > planned.scale * (1.0 + head_search.HEAD_REFINE_GAP)
+    assert refined == head_search.HEAD_REFINE if gap_left else refined <= head_search.HEAD_REFINE
