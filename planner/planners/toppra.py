@@ -57,6 +57,14 @@ SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundar
 START_SLACK = 1e-4
 SPLIT_TOL = 1e-6  # [-] relative rise between gridpoints that split_where_exceeded leaves
 SPLIT_ROUNDS = 12  # halvings at the most (the rise shrinks 4 times with each)
+# [-] from a moving start, a predicted rise above this splits the grid where the rise is instead
+# of tightening the limits along the whole path: near a start the breakpoints of its spline
+# (PathStart) can be closer than any step, and their intervals' rise does not shrink with it.
+# Measured on 1,200 re-plans of benchmarks.replan (2026-12-21): predicted rises up to 160% on
+# such intervals tightened every torque limit to 22% of itself and slowed a plan 2.03 times;
+# splitting instead, no plan more than 7.2% slower than before, 169 more than 1% faster (mean
+# -0.6%), for 7% more time on average
+SPLIT_PREDICTED = 1e-2
 # the torque-speed envelope: solves per piece, each linearised at the last one's speeds, at the
 # most; they stop when one gains less than ENVELOPE_TOL (relative) in duration
 ENVELOPE_ROUNDS = 4
@@ -345,7 +353,10 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
     finer coarse grid, scaled by the square of the step); that solution is verified once, densely.
     Only if it still exceeds a limit is it tightened and solved again (``solve_verified``), and
     only if the three durations then say the tolerance is missed is a finer grid solved. The
-    finest verified solution is the one returned. ``stats`` report the estimate.
+    finest verified solution is the one returned. ``stats`` report the estimate. From a moving
+    start a grid is split where the rise is instead (``split_where_exceeded``), without the
+    tightening, where the predicted rise exceeds SPLIT_PREDICTED, where the tightened solve
+    cuts the start off, or where its tightenings do not converge (``_split_may_help``).
     """
     check_rest_points(problem)
     deadline = problem.deadline
@@ -369,7 +380,9 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
             break
         step, interval, grids, start = grids_for_interval(problem, target, start)
         predicted = excess * (interval / coarse) ** 2
-        factors = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
+        factors: FloatArray | None = 1.0 / (1.0 + MARGIN_SAFETY * predicted)
+        if problem.platform is not None and predicted.max() > SPLIT_PREDICTED:
+            grids, factors = split_where_exceeded(problem, grids), None
 
         def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
             return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})

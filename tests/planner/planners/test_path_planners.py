@@ -242,7 +242,10 @@ def test_every_breakpoint_of_a_start_spline_is_a_gridpoint() -> None:
 # the waypoints ahead [rad]): the path's extra breakpoint between two gridpoints, the
 # acceleration 14% over its limit there and no tightening that kept the start's speed; a first
 # waypoint 2e-3 rad ahead round which the platform's velocity turns within one interval (torque
-# 2.4 times its limit); tightenings that each halved the excess, 8 of them not enough.
+# 2.4 times its limit); tightenings that each halved the excess, 8 of them not enough; and one
+# whose extra breakpoint, once a gridpoint, left two intervals near the start whose rise did
+# not shrink with the step: the rise predicted there tightened every limit (the torque's to
+# 22%), and the plan, 2.03 times slower than before, had no limit active.
 REPLANS = {
     "extra breakpoint": (
         (1.0966376366420463, 0.7993540730432154),
@@ -257,6 +260,13 @@ REPLANS = {
         (19.932832424662983, 8.97483590656875),
         [[0.09889720467971225, -0.06842465477084028], [0.11054548911251254, -0.07348060064990122],
          [0.13406718693253986, -0.08403736878292688]],
+    ),
+    "rise near the start": (
+        (1.1362384183373027, 1.1828974822802878),
+        (-0.05805209609371549, 0.011343839742990126),
+        (-17.834969553743043, 9.373968187011522),
+        [[0.09522409976231493, -0.11067309515131259], [0.10170139769387213, -0.10699101579613216],
+         [0.11410421668316356, -0.10040065354068005]],
     ),
     "slow tightening": (
         (1.031764591759522, 1.1922229688714985),
@@ -291,3 +301,6 @@ def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
     assert (np.abs(sample.theta_dot).max(axis=0) <= 2.0 * bound).all()
     assert (np.abs(sample.theta_ddot).max(axis=0) <= 20.0 * bound).all()
     assert "fallback" not in trajectory.stats
+    check = trajectory.verification  # time-optimal: a limit is active
+    ratios = (*check.max_torque_ratio, *check.max_velocity_ratio)
+    assert max(*ratios, *(check.max_acceleration_ratio or ())) > 0.99
