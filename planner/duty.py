@@ -302,12 +302,18 @@ def _mechanism_rms(
 ) -> FloatArray:
     """The RMS (2,) [N m] of one mechanism (no payload range): what ``TorqueParts`` gives at
     k = 1, from the trajectory's own torques on the same Simpson nodes (each segment's end
-    from the left), without their split. Not ``Trajectory.torque_squared`` nor the dense
-    check's integral, whose segment ends are right-hand values but at knots: where a drive's
-    Coulomb term changes sign between knots they differ by up to 1e-4 relative, and the value
-    reported must be the one the RMS limit's slow-down kept (``planner.rms_limit``)."""
-    sample, weights = _simpson_nodes(trajectory, period)
-    squares = weights @ sample.torque**2
+    from the left), without their split. Those are the nodes and values of the trajectory's
+    dense check, whose integral per actuator (``Verification.torque_squared``, where the
+    check is this motion's own) is taken instead of evaluating them again: the same to
+    rounding (measured: within 9e-16 relative for every method, with and without a drive's
+    friction, from rest and from a moving start; tests/planner/test_duty.py), 1.2 ms less of
+    a 7 ms re-plan."""
+    check = trajectory.verification
+    if check is not None and check.torque_squared is not None and check.sample_period == period:
+        squares = np.asarray(check.torque_squared)  # the dense check's, on the same nodes
+    else:
+        sample, weights = _simpson_nodes(trajectory, period)
+        squares = weights @ sample.torque**2
     held = holding_torque(trajectory)
     rms: FloatArray = np.sqrt((squares + dwell * held**2) / (trajectory.duration + dwell))
     return rms

@@ -218,6 +218,10 @@ class Verification:
     samples: int  # evaluations of the trajectory the check made
     returned_samples: int = 0  # of those, the samples handed to the caller (``covering``)
     effort: float | None = None  # [N^2 m^2 s] integral of |tau|^2 dt from the same samples
+    # [N^2 m^2 s] per actuator, the integral of tau_i^2 dt on the check's own segments
+    # (``Trajectory.torque_squared``'s, made by ``verify`` of this very motion only; None from a
+    # check combined of parts or over a payload box): what the duty's RMS takes (planner.duty)
+    torque_squared: tuple[float, float] | None = None
     # with a payload range: per actuator, the parameter values (mass [kg], radius [m], cog
     # height [m]) of the largest torque over the box on the check's samples
     worst_payload: tuple[dict[str, float], dict[str, float]] | None = None
@@ -457,6 +461,9 @@ class Trajectory:
             samples=evaluations,
             # over a payload box the squares are of the box's largest torques, not a motion's
             effort=None if squares is None or boxed else float(squares.sum()),
+            torque_squared=(
+                None if squares is None or boxed else (float(squares[0]), float(squares[1]))
+            ),
         )
 
     def _worst_payload(self, t: FloatArray) -> tuple[dict[str, float], dict[str, float]] | None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import re
 
@@ -10,13 +11,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from planner import Infeasible, InvalidInput
+from planner import Infeasible, InvalidInput, duty
 from planner.duty import Duty, TorqueParts, holding_torque, rms_torque
 from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import actuator_torque
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.planning import plan
 from planner.problem import PlanInput
+from planner.start import StartState
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
 TORQUE, VELOCITY = (2.5, 2.5), (2.0, 2.0)
@@ -90,9 +92,9 @@ def test_one_mechanism_rms_is_the_split_torques_rms(
     method: str, drive: Drive, dwell: float, sample_period: float | None
 ) -> None:
     """Without a payload range the RMS comes from the trajectory's own torques on the Simpson
-    nodes of its dense check's segments (not the check's own integral, whose segments end at
-    the samples too): the same sums as the static, inertial and viscous split of TorqueParts
-    (what a payload box and the RMS limit's slow-down use) at k = 1."""
+    nodes of its dense check's segments (the check's own integral): the same sums as the
+    static, inertial and viscous split of TorqueParts (what a payload box and the RMS limit's
+    slow-down use) at k = 1."""
     trajectory = planned(method, drive=drive, sample_period=sample_period)
     split, _ = TorqueParts.of(trajectory).rms(np.ones(1), dwell)
     np.testing.assert_allclose(rms_torque(trajectory, dwell), split[0], rtol=1e-12)
@@ -190,3 +192,45 @@ def test_any_rms_limit_within_reach_holds(fraction: float, dwell: float) -> None
     assert limited.duration >= free.duration * (1 - 1e-12)
     if fraction >= 1.0:
         assert limited.duration == free.duration
+
+
+def _not_evaluated(*args: object) -> None:
+    raise AssertionError("the RMS evaluated the trajectory again")
+
+
+@pytest.mark.parametrize(
+    ("method", "drive"),
+    [("toppra", DRIVE), ("socp", DRIVE), ("ruckig", DRIVE), ("collocation", NO_DRIVE)],
+)
+def test_the_rms_takes_the_dense_checks_own_integral(
+    method: str, drive: Drive, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The dense check's integral per actuator (``Verification.torque_squared``) is the sum
+    the RMS would evaluate again on the same nodes, to rounding; the RMS takes it."""
+    trajectory = planned(method, drive=drive, sample_period=0.007)
+    check = trajectory.verification
+    assert check is not None and check.torque_squared is not None
+    np.testing.assert_allclose(check.torque_squared, trajectory.torque_squared(), rtol=1e-13)
+    evaluated = rms_torque(dataclasses.replace(trajectory, verification=None), DWELL)
+    monkeypatch.setattr(duty, "_simpson_nodes", _not_evaluated)
+    np.testing.assert_allclose(rms_torque(trajectory, DWELL), evaluated, rtol=1e-13)
+    np.testing.assert_allclose(trajectory.stats["rms_torque"], evaluated, rtol=1e-13)
+
+
+@pytest.mark.parametrize("targets", [1, 3])
+def test_a_replans_rms_is_its_own_motions(targets: int) -> None:
+    """From a moving start, ruckig's check of one head (one target) is the motion's own; of a
+    head and a tail (three), two parts' checks combined, which the RMS does not take: either
+    way the RMS is the whole motion's on its own nodes."""
+    source = planned("ruckig")
+    state = source.at([0.3 * source.duration])
+    start = StartState(tuple(state.theta[0]), tuple(state.theta_dot[0]), tuple(state.theta_ddot[0]))
+    ahead = EQ30_WAYPOINTS[:: 73 // 4][1 : 1 + targets]
+    trajectory = plan(
+        PlanInput(ahead, limits("ruckig"), method="ruckig", start=start, sample_period=0.01)
+    )
+    check = trajectory.verification
+    assert check is not None
+    evaluated = rms_torque(dataclasses.replace(trajectory, verification=None))
+    np.testing.assert_allclose(trajectory.stats["rms_torque"], evaluated, rtol=1e-13)
+    assert np.all(evaluated > 0.0)

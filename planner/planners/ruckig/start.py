@@ -374,6 +374,7 @@ def combined(first: Verification, second: Verification) -> Verification:
             max_envelope_ratio=worst("max_envelope_ratio"),
             samples=first.samples + second.samples,
             effort=None if None in efforts else float(sum(e for e in efforts if e is not None)),
+            torque_squared=None,  # the parts' segments are not the whole motion's
         )
     )
 
