@@ -277,22 +277,30 @@ class PlanProblem(PlanInput):
     @classmethod
     def of(cls, request: PlanInput) -> PlanProblem:
         """``request`` with its path built (planner.path.make_path, which checks it against
-        the workspace for the methods that follow it) and its deadline started."""
+        the workspace for the methods that follow it, PATH_METHODS, and from a moving start
+        leaves along its velocity for them; ruckig, in actuator space, takes only the path's
+        waypoints, the start pose first) and its deadline started."""
         deadline = Deadline(request.time_limit)
         platform = (
             None
             if request.start is None
             else platform_start(request.start, request.mech, request.mode)
         )
+        follows = request.method in PATH_METHODS
+        start = None
+        if platform is not None:
+            start = (
+                PathStart.moving(platform.phi, platform.phi_dot, platform.phi_ddot)
+                if follows
+                else PathStart(platform.phi)
+            )
         geometry = make_path(
             request.waypoints,
             request.path,
             request.mech,
             request.mode,
-            check_workspace=request.method in PATH_METHODS,
-            start=None
-            if platform is None
-            else PathStart.moving(platform.phi, platform.phi_dot, platform.phi_ddot),
+            check_workspace=follows,
+            start=start,
         )
         values = {f.name: getattr(request, f.name) for f in fields(PlanInput) if f.init}
         if request.payload is not None:  # the box's upper corner is planned, the box verified

@@ -526,3 +526,20 @@ def test_the_head_search_follows_converging_bounds_and_steps_past_stalled_ones(
     assert planned.scale <= passes_at < above
     gap_left = above > planned.scale * (1.0 + head_search.HEAD_REFINE_GAP)
     assert refined == head_search.HEAD_REFINE if gap_left else refined <= head_search.HEAD_REFINE
+
+
+def test_ruckig_from_a_moving_start_takes_only_the_waypoints_of_a_path() -> None:
+    """ruckig plans in actuator space: its problem's path starts at the start pose and is the
+    natural spline, none of the splines that leave a moving start (those are toppra's)."""
+    plan_from = source(EQ29_WAYPOINTS, LIMITS)
+    start = state_at(plan_from, 0.4 * plan_from.duration)
+    request = PlanInput(EQ29_WAYPOINTS[1:], LIMITS, method="ruckig", start=start)
+    path_limits = replace(LIMITS, jerk=None)
+    theirs = PlanProblem.of(replace(request, method="toppra", limits=path_limits))
+    ours = PlanProblem.of(request)
+    assert ours.platform is not None
+    np.testing.assert_array_equal(ours.geometry.waypoints[0], ours.platform.phi)
+    np.testing.assert_array_equal(ours.geometry.waypoints, theirs.geometry.waypoints)
+    first = ours.geometry.pieces[0]
+    assert np.abs(first.spline(0.0, 2)).max() < 1e-12  # natural at the start
+    assert np.abs(theirs.geometry.pieces[0].spline(0.0, 1) - first.spline(0.0, 1)).max() > 1e-3
