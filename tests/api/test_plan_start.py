@@ -174,3 +174,34 @@ def test_a_start_acceleration_over_the_torque_limit_is_planned_braking_it(
     after = np.asarray(body["time"]) >= window
     assert np.all(np.abs(np.asarray(a["torque"])[after]) <= 2.5 * (1 + 1e-6))
     assert abs(a["torque"][0][0]) == pytest.approx(3.0, rel=1e-6)
+
+
+# A start of benchmarks.fuzz --starts (seed 2031), a state of a plan played slow to meet its
+# torques, which leave little room above gravity: its head scale is far below HEAD_MIN_SCALE,
+# reached by following the failing heads' bounds (one of them 0.007 at scale 0.04). A head
+# search that took a step instead of a long bound-guided one there refused it.
+SLOW_PACE_START = {
+    "waypoints": [[2.774, 9.317]], "angle_unit": "deg", "method": "ruckig", "model": "paper",
+    "path": "linear", "sample_period": 0.001,
+    "limits": {"torque": [0.5199377165554436, 0.5394770341680366],
+               "velocity": [182.3084285977593, 182.3084285977593],
+               "acceleration": [4263.3431950191625, 4263.3431950191625],
+               "jerk": [28884.16914259246, 28884.16914259246]},
+    "start": {"position": [60.479699733224564, 38.007824284284915],
+              "velocity": [7.190156174532812, -0.8137526569554442],
+              "acceleration": [-75.78589564741523, -6.212020862233431e-17]},
+}  # fmt: skip
+
+
+def test_a_start_at_a_slow_plans_pace_is_planned_far_below_the_head_scales_floor(
+    client: TestClient,
+) -> None:
+    body = planned(client, SLOW_PACE_START)
+    assert body["verification"]["ok"] and body["fallback"] is None
+    assert body["stats"]["head_scale"] < 0.01 and body["stats"]["start_strategy"] == "chain"
+    first = state_at(body, 0)
+    for name in ("position", "velocity", "acceleration"):
+        tol = POSITION_TOL if name == "position" else RATE_TOL
+        np.testing.assert_allclose(
+            np.radians(first[name]), np.radians(SLOW_PACE_START["start"][name]), atol=tol
+        )

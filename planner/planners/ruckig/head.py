@@ -189,23 +189,26 @@ def _head_search(
         # torques bound the scale
         step = h * HEAD_STEP
         closer = None if bound is None or bound >= h else bound * (1.0 - HEAD_RTOL)
+        bounded = closer is not None
         gaps = [*gaps, 1.0 - closer / h] if closer is not None else []
         if _stalled(gaps):
             closer, gaps = None, []
         above, h = h, step if closer is None else max(closer, step * HEAD_STEP)
-        if h < HEAD_MIN_SCALE and closer is None:
+        if h < HEAD_MIN_SCALE and not bounded:
             break
     raise _too_fast(problem, moving, failures)
 
 
 def _stalled(gaps: list[float]) -> bool:
     """Whether the bound-guided steps ``gaps`` (each 1 - next scale / scale) have stalled: the
-    last HEAD_STALL of them each no smaller than HEAD_STALL_RATE times the one before, the
-    failing heads' bounds receding as fast as the scale comes down."""
+    last HEAD_STALL of them each smaller than a HEAD_STEP and no smaller than HEAD_STALL_RATE
+    times the one before, the failing heads' bounds receding as fast as the scale comes down
+    (a bound far below its scale is a long step, however the gaps grow)."""
     if len(gaps) < HEAD_STALL:
         return False
     last = gaps[-HEAD_STALL:]
-    return all(b > HEAD_STALL_RATE * a for a, b in itertools.pairwise(last))
+    small = all(gap < 1.0 - HEAD_STEP for gap in last)
+    return small and all(b > HEAD_STALL_RATE * a for a, b in itertools.pairwise(last))
 
 
 def _tail(
