@@ -15,20 +15,20 @@ Measured re-planning eq. 30's every 4th waypoint (2.5 N m) from its own plan's s
 its duration (a plan at s = 0.434): the first segment under the limits at s = 0.371 (the
 tail's) cannot turn actuator 1 round before waypoint 1, 0.02 s ahead, and detours for 0.48 s.
 The head scales tried start at 1; after a failing one the next is a HEAD_STEP lower, or just
-below the bound its samples' torques give where that is closer (``scale_bound``: the head is
-no exact time scaling, so an estimate, and a head over it fails without the dense check), and
-below HEAD_MIN_SCALE only while failing heads give such a bound, down to HEAD_FLOOR; after
-HEAD_STALL such steps that each came down as far as the one before, a HEAD_STEP (the bounds
-recede with the scale and guide it no more). The first head that passes its dense check is
-refined by up to HEAD_REFINE bisections towards the failing scale above, while that is more
-than HEAD_REFINE_GAP above it. Where no head scale passes with the jerk unscaled, the search
-is run again with it paced (``MovingStart.limits_at``): a start from a plan played slow to
-meet its torques (scales of 0.002 to 0.01, where the torque limits leave little room above
-gravity) keeps that plan's pace, and a head under the full jerk turns its acceleration round
-too hard to follow it (``stats["head_jerk"]``). A head slower than the tail slows the tail to
-its scale. A moving waypoint 1 takes, of its chain state paced at h times each of HEAD_PACES
-(projected onto the limits) and the states the start reaches directly (``arrivals``), the one
-from which the two head segments are admissible and shortest together.
+below the bound its samples' torques give where that is closer (``scale_bound``: the head is no
+exact time scaling, so an estimate, and a head over it fails without the dense check), and below
+HEAD_MIN_SCALE only while failing heads give such a bound, down to HEAD_FLOOR; after HEAD_STALL
+such steps, each shorter than a HEAD_STEP and as long as the one before, a HEAD_STEP (the bounds
+recede with the scale and guide it no more; it goes on below HEAD_MIN_SCALE). The first head
+that passes its dense check is refined by up to HEAD_REFINE bisections towards the failing scale
+above, while that is more than HEAD_REFINE_GAP above it. Where no head scale passes with the
+jerk unscaled, the search is run again with it paced (``MovingStart.limits_at``): a start from a
+plan played slow to meet its torques (scales of 0.002 to 0.01, where the torque limits leave
+little room above gravity) keeps that plan's pace, and a head under the full jerk turns its
+acceleration round too hard to follow it (``stats["head_jerk"]``). A head slower than the tail
+slows the tail to its scale. A moving waypoint 1 takes, of its chain state paced at h times each
+of HEAD_PACES (projected onto the limits) and the states the start reaches directly
+(``arrivals``), the one from which the two head segments are admissible and shortest together.
 """
 
 from __future__ import annotations
@@ -99,11 +99,11 @@ HEAD_REFINE_GAP = 1e-2  # while that one is more than this (relative) above: clo
 # from a failing head's bound and spent 3 passing checks, 8 ms, on 0.05% of the head's time)
 HEAD_TRIES = 16  # head scales tried at the most, besides the bisections
 HEAD_RTOL = 1e-3  # below a failing head's bound by this (relative), the next scale tried,
-# unless HEAD_STALL such steps in a row each went down no less than HEAD_STALL_RATE times the
-# one before: the bounds recede as fast as the scale comes down, and the search takes a
-# HEAD_STEP instead (measured on 1,200 re-plans of benchmarks.replan: 15% of them lowered an
-# unscaled head by 0.5-1.3% a try, each bound as far below, some for all of HEAD_TRIES; a
-# converging search's steps shrink by 0.6-0.7 a try)
+# unless HEAD_STALL such steps in a row, each shorter than a HEAD_STEP, each went down no less
+# than HEAD_STALL_RATE times the one before: the bounds recede as fast as the scale comes down,
+# and the search takes a HEAD_STEP instead (measured on 1,200 re-plans of benchmarks.replan:
+# 15% of them lowered an unscaled head by 0.5-1.3% a try, each bound as far below, some for all
+# of HEAD_TRIES; a converging search's steps shrink by 0.6-0.7 a try)
 HEAD_STALL = 3
 HEAD_STALL_RATE = 0.9
 # waypoint 1's state in the head at scale h: the chain's paced at h times one of these
