@@ -14,6 +14,7 @@ the limits tightened by the predicted rise between its gridpoints (``plan_toppra
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -278,6 +279,15 @@ def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[
     return grids
 
 
+def _on(problem: PlanProblem, grids: list[FloatArray]) -> Callable[[Limits], Trajectory]:
+    """The solve ``solve_verified`` calls: the trajectory on ``grids`` under the limits given."""
+
+    def solve(limits: Limits) -> Trajectory:
+        return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
+
+    return solve
+
+
 def _split_may_help(problem: PlanProblem, error: Infeasible | SolverFailed) -> bool:
     """Whether a plan from a moving start that failed on a predicted grid may be the grid's
     failure, which ``split_where_exceeded`` removes: the start cut off by limits tightened along
@@ -384,21 +394,17 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
         if problem.platform is not None and predicted.max() > SPLIT_PREDICTED:
             grids, factors = split_where_exceeded(problem, grids), None
 
-        def solve(limits: Limits, grids: list[FloatArray] = grids) -> Trajectory:
-            return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
-
         try:
-            chosen = solve_verified(problem, solve, "toppra", factors, slowed_uniformly(problem))
+            chosen = solve_verified(
+                problem, _on(problem, grids), "toppra", factors, slowed_uniformly(problem)
+            )
         except (Infeasible, SolverFailed) as error:
             if not _split_may_help(problem, error):
                 raise
-            split = split_where_exceeded(problem, grids)
-
-            def solve_split(limits: Limits, grids: list[FloatArray] = split) -> Trajectory:
-                return assemble(problem, solve_on_grids(problem, grids, limits), "toppra", {})
-
-            chosen = solve_verified(problem, solve_split, "toppra", None, slowed_uniformly(problem))
-            grids = split
+            grids = split_where_exceeded(problem, grids)
+            chosen = solve_verified(
+                problem, _on(problem, grids), "toppra", None, slowed_uniformly(problem)
+            )
         levels.append((interval, chosen.duration))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
         limit, order = duration_model(levels)
