@@ -102,10 +102,13 @@ def test_speeds_are_converted_and_the_last_speed_is_a_velocity_limit() -> None:
 
 @st.composite
 def concave_curves(draw: st.DrawFn) -> list[list[float]]:
-    """A flat stretch, then segments falling ever faster, ending above 0."""
+    """A flat stretch, then segments falling ever faster, ending above 0. Each fall is flat or
+    at least 1e-3 N m per rad/s: two falls of 6e-8 that differ by the torques' rounding alone
+    read as not concave (the validator's tolerance is relative to the fall)."""
     n = draw(st.integers(1, 5))
     widths = draw(st.lists(st.floats(0.05, 3.0), min_size=n, max_size=n))
-    drops = sorted(draw(st.lists(st.floats(0.0, 4.0), min_size=n, max_size=n)))
+    fall = st.one_of(st.just(0.0), st.floats(1e-3, 4.0))
+    drops = sorted(draw(st.lists(fall, min_size=n, max_size=n)))
     start = draw(st.floats(1.0, 20.0))
     speeds = np.concatenate([[0.0], np.cumsum(widths)])
     falls = np.concatenate([[0.0], np.cumsum(np.array(drops) * widths)])
