@@ -66,9 +66,19 @@ def free_port() -> int:
         return port
 
 
+# the planner's own variables (planner.planners.collocation.native), not the service's settings:
+# kept, so that a server compiles (or not) as its caller does
+PLANNER_VARIABLES = ("SPM_NATIVE", "SPM_CACHE_DIR")
+
+
 def clean_env() -> dict[str, str]:
-    """The environment without ``SPM_*`` settings, so that servers run with the defaults."""
-    return {k: v for k, v in os.environ.items() if not k.startswith(ENV_PREFIX)}
+    """The environment without ``SPM_*`` settings, so that servers run with the defaults (but
+    for PLANNER_VARIABLES)."""
+    return {
+        k: v
+        for k, v in os.environ.items()
+        if not k.startswith(ENV_PREFIX) or k in PLANNER_VARIABLES
+    }
 
 
 def uvicorn_command(port: int, log_level: str | None = None) -> list[str]:

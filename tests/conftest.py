@@ -31,6 +31,11 @@ from benchmarks.server import (  # the one server harness, shared with the bench
     uvicorn_command,
 )
 
+# No test waits for a C compiler: the collocation's point functions run in CasADi's virtual
+# machine, the same numbers bit for bit (tests/planner/planners/test_collocation_native.py
+# compiles, with a cache of its own). Servers started by the tests inherit it (clean_env).
+os.environ.setdefault("SPM_NATIVE", "0")
+
 with warnings.catch_warnings():
     # Starlette 1.x prefers httpx2 to the declared dev dependency httpx; both work the same.
     warnings.filterwarnings("ignore", message="Using `httpx` with `starlette.testclient`")

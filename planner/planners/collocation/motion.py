@@ -23,7 +23,7 @@ from planner.model.symbolic import actuator_state_function
 __all__ = ["CollocationMotion"]
 
 FloatArray = NDArray[np.float64]
-T = TypeVar("T", ca.MX, NDArray[np.float64])
+T = TypeVar("T", ca.MX, ca.SX, NDArray[np.float64])
 
 
 @dataclass(frozen=True)

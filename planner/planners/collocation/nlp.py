@@ -13,16 +13,20 @@ inertia and viscous friction exactly, its Coulomb friction as ``|tau| <= limit -
 the closure ratio (c / rho)^2 at the same points, within 1 - CLOSURE_MARGIN; and, but for
 ``time``, the sum of T equal to the duration.
 The model's functions take the mechanism as numbers (``planner.model.symbolic``), so one NLP
-serves every mechanism.
+serves every mechanism. The model is evaluated at the points by one small function per
+fraction of an interval (``points``); the rows take its values.
 
 Two Ipopt solvers are built per structure: the cold one, from an initial guess, and the warm
 one, for a tightening's re-solve from the previous primal-dual point (its options differ:
-``options``); the warm one reuses the cold one's derivative functions, which are what building
-costs. A minimum-time structure's constraint Jacobian is built by reverse-mode AD, block by
-block (``_reverse_jacobian``: half the instructions of CasADi's own choice, forward). A
-minimum-time structure has a third solver, built when first needed: the exact-Hessian
-``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
-NLP_CACHE_SIZE structures are kept per process.
+``options``); the warm one reuses the cold one's derivative functions. With an exact Hessian
+(effort, peak torque, and the rescue below) the derivatives are built by the chain rule
+through the points (``derivatives``: 0.1-0.2 s a structure, where CasADi's own of the expanded
+graph took 5-13 s and 300-500 MB). A minimum-time structure (L-BFGS) has its constraint
+Jacobian built from the expanded graph by reverse-mode AD, block by block
+(``_reverse_jacobian``: half the instructions of CasADi's own choice, forward), and a third
+solver, built when first needed: the exact-Hessian ``_rescue`` of an L-BFGS solve that does
+not converge. Each carries its ``DeadlineStop``. NLP_CACHE_SIZE structures are kept per
+process.
 """
 
 from __future__ import annotations
@@ -35,12 +39,15 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.model.symbolic import (
-    parametric_actuator_state_function,
-    parametric_closure_ratio_function,
-)
+from planner.planners.collocation.derivatives import chain_rule_nlp
 from planner.planners.collocation.motion import _polynomial
 from planner.planners.collocation.options import DeadlineStop, _solver_options
+from planner.planners.collocation.points import (
+    POINT_ROWS,
+    interval_inputs,
+    interval_lengths,
+    point_values,
+)
 from planner.planners.collocation.structure import (
     _Layout,
     _Parameters,
@@ -55,9 +62,9 @@ FloatArray = NDArray[np.float64]
 CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics real
 # Structures kept per process (each a cold and a warm solver sharing their derivatives): each
 # costs memory (CasADi's expanded SX graphs and Ipopt's derivative functions): 4 waypoints
-# ~100 MB for minimum time without a jerk limit, ~160 MB with one, ~420 MB for effort or peak
-# torque with one (an exact Hessian of the jerk); eq. 30's 73 waypoints ~500 MB. The two of
-# the service's warm-up (``warmup``) take 260 MB; four more are kept for other structures.
+# ~100 MB for minimum time without a jerk limit, ~160 MB with one; an exact Hessian's, built
+# through the points and never expanded, a few MB. The two minimum-time ones of the service's
+# warm-up (``warmup``) take 260 MB; four more are kept for other structures.
 NLP_CACHE_SIZE = 6
 # Constraint rows whose Jacobian the reverse mode builds at a time (``_reverse_jacobian``):
 # the Jacobian's build 0.25-0.34 s for 4 waypoints, 0.9-1.2 s under jerk limits, with 5-35
@@ -84,19 +91,23 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     x = ca.MX.sym("x", layout.size)
     params = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
     par = _Parameters.split(params, structure.segments, structure.envelope_lines)
-    g, lbg, ubg, objective = _rows(structure, layout.split(x), par)
+    v = layout.split(x)
+    g, lbg, ubg, objective = _rows(structure, v, par, _point_values(structure, v, par))
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
     if structure.objective == "time":  # L-BFGS: the Jacobian is most of the evaluations' time
         shared["jac_g"] = _reverse_jacobian(ca.Function("nlp", [x, params], [objective, g]))
+    else:  # the exact Hessian: through the points (``derivatives``), nothing expanded
+        problem, derivatives = _chain_rule_problem(structure)
+        shared = {**derivatives, "expand": False}
     for warm in (False, True):
         stop = DeadlineStop(layout.size, g.shape[0], params.shape[0])
         options = {**_solver_options(structure.objective, warm, stop), **shared}
         solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
         built.append(_Nlp(solver, stop, layout, lbg, ubg))
-        if not warm:
-            shared = {**_derivatives(solver, structure.objective), "expand": False}
+        if not warm and structure.objective == "time":
+            shared = {**_derivatives(solver), "expand": False}
             problem = solver.oracle().expand()  # the warm solver's: expanded once
     return built[0], built[1]
 
@@ -105,16 +116,27 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
 def _rescue(structure: _Structure) -> _Nlp:
     """The exact-Hessian solver of a minimum-time ``structure`` that goes on, warm, from an
     L-BFGS solve that did not converge in LBFGS_MAX_ITER iterations (``solve._solve``); built
-    when first needed (the Hessian is most of its cost)."""
+    when first needed, its derivatives through the points (``derivatives``)."""
     cold, _ = _solvers(structure)
     stop = DeadlineStop(cold.layout.size, len(cold.lbg), cold.solver.size1_in(1))
+    problem, derivatives = _chain_rule_problem(structure)
     options = {
         **_solver_options(structure.objective, True, stop, rescue=True),
-        **_derivatives(cold.solver, "time"),
+        **derivatives,
         "expand": False,
     }
-    solver = ca.nlpsol("collocation", "ipopt", cold.solver.oracle().expand(), cast(Any, options))
+    solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
     return _Nlp(solver, stop, cold.layout, cold.lbg, cold.ubg)
+
+
+def _chain_rule_problem(structure: _Structure) -> tuple[dict[str, ca.MX], dict[str, ca.Function]]:
+    """nlpsol's problem of ``structure`` and its derivatives, all through the points
+    (``derivatives.chain_rule_nlp``)."""
+    oracle, derivatives = chain_rule_nlp(structure, _rows)
+    x = ca.MX.sym("x", oracle.size1_in(0))
+    params = ca.MX.sym("p", oracle.size1_in(1))
+    objective, g = oracle(x, params)
+    return {"x": x, "p": params, "f": objective, "g": g}, derivatives
 
 
 def _build(structure: _Structure, warm: bool = False) -> _Nlp:
@@ -142,42 +164,43 @@ def _reverse_jacobian(nlp: ca.Function) -> ca.Function:
     return ca.Function("nlp_jac_g", [x, p], [g, ca.vertcat(*blocks)], ["x", "p"], ["g", "jac_g_x"])
 
 
-def _derivatives(solver: ca.Function, objective: str) -> dict[str, ca.Function]:
-    """The cold ``solver``'s derivative functions, as the options that hand them to another
-    solver of the same NLP (which then builds none of its own)."""
+def _derivatives(solver: ca.Function) -> dict[str, ca.Function]:
+    """A minimum-time ``solver``'s derivative functions (L-BFGS: no Hessian), as the options
+    that hand them to another solver of the same NLP (which then builds none of its own)."""
     names = {"jac_g": "nlp_jac_g", "grad_f": "nlp_grad_f"}
-    if objective != "time":  # the exact Hessian (time: L-BFGS, none built)
-        names["hess_lag"] = "nlp_hess_l"
     return {option: solver.get_function(name) for option, name in names.items()}
 
 
+def _point_values(structure: _Structure, v: dict[str, ca.MX], par: _Parameters) -> ca.MX:
+    """The model's values (POINT_OUTPUTS, 3K) at the collocation points of the decision
+    vector's blocks ``v`` (``points.point_values``)."""
+    inputs = interval_inputs(v, interval_lengths(structure, v["T"]))
+    return point_values(structure.model, structure.mode, structure.gravity, inputs, par.mech)
+
+
 def _rows(
-    structure: _Structure, v: dict[str, ca.MX], par: _Parameters
+    structure: _Structure, v: dict[str, ca.MX], par: _Parameters, values: ca.MX
 ) -> tuple[ca.MX, FloatArray, FloatArray, ca.MX]:
-    """The constraint rows g, their bounds lbg, ubg and the objective (module docstring)."""
+    """The constraint rows g, their bounds lbg, ubg and the objective (module docstring), from
+    the decision vector's blocks ``v``, the parameters ``par`` and the model's ``values`` at
+    the collocation points (POINT_OUTPUTS, 3K) (``_point_values``, or symbols of their own for
+    the chain rule of ``derivatives``); every expression here but those values is cheap."""
     k, s, n = structure.intervals, structure.segments, structure.per_segment
     phi, dphi, u, seg_t, peak = v["phi"], v["dphi"], v["u"], v["T"], v["p"]
-    seg_of = np.repeat(np.arange(s), n)
-    h = ca.repmat(ca.reshape(seg_t[seg_of.tolist()] / n, 1, k), 2, 1)
+    h = ca.repmat(interval_lengths(structure, seg_t), 2, 1)
     a0, a1 = _polynomial(u[:, :-1], u[:, 1:], h)
     p0, v0 = phi[:, :-1], dphi[:, :-1]
-    cont = []
-    points = []
-    for frac in (0.0, 0.5, 1.0):  # each interval's start, midpoint and end
-        tau = frac * h
-        p = p0 + v0 * tau + a0 * tau**2 / 2 + a1 * tau**3 / 6
-        vv = v0 + a0 * tau + a1 * tau**2 / 2
-        points.append((p, vv, a0 + a1 * tau, a1))
-        if frac == 1.0:  # the state integrated to the end meets the next knot's
-            cont += [ca.vec(p - phi[:, 1:]), ca.vec(vv - dphi[:, 1:])]
-    f = parametric_actuator_state_function(structure.model, structure.mode, structure.gravity)
-    cat = [ca.horzcat(*(pt[i] for pt in points)) for i in range(4)]  # (2, 3K): starts, mids, ends
-    mech = ca.repmat(par.mech, 1, 3 * k)
-    _, theta_dot, theta_ddot, theta_dddot, tau_all = f.map(3 * k)(*cat, mech)
+    # the state integrated to each interval's end meets the next knot's
+    p = p0 + v0 * h + a0 * h**2 / 2 + a1 * h**3 / 6
+    vv = v0 + a0 * h + a1 * h**2 / 2
+    cont = [ca.vec(p - phi[:, 1:]), ca.vec(vv - dphi[:, 1:])]
+    theta_dot, theta_ddot, theta_dddot, tau_all = (
+        values[POINT_ROWS[name], :] for name in ("theta_dot", "theta_ddot", "theta_dddot", "tau")
+    )
     inertia, viscous, coulomb = (ca.repmat(par.drive[:, c], 1, 3 * k) for c in range(3))
     tau_all = tau_all + inertia * theta_ddot + viscous * theta_dot  # and coulomb, in ``torque``
     once = [*range(2 * k), 3 * k - 1]  # one state where two intervals meet: one row (not jerk)
-    ratio = parametric_closure_ratio_function().map(2 * k + 1)(cat[0][:, once], mech[:, once])
+    ratio = values[POINT_ROWS["ratio"], once]
     ends = [dphi[:, 0] - par.start_rate, dphi[:, -1]]
     if structure.moving and structure.jerk:  # the start's acceleration too
         ends.append(u[:, 0] - par.start_acceleration)

@@ -1,0 +1,139 @@
+"""The points' derivative functions as machine code: CasADi's C, compiled once, kept on disk.
+
+An exact-Hessian iteration spends most of its time in the points' derivatives (``derivatives``):
+CasADi's virtual machine runs their instructions at some 7 ns each (the Hessian's 23,000 a
+point: 22 ms an evaluation for 4 waypoints under jerk limits). Compiled by the system's C
+compiler (``CC``, else ``cc``) with NATIVE_FLAGS they run 5-11 times faster and give the same
+numbers bit for bit: the same operations in the same order, no fused multiply-add
+(``-ffp-contract=off``), the same libm (tests/planner/planners/test_collocation_native.py).
+
+A library is built once per machine: ``NATIVE_CACHE`` (``$SPM_CACHE_DIR``, else
+``$XDG_CACHE_HOME/spm-planner``, else ``~/.cache/spm-planner``), named by the hash of its C
+source, the flags and CasADi's version, written to a temporary name and renamed, so that
+processes building the same one at once do not meet. ``native`` hands back the compiled function
+where its library exists, else the function as it is, and starts the build in the background
+(or waits for it: ``wait``): a process never waits for a compiler it did not ask to wait for.
+``SPM_NATIVE=0`` (or no compiler) keeps every function in the virtual machine.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import threading
+from collections.abc import Hashable, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
+from pathlib import Path
+
+import casadi as ca
+
+__all__ = ["NATIVE_FLAGS", "native", "native_cache", "native_enabled"]
+
+NATIVE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
+# the compile of a Hessian of the points takes 1.5-8 s (-O1); two at a time on 2 cores
+_builds = ThreadPoolExecutor(max_workers=2, thread_name_prefix="native-build")
+_lock = threading.Lock()
+_pending: dict[Path, Future[Path | None]] = {}
+_libraries: dict[Hashable, list[tuple[Path, str]]] = {}  # per key: each library and its source
+_loaded: dict[Path, ca.Function] = {}
+
+
+def native_enabled() -> bool:
+    """Whether functions are compiled here: ``SPM_NATIVE`` is not 0 and a compiler is found."""
+    return os.environ.get("SPM_NATIVE", "1") != "0" and _compiler() is not None
+
+
+def native_cache() -> Path:
+    """The folder of the compiled libraries (module docstring)."""
+    root = os.environ.get("SPM_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME")
+    base = Path(root) if root else Path.home() / ".cache"
+    return (base if os.environ.get("SPM_CACHE_DIR") else base / "spm-planner") / "native"
+
+
+def native(
+    functions: Sequence[ca.Function], key: Hashable, wait: bool = False
+) -> list[ca.Function]:
+    """Each of ``functions`` (the same ones for the same ``key``, which names them in this
+    process) compiled where its library is built, else as it is, its build started (and, with
+    ``wait``, finished first)."""
+    if not native_enabled():
+        return list(functions)
+    with _lock:
+        libraries = _libraries.get(key)
+    if libraries is None:
+        sources = [_source(f) for f in functions]
+        libraries = [(_library(f, s), s) for f, s in zip(functions, sources, strict=True)]
+        with _lock:
+            _libraries[key] = libraries
+    builds = [_build(path, source) for path, source in libraries]
+    if wait:
+        for build in builds:
+            if build is not None:
+                build.result()
+    return [_load(f, path) for f, (path, _) in zip(functions, libraries, strict=True)]
+
+
+def _load(function: ca.Function, path: Path) -> ca.Function:
+    """The compiled ``function`` from ``path`` where it is built (loaded once), else itself."""
+    with _lock:
+        if path not in _loaded and path.exists():
+            _loaded[path] = ca.external(function.name(), str(path))
+        return _loaded.get(path, function)
+
+
+def _compiler() -> str | None:
+    return shutil.which(os.environ.get("CC", "cc"))
+
+
+def _source(function: ca.Function) -> str:
+    """``function``'s C source, as CasADi generates it."""
+    with tempfile.TemporaryDirectory() as folder:
+        name = f"{function.name()}.c"
+        generator = ca.CodeGenerator(name, {"with_header": False})
+        generator.add(function)
+        generator.generate(f"{folder}/")
+        return (Path(folder) / name).read_text()
+
+
+def _library(function: ca.Function, source: str) -> Path:
+    """Where ``function``'s library of ``source`` is kept (module docstring)."""
+    key = "\n".join([source, *NATIVE_FLAGS, ca.CasadiMeta.version()]).encode()
+    digest = hashlib.sha256(key).hexdigest()[:20]
+    return native_cache() / f"{function.name()}-{digest}.so"
+
+
+def _build(path: Path, source: str) -> Future[Path | None] | None:
+    """The build of ``path`` from ``source``, started unless it exists or is under way."""
+    with _lock:
+        if path.exists():
+            return None
+        if path not in _pending:
+            _pending[path] = _builds.submit(_compile, path, source)
+        return _pending[path]
+
+
+def _compile(path: Path, source: str) -> Path | None:
+    """Compile ``source`` into ``path``; None where the compiler fails (the function then stays
+    in the virtual machine)."""
+    compiler = _compiler()
+    if compiler is None:
+        return None
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=path.parent) as folder:
+            c_file, built = Path(folder) / "source.c", Path(folder) / path.name
+            c_file.write_text(source)
+            done = subprocess.run(
+                [compiler, *NATIVE_FLAGS, str(c_file), "-o", str(built), "-lm"],
+                capture_output=True,
+                check=False,
+            )
+            if done.returncode != 0:
+                return None
+            os.replace(built, path)
+    except OSError:  # a cache that cannot be written, a compiler that cannot run
+        return None
+    return path

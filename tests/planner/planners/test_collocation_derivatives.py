@@ -1,0 +1,175 @@
+"""The collocation NLP's derivatives by the chain rule through its points (``derivatives``)
+against CasADi's own derivatives of the same NLP expanded, and against finite differences.
+
+The NLP of each structure is the one ``nlp._solvers`` states (the rows of ``nlp._rows`` on the
+model's values at the points); ``chain_rule_nlp`` must give its f and g, and the Jacobian, the
+gradient and the Hessian of the Lagrangian, to rounding, at points drawn around the workspace's
+centre with the mechanisms' own numbers, for every kind of row: limits with and without
+acceleration and jerk, a moving start, peak torque, an RMS limit, a torque-speed envelope.
+"""
+
+from __future__ import annotations
+
+from typing import Any, cast
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
+from planner.planners.collocation.derivatives import chain_rule_nlp
+from planner.planners.collocation.nlp import _point_values, _rows
+from planner.planners.collocation.structure import (
+    _Layout,
+    _Parameters,
+    _Structure,
+    parameter_count,
+)
+
+OTHER = Mechanism(alpha1=np.radians(35.0), alpha2=np.radians(40.0), beta=np.radians(45.0), mass=8.0)
+STRUCTURES = {
+    "effort": _Structure("rigid_body", DEFAULT_WORKING_MODE, True, 2, 2, "effort", False, False),
+    "effort, jerk": _Structure(
+        "rigid_body", DEFAULT_WORKING_MODE, True, 2, 2, "effort", True, True
+    ),
+    "peak torque, jerk, moving": _Structure(
+        "rigid_body", DEFAULT_WORKING_MODE, True, 2, 2, "peak_torque", True, True, moving=True
+    ),
+    "time (the rescue's Hessian)": _Structure(
+        "rigid_body", DEFAULT_WORKING_MODE, True, 3, 2, "time", False, False
+    ),
+    "effort, rms, envelope, paper model, other mode": _Structure(
+        "paper", WorkingMode(-1, 1), False, 2, 2, "effort", True, False, rms=True, envelope_lines=2
+    ),
+}
+RELATIVE = 1e-10  # chain rule against CasADi's own: the same derivatives, to rounding
+
+
+def _point(structure: _Structure, mech: Mechanism, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """A decision vector (x) and parameters (p) near the workspace's centre: every pose
+    reachable, every limit and friction positive."""
+    rng = np.random.default_rng(seed)
+    layout = _Layout.of(structure)
+    k, s = structure.intervals, structure.segments
+    blocks = {
+        "phi": rng.normal(0.0, 0.1, (k + 1, 2)),
+        "dphi": rng.normal(0.0, 0.3, (k + 1, 2)),
+        "u": rng.normal(0.0, 1.0, (k + 1, 2)),
+        "T": rng.uniform(0.2, 0.8, s),
+        "p": np.array([1.0]),
+    }
+    if structure.rms:
+        blocks["E"] = rng.uniform(0.0, 1.0, (k + 1, 2))
+    x = layout.pack(blocks)
+    lines = structure.envelope_lines
+    p = np.concatenate(
+        [
+            rng.normal(0.0, 0.1, 2 * (s + 1)),  # waypoints
+            rng.uniform(0.5, 2.0, 8),  # limits
+            [1.0],  # duration
+            mechanism_parameters(mech),
+            rng.normal(0.0, 0.2, 4),  # the start's phi_dot, phi_ddot
+            rng.uniform(0.0, 0.05, 6),  # drive: inertia, viscous, Coulomb
+            rng.uniform(1.0, 2.0, 2),  # RMS limit
+            rng.normal(0.0, 0.5, 2),  # holding torque
+            [0.5],  # dwell
+            rng.uniform(3.0, 5.0, 2 * lines),  # envelope a
+            rng.uniform(0.1, 0.5, 2 * lines),  # envelope b
+        ]
+    )
+    assert p.size == parameter_count(s, lines)
+    return x, p
+
+
+def _reference(structure: _Structure) -> dict[str, ca.Function]:
+    """CasADi's own derivatives of the NLP, from its expanded graph."""
+    layout = _Layout.of(structure)
+    x = ca.MX.sym("x", layout.size)
+    p = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
+    par = _Parameters.split(p, structure.segments, structure.envelope_lines)
+    v = layout.split(x)
+    g, _, _, f = _rows(structure, v, par, _point_values(structure, v, par))
+    expanded = ca.Function("nlp", [x, p], [f, g]).expand()
+    xs, ps = expanded.sx_in()
+    fs, gs = expanded.call([xs, ps])
+    lam_f, lam_g = ca.SX.sym("lam_f"), ca.SX.sym("lam_g", gs.shape[0])
+    hessian = ca.triu(ca.hessian(lam_f * fs + ca.dot(lam_g, gs), xs)[0])
+    return {
+        "nlp": expanded,
+        "jac_g": ca.Function("reference_jac", [xs, ps], [gs, ca.jacobian(gs, xs)]),
+        "grad_f": ca.Function("reference_grad", [xs, ps], [fs, ca.gradient(fs, xs)]),
+        "hess_lag": ca.Function("reference_hess", [xs, ps, lam_f, lam_g], [hessian]),
+    }
+
+
+def _dense(value: Any) -> np.ndarray:
+    return np.asarray(ca.densify(value), dtype=float)
+
+
+def _close(actual: Any, expected: Any) -> float:
+    """The largest difference of two matrices over the largest entry of the second."""
+    a, b = _dense(actual), _dense(expected)
+    assert a.shape == b.shape
+    assert np.all(np.isfinite(b))
+    return float(np.max(np.abs(a - b)) / max(np.max(np.abs(b)), 1e-300))
+
+
+@pytest.mark.parametrize("mech", [TABLE1, OTHER], ids=["table1", "other"])
+@pytest.mark.parametrize("name", list(STRUCTURES))
+def test_chain_rule_is_casadi_own(name: str, mech: Mechanism) -> None:
+    structure = STRUCTURES[name]
+    oracle, derivatives = chain_rule_nlp(structure, _rows)
+    reference = _reference(structure)
+    # the same structural nonzeros: no zero made a nonzero of the KKT system
+    for name, output in (("jac_g", 1), ("hess_lag", 0)):
+        assert derivatives[name].sparsity_out(output) == reference[name].sparsity_out(output)
+    for seed in range(3):
+        x, p = _point(structure, mech, seed)
+        lam_f = 0.7
+        lam_g = np.random.default_rng(100 + seed).normal(size=reference["nlp"].size1_out(1))
+        f, g = oracle(x, p)
+        f_ref, g_ref = reference["nlp"](x, p)
+        assert _close(f, f_ref) < RELATIVE and _close(g, g_ref) < RELATIVE
+        assert _close(derivatives["jac_g"](x, p)[1], reference["jac_g"](x, p)[1]) < RELATIVE
+        assert _close(derivatives["grad_f"](x, p)[1], reference["grad_f"](x, p)[1]) < RELATIVE
+        hess = derivatives["hess_lag"](x, p, lam_f, lam_g)
+        assert _close(hess, reference["hess_lag"](x, p, lam_f, lam_g)) < RELATIVE
+        assert cast(ca.DM, hess).sparsity().is_triu()
+
+
+@pytest.mark.parametrize("name", ["effort, jerk", "peak torque, jerk, moving"])
+def test_chain_rule_against_finite_differences(name: str) -> None:
+    """The Jacobian's columns and the Hessian of the Lagrangian times a direction, against
+    central differences of g and of the Lagrangian's gradient."""
+    structure = STRUCTURES[name]
+    oracle, derivatives = chain_rule_nlp(structure, _rows)
+    x, p = _point(structure, TABLE1, 7)
+    rng = np.random.default_rng(8)
+    lam_g = rng.normal(size=oracle.size1_out(1))
+    step = 1e-6
+    direction = rng.normal(size=x.size)
+    direction /= np.linalg.norm(direction)
+
+    def g_of(at: np.ndarray) -> np.ndarray:
+        return _dense(oracle(at, p)[1]).ravel()
+
+    def gradient_of(at: np.ndarray) -> np.ndarray:  # of the Lagrangian f + lam_g^T g
+        jac = _dense(derivatives["jac_g"](at, p)[1])
+        return _dense(derivatives["grad_f"](at, p)[1]).ravel() + jac.T @ lam_g
+
+    jac = _dense(derivatives["jac_g"](x, p)[1])
+    central = (g_of(x + step * direction) - g_of(x - step * direction)) / (2 * step)
+    assert np.max(np.abs(jac @ direction - central)) < 1e-6 * max(1.0, np.max(np.abs(central)))
+    upper = _dense(derivatives["hess_lag"](x, p, 1.0, lam_g))
+    hessian = upper + np.triu(upper, 1).T
+    central = (gradient_of(x + step * direction) - gradient_of(x - step * direction)) / (2 * step)
+    assert np.max(np.abs(hessian @ direction - central)) < 1e-5 * max(1.0, np.max(np.abs(central)))
+
+
+def test_the_mechanism_numbers_are_a_parameter_block() -> None:
+    """The parameter vector's mechanism block is where ``_point`` puts the numbers."""
+    structure = STRUCTURES["effort"]
+    _, p = _point(structure, OTHER, 0)
+    offset = 2 * (structure.segments + 1) + 8 + 1
+    assert np.array_equal(p[offset : offset + MECHANISM_PARAMETERS], mechanism_parameters(OTHER))
