@@ -6,7 +6,13 @@ FROM python:3.11.11-slim-bookworm
 
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
-    PIP_DISABLE_PIP_VERSION_CHECK=1
+    PIP_DISABLE_PIP_VERSION_CHECK=1 \
+    SPM_CACHE_DIR=/opt/spm-planner/cache
+
+# A C compiler for the collocation's point functions (planner/planners/collocation/native.py):
+# the default model's are compiled below, at the build, into SPM_CACHE_DIR, which the service's
+# user reads but cannot write; another working mode or model runs in CasADi's virtual machine.
+RUN apt-get update && apt-get install -y --no-install-recommends gcc libc6-dev && rm -rf /var/lib/apt/lists/*
 
 # Sources go to /src only to be installed as a package; they are not kept in the image. The
 # dependencies are the exact, hashed versions of requirements.lock (`make lock` writes it); the
@@ -15,6 +21,7 @@ COPY pyproject.toml README.md requirements.lock /src/
 COPY planner /src/planner
 COPY api /src/api
 RUN python -m pip install --no-cache-dir --require-hashes -r /src/requirements.lock && python -m pip install --no-cache-dir --no-deps /src && rm -rf /src
+RUN python -m planner.planners.collocation
 
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin spm
 USER spm

@@ -5,7 +5,8 @@ from the hashed lock file and the project without dependencies, a HEALTHCHECK on
 exec-form CMD running uvicorn. The slow test replays the Dockerfile in a temporary
 directory that stands for the image's file system: it copies what the COPY lines copy, creates a
 fresh virtual environment in place of the base image's Python, runs the RUN lines (pip install
-and rm; ``useradd`` is skipped, the test runs as the current user), and starts the server with
+and rm, and the point functions' compile; ``useradd`` and ``apt-get`` are skipped, the test runs
+as the current user with the machine's packages), and starts the server with
 the Dockerfile's own CMD, parsed from the file, from its WORKDIR and with its ENV.
 
 Two substitutions, both needed to run on a shared machine: ``--host 0.0.0.0`` becomes
@@ -38,6 +39,7 @@ DOCKERIGNORE = REPO_ROOT / ".dockerignore"
 INSTALL_TIMEOUT = 1200.0  # [s] for pip to install the project and its dependencies
 PROBE_TIMEOUT = 60.0  # [s] for one run of the HEALTHCHECK command
 IMAGE_PORT = "8000"  # the port the Dockerfile's CMD and HEALTHCHECK use
+APT_LISTS = "/var/lib/apt/lists/*"  # what the compiler's install removes after it
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,21 @@ def test_installs_the_hashed_run_time_lock_then_the_project_alone(
     assert any("requirements.lock" in c[:-1] and c[-1] == "/src/" for c in copied)
 
 
+def test_compiles_the_point_functions_after_the_install(dockerfile: list[Instruction]) -> None:
+    """A compiler installed, the default model's point functions compiled once the project is,
+    into a cache the image keeps (planner/planners/collocation/native.py)."""
+    env = dict(
+        item.partition("=")[::2] for e in the("ENV", dockerfile) for item in shlex.split(e.args)
+    )
+    assert Path(env["SPM_CACHE_DIR"]).is_absolute()
+    runs = [r.args for r in the("RUN", dockerfile)]
+    (compiler,) = [i for i, r in enumerate(runs) if "apt-get install" in r]
+    assert {"gcc", "libc6-dev"} <= set(shlex.split(runs[compiler].split("&&")[1]))
+    (install,) = [i for i, r in enumerate(runs) if "pip install" in r]
+    (compile_,) = [i for i, r in enumerate(runs) if "planner.planners.collocation" in r]
+    assert compiler < install < compile_
+
+
 def test_healthcheck_probes_readyz_with_python(dockerfile: list[Instruction]) -> None:
     (check,) = the("HEALTHCHECK", dockerfile)
     command = healthcheck_command(check)
@@ -215,11 +232,21 @@ class ImageReplay:
                     cwd=self.workdir,
                     timeout=INSTALL_TIMEOUT,
                 )
+            elif words[:3] == ["python", "-m", "planner.planners.collocation"]:
+                subprocess.run(  # SPM_NATIVE=0 under the suite: nothing compiled
+                    [str(self.venv / "bin" / "python"), *words[1:]],
+                    check=True,
+                    env=self.runtime_env(),
+                    cwd=self.workdir,
+                    timeout=INSTALL_TIMEOUT,
+                )
+            elif words[:2] == ["rm", "-rf"] and words[2:] == [APT_LISTS]:
+                continue  # the system packages are the test machine's
             elif words[:2] == ["rm", "-rf"]:
                 for w in words[2:]:
                     shutil.rmtree(self.path(w))
-            elif words[:1] == ["useradd"]:
-                continue  # the test runs as the current user
+            elif words[:1] in (["useradd"], ["apt-get"]):
+                continue  # the test runs as the current user, with the machine's packages
             else:
                 pytest.fail(f"RUN {part.strip()!r}: this test does not know how to replay it")
 

@@ -28,13 +28,13 @@ from typing import Any, NamedTuple, cast
 
 import casadi as ca
 
-from planner.model.mechanism import WorkingMode
 from planner.model.symbolic import MECHANISM_PARAMETERS
 from planner.planners.collocation.native import native
 from planner.planners.collocation.points import (
     POINT_FRACTIONS,
     POINT_INPUTS,
     POINT_OUTPUTS,
+    PointModel,
     interval_inputs,
     interval_lengths,
     point_function,
@@ -61,14 +61,12 @@ class PointFunctions(NamedTuple):
     hess: ca.Function  # (w, mech, mu) -> d^2 (mu^T P) / dw^2 (POINT_INPUTS, POINT_INPUTS)
 
 
-@lru_cache(maxsize=16)
-def _point_functions(
-    model: str, mode: WorkingMode, gravity: bool, fraction: float
-) -> PointFunctions:
+@lru_cache(maxsize=32)
+def _point_functions(point_model: PointModel, fraction: float) -> PointFunctions:
     """The point function P at ``fraction`` and its derivatives, each with its structural
     sparsity, their common subexpressions eliminated (``cse``: 56 % of the values'
     instructions, half the Jacobian's, 70 % of the Hessian's)."""
-    point = point_function(model, mode, gravity, fraction)
+    point = point_function(point_model, fraction)
     w = ca.SX.sym("w", POINT_INPUTS)
     mech = ca.SX.sym("mech", MECHANISM_PARAMETERS)
     mu = ca.SX.sym("mu", POINT_OUTPUTS)
@@ -83,19 +81,15 @@ def _point_functions(
     )
 
 
-def point_derivatives(
-    model: str, mode: WorkingMode, gravity: bool, wait: bool = False
-) -> list[PointFunctions]:
+def point_derivatives(point_model: PointModel, wait: bool = False) -> list[PointFunctions]:
     """The point functions of every fraction (``_point_functions``), compiled where their
     libraries are built (``native``; with ``wait``, built first)."""
     kinds: list[PointFunctions] = []
     for waiting in (False, wait) if wait else (False,):  # every build started before any wait
         kinds = []
         for fraction in POINT_FRACTIONS:
-            functions = _point_functions(model, mode, gravity, fraction)
-            kinds.append(
-                PointFunctions(*native(functions, (model, mode, gravity, fraction), waiting))
-            )
+            functions = _point_functions(point_model, fraction)
+            kinds.append(PointFunctions(*native(functions, (point_model, fraction), waiting)))
     return kinds
 
 
@@ -115,8 +109,8 @@ def chain_rule_nlp(structure: _Structure, rows: Rows) -> tuple[ca.Function, dict
     par = _Parameters.split(p, structure.segments, structure.envelope_lines)
     inputs = interval_inputs(v, interval_lengths(structure, v["T"]))  # (POINT_INPUTS, K)
     mechs = ca.repmat(par.mech, 1, k)
-    variant = (structure.model, structure.mode, structure.gravity)
-    kinds = point_derivatives(*variant)
+    point_model = PointModel.of(structure)
+    kinds = point_derivatives(point_model)
     y = ca.horzcat(*(kind.values.map(k)(inputs, mechs) for kind in kinds))  # (POINT_OUTPUTS, 3K)
     jac_blocks = ca.horzcat(*(kind.jac.map(k)(inputs, mechs) for kind in kinds))
     dy_dw = ca.MX(_blocks(kinds, "jac", k), _nonzeros(jac_blocks))
@@ -125,7 +119,7 @@ def chain_rule_nlp(structure: _Structure, rows: Rows) -> tuple[ca.Function, dict
 
     # the oracle's values from the virtual machine: nlpsol differentiates it (for the
     # multipliers of p), and a compiled function has no derivatives
-    plain = (_point_functions(*variant, f).values for f in POINT_FRACTIONS)
+    plain = (_point_functions(point_model, f).values for f in POINT_FRACTIONS)
     f, g = cheap["fg"](x, ca.horzcat(*(values.map(k)(inputs, mechs) for values in plain)), p)
     oracle = ca.Function("nlp", [x, p], [f, g], ["x", "p"], ["f", "g"])
     g, g_x, g_y = cheap["g"](x, y, p)

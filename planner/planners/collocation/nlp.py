@@ -44,6 +44,7 @@ from planner.planners.collocation.motion import _polynomial
 from planner.planners.collocation.options import DeadlineStop, _solver_options
 from planner.planners.collocation.points import (
     POINT_ROWS,
+    PointModel,
     interval_inputs,
     interval_lengths,
     point_values,
@@ -175,7 +176,7 @@ def _point_values(structure: _Structure, v: dict[str, ca.MX], par: _Parameters) 
     """The model's values (POINT_OUTPUTS, 3K) at the collocation points of the decision
     vector's blocks ``v`` (``points.point_values``)."""
     inputs = interval_inputs(v, interval_lengths(structure, v["T"]))
-    return point_values(structure.model, structure.mode, structure.gravity, inputs, par.mech)
+    return point_values(PointModel.of(structure), inputs, par.mech)
 
 
 def _rows(

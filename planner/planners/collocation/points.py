@@ -18,6 +18,7 @@ A point's values (POINT_OUTPUTS,): theta_dot [rad/s], theta_ddot [rad/s^2], thet
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -36,6 +37,7 @@ __all__ = [
     "POINT_INPUTS",
     "POINT_OUTPUTS",
     "POINT_ROWS",
+    "PointModel",
     "interval_inputs",
     "interval_lengths",
     "point_function",
@@ -54,10 +56,26 @@ POINT_ROWS = {
 POINT_OUTPUTS = 10
 
 
-@lru_cache(maxsize=16)
-def point_function(model: str, mode: WorkingMode, gravity: bool, fraction: float) -> ca.Function:
+class PointModel(NamedTuple):
+    """What the point function depends on besides its inputs: the dynamics model, the working
+    mode, gravity, and whether the NLP limits the jerk (without, theta_dddot is 0: no row
+    reads it, and none of its derivatives is built)."""
+
+    model: str
+    mode: WorkingMode
+    gravity: bool
+    jerk: bool
+
+    @staticmethod
+    def of(structure: _Structure) -> PointModel:
+        return PointModel(structure.model, structure.mode, structure.gravity, structure.jerk)
+
+
+@lru_cache(maxsize=32)
+def point_function(point_model: PointModel, fraction: float) -> ca.Function:
     """``f(w, mech) -> values`` at ``fraction`` of an interval: w (POINT_INPUTS,), mech
     (MECHANISM_PARAMETERS,), values (POINT_OUTPUTS,) (module docstring)."""
+    model, mode, gravity, jerk = point_model
     w = ca.SX.sym("w", POINT_INPUTS)
     mech = ca.SX.sym("mech", MECHANISM_PARAMETERS)
     phi0, v0, u0, u1, h = w[0:2], w[2:4], w[4:6], w[6:8], w[8]
@@ -67,6 +85,8 @@ def point_function(model: str, mode: WorkingMode, gravity: bool, fraction: float
     phi_dot = v0 + a0 * tau + a1 * tau**2 / 2
     state = parametric_actuator_state_function(model, mode, gravity)
     _, theta_dot, theta_ddot, theta_dddot, torque = state(phi, phi_dot, a0 + a1 * tau, a1, mech)
+    if not jerk:
+        theta_dddot = ca.SX.zeros(2)
     ratio = parametric_closure_ratio_function()(phi, mech)
     values = ca.vertcat(theta_dot, theta_ddot, theta_dddot, torque, ratio)
     return ca.Function(
@@ -88,12 +108,12 @@ def interval_inputs(v: dict[str, ca.MX], h: ca.MX) -> ca.MX:
     return ca.vertcat(phi[:, :-1], dphi[:, :-1], u[:, :-1], u[:, 1:], h)
 
 
-def point_values(model: str, mode: WorkingMode, gravity: bool, inputs: ca.MX, mech: ca.MX) -> ca.MX:
+def point_values(point_model: PointModel, inputs: ca.MX, mech: ca.MX) -> ca.MX:
     """The values (POINT_OUTPUTS, 3K) at every interval's start, midpoint and end, in that
     order of blocks (K each), from ``inputs`` (POINT_INPUTS, K) and the mechanism's numbers
     ``mech`` (MECHANISM_PARAMETERS, 1)."""
     k = inputs.shape[1]
     mechs = ca.repmat(mech, 1, k)
     return ca.horzcat(
-        *(point_function(model, mode, gravity, f).map(k)(inputs, mechs) for f in POINT_FRACTIONS)
+        *(point_function(point_model, f).map(k)(inputs, mechs) for f in POINT_FRACTIONS)
     )

@@ -20,7 +20,7 @@ import numpy as np
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import Limits
 
-__all__ = ["WARM_UP_LIMITS", "WARM_UP_STRUCTURES", "warm_up"]
+__all__ = ["WARM_UP_LIMITS", "WARM_UP_STRUCTURES", "compile_points", "warm_up"]
 
 # (waypoints, objective, limit kinds beyond torque and velocity): the structures built
 WARM_UP_STRUCTURES: tuple[tuple[int, str, tuple[str, ...]], ...] = (
@@ -35,15 +35,30 @@ WARM_UP_RADIUS = np.radians(8.0)  # [rad] the warm-up waypoints lie on a circle 
 WARM_UP_TIME_LIMIT = 120.0  # [s] a budget no start-up load exhausts
 
 
+def compile_points() -> None:
+    """Compile the default model's point functions into the cache (``native``), waiting for
+    the compiler: what an image's build runs once (``python -m planner.planners.collocation``),
+    so that its containers load them: with and without jerk limits (``points.PointModel``).
+    Nothing to do where compiling is off (``SPM_NATIVE=0``, or no compiler)."""
+    from planner.planners.collocation.derivatives import point_derivatives
+    from planner.planners.collocation.points import PointModel
+
+    defaults = PlanInput(np.zeros((2, 2)), Limits(WARM_UP_LIMITS.torque, WARM_UP_LIMITS.velocity))
+    point_models = [
+        PointModel(defaults.model, defaults.mode, defaults.gravity, jerk) for jerk in (True, False)
+    ]
+    for wait in (False, True):  # every build started before the first wait
+        for point_model in point_models:
+            point_derivatives(point_model, wait=wait)
+
+
 def warm_up(structures: tuple[tuple[int, str, tuple[str, ...]], ...] = WARM_UP_STRUCTURES) -> None:
     """Compile the default model's point functions (``derivatives.point_derivatives``, once per
     machine: ``native``) and build the NLPs of ``structures`` (WARM_UP_STRUCTURES) by planning
     one problem of each."""
-    from planner.planners.collocation.derivatives import point_derivatives
     from planner.planners.collocation.plan import plan_collocation
 
-    defaults = PlanInput(np.zeros((2, 2)), Limits(WARM_UP_LIMITS.torque, WARM_UP_LIMITS.velocity))
-    point_derivatives(defaults.model, defaults.mode, defaults.gravity, wait=True)
+    compile_points()
 
     for count, objective, kinds in structures:
         angles = np.linspace(0.0, 1.5 * np.pi, count)

@@ -20,6 +20,7 @@ from planner.model.symbolic import mechanism_parameters
 from planner.planners.collocation import native as native_module
 from planner.planners.collocation.derivatives import _point_functions
 from planner.planners.collocation.native import native, native_cache, native_enabled
+from planner.planners.collocation.points import PointModel
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
 
@@ -33,7 +34,9 @@ def cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 
 
 def _values(fraction: float) -> ca.Function:
-    return _point_functions("rigid_body", DEFAULT_WORKING_MODE, True, fraction).values
+    return _point_functions(
+        PointModel("rigid_body", DEFAULT_WORKING_MODE, True, True), fraction
+    ).values
 
 
 def _inputs(points: int) -> tuple[np.ndarray, np.ndarray]:
