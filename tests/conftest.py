@@ -32,7 +32,7 @@ from benchmarks.server import (  # the one server harness, shared with the bench
 )
 
 # No test waits for a C compiler: the collocation's point functions run in CasADi's virtual
-# machine, the same numbers bit for bit (tests/planner/planners/test_collocation_native.py
+# machine, the same numbers bit for bit (tests/planner/planners/collocation/test_native.py
 # compiles, with a cache of its own). Servers started by the tests inherit it (clean_env).
 os.environ.setdefault("SPM_NATIVE", "0")
 

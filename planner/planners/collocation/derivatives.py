@@ -17,7 +17,7 @@ first and second derivatives of one point function per fraction, 9 inputs wide, 
 K intervals. Building them costs a fraction of a second whatever K, where CasADi's own
 derivatives of the NLP's expanded graph took seconds (an exact Hessian: 4-9 s and 300-400 MB
 for 4 waypoints under jerk limits, 13 s for eq. 30); they are the same derivatives, to
-rounding (tests/planner/planners/test_collocation_derivatives.py).
+rounding (tests/planner/planners/collocation/test_derivatives.py).
 """
 
 from __future__ import annotations

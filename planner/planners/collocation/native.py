@@ -5,7 +5,7 @@ CasADi's virtual machine runs their instructions at some 7 ns each (the Hessian'
 point: 22 ms an evaluation for 4 waypoints under jerk limits). Compiled by the system's C
 compiler (``CC``, else ``cc``) with NATIVE_FLAGS they run 5-11 times faster and give the same
 numbers bit for bit: the same operations in the same order, no fused multiply-add
-(``-ffp-contract=off``), the same libm (tests/planner/planners/test_collocation_native.py).
+(``-ffp-contract=off``), the same libm (tests/planner/planners/collocation/test_native.py).
 
 A library is built once per machine: ``NATIVE_CACHE`` (``$SPM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/spm-planner``, else ``~/.cache/spm-planner``), named by the hash of its C
