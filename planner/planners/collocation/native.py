@@ -9,15 +9,17 @@ numbers bit for bit: the same operations in the same order, no fused multiply-ad
 
 A library is built once per machine: ``NATIVE_CACHE`` (``$SPM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/spm-planner``, else ``~/.cache/spm-planner``), named by the hash of its C
-source, the flags and CasADi's version, written to a temporary name and renamed, so that
-processes building the same one at once do not meet. ``native`` hands back the compiled function
-where its library exists, else the function as it is, and starts the build in the background
-(or waits for it: ``wait``): a process never waits for a compiler it did not ask to wait for.
+source, the flags and CasADi's version, compiled by one process at a time (a lock file beside
+it: the others wait, then load it) under a temporary name and renamed. ``native`` hands back
+the compiled function where its library exists, else the function as it is, and starts the
+build in the background (or waits for it: ``wait``): a process never waits for a compiler it
+did not ask to wait for.
 ``SPM_NATIVE=0`` (or no compiler) keeps every function in the virtual machine.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import os
 import shutil
@@ -117,23 +119,28 @@ def _build(path: Path, source: str) -> Future[Path | None] | None:
 
 def _compile(path: Path, source: str) -> Path | None:
     """Compile ``source`` into ``path``; None where the compiler fails (the function then stays
-    in the virtual machine)."""
+    in the virtual machine). One process of the machine compiles a library at a time (a lock
+    file beside it); another that needs it waits, then finds it built."""
     compiler = _compiler()
     if compiler is None:
         return None
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(dir=path.parent) as folder:
-            c_file, built = Path(folder) / "source.c", Path(folder) / path.name
-            c_file.write_text(source)
-            done = subprocess.run(
-                [compiler, *NATIVE_FLAGS, str(c_file), "-o", str(built), "-lm"],
-                capture_output=True,
-                check=False,
-            )
-            if done.returncode != 0:
-                return None
-            os.replace(built, path)
+        with open(path.with_name(f"{path.name}.lock"), "a") as lock:
+            fcntl.flock(lock, fcntl.LOCK_EX)
+            if path.exists():
+                return path
+            with tempfile.TemporaryDirectory(dir=path.parent) as folder:
+                c_file, built = Path(folder) / "source.c", Path(folder) / path.name
+                c_file.write_text(source)
+                done = subprocess.run(
+                    [compiler, *NATIVE_FLAGS, str(c_file), "-o", str(built), "-lm"],
+                    capture_output=True,
+                    check=False,
+                )
+                if done.returncode != 0:
+                    return None
+                os.replace(built, path)
     except OSError:  # a cache that cannot be written, a compiler that cannot run
         return None
     return path

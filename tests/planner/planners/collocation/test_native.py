@@ -9,6 +9,7 @@ these tests turn it on with a cache of their own, and compile the smallest point
 from __future__ import annotations
 
 import shutil
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import casadi as ca
@@ -51,7 +52,7 @@ def test_compiled_is_the_virtual_machine_bit_for_bit(cache: Path) -> None:
     function = _values(0.5)
     (compiled,) = native([function], "test-bit-for-bit", wait=True)
     assert compiled.class_name() == "External"
-    assert [p.parent for p in cache.iterdir()] == [cache]
+    assert len(list(cache.glob("*.so"))) == 1
     w, mech = _inputs(50)
     expected = np.asarray(function.map(50)(w, mech))
     actual = np.asarray(compiled.map(50)(w, mech))
@@ -62,12 +63,24 @@ def test_compiled_is_the_virtual_machine_bit_for_bit(cache: Path) -> None:
 def test_a_built_library_is_loaded_not_built_again(cache: Path) -> None:
     function = _values(1.0)
     native([function], "test-first", wait=True)
-    (library,) = list(cache.iterdir())
+    (library,) = list(cache.glob("*.so"))
     built = library.stat().st_mtime_ns
     (again,) = native([function], "test-second", wait=True)  # another key: found on disk
     assert again.class_name() == "External"
     assert library.stat().st_mtime_ns == built
-    assert list(cache.iterdir()) == [library]
+    assert list(cache.glob("*.so")) == [library]
+
+
+def test_one_compile_at_a_time_the_others_find_it_built(cache: Path) -> None:
+    """Two compiles of one library at once (as two solver processes would start them): one
+    compiles under the lock, the other waits and finds it built; both answer its path."""
+    function = _values(0.0)
+    source = native_module._source(function)
+    path = native_module._library(function, source)
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        done = list(pool.map(lambda _: native_module._compile(path, source), range(2)))
+    assert done == [path, path]
+    assert list(cache.glob("*.so")) == [path]
 
 
 def test_without_it_the_function_stays_as_it_is(
