@@ -21,12 +21,17 @@ one, for a tightening's re-solve from the previous primal-dual point (its option
 ``options``); the warm one reuses the cold one's derivative functions. With an exact Hessian
 (effort, peak torque, and the rescue below) the derivatives are built by the chain rule
 through the points (``derivatives``: 0.1-0.2 s a structure, where CasADi's own of the expanded
-graph took 5-13 s and 300-500 MB). A minimum-time structure (L-BFGS) has its constraint
-Jacobian built from the expanded graph by reverse-mode AD, block by block
-(``_reverse_jacobian``: half the instructions of CasADi's own choice, forward), and a third
-solver, built when first needed: the exact-Hessian ``_rescue`` of an L-BFGS solve that does
-not converge. Each carries its ``DeadlineStop``. NLP_CACHE_SIZE structures are kept per
-process.
+graph took 5-13 s and 300-500 MB). A minimum-time structure (L-BFGS) takes its Jacobian
+and gradient through the points too where the point functions are compiled (``native``:
+1.2x faster at the median, 0.2 s to build and a few MB against 0.8-2 s and 100-160 MB); where
+they stay in CasADi's virtual machine (``SPM_NATIVE=0``, no compiler) its Jacobian is built
+from the expanded graph instead, by reverse-mode AD, block by block (``_reverse_jacobian``:
+half the instructions of CasADi's own choice, forward; there the points' Jacobian would make
+it 2x slower). The two give the same durations to 3e-7 relative, and the choice depends on the
+machine's configuration only (``native_enabled``), not on whether a compile has finished. A
+minimum-time structure has a third solver, built when first needed: the exact-Hessian
+``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
+NLP_CACHE_SIZE structures are kept per process.
 """
 
 from __future__ import annotations
@@ -41,6 +46,7 @@ from numpy.typing import NDArray
 
 from planner.planners.collocation.derivatives import chain_rule_nlp
 from planner.planners.collocation.motion import _polynomial
+from planner.planners.collocation.native import native_enabled
 from planner.planners.collocation.options import DeadlineStop, _solver_options
 from planner.planners.collocation.points import (
     POINT_ROWS,
@@ -97,17 +103,20 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
-    if structure.objective == "time":  # L-BFGS: the Jacobian is most of the evaluations' time
+    expanded = structure.objective == "time" and not native_enabled()
+    if expanded:  # L-BFGS in the virtual machine: the expanded graph's Jacobian is faster
         shared["jac_g"] = _reverse_jacobian(ca.Function("nlp", [x, params], [objective, g]))
-    else:  # the exact Hessian: through the points (``derivatives``), nothing expanded
+    else:  # through the points (``derivatives``), nothing expanded
         problem, derivatives = _chain_rule_problem(structure)
+        if structure.objective == "time":  # L-BFGS: no Hessian
+            derivatives.pop("hess_lag")
         shared = {**derivatives, "expand": False}
     for warm in (False, True):
         stop = DeadlineStop(layout.size, g.shape[0], params.shape[0])
         options = {**_solver_options(structure.objective, warm, stop), **shared}
         solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
         built.append(_Nlp(solver, stop, layout, lbg, ubg))
-        if not warm and structure.objective == "time":
+        if not warm and expanded:
             shared = {**_derivatives(solver), "expand": False}
             problem = solver.oracle().expand()  # the warm solver's: expanded once
     return built[0], built[1]

@@ -10,6 +10,8 @@ acceleration and jerk, a moving start, peak torque, an RMS limit, a torque-speed
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
 from typing import Any, cast
 
 import casadi as ca
@@ -18,14 +20,18 @@ import pytest
 
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
+from planner.planners.collocation import nlp as nlp_module
 from planner.planners.collocation.derivatives import chain_rule_nlp
-from planner.planners.collocation.nlp import _point_values, _rows
+from planner.planners.collocation.nlp import _point_values, _rows, clear_nlp_cache
 from planner.planners.collocation.structure import (
     _Layout,
     _Parameters,
     _Structure,
     parameter_count,
 )
+from planner.planning import plan
+from planner.problem import PlanInput
+from planner.trajectory import Limits
 
 OTHER = Mechanism(alpha1=np.radians(35.0), alpha2=np.radians(40.0), beta=np.radians(45.0), mass=8.0)
 STRUCTURES = {
@@ -173,3 +179,38 @@ def test_the_mechanism_numbers_are_a_parameter_block() -> None:
     _, p = _point(structure, OTHER, 0)
     offset = 2 * (structure.segments + 1) + 8 + 1
     assert np.array_equal(p[offset : offset + MECHANISM_PARAMETERS], mechanism_parameters(OTHER))
+
+
+@pytest.mark.parametrize("jerk", [False, True], ids=["plain", "jerk"])
+def test_minimum_time_through_the_points_is_the_expanded_graphs(
+    jerk: bool, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    """Minimum time takes its Jacobian through the points where compiling is on, from the
+    expanded graph where it is off (``nlp._solvers``): the same plans, to 1e-6 relative. The
+    points here stay in the virtual machine (a compiler that fails), which changes no number."""
+    waypoints = np.radians([[8.0, -6.0], [0.0, 3.0], [-8.0, 6.0]])
+    limits = Limits((2.5, 2.5), (2.0, 2.0), *(((35.0, 35.0), (700.0, 700.0)) if jerk else ()))
+    request = PlanInput(waypoints, limits, method="collocation", objective="time")
+    durations: list[float] = []
+    expanded: list[str] = []  # SPM_NATIVE at each build of the expanded graph's Jacobian
+    reverse_jacobian = nlp_module._reverse_jacobian
+
+    def spied(nlp: ca.Function) -> ca.Function:
+        expanded.append(os.environ["SPM_NATIVE"])
+        return reverse_jacobian(nlp)
+
+    monkeypatch.setattr(nlp_module, "_reverse_jacobian", spied)
+    monkeypatch.setenv("SPM_CACHE_DIR", str(tmp_path))
+    for native in ("0", "1"):
+        monkeypatch.setenv("SPM_NATIVE", native)
+        monkeypatch.setenv("CC", "false")
+        clear_nlp_cache()
+        try:
+            trajectory = plan(request)
+        finally:
+            clear_nlp_cache()
+        assert trajectory.verification is not None and trajectory.verification.ok
+        assert trajectory.stats.get("fallback") is None
+        durations.append(trajectory.duration)
+    assert expanded == ["0"]  # the expanded graph's Jacobian only where compiling is off
+    assert durations[1] == pytest.approx(durations[0], rel=1e-6)
