@@ -95,11 +95,7 @@ class _Nlp:
 def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     """The cold and the warm solver of ``structure`` (module docstring)."""
     layout = _Layout.of(structure)
-    x = ca.MX.sym("x", layout.size)
-    params = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
-    par = _Parameters.split(params, structure.segments, structure.envelope_lines)
-    v = layout.split(x)
-    g, lbg, ubg, objective = _rows(structure, v, par, _point_values(structure, v, par))
+    x, params, objective, g, lbg, ubg = _expressions(structure)
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
@@ -120,6 +116,20 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
             shared = {**_derivatives(solver), "expand": False}
             problem = solver.oracle().expand()  # the warm solver's: expanded once
     return built[0], built[1]
+
+
+def _expressions(
+    structure: _Structure,
+) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX, FloatArray, FloatArray]:
+    """``structure``'s NLP as MX: its decision vector x, its parameters p, its objective f and
+    rows g (of x and p, the model's values at the points mapped), and the rows' bounds."""
+    layout = _Layout.of(structure)
+    x = ca.MX.sym("x", layout.size)
+    params = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
+    par = _Parameters.split(params, structure.segments, structure.envelope_lines)
+    v = layout.split(x)
+    g, lbg, ubg, objective = _rows(structure, v, par, _point_values(structure, v, par))
+    return x, params, objective, g, lbg, ubg
 
 
 @lru_cache(maxsize=2)

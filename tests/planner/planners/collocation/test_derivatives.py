@@ -22,10 +22,9 @@ from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, Wor
 from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
 from planner.planners.collocation import nlp as nlp_module
 from planner.planners.collocation.derivatives import chain_rule_nlp
-from planner.planners.collocation.nlp import _point_values, _rows, clear_nlp_cache
+from planner.planners.collocation.nlp import _expressions, _rows, clear_nlp_cache
 from planner.planners.collocation.structure import (
     _Layout,
-    _Parameters,
     _Structure,
     parameter_count,
 )
@@ -90,12 +89,7 @@ def _point(structure: _Structure, mech: Mechanism, seed: int) -> tuple[np.ndarra
 
 def _reference(structure: _Structure) -> dict[str, ca.Function]:
     """CasADi's own derivatives of the NLP, from its expanded graph."""
-    layout = _Layout.of(structure)
-    x = ca.MX.sym("x", layout.size)
-    p = ca.MX.sym("p", parameter_count(structure.segments, structure.envelope_lines))
-    par = _Parameters.split(p, structure.segments, structure.envelope_lines)
-    v = layout.split(x)
-    g, _, _, f = _rows(structure, v, par, _point_values(structure, v, par))
+    x, p, f, g, _, _ = _expressions(structure)
     expanded = ca.Function("nlp", [x, p], [f, g]).expand()
     xs, ps = expanded.sx_in()
     fs, gs = expanded.call([xs, ps])
