@@ -10,8 +10,10 @@ How (``brake_first``): both actuators brake to rest in actuator space, ruckig's 
 interface, each as hard as its own limits allow (not synchronised): time-optimal under the
 acceleration and jerk limits (without a jerk limit the acceleration may jump; without an
 acceleration limit the largest deceleration the torque limits allow is searched), with its
-acceleration limits scaled by the largest s <= 1 (bisected) that keeps the torque limits along
-the braking, densely checked. From rest at the braked pose the rest of the plan is an ordinary
+acceleration limits scaled by the largest s <= 1 (halved, then bisected) that keeps the torque
+limits along the braking, densely checked; the halving stops where a softer braking cannot
+help (``_past_the_softest``: its torque ratio rises again, or it leaves the workspace).
+From rest at the braked pose the rest of the plan is an ordinary
 problem through the same waypoints (the same method, every fallback applies), played after
 it; a duration asked for is the whole plan's.
 
@@ -162,6 +164,7 @@ def _braking(problem: PlanProblem, start: StartState) -> tuple[Trajectory, float
     excused = tuple(r is not None for r in _unheld_actuators(problem))
     low, high, best = 0.0, 1.0, None
     s = 1.0
+    fewest = math.inf  # the lowest torque ratio of the halvings so far
     for _ in range(BRAKE_SCALE_STEPS):
         problem.deadline.check("collocation planner (braking)")
         candidate = _brake(problem, start, acceleration * s, jerk)
@@ -172,6 +175,10 @@ def _braking(problem: PlanProblem, start: StartState) -> tuple[Trajectory, float
             high = s
         if best is not None and high - low <= BRAKE_SCALE_RTOL * high:
             break
+        if best is None and _past_the_softest(candidate, fewest):
+            break
+        if best is None and candidate is not None:
+            fewest = min(fewest, max(candidate[1].max_torque_ratio))
         s = s / 2 if best is None else (low + high) / 2
     if best is None:
         raise Infeasible(
@@ -181,6 +188,20 @@ def _braking(problem: PlanProblem, start: StartState) -> tuple[Trajectory, float
         )
     trajectory, check = best
     return replace(trajectory, verification=check), low
+
+
+def _past_the_softest(candidate: tuple[Trajectory, Verification] | None, fewest: float) -> bool:
+    """Whether halving the braking's acceleration again cannot help: a softer braking needs
+    less torque to decelerate but drifts further (a quarter of the deceleration, twice the
+    distance at the same start), so once the torque ratio of a failing braking rises above the
+    lowest of the harder ones (``fewest``), or a braking finds no motion or leaves the
+    workspace after harder ones did not, the drift's own torque (gravity along it) or the
+    workspace's edge rules out the softer ones too. Each halving doubles the braking's
+    duration and its dense check: a start of the fuzz took 40 halvings and 27 s to be
+    refused, the last ones at hours of braking, where this stops after the 8th (80 ms)."""
+    if candidate is None:
+        return math.isfinite(fewest)
+    return max(candidate[1].max_torque_ratio) > fewest
 
 
 def _brake(

@@ -257,3 +257,43 @@ def test_warm_up_builds_the_structures_it_lists() -> None:
     misses = _solvers.cache_info().misses
     _solvers(_structure(problem, "time", None))  # the same structure: built already
     assert _solvers.cache_info().misses == misses
+
+
+def test_a_braking_that_cannot_hold_is_refused_without_the_softest_ones(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A start the fuzz drew (``--starts --seed 2031``; the paper model, 0.75 N m): no braking
+    holds the torque limits, the hardest ones for their deceleration, the softest ones for
+    their drift (its torque ratio falls to 1.18 at 1/64 of the acceleration limit, then
+    rises). The halving stops once it rises: 8 brakings, not 40 of ever longer ones (27 s)."""
+    from planner.planners.collocation import braking
+
+    deg = np.pi / 180.0
+    limits = Limits(
+        (0.753631406612705, 0.7638049371530442),
+        (215.29017791288524 * deg,) * 2,
+        (3010.165516667822 * deg,) * 2,
+        (31382.56003607572 * deg,) * 2,
+    )
+    start = StartState(
+        (71.45425162712597 * deg, 42.03358840439352 * deg),
+        (4.9600347863801515 * deg, 82.1915490284196 * deg),
+        (-23.367400713567267 * deg, 69.83562953872459 * deg),
+    )
+    waypoints = np.array([[9.928, -2.87], [-1.162, 6.693], [5.424, 9.176]]) * deg
+    request = PlanInput(
+        waypoints, limits, method="collocation", model="paper", start=start, time_limit=60.0
+    )
+    tried = []
+    brake = braking._brake
+
+    def counted(*args: Any) -> Any:
+        tried.append(args[2])
+        return brake(*args)
+
+    monkeypatch.setattr(braking, "_brake", counted)
+    with pytest.raises(Infeasible, match="too fast to stop") as refused:
+        plan_collocation(PlanProblem.of(request))
+    assert refused.value.field == "start.velocity"
+    assert len(tried) == 8
+    assert np.allclose(tried[-1] / tried[0], 2.0**-7)
