@@ -46,7 +46,7 @@ from planner.planners.collocation.structure import (
     parameter_count,
 )
 
-__all__ = ["PointFunctions", "chain_rule_nlp", "point_derivatives"]
+__all__ = ["PointFunctions", "chain_rule_nlp", "point_derivatives", "points_compiled"]
 
 # ``nlp._rows``: (structure, blocks, parameters, point values) -> (g, lbg, ubg, objective)
 Rows = Callable[..., tuple[Any, Any, Any, Any]]
@@ -91,6 +91,13 @@ def point_derivatives(point_model: PointModel, wait: bool = False) -> list[Point
             functions = _point_functions(point_model, fraction)
             kinds.append(PointFunctions(*native(functions, (point_model, fraction), waiting)))
     return kinds
+
+
+def points_compiled(point_model: PointModel) -> bool:
+    """Whether every point function of ``point_model`` runs compiled in this process (its
+    libraries built: ``native``)."""
+    kinds = point_derivatives(point_model)
+    return all(f.class_name() == "External" for kind in kinds for f in kind)
 
 
 def chain_rule_nlp(structure: _Structure, rows: Rows) -> tuple[ca.Function, dict[str, ca.Function]]:

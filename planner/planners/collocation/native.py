@@ -11,9 +11,10 @@ A library is built once per machine: ``NATIVE_CACHE`` (``$SPM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/spm-planner``, else ``~/.cache/spm-planner``), named by the hash of its C
 source, the flags and CasADi's version, compiled by one process at a time (a lock file beside
 it: the others wait, then load it) under a temporary name and renamed. ``native`` hands back
-the compiled function where its library exists, else the function as it is, and starts the
-build in the background (or waits for it: ``wait``): a process never waits for a compiler it
-did not ask to wait for.
+the compiled function where its library exists, else the function as it is; it builds what
+is missing when asked to wait (``wait``: the warm-up, an image's build), or in the background
+in a process that allows it (``build_in_background``: the service's solver processes), never
+behind a script's back.
 ``SPM_NATIVE=0`` (or no compiler) keeps every function in the virtual machine.
 """
 
@@ -27,7 +28,7 @@ import subprocess
 import tempfile
 import threading
 from collections.abc import Hashable, Sequence
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Future
 from pathlib import Path
 
 import casadi as ca
@@ -35,12 +36,22 @@ import casadi as ca
 __all__ = ["NATIVE_FLAGS", "native", "native_cache", "native_enabled"]
 
 NATIVE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
-# the compile of a Hessian of the points takes 1.5-8 s (-O1); two at a time on 2 cores
-_builds = ThreadPoolExecutor(max_workers=2, thread_name_prefix="native-build")
+# the compile of a Hessian of the points takes 1.5-8 s (-O1): two at a time on 2 cores
+_compilers = threading.BoundedSemaphore(2)
+_background = False  # set by ``build_in_background``
 _lock = threading.Lock()
 _pending: dict[Path, Future[Path | None]] = {}
 _libraries: dict[Hashable, list[tuple[Path, str]]] = {}  # per key: each library and its source
 _loaded: dict[Path, ca.Function] = {}
+
+
+def build_in_background() -> None:
+    """Let this process start the builds it lacks in the background (``native``): for a
+    long-lived one, a service's solver process (``warmup.warm_up``). Elsewhere (a script, the
+    command line) nothing is compiled that was not waited for, so that no compiler runs
+    behind a short program or delays its end."""
+    global _background
+    _background = True
 
 
 def native_enabled() -> bool:
@@ -59,8 +70,9 @@ def native(
     functions: Sequence[ca.Function], key: Hashable, wait: bool = False
 ) -> list[ca.Function]:
     """Each of ``functions`` (the same ones for the same ``key``, which names them in this
-    process) compiled where its library is built, else as it is, its build started (and, with
-    ``wait``, finished first)."""
+    process) compiled where its library is built, else as it is: its build finished first with
+    ``wait``, else started in the background where this process allows it
+    (``build_in_background``)."""
     if not native_enabled():
         return list(functions)
     with _lock:
@@ -70,7 +82,8 @@ def native(
         libraries = [(_library(f, s), s) for f, s in zip(functions, sources, strict=True)]
         with _lock:
             _libraries[key] = libraries
-    builds = [_build(path, source) for path, source in libraries]
+    started = wait or _background
+    builds = [_build(path, source) for path, source in libraries] if started else []
     if wait:
         for build in builds:
             if build is not None:
@@ -108,12 +121,20 @@ def _library(function: ca.Function, source: str) -> Path:
 
 
 def _build(path: Path, source: str) -> Future[Path | None] | None:
-    """The build of ``path`` from ``source``, started unless it exists or is under way."""
+    """The build of ``path`` from ``source``, started unless it exists or is under way (in a
+    daemon thread, at most two compiling at once: a process that ends does not wait for it)."""
     with _lock:
         if path.exists():
             return None
         if path not in _pending:
-            _pending[path] = _builds.submit(_compile, path, source)
+            future: Future[Path | None] = Future()
+            _pending[path] = future
+
+            def run() -> None:
+                with _compilers:
+                    future.set_result(_compile(path, source))
+
+            threading.Thread(target=run, name="native-build", daemon=True).start()
         return _pending[path]
 
 

@@ -27,8 +27,10 @@ and gradient through the points too where the point functions are compiled (``na
 they stay in CasADi's virtual machine (``SPM_NATIVE=0``, no compiler) its Jacobian is built
 from the expanded graph instead, by reverse-mode AD, block by block (``_reverse_jacobian``:
 half the instructions of CasADi's own choice, forward; there the points' Jacobian would make
-it 2x slower). The two give the same durations to 3e-7 relative, and the choice depends on the
-machine's configuration only (``native_enabled``), not on whether a compile has finished. A
+it 2x slower). The two give the same durations to 3e-7 relative; which one an NLP takes is
+whether its point functions are compiled when it is built (``points_compiled``), so a machine
+whose cache holds them (after the warm-up's first compile, or an image's build) plans the same
+every time. A
 minimum-time structure has a third solver, built when first needed: the exact-Hessian
 ``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
 NLP_CACHE_SIZE structures are kept per process.
@@ -44,9 +46,8 @@ import casadi as ca
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.planners.collocation.derivatives import chain_rule_nlp
+from planner.planners.collocation.derivatives import chain_rule_nlp, points_compiled
 from planner.planners.collocation.motion import _polynomial
-from planner.planners.collocation.native import native_enabled
 from planner.planners.collocation.options import DeadlineStop, _solver_options
 from planner.planners.collocation.points import (
     POINT_ROWS,
@@ -99,7 +100,7 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
-    expanded = structure.objective == "time" and not native_enabled()
+    expanded = structure.objective == "time" and not points_compiled(PointModel.of(structure))
     if expanded:  # L-BFGS in the virtual machine: the expanded graph's Jacobian is faster
         shared["jac_g"] = _reverse_jacobian(ca.Function("nlp", [x, params], [objective, g]))
     else:  # through the points (``derivatives``), nothing expanded

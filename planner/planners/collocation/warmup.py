@@ -56,8 +56,10 @@ def warm_up(structures: tuple[tuple[int, str, tuple[str, ...]], ...] = WARM_UP_S
     """Compile the default model's point functions (``derivatives.point_derivatives``, once per
     machine: ``native``) and build the NLPs of ``structures`` (WARM_UP_STRUCTURES) by planning
     one problem of each."""
+    from planner.planners.collocation.native import build_in_background
     from planner.planners.collocation.plan import plan_collocation
 
+    build_in_background()  # a long-lived process: the other point models compile as they come
     compile_points()
 
     for count, objective, kinds in structures:

@@ -10,8 +10,6 @@ acceleration and jerk, a moving start, peak torque, an RMS limit, a torque-speed
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Any, cast
 
 import casadi as ca
@@ -177,27 +175,26 @@ def test_the_mechanism_numbers_are_a_parameter_block() -> None:
 
 @pytest.mark.parametrize("jerk", [False, True], ids=["plain", "jerk"])
 def test_minimum_time_through_the_points_is_the_expanded_graphs(
-    jerk: bool, monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+    jerk: bool, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Minimum time takes its Jacobian through the points where compiling is on, from the
-    expanded graph where it is off (``nlp._solvers``): the same plans, to 1e-6 relative. The
-    points here stay in the virtual machine (a compiler that fails), which changes no number."""
+    """Minimum time takes its Jacobian through the points where they are compiled, from the
+    expanded graph where they are not (``nlp._solvers``): the same plans, to 1e-6 relative.
+    The points here stay in the virtual machine, told compiled (the same numbers bit for bit:
+    test_native.py)."""
     waypoints = np.radians([[8.0, -6.0], [0.0, 3.0], [-8.0, 6.0]])
     limits = Limits((2.5, 2.5), (2.0, 2.0), *(((35.0, 35.0), (700.0, 700.0)) if jerk else ()))
     request = PlanInput(waypoints, limits, method="collocation", objective="time")
     durations: list[float] = []
-    expanded: list[str] = []  # SPM_NATIVE at each build of the expanded graph's Jacobian
+    expanded: list[bool] = []  # whether compiled, at each build of the expanded graph's Jacobian
     reverse_jacobian = nlp_module._reverse_jacobian
+    for compiled in (False, True):
 
-    def spied(nlp: ca.Function) -> ca.Function:
-        expanded.append(os.environ["SPM_NATIVE"])
-        return reverse_jacobian(nlp)
+        def spied(nlp: ca.Function, compiled: bool = compiled) -> ca.Function:
+            expanded.append(compiled)
+            return reverse_jacobian(nlp)
 
-    monkeypatch.setattr(nlp_module, "_reverse_jacobian", spied)
-    monkeypatch.setenv("SPM_CACHE_DIR", str(tmp_path))
-    for native in ("0", "1"):
-        monkeypatch.setenv("SPM_NATIVE", native)
-        monkeypatch.setenv("CC", "false")
+        monkeypatch.setattr(nlp_module, "_reverse_jacobian", spied)
+        monkeypatch.setattr(nlp_module, "points_compiled", lambda _, told=compiled: told)
         clear_nlp_cache()
         try:
             trajectory = plan(request)
@@ -206,5 +203,5 @@ def test_minimum_time_through_the_points_is_the_expanded_graphs(
         assert trajectory.verification is not None and trajectory.verification.ok
         assert trajectory.stats.get("fallback") is None
         durations.append(trajectory.duration)
-    assert expanded == ["0"]  # the expanded graph's Jacobian only where compiling is off
+    assert expanded == [False]  # the expanded graph's Jacobian only where not compiled
     assert durations[1] == pytest.approx(durations[0], rel=1e-6)

@@ -97,6 +97,25 @@ def test_without_it_the_function_stays_as_it_is(
     assert not cache.exists() or not list(cache.glob("*.so"))
 
 
+def test_a_script_compiles_nothing_it_did_not_wait_for(
+    cache: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without ``wait``, a process that did not allow background builds (a script, the command
+    line) keeps the function as it is and starts no compiler; one that did (the service's
+    solver processes, ``build_in_background``) starts it."""
+    function = _values(0.5)
+    monkeypatch.setattr(native_module, "_background", False)
+    (kept,) = native([function], "test-script")
+    assert kept is function
+    (library,) = [path for path, _ in native_module._libraries["test-script"]]
+    assert library not in native_module._pending
+    monkeypatch.setattr(native_module, "_background", True)
+    native([function], "test-service")
+    native_module._pending[library].result(timeout=120)
+    (compiled,) = native([function], "test-service")
+    assert compiled.class_name() == "External"
+
+
 def test_the_cache_folder(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setenv("SPM_CACHE_DIR", str(tmp_path / "spm"))
     assert native_cache() == tmp_path / "spm" / "native"
