@@ -81,16 +81,13 @@ def _point_functions(point_model: PointModel, fraction: float) -> PointFunctions
     )
 
 
-def point_derivatives(point_model: PointModel, wait: bool = False) -> list[PointFunctions]:
+def point_derivatives(point_model: PointModel, build: bool = False) -> list[PointFunctions]:
     """The point functions of every fraction (``_point_functions``), compiled where their
-    libraries are built (``native``; with ``wait``, built first)."""
-    kinds: list[PointFunctions] = []
-    for waiting in (False, wait) if wait else (False,):  # every build started before any wait
-        kinds = []
-        for fraction in POINT_FRACTIONS:
-            functions = _point_functions(point_model, fraction)
-            kinds.append(PointFunctions(*native(functions, (point_model, fraction), waiting)))
-    return kinds
+    libraries are built (``native``; with ``build``, the missing ones' builds started)."""
+    return [
+        PointFunctions(*native(_point_functions(point_model, f), (point_model, f), build))
+        for f in POINT_FRACTIONS
+    ]
 
 
 def points_compiled(point_model: PointModel) -> bool:

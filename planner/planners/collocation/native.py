@@ -7,14 +7,14 @@ compiler (``CC``, else ``cc``) with NATIVE_FLAGS they run 5-11 times faster and 
 numbers bit for bit: the same operations in the same order, no fused multiply-add
 (``-ffp-contract=off``), the same libm (tests/planner/planners/collocation/test_native.py).
 
-A library is built once per machine: ``NATIVE_CACHE`` (``$SPM_CACHE_DIR``, else
+A library is built once per machine into ``native_cache()`` (``$SPM_CACHE_DIR``, else
 ``$XDG_CACHE_HOME/spm-planner``, else ``~/.cache/spm-planner``), named by the hash of its C
 source, the flags and CasADi's version, compiled by one process at a time (a lock file beside
 it: the others wait, then load it) under a temporary name and renamed. ``native`` hands back
 the compiled function where its library exists, else the function as it is; it builds what
-is missing when asked to wait (``wait``: the warm-up, an image's build), or in the background
-in a process that allows it (``build_in_background``: the service's solver processes), never
-behind a script's back.
+is missing when asked (``build``, then ``finish_builds``: the warm-up, an image's build), or
+in the background in a process that allows it (``build_in_background``: the service's solver
+processes), never behind a script's back.
 ``SPM_NATIVE=0`` (or no compiler) keeps every function in the virtual machine.
 """
 
@@ -33,7 +33,14 @@ from pathlib import Path
 
 import casadi as ca
 
-__all__ = ["NATIVE_FLAGS", "native", "native_cache", "native_enabled"]
+__all__ = [
+    "NATIVE_FLAGS",
+    "build_in_background",
+    "finish_builds",
+    "native",
+    "native_cache",
+    "native_enabled",
+]
 
 NATIVE_FLAGS = ("-O1", "-ffp-contract=off", "-fPIC", "-shared")
 # the compile of a Hessian of the points takes 1.5-8 s (-O1): two at a time on 2 cores
@@ -48,7 +55,7 @@ _loaded: dict[Path, ca.Function] = {}
 def build_in_background() -> None:
     """Let this process start the builds it lacks in the background (``native``): for a
     long-lived one, a service's solver process (``warmup.warm_up``). Elsewhere (a script, the
-    command line) nothing is compiled that was not waited for, so that no compiler runs
+    command line) nothing is compiled that was not asked for, so that no compiler runs
     behind a short program or delays its end."""
     global _background
     _background = True
@@ -61,18 +68,20 @@ def native_enabled() -> bool:
 
 def native_cache() -> Path:
     """The folder of the compiled libraries (module docstring)."""
-    root = os.environ.get("SPM_CACHE_DIR") or os.environ.get("XDG_CACHE_HOME")
-    base = Path(root) if root else Path.home() / ".cache"
-    return (base if os.environ.get("SPM_CACHE_DIR") else base / "spm-planner") / "native"
+    chosen = os.environ.get("SPM_CACHE_DIR")
+    if chosen:
+        return Path(chosen) / "native"
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return Path(base) / "spm-planner" / "native"
 
 
 def native(
-    functions: Sequence[ca.Function], key: Hashable, wait: bool = False
+    functions: Sequence[ca.Function], key: Hashable, build: bool = False
 ) -> list[ca.Function]:
     """Each of ``functions`` (the same ones for the same ``key``, which names them in this
-    process) compiled where its library is built, else as it is: its build finished first with
-    ``wait``, else started in the background where this process allows it
-    (``build_in_background``)."""
+    process) compiled where its library is built, else as it is; a missing library's build is
+    started with ``build`` (``finish_builds`` waits for it), or where this process allows
+    background builds (``build_in_background``)."""
     if not native_enabled():
         return list(functions)
     with _lock:
@@ -82,13 +91,18 @@ def native(
         libraries = [(_library(f, s), s) for f, s in zip(functions, sources, strict=True)]
         with _lock:
             _libraries[key] = libraries
-    started = wait or _background
-    builds = [_build(path, source) for path, source in libraries] if started else []
-    if wait:
-        for build in builds:
-            if build is not None:
-                build.result()
+    if build or _background:
+        for path, source in libraries:
+            _build(path, source)
     return [_load(f, path) for f, (path, _) in zip(functions, libraries, strict=True)]
+
+
+def finish_builds() -> None:
+    """Wait for every build this process started."""
+    with _lock:
+        pending = list(_pending.values())
+    for future in pending:
+        future.result()
 
 
 def _load(function: ca.Function, path: Path) -> ca.Function:
@@ -120,12 +134,12 @@ def _library(function: ca.Function, source: str) -> Path:
     return native_cache() / f"{function.name()}-{digest}.so"
 
 
-def _build(path: Path, source: str) -> Future[Path | None] | None:
+def _build(path: Path, source: str) -> None:
     """The build of ``path`` from ``source``, started unless it exists or is under way (in a
     daemon thread, at most two compiling at once: a process that ends does not wait for it)."""
     with _lock:
         if path.exists():
-            return None
+            return
         if path not in _pending:
             future: Future[Path | None] = Future()
             _pending[path] = future
@@ -135,7 +149,6 @@ def _build(path: Path, source: str) -> Future[Path | None] | None:
                     future.set_result(_compile(path, source))
 
             threading.Thread(target=run, name="native-build", daemon=True).start()
-        return _pending[path]
 
 
 def _compile(path: Path, source: str) -> Path | None:

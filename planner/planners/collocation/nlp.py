@@ -70,9 +70,10 @@ FloatArray = NDArray[np.float64]
 CLOSURE_MARGIN = 1e-6  # (c / rho)^2 <= 1 - this keeps the inverse kinematics real
 # Structures kept per process (each a cold and a warm solver sharing their derivatives): each
 # costs memory (CasADi's expanded SX graphs and Ipopt's derivative functions): 4 waypoints
-# ~100 MB for minimum time without a jerk limit, ~160 MB with one; an exact Hessian's, built
-# through the points and never expanded, a few MB. The two minimum-time ones of the service's
-# warm-up (``warmup``) take 260 MB; four more are kept for other structures.
+# ~100 MB for minimum time without a jerk limit, ~160 MB with one, where its Jacobian comes
+# from the expanded graph (its points not compiled); through the points and never expanded, a
+# few MB. The four of the service's warm-up (``warmup``) take 224 MB in all with the points
+# compiled; two more are kept for other structures.
 NLP_CACHE_SIZE = 6
 # Constraint rows whose Jacobian the reverse mode builds at a time (``_reverse_jacobian``):
 # the Jacobian's build 0.25-0.34 s for 4 waypoints, 0.9-1.2 s under jerk limits, with 5-35

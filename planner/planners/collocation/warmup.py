@@ -2,15 +2,16 @@
 
 An NLP serves every problem of its structure (``structure``), whatever its waypoints, limits,
 duration, mechanism or start; building one costs 0.1-0.3 s with an exact Hessian (effort, peak
-torque: its derivatives through the points, ``derivatives``) and 0.2-1.2 s for minimum time
-(L-BFGS, its Jacobian from the expanded graph), once per process. ``warm_up`` first compiles
-the default model's point functions (``native``: 10-25 s of compiler time once per machine,
-then loaded from its cache in a second), then builds ``WARM_UP_STRUCTURES``, those of a
-service solver process's start (``api.plan.worker.warm_up``): the default model (rigid_body,
-gravity, working mode (+1, +1)) from rest, four waypoints (three segments), minimum time with
-and without acceleration and jerk limits, and effort and peak torque under them (~350 MB in
-all, 3-6 s). Each is built by planning one small problem of it, so the first request of each
-finds its solvers built and their first call made.
+torque: its derivatives through the points, ``derivatives``) and for minimum time with its
+points compiled (0.8-2 s where its Jacobian comes from the expanded graph), once per process.
+``warm_up`` first compiles the default model's point functions (``native``: some 30 s of
+compiler time, 17 s on 2 cores, once per machine; then loaded from its cache in a second), then
+builds ``WARM_UP_STRUCTURES``, those of a service solver process's start
+(``api.plan.worker.warm_up``): the default model (rigid_body, gravity, working mode (+1, +1))
+from rest, four waypoints (three segments), minimum time with and without acceleration and jerk
+limits, and effort and peak torque under them (2.1 s and 224 MB in process with the points
+compiled, 4.2 s and 345 MB without). Each is built by planning one small problem of it, so the
+first request of each finds its solvers built and their first call made.
 """
 
 from __future__ import annotations
@@ -41,20 +42,18 @@ def compile_points() -> None:
     so that its containers load them: with and without jerk limits (``points.PointModel``).
     Nothing to do where compiling is off (``SPM_NATIVE=0``, or no compiler)."""
     from planner.planners.collocation.derivatives import point_derivatives
+    from planner.planners.collocation.native import finish_builds
     from planner.planners.collocation.points import PointModel
 
     defaults = PlanInput(np.zeros((2, 2)), Limits(WARM_UP_LIMITS.torque, WARM_UP_LIMITS.velocity))
-    point_models = [
-        PointModel(defaults.model, defaults.mode, defaults.gravity, jerk) for jerk in (True, False)
-    ]
-    for wait in (False, True):  # every build started before the first wait
-        for point_model in point_models:
-            point_derivatives(point_model, wait=wait)
+    for jerk in (True, False):  # every build started, two compiling at a time, then waited for
+        point_derivatives(PointModel(defaults.model, defaults.mode, defaults.gravity, jerk), True)
+    finish_builds()
 
 
 def warm_up(structures: tuple[tuple[int, str, tuple[str, ...]], ...] = WARM_UP_STRUCTURES) -> None:
-    """Compile the default model's point functions (``derivatives.point_derivatives``, once per
-    machine: ``native``) and build the NLPs of ``structures`` (WARM_UP_STRUCTURES) by planning
+    """Compile the default model's point functions (``compile_points``, once per machine:
+    ``native``) and build the NLPs of ``structures`` (WARM_UP_STRUCTURES) by planning
     one problem of each."""
     from planner.planners.collocation.native import build_in_background
     from planner.planners.collocation.plan import plan_collocation

@@ -20,7 +20,12 @@ from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1
 from planner.model.symbolic import mechanism_parameters
 from planner.planners.collocation import native as native_module
 from planner.planners.collocation.derivatives import _point_functions
-from planner.planners.collocation.native import native, native_cache, native_enabled
+from planner.planners.collocation.native import (
+    finish_builds,
+    native,
+    native_cache,
+    native_enabled,
+)
 from planner.planners.collocation.points import PointModel
 
 pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="no C compiler")
@@ -40,6 +45,13 @@ def _values(fraction: float) -> ca.Function:
     ).values
 
 
+def _built(function: ca.Function, key: str) -> list[ca.Function]:
+    """``function`` through ``native``, its build started and waited for."""
+    native([function], key, build=True)
+    finish_builds()
+    return native([function], key)
+
+
 def _inputs(points: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(3)
     w = rng.normal(0.0, 0.05, (9, points))
@@ -50,7 +62,7 @@ def _inputs(points: int) -> tuple[np.ndarray, np.ndarray]:
 
 def test_compiled_is_the_virtual_machine_bit_for_bit(cache: Path) -> None:
     function = _values(0.5)
-    (compiled,) = native([function], "test-bit-for-bit", wait=True)
+    (compiled,) = _built(function, "test-bit-for-bit")
     assert compiled.class_name() == "External"
     assert len(list(cache.glob("*.so"))) == 1
     w, mech = _inputs(50)
@@ -62,10 +74,10 @@ def test_compiled_is_the_virtual_machine_bit_for_bit(cache: Path) -> None:
 
 def test_a_built_library_is_loaded_not_built_again(cache: Path) -> None:
     function = _values(1.0)
-    native([function], "test-first", wait=True)
+    _built(function, "test-first")
     (library,) = list(cache.glob("*.so"))
     built = library.stat().st_mtime_ns
-    (again,) = native([function], "test-second", wait=True)  # another key: found on disk
+    (again,) = _built(function, "test-second")  # another key: found on disk
     assert again.class_name() == "External"
     assert library.stat().st_mtime_ns == built
     assert list(cache.glob("*.so")) == [library]
@@ -89,10 +101,10 @@ def test_without_it_the_function_stays_as_it_is(
     function = _values(0.0)
     monkeypatch.setenv("SPM_NATIVE", "0")
     assert not native_enabled()
-    assert native([function], "test-off", wait=True) == [function]
+    assert _built(function, "test-off") == [function]
     monkeypatch.setenv("SPM_NATIVE", "1")
     monkeypatch.setenv("CC", "false")  # a compiler that fails
-    (kept,) = native([function], "test-failing", wait=True)
+    (kept,) = _built(function, "test-failing")
     assert kept is function
     assert not cache.exists() or not list(cache.glob("*.so"))
 
@@ -100,7 +112,7 @@ def test_without_it_the_function_stays_as_it_is(
 def test_a_script_compiles_nothing_it_did_not_wait_for(
     cache: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Without ``wait``, a process that did not allow background builds (a script, the command
+    """Without ``build``, a process that did not allow background builds (a script, the command
     line) keeps the function as it is and starts no compiler; one that did (the service's
     solver processes, ``build_in_background``) starts it."""
     function = _values(0.5)
