@@ -10,8 +10,11 @@ processes). ``live_server`` runs with the default settings, as ``make serve`` do
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import os
+import shutil
+import tempfile
 import warnings
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
@@ -35,6 +38,10 @@ from benchmarks.server import (  # the one server harness, shared with the bench
 # machine, the same numbers bit for bit (tests/planner/planners/collocation/test_native.py
 # compiles, with a cache of its own). Servers started by the tests inherit it (clean_env).
 os.environ.setdefault("SPM_NATIVE", "0")
+# What the project keeps per machine (planner.cache_dir: the command line's dataclass code, the
+# compiled functions) goes to a folder of this run's own, not the user's.
+os.environ["SPM_CACHE_DIR"] = tempfile.mkdtemp(prefix="spm-planner-tests-")
+atexit.register(shutil.rmtree, os.environ["SPM_CACHE_DIR"], ignore_errors=True)
 
 with warnings.catch_warnings():
     # Starlette 1.x prefers httpx2 to the declared dev dependency httpx; both work the same.

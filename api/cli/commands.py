@@ -32,9 +32,11 @@ planner) happen inside the commands, so that a solver process of ``batch`` pins 
 threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
 renders a problem or a picture, and without scipy (the paths' splines are planner.spline's);
-its imports and its request's validation run with the garbage collector off, their objects then
-frozen out of later collections and of the last one at exit (benchmarks/perf/cli.py measures
-it against Python's own import of numpy and scipy, docs/cli.md the breakdown). ``plan`` also
+its imports, its request's validation and its solve run with the garbage collector off, their
+objects then frozen out of later collections and of the last one at exit, with its
+dataclasses' methods from their bytecode cache (api.cli.dataclass_code) and no pydantic plugin
+looked for (benchmarks/perf/cli.py measures it against Python's own import of numpy and scipy,
+docs/cli.md the breakdown). ``plan`` also
 runs the toppra method's two scans interpreted (``NUMBA_DISABLE_JIT=1`` unless the environment
 sets it), so that numba is not even imported: its import and the loading of their compiled
 code, cached or not, cost a one-shot process more than half a second, while one plan's scans
@@ -50,12 +52,14 @@ import gc
 import json
 import os
 import sys
+import types
 from collections.abc import Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import click
 
+from api.cli.dataclass_code import cached_dataclass_code
 from api.cli.mjcf import mjcf
 from api.cli.options import (
     WORKING_MODES,
@@ -148,11 +152,10 @@ def plan(
 
                 body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
             else:
-                with _interpreted_scans():
-                    with _uncollected():
-                        from api.plan.worker import solve_and_render
+                with _one_shot("plan"), _interpreted_scans():
+                    from api.plan.worker import solve_and_render
 
-                        job = plan_job(raw, wanted)
+                    job = plan_job(raw, wanted)
                     body = _run_plan(solve_and_render, job, raw).body
         except RequestFailed as failed:
             fail(failed)
@@ -161,10 +164,20 @@ def plan(
 
 
 @contextlib.contextmanager
+def _one_shot(command: str) -> Iterator[None]:
+    """What a one-shot command's imports, validation and solve run in, entered before the
+    planner, pydantic or the schemas are first imported: the dataclasses' methods from their
+    bytecode cache (api.cli.dataclass_code), the garbage collector off, no pydantic plugin."""
+    with cached_dataclass_code(command), _uncollected(), _no_pydantic_plugins():
+        yield
+
+
+@contextlib.contextmanager
 def _uncollected() -> Iterator[None]:
-    """The garbage collector off while a one-shot plan imports its modules and builds its
-    request's validators (collections that find nothing: 5 to 10 % of that time), then those
-    objects frozen out of every later collection (``gc.freeze``), the collector on again."""
+    """The garbage collector off while a one-shot plan imports its modules, builds its
+    request's validators (collections that find nothing: 5 to 10 % of that time) and solves,
+    then those objects frozen out of every later collection (``gc.freeze``) and of the last
+    one at exit, the collector on again."""
     if not gc.isenabled():
         yield
         return
@@ -174,6 +187,31 @@ def _uncollected() -> Iterator[None]:
     finally:
         gc.freeze()
         gc.enable()
+
+
+@contextlib.contextmanager
+def _no_pydantic_plugins() -> Iterator[None]:
+    """pydantic's plugin loader, for this one-shot plan, one that finds no plugin, unless
+    ``PYDANTIC_DISABLE_PLUGINS`` names some to leave out (then pydantic's own runs).
+
+    pydantic looks for plugins at its first validator (``pydantic.plugin._loader``), whose
+    import brings ``importlib.metadata`` and its scan of every installed distribution: 20 to 30
+    ms of a plan that takes 300. The service's and ``batch``'s processes keep pydantic's loader
+    (a plugin such as an observability hook is for them); a plan here has no use for one.
+    """
+    name = "pydantic.plugin._loader"
+    chosen = os.environ.get("PYDANTIC_DISABLE_PLUGINS", "__all__")
+    if name in sys.modules or chosen not in ("__all__", "1", "true"):
+        yield
+        return
+    loader = types.ModuleType(name, "No pydantic plugin, for a one-shot plan (api.cli.commands).")
+    loader.get_plugins = tuple  # type: ignore[attr-defined]  # get_plugins() -> ()
+    sys.modules[name] = loader
+    try:
+        yield
+    finally:
+        if sys.modules.get(name) is loader:
+            del sys.modules[name]
 
 
 @contextlib.contextmanager
@@ -338,7 +376,8 @@ def _look_up(route: str, body: dict[str, Any], url: str | None = None) -> None:
 
             text = post(url, path, raw).decode()
         else:
-            text = _answer_look_up(route, raw, path)
+            with _one_shot(route):
+                text = _answer_look_up(route, raw, path)
     except RequestFailed as failed:
         fail(failed)
     click.echo(text)

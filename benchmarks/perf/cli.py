@@ -7,16 +7,19 @@ of each and the ratio of the plan's to the baseline's:
 - ``baseline``: ``python -c "import numpy, scipy"``;
 - ``plan``: ``spm-planner plan REQUEST.json`` (the paper's eq. 29 segment by default), solved in
   its own process as the command does, its JSON written to a pipe;
-- ``libraries``: ``python -c "import numpy, click, orjson, pydantic.main,
-  pydantic.plugin._loader"``, the libraries the plan cannot do without (the arrays, the
-  command line, the JSON writer, the request models' validation and the plugin loader it
-  runs, which imports importlib.metadata): the floor of the plan's time, the rest being the
-  project's own modules, the validation, the solve and the output.
+- ``libraries``: ``python -c "import numpy, click, orjson, pydantic.main, pydantic.fields"``,
+  the libraries the plan cannot do without (the arrays, the command line, the JSON writer, and
+  pydantic with the fields every model is made of, which bring its ``types`` and
+  ``annotated_types``; not its plugin loader, which the plan does not run:
+  api.cli.commands): the floor of the plan's time, the rest being the project's own modules,
+  the validation, the solve and the output.
 
 The project's own modules are byte-compiled first (``compileall``, into their ``__pycache__``,
 as ``pip install`` does), so that a run measures the installed command even where
 PYTHONDONTWRITEBYTECODE is set, not the compilation of its sources: numpy's and scipy's come
-compiled with their wheels. docs/cli.md quotes its output.
+compiled with their wheels. One plan runs before the timed ones, as a user's first plan does,
+and fills the cache of its dataclasses' methods (api.cli.dataclass_code, once
+per machine: that first plan takes what one took without it). docs/cli.md quotes its output.
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ CLI = "import sys; from api.cli import main; sys.argv[0] = 'spm-planner'; main()
 COMMANDS = {
     "baseline": ["-c", "import numpy, scipy"],
     "plan": ["-c", CLI, "plan"],  # and the request file
-    "libraries": ["-c", "import numpy, click, orjson, pydantic.main, pydantic.plugin._loader"],
+    "libraries": ["-c", "import numpy, click, orjson, pydantic.main, pydantic.fields"],
 }
 PACKAGES = ("api", "planner")  # byte-compiled before the runs
 
@@ -69,6 +72,7 @@ def _seconds(command: Sequence[str]) -> float:
 def measure(runs: int, request: Path) -> dict[str, float]:
     """The median wall time [s] of each of COMMANDS over ``runs`` interleaved runs."""
     times: dict[str, list[float]] = {name: [] for name in COMMANDS}
+    _seconds([sys.executable, *COMMANDS["plan"], str(request)])  # the first plan, untimed
     for _ in range(runs):
         for name, args in COMMANDS.items():
             extra = [str(request)] if name == "plan" else []

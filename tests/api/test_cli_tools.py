@@ -177,10 +177,11 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 # numba: the toppra method's scans run as Python in a one-shot plan; scipy: the paths' and the
 # ruckig reference's splines are planner.spline's (socp's program needs scipy.sparse alone);
 # asyncio and starlette's requests: no event loop, no route; the response bodies' models: the
-# body is rendered without them
+# body is rendered without them; importlib.metadata: pydantic's plugin loader is not run
+# (api.cli.commands._no_pydantic_plugins)
 HEAVY = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "asyncio")
 HEAVY += ("starlette.requests", "casadi", "scipy.interpolate", "scipy.optimize", "scipy.linalg")
-HEAVY += ("scipy.special", "numpy.ma", "api.schemas.responses")
+HEAVY += ("scipy.special", "numpy.ma", "api.schemas.responses", "importlib.metadata")
 
 
 RUCKIG_LIMITS = {"acceleration": [3000, 3000], "jerk": [1e5, 1e5]}  # [deg/s^2], [deg/s^3]
@@ -209,6 +210,34 @@ def test_a_plan_imports_only_what_it_uses(
     )
     assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
     assert json.loads(out.read_text())["method"] == method
+
+
+@pytest.mark.parametrize(("disabled", "loaded"), [(None, False), ("__all__", False), ("x", True)])
+def test_a_plan_runs_pydantics_plugin_loader_only_when_plugins_are_named(
+    tmp_path: Path, disabled: str | None, loaded: bool
+) -> None:
+    """A one-shot plan looks for no pydantic plugin (its loader scans every installed
+    distribution), unless PYDANTIC_DISABLE_PLUGINS names some to leave out: then pydantic's own
+    loader runs; afterwards the stand-in is gone from sys.modules either way."""
+    request = tmp_path / "request.json"
+    request.write_text(json.dumps(EQ29))
+    script = (
+        "import sys\n"
+        "from api.cli import cli\n"
+        f"cli.main(['plan', {str(request)!r}, '-o', {str(tmp_path / 'p.json')!r}],"
+        " standalone_mode=False)\n"
+        "loader = sys.modules.get('pydantic.plugin._loader')\n"
+        "print('importlib.metadata' in sys.modules, loader is None)\n"
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYDANTIC_DISABLE_PLUGINS"}
+    if disabled is not None:
+        env["PYDANTIC_DISABLE_PLUGINS"] = disabled
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, env=env
+    )
+    assert done.returncode == 0, done.stderr
+    # pydantic's own loader in sys.modules when it ran; none at all (not the stand-in) otherwise
+    assert done.stdout.split()[-2:] == [str(loaded), str(not loaded)]
 
 
 def test_the_console_script_pins_blas_and_ends_with_its_whole_output(tmp_path: Path) -> None:

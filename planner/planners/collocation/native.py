@@ -33,6 +33,8 @@ from pathlib import Path
 
 import casadi as ca
 
+from planner.cache_dir import cache_dir
+
 __all__ = [
     "NATIVE_FLAGS",
     "build_in_background",
@@ -68,11 +70,7 @@ def native_enabled() -> bool:
 
 def native_cache() -> Path:
     """The folder of the compiled libraries (module docstring)."""
-    chosen = os.environ.get("SPM_CACHE_DIR")
-    if chosen:
-        return Path(chosen) / "native"
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "spm-planner" / "native"
+    return cache_dir() / "native"
 
 
 def native(
