@@ -11,7 +11,7 @@ of each and the ratio of the plan's to the baseline's:
   the libraries the plan cannot do without (the arrays, the command line, the JSON writer, and
   pydantic with the fields every model is made of, which bring its ``types`` and
   ``annotated_types``; not its plugin loader, which the plan does not run:
-  api.cli.commands): the floor of the plan's time, the rest being the project's own modules,
+  api.cli.one_shot): the floor of the plan's time, the rest being the project's own modules,
   the validation, the solve and the output.
 
 The project's own modules are byte-compiled first (``compileall``, into their ``__pycache__``,

@@ -30,7 +30,7 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 # numba imported: the in-process plans of ``run("plan", ...)`` take the compiled kernels, as the
-# service's solver processes do (api.cli.commands' ``_interpreted_scans`` keeps them where numba
+# service's solver processes do (api.cli.one_shot's ``interpreted_scans`` keeps them where numba
 # is loaded already), so that both give the same bits. Without it, whether they did depended on
 # which test file had imported numba into this process before: the numpy form of a one-shot
 # plan agrees with the compiled one to rounding, not to the bit

@@ -178,7 +178,7 @@ def test_batch_takes_a_mechanism(tmp_path: Path) -> None:
 # ruckig reference's splines are planner.spline's (socp's program needs scipy.sparse alone);
 # asyncio and starlette's requests: no event loop, no route; the response bodies' models: the
 # body is rendered without them; importlib.metadata: pydantic's plugin loader is not run
-# (api.cli.commands._no_pydantic_plugins)
+# (api.cli.one_shot)
 HEAVY = ("fastapi", "matplotlib", "toppra", "rosbags", "rich", "numba", "asyncio")
 HEAVY += ("starlette.requests", "casadi", "scipy.interpolate", "scipy.optimize", "scipy.linalg")
 HEAVY += ("scipy.special", "numpy.ma", "api.schemas.responses", "importlib.metadata")

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 import toppra.algorithm as ta
-from hypothesis import given
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
@@ -29,6 +29,10 @@ from planner.trajectory import Limits
 
 SET_TOL = 1e-9  # relative: toppra's LPs and the closed form agree to rounding (seen: 6e-15)
 DURATION_TOL = 1e-6  # relative: toppra's forward pass lowers x by up to 1e-7 per step
+# [-] toppra's LPs (seidel) are no reference where the path nearly stops: at a gridpoint whose
+# actuator speed |theta'| is below this share of the path's largest, they return NaN for a
+# bounded set (seen: 1e-3, a reversal between waypoints 2e-3 rad apart, x <= 3.5e-3 there)
+NEAR_STOP = 1e-2
 PAPER = {"eq29": EQ29_WAYPOINTS, "eq30": EQ30_WAYPOINTS}
 PLAIN = Limits((2.5, 2.5), (2.0, 2.0))
 ACCELERATION = Limits((2.5, 2.5), (2.0, 2.0), (6.0, 6.0))
@@ -127,7 +131,18 @@ def test_sets_equal_toppra_over_random_paths_and_limits(
     accel = None if acceleration is None else (acceleration, acceleration)
     limits = Limits((torque, torque), (velocity, velocity), accel)
     problem = PlanProblem.of(PlanInput(phi, limits, path=kind, model=model))
+    assume(not _nearly_stops(problem, step))
     assert_sets_match(problem, step, end_share)
+
+
+def _nearly_stops(problem: PlanProblem, step: float) -> bool:
+    """Whether a gridpoint of ``problem``'s grids of ``step`` has an actuator speed |theta'|
+    below NEAR_STOP of the path's largest (both actuators nearly still there)."""
+    speeds = [
+        np.abs(grid_data(apath, grid).dtheta).max(axis=1)
+        for apath, grid in zip(problem.actuator_paths(), grids_of(problem, step), strict=True)
+    ]
+    return bool(min(s.min() for s in speeds) < NEAR_STOP * max(s.max() for s in speeds))
 
 
 @pytest.mark.parametrize("name", ["eq29", "eq30"])
