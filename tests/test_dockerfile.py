@@ -224,7 +224,10 @@ class ImageReplay:
             words = shlex.split(part)
             if words[:4] == ["python", "-m", "pip", "install"]:
                 targets = [w if w.startswith("-") else str(self.path(w)) for w in words[4:]]
-                targets = [w for w in targets if w != "--no-cache-dir"]
+                # --no-cache-dir: the machine's wheels are reused; --no-compile: the libraries'
+                # bytecode is not written (half the install's time; their modules compile
+                # as they are imported)
+                targets = ["--no-compile", *(w for w in targets if w != "--no-cache-dir")]
                 subprocess.run(
                     [str(self.venv / "bin" / "python"), "-m", "pip", "install", *targets],
                     check=True,

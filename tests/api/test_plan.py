@@ -403,7 +403,7 @@ def test_tiny_time_limit_is_422(client: TestClient) -> None:
 
 def test_a_solve_past_its_margin_is_stopped() -> None:
     """The planner overruns a tiny budget on a slow problem; the service stops it and recovers."""
-    settings = Settings(workers=1, solve_margin=0.3)
+    settings = Settings(workers=1, solve_margin=0.3, warm_up=False)  # no warm-up to wait for
     slow = {"torque": [TORQUE, TORQUE], "velocity": [1e-3, 1e-3]}  # minutes of motion
     with TestClient(create_app(settings)) as small:
         request = body(EQ30_WAYPOINTS, limits=slow, time_limit=0.2, sample_period=1.0)
@@ -504,7 +504,7 @@ def answers(responses: list[httpx.Response]) -> list[tuple[int, Any]]:
 
 def test_concurrent_requests_get_the_serial_answers() -> None:
     """In-process, on one event loop: all requests at once, then one by one."""
-    app = create_app(Settings(workers=2))
+    app = create_app(Settings(workers=2, warm_up=False))  # the answers do not depend on it
 
     async def run() -> tuple[list[httpx.Response], list[httpx.Response]]:
         async with app.router.lifespan_context(app):
