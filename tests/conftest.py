@@ -108,8 +108,16 @@ def live_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The files marked slow first (a stable sort: each file's tests stay together and in
-    order), so that under pytest-xdist's ``--dist loadfile`` (``make test``) the longest files
-    start early and the many short ones fill in after them, instead of one long file running
-    alone at the end while the other process idles."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    """The files marked slow first, the longest first (``slow(seconds=N)``: about N seconds of
+    the file's tests on the 2-core machine; a stable sort, so each file's tests stay together
+    and in order), so that under pytest-xdist's ``--dist loadfile`` (``make test``), which hands
+    whole files to its processes in this order, the longest files start early and the many
+    short ones fill in after them, instead of a long file running alone at the end while the
+    other process idles (the Dockerfile's replay, collected last, did: 40 s alone)."""
+    items.sort(key=lambda item: -_expected_seconds(item))
+
+
+def _expected_seconds(item: pytest.Item) -> float:
+    """The ``seconds`` of an item's slow marker (1 without it); 0 for an item not marked."""
+    marker = item.get_closest_marker("slow")
+    return 0.0 if marker is None else float(marker.kwargs.get("seconds", 1.0))

@@ -224,10 +224,7 @@ class ImageReplay:
             words = shlex.split(part)
             if words[:4] == ["python", "-m", "pip", "install"]:
                 targets = [w if w.startswith("-") else str(self.path(w)) for w in words[4:]]
-                # --no-cache-dir: the machine's wheels are reused; --no-compile: the libraries'
-                # bytecode is not written (half the install's time; their modules compile
-                # as they are imported)
-                targets = ["--no-compile", *(w for w in targets if w != "--no-cache-dir")]
+                targets = [w for w in targets if w != "--no-cache-dir"]
                 subprocess.run(
                     [str(self.venv / "bin" / "python"), "-m", "pip", "install", *targets],
                     check=True,
@@ -301,7 +298,7 @@ def replay(tmp_path: Path, dockerfile: list[Instruction]) -> Iterator[ImageRepla
     yield image
 
 
-@pytest.mark.slow
+@pytest.mark.slow(seconds=70)
 def test_the_image_recipe_serves_healthz(
     replay: ImageReplay, dockerfile: list[Instruction], server_runner: ServerRunner, tmp_path: Path
 ) -> None:

@@ -36,6 +36,8 @@ from planner.planning import METHODS, plan
 from planner.problem import OBJECTIVES, PlanInput
 from planner.trajectory import LIMIT_TOLERANCE, Limits, Trajectory
 
+pytestmark = pytest.mark.slow(seconds=25)  # the longest files first (tests/conftest.py)
+
 TORQUE = 2.5  # [N m] the torque limit of both actuators (the paper's eq. 29 case)
 VELOCITY = 2.0  # [rad/s]
 LIMITS = Limits((TORQUE, TORQUE), (VELOCITY, VELOCITY))

@@ -36,6 +36,8 @@ from api.plan.pool import (
     worker_info,
 )
 
+pytestmark = pytest.mark.slow(seconds=30)  # the longest files first (tests/conftest.py)
+
 T = TypeVar("T")
 BOUND = 0.5  # [s] the bound of a call that overruns
 SLOW = 30.0  # [s] a call that would overrun any bound here

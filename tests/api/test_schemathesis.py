@@ -32,7 +32,7 @@ from api.main import create_app
 from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.settings import Settings
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow(seconds=60)
 
 # generated examples per operation: half schemathesis's default 100, for the suite's time budget
 # (its coverage phase adds the boundary cases of every field besides)

@@ -27,7 +27,7 @@ from benchmarks.perf.service import CLIENTS, QUICK_LOAD_COUNTS
 from planner.model.dynamics import actuator_torque
 from planner.model.kinematics import actuator_rates, differential_kinematics, inverse_kinematics
 
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow(seconds=30)
 
 DURATION_RTOL = 1e-2  # ours and the baseline find the same duration, to 1 % at the least
 SOCP_GAP = 1e-3  # socp's time on the same grid as toppra's, relative

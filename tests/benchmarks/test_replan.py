@@ -21,7 +21,7 @@ from benchmarks.replan.targets import TARGETS
 from benchmarks.replan.task import LIMITS, METHODS, QUICK_METHODS, TICK
 from planner.mujoco.replay import DEFAULT_GAINS
 
-pytestmark = [pytest.mark.slow, pytest.mark.server]
+pytestmark = [pytest.mark.slow(seconds=30), pytest.mark.server]
 
 FILES = ("replan.json", "replan.md", "replan.png")
 SERVER_LOG = "replan_server.log"  # may be empty: the server logs warnings and errors only

@@ -32,6 +32,8 @@ from planner.planning import plan
 from planner.problem import PlanInput, PlanProblem
 from planner.trajectory import LIMIT_TOLERANCE, Limits
 
+pytestmark = pytest.mark.slow(seconds=25)  # the longest files first (tests/conftest.py)
+
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
 
 
