@@ -215,6 +215,51 @@ REGRESSION_REQUESTS: list[dict[str, Any]] = [
 # Re-plans from moving starts (benchmarks.fuzz --starts) that each reach one guard of a start
 # from a valid plan; each comment says which.
 START_REGRESSION_REQUESTS: list[dict[str, Any]] = [
+    # collocation, seed 2033 of --starts: gravity above the torque limits on the spline from the
+    # start (0.83 N m against 0.76), so the toppra guide had no timing and the start was braked,
+    # which the torque limits cannot either: refused; the guide is now timed under relaxed
+    # torque limits, a starting point only (collocation.guess._guide), and the free path takes
+    # the start. The first is jerk-limited, the second not.
+    {
+        "waypoints": [[10.371, 11.238], [-7.846, 9.88]],
+        "angle_unit": "deg",
+        "method": "collocation",
+        "objective": "time",
+        "model": "rigid_body",
+        "path": "spline",
+        "limits": {
+            "torque": [0.7625807522896804, 0.7933415335454366],
+            "velocity": [146.8189519167642, 146.8189519167642],
+            "acceleration": [942.0425287594011, 942.0425287594011],
+            "jerk": [137112.86614878976, 137112.86614878976],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+        "start": {
+            "position": [66.71827981756184, 70.65031423863299],
+            "velocity": [24.020656207695428, -10.918948171367111],
+            "acceleration": [-90.5001629482288, -113.5961943922919],
+        },
+    },
+    {
+        "waypoints": [[10.763, 5.84], [-4.369, 8.663]],
+        "angle_unit": "deg",
+        "method": "collocation",
+        "objective": "time",
+        "model": "paper",
+        "path": "spline",
+        "limits": {
+            "torque": [0.8456620407579781, 0.8606605025085107],
+            "velocity": [183.33401636978272, 183.33401636978272],
+        },
+        "sample_period": 0.002,
+        "time_limit": 60.0,
+        "start": {
+            "position": [51.30123741202047, 50.13483544654912],
+            "velocity": [63.141470781635476, -53.090180648780354],
+            "acceleration": [88.98962732165595, -193.68138873701153],
+        },
+    },
     # socp, linear path, a slow start braking hard: Clarabel's speeds were 0 (to its
     # tolerance) at both ends of an interval, a timing of infinite duration that crashed the
     # dense check (now SolverFailed in PathTiming, which the fallback answers)

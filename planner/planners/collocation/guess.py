@@ -26,9 +26,11 @@ from numpy.typing import NDArray
 from planner.deadline import Deadline
 from planner.errors import Infeasible, PlannerError, SolverTimeout
 from planner.planners.collocation.structure import MIN_SEGMENT_TIME, _Layout, _Structure
+from planner.planners.path_problem import check_rest_points
 from planner.planners.toppra import plan_toppra
 from planner.problem import PlanProblem
 from planner.start import PlatformStart
+from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.trajectory import Trajectory
 
 __all__: list[str] = []
@@ -36,6 +38,10 @@ __all__: list[str] = []
 FloatArray = NDArray[np.float64]
 
 WARP_GRID = 2049  # points of the warp's inverse, interpolated
+# [-] the torque limits' factors a guide may be timed under where the problem's own give the
+# spline no timing (``_guide``), tried in turn
+RELAXED_TORQUE = (2.0, 4.0, 8.0)
+TORQUE_FIELDS = ("limits.torque", TORQUE_SPEED)  # the Infeasible of a spline the torque stops
 
 
 def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
@@ -43,7 +49,40 @@ def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
     a moving start too fast for the path, the motion along the same path from rest at the
     start pose: a starting point still, the free path may take the start (it then is no
     feasible motion of the problem: ``fallback.starts_in_the_start`` tells)."""
-    path_problem = replace(
+    return _on_the_spline(_path_problem(problem, deadline))
+
+
+def _relaxed_guide(problem: PlanProblem, deadline: Deadline, error: Infeasible) -> Trajectory:
+    """Where the spline has no timing within the torque limits (``error``, the guide's
+    Infeasible naming them: gravity above them on the way, or the torque-speed envelope), the
+    spline's timing under torque limits RELAXED_TORQUE times larger, the first that has one,
+    marked ``stats["guide_relaxed"]`` (the factor). The free path may still pass where the
+    spline cannot (a moving platform is carried through such poses), and this is where its
+    solve starts: a starting point, never a motion of the problem (``plan`` neither compares
+    with it nor falls back to it). Raises ``error`` where no relaxation times the spline, or
+    where the platform must rest at a pose whose gravity alone is above a limit
+    (``check_rest_points``: no motion can help there). Measured on the start-state fuzz
+    (1,000 collocation re-plans, seed 2033): 4 such starts, taken from valid plans, were
+    refused before."""
+    if error.field not in TORQUE_FIELDS:
+        raise error
+    check_rest_points(problem)
+    path_problem = _path_problem(problem, deadline)
+    for factor in RELAXED_TORQUE:
+        torque = (factor * problem.limits.torque[0], factor * problem.limits.torque[1])
+        limits = replace(path_problem.limits, torque=torque, torque_speed=None)
+        try:
+            guide = _on_the_spline(replace(path_problem, limits=limits))
+        except Infeasible:
+            continue
+        guide.stats["guide_relaxed"] = factor
+        return guide
+    raise error
+
+
+def _path_problem(problem: PlanProblem, deadline: Deadline) -> PlanProblem:
+    """``problem`` as the guide's toppra problem: minimum time, no duration, no jerk limit."""
+    return replace(
         problem,
         method="toppra",
         objective="time",
@@ -51,10 +90,15 @@ def _guide(problem: PlanProblem, deadline: Deadline) -> Trajectory:
         limits=replace(problem.limits, jerk=None),
         deadline=deadline,
     )
+
+
+def _on_the_spline(path_problem: PlanProblem) -> Trajectory:
+    """The toppra plan of ``path_problem``, or from rest at its start pose where its start is
+    too fast for the path (``_guide``)."""
     try:
         return plan_toppra(path_problem)
     except Infeasible as error:
-        platform = problem.platform
+        platform = path_problem.platform
         if error.field != "start.velocity" or platform is None:
             raise
         still = PlatformStart(platform.phi, np.zeros(2), np.zeros(2))

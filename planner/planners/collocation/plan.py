@@ -16,7 +16,7 @@ from planner.deadline import Deadline
 from planner.errors import Infeasible, InvalidInput, SolverFailed, SolverTimeout
 from planner.planners.collocation.braking import brake_first, unheld
 from planner.planners.collocation.fallback import _fallback, labelled, starts_in_the_start
-from planner.planners.collocation.guess import _guide
+from planner.planners.collocation.guess import _guide, _relaxed_guide
 from planner.planners.collocation.solve import _solve_verified
 from planner.problem import PlanProblem
 from planner.trajectory import Trajectory
@@ -60,30 +60,50 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
     """``plan_collocation`` of a start the limits hold (or rest)."""
     deadline = problem.deadline
     started = time.perf_counter()
-    guide = _guide(problem, deadline)
+    unspliced: Infeasible | None = None  # why the spline has no timing, where it has none
+    try:
+        guide = _guide(problem, deadline)
+    except Infeasible as error:
+        guide, unspliced = _relaxed_guide(problem, deadline, error), error
     duration = None if problem.objective == "time" else problem.duration
-    fastest = _fastest(problem, guide, duration, per_segment, deadline)
+    try:
+        fastest = _fastest(problem, guide, duration, per_segment, deadline)
+    except (Infeasible, SolverFailed) as error:
+        _raise_unspliced(unspliced, error)
+        raise
     start = guide if fastest is None or problem.platform is None else fastest
     try:
         trajectory = _solve_verified(
             problem, start, problem.objective, duration, per_segment, deadline
         )
-    except SolverFailed as error:
+    except (Infeasible, SolverFailed) as error:
+        _raise_unspliced(unspliced, error)
+        if isinstance(error, Infeasible):
+            raise
         trajectory = _fallback(problem, guide, duration, error)
     # the guide is a motion of the problem (its limits but for jerk, its start)
-    comparable = problem.limits.jerk is None and starts_in_the_start(guide, problem)
+    relaxed = unspliced is not None
+    comparable = problem.limits.jerk is None and starts_in_the_start(guide, problem) and not relaxed
     if problem.objective == "time" and comparable and trajectory.duration > guide.duration:
         trajectory = _refined_or_guide(problem, guide, trajectory, deadline)
     trajectory.stats.update(
         solve_time=time.perf_counter() - started,
         shortest_duration=None if fastest is None else fastest.duration,
-        toppra_duration=guide.duration,
+        toppra_duration=None if relaxed else guide.duration,
     )
     if problem.objective == "peak_torque":
         trajectory.stats["peak_torque_ratio"] = max(
             (trajectory.verification or trajectory.verify(problem.limits)).max_torque_ratio
         )
     return trajectory
+
+
+def _raise_unspliced(unspliced: Infeasible | None, error: Infeasible | SolverFailed) -> None:
+    """Where the spline had no timing (``unspliced``, why) and the free path's solve failed
+    too, not stopped by the time budget: raise why the spline had none, the clearer error of
+    the two (``error`` its cause)."""
+    if unspliced is not None and not isinstance(error, SolverTimeout):
+        raise unspliced from error
 
 
 def _fastest(

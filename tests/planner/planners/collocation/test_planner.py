@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -13,7 +14,12 @@ from planner.model.kinematics import inverse_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS
 from planner.planners.collocation import FALLBACKS, plan_collocation, warm_up
 from planner.planners.collocation import plan as collocation_plan
-from planner.planners.collocation.guess import _guide, _initial_guess
+from planner.planners.collocation.guess import (
+    RELAXED_TORQUE,
+    _guide,
+    _initial_guess,
+    _relaxed_guide,
+)
 from planner.planners.collocation.nlp import _solvers
 from planner.planners.collocation.solve import _solve
 from planner.planners.collocation.structure import _structure
@@ -265,7 +271,9 @@ def test_a_braking_that_cannot_hold_is_refused_without_the_softest_ones(
     """A start the fuzz drew (``--starts --seed 2031``; the paper model, 0.75 N m): no braking
     holds the torque limits, the hardest ones for their deceleration, the softest ones for
     their drift (its torque ratio falls to 1.18 at 1/64 of the acceleration limit, then
-    rises). The halving stops once it rises: 8 brakings, not 40 of ever longer ones (27 s)."""
+    rises). The halving stops once it rises: 8 brakings, not 40 of ever longer ones (27 s).
+    The plan itself now takes this start (the free path, from a guide timed under relaxed
+    torque limits: gravity stops the spline), so the braking is asked directly."""
     from planner.planners.collocation import braking
 
     deg = np.pi / 180.0
@@ -292,8 +300,51 @@ def test_a_braking_that_cannot_hold_is_refused_without_the_softest_ones(
         return brake(*args)
 
     monkeypatch.setattr(braking, "_brake", counted)
+
+    def unreached(rest: PlanProblem) -> Trajectory:
+        raise AssertionError("no braking holds: nothing is planned after it")
+
+    problem = PlanProblem.of(request)
     with pytest.raises(Infeasible, match="too fast to stop") as refused:
-        plan_collocation(PlanProblem.of(request))
+        braking.brake_first(problem, unreached, "asked")
     assert refused.value.field == "start.velocity"
+    assert plan_collocation(problem).verification.ok  # type: ignore[union-attr]
     assert len(tried) == 8
     assert np.allclose(tried[-1] / tried[0], 2.0**-7)
+
+
+def _regression_start(index: int) -> PlanProblem:
+    """A START_REGRESSION_REQUESTS re-plan as the service converts it."""
+    from api.plan.request import plan_job
+    from api.schemas import PlanRequest
+    from api.settings import Settings
+    from benchmarks.fuzz import START_REGRESSION_REQUESTS
+
+    body = PlanRequest.model_validate(START_REGRESSION_REQUESTS[index])
+    return PlanProblem.of(plan_job(body, Settings(), "json").input)
+
+
+@pytest.mark.parametrize("index", [0, 1], ids=["jerk", "plain"])
+def test_a_start_whose_spline_gravity_stops_is_planned_on_the_free_path(index: int) -> None:
+    """Gravity above the torque limits on the spline from the start: toppra finds no timing of
+    it; collocation's guide is then timed under relaxed torque limits (a starting point only),
+    and the free path carries the platform through, from the start's own state, within the
+    limits. Refused before (the start braked, which the limits cannot either)."""
+    problem = _regression_start(index)
+    with pytest.raises(Infeasible) as spline:
+        plan_toppra(replace(problem, method="toppra", limits=replace(problem.limits, jerk=None)))
+    assert spline.value.field == "limits.torque" and "gravity" in spline.value.message
+    guide = _relaxed_guide(problem, Deadline(30.0), spline.value)
+    assert guide.stats["guide_relaxed"] in RELAXED_TORQUE
+    unjerked = replace(problem.limits, jerk=None)  # a toppra motion does not know its jerk
+    assert max(guide.verify(unjerked).max_torque_ratio) > 1.0  # no motion of the problem
+    result = plan_collocation(problem)
+    assert result.verification is not None and result.verification.ok
+    assert "fallback" not in result.stats and "braking" not in result.stats
+    assert result.stats["toppra_duration"] is None  # nothing toppra timed within the limits
+    first, start = result.at([0.0]), problem.start
+    assert start is not None
+    np.testing.assert_allclose(first.theta[0], start.position, atol=START_POSE_TOL)
+    np.testing.assert_allclose(first.theta_dot[0], start.velocity, atol=START_RATE_TOL)
+    if problem.limits.jerk is not None:
+        np.testing.assert_allclose(first.theta_ddot[0], start.acceleration, atol=START_RATE_TOL)
