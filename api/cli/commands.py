@@ -32,8 +32,8 @@ planner) happen inside the commands, so that a solver process of ``batch`` pins 
 threads before numpy is imported (api.plan.pool), and each command imports only what it uses:
 ``plan`` solves its one request in process, without a pool, fastapi or matplotlib unless it
 renders a problem or a picture, and without scipy (the paths' splines are planner.spline's);
-its imports, its request's validation and its solve run with the garbage collector off, their
-objects then frozen out of later collections and of the last one at exit, with its
+its imports and its request's validation run with the garbage collector off (their objects
+then frozen out of later collections in the console script's own process), with its
 dataclasses' methods from their bytecode cache (api.cli.dataclass_code) and no pydantic plugin
 looked for (benchmarks/perf/cli.py measures it against Python's own import of numpy and scipy,
 docs/cli.md the breakdown). ``plan`` also
@@ -47,7 +47,6 @@ processes, which plan many times, keep them compiled.
 
 from __future__ import annotations
 
-import gc
 import json
 import os
 import sys
@@ -57,7 +56,14 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from api.cli.mjcf import mjcf
-from api.cli.one_shot import interpreted_scans, one_blas_thread, one_shot
+from api.cli.one_shot import (
+    console_script,
+    interpreted_scans,
+    is_console_script,
+    one_blas_thread,
+    one_shot,
+    uncollected,
+)
 from api.cli.options import (
     WORKING_MODES,
     emit,
@@ -150,9 +156,10 @@ def plan(
                 body = post(url, "/v1/plan" if wanted is None else f"/v1/plan.{wanted}", raw)
             else:
                 with one_shot("plan"), interpreted_scans():
-                    from api.plan.worker import solve_and_render
+                    with uncollected():
+                        from api.plan.worker import solve_and_render
 
-                    job = plan_job(raw, wanted)
+                        job = plan_job(raw, wanted)
                     body = _run_plan(solve_and_render, job, raw).body
         except RequestFailed as failed:
             fail(failed)
@@ -498,18 +505,13 @@ cli.add_command(replay)  # api.cli.replay
 cli.add_command(mjcf)  # api.cli.mjcf
 
 
-_console_script = False  # set by ``main``: only the console script's own process may end early
-
-
 def _end_one_shot() -> None:
     """A one-shot plan's process ended once its output is out (``emit`` flushed stdout and
     closed any file): ``os._exit(0)`` after stdout and stderr are flushed, sparing the 20 to 30 ms
     the interpreter's teardown of every module takes (benchmarks/perf/cli.py). Nothing is left to
     run at exit: no pool, no log handler with a buffer, no temporary file. Inside another program
-    (``cli`` called by a test's CliRunner or a script) it returns, with the plan's objects frozen
-    out of later collections."""
-    gc.freeze()
-    if _console_script:
+    (``cli`` called by a test's CliRunner or a script) it returns."""
+    if is_console_script():
         sys.stdout.flush()
         sys.stderr.flush()
         os._exit(EXIT_OK)
@@ -517,8 +519,7 @@ def _end_one_shot() -> None:
 
 def main() -> None:
     """The console script ``spm-planner``."""
-    global _console_script
-    _console_script = True
+    console_script()
     cli(prog_name="spm-planner")
 
 

@@ -1,7 +1,7 @@
 """What a one-shot command's process does to start quickly (docs/cli.md, "plan"): numpy with
 one BLAS thread, the toppra method's scans interpreted, the dataclasses' methods from their
-bytecode cache, the garbage collector off while it imports, validates and solves, and no
-pydantic plugin looked for. The service's and ``batch``'s processes do none of it."""
+bytecode cache, the garbage collector off while it imports and validates, and no pydantic
+plugin looked for. The service's and ``batch``'s processes do none of it."""
 
 from __future__ import annotations
 
@@ -14,24 +14,51 @@ from collections.abc import Iterator
 
 from api.cli.dataclass_code import cached_dataclass_code
 
-__all__ = ["interpreted_scans", "one_blas_thread", "one_shot"]
+__all__ = [
+    "NO_JIT",
+    "console_script",
+    "interpreted_scans",
+    "is_console_script",
+    "one_blas_thread",
+    "one_shot",
+    "uncollected",
+]
+
+# numba's own switch, planner.jit.NO_JIT: named here so that setting it imports no planner
+NO_JIT = "NUMBA_DISABLE_JIT"
+
+_console = False  # set by ``console_script``: this process is the command's own
+
+
+def console_script() -> None:
+    """Mark this process as the console script's own (``api.cli.main``): only there are a
+    one-shot's objects frozen (``uncollected``) and the process ended once its output is out
+    (``api.cli.commands``); a program that calls ``cli`` keeps its collector as it was."""
+    global _console
+    _console = True
+
+
+def is_console_script() -> bool:
+    """Whether ``console_script`` marked this process."""
+    return _console
 
 
 @contextlib.contextmanager
 def one_shot(command: str) -> Iterator[None]:
-    """What a one-shot command's imports, validation and solve run in, entered before the
-    planner, pydantic or the schemas are first imported: the dataclasses' methods from their
-    bytecode cache (api.cli.dataclass_code), the garbage collector off, no pydantic plugin."""
-    with cached_dataclass_code(command), _uncollected(), _no_pydantic_plugins():
+    """What a one-shot command runs in, entered before the planner, pydantic or the schemas are
+    first imported: the dataclasses' methods from their bytecode cache
+    (api.cli.dataclass_code) and no pydantic plugin."""
+    with cached_dataclass_code(command), _no_pydantic_plugins():
         yield
 
 
 @contextlib.contextmanager
-def _uncollected() -> Iterator[None]:
-    """The garbage collector off while a one-shot plan imports its modules, builds its
-    request's validators (collections that find nothing: 5 to 10 % of that time) and solves,
-    then those objects frozen out of every later collection (``gc.freeze``) and of the last
-    one at exit, the collector on again."""
+def uncollected() -> Iterator[None]:
+    """The garbage collector off while a one-shot plan imports its modules and builds its
+    request's validators (collections that find nothing: 5 to 10 % of that time), then, in
+    the console script's process, those objects frozen out of every later collection
+    (``gc.freeze``), the collector on again for the solve. Not frozen in a program that calls
+    ``cli``: it would keep any cyclic garbage of the call for good."""
     if not gc.isenabled():
         yield
         return
@@ -39,7 +66,8 @@ def _uncollected() -> Iterator[None]:
     try:
         yield
     finally:
-        gc.freeze()
+        if _console:
+            gc.freeze()
         gc.enable()
 
 
@@ -86,8 +114,6 @@ def one_blas_thread() -> Iterator[None]:
 def interpreted_scans() -> Iterator[None]:
     """The scans' NO_JIT set for this plan (see the module's docstring), unless the environment
     sets it; the environment as it was afterwards, for processes started later."""
-    from planner.jit import NO_JIT
-
     if NO_JIT in os.environ or "numba" in sys.modules:
         yield
         return

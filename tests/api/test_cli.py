@@ -285,3 +285,23 @@ def test_the_cli_imports_no_numpy_at_its_top() -> None:
 def test_the_console_script_is_declared() -> None:
     project = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"]
     assert project["scripts"]["spm-planner"] == "api.cli:main"
+
+
+def test_the_one_shot_jit_switch_is_the_planners() -> None:
+    """api.cli.one_shot names numba's switch itself (setting it must import no planner)."""
+    from api.cli.one_shot import NO_JIT
+    from planner.jit import NO_JIT as planners
+
+    assert NO_JIT == planners == "NUMBA_DISABLE_JIT"
+
+
+def test_a_plan_inside_another_program_freezes_nothing(tmp_path: Path) -> None:
+    """Called as ``cli`` (not the console script), a plan leaves the collector as it was: no
+    object moved to its permanent generation (which would keep any cyclic garbage for good)."""
+    import gc
+
+    request = tmp_path / "request.json"
+    request.write_text(json.dumps(EQ29))
+    before = gc.get_freeze_count()
+    assert run("plan", str(request)).exit_code == 0
+    assert gc.get_freeze_count() == before and gc.isenabled()
