@@ -36,9 +36,8 @@ __all__ = ["cache_path", "cached_dataclass_code"]
 
 def cache_path(command: str) -> Path:
     """The cache file of ``command`` for this Python (its cache tag and bytecode magic in the
-    name), in
-    planner.cache_dir's folder, found here without importing ``planner`` (whose import makes
-    the dataclasses this is for)."""
+    name), in planner.cache_dir's folder, found here without importing ``planner`` (whose
+    import makes the dataclasses this is for)."""
     from importlib.util import MAGIC_NUMBER
 
     chosen = os.environ.get("SPM_CACHE_DIR")
@@ -82,7 +81,9 @@ def cached_dataclass_code(command: str, path: Path | None = None) -> Iterator[No
     used: dict[str, CodeType] = {}
     compiled: list[str] = []  # the texts not found in the cache
 
-    def cached_exec(text: str, globals: dict[str, Any], namespace: dict[str, Any]) -> None:
+    def cached_exec(text: str, globals: dict[str, Any] | None, namespace: dict[str, Any]) -> None:
+        if globals is None:  # what exec(text, None, ...) would take: its caller's, dataclasses'
+            globals = vars(dataclasses)
         code = cached.get(text)
         if not isinstance(code, CodeType):
             code = compile(text, "<string>", "exec", dont_inherit=True)  # as exec(text) does

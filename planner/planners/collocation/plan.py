@@ -100,10 +100,11 @@ def _plan(problem: PlanProblem, per_segment: int | None) -> Trajectory:
 
 def _raise_unspliced(unspliced: Infeasible | None, error: Infeasible | SolverFailed) -> None:
     """Where the spline had no timing (``unspliced``, why) and the free path's solve failed
-    too, not stopped by the time budget: raise why the spline had none, the clearer error of
-    the two (``error`` its cause)."""
-    if unspliced is not None and not isinstance(error, SolverTimeout):
-        raise unspliced from error
+    too, not stopped by the time budget nor refusing a duration shorter than its fastest:
+    raise why the spline had none, the clearer error of the two (``error`` its cause)."""
+    if unspliced is None or isinstance(error, SolverTimeout) or error.field == "duration":
+        return
+    raise unspliced from error
 
 
 def _fastest(
