@@ -78,8 +78,9 @@ def _no_pydantic_plugins() -> Iterator[None]:
 
     pydantic looks for plugins at its first validator (``pydantic.plugin._loader``), whose
     import brings ``importlib.metadata`` and its scan of every installed distribution: 20 to 30
-    ms of a plan that takes 300. The service's and ``batch``'s processes keep pydantic's loader
-    (a plugin such as an observability hook is for them); a plan here has no use for one.
+    ms in-process, and 45 to 55 ms of a plan's wall time left out (docs/cli.md). The service's
+    and ``batch``'s processes keep pydantic's loader (a plugin such as an observability hook is
+    for them); a plan here has no use for one.
     """
     name = "pydantic.plugin._loader"
     chosen = os.environ.get("PYDANTIC_DISABLE_PLUGINS", "__all__")

@@ -18,8 +18,8 @@ The project's own modules are byte-compiled first (``compileall``, into their ``
 as ``pip install`` does), so that a run measures the installed command even where
 PYTHONDONTWRITEBYTECODE is set, not the compilation of its sources: numpy's and scipy's come
 compiled with their wheels. One plan runs before the timed ones, as a user's first plan does,
-and fills the cache of its dataclasses' methods (api.cli.dataclass_code, once
-per machine: that first plan takes what one took without it). docs/cli.md quotes its output.
+and fills the cache of its dataclasses' methods (api.cli.dataclass_code, once per machine:
+that first plan takes what one took without it). docs/cli.md quotes its output.
 """
 
 from __future__ import annotations

@@ -144,7 +144,10 @@ def _build(path: Path, source: str) -> None:
 
             def run() -> None:
                 with _compilers:
-                    future.set_result(_compile(path, source))
+                    try:
+                        future.set_result(_compile(path, source))
+                    except BaseException as error:  # a waiter gets it rather than wait for good
+                        future.set_exception(error)
 
             threading.Thread(target=run, name="native-build", daemon=True).start()
 
