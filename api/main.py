@@ -38,7 +38,7 @@ from api.plan.cache import PlanCache
 from api.plan.clients import ClientPlans
 from api.plan.pool import SolverPool
 from api.plan.service import PlanService
-from api.plan.worker import warm_up
+from api.plan.worker import start_process
 from api.problems import PROBLEM_MEDIA_TYPE, add_problem_handlers, internal_error_handler
 from api.rate_limit import RateLimit, TokenBuckets
 from api.request_id import RequestId
@@ -71,7 +71,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         pool = SolverPool(
             settings.workers,
             settings.queue_timeout,
-            warm_up=warm_up if settings.warm_up else None,
+            warm_up=start_process if settings.warm_up else None,
             on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
             on_queue=PLAN_QUEUE.observe,
             reserved=settings.reserved_workers,

@@ -102,7 +102,7 @@ class Settings:
     cache_bytes: int = DEFAULT_CACHE_BYTES  # [B] of recent plan results kept; 0: no cache
     log_format: str = "text"  # "text" or "json" (api.logs)
     warm_up: bool = (
-        True  # start and warm the solver processes at start-up (api.plan.worker.warm_up)
+        True  # start and warm the solver processes at start-up (api.plan.worker.start_process)
     )
     cheap_workers: int | None = None  # [-] kept for cheap plans; None: see reserved_workers
     worker_max_rss_mb: int = DEFAULT_WORKER_MAX_RSS_MB  # [MB] replace a worker past it; 0: never

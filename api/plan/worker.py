@@ -7,11 +7,15 @@
 - ``solve_and_render(job)``: a plan not in the cache, solved and rendered in one round trip; the
   ``PlanResult`` comes back too, for the server's cache (api.plan.cache).
 - ``render_solved((result, job))``: another format of a cached plan: render only.
-- ``warm_up(lane)``: run once by every new solver process before it counts as ready: one small
-  ``toppra`` plan, solved and rendered as JSON and as a PNG, so that imports (matplotlib
-  included), first-call compilation and caches are paid at start-up, not by a user's plan; and,
-  but for a process of the cheap lane (which never runs collocation), the common collocation
-  NLPs built (``planner.planners.collocation.warm_up``).
+- ``warm_up(lane)``: one small ``toppra`` plan, solved and rendered as JSON and as a PNG, so
+  that imports (matplotlib included), first-call compilation and caches are paid at start-up,
+  not by a user's plan; and, but for a process of the cheap lane (which never runs
+  collocation), the common collocation NLPs built (``planner.planners.collocation.warm_up``).
+- ``start_process(lane)``: what every new solver process runs before it counts as ready:
+  ``warm_up``, then its heap frozen (``gc.freeze``): the ~190,000 objects that the imports and
+  the warm-up made live as long as the process, and are left out of every later collection.
+  Measured on 2026-12-21 in a warm process: a full collection took 125 to 140 ms, against
+  0.002 ms once frozen; one that fell in a plan would delay a controller's re-plan by 3 ticks.
 
 What comes back is data and ``Rendered`` bytes with their media type, or a ``PlannerError``.
 """
@@ -19,6 +23,7 @@ What comes back is data and ``Rendered`` bytes with their media type, or a ``Pla
 from __future__ import annotations
 
 import dataclasses
+import gc
 
 import numpy as np
 
@@ -38,6 +43,7 @@ __all__ = [
     "render_solved",
     "solve",
     "solve_and_render",
+    "start_process",
     "warm_up",
 ]
 
@@ -101,3 +107,10 @@ def warm_up(lane: str = GENERAL) -> None:
     from planner.planners.collocation import warm_up as warm_collocation  # casadi: here only
 
     warm_collocation()  # the common collocation NLPs (planner.planners.collocation.warmup)
+
+
+def start_process(lane: str = GENERAL) -> None:
+    """``warm_up(lane)``, then the process's heap frozen (see the module's docstring)."""
+    warm_up(lane)
+    gc.collect()  # what the warm-up left as garbage is not kept for good
+    gc.freeze()

@@ -27,6 +27,13 @@ starts, and the reference would jump by what the two plans parted over that time
 last step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, which count in the
 latencies but are not executed.
 
+The client's heap is frozen for the loop (``gc.freeze``, as a real-time controller keeps its
+collector off its servo loop): the objects made before it (MuJoCo, numpy, the planner's model:
+about 230,000) are left out of every collection. Measured on 2026-12-21 without it, a 30 s
+ruckig loop had 4 full collections of up to 162 ms in this process (the simulation fell as far
+behind the wall clock, ``lag_max``), and every answer received during one was stamped that late:
+the service's latency, as measured, carried the client's pauses.
+
 A simulation that MuJoCo finds unstable (its bad qpos, qvel or qacc warning) ends the run
 there (``LoopRecord.diverged_at``): MuJoCo would reset it and go on from the home pose. So does a
 robot whose measured angles assemble no orientation of the working mode (``LoopRecord.lost``:
@@ -35,6 +42,7 @@ pushed through a singularity, past the workspace's edge): no request can start f
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import time
@@ -348,6 +356,11 @@ def run_loop(
     loop.figure_until = figure_seconds
     # no compression: deflating each plan would cost both ends time on every answer
     with connect(url, open_timeout=OPEN_TIMEOUT, max_size=None, compression=None) as ws:
-        loop.run(ws)
+        gc.collect()
+        gc.freeze()  # the set-up's objects out of every collection (module docstring)
+        try:
+            loop.run(ws)
+        finally:
+            gc.unfreeze()
         loop.drain(ws)
     return loop.record

@@ -37,6 +37,7 @@ __all__ = [
     "BOUND_BAND",
     "BOUND_PERIOD",
     "MAX_SCALE_STEPS",
+    "ONE_PASS_SAMPLES",
     "SCALE_RTOL",
     "Planned",
     "check_static_torque",
@@ -51,6 +52,11 @@ MAX_SCALE_STEPS = 16  # torque-scaling probes at the most
 SCALE_RTOL = 1e-4  # the largest passing s is known this closely (relative) when scaling stops
 BOUND_PERIOD = 2e-3  # [s] largest spacing of the samples that bound s, between knots
 BOUND_BAND = 1e-3  # ... and those within this (relative) of the smallest ratio are refined
+# ... unless there are at most this many: then every midpoint is taken with them, in one
+# evaluation, whose fixed cost (~0.6 ms: forward and differential kinematics, dynamics) is
+# that of some 300 samples; measured on a re-plan's head of 72 samples, one evaluation of 143
+# against two of 72 and 6: 0.9 against 1.4 ms
+ONE_PASS_SAMPLES = 256
 
 
 def ruckig_trajectory(problem: PlanProblem, motion: ActuatorMotion) -> Trajectory:
@@ -182,15 +188,17 @@ def _largest_scale(
     sample within BOUND_BAND of the smallest ratio, so near the peak the spacing is verify's
     1 ms. (Plain 2 ms or 4 ms samples overestimate s: on 42 seeded problems, 4 and 14 more
     probes of ~30 ms each. Refined 2 ms samples cost 35% less than 1 ms ones with the same
-    probes: one on each of the 42; on eq. 30 the same bound to 16 digits.)"""
+    probes: one on each of the 42; on eq. 30 the same bound to 16 digits.) A motion of at most
+    ONE_PASS_SAMPLES such samples (a re-plan's head) takes every midpoint at once: the 1 ms
+    samples, a superset of the refined ones, so a bound no larger, from one evaluation."""
     t = trajectory.dense_times(BOUND_PERIOD)
+    one_pass = len(t) <= ONE_PASS_SAMPLES
+    if one_pass:
+        t = evaluation_times(t)  # with every midpoint (1 ms apart at most)
     try:
         poses, torque, static, rates = _torques(problem, trajectory, t)
         ratio = _scale_ratios(problem, torque, static, rates)
-        near = np.flatnonzero(ratio <= np.min(ratio) * (1.0 + BOUND_BAND))
-        before, after = near[near > 0], near[near < len(t) - 1]
-        pairs = np.concatenate([t[before - 1] + t[before], t[after] + t[after + 1]])
-        extra = unique(0.5 * pairs)  # [s] midpoints beside the samples near the peak
+        extra = t[:0] if one_pass else _beside_the_peak(t, ratio)
         if extra.size:
             more = _torques(problem, trajectory, extra)
             t = np.concatenate([t, extra])
@@ -210,6 +218,15 @@ def _largest_scale(
         where = f"between waypoints {k} and {k + 1}, at phi = ({phi[0]:.4g}, {phi[1]:.4g}) deg,"
         raise _static_error(problem, where, float(static[n, i]), i)
     return s * float(np.min(ratio))
+
+
+def _beside_the_peak(t: FloatArray, ratio: FloatArray) -> FloatArray:
+    """The midpoints [s] beside every sample of times t (M,) whose ``ratio`` (M,) is within
+    BOUND_BAND of the smallest."""
+    near = np.flatnonzero(ratio <= np.min(ratio) * (1.0 + BOUND_BAND))
+    before, after = near[near > 0], near[near < len(t) - 1]
+    pairs = np.concatenate([t[before - 1] + t[before], t[after] + t[after + 1]])
+    return unique(0.5 * pairs)
 
 
 def scale_bound(problem: PlanProblem, trajectory: Trajectory, s: float, name: str) -> float:

@@ -416,7 +416,9 @@ def test_torque_bound_on_refined_samples_is_the_dense_one(
     name: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The bound on s from 2 ms samples refined beside their peak is the one 1 ms samples
-    give, to well within the first probe's margin (SCALE_RTOL / 2)."""
+    give, to well within the first probe's margin (SCALE_RTOL / 2); so is the bound of one
+    pass over every 1 ms sample (a motion of at most ONE_PASS_SAMPLES samples), and it is no
+    larger: its samples include the refined ones."""
     from planner.planners.ruckig import torque
 
     waypoints = EQ30_WAYPOINTS if name == "eq30" else random_waypoints(3)
@@ -427,11 +429,17 @@ def test_torque_bound_on_refined_samples_is_the_dense_one(
     unit = torque.ruckig_trajectory(
         problem, motion.time_scaled(1 / trajectory.stats["limit_scale"])
     )
+    monkeypatch.setattr(torque, "ONE_PASS_SAMPLES", 0)
     refined = torque._largest_scale(problem, unit, 1.0, "test")
+    monkeypatch.setattr(torque, "ONE_PASS_SAMPLES", 10**9)
+    one_pass = torque._largest_scale(problem, unit, 1.0, "test")
+    monkeypatch.setattr(torque, "ONE_PASS_SAMPLES", 0)
     monkeypatch.setattr(torque, "BOUND_PERIOD", VERIFY_PERIOD)
     monkeypatch.setattr(torque, "BOUND_BAND", 0.0)
     dense = torque._largest_scale(problem, unit, 1.0, "test")
     assert refined == pytest.approx(dense, rel=SCALE_RTOL / 20)
+    assert one_pass == pytest.approx(dense, rel=SCALE_RTOL / 20)
+    assert one_pass <= refined
     assert refined == pytest.approx(trajectory.stats["limit_scale"], rel=SCALE_RTOL)
 
 
