@@ -111,6 +111,7 @@ class Update:
     problem_field: str | None = None  # a refusal's field
     problem_type: str | None = None  # a refusal's type
     problem_detail: str | None = None  # and its detail
+    request: dict[str, Any] | None = None  # the body sent (without its id), to replay it
     position_gap: float | None = None  # [rad] max |first sample - measured| of its plan
     velocity_gap: float | None = None  # [rad/s] the same for the rates
     violations: int = 0  # its plan's samples beyond a torque or velocity limit
@@ -219,7 +220,7 @@ class _Loop:
         ahead = waypoints_ahead(start.phi, start.phi_dot, self.record.targets[tick], count)
         body = plan_request(self.method, theta, theta_dot, theta_ddot, ahead)
         text = json.dumps({"id": tick, **body})
-        update = Update(tick, t, theta, theta_dot, start.phi, theta_ddot)
+        update = Update(tick, t, theta, theta_dot, start.phi, theta_ddot, request=body)
         self.record.updates.append(update)
         update.sent = time.perf_counter()
         ws.send(text)

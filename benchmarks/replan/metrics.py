@@ -25,7 +25,9 @@ splices, limits of the plans and of the executed motion, missed updates, trackin
   ``lost_at`` [s], ``lost_because``: where the robot left its working mode; either ends the run.
 - ``pose_max`` [rad]: the largest |phi_y| or |phi_x| the robot was measured at (a tick's
   state); ``last_pose``: the last one (where a run that ended early ended).
-- ``refusal_examples``: the first refusal of each problem type (time, field, detail).
+- ``refusal_examples``: the first refusal of each problem type (time, field, detail);
+  ``refused_requests``: every refusal but the declines, at most MAX_REFUSED_REQUESTS, each with
+  its type, field and the request body it answered (``POST /v1/plan`` replays it).
 - ``declined``: 422s naming start.velocity; ``refused``: the other problems, by type;
   ``fallbacks``: plans that were a fallback.
 """
@@ -54,6 +56,19 @@ def _missed(updates: list[Update]) -> int:
         if u.answered is None or u.status == "superseded" or u.answered > due:
             missed += 1
     return missed
+
+
+MAX_REFUSED_REQUESTS = 100  # refused requests kept for replay, the first ones
+
+
+def _refused_requests(updates: list[Update]) -> list[dict[str, Any]]:
+    """Every refused update but the declines (the first MAX_REFUSED_REQUESTS): its time [s],
+    problem type and field, and the request it sent."""
+    refused = [u for u in updates if u.problem_type is not None and not u.declined]
+    return [
+        {"t": u.t, "type": u.problem_type, "field": u.problem_field, "request": u.request}
+        for u in refused[:MAX_REFUSED_REQUESTS]
+    ]
 
 
 def _examples(updates: list[Update]) -> dict[str, dict[str, Any]]:
@@ -149,5 +164,6 @@ def summarize(record: LoopRecord) -> dict[str, Any]:
         "lost_at": None if record.lost is None else record.lost[0],
         "lost_because": None if record.lost is None else record.lost[1],
         "refusal_examples": _examples(updates),
+        "refused_requests": _refused_requests(updates),
     }
     return out

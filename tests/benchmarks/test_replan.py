@@ -13,9 +13,11 @@ import json
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
-from benchmarks.replan.loop import MAX_PLAN_AGE
+from benchmarks.replan.loop import MAX_PLAN_AGE, Update
+from benchmarks.replan.metrics import MAX_REFUSED_REQUESTS, _refused_requests
 from benchmarks.replan.run import main
 from benchmarks.replan.targets import TARGETS
 from benchmarks.replan.task import LIMITS, METHODS, QUICK_METHODS, TICK
@@ -105,6 +107,9 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
         for key in ("latency_p50", "latency_p99"):
             assert m[f"{key}_ratio"] == pytest.approx(m[key] / m["core_seconds"], rel=1e-12)
         assert 0 <= m["tracking_error_rms"] <= m["tracking_error_max"]
+        kept = m["refused_requests"]
+        assert len(kept) == min(sum(m["refused"].values()), MAX_REFUSED_REQUESTS)
+        assert all(r["request"]["method"] == name and "id" not in r["request"] for r in kept)
         assert m["simulated_seconds"] == pytest.approx(METHODS[name].quick_seconds)
     judged = {(t.figure, name) for t in TARGETS for name in t.methods if name in results["methods"]}
     assert {(r["figure"], r["method"]) for r in results["targets"]} == judged
@@ -115,3 +120,23 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
             assert row["met"] is None  # a quick run is too short to judge it
         else:
             assert row["met"] == (value <= row["bound"])
+
+
+def test_every_refusal_but_a_decline_is_kept_with_the_request_it_answered() -> None:
+    """``refused_requests`` (benchmarks.replan.metrics): each refusal's type, field and the
+    body it answered, in order, a path method's decline of a start (start.velocity) left out."""
+    zero = np.zeros(2)
+    problems = [("start.velocity", "infeasible"), ("limits", "solver-failed"), (None, None),
+                ("time_limit", "time-limit")]  # fmt: skip
+    updates = []
+    for tick, (field, kind) in enumerate(problems):
+        update = Update(tick, tick * TICK, zero, zero, zero, zero, request={"tick": tick})
+        update.status = 200 if kind is None else 422
+        update.problem_field, update.problem_type = field, kind
+        updates.append(update)
+    kept = _refused_requests(updates)
+    assert [(r["type"], r["field"], r["request"]) for r in kept] == [
+        ("solver-failed", "limits", {"tick": 1}),
+        ("time-limit", "time_limit", {"tick": 3}),
+    ]
+    assert [r["t"] for r in kept] == [TICK, 3 * TICK]
