@@ -36,9 +36,9 @@ pytestmark = [pytest.mark.server, pytest.mark.slow(seconds=60)]
 HTTP_TIMEOUT = 60.0  # [s] per request
 PROMPT = 10.0  # [s] for a killed process to be gone, a server to exit
 READY_TIMEOUT = 90.0  # [s] for a new solver process to be ready (slow on a busy machine)
-KILL_AFTER = 0.4  # [s] after a plan is sent (or its process is ready) before its process dies
-WAYPOINTS = 300  # [-] of the slow plan (api.limits.MAX_WAYPOINTS: 1000)
-SAMPLE_PERIOD = 1e-4  # [s] of the slow plan: the service's smallest (api.limits)
+BUSY_CPU = 0.02  # [s] of CPU time a solver process has spent on a plan when it counts as busy
+WAYPOINTS = 1000  # [-] of the slow plan: api.limits.MAX_WAYPOINTS
+SAMPLE_PERIOD = 1.3e-4  # [s] of the slow plan: its 12.3 s in at most 100,000 samples (max_samples)
 READY = re.compile(r"solver process (\d+) ready")
 SMALL_PLAN = {
     "waypoints": [[0.0, 0.0], [8.0, -6.0], [-4.0, 7.0]],
@@ -49,9 +49,11 @@ SMALL_PLAN = {
 
 
 def slow_plan(variant: int) -> dict[str, object]:
-    """A toppra plan through WAYPOINTS waypoints of a spiral, sampled at 10 kHz: about 4 s of
-    motion, 40,000 samples, so seconds of solving, sampling, verifying and rendering however
-    fast the planner itself gets; ``variant`` makes each one a different plan (no cache)."""
+    """A toppra plan through WAYPOINTS waypoints of a spiral, sampled at 7.7 kHz: 12.3 s of
+    motion, 95,000 samples, 28 MB of JSON, so 0.5 to 1.5 s of solving, sampling, verifying and
+    rendering (measured 2026-12-21; 0.2 to 0.4 s for the 300 waypoints it had, once the solver
+    processes froze their heaps, less than the fixed wait these tests then took before a kill);
+    ``variant`` makes each one a different plan (no cache)."""
     k = WAYPOINTS
     s = np.linspace(0.0, 2.0 * np.pi * k / 73.0, k)
     radius = 10.0 * np.linspace(0.3, 1.0, k)  # [deg]
@@ -84,6 +86,32 @@ def wait_for_new_worker(log: Path, known: set[int]) -> int:
             return new[-1]
         time.sleep(0.02)
     pytest.fail(f"no new solver process became ready:\n{log.read_text()}")
+
+
+def current_worker(log: Path) -> int:
+    """The pid of the solver process serving now: the last one ready or, where that one has
+    died (a test killed it, and its replacement is still starting), the next to be ready."""
+    pids = ready_pids(log)
+    return pids[-1] if not gone(pids[-1]) else wait_for_new_worker(log, set(pids))
+
+
+def cpu_seconds(pid: int) -> float:
+    """User and system CPU time [s] of process ``pid`` so far (/proc/<pid>/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def wait_until_busy(pid: int) -> None:
+    """Return once solver process ``pid``, idle when called, has spent BUSY_CPU of CPU time:
+    it has taken up the plan just sent. A kill then falls in the middle of that plan, however
+    fast the machine plans it (a fixed wait did not: a plan can finish first)."""
+    start = cpu_seconds(pid)
+    deadline = time.monotonic() + READY_TIMEOUT
+    while time.monotonic() < deadline:
+        if cpu_seconds(pid) - start >= BUSY_CPU:
+            return
+        time.sleep(0.002)
+    pytest.fail(f"solver process {pid} took up no plan within {READY_TIMEOUT:g} s")
 
 
 def gone(pid: int) -> bool:
@@ -141,17 +169,15 @@ def test_a_worker_killed_mid_solve_is_replaced_and_the_plan_answered(
     server: Server, http: httpx.Client
 ) -> None:
     before = restarts(http)
-    pid = ready_pids(server.log)[-1]
+    pid = current_worker(server.log)
     with ThreadPoolExecutor(max_workers=1) as threads:
-        started = time.monotonic()
         answer = threads.submit(http.post, "/v1/plan", json=slow_plan(1))
-        time.sleep(KILL_AFTER)
+        wait_until_busy(pid)
         assert not answer.done(), "the plan finished before its process was killed"
         kill(pid)
         response = answer.result()
     assert response.status_code == 200, response.text
     assert response.json()["verification"]["ok"] is True
-    assert time.monotonic() - started > KILL_AFTER
     assert restarts(http) == before + 1
     assert ready_pids(server.log)[-1] != pid
 
@@ -160,15 +186,15 @@ def test_a_plan_whose_process_dies_twice_is_a_503_worker_failed(
     server: Server, http: httpx.Client
 ) -> None:
     before = restarts(http)
-    first = ready_pids(server.log)[-1]
+    first = current_worker(server.log)
     with ThreadPoolExecutor(max_workers=1) as threads:
         answer: Future[httpx.Response] = threads.submit(
             http.post, "/v1/plan", json=slow_plan(2), headers={"X-Request-ID": "fault-2"}
         )
-        time.sleep(KILL_AFTER)
+        wait_until_busy(first)
         kill(first)
         second = wait_for_new_worker(server.log, set(ready_pids(server.log)) | {first})
-        time.sleep(KILL_AFTER)  # the plan runs again in ``second``
+        wait_until_busy(second)  # the plan runs again in ``second``
         assert not answer.done()
         kill(second)
         response = answer.result()
@@ -197,7 +223,7 @@ def test_sigterm_drains_the_plans_in_flight_then_stops(server: Server) -> None:
     with httpx.Client(base_url=server.url, timeout=HTTP_TIMEOUT) as http:
         with ThreadPoolExecutor(max_workers=1) as threads:
             in_flight = threads.submit(http.post, "/v1/plan", json=slow_plan(3))
-            time.sleep(KILL_AFTER)
+            wait_until_busy(current_worker(server.log))
             server.process.send_signal(signal.SIGTERM)
             time.sleep(0.2)
             assert not in_flight.done()
