@@ -21,20 +21,28 @@ from planner.trajectory import LIMIT_ROWS, LIMIT_TOLERANCE, Limits, Trajectory, 
 __all__ = [
     "MAX_TIGHTENINGS",
     "SAMPLE_TIGHTENINGS",
+    "SECANT_TIGHTENINGS",
+    "limit_ratios",
     "sampled_within_limits",
+    "secant_tighten",
     "solve_verified",
     "tighten",
 ]
 
 
 MAX_TIGHTENINGS = 8  # re-solves with tightened limits before the fallback
+# ... and then at most this many more, each exceeded limit tightened along its secant, where
+# every exceeded one was converging: an excess near a moving start can shrink by only a third
+# of each tightening (measured on a re-plan of benchmarks.replan's loop, 2026-12-21: the
+# acceleration 6.0% over, then 3.2%, 2.0%, ... 0.16% after the 8th), which the secant through
+# the last two solves steps past at once
+SECANT_TIGHTENINGS = 4
 TIGHTEN_MARGIN = 1e-4  # extra relative tightening beyond the measured excess
 
 
-def tighten(factors: np.ndarray, check: Verification) -> None:
-    """Divide, in place, each limit's factor (5, 2) (rows LIMIT_ROWS: torque, velocity,
-    acceleration, jerk, torque-speed envelope) that ``check`` found exceeded by the measured
-    ratio, times 1 + TIGHTEN_MARGIN."""
+def limit_ratios(check: Verification) -> np.ndarray:
+    """The largest |value| / limit (5, 2) that ``check`` found, rows LIMIT_ROWS (torque,
+    velocity, acceleration, jerk, torque-speed envelope); NaN where it checked none."""
     ratios = [
         check.max_torque_ratio,
         check.max_velocity_ratio,
@@ -42,12 +50,35 @@ def tighten(factors: np.ndarray, check: Verification) -> None:
         check.max_jerk_ratio,
         check.max_envelope_ratio,
     ]
-    for row, ratio in enumerate(ratios):
-        if ratio is None:
-            continue
-        for i in range(2):
-            if ratio[i] > 1.0 + LIMIT_TOLERANCE:
-                factors[row, i] /= ratio[i] * (1.0 + TIGHTEN_MARGIN)
+    return np.array([(np.nan, np.nan) if r is None else r for r in ratios], dtype=float)
+
+
+def tighten(factors: np.ndarray, check: Verification) -> None:
+    """Divide, in place, each limit's factor (5, 2) (rows LIMIT_ROWS: torque, velocity,
+    acceleration, jerk, torque-speed envelope) that ``check`` found exceeded by the measured
+    ratio, times 1 + TIGHTEN_MARGIN."""
+    ratio = limit_ratios(check)
+    exceeded = ratio > 1.0 + LIMIT_TOLERANCE
+    factors[exceeded] /= ratio[exceeded] * (1.0 + TIGHTEN_MARGIN)
+
+
+def secant_tighten(
+    factors: np.ndarray, check: Verification, before: tuple[np.ndarray, Verification]
+) -> bool:
+    """Tighten, in place, each limit's factor (5, 2) that ``check`` (of a solve at
+    ``factors``) found exceeded to where the secant through its ratio there and at the
+    ``before`` solve (its factors and check) reaches 1, at least as far as ``tighten``
+    would, times 1 - TIGHTEN_MARGIN. Only where every exceeded limit was converging (exceeded
+    less at a lower factor than before); otherwise nothing changes and the answer is False."""
+    old_factors, old_check = before
+    ratio, old_ratio = limit_ratios(check), limit_ratios(old_check)
+    exceeded = ratio > 1.0 + LIMIT_TOLERANCE
+    f1, f2, r1, r2 = old_factors[exceeded], factors[exceeded], old_ratio[exceeded], ratio[exceeded]
+    if not np.all((f2 < f1) & (r2 < r1)):
+        return False
+    crossing = f2 - (r2 - 1.0) * (f1 - f2) / (r1 - r2)
+    factors[exceeded] = np.minimum(crossing, f2 / r2) * (1.0 - TIGHTEN_MARGIN)
+    return True
 
 
 def solve_verified(
@@ -63,18 +94,20 @@ def solve_verified(
     the problem's limits scaled by ``factors`` (5, 2) (default 1: a margin the caller predicted);
     where the verified trajectory still exceeds a limit, that limit's factor is divided by the
     measured ratio (times 1 + TIGHTEN_MARGIN) and the problem solved again. After
-    MAX_TIGHTENINGS rounds, or as soon as a tightened problem is Infeasible (the first, with the
-    problem's own limits, was not), ``fallback(last)`` (unless ``problem.fallback`` is "never")
-    may give a trajectory that is certainly within the limits (a uniformly slowed timing); it is
-    verified too and ``stats["fallback"]`` says so. Without one, SolverFailed, which a method's
-    fallbacks answer.
+    MAX_TIGHTENINGS rounds, up to SECANT_TIGHTENINGS more while every exceeded limit converges
+    (``secant_tighten``). Then, or as soon as a tightened problem is Infeasible (the first,
+    with the problem's own limits, was not), ``fallback(last)`` (unless ``problem.fallback``
+    is "never") may give a trajectory that is certainly within the limits (a uniformly slowed
+    timing); it is verified too and ``stats["fallback"]`` says so. Without one, SolverFailed,
+    which a method's fallbacks answer.
     The returned trajectory carries its check (``Trajectory.verification``).
     """
     factors = np.ones((len(LIMIT_ROWS), 2)) if factors is None else np.array(factors, dtype=float)
     trajectory: Trajectory | None = None
     infeasible: Infeasible | None = None
     solved = factors.copy()  # the scale of the last solve that had a solution
-    for round_ in range(MAX_TIGHTENINGS + 1):
+    before: tuple[np.ndarray, Verification] | None = None  # the last solve's factors, check
+    for round_ in range(MAX_TIGHTENINGS + SECANT_TIGHTENINGS + 1):
         problem.deadline.check(f"{method} planner")
         try:
             trajectory = solve(problem.limits.scaled(factors))
@@ -90,7 +123,12 @@ def solve_verified(
         if check.ok:
             trajectory.stats.update(tightenings=round_, limit_scale=factors.tolist())
             return replace(trajectory, verification=check)
-        tighten(factors, check)
+        used = factors.copy()
+        if round_ < MAX_TIGHTENINGS:
+            tighten(factors, check)
+        elif before is None or not secant_tighten(factors, check, before):
+            break
+        before = (used, check)
     if problem.fallback == "never":
         fallback = None
     slowed = None if fallback is None or trajectory is None else fallback(trajectory)
@@ -98,7 +136,7 @@ def solve_verified(
         check = slowed.verify(problem.limits)
         if check.ok:
             slowed.stats.update(
-                tightenings=MAX_TIGHTENINGS,
+                tightenings=round_,
                 limit_scale=solved.tolist(),  # a scale the method solves (socp's reference)
                 fallback="uniform_slowdown",
             )
@@ -112,7 +150,7 @@ def solve_verified(
         ) from infeasible
     raise SolverFailed(
         f"{method} planner: the trajectory still exceeded a limit between gridpoints after "
-        f"{MAX_TIGHTENINGS} tightenings",
+        f"{round_} tightenings",
         field="limits",
     )
 

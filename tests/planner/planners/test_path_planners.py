@@ -245,7 +245,9 @@ def test_every_breakpoint_of_a_start_spline_is_a_gridpoint() -> None:
 # 2.4 times its limit); tightenings that each halved the excess, 8 of them not enough; and one
 # whose extra breakpoint, once a gridpoint, left two intervals near the start whose rise did
 # not shrink with the step: the rise predicted there tightened every limit (the torque's to
-# 22%), and the plan, 2.03 times slower than before, had no limit active.
+# 22%), and the plan, 2.03 times slower than before, had no limit active. And one whose
+# acceleration excess shrank by only a third of each tightening (6.0% over, then 3.2%, ...,
+# 0.16% after the 8th): planned by the secant tightenings after them.
 REPLANS = {
     "extra breakpoint": (
         (1.0966376366420463, 0.7993540730432154),
@@ -274,6 +276,13 @@ REPLANS = {
         (3.403375003960798, -19.50783873134108),
         [[0.03293993718018478, -0.12678447933929737], [0.03938826987449401, -0.11559141072322876],
          [0.04963484960197844, -0.09133937758826682]],
+    ),
+    "slow convergence": (
+        (1.0647490333321956, 1.1777143965684773),
+        (0.19323074561576015, 0.1103135225925186),
+        (-19.89048403018204, -9.282230796240537),
+        [[0.05233553300341791, -0.11163688814387865], [0.04228143939611073, -0.09896538171359565],
+         [0.02025463232152337, -0.07564559913739989]],
     ),
 }  # fmt: skip
 REPLAN_LIMITS = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0))
