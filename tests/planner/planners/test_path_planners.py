@@ -247,7 +247,10 @@ def test_every_breakpoint_of_a_start_spline_is_a_gridpoint() -> None:
 # not shrink with the step: the rise predicted there tightened every limit (the torque's to
 # 22%), and the plan, 2.03 times slower than before, had no limit active. And one whose
 # acceleration excess shrank by only a third of each tightening (6.0% over, then 3.2%, ...,
-# 0.16% after the 8th): planned by the secant tightenings after them.
+# 0.16% after the 8th): planned by the secant tightenings after them. And two near a limit
+# whose excess between gridpoints no tightening removed on the preferred path (a torque 0.57%
+# over whatever its factor; an acceleration excess that grew as it was tightened): planned
+# on another path from the start.
 REPLANS = {
     "extra breakpoint": (
         (1.0966376366420463, 0.7993540730432154),
@@ -283,6 +286,20 @@ REPLANS = {
         (-19.89048403018204, -9.282230796240537),
         [[0.05233553300341791, -0.11163688814387865], [0.04228143939611073, -0.09896538171359565],
          [0.02025463232152337, -0.07564559913739989]],
+    ),
+    "torque the start needs": (
+        (1.165097660272363, 1.2320652622870383),
+        (0.01174223953715647, -0.07637576528820571),
+        (-16.188284325755255, -19.94199776908724),
+        [[0.11598203182668906, -0.1313482436513118], [0.12493775744234414, -0.12301421107461569],
+         [0.13953825622499536, -0.11097874942702689]],
+    ),
+    "acceleration excess that grows": (
+        (0.9072537978404501, 0.7645798884742924),
+        (0.2760222235407705, 0.03280108639292993),
+        (0.6755503512111609, 19.930090231932585),
+        [[-0.02983975511150188, 0.12207556882059917], [-0.011508591912306316, 0.12389385966189234],
+         [0.012104059837840003, 0.1283202387342563]],
     ),
 }  # fmt: skip
 REPLAN_LIMITS = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0))
