@@ -95,9 +95,14 @@ def current_worker(log: Path) -> int:
     return pids[-1] if not gone(pids[-1]) else wait_for_new_worker(log, set(pids))
 
 
+def stat_fields(pid: int) -> list[str]:
+    """The fields of /proc/<pid>/stat after the command's name: the state first (field 3)."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
 def cpu_seconds(pid: int) -> float:
-    """User and system CPU time [s] of process ``pid`` so far (/proc/<pid>/stat)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    """User and system CPU time [s] of process ``pid`` so far (fields 14 and 15)."""
+    fields = stat_fields(pid)
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
@@ -117,8 +122,7 @@ def wait_until_busy(pid: int) -> None:
 def gone(pid: int) -> bool:
     """Whether ``pid`` has exited (a zombie counts: its parent has not reaped it yet)."""
     try:
-        with open(f"/proc/{pid}/stat") as stat:
-            return stat.read().rsplit(")", 1)[1].split()[0] == "Z"
+        return stat_fields(pid)[0] == "Z"
     except (FileNotFoundError, ProcessLookupError):  # reaped before, or while, it was read
         return True
 

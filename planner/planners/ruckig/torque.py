@@ -198,7 +198,7 @@ def _largest_scale(
     try:
         poses, torque, static, rates = _torques(problem, trajectory, t)
         ratio = _scale_ratios(problem, torque, static, rates)
-        extra = t[:0] if one_pass else _beside_the_peak(t, ratio)
+        extra = t[:0] if one_pass else _beside_the_peak(t, ratio)  # one pass: none left
         if extra.size:
             more = _torques(problem, trajectory, extra)
             t = np.concatenate([t, extra])
