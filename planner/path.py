@@ -18,7 +18,11 @@ from numpy.typing import NDArray
 
 from planner.errors import InvalidInput, Unreachable
 from planner.model.drive import NO_DRIVE, Drive
-from planner.model.dynamics import PathTorqueCoefficients, path_torque_coefficients
+from planner.model.dynamics import (
+    PathTorqueCoefficients,
+    motion_terms,
+    path_torque_coefficients,
+)
 from planner.model.kinematics import (
     actuator_path,
     actuator_rates,
@@ -471,10 +475,9 @@ class ActuatorPath:
         """``coefficients`` as one array (N, 12): A, B, C, theta', theta'', D."""
         phi, dphi, ddphi = self.piece.evaluate(s)
         state = differential_kinematics(phi, self.mech, self.mode, field="path")
-        dtheta, ddtheta = actuator_rates(state, dphi, ddphi)
-        coeff = path_torque_coefficients(
-            phi, dphi, ddphi, self.model, self.mech, self.mode, self.gravity, state
-        )
+        terms = motion_terms(state, phi, dphi, ddphi, self.model, self.mech, self.gravity)
+        dtheta, ddtheta = terms.theta1, terms.theta2
+        coeff = PathTorqueCoefficients(a=terms.inertial, b=terms.dynamic, c=terms.static)
         inertia, viscous, coulomb = self.drive.as_arrays()
         if not self.drive.is_zero:
             coeff = PathTorqueCoefficients(

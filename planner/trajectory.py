@@ -15,8 +15,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import InvalidInput
 from planner.model.drive import NO_DRIVE, Drive
-from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
-from planner.model.kinematics import KinematicState, actuator_rates, differential_kinematics
+from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces, motion_terms
+from planner.model.kinematics import KinematicState, differential_kinematics
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.model.payload import RANGED, PayloadRange, worst_torque
 from planner.sampling import require_period, sample_times
@@ -328,11 +328,8 @@ class Trajectory:
         the caller has it already."""
         if state is None:
             state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
-        theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
-        q = generalized_forces(
-            dynamics_model(self.model, self.mech), phi, phi_dot, phi_ddot, self.gravity
-        )
-        torque = actuator_forces(state, q)
+        terms = motion_terms(state, phi, phi_dot, phi_ddot, self.model, self.mech, self.gravity)
+        theta_dot, theta_ddot, torque = terms.theta1, terms.theta2, terms.total
         if not self.drive.is_zero:
             torque = torque + self.drive.torque(theta_dot, theta_ddot)
         return TrajectorySample(

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from planner.jit import compiled
 
-__all__ = ["closures"]
+__all__ = ["closures", "forward_closures", "platform_rates"]
 
 FloatArray = NDArray[np.float64]
 
@@ -92,3 +92,64 @@ def closures(
             hess[k, i, 0, 1] = hess[k, i, 1, 0] = cross
             hess[k, i, 1, 1] = -(f_xx + f_tx * j_x + f_tx * j_x + f_tt * j_x * j_x) / f_t
     return theta, ratio, margins, f_theta, jac, hess
+
+
+@compiled
+def forward_closures(
+    theta: FloatArray, u: FloatArray, v: FloatArray, w: FloatArray, cos_alpha2: float,
+    singular_rho: float,
+) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """Of actuator angles theta (N, 2) [rad] and the legs' ``u, v, w`` (2, 3): the poses phi
+    (N, 2) [rad] and each closure's ratio ``c / rho`` (N, 2) (closure 1 in phi_y, closure 2
+    in phi_x; inf where rho <= ``singular_rho``), as ``kinematics.forward_kinematics``
+    computes them (it checks the ratios)."""
+    n = theta.shape[0]
+    phi, ratio = np.empty((n, 2)), np.empty((n, 2))
+    for k in range(n):
+        c1, s1 = math.cos(theta[k, 0]), math.sin(theta[k, 0])
+        c2, s2 = math.cos(theta[k, 1]), math.sin(theta[k, 1])
+        t1x = u[0, 0] + v[0, 0] * c1 + w[0, 0] * s1
+        t1z = u[0, 2] + v[0, 2] * c1 + w[0, 2] * s1
+        t2x = u[1, 0] + v[1, 0] * c2 + w[1, 0] * s2
+        t2y = u[1, 1] + v[1, 1] * c2 + w[1, 1] * s2
+        t2z = u[1, 2] + v[1, 2] * c2 + w[1, 2] * s2
+        rho = math.hypot(t1x, -t1z)
+        r1 = cos_alpha2 / max(rho, singular_rho) if rho > singular_rho else math.inf
+        phi_y = -math.atan2(t1z, t1x) - math.acos(min(max(r1, -1.0), 1.0))
+        a2 = t2x * math.sin(phi_y) + t2z * math.cos(phi_y)
+        rho = math.hypot(t2y, a2)
+        r2 = cos_alpha2 / max(rho, singular_rho) if rho > singular_rho else math.inf
+        phi[k, 0] = phi_y
+        phi[k, 1] = math.atan2(a2, t2y) + math.acos(min(max(r2, -1.0), 1.0))
+        ratio[k, 0], ratio[k, 1] = r1, r2
+    return phi, ratio
+
+
+@compiled
+def platform_rates(
+    jac: FloatArray, hess: FloatArray, theta_dot: FloatArray, theta_ddot: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """phi_dot (N, 2) [rad/s] and phi_ddot (N, 2) [rad/s^2] of actuator rates theta_dot and
+    theta_ddot (N, 2) at poses whose Jacobian is ``jac`` (N, 2, 2) and Hessian ``hess``
+    (N, 2, 2, 2), as ``kinematics.platform_rates`` computes them."""
+    n = jac.shape[0]
+    phi_dot, phi_ddot = np.empty((n, 2)), np.empty((n, 2))
+    for k in range(n):
+        a, b, c, d = jac[k, 0, 0], jac[k, 0, 1], jac[k, 1, 0], jac[k, 1, 1]
+        det = a * d - b * c
+        g00, g01, g10, g11 = d / det, -b / det, -c / det, a / det
+        vy = g00 * theta_dot[k, 0] + g01 * theta_dot[k, 1]
+        vx = g10 * theta_dot[k, 0] + g11 * theta_dot[k, 1]
+        r = np.empty(2)
+        for i in range(2):
+            quadratic = (
+                hess[k, i, 0, 0] * vy * vy
+                + hess[k, i, 0, 1] * vy * vx
+                + hess[k, i, 1, 0] * vx * vy
+                + hess[k, i, 1, 1] * vx * vx
+            )
+            r[i] = theta_ddot[k, i] - quadratic
+        phi_dot[k, 0], phi_dot[k, 1] = vy, vx
+        phi_ddot[k, 0] = g00 * r[0] + g01 * r[1]
+        phi_ddot[k, 1] = g10 * r[0] + g11 * r[1]
+    return phi_dot, phi_ddot

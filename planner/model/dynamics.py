@@ -28,8 +28,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
+from planner.jit import jit_enabled
+from planner.model import dynamics_kernel
 from planner.model.kinematics import (
     KinematicState,
+    actuator_rates,
     as_poses,
     differential_kinematics,
     inverse_jacobian,
@@ -40,6 +43,7 @@ from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 __all__ = [
     "MODEL_NAMES",
     "DynamicsModel",
+    "MotionTerms",
     "PaperModel",
     "PathTorqueCoefficients",
     "RigidBodyModel",
@@ -47,6 +51,7 @@ __all__ = [
     "actuator_torque",
     "dynamics_model",
     "generalized_forces",
+    "motion_terms",
     "path_torque_coefficients",
     "potential_energy",
 ]
@@ -247,4 +252,58 @@ def path_torque_coefficients(
     c = dyn.gravity_terms(phi) if gravity else np.zeros_like(phi)
     return PathTorqueCoefficients(
         a=actuator_forces(state, a), b=actuator_forces(state, b), c=actuator_forces(state, c)
+    )
+
+
+@dataclass(frozen=True)
+class MotionTerms:
+    """Actuator rates and torques of N platform motions ``phi`` with derivatives ``p1``,
+    ``p2`` (in time: phi_dot, phi_ddot; along a path: phi', phi''), each (N, 2):
+
+    - ``theta1 = J p1``, ``theta2 = J p2 + H[p1, p1]`` (theta_dot and theta_ddot, or theta' and
+      theta'');
+    - ``inertial = G^T M p1`` (a path's A), ``dynamic = G^T (M p2 + c(phi, p1))`` (a path's B,
+      in time the torque without gravity), ``static = G^T g`` (C; 0 without gravity) and
+      ``total = G^T (M p2 + c + g)`` (in time the mechanism's torque) [N m].
+    """
+
+    theta1: FloatArray
+    theta2: FloatArray
+    inertial: FloatArray
+    dynamic: FloatArray
+    static: FloatArray
+    total: FloatArray
+
+
+def motion_terms(
+    state: KinematicState,
+    phi: FloatArray,
+    p1: FloatArray,
+    p2: FloatArray,
+    model: str = "rigid_body",
+    mech: Mechanism = Mechanism(),
+    gravity: bool = True,
+) -> MotionTerms:
+    """``MotionTerms`` of poses phi (N, 2) [rad] whose kinematics is ``state``: one compiled
+    loop where numba runs compiled (``planner.model.dynamics_kernel``), else the numpy
+    functions of this module and of ``kinematics``, the same arithmetic."""
+    dyn = dynamics_model(model, mech)
+    if jit_enabled():
+        weight = mech.mass * mech.gravity * mech.cog_height if gravity else 0.0
+        terms = dynamics_kernel.motion_terms(
+            phi, p1, p2, state.jacobian, state.hessian, isinstance(dyn, PaperModel),
+            mech.mass, mech.radius, mech.cog_height, weight,
+        )  # fmt: skip
+        return MotionTerms(*terms)
+    theta1, theta2 = actuator_rates(state, p1, p2)
+    mass = dyn.mass_matrix(phi)
+    dynamic = _times(mass, p2) + dyn.velocity_terms(phi, p1)
+    gravity_terms = dyn.gravity_terms(phi) if gravity else np.zeros_like(phi)
+    return MotionTerms(
+        theta1,
+        theta2,
+        inertial=actuator_forces(state, _times(mass, p1)),
+        dynamic=actuator_forces(state, dynamic),
+        static=actuator_forces(state, gravity_terms),
+        total=actuator_forces(state, dynamic + gravity_terms),
     )

@@ -22,7 +22,8 @@ from numpy.typing import NDArray
 
 from planner.errors import InvalidInput, Unreachable
 from planner.jit import jit_enabled
-from planner.model.closure_kernel import closures
+from planner.model.closure_kernel import closures, forward_closures
+from planner.model.closure_kernel import platform_rates as compiled_platform_rates
 from planner.model.mechanism import DEFAULT_WORKING_MODE, Mechanism, WorkingMode
 from planner.model.rotations import AXIS_X, AXIS_Y, axis_rotation
 
@@ -54,6 +55,9 @@ E_Z = np.array([0.0, 0.0, 1.0])
 
 SINGULAR_RHO = 1e-12  # below this |(a, b)| a closure no longer fixes its angle
 CLOSURE_SLACK = 1e-12  # |c / rho| up to 1 + this is rounding and is clipped to 1
+# forward kinematics' two closures, as its errors name them
+PHI_Y_CLOSURE = "T1 . P1 = cos(alpha2) in phi_y"
+PHI_X_CLOSURE = "T2 . P2 = cos(alpha2) in phi_x"
 
 
 def as_poses(values: object, field: str) -> FloatArray:
@@ -389,19 +393,26 @@ def forward_kinematics(
     Raises Unreachable naming the first index whose closure has no real solution.
     """
     theta = as_poses(theta, field)
+    ca2 = np.cos(mech.alpha2)
+    if jit_enabled():  # the same arithmetic, one pose at a time (closure_kernel)
+        phi, ratio = forward_closures(theta, *_leg_coefficients(mech), float(ca2), SINGULAR_RHO)
+        if not np.all(np.abs(ratio) <= 1.0 + CLOSURE_SLACK):  # named as below: phi_y's first
+            zero = np.zeros(len(theta))
+            _check_ratio(np.stack([ratio[:, 0], zero], axis=1), theta, field, PHI_Y_CLOSURE)
+            _check_ratio(np.stack([zero, ratio[:, 1]], axis=1), theta, field, PHI_X_CLOSURE)
+        return phi
     t = _actuator_points(theta, mech)
     t1, t2 = t[:, 0], t[:, 1]
-    ca2 = np.cos(mech.alpha2)
     # phi_y = -atan2(T1z, T1x) - arccos(cos(alpha2) / rho1)
     ratio1 = _closure_ratio(t1[:, 0], -t1[:, 2], np.full(len(theta), ca2))
     ratio = np.stack([ratio1, np.zeros_like(ratio1)], axis=1)
-    _check_ratio(ratio, theta, field, "T1 . P1 = cos(alpha2) in phi_y")
+    _check_ratio(ratio, theta, field, PHI_Y_CLOSURE)
     phi_y = -np.arctan2(t1[:, 2], t1[:, 0]) - np.arccos(np.clip(ratio1, -1.0, 1.0))
     a2 = t2[:, 0] * np.sin(phi_y) + t2[:, 2] * np.cos(phi_y)
     b2 = t2[:, 1]
     ratio2 = _closure_ratio(b2, a2, np.full(len(theta), ca2))
     ratio = np.stack([np.zeros_like(ratio2), ratio2], axis=1)
-    _check_ratio(ratio, theta, field, "T2 . P2 = cos(alpha2) in phi_x")
+    _check_ratio(ratio, theta, field, PHI_X_CLOSURE)
     phi_x = np.arctan2(a2, b2) + np.arccos(np.clip(ratio2, -1.0, 1.0))
     return np.stack([phi_y, phi_x], axis=1)
 
@@ -528,6 +539,8 @@ def platform_rates(
 
     ``phi_dot = G theta_dot``, ``phi_ddot = G (theta_ddot - H[phi_dot, phi_dot])``.
     """
+    if jit_enabled():  # the same arithmetic, one pose at a time (closure_kernel)
+        return compiled_platform_rates(state.jacobian, state.hessian, theta_dot, theta_ddot)
     g = inverse_jacobian(state.jacobian)
     phi_dot = np.einsum("nij,nj->ni", g, theta_dot)
     quadratic = np.einsum("nijk,nj,nk->ni", state.hessian, phi_dot, phi_dot)

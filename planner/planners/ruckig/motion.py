@@ -16,8 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import InvalidInput, Unreachable
+from planner.jit import jit_enabled
 from planner.model.kinematics import differential_kinematics, forward_kinematics, platform_rates
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
+from planner.planners.ruckig.phase_kernel import actuator_states
 from planner.trajectory import Trajectory
 from planner.unique import unique
 
@@ -237,6 +239,8 @@ class ActuatorMotion:
         """theta [rad], theta_dot [rad/s], theta_ddot [rad/s^2] and jerk [rad/s^3], each (N, 2),
         at times t (N,) [s] clipped to [0, duration]; one-sided like ``platform_state``."""
         times: FloatArray = np.clip(np.atleast_1d(np.asarray(t, dtype=float)), 0.0, self._duration)
+        if jit_enabled():  # the same arithmetic, one time at a time (phase_kernel)
+            return actuator_states(times, self.starts, *self._phases, left)
         side: Literal["left", "right"] = "left" if left else "right"
         segment = np.searchsorted(self.starts, times, side=side) - 1
         segment = np.clip(segment, 0, len(self.starts) - 1)

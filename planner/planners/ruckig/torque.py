@@ -19,8 +19,8 @@ from numpy.typing import NDArray
 
 from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, Unreachable
-from planner.model.dynamics import actuator_forces, dynamics_model, generalized_forces
-from planner.model.kinematics import actuator_rates, differential_kinematics
+from planner.model.dynamics import motion_terms
+from planner.model.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import PlanProblem
@@ -140,16 +140,13 @@ def _torques(
     motion leaves the working mode."""
     phi, phi_dot, phi_ddot = trajectory.motion.platform_state(t)
     state = differential_kinematics(phi, trajectory.mech, trajectory.mode, field="trajectory")
-    model = dynamics_model(trajectory.model, trajectory.mech)
-    zero = np.zeros_like(phi)
-    q = generalized_forces(model, phi, phi_dot, phi_ddot, trajectory.gravity)
-    q_static = generalized_forces(model, phi, zero, zero, trajectory.gravity)
-    torque = actuator_forces(state, q)
-    drive = trajectory.drive
-    theta_dot, theta_ddot = actuator_rates(state, phi_dot, phi_ddot)
+    terms = motion_terms(
+        state, phi, phi_dot, phi_ddot, trajectory.model, trajectory.mech, trajectory.gravity
+    )
+    torque, drive = terms.total, trajectory.drive
     if not drive.is_zero:
-        torque = torque + drive.torque(theta_dot, theta_ddot)
-    return phi, torque, actuator_forces(state, q_static), theta_dot
+        torque = torque + drive.torque(terms.theta1, terms.theta2)
+    return phi, torque, terms.static, terms.theta1
 
 
 def _scale_ratios(

@@ -1,5 +1,7 @@
-"""The compiled loops against the numpy forms they stand in for: the closures' kinematics
-(``planner.model.closure_kernel``) and TOPP-RA's stage bounds (``reachability._stage_scan``)."""
+"""The compiled loops against the numpy forms they stand in for: the closures' kinematics,
+forward kinematics and platform rates (``planner.model.closure_kernel``), the actuator rates
+and torques (``planner.model.dynamics_kernel``) and TOPP-RA's stage bounds
+(``reachability._stage_scan``)."""
 
 from __future__ import annotations
 
@@ -14,7 +16,13 @@ from hypothesis import strategies as st
 
 from planner.errors import InvalidInput, Unreachable
 from planner.jit import NO_JIT
-from planner.model.kinematics import differential_kinematics, inverse_kinematics
+from planner.model.dynamics import MODEL_NAMES, motion_terms
+from planner.model.kinematics import (
+    differential_kinematics,
+    forward_kinematics,
+    inverse_kinematics,
+    platform_rates,
+)
 from planner.model.mechanism import TABLE1, Mechanism, WorkingMode
 from planner.model.payload import PayloadRange
 from planner.paper_motions import EQ30_WAYPOINTS
@@ -105,6 +113,87 @@ def test_the_boundary_errors_are_the_numpy_ones() -> None:
             assert isinstance(reference, Unreachable) and isinstance(compiled, Unreachable)
             assert compiled.index == reference.index == len(phi_deg) - 1
             assert compiled.message == reference.message
+
+
+actuator_lists = st.lists(
+    st.tuples(st.floats(-180.0, 180.0), st.floats(-180.0, 180.0)), min_size=1, max_size=8
+).map(lambda t: np.radians(np.array(t)))
+
+
+@settings(max_examples=150, deadline=None)
+@given(actuator_lists, mechanisms)
+def test_compiled_forward_kinematics_gives_the_numpy_poses_or_its_error(
+    theta: np.ndarray, mech: Mechanism
+) -> None:
+    """Over actuator angles anywhere on the circle (most without a real closure) and
+    mechanisms: the same poses, or the same Unreachable (field, index, message)."""
+    compiled, reference = both(lambda: forward_kinematics(theta, mech))
+    if isinstance(reference, Unreachable):
+        assert isinstance(compiled, Unreachable)
+        assert (compiled.field, compiled.index, compiled.message) == (
+            reference.field,
+            reference.index,
+            reference.message,
+        )
+        return
+    np.testing.assert_allclose(compiled, reference, rtol=0, atol=ANGLE_TOL)
+
+
+def test_compiled_forward_kinematics_over_the_workspace() -> None:
+    """500 reachable poses of Table 1: the compiled forward kinematics gives them back, as the
+    numpy one does."""
+    phi = random_workspace_poses(500, seed=11)
+    theta = inverse_kinematics(phi)
+    compiled, reference = both(lambda: forward_kinematics(theta))
+    np.testing.assert_allclose(compiled, reference, rtol=0, atol=ANGLE_TOL)
+    np.testing.assert_allclose(compiled, phi, rtol=0, atol=1e-12)
+
+
+def _rates(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Rates (n, 2) of order 1 and 10 (velocities and accelerations), seeded."""
+    rng = np.random.default_rng(seed)
+    return rng.normal(size=(n, 2)), 10.0 * rng.normal(size=(n, 2))
+
+
+@pytest.mark.parametrize("mode", MODES)
+def test_compiled_platform_rates_are_the_numpy_ones(mode: WorkingMode) -> None:
+    phi = random_workspace_poses(300, seed=5, mode=mode)
+    state = differential_kinematics(phi, TABLE1, mode)
+    theta_dot, theta_ddot = _rates(len(phi), seed=6)
+    compiled, reference = both(lambda: platform_rates(state, theta_dot, theta_ddot))
+    for got, want in zip(compiled, reference, strict=True):
+        np.testing.assert_allclose(got, want, rtol=RATE_TOL, atol=1e-13 * np.abs(want).max())
+
+
+masses = st.floats(0.5, 40.0)
+lengths = st.floats(0.01, 0.5)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    st.integers(0, 2**31 - 1),
+    st.sampled_from(MODEL_NAMES),
+    st.booleans(),
+    masses,
+    lengths,
+    st.floats(0.0, 0.2),
+)
+def test_compiled_motion_terms_are_the_numpy_ones(
+    seed: int, model: str, gravity: bool, mass: float, radius: float, cog_height: float
+) -> None:
+    """Over the workspace, both models, with and without gravity, platforms of any mass, radius
+    and height of the centre of gravity: the same actuator rates and torques, to rounding."""
+    mech = Mechanism(mass=mass, radius=radius, cog_height=cog_height)
+    phi = random_workspace_poses(40, seed=seed % 1000)  # the geometry is Table 1's
+    state = differential_kinematics(phi, mech)
+    p1, p2 = _rates(len(phi), seed)
+    compiled, reference = both(lambda: motion_terms(state, phi, p1, p2, model, mech, gravity))
+    for name in ("theta1", "theta2", "inertial", "dynamic", "static", "total"):
+        got, want = getattr(compiled, name), getattr(reference, name)
+        scale = 1e-13 * (1.0 + np.abs(want).max())
+        np.testing.assert_allclose(got, want, rtol=0, atol=scale, err_msg=name)
+    if not gravity:
+        assert np.all(compiled.static == 0.0)
 
 
 LIMITS = [

@@ -31,9 +31,10 @@ from planner import (
     plan,
 )
 from planner.deadline import Deadline
+from planner.jit import NO_JIT
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
+from planner.planners.ruckig import ActuatorMotion, plan_ruckig
 from planner.planners.ruckig import head as head_search
-from planner.planners.ruckig import plan_ruckig
 from planner.planners.ruckig.start import BrakingVerification
 from planner.planners.ruckig.torque import Planned
 from planner.problem import PlanProblem
@@ -543,3 +544,25 @@ def test_ruckig_from_a_moving_start_takes_only_the_waypoints_of_a_path() -> None
     first = ours.geometry.pieces[0]
     assert np.abs(first.spline(0.0, 2)).max() < 1e-12  # natural at the start
     assert np.abs(theirs.geometry.pieces[0].spline(0.0, 1) - first.spline(0.0, 1)).max() > 1e-3
+
+
+@pytest.mark.parametrize("braking", [False, True])
+def test_the_compiled_phases_are_the_numpy_ones_bit_for_bit(braking: bool) -> None:
+    """A chain's actuator states from the compiled loop (``ruckig.phase_kernel``) and from
+    numpy, at every knot from both sides, every segment start, times past both ends and seeded
+    random ones; a braking start's chain has the brake pre-trajectory's phases too."""
+    start = other_start((4.2, 0.5) if braking else (1.0, -0.5), (0.0, 0.0))
+    motion = replanned(OTHER_TARGETS, OTHER_LIMITS, start, OTHER).motion
+    assert isinstance(motion, ActuatorMotion)
+    assert (motion._phases[0].shape[2] == 10) == braking  # the brake's 2 phases before the 7
+    rng = np.random.default_rng(3)
+    t = np.concatenate(
+        [motion.knots(), motion.starts, [-1.0, 1e9], rng.uniform(0, motion.duration, 300)]
+    )
+    for left in (False, True):
+        compiled = motion.actuator_state(t, left)
+        with pytest.MonkeyPatch.context() as patch:
+            patch.setenv(NO_JIT, "1")
+            reference = motion.actuator_state(t, left)
+        for got, want in zip(compiled, reference, strict=True):
+            np.testing.assert_array_equal(got, want)
