@@ -16,12 +16,14 @@ import sys
 from collections.abc import Callable
 from typing import ParamSpec, TypeVar
 
-__all__ = ["NO_JIT", "compiled", "jit_enabled"]
+__all__ = ["NO_JIT", "compiled", "jit_enabled", "not_yet_run"]
 
 NO_JIT = "NUMBA_DISABLE_JIT"  # numba's switch: set (not "0"), compiled functions run as Python
 
 P = ParamSpec("P")
 R = TypeVar("R")
+
+_KERNELS: list[Callable[..., object]] = []  # every ``compiled`` function of the modules imported
 
 
 def jit_enabled() -> bool:
@@ -50,4 +52,16 @@ def compiled(scan: Callable[P, R]) -> Callable[P, R]:
         return run(*args, **kwargs)
 
     first_call.py_func = scan  # type: ignore[attr-defined]
+    first_call.has_run = lambda: run is not None  # type: ignore[attr-defined]
+    _KERNELS.append(first_call)
     return first_call
+
+
+def not_yet_run() -> list[str]:
+    """The qualified names of the ``compiled`` functions (of the modules imported so far) not
+    called yet in this process: what a first call would still load, or compile."""
+    return [
+        f"{f.__module__}.{f.__qualname__}"
+        for f in _KERNELS
+        if not f.has_run()  # type: ignore[attr-defined]
+    ]

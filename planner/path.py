@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.errors import InvalidInput, Unreachable
+from planner.jit import compiled, jit_enabled
 from planner.model.drive import NO_DRIVE, Drive
 from planner.model.dynamics import (
     PathTorqueCoefficients,
@@ -146,6 +147,8 @@ class PathPiece:
         # (three spline calls cost three searches; the spline is C2, so at a breakpoint either
         # interval gives the same values)
         breaks, c = self.spline.x, self.spline.c  # (K,), (4, K - 1, 2)
+        if jit_enabled():  # the same arithmetic, one s at a time
+            return _horner(breaks, c, s)
         i = np.clip(np.searchsorted(breaks, s, side="right") - 1, 0, len(breaks) - 2)
         h = (s - breaks[i])[:, None]
         c3, c2, c1, c0 = c[0, i], c[1, i], c[2, i], c[3, i]
@@ -154,6 +157,26 @@ class PathPiece:
             (3.0 * c3 * h + 2.0 * c2) * h + c1,
             6.0 * c3 * h + 2.0 * c2,
         )
+
+
+@compiled
+def _horner(
+    breaks: FloatArray, c: FloatArray, s: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``PathPiece.evaluate``'s values at s (N,) in [0, length], one s at a time, compiled: the
+    interval search and Horner's rule in the same order, so the same values."""
+    n, dims, last = s.shape[0], c.shape[2], breaks.shape[0] - 2
+    value, first, second = np.empty((n, dims)), np.empty((n, dims)), np.empty((n, dims))
+    for k in range(n):
+        i = int(np.searchsorted(breaks, s[k], side="right")) - 1
+        i = min(max(i, 0), last)
+        h = s[k] - breaks[i]
+        for d in range(dims):
+            c3, c2, c1, c0 = c[0, i, d], c[1, i, d], c[2, i, d], c[3, i, d]
+            value[k, d] = ((c3 * h + c2) * h + c1) * h + c0
+            first[k, d] = (3.0 * c3 * h + 2.0 * c2) * h + c1
+            second[k, d] = 6.0 * c3 * h + 2.0 * c2
+    return value, first, second
 
 
 @dataclass(frozen=True)

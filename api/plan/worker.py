@@ -7,9 +7,10 @@
 - ``solve_and_render(job)``: a plan not in the cache, solved and rendered in one round trip; the
   ``PlanResult`` comes back too, for the server's cache (api.plan.cache).
 - ``render_solved((result, job))``: another format of a cached plan: render only.
-- ``warm_up(lane)``: one small ``toppra`` plan, solved and rendered as JSON and as a PNG, so
-  that imports (matplotlib included), first-call compilation and caches are paid at start-up,
-  not by a user's plan; and, but for a process of the cheap lane (which never runs
+- ``warm_up(lane)``: one small ``toppra`` plan, solved and rendered as JSON and as a PNG, and
+  a ``toppra`` and a ``ruckig`` re-plan from a moving start, so that imports (matplotlib
+  included), first-call compilation and caches are paid at start-up, not by a user's plan;
+  and, but for a process of the cheap lane (which never runs
   collocation), the common collocation NLPs built (``planner.planners.collocation.warm_up``).
 - ``start_process(lane)``: what every new solver process runs before it counts as ready:
   ``warm_up``, then its heap frozen (``gc.freeze``): the ~190,000 objects that the imports and
@@ -38,6 +39,7 @@ from planner.plain import plain
 from planner.planning import plan
 
 __all__ = [
+    "REPLAN_WARM_UPS",
     "WARM_UP_REQUEST",
     "render_result",
     "render_solved",
@@ -55,6 +57,39 @@ WARM_UP_REQUEST = {
     "limits": {"torque": [2.5, 2.5], "velocity": [114.59, 114.59]},
     "sample_period": 0.01,
 }
+# ... and a controller's re-plans from a moving start, which run the compiled loops a plan from
+# rest does not (a start's grid refinement, a ruckig chain's phases, forward kinematics): loaded
+# (or, on a machine's first start, compiled) before the first user's plan. The toppra one is a
+# re-plan of benchmarks.replan whose start the coarse grids cut off (start_grid refines them).
+REPLAN_WARM_UPS = (
+    {
+        "method": "toppra",
+        "start": {
+            "position": [1.108179417160803, 0.8198743330889693],
+            "velocity": [-0.061533460011021515, 0.6916567712462149],
+            "acceleration": [-1.9455954959299764, -17.91215729526629],
+        },
+        "waypoints": [
+            [0.0785187973603583, 0.07117698035335146],
+            [0.08748870062697842, 0.07399311244760026],
+            [0.10413515712381066, 0.09409733935791784],
+        ],
+        "limits": {"torque": [5.0, 5.0], "velocity": [2.0, 2.0], "acceleration": [20.0, 20.0]},
+        "sample_period": 0.01,
+    },
+    {
+        "method": "ruckig",
+        "start": {"position": [0.98125751, 0.98125751], "velocity": [0.2, -0.1]},  # home pose
+        "waypoints": [[0.035, -0.017], [0.07, 0.017]],
+        "limits": {
+            "torque": [5.0, 5.0],
+            "velocity": [2.0, 2.0],
+            "acceleration": [20.0, 20.0],
+            "jerk": [400.0, 400.0],
+        },
+        "sample_period": 0.01,
+    },
+)
 
 
 def solve(job: PlanJob) -> PlanResult:
@@ -102,6 +137,8 @@ def warm_up(lane: str = GENERAL) -> None:
     job = plan_job(PlanRequest.model_validate(WARM_UP_REQUEST), Settings(), "json")
     result, _ = solve_and_render(job)
     render_result(result, dataclasses.replace(job, output="png"))
+    for request in REPLAN_WARM_UPS:
+        solve_and_render(plan_job(PlanRequest.model_validate(request), Settings(), "json"))
     if lane == CHEAP:
         return  # collocation is never cheap (api.plan.cost): its NLPs would go unused here
     from planner.planners.collocation import warm_up as warm_collocation  # casadi: here only

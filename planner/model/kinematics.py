@@ -260,9 +260,17 @@ def reachable(
     In the workspace both closures have a real solution and the platform is in the assembly mode
     of the home pose (the one forward kinematics returns): see ``_Closures.margins``.
     """
-    terms = _closures(np.atleast_2d(np.asarray(phi, dtype=float)), mech, mode)
-    solvable = np.all(np.abs(terms.ratio) <= 1.0 + CLOSURE_SLACK, axis=0)
-    return solvable & np.all(terms.margins > SINGULAR_RHO, axis=1)
+    phi = np.atleast_2d(np.asarray(phi, dtype=float))
+    if jit_enabled():  # the same closures, one pose at a time (closure_kernel)
+        u, v, w = _leg_coefficients(mech)
+        _, ratio, margins, *_ = closures(
+            phi, u, v, w, float(np.cos(mech.alpha2)), _signs(mode), SINGULAR_RHO
+        )
+    else:
+        terms = _closures(phi, mech, mode)
+        ratio, margins = terms.ratio.T, terms.margins
+    solvable = np.all(np.abs(ratio) <= 1.0 + CLOSURE_SLACK, axis=1)
+    return solvable & np.all(margins > SINGULAR_RHO, axis=1)
 
 
 def _actuator_points(theta: FloatArray, mech: Mechanism) -> FloatArray:

@@ -77,27 +77,39 @@ def limit_rows(
     alpha, beta, gamma, limit of shape (N, R); R = 4 (torque at both ends), 4 more per set of a
     payload box's torque rows (``GridData.box_rows``), the torque-speed envelope's rows
     (``GridData.envelope_rows``) and 4 more with acceleration. At the far end
-    x = x_i + 2 delta_i u, so alpha there holds 2 delta b."""
+    x = x_i + 2 delta_i u, so alpha there holds 2 delta b. Computed once per grid and limits
+    (kept in ``data.derived``)."""
+    return _derived(data, ("limit_rows", limits), lambda: _limit_rows(data, limits))
+
+
+def _columns(*blocks: FloatArray) -> FloatArray:
+    """The blocks (each (M, k)) side by side: ``np.hstack`` without its per-call checks."""
+    return np.concatenate(blocks, axis=1)
+
+
+def _limit_rows(
+    data: GridData, limits: Limits
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     offset, bound = data.torque_rows(limits)  # (N + 1, 2) each: the drive's viscous term
     a, b, c = data.a, data.b, data.c + offset
     envelope = data.envelope_rows(limits)
     if envelope is not None:  # (N + 1, R) each: the torque-speed envelope's tangent rows
         act, e_offset, slope, e_bound = envelope
-        a, b = np.hstack([a, data.a[:, act]]), np.hstack([b, data.b[:, act] + slope])
-        c, bound = np.hstack([c, data.c[:, act] + e_offset]), np.hstack([bound, e_bound])
+        a, b = _columns(a, data.a[:, act]), _columns(b, data.b[:, act] + slope)
+        c, bound = _columns(c, data.c[:, act] + e_offset), _columns(bound, e_bound)
     box = data.box_rows(limits)  # a payload range's: more torque rows
     if box is not None:
-        a, b, c, bound = (np.hstack([v, w]) for v, w in zip((a, b, c, bound), box, strict=True))
+        a, b, c, bound = (_columns(v, w) for v, w in zip((a, b, c, bound), box, strict=True))
     if limits.acceleration is not None:
-        a, b = np.hstack([a, data.dtheta]), np.hstack([b, data.ddtheta])
-        c = np.hstack([c, np.zeros_like(data.c)])
+        a, b = _columns(a, data.dtheta), _columns(b, data.ddtheta)
+        c = _columns(c, np.zeros_like(data.c))
         accel = np.broadcast_to(np.asarray(limits.acceleration, dtype=float), data.c.shape)
-        bound = np.hstack([bound, accel])
+        bound = _columns(bound, accel)
     delta = np.diff(data.grid)[:, None]
-    alpha = np.hstack([a[:-1], a[1:] + 2.0 * delta * b[1:]])
-    beta = np.hstack([b[:-1], b[1:]])
-    gamma = np.hstack([c[:-1], c[1:]])
-    limit = np.hstack([bound[:-1], bound[1:]])
+    alpha = _columns(a[:-1], a[1:] + 2.0 * delta * b[1:])
+    beta = _columns(b[:-1], b[1:])
+    gamma = _columns(c[:-1], c[1:])
+    limit = _columns(bound[:-1], bound[1:])
     return alpha, beta, gamma, limit
 
 
@@ -124,12 +136,35 @@ def _derived(data: GridData, key: tuple[Any, ...], compute: Callable[[], T]) -> 
 
 def _u_bound_rows(data: GridData, limits: Limits) -> URows:
     alpha, beta, gamma, limit = limit_rows(data, limits)
+    if jit_enabled():  # the same arithmetic in one compiled loop (``_u_bound_scan``)
+        return _u_bound_scan(alpha, beta, gamma, limit, NO_BOUND)
     bounding = np.abs(alpha) > 1e-12 * (np.abs(beta) + np.abs(gamma) + limit)
     safe = np.where(bounding, alpha, 1.0)
     sign = np.sign(safe)
     up_p = np.where(bounding, (sign * limit - gamma) / safe, NO_BOUND)
     lo_p = np.where(bounding, (-sign * limit - gamma) / safe, -NO_BOUND)
     q = np.where(bounding, beta / safe, 0.0)
+    return lo_p, q, up_p
+
+
+@compiled
+def _u_bound_scan(
+    alpha: FloatArray, beta: FloatArray, gamma: FloatArray, limit: FloatArray, no_bound: float
+) -> URows:
+    """``_u_bound_rows``' arithmetic, one row at a time (N, R), compiled: the same divisions,
+    so the same bounds."""
+    n, rows = alpha.shape
+    lo_p, q, up_p = np.empty((n, rows)), np.empty((n, rows)), np.empty((n, rows))
+    for i in range(n):
+        for r in range(rows):
+            a, b, g, m = alpha[i, r], beta[i, r], gamma[i, r], limit[i, r]
+            if abs(a) > 1e-12 * (abs(b) + abs(g) + m):
+                sign = 1.0 if a > 0.0 else -1.0
+                up_p[i, r] = (sign * m - g) / a
+                lo_p[i, r] = (-sign * m - g) / a
+                q[i, r] = b / a
+            else:
+                up_p[i, r], lo_p[i, r], q[i, r] = no_bound, -no_bound, 0.0
     return lo_p, q, up_p
 
 

@@ -5,6 +5,7 @@ is that module's own test)."""
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -28,19 +29,46 @@ def test_only_the_general_lane_builds_the_collocation_nlps(
     assert len(calls) == builds
 
 
-def test_a_started_solver_process_leaves_its_start_up_heap_out_of_collections() -> None:
-    """``start_process`` freezes what the imports and the warm-up made (api.plan.worker): a full
-    collection then traverses only what came later. Run in a process of its own, as a solver
-    process is (freezing this test process's heap would keep its garbage cycles for good)."""
+def test_a_started_solver_process_has_run_every_compiled_loop_and_frozen_its_heap() -> None:
+    """``start_process`` runs every compiled loop of the planner once (its warm-up plans from
+    rest and from a moving start, api.plan.worker), so that none is loaded or compiled in a
+    user's plan, and freezes what the imports and the warm-up made: a full collection then
+    traverses only what came later. Run in a process of its own, as a solver process is
+    (freezing this test process's heap would keep its garbage cycles for good)."""
     script = (
-        "import gc\n"
+        "import gc, json\n"
         "from api.plan.worker import start_process\n"
+        "from planner.jit import not_yet_run\n"
         "start_process('cheap')\n"
         "print(gc.get_freeze_count(), len(gc.get_objects()))\n"
+        "print(json.dumps(not_yet_run()))\n"
     )
     done = subprocess.run(
         [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
     )
-    frozen, collected = map(int, done.stdout.split())
+    counts, pending = done.stdout.splitlines()
+    frozen, collected = map(int, counts.split())
     assert frozen > 50_000  # numpy, scipy, toppra, matplotlib, the planner: ~190,000
     assert collected < frozen / 10
+    assert json.loads(pending) == []
+
+
+def test_not_yet_run_names_a_compiled_loop_until_its_first_call() -> None:
+    """What the warm-up test counts on: a ``compiled`` function is listed until it is called."""
+    script = (
+        "import json\n"
+        "from planner.jit import not_yet_run\n"
+        "from planner.model.closure_kernel import platform_rates\n"
+        "import numpy as np\n"
+        "before = not_yet_run()\n"
+        "one = np.ones((1, 2))\n"
+        "platform_rates(np.eye(2)[None], np.zeros((1, 2, 2, 2)), one, one)\n"
+        "print(json.dumps([before, not_yet_run()]))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
+    )
+    before, after = json.loads(done.stdout)
+    name = "planner.model.closure_kernel.platform_rates"
+    assert name in before and name not in after
+    assert "planner.model.closure_kernel.closures" in after  # imported, not called

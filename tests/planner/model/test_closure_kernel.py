@@ -1,7 +1,7 @@
 """The compiled loops against the numpy forms they stand in for: the closures' kinematics,
 forward kinematics and platform rates (``planner.model.closure_kernel``), the actuator rates
-and torques (``planner.model.dynamics_kernel``) and TOPP-RA's stage bounds
-(``reachability._stage_scan``)."""
+and torques (``planner.model.dynamics_kernel``), a path's values (``path._horner``) and
+TOPP-RA's bounds on u and stage bounds (``reachability._u_bound_scan``, ``_stage_scan``)."""
 
 from __future__ import annotations
 
@@ -22,13 +22,16 @@ from planner.model.kinematics import (
     forward_kinematics,
     inverse_kinematics,
     platform_rates,
+    reachable,
 )
 from planner.model.mechanism import TABLE1, Mechanism, WorkingMode
 from planner.model.payload import PayloadRange
 from planner.paper_motions import EQ30_WAYPOINTS
+from planner.planners import reachability
 from planner.planners.path_problem import grid_data, uniform_grid
 from planner.planners.reachability import stage_bounds, u_bound_rows
 from planner.problem import PlanInput, PlanProblem
+from planner.start import StartState
 from planner.trajectory import Limits
 from tests.helpers.workspace import random_workspace_poses
 
@@ -78,6 +81,8 @@ def test_compiled_closures_give_the_numpy_kinematics_or_its_error(
     same theta, J and H, or the same Unreachable (field, index, message)."""
     compiled, reference = both(lambda: differential_kinematics(phi, mech, mode))
     angles, reference_angles = both(lambda: inverse_kinematics(phi, mech, mode))
+    inside, reference_inside = both(lambda: reachable(phi, mech, mode))
+    np.testing.assert_array_equal(inside, reference_inside)
     for got, want in ((compiled, reference), (angles, reference_angles)):
         if isinstance(want, Unreachable):
             assert isinstance(got, Unreachable)
@@ -217,3 +222,40 @@ def test_compiled_stage_bounds_are_the_numpy_ones_bit_for_bit(
     np.testing.assert_array_equal(compiled, reference)
     if limits.torque[0] < 1.0:  # the static torque is over this limit somewhere: empty stages
         assert (reference[:, 1] < reference[:, 0]).any()
+
+
+@pytest.mark.parametrize("limits", LIMITS)
+@pytest.mark.parametrize("payload", [None, PayloadRange(mass=(0.5, TABLE1.mass))])
+def test_compiled_bounds_on_u_are_the_numpy_ones_bit_for_bit(
+    limits: Limits, payload: PayloadRange | None
+) -> None:
+    """``u_bound_rows``' arithmetic (called past its cache, which would share one result)."""
+    problem = PlanProblem.of(PlanInput(EQ30_WAYPOINTS[:30], limits, payload=payload))
+    apath = problem.actuator_paths()[0]
+    data = grid_data(apath, uniform_grid(apath.piece, 0.004))
+    compiled, reference = both(lambda: reachability._u_bound_rows(data, limits))
+    for got, want in zip(compiled, reference, strict=True):
+        np.testing.assert_array_equal(got, want)
+    rows = 4 * (1 + (payload is not None) + (limits.acceleration is not None))
+    assert reference[0].shape == (len(data.grid) - 1, rows)
+
+
+@pytest.mark.parametrize("start", [False, True])
+def test_compiled_path_values_are_the_numpy_ones_bit_for_bit(start: bool) -> None:
+    """A path's phi, phi' and phi'' at every breakpoint, both ends, past them (clipped) and at
+    seeded random s; from rest and from a moving start (a spline with more breakpoints)."""
+    moving = (0.3, -0.2) if start else (0.0, 0.0)
+    theta = inverse_kinematics(np.zeros((1, 2)))[0]
+    request = PlanInput(
+        EQ30_WAYPOINTS[1:8],
+        LIMITS[0],
+        start=StartState(tuple(theta), moving, (0.0, 0.0)),
+    )
+    piece = PlanProblem.of(request).geometry.pieces[0]
+    rng = np.random.default_rng(2)
+    s = np.concatenate(
+        [piece.breaks, [-1.0, piece.length + 1.0], rng.uniform(0, piece.length, 500)]
+    )
+    compiled, reference = both(lambda: piece.evaluate(s))
+    for got, want in zip(compiled, reference, strict=True):
+        np.testing.assert_array_equal(got, want)
