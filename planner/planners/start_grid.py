@@ -46,6 +46,12 @@ START_AIM = 1e-3
 # a first-order convergence has about the last gain left; 4 allows a rate up to 0.8 a round)
 STALL_ROUNDS = 2
 STALL_FACTOR = 4.0
+# ... and it stops where the intervals near the start would number more than this: a start the
+# first set takes only at a finer grid than that is one the path does not take. (Measured on a
+# loop's re-plan, 2026-12-21: a start 0.04% inside the first set, short of START_AIM, whose set
+# shrank with each halving; 8 halvings a grid, from the coarser grid's, reached 264,000 points
+# and 24 s, past a 1 s time_limit; now it stops after STALL_ROUNDS that gained nothing.)
+MAX_START_INTERVALS = 16384
 
 
 @dataclass(frozen=True)
@@ -88,6 +94,7 @@ def start_refinement(
     refinement = first
     highs: list[float] = []  # the first set's upper bound [rad^2/s^2] after each round
     for round_ in range(START_REFINEMENTS + 1):
+        problem.deadline.check("toppra's grid near the start")
         grid = refined_grid(piece, step, refinement)
         data = grid_data(apath, grid)
         rows = u_bound_rows(data, problem.limits)
@@ -99,9 +106,12 @@ def start_refinement(
             return refinement
         j = _braking_reach(2.0 * np.diff(grid), *rows, sets[:, 1], aim)
         head = float(np.diff(grid[: j + 1]).max())
-        refinement = StartRefinement(
+        finer = StartRefinement(
             max(refinement.reach, float(grid[j])), 0.5 * min(refinement.step, head)
         )
+        if finer.reach > MAX_START_INTERVALS * finer.step:
+            return refinement
+        refinement = finer
     return refinement
 
 
@@ -109,10 +119,14 @@ def _out_of_reach(highs: list[float], aim: float) -> bool:
     """Whether the halvings converge below ``aim``: the first set grows with each by about
     half the last gain (TOPP-RA's sets are first order in the interval), so all further
     halvings together add about the last gain; beyond STALL_FACTOR times it, after
-    STALL_ROUNDS rounds that each gained less than the one before, the start is out of reach."""
+    STALL_ROUNDS rounds that each gained less than the one before, the start is out of reach;
+    so it is after STALL_ROUNDS rounds that gained nothing (a set that stays, or shrinks as the
+    grid resolves what bounds it)."""
     if len(highs) < STALL_ROUNDS + 1:
         return False
     gains = np.diff(highs[-(STALL_ROUNDS + 1) :])
+    if np.all(gains <= 0.0):  # the last halvings did not widen the first set at all
+        return True
     shrinking = bool(np.all(gains >= 0.0) and np.all(gains[1:] <= gains[:-1]))
     return shrinking and aim - highs[-1] > STALL_FACTOR * gains[-1]
 

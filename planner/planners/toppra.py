@@ -265,6 +265,7 @@ def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[
     whose speed the path takes with 2% to spare), and a start near its boundary is cut off;
     finer intervals where the rise is remove it where it is."""
     for _ in range(SPLIT_ROUNDS):
+        problem.deadline.check("toppra's grid split where a limit is exceeded")
         timings = solve_on_grids(problem, grids, problem.limits)
         over = [
             np.max([e.max(axis=1) for _, e in _midpoint_excess(problem, apath, timing)], axis=0)

@@ -11,6 +11,7 @@ from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.deadline import Deadline
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import PathStart, make_path, start_paths
+from planner.planners import start_grid
 from planner.planners.path_problem import uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
@@ -301,8 +302,22 @@ REPLANS = {
         [[-0.02983975511150188, 0.12207556882059917], [-0.011508591912306316, 0.12389385966189234],
          [0.012104059837840003, 0.1283202387342563]],
     ),
+    # a start 0.04% inside its path's first set, short of START_AIM, on a set that shrank with
+    # each halving of the grid near the start: 264,000 gridpoints and 24 s, then refused at
+    # its time limit (1 s in the loop); the halvings now stop where they gain nothing
+    "start narrowly inside": (
+        (0.8642240480148545, 1.023873512978009),
+        (0.015689780594897444, 0.00020153441550139692),
+        (13.162413303309961, 19.395138890484887),
+        [[-0.0644962023064978, -0.027768033067891253],
+         [-0.05860527215372529, -0.028598304257447065],
+         [-0.04916870495748714, -0.029988870327221157]],
+    ),
 }  # fmt: skip
 REPLAN_LIMITS = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.0, 20.0))
+# [s] each re-plan's time limit: the loop's is 1 s, these take well under 0.3 s (a refusal at
+# the limit, SolverTimeout, fails the test)
+REPLAN_TIME_LIMIT = 5.0
 
 
 @pytest.mark.parametrize("case", sorted(REPLANS))
@@ -315,6 +330,7 @@ def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
             start=StartState(position, velocity, acceleration),
             tolerance=0.01,
             sample_period=0.01,
+            time_limit=REPLAN_TIME_LIMIT,
         )
     )
     assert trajectory.verification is not None and trajectory.verification.ok
@@ -330,3 +346,20 @@ def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
     check = trajectory.verification  # time-optimal: a limit is active
     ratios = (*check.max_torque_ratio, *check.max_velocity_ratio)
     assert max(*ratios, *(check.max_acceleration_ratio or ())) > 0.99
+
+
+def test_the_grid_near_a_start_stops_at_its_largest_number_of_intervals(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """A recorded start whose first set needs 8 halvings near it (256 intervals across the
+    stretch refined): under a cap of 100 intervals the refinement stops before it (the cap is
+    there against a refinement that would go on without end, ``start_grid``)."""
+    position, velocity, acceleration, waypoints = REPLANS["start narrowly inside"]
+    start = StartState(position, velocity, acceleration)
+    problem = PlanProblem.of(PlanInput(np.array(waypoints), REPLAN_LIMITS, start=start))
+    free = start_grid.start_refinement(problem)
+    assert free.reach / free.step == pytest.approx(256.0)
+    monkeypatch.setattr(start_grid, "MAX_START_INTERVALS", 100)
+    capped = start_grid.start_refinement(problem)
+    assert 0.0 < capped.reach <= 100 * capped.step
+    assert capped.step > free.step
