@@ -53,9 +53,10 @@ SCALE_RTOL = 1e-4  # the largest passing s is known this closely (relative) when
 BOUND_PERIOD = 2e-3  # [s] largest spacing of the samples that bound s, between knots
 BOUND_BAND = 1e-3  # ... and those within this (relative) of the smallest ratio are refined
 # ... unless there are at most this many: then every midpoint is taken with them, in one
-# evaluation, whose fixed cost (~0.6 ms: forward and differential kinematics, dynamics) is
-# that of some 300 samples; measured on a re-plan's head of 72 samples, one evaluation of 143
-# against two of 72 and 6: 0.9 against 1.4 ms
+# evaluation, whose fixed cost (forward and differential kinematics, dynamics) is that of some
+# 120 samples since they are compiled loops (0.13 ms, 1.1 us a sample; 0.46 ms and 2.6 us as
+# numpy); measured on a re-plan's head of 72 samples, one evaluation of 143 against two of 72
+# and 6: 0.29 against 0.34 ms (0.9 against 1.4 ms as numpy)
 ONE_PASS_SAMPLES = 256
 
 
