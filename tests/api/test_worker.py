@@ -29,6 +29,14 @@ def test_only_the_general_lane_builds_the_collocation_nlps(
     assert len(calls) == builds
 
 
+def in_own_process(script: str) -> str:
+    """What the Python ``script`` prints, run in a fresh interpreter from the repository."""
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
+    )
+    return done.stdout
+
+
 def test_a_started_solver_process_has_run_every_compiled_loop_and_frozen_its_heap() -> None:
     """``start_process`` runs every compiled loop of the planner once (its warm-up plans from
     rest and from a moving start, api.plan.worker), so that none is loaded or compiled in a
@@ -43,10 +51,7 @@ def test_a_started_solver_process_has_run_every_compiled_loop_and_frozen_its_hea
         "print(gc.get_freeze_count(), len(gc.get_objects()))\n"
         "print(json.dumps(not_yet_run()))\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
-    )
-    counts, pending = done.stdout.splitlines()
+    counts, pending = in_own_process(script).splitlines()
     frozen, collected = map(int, counts.split())
     assert frozen > 50_000  # numpy, scipy, toppra, matplotlib, the planner: ~190,000
     assert collected < frozen / 10
@@ -65,10 +70,7 @@ def test_not_yet_run_names_a_compiled_loop_until_its_first_call() -> None:
         "platform_rates(np.eye(2)[None], np.zeros((1, 2, 2, 2)), one, one)\n"
         "print(json.dumps([before, not_yet_run()]))\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script], capture_output=True, text=True, cwd=REPO_ROOT, check=True
-    )
-    before, after = json.loads(done.stdout)
+    before, after = json.loads(in_own_process(script))
     name = "planner.model.closure_kernel.platform_rates"
     assert name in before and name not in after
     assert "planner.model.closure_kernel.closures" in after  # imported, not called
