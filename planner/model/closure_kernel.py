@@ -140,16 +140,14 @@ def platform_rates(
         g00, g01, g10, g11 = d / det, -b / det, -c / det, a / det
         vy = g00 * theta_dot[k, 0] + g01 * theta_dot[k, 1]
         vx = g10 * theta_dot[k, 0] + g11 * theta_dot[k, 1]
-        r = np.empty(2)
-        for i in range(2):
-            quadratic = (
-                hess[k, i, 0, 0] * vy * vy
-                + hess[k, i, 0, 1] * vy * vx
-                + hess[k, i, 1, 0] * vx * vy
-                + hess[k, i, 1, 1] * vx * vx
-            )
-            r[i] = theta_ddot[k, i] - quadratic
+        h0, h1 = hess[k, 0], hess[k, 1]  # theta_ddot - H[phi_dot, phi_dot], per actuator:
+        r0 = theta_ddot[k, 0] - (
+            h0[0, 0] * vy * vy + h0[0, 1] * vy * vx + h0[1, 0] * vx * vy + h0[1, 1] * vx * vx
+        )
+        r1 = theta_ddot[k, 1] - (
+            h1[0, 0] * vy * vy + h1[0, 1] * vy * vx + h1[1, 0] * vx * vy + h1[1, 1] * vx * vx
+        )
         phi_dot[k, 0], phi_dot[k, 1] = vy, vx
-        phi_ddot[k, 0] = g00 * r[0] + g01 * r[1]
-        phi_ddot[k, 1] = g10 * r[0] + g11 * r[1]
+        phi_ddot[k, 0] = g00 * r0 + g01 * r1
+        phi_ddot[k, 1] = g10 * r0 + g11 * r1
     return phi_dot, phi_ddot
