@@ -31,6 +31,10 @@ def _int(value: int | None) -> str:
     return "-" if value is None else str(value)
 
 
+def _steal(shares: dict[str, float] | None) -> str:
+    return "-" if shares is None else f"{100 * shares['steal']:.0f}%"
+
+
 COLUMNS = (  # key of a method's figures, heading, format
     ("updates", "updates", _int),
     ("core_seconds", "core [ms]", _ms),
@@ -48,6 +52,7 @@ COLUMNS = (  # key of a method's figures, heading, format
     ("tracking_error_max", "tracking max [rad]", _sci),
     ("declined", "declined", _int),
     ("fallbacks", "fallbacks", _int),
+    ("cpu", "CPU steal", _steal),
 )
 
 
@@ -83,6 +88,12 @@ def _restarts(restarts: dict[str, int] | None) -> str:
     return ", ".join(f"{n} ({cause})" for cause, n in (restarts or {}).items()) or "none"
 
 
+def _cpu(shares: dict[str, float] | None) -> str:
+    if shares is None:
+        return "not measured"
+    return ", ".join(f"{k} {100 * shares[k]:.0f}%" for k in ("busy", "steal", "idle"))
+
+
 def _detail_lines(results: dict[str, Any]) -> list[str]:
     methods = results["methods"]
     lines = [
@@ -94,7 +105,9 @@ def _detail_lines(results: dict[str, Any]) -> list[str]:
         "state sent; samples of the plans received beyond a torque or velocity limit (relative "
         "1e-6); over their limits, the largest feedforward torque (the plans' torques as "
         "executed), applied torque and measured rate of the simulator; |theta - theta_ref| over "
-        "every 1 ms step; 422s naming start.velocity; plans that were a fallback.",
+        "every 1 ms step; 422s naming start.velocity; plans that were a fallback; the share of the "
+        "machine's cores that the hypervisor gave to other guests while ours were ready to "
+        "run, over the loop.",
         "",
     ]
     for name, m in methods.items():
@@ -113,7 +126,9 @@ def _detail_lines(results: dict[str, Any]) -> list[str]:
             f"{_deg(m.get('pose_max'))} deg from home; the server's own time per plan "
             f"{_ms(m.get('server_plan_mean'))} ms (the planner's solve_time p50 "
             f"{_ms(m.get('solve_time_p50'))} ms), solver processes replaced: "
-            f"{_restarts(m.get('server_restarts'))}"
+            f"{_restarts(m.get('server_restarts'))}; the machine's cores over the loop: "
+            f"{_cpu(m.get('cpu'))} (steal: a core of ours ready to run while the hypervisor "
+            "ran another guest)"
         )
     return lines
 

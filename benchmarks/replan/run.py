@@ -12,7 +12,9 @@ tracking error, declined starts and fallbacks (benchmarks.replan.metrics), again
 (benchmarks.replan.targets).
 
 Writes ``DIR/replan.json`` (per method under ``methods``, with the ``core_seconds`` of its
-ratios; ``core_seconds``, the lowest of all, ``core_measurements``, ``settings``, ``targets``),
+ratios and ``cpu``, the shares of the machine's cores that were busy, stolen by the hypervisor
+and idle over its loop (benchmarks.cpu_share); ``core_seconds``, the lowest of all,
+``core_measurements``, ``settings``, ``targets``),
 ``DIR/replan.md``, ``DIR/replan.png`` (the first method's first seconds) and the server's log,
 ``DIR/replan_server.log``. ``--quick``: a few simulated seconds of toppra, ruckig and
 collocation.
@@ -31,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from api.settings import Settings
+from benchmarks.cpu_share import cpu_shares, cpu_times
 from benchmarks.perf.targets import FLOOR_N, floor_seconds
 from benchmarks.replan.loop import LoopRecord, run_loop
 from benchmarks.replan.metrics import add_ratios, summarize
@@ -104,10 +107,13 @@ def _method(
     warm_up(base_url, name, Settings().workers)
     before = server_counts(base_url)
     ws_url = base_url.replace("http://", "ws://", 1) + "/v1/stream"
+    cpu = cpu_times()
     record = run_loop(ws_url, name, seconds, seed, sim, figure_seconds=keep)
+    figures_cpu = cpu_shares(cpu, cpu_times())
     after = server_counts(base_url)
     change = {k: v - before.get(k, 0.0) for k, v in after.items()}
     figures = summarize(record)
+    figures["cpu"] = figures_cpu  # the machine's cores over the loop (benchmarks.cpu_share)
     plans = change.get(f"plan_count/{name}", 0.0)
     figures["server_plan_mean"] = change[f"plan_sum/{name}"] / plans if plans else None
     figures["server_restarts"] = {

@@ -57,7 +57,14 @@ SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundar
 # limit is taken, and the dense check against the true limits decides
 START_SLACK = 1e-4
 SPLIT_TOL = 1e-6  # [-] relative rise between gridpoints that split_where_exceeded leaves
-SPLIT_ROUNDS = 12  # halvings at the most (the rise shrinks 4 times with each)
+SPLIT_ROUNDS = 12  # rounds of splitting at the most
+# [-] each interval over SPLIT_TOL is cut into the number of equal parts its rise predicts (the
+# rise shrinks with the square of the interval) for SPLIT_AIM, from 2 to MAX_SPLIT parts. Halving
+# instead (2026-12-21, on 1,173 re-plans of benchmarks.replan): 142 grids split, 78 of them still
+# over after the 12 rounds, each round 0.4-1 ms, the worst interval moving on to its neighbour as
+# the solution's switch between the limits moved with every split
+SPLIT_AIM = 0.25 * SPLIT_TOL
+MAX_SPLIT = 16
 # [-] from a moving start, a predicted rise above this splits the grid where the rise is instead
 # of tightening the limits along the whole path: near a start the breakpoints of its spline
 # (PathStart) can be closer than any step, and their intervals' rise does not shrink with it.
@@ -256,14 +263,16 @@ def _midpoint_excess(
 
 
 def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[FloatArray]:
-    """``grids`` with every interval halved where the time-optimal timing under the problem's
+    """``grids`` with every interval split where the time-optimal timing under the problem's
     own limits exceeds one at its midpoint by more than SPLIT_TOL, until none does (at most
-    SPLIT_ROUNDS times): the limits then need tightening by no more than that.
+    SPLIT_ROUNDS times): the limits then need tightening by no more than that. An interval is
+    cut into as many equal parts as its rise predicts (``_split``).
 
     For a moving start: the margin for the rise between gridpoints tightens a limit along the
     whole path, by the worst interval's rise (6% on an actuator's torque on one random start
     whose speed the path takes with 2% to spare), and a start near its boundary is cut off;
     finer intervals where the rise is remove it where it is."""
+    bounds = [np.full(len(g) - 1, np.inf) for g in grids]  # the rise each one was split at
     for _ in range(SPLIT_ROUNDS):
         problem.deadline.check("toppra's grid split where a limit is exceeded")
         timings = solve_on_grids(problem, grids, problem.limits)
@@ -271,13 +280,30 @@ def split_where_exceeded(problem: PlanProblem, grids: list[FloatArray]) -> list[
             np.max([e.max(axis=1) for _, e in _midpoint_excess(problem, apath, timing)], axis=0)
             for apath, timing in zip(problem.actuator_paths(), timings, strict=True)
         ]
-        if all(o.max() <= SPLIT_TOL for o in over):
+        cut = [(o > SPLIT_TOL) & (o < b) for o, b in zip(over, bounds, strict=True)]
+        if not any(c.any() for c in cut):
             break
-        grids = [
-            np.sort(np.concatenate([g, 0.5 * (g[:-1] + g[1:])[o > SPLIT_TOL]]))
-            for g, o in zip(grids, over, strict=True)
-        ]
+        split = [_split(*args) for args in zip(grids, over, bounds, cut, strict=True)]
+        grids, bounds = [g for g, _ in split], [b for _, b in split]
     return grids
+
+
+def _split(
+    grid: FloatArray, over: FloatArray, bound: FloatArray, cut: NDArray[np.bool_]
+) -> tuple[FloatArray, FloatArray]:
+    """``grid`` (N + 1,) [rad] with each interval where ``cut`` (N,) split into
+    ceil(sqrt(over / SPLIT_AIM)) equal parts (2 to MAX_SPLIT; ``over`` (N,) its relative rise:
+    that of a smooth quantity between two gridpoints shrinks with the square of the interval),
+    and the rise each new interval's parent was split at (``bound`` where not cut). A part
+    whose rise is not below its parent's is not split again (``split_where_exceeded``): there
+    the rise does not come from the interval's length (measured on a re-plan, 2026-12-21: a
+    rise 5e11 times the limit, 16 times more with each split, 1 million gridpoints in 7 rounds)."""
+    wanted = np.ceil(np.sqrt(np.maximum(over, 0.0) / SPLIT_AIM))
+    parts = np.where(cut, np.clip(wanted, 2, MAX_SPLIT), 1).astype(int)
+    interval = np.repeat(np.arange(len(parts)), parts)
+    k = np.arange(len(interval)) - np.repeat(np.cumsum(parts) - parts, parts)
+    inner = grid[interval] + k / parts[interval] * np.diff(grid)[interval]
+    return np.append(inner, grid[-1]), np.where(cut, over, bound)[interval]
 
 
 def _on(problem: PlanProblem, grids: list[FloatArray]) -> Callable[[Limits], Trajectory]:

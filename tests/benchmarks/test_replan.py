@@ -111,6 +111,9 @@ def test_the_numbers_agree(quick: tuple[Path, dict[str, Any]]) -> None:
         assert len(kept) == min(sum(m["refused"].values()), MAX_REFUSED_REQUESTS)
         assert all(r["request"]["method"] == name and "id" not in r["request"] for r in kept)
         assert m["simulated_seconds"] == pytest.approx(METHODS[name].quick_seconds)
+        cpu = m["cpu"]  # the machine's cores over the loop, shares (Linux)
+        assert cpu is not None and sum(cpu.values()) == pytest.approx(1.0, rel=1e-9)
+        assert cpu["busy"] > 0 and all(0 <= v <= 1 for v in cpu.values())
     judged = {(t.figure, name) for t in TARGETS for name in t.methods if name in results["methods"]}
     assert {(r["figure"], r["method"]) for r in results["targets"]} == judged
     for row in results["targets"]:

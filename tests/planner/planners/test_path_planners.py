@@ -11,8 +11,8 @@ from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.deadline import Deadline
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import PathStart, make_path, start_paths
-from planner.planners import start_grid
-from planner.planners.path_problem import uniform_grid
+from planner.planners import start_grid, toppra
+from planner.planners.path_problem import GRID_STEP, uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
 from planner.planning import plan
@@ -363,3 +363,72 @@ def test_the_grid_near_a_start_stops_at_its_largest_number_of_intervals(
     capped = start_grid.start_refinement(problem)
     assert 0.0 < capped.reach <= 100 * capped.step
     assert capped.step > free.step
+
+
+def test_an_interval_over_its_rise_is_cut_into_the_parts_its_rise_predicts() -> None:
+    """Rise 4e-6 -> sqrt(16) = 4 parts; 0 -> none; 1 -> the cap (MAX_SPLIT); 5e-6 but not
+    below the rise its parent was split at (1e-6: splitting did not shrink it) -> none; the
+    gridpoints kept exactly, each new part carrying the rise its parent was split at."""
+    grid = np.array([0.0, 0.3, 0.5, 0.9, 1.0])
+    over = np.array([4e-6, 0.0, 1.0, 5e-6])
+    bound = np.array([np.inf, 7.0, np.inf, 1e-6])
+    cut = (over > toppra.SPLIT_TOL) & (over < bound)
+    split, parents = toppra._split(grid, over, bound, cut)
+    parts = [4, 1, toppra.MAX_SPLIT, 1]
+    assert len(split) == sum(parts) + 1
+    assert set(grid) <= set(split)
+    np.testing.assert_allclose(split[:5], [0.0, 0.075, 0.15, 0.225, 0.3], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(np.diff(split[5:22]), 0.4 / toppra.MAX_SPLIT, rtol=1e-12)
+    assert cut.tolist() == [True, False, True, False]
+    expected = np.repeat([4e-6, 7.0, 1.0, 1e-6], parts)
+    np.testing.assert_array_equal(parents, expected)
+
+
+@pytest.mark.parametrize(
+    "position, velocity, acceleration, waypoints",
+    [  # two re-plans of benchmarks.replan's loop (2026-12-21) whose halvings ran all 12 rounds
+        (
+            (1.1326848681770152, 1.1778694727292156),
+            (-0.06882796573202185, -0.0022212333087723753),
+            (-8.864016725352432, 19.958336193007888),
+            [[0.0929591067840237, -0.1081104664303015], [0.10017417868314121, -0.10527510428361489],
+             [0.11410421668316356, -0.10040065354068005]],
+        ),
+        (
+            (0.7395049948446212, 1.1206558745593145),
+            (0.21588967426499303, -0.4219048903998615),
+            (19.991729358664653, 16.565646488757217),
+            [[-0.1239906546980626, -0.08490472563028986],
+             [-0.11591556890778063, -0.07930611705704368],
+             [-0.10710936653262984, -0.08530273772355687]],
+        ),
+    ],
+)  # fmt: skip
+def test_the_grid_split_where_a_limit_is_exceeded_takes_few_rounds(
+    position: Any, velocity: Any, acceleration: Any, waypoints: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Each interval over is cut into the parts its rise predicts at once: the split ends
+    within 6 solves, where halving the same grids took all 12 rounds; what it leaves is within
+    SPLIT_TOL (or not split again: a part whose rise did not shrink)."""
+    start = StartState(position, velocity, acceleration)
+    problem = PlanProblem.of(
+        PlanInput(np.array(waypoints), REPLAN_LIMITS, start=start, tolerance=0.01)
+    )
+    _, _, grids, _ = toppra.grids_for_interval(problem, GRID_STEP / 2)
+    solves: list[int] = []
+    solve = toppra.solve_on_grids
+
+    def counted(problem: PlanProblem, grids: list[Any], limits: Limits) -> Any:
+        solves.append(sum(len(g) for g in grids))
+        return solve(problem, grids, limits)
+
+    monkeypatch.setattr(toppra, "solve_on_grids", counted)
+    split = toppra.split_where_exceeded(problem, grids)
+    assert 2 <= len(solves) <= 6
+    assert sum(len(g) for g in split) <= 300
+    monkeypatch.undo()
+    timings = solve_on_grids(problem, split, problem.limits)
+    assert all(t.duration > 0 for t in timings)
+    plan_input = PlanInput(np.array(waypoints), REPLAN_LIMITS, start=start, tolerance=0.01)
+    trajectory = plan(plan_input)
+    assert trajectory.verification is not None and trajectory.verification.ok
