@@ -8,7 +8,7 @@ verifies every limit on a dense grid.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any, Protocol, runtime_checkable
+from typing import Any, Protocol, cast, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,6 +36,7 @@ __all__ = [
     "Trajectory",
     "TrajectorySample",
     "Verification",
+    "knows_jerk",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -146,6 +147,13 @@ class JerkMotion(Motion, Protocol):
     def actuator_jerk(self, t: FloatArray, left: bool = False) -> FloatArray:
         """d^3 theta / dt^3 [rad/s^3], shape (N, 2), at times t (N,) [s]."""
         ...
+
+
+def knows_jerk(motion: Motion) -> bool:
+    """``isinstance(motion, JerkMotion)``, from its class's method: a check the dense check
+    makes at every evaluation, where the protocol's own ``isinstance`` takes some 10 us (it
+    inspects every member of the protocol each time)."""
+    return callable(getattr(type(motion), "actuator_jerk", None))
 
 
 @dataclass(frozen=True)
@@ -314,7 +322,35 @@ class Trajectory:
     def at(self, times: ArrayLike, left: bool = False) -> TrajectorySample:
         """The exact state at times (N,) [s], clipped to [0, duration]."""
         t: FloatArray = np.clip(np.asarray(times, dtype=float), 0.0, self.duration)
-        return self._sample(t, *self.motion.platform_state(t, left))
+        return self._sample(t, *self.platform(t, left))
+
+    def platform(
+        self, t: FloatArray, left: bool = False
+    ) -> tuple[FloatArray, FloatArray, FloatArray, KinematicState]:
+        """The motion's platform state (phi, phi_dot, phi_ddot, each (N, 2)) at times t (N,) [s]
+        and the kinematics of its poses in this trajectory's mechanism and working mode: the
+        motion's own where it solved them on the way (a motion in actuator space, which finds
+        its poses by forward kinematics: ``platform_state_and_kinematics``), else solved here.
+        The same numbers either way: the same closures of the same poses."""
+        phi, phi_dot, phi_ddot, state = self._platform(t, left)
+        if state is None:
+            state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
+        return phi, phi_dot, phi_ddot, state
+
+    def _platform(
+        self, t: FloatArray, left: bool = False
+    ) -> tuple[FloatArray, FloatArray, FloatArray, KinematicState | None]:
+        """``platform``, its kinematics None where the motion does not solve them itself."""
+        motion = self.motion
+        solved = getattr(motion, "platform_state_and_kinematics", None)
+        if (
+            solved is not None
+            and getattr(motion, "mech", None) == self.mech
+            and getattr(motion, "mode", None) == self.mode
+        ):
+            phi, phi_dot, phi_ddot, state = solved(t, left)
+            return phi, phi_dot, phi_ddot, state
+        return (*motion.platform_state(t, left), None)
 
     def _sample(
         self,
@@ -343,19 +379,21 @@ class Trajectory:
         from the left. A motion's pose is continuous, only its rates jump at a knot, so the left
         values take the right ones' kinematics (theta, J, H: the costly part) where the two
         poses agree to SAME_POSE, and solve their own elsewhere."""
-        right = self.motion.platform_state(t)
-        state = differential_kinematics(right[0], self.mech, self.mode, field="trajectory")
+        phi, phi_dot, phi_ddot, state = self.platform(t)
         shared = KinematicState(
             state.theta[left_at], state.jacobian[left_at], state.hessian[left_at]
         )
         left_state: KinematicState | None = shared
         if left_at.size:
-            left = self.motion.platform_state(t[left_at], left=True)
-            if not np.all(np.abs(left[0] - right[0][left_at]) <= SAME_POSE):
-                left_state = None
+            left_phi, left_dot, left_ddot, own = self._platform(t[left_at], left=True)
+            if not np.all(np.abs(left_phi - phi[left_at]) <= SAME_POSE):
+                left_state = own  # None: solved for the left poses (``_sample``)
         else:  # a motion need not take an empty set of times
-            left = (right[0][left_at], right[1][left_at], right[2][left_at])
-        return self._sample(t, *right, state), self._sample(t[left_at], *left, left_state)
+            left_phi, left_dot, left_ddot = phi[left_at], phi_dot[left_at], phi_ddot[left_at]
+        return (
+            self._sample(t, phi, phi_dot, phi_ddot, state),
+            self._sample(t[left_at], left_phi, left_dot, left_ddot, left_state),
+        )
 
     def resample(self, period: float) -> TrajectorySample:
         """Samples every ``period`` [s] from 0, and at the final time (planner.sampling)."""
@@ -421,7 +459,7 @@ class Trajectory:
         other, asking for one raises InvalidInput rather than passing unchecked.
         """
         t, is_knot = self.check_times(period, include)
-        if limits.jerk is not None and not isinstance(self.motion, JerkMotion):
+        if limits.jerk is not None and not knows_jerk(self.motion):
             raise InvalidInput(
                 f"this {self.method} trajectory does not know its jerk, so limits.jerk "
                 "cannot be checked: leave it out or plan with a method that bounds jerk",
@@ -523,8 +561,8 @@ class Trajectory:
                     envelope.ratio(torque, sample.theta_dot) if len(times) else np.zeros((0, 2))
                 )
             if "jerk" in names:
-                assert isinstance(self.motion, JerkMotion)
-                jerk = self.motion.actuator_jerk(times, left) if times.size else np.zeros((0, 2))
+                motion = cast(JerkMotion, self.motion)  # verify checked it (knows_jerk)
+                jerk = motion.actuator_jerk(times, left) if times.size else np.zeros((0, 2))
                 values["jerk"] = np.abs(jerk)
             out.append(values)
         return out[0], out[1]

@@ -67,9 +67,9 @@ def as_poses(values: object, field: str) -> FloatArray:
         array = array[None, :]
     if array.ndim != 2 or array.shape[1] != 2:
         raise InvalidInput(f"{field} must have shape (N, 2), got {array.shape}", field=field)
-    bad = np.flatnonzero(~np.isfinite(array).all(axis=1))
-    if bad.size:
-        i = int(bad[0])
+    finite = np.isfinite(array)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite.all(axis=1))[0])
         raise InvalidInput(
             f"{field}[{i}] = {array[i].tolist()} is not finite", field=field, index=i
         )

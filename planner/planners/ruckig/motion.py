@@ -17,7 +17,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from planner.errors import InvalidInput, Unreachable
 from planner.jit import jit_enabled
-from planner.model.kinematics import differential_kinematics, forward_kinematics, platform_rates
+from planner.model.kinematics import (
+    KinematicState,
+    differential_kinematics,
+    forward_kinematics,
+    platform_rates,
+)
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.planners.ruckig.phase_kernel import actuator_states
 from planner.trajectory import Trajectory
@@ -254,6 +259,13 @@ class ActuatorMotion:
     def platform_state(
         self, t: FloatArray, left: bool = False
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return self.platform_state_and_kinematics(t, left)[:3]
+
+    def platform_state_and_kinematics(
+        self, t: FloatArray, left: bool = False
+    ) -> tuple[FloatArray, FloatArray, FloatArray, KinematicState]:
+        """``platform_state`` and the kinematics (theta, J, H) of its poses in this motion's
+        mechanism and working mode, which it solves on the way (``Trajectory.platform``)."""
         theta, theta_dot, theta_ddot, _ = self.actuator_state(t, left)
         phi = forward_kinematics(theta, self.mech, field="trajectory")
         state = differential_kinematics(phi, self.mech, self.mode, field="trajectory")
@@ -268,7 +280,7 @@ class ActuatorMotion:
                 index=n,
             )
         phi_dot, phi_ddot = platform_rates(state, theta_dot, theta_ddot)
-        return phi, phi_dot, phi_ddot
+        return phi, phi_dot, phi_ddot, state
 
 
 def actuator_jerk(

@@ -20,7 +20,6 @@ from numpy.typing import NDArray
 from planner.deadline import Deadline
 from planner.errors import Infeasible, SolverFailed, Unreachable
 from planner.model.dynamics import motion_terms
-from planner.model.kinematics import differential_kinematics
 from planner.planners.path_problem import static_torque
 from planner.planners.ruckig.motion import ActuatorMotion
 from planner.problem import PlanProblem
@@ -136,11 +135,10 @@ def _torques(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Poses phi [rad], ``trajectory.at(t).torque`` and ``static_torque`` at phi [N m] and the
     actuator rates [rad/s], each (N, 2), at times t (N,) [s] within the motion, from one
-    kinematic state (``at`` and ``static_torque`` each solve their own: 3
-    differential-kinematics passes become 1 + 1, the numbers the same). Unreachable where the
-    motion leaves the working mode."""
-    phi, phi_dot, phi_ddot = trajectory.motion.platform_state(t)
-    state = differential_kinematics(phi, trajectory.mech, trajectory.mode, field="trajectory")
+    kinematic state, the one the motion solves for its poses (``Trajectory.platform``; ``at``
+    and ``static_torque`` would each solve their own again), the numbers the same. Unreachable
+    where the motion leaves the working mode."""
+    phi, phi_dot, phi_ddot, state = trajectory.platform(t)
     terms = motion_terms(
         state, phi, phi_dot, phi_ddot, trajectory.model, trajectory.mech, trajectory.gravity
     )

@@ -8,6 +8,7 @@ images, rest to rest; plus the chaining and torque-scaling claims of the module 
 from __future__ import annotations
 
 import pickle
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -22,6 +23,7 @@ from planner import (
     forward_kinematics,
     inverse_kinematics,
 )
+from planner.model.kinematics import differential_kinematics
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import make_path
 from planner.planners.ruckig import (
@@ -36,7 +38,15 @@ from planner.planners.ruckig import (
 )
 from planner.planning import METHODS, plan
 from planner.problem import OBJECTIVES, PlanInput, PlanProblem
-from planner.trajectory import LIMIT_TOLERANCE, VERIFY_PERIOD, Limits, MotionSequence, Trajectory
+from planner.trajectory import (
+    LIMIT_TOLERANCE,
+    VERIFY_PERIOD,
+    JerkMotion,
+    Limits,
+    MotionSequence,
+    Trajectory,
+    knows_jerk,
+)
 from tests.helpers.workspace import random_workspace_poses
 
 LIMITS = Limits(
@@ -449,3 +459,44 @@ def test_package_exports_its_public_names() -> None:
     for name in package.__all__:
         assert getattr(package, name) is not None
     assert package.plan_ruckig is plan_ruckig and package.ActuatorMotion is ActuatorMotion
+
+
+def test_the_motion_s_own_kinematics_are_the_ones_solved_for_its_poses() -> None:
+    """A ruckig motion finds its poses by forward kinematics and solves their kinematics on the
+    way; the trajectory takes those (``Trajectory.platform``) instead of solving them again:
+    the same numbers, bit for bit, and the samples at every knot as ``at`` gives them. A
+    trajectory of another mechanism than the motion's solves its own."""
+    trajectory = planned(EQ29_WAYPOINTS)
+    motion = trajectory.motion
+    assert isinstance(motion, ActuatorMotion) and knows_jerk(motion)
+    t = np.linspace(0.0, trajectory.duration, 97)
+    phi, phi_dot, phi_ddot, state = trajectory.platform(t, left=True)
+    alone = motion.platform_state(t, left=True)
+    for mine, theirs in zip((phi, phi_dot, phi_ddot), alone, strict=True):
+        np.testing.assert_array_equal(mine, theirs)
+    solved = differential_kinematics(phi, trajectory.mech, trajectory.mode)
+    for name in ("theta", "jacobian", "hessian"):
+        np.testing.assert_array_equal(getattr(state, name), getattr(solved, name))
+    knots = motion.knots()
+    right, left = trajectory.both_sides(knots, np.arange(len(knots)))
+    own = trajectory.at(knots)
+    for name in ("theta", "theta_dot", "theta_ddot", "torque"):
+        np.testing.assert_array_equal(getattr(right, name), getattr(own, name))
+        # the left side takes the right side's kinematics where the poses agree (SAME_POSE)
+        mine, alone = getattr(left, name), getattr(trajectory.at(knots, left=True), name)
+        np.testing.assert_allclose(mine, alone, rtol=1e-12, atol=1e-12)
+    bent = replace(trajectory.mech, alpha2=trajectory.mech.alpha2 + 1e-3)  # another geometry
+    theirs = replace(trajectory, mech=bent).platform(t, left=True)[3]
+    np.testing.assert_array_equal(theirs.theta, differential_kinematics(phi, bent).theta)
+    assert np.abs(theirs.theta - state.theta).max() > 1e-5
+
+
+PATH_LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0), acceleration=(20.0, 20.0))
+
+
+def test_only_a_motion_with_a_jerk_knows_its_jerk() -> None:
+    ruckig = planned(EQ29_WAYPOINTS).motion
+    path = plan(PlanInput(EQ29_WAYPOINTS, PATH_LIMITS, method="toppra")).motion
+    assert knows_jerk(ruckig) and isinstance(ruckig, JerkMotion)
+    assert not knows_jerk(path) and not isinstance(path, JerkMotion)
+    assert knows_jerk(MotionSequence((ruckig,))) is False
