@@ -41,6 +41,7 @@ __all__ = [
     "slowed_uniformly",
     "static_torque_excess",
     "stretched_to",
+    "subdivided",
     "timings_of",
     "uniform_grid",
 ]
@@ -203,9 +204,16 @@ def uniform_grid(piece: PathPiece, step: float) -> FloatArray:
     lengths = np.diff(breaks)
     step = min(step, piece.length / MIN_INTERVALS)
     counts = np.maximum(1, np.ceil(lengths / step * (1.0 - 1e-12)).astype(int))
-    fractions = [np.arange(n) / n for n in counts]
-    inner = [k0 + f * d for k0, f, d in zip(breaks[:-1], fractions, lengths, strict=True)]
-    return np.concatenate([*inner, [piece.length]])
+    return np.append(subdivided(breaks, counts)[:-1], piece.length)
+
+
+def subdivided(points: FloatArray, parts: NDArray[np.intp]) -> FloatArray:
+    """Sorted ``points`` (M + 1,) [rad] with interval i cut into ``parts[i]`` (M,), at least 1,
+    equal intervals; every one of ``points`` kept exactly."""
+    interval = np.repeat(np.arange(len(parts)), parts)
+    k = np.arange(len(interval)) - np.repeat(np.cumsum(parts) - parts, parts)
+    inner = points[interval] + k / parts[interval] * np.diff(points)[interval]
+    return np.append(inner, points[-1])
 
 
 def grid_data(actuator_path: ActuatorPath, grid: FloatArray) -> GridData:

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 
 from planner.jit import compiled
 from planner.path import PathPiece
-from planner.planners.path_problem import GRID_STEP, grid_data, uniform_grid
+from planner.planners.path_problem import GRID_STEP, grid_data, subdivided, uniform_grid
 from planner.planners.reachability import controllable_sets, u_bound_rows
 from planner.problem import PlanProblem
 
@@ -73,8 +73,7 @@ def refined_grid(piece: PathPiece, step: float, refinement: StartRefinement) -> 
     last = min(int(np.searchsorted(grid, refinement.reach * (1.0 - 1e-12))), len(grid) - 1)
     lengths = np.diff(grid[: last + 1])
     counts = np.maximum(1, np.ceil(lengths / refinement.step * (1.0 - 1e-12)).astype(int))
-    head = [a + np.arange(n) / n * d for a, n, d in zip(grid[:last], counts, lengths, strict=True)]
-    return np.concatenate([*head, grid[last:]])
+    return np.concatenate([subdivided(grid[: last + 1], counts)[:-1], grid[last:]])
 
 
 def start_refinement(

@@ -31,6 +31,7 @@ from planner.planners.path_problem import (
     grid_data,
     slowed_uniformly,
     static_torque_excess,
+    subdivided,
     uniform_grid,
 )
 from planner.planners.reachability import controllable_sets, forward_pass, u_bound_rows
@@ -300,10 +301,7 @@ def _split(
     rise 5e11 times the limit, 16 times more with each split, 1 million gridpoints in 7 rounds)."""
     wanted = np.ceil(np.sqrt(np.maximum(over, 0.0) / SPLIT_AIM))
     parts = np.where(cut, np.clip(wanted, 2, MAX_SPLIT), 1).astype(int)
-    interval = np.repeat(np.arange(len(parts)), parts)
-    k = np.arange(len(interval)) - np.repeat(np.cumsum(parts) - parts, parts)
-    inner = grid[interval] + k / parts[interval] * np.diff(grid)[interval]
-    return np.append(inner, grid[-1]), np.where(cut, over, bound)[interval]
+    return subdivided(grid, parts), np.repeat(np.where(cut, over, bound), parts)
 
 
 def _on(problem: PlanProblem, grids: list[FloatArray]) -> Callable[[Limits], Trajectory]:
