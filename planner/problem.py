@@ -23,6 +23,7 @@ from planner.path import PATH_KINDS, ActuatorPath, Path, PathKind, PathStart, ma
 from planner.sampling import require_period, require_sample_count
 from planner.start import PlatformStart, StartState, platform_start
 from planner.trajectory import Limits
+from planner.warm_start import WarmStart
 
 __all__ = [
     "DEFAULT_TIME_LIMIT",
@@ -103,6 +104,9 @@ class PlanInput:
     # -- where the motion starts: at rest at waypoints[0], or from a measured actuator state
     # (then ``waypoints`` lists the targets still to reach, one or more)
     start: StartState | None = None
+    # a previous plan's ``Trajectory.warm_start``: where a solver that can use it starts
+    # (planner.warm_start; ``stats["initial_point"]`` says whether it did)
+    warm_start: WarmStart | None = None
     # -- the path through the waypoints (path methods)
     path: PathKind = "spline"  # spline: C2 cubic through them; linear: stop at each
     start_speed: float = 0.0  # [rad/s] path speed |d phi/dt| at waypoints[0] (without start)
@@ -119,6 +123,12 @@ class PlanInput:
         self._check_method()
         self._check_drive()
         self._check_payload()
+        if self.warm_start is not None and not isinstance(self.warm_start, WarmStart):
+            raise InvalidInput(
+                f"warm_start must be a planner.warm_start.WarmStart (a plan's "
+                f"Trajectory.warm_start), got {type(self.warm_start).__name__}",
+                field="warm_start",
+            )
         if not isinstance(self.duty, Duty):
             raise InvalidInput(f"duty must be a planner.duty.Duty, got {self.duty!r}", field="duty")
         if self.model not in MODEL_NAMES:

@@ -24,6 +24,7 @@ from planner.segment_peaks import evaluation_times, segment_peaks
 from planner.torque_speed import FIELD as TORQUE_SPEED
 from planner.torque_speed import TorqueSpeed
 from planner.unique import in_sorted, unique
+from planner.warm_start import WarmStart
 
 __all__ = [
     "LIMIT_ROWS",
@@ -313,6 +314,8 @@ class Trajectory:
     stats: dict[str, Any] = field(default_factory=dict)
     verification: Verification | None = None  # the planner's own dense check, when it made one
     samples: TrajectorySample | None = None  # at the caller's period, checked (plan(sample_period))
+    # the solver's optimum, for the next plan of the same shape to start from (planner.warm_start)
+    warm_start: WarmStart | None = None
 
     @property
     def duration(self) -> float:

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from planner.trajectory import TrajectorySample, Verification
+from planner.warm_start import WarmStart
 
 __all__ = ["PlanResult", "Rendered"]
 
@@ -34,6 +35,8 @@ class PlanResult:
     verification: Verification
     stats: dict[str, Any]  # JSON-safe
     effort: float  # [N^2 m^2 s]
+    # the solver's optimum, for a session's next plan to start from (planner.warm_start)
+    warm_start: WarmStart | None = None
 
     @property
     def fallback(self) -> str | None:

@@ -38,6 +38,7 @@ from api.plan.worker import render_solved, solve_and_render
 from api.problems import status_of
 from api.settings import Settings
 from planner.errors import SolverTimeout
+from planner.warm_start import WarmStart
 
 __all__ = ["RENDER_TIMEOUT", "Answer", "PlanService"]
 
@@ -51,6 +52,9 @@ CLIENT_CLOSED = 499  # status label of a plan whose request was cancelled (nginx
 class Answer:
     rendered: Rendered
     cached: bool  # whether the plan came from the cache (no solve for this request)
+    # the solver's optimum for a session's next plan (planner.warm_start; None where the
+    # body came from the cache)
+    warm_start: WarmStart | None = None
 
 
 @dataclass
@@ -134,7 +138,7 @@ class PlanService:
             self._observe_size(result)
         PLAN_CACHE.labels("hit" if cached else "miss").inc()
         self.cache.put(key, result, rendered_as, rendered)
-        return Answer(rendered, cached=cached)
+        return Answer(rendered, cached=cached, warm_start=result.warm_start)
 
     @staticmethod
     def _observe_size(result: PlanResult) -> None:

@@ -110,6 +110,7 @@ def solve(job: PlanJob) -> PlanResult:
         verification=verification,
         stats=plain(trajectory.stats),
         effort=float(trajectory.effort() if verification.effort is None else verification.effort),
+        warm_start=trajectory.warm_start,
     )
 
 

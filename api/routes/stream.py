@@ -21,6 +21,9 @@ The protocol (docs/api.md, "Streaming: /v1/stream"):
   ``retry_after`` [s], before it is read any further; the session goes on.
 - Plans go through the app's PlanService as ``POST``'s do: the same warm solver processes,
   result cache, ``time_limit`` and metrics (api.plan.service).
+- A session keeps its last plan's ``warm_start`` (planner.warm_start: collocation's optimum)
+  and hands it to its next request of the same method (``Session._warm``); the planner takes
+  it only where it fits, and the plan's ``stats["initial_point"]`` says whether it did.
 - Draining (api.drain): a new session is accepted and closed with 1013 (try again later); an
   open session's new frames are answered 503 ``draining``; once the plans in flight are done
   (``Drain.closing``) every session answers what it has taken, then closes with 1001 (going
@@ -38,7 +41,7 @@ import json
 import logging
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
@@ -65,6 +68,7 @@ from api.problems import BODY_TOO_LARGE, problem_body, problem_of
 from api.rate_limit import TokenBuckets, rate_limited
 from api.schemas import AngleUnit, PlanRequest
 from api.settings import Settings
+from planner.warm_start import WarmStart
 
 __all__ = ["GOING_AWAY", "SUPERSEDED", "TRY_AGAIN_LATER", "Session", "router"]
 
@@ -196,6 +200,7 @@ class Session:
         self.ending = False  # no more frames: the solver task ends once pending is empty
         self.gone = False  # the client went away: nothing more is sent
         self._sending = asyncio.Lock()  # one frame at a time on the socket
+        self.warm_start: WarmStart | None = None  # the last plan's optimum (planner.warm_start)
 
     async def run(self) -> None:
         """Serve the session until the client leaves (the plan being solved is finished, its
@@ -262,13 +267,23 @@ class Session:
 
     async def _answer(self, frame: Frame) -> None:
         try:
-            answer = await self.plans.answer(frame.job)
+            answer = await self.plans.answer(self._warm(frame.job))
         except Exception as exc:  # as POST answers it: a problem
             await self._send_problem(frame.id_json, _problem(exc, frame.angle_unit), frame.arrived)
             return
+        if answer.warm_start is not None:
+            self.warm_start = answer.warm_start
         plan = answer.rendered.body.decode()  # the body POST answers, not parsed again
         text = f'{{"id":{frame.id_json},"status":200,"plan":{plan}}}'
         await self._send(text, "200", frame.arrived)
+
+    def _warm(self, job: PlanJob) -> PlanJob:
+        """``job`` starting from the session's last optimum of its method, where there is
+        one (the planner takes it only where it fits: ``stats["initial_point"]``)."""
+        warm = self.warm_start
+        if warm is None or warm.method != job.input.method:
+            return job
+        return replace(job, input=replace(job.input, warm_start=warm))
 
     async def _send_problem(self, id_json: str, problem: dict[str, Any], arrived: float) -> None:
         status = str(problem["status"])

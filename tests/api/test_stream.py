@@ -1,9 +1,10 @@
 """``/v1/stream``: the WebSocket session of plan requests, in-process and on the real server.
 
 Every answer is compared with what ``POST /v1/plan`` answers for the same request (the plan's
-very bytes, the same problem). Latest wins is checked without timing: the app's
-``SolverPool.run`` is held at its first call (``HeldPool``) until the test has sent the frames
-that must find it busy. Every wait is bounded (WAIT).
+very bytes, the same problem), but a collocation plan the session started from its last
+optimum (planner.warm_start): the same optimum, to 1e-4. Latest wins is checked without
+timing: the app's ``SolverPool.run`` is held at its first call (``HeldPool``) until the test
+has sent the frames that must find it busy. Every wait is bounded (WAIT).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import httpx
+import numpy as np
 import pytest
 from fastapi import FastAPI
 from starlette.testclient import WebSocketTestSession
@@ -33,6 +35,8 @@ from api.plan.pool import SolverPool
 from api.problems import TYPE_PREFIX
 from api.routes.stream import GOING_AWAY, SUPERSEDED, TRY_AGAIN_LATER
 from api.settings import Settings
+from benchmarks.replan.task import plan_request
+from planner.model.kinematics import inverse_kinematics
 from tests.conftest import (
     REPO_ROOT,
     TestClient,
@@ -197,6 +201,33 @@ def test_an_unreachable_waypoint_is_the_post_s_422(client: TestClient) -> None:
         1,
     )
     assert "(80, 0) deg" in problem["detail"]  # in the request's unit
+
+
+def collocation_body(target: list[float]) -> dict[str, Any]:
+    """A re-plan of benchmarks.replan's collocation loop: rest at home, one target [rad]."""
+    home = inverse_kinematics(np.zeros((1, 2)))[0]
+    return plan_request("collocation", home, np.zeros(2), np.zeros(2), np.array([target]))
+
+
+def test_a_session_starts_each_collocation_plan_from_its_last_optimum(
+    client: TestClient,
+) -> None:
+    """planner.warm_start: the session's second plan starts from its first's optimum (a POST
+    of the same body, from the guide: the same optimum, found in fewer iterations)."""
+    first, second = collocation_body([0.10, -0.05]), collocation_body([0.12, -0.03])
+    with client.websocket_connect(STREAM) as ws:
+        ws.send_json({**first, "id": 1})
+        one = receive(ws)
+        ws.send_json({**second, "id": 2})
+        two = receive(ws)
+    post = client.post("/v1/plan", json=second)
+    assert (one["status"], two["status"], post.status_code) == (200, 200, 200)
+    stats, cold = two["plan"]["stats"], post.json()["stats"]
+    assert one["plan"]["stats"]["initial_point"] == cold["initial_point"] == "guide"
+    assert stats["initial_point"] == "warm_start"
+    assert two["plan"]["verification"]["ok"] is True
+    assert two["plan"]["duration"] == pytest.approx(post.json()["duration"], rel=1e-4)
+    assert stats["total_iterations"] < cold["total_iterations"]
 
 
 @pytest.mark.parametrize(

@@ -10,6 +10,7 @@ primal-dual point (``planner.tightening.solve_verified``).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from planner.planners.collocation.structure import (
     _structure,
     bounds_and_parameters,
 )
+from planner.planners.collocation.warm import warm_point, warm_start_of
 from planner.problem import PlanProblem
 from planner.tightening import solve_verified
 from planner.trajectory import Limits, Trajectory
@@ -150,7 +152,8 @@ def _solve_verified(
     deadline: Deadline,
 ) -> Trajectory:
     """Collocation for ``objective`` from ``guide`` (the toppra motion, or under a jerk limit
-    the ruckig chain), tightened until it verifies.
+    the ruckig chain), or from ``problem.warm_start`` where it fits (``warm``), tightened
+    until it verifies.
 
     Each re-solve starts from the previous solution and its multipliers. A motion that leaves
     the workspace is the optimiser's, not the caller's input's: it raises SolverFailed (which
@@ -158,7 +161,11 @@ def _solve_verified(
     """
     structure = _structure(problem, objective, per_segment)
     layout = _build(structure).layout
-    x0 = _initial_guess(guide, structure, duration, problem)
+    warm = warm_point(problem, structure)
+    initial_point = "guide" if warm is None else "warm_start"
+    x0, factors = (
+        (_initial_guess(guide, structure, duration, problem), None) if warm is None else warm
+    )
     last: dict[str, Any] = {"x": x0, "lam": None, "iterations": 0, "ipopt_time": 0.0}
 
     def solve(limits: Limits) -> Trajectory:
@@ -176,6 +183,7 @@ def _solve_verified(
             intervals_per_segment=structure.per_segment,
             total_iterations=last["iterations"],  # of every solve of the tightening
             total_ipopt_time=last["ipopt_time"],
+            initial_point=initial_point,  # of the first solve (planner.warm_start)
         )
         return Trajectory(
             motion=_motion(problem, layout, structure.per_segment, x),
@@ -192,9 +200,10 @@ def _solve_verified(
         )
 
     try:
-        return solve_verified(problem, solve, "collocation")
+        verified = solve_verified(problem, solve, "collocation", factors)
     except Unreachable as error:  # the optimiser's motion, not the user's input, left it
         raise SolverFailed(
             f"collocation: the optimised motion left the workspace: {error.message}",
             field="method",
         ) from error
+    return replace(verified, warm_start=warm_start_of(problem, structure, last["x"], verified))
