@@ -19,6 +19,7 @@ __all__ = [
     "PlannerError",
     "SolverFailed",
     "SolverTimeout",
+    "StartTooFast",
     "Unreachable",
 ]
 
@@ -43,6 +44,22 @@ class Unreachable(InvalidInput):
 
 class Infeasible(PlannerError):
     """No motion satisfies the requested limits (the message names the binding limit)."""
+
+
+class StartTooFast(Infeasible):
+    """A moving start too fast for a path method to follow its path (field ``start.velocity``);
+    ``fastest`` [rad/s]: the largest path speed the path can be entered at there."""
+
+    def __init__(
+        self,
+        message: str,
+        fastest: float = 0.0,
+        *,
+        field: str | None = "start.velocity",
+        index: int | None = None,
+    ) -> None:
+        super().__init__(message, field=field, index=index)
+        self.fastest = fastest
 
 
 class SolverFailed(PlannerError):

@@ -20,7 +20,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from planner.errors import Infeasible, SolverFailed, SolverTimeout
+from planner.errors import Infeasible, SolverFailed, SolverTimeout, StartTooFast
 from planner.path import ActuatorPath
 from planner.path_timing import PathTiming
 from planner.planners.path_problem import (
@@ -167,12 +167,12 @@ def _explain_failure(
         x1 = problem.boundary_speeds()[0][1]
         # on the problem's own limits: the solve's may be tightened for between-gridpoint rises
         fastest = largest_start_speed(problem.actuator_paths()[0], grid, problem.limits, x1)
-        return Infeasible(
+        return StartTooFast(
             f"the start is too fast to follow the path within the limits: it leaves the start "
             f"pose at {problem.platform.speed:.6g} rad/s, the path can take at most "
             f"{fastest:.6g} rad/s there (a path method cannot brake off the path: use ruckig "
             "or collocation, which brake first, or a start.velocity at most that fast)",
-            field="start.velocity",
+            fastest,
         )
     if problem.start_speed or problem.end_speed:
         return Infeasible(

@@ -9,9 +9,11 @@ import pytest
 
 from planner import Infeasible, InvalidInput, SolverTimeout
 from planner.deadline import Deadline
+from planner.errors import StartTooFast
 from planner.paper_motions import EQ29_WAYPOINTS, EQ30_WAYPOINTS
 from planner.path import PathStart, make_path, start_paths
 from planner.planners import start_grid, toppra
+from planner.planners import start_paths as path_method_starts
 from planner.planners.path_problem import GRID_STEP, uniform_grid
 from planner.planners.socp import solve_socp
 from planner.planners.toppra import solve_on_grids
@@ -432,3 +434,71 @@ def test_the_grid_split_where_a_limit_is_exceeded_takes_few_rounds(
     plan_input = PlanInput(np.array(waypoints), REPLAN_LIMITS, start=start, tolerance=0.01)
     trajectory = plan(plan_input)
     assert trajectory.verification is not None and trajectory.verification.ok
+
+
+# benchmarks.replan's loop (2026-12-21): the robot overshot to 2.137 rad/s on actuator 2, above
+# its 2 rad/s limit; the spline from that start swung through poses whose gravity is above the
+# torque limit, and the answer was that torque limit's error, after a search of up to a second
+OVER_THE_LIMIT = (
+    (1.1399362232809416, 1.0887363075363141),
+    (0.28688038411245254, 2.1368351726329258),
+    (-0.0732956625033106, 0.00010838724623141172),
+    [[0.1058580432562973, -0.08187037183784915], [0.10866496868247727, -0.04281745159675533],
+     [0.10539716440973787, 0.05806141139813378]],
+)  # fmt: skip
+
+
+@pytest.mark.parametrize("method", ["toppra", "socp"])
+def test_a_start_above_the_velocity_limit_is_refused_naming_start_velocity(method: str) -> None:
+    position, velocity, acceleration, waypoints = OVER_THE_LIMIT
+    request = PlanInput(
+        np.array(waypoints),
+        REPLAN_LIMITS,
+        method=method,
+        start=StartState(position, velocity, acceleration),
+        tolerance=0.01,
+        time_limit=REPLAN_TIME_LIMIT,
+    )
+    with pytest.raises(StartTooFast) as info:
+        plan(request)
+    error = info.value
+    assert (error.field, error.index) == ("start.velocity", 1)
+    assert "start.velocity[1] (actuator 2) = 2.13684 rad/s is above its limit of 2 rad/s" in (
+        error.message
+    )
+    speed = PlanProblem.of(request).initial_speed
+    # the velocity limit alone allows speed / 1.0684; the path of a start slowed to it bends
+    # too hard for that speed, and what it can take is named
+    assert 0.0 < error.fastest < speed / (2.1368351726329258 / 2.0)
+    assert f"the path can take at most {error.fastest:.6g} rad/s" in error.message
+
+
+@pytest.mark.parametrize(("over", "refused"), [(0.5e-6, False), (2e-6, True), (0.25, True)])
+def test_the_velocity_limit_check_slows_the_start_to_just_below_it(
+    over: float, refused: bool
+) -> None:
+    """Within LIMIT_TOLERANCE the start goes on to the path method; above it, the start slowed
+    to SLOWED_MARGIN below the limit is tried, and where it plans, the speed named is the one
+    at which the worst rate meets its limit."""
+    position, velocity, _, waypoints = REPLANS["hairpin"]
+    worst = np.abs(velocity).max()
+    start = StartState(position, tuple(np.asarray(velocity) * 2.0 * (1 + over) / worst))
+    problem = PlanProblem.of(PlanInput(np.array(waypoints), REPLAN_LIMITS, start=start))
+    tried: list[PlanProblem] = []
+
+    def solve(slowed: PlanProblem) -> Trajectory:
+        tried.append(slowed)
+        return None  # type: ignore[return-value]  # planned: nothing is read of it
+
+    error = path_method_starts._over_the_velocity_limit(problem, solve)
+    if not refused:
+        assert error is None and not tried
+        return
+    assert isinstance(error, StartTooFast) and error.index == int(np.argmax(np.abs(velocity)))
+    (slowed,) = tried
+    assert slowed.deadline is problem.deadline
+    assert slowed.start is not None
+    rate = np.abs(slowed.start.velocity).max()
+    assert rate == pytest.approx(2.0 * (1 - path_method_starts.SLOWED_MARGIN), rel=1e-12)
+    ratio = (1 + over) / (1 - path_method_starts.SLOWED_MARGIN)
+    assert error.fastest == pytest.approx(problem.initial_speed / ratio, rel=1e-12)
