@@ -7,7 +7,8 @@ FROM python:3.11.11-slim-bookworm
 ENV PYTHONDONTWRITEBYTECODE=1 \
     PYTHONUNBUFFERED=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1 \
-    SPM_CACHE_DIR=/opt/spm-planner/cache
+    SPM_CACHE_DIR=/opt/spm-planner/cache \
+    NUMBA_CACHE_DIR=/opt/spm-planner/numba
 
 # A C compiler for the collocation's point functions (planner/planners/collocation/native.py):
 # the default model's are compiled below, at the build, into SPM_CACHE_DIR, which the service's
@@ -21,9 +22,12 @@ COPY pyproject.toml README.md requirements.lock /src/
 COPY planner /src/planner
 COPY api /src/api
 RUN python -m pip install --no-cache-dir --require-hashes -r /src/requirements.lock && python -m pip install --no-cache-dir --no-deps /src && rm -rf /src
-RUN python -m planner.planners.collocation
+RUN python -m planner.planners.collocation && python -m api.plan
 
+# The numba loops (planner/jit.py), compiled by the warm-up above into NUMBA_CACHE_DIR: numba
+# reads a cache only from a directory it may write, so the service's user owns it.
 RUN useradd --create-home --uid 10001 --shell /usr/sbin/nologin spm
+RUN chown -R 10001 /opt/spm-planner/numba
 USER spm
 WORKDIR /home/spm
 

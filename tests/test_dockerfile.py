@@ -9,9 +9,10 @@ and rm, and the point functions' compile; ``useradd`` and ``apt-get`` are skippe
 as the current user with the machine's packages), and starts the server with
 the Dockerfile's own CMD, parsed from the file, from its WORKDIR and with its ENV.
 
-Two substitutions, both needed to run on a shared machine: ``--host 0.0.0.0`` becomes
-``127.0.0.1`` and ``--port 8000`` a free port (the HEALTHCHECK's URL gets the same port); and
-pip's ``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast. The install
+Three substitutions, all needed to run on a shared machine: ``--host 0.0.0.0`` becomes
+``127.0.0.1`` and ``--port 8000`` a free port (the HEALTHCHECK's URL gets the same port); pip's
+``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast; and numba's cache
+directory (``NUMBA_CACHE_DIR``) lies in the replay's image root, not the machine's. The install
 itself is real: every dependency goes into the new environment, none comes from the test's own.
 """
 
@@ -40,6 +41,11 @@ INSTALL_TIMEOUT = 1200.0  # [s] for pip to install the project and its dependenc
 PROBE_TIMEOUT = 60.0  # [s] for one run of the HEALTHCHECK command
 IMAGE_PORT = "8000"  # the port the Dockerfile's CMD and HEALTHCHECK use
 APT_LISTS = "/var/lib/apt/lists/*"  # what the compiler's install removes after it
+# ENV paths the replay writes to, placed in its image root (the suite's SPM_NATIVE=0 writes
+# nothing to SPM_CACHE_DIR)
+IMAGE_PATH_VARIABLES = ("NUMBA_CACHE_DIR",)
+# the modules the build runs: the point functions' compile, a solver process's warm-up
+BUILD_STEPS = (["planner.planners.collocation"], ["api.plan"])
 
 
 @dataclass(frozen=True)
@@ -148,6 +154,26 @@ def test_compiles_the_point_functions_after_the_install(dockerfile: list[Instruc
     assert compiler < install < compile_
 
 
+def test_compiles_the_numba_loops_into_a_cache_its_user_owns(
+    dockerfile: list[Instruction],
+) -> None:
+    """The warm-up run at the build (``python -m api.plan``) compiles the numba loops into
+    NUMBA_CACHE_DIR, which the service's user then owns: numba reads only a cache it may write."""
+    env = dict(
+        item.partition("=")[::2] for e in the("ENV", dockerfile) for item in shlex.split(e.args)
+    )
+    cache = env["NUMBA_CACHE_DIR"]
+    assert Path(cache).is_absolute()
+    runs = [r.args for r in the("RUN", dockerfile)]
+    (install,) = [i for i, r in enumerate(runs) if "pip install" in r]
+    (warm,) = [i for i, r in enumerate(runs) if "python -m api.plan" in r]
+    (user,) = [i for i, r in enumerate(runs) if r.startswith("useradd")]
+    uid = shlex.split(runs[user])[shlex.split(runs[user]).index("--uid") + 1]
+    (owned,) = [i for i, r in enumerate(runs) if r.startswith("chown")]
+    assert shlex.split(runs[owned]) == ["chown", "-R", uid, cache]
+    assert install < warm < owned and user < owned
+
+
 def test_healthcheck_probes_readyz_with_python(dockerfile: list[Instruction]) -> None:
     (check,) = the("HEALTHCHECK", dockerfile)
     command = healthcheck_command(check)
@@ -232,7 +258,10 @@ class ImageReplay:
                     cwd=self.workdir,
                     timeout=INSTALL_TIMEOUT,
                 )
-            elif words[:3] == ["python", "-m", "planner.planners.collocation"]:
+            elif words[:3] in (
+                ["python", "-m", "planner.planners.collocation"],
+                ["python", "-m", "api.plan"],
+            ):
                 subprocess.run(  # SPM_NATIVE=0 under the suite: nothing compiled
                     [str(self.venv / "bin" / "python"), *words[1:]],
                     check=True,
@@ -245,7 +274,7 @@ class ImageReplay:
             elif words[:2] == ["rm", "-rf"]:
                 for w in words[2:]:
                     shutil.rmtree(self.path(w))
-            elif words[:1] in (["useradd"], ["apt-get"]):
+            elif words[:1] in (["useradd"], ["apt-get"], ["chown"]):
                 continue  # the test runs as the current user, with the machine's packages
             else:
                 pytest.fail(f"RUN {part.strip()!r}: this test does not know how to replay it")
@@ -264,9 +293,13 @@ class ImageReplay:
             self.workdir.mkdir(parents=True, exist_ok=True)
 
     def runtime_env(self) -> dict[str, str]:
-        """The image's environment: its ENV, and ``python`` resolving to the new venv."""
+        """The image's environment: its ENV (numba's cache directory in the image's root:
+        IMAGE_PATH_VARIABLES), and ``python`` resolving to the new venv."""
         env = {k: v for k, v in clean_env().items() if k not in {"PYTHONPATH", "PYTHONHOME"}}
         env.update(self.env)
+        for name in IMAGE_PATH_VARIABLES:
+            if name in env:
+                env[name] = str(self.path(env[name]))
         env["PATH"] = f"{self.venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
         env["VIRTUAL_ENV"] = str(self.venv)
         return env
@@ -313,6 +346,10 @@ def test_the_image_recipe_serves_healthz(
         check=True,
     ).stdout.split()
     assert all(Path(p).is_relative_to(replay.venv) for p in where), where
+    # the build's warm-up compiled every numba loop of the planner into the image's cache
+    loops = sum(f.read_text().count("\n@compiled\n") for f in (REPO_ROOT / "planner").rglob("*.py"))
+    indexes = {p.name for p in Path(env["NUMBA_CACHE_DIR"]).rglob("*.nbi")}
+    assert loops >= 10 and len(indexes) >= loops, (loops, sorted(indexes))
     port = free_port()
     command = with_port(exec_form(the("CMD", dockerfile)[0].args), port)
     check = healthcheck_command(the("HEALTHCHECK", dockerfile)[0])

@@ -1,0 +1,10 @@
+"""``python -m api.plan``: one solver process's warm-up (``api.plan.worker.warm_up``), as the
+Docker image's build runs it: the numba loops (``planner.jit``) are compiled into the image's
+cache (``NUMBA_CACHE_DIR``) once there, and every container's solver processes load them at
+their start instead of compiling them (some 20 s of both cores at a container's first start)."""
+
+from api.plan.worker import warm_up
+
+__all__: list[str] = []
+
+warm_up()
