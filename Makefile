@@ -52,10 +52,11 @@ lint: $(VENV)/.installed-dev
 	$(BIN)/mypy planner api
 
 # The suite in TEST_WORKERS processes (pytest-xdist), each file in one of them, so that a file's
-# fixtures (a benchmark's run, a server) are built once; sized for the 2 cores of CI.
+# fixtures (a benchmark's run, a server) are built once; sized for the 2 cores of CI. The 15
+# slowest tests are listed at the end: the suite's budget is 6 minutes on those 2 cores.
 TEST_WORKERS ?= 2
 test: lint
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.
 BENCH_OUT ?= out/bench
