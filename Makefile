@@ -53,9 +53,13 @@ lint: $(VENV)/.installed-dev
 
 # The suite in TEST_WORKERS processes (pytest-xdist), each file in one of them, so that a file's
 # fixtures (a benchmark's run, a server) are built once; sized for the 2 cores of CI. The 15
-# slowest tests are listed at the end: the suite's budget is 6 minutes on those 2 cores.
+# slowest tests are listed at the end: the suite's budget is 6 minutes on those 2 cores. First
+# the numba loops are compiled once, by a solver process's warm-up (python -m api.plan, as the
+# Docker image's build does; the suite's SPM_NATIVE=0): in a fresh checkout every test process
+# and every server the tests start compiled the same loops side by side before they were cached.
 TEST_WORKERS ?= 2
 test: lint
+	SPM_NATIVE=0 $(BIN)/python -m api.plan
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.
