@@ -55,11 +55,12 @@ lint: $(VENV)/.installed-dev
 # fixtures (a benchmark's run, a server) are built once; sized for the 2 cores of CI. The 15
 # slowest tests are listed at the end: the suite's budget is 6 minutes on those 2 cores. First
 # the numba loops are compiled once, by a solver process's warm-up (python -m api.plan, as the
-# Docker image's build does; the suite's SPM_NATIVE=0): in a fresh checkout every test process
-# and every server the tests start compiled the same loops side by side before they were cached.
+# Docker image's build does, with the suite's SPM_NATIVE=0 and SPM_WARM_UP_COLLOCATION=0): in
+# a fresh checkout every test process and every server the tests start compiled the same loops
+# side by side before they were cached.
 TEST_WORKERS ?= 2
 test: lint
-	SPM_NATIVE=0 $(BIN)/python -m api.plan
+	SPM_NATIVE=0 SPM_WARM_UP_COLLOCATION=0 $(BIN)/python -m api.plan
 	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=15
 
 # The three benchmarks, then the README's Benchmarks section and docs/benchmarks/ from them.

@@ -21,6 +21,7 @@ import asyncio
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
+from functools import partial
 from typing import Any
 
 from fastapi import FastAPI
@@ -71,7 +72,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         pool = SolverPool(
             settings.workers,
             settings.queue_timeout,
-            warm_up=start_process if settings.warm_up else None,
+            warm_up=(
+                partial(start_process, collocation=settings.warm_up_collocation)
+                if settings.warm_up
+                else None
+            ),
             on_restart=lambda cause: WORKER_RESTARTS.labels(cause).inc(),
             on_queue=PLAN_QUEUE.observe,
             reserved=settings.reserved_workers,

@@ -17,6 +17,8 @@ variable                     default                 meaning
 ``SPM_LOG_FORMAT``           text                    ``json``: one JSON object per log line
 ``SPM_WARM_UP``              1                       0: start the solver processes on the first
                                                      plan, unwarmed, and be ready at once (tests)
+``SPM_WARM_UP_COLLOCATION``  1                       0: the warm-up builds no collocation NLP;
+                                                     each is built at its first plan (tests)
 ``SPM_CHEAP_WORKERS``        1 (0 with one worker)   [-] solver processes kept for cheap plans
                                                      (api.plan.cost), fewer than SPM_WORKERS
 ``SPM_WORKER_MAX_RSS_MB``    2048                    [MB] a solver process resident past this
@@ -104,6 +106,7 @@ class Settings:
     warm_up: bool = (
         True  # start and warm the solver processes at start-up (api.plan.worker.start_process)
     )
+    warm_up_collocation: bool = True  # ... the warm-up building the common collocation NLPs
     cheap_workers: int | None = None  # [-] kept for cheap plans; None: see reserved_workers
     worker_max_rss_mb: int = DEFAULT_WORKER_MAX_RSS_MB  # [MB] replace a worker past it; 0: never
     # -- who may ask (api.access, api.rate_limit) and what browsers may do (api.browser)

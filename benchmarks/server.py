@@ -69,16 +69,16 @@ def free_port() -> int:
 # the planner's own variables (planner.planners.collocation.native), not the service's settings:
 # kept, so that a server compiles (or not) as its caller does
 PLANNER_VARIABLES = ("SPM_NATIVE", "SPM_CACHE_DIR")
+# ... and one setting of the service kept too: whether a server's start builds the collocation
+# NLPs, as its caller chose (the test suite: not, tests/conftest.py)
+KEPT_SETTINGS = ("SPM_WARM_UP_COLLOCATION",)
 
 
 def clean_env() -> dict[str, str]:
     """The environment without ``SPM_*`` settings, so that servers run with the defaults (but
-    for PLANNER_VARIABLES)."""
-    return {
-        k: v
-        for k, v in os.environ.items()
-        if not k.startswith(ENV_PREFIX) or k in PLANNER_VARIABLES
-    }
+    for PLANNER_VARIABLES and KEPT_SETTINGS)."""
+    kept = (*PLANNER_VARIABLES, *KEPT_SETTINGS)
+    return {k: v for k, v in os.environ.items() if not k.startswith(ENV_PREFIX) or k in kept}
 
 
 def uvicorn_command(port: int, log_level: str | None = None) -> list[str]:

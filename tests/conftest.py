@@ -38,6 +38,10 @@ from benchmarks.server import (  # the one server harness, shared with the bench
 # machine, the same numbers bit for bit (tests/planner/planners/collocation/test_native.py
 # compiles, with a cache of its own). Servers started by the tests inherit it (clean_env).
 os.environ.setdefault("SPM_NATIVE", "0")
+# Nor does a server the tests start build the common collocation NLPs at its start (7.5 s of a
+# core in the virtual machine, at each of the suite's dozens of server starts): each is built at
+# its first plan. tests/api/test_worker.py checks the warm-up both ways.
+os.environ.setdefault("SPM_WARM_UP_COLLOCATION", "0")
 # What the project keeps per machine (planner.cache_dir: the command line's dataclass code, the
 # compiled functions) goes to a folder of this run's own, not the user's.
 os.environ["SPM_CACHE_DIR"] = tempfile.mkdtemp(prefix="spm-planner-tests-")

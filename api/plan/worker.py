@@ -132,23 +132,25 @@ def render_solved(solved: tuple[PlanResult, PlanJob]) -> Rendered:
     return render_result(result, job)
 
 
-def warm_up(lane: str = GENERAL) -> None:
-    """Plan and render WARM_UP_REQUEST once, and in the GENERAL lane build the common
-    collocation NLPs (see the module's docstring)."""
+def warm_up(lane: str = GENERAL, collocation: bool = True) -> None:
+    """Plan and render WARM_UP_REQUEST once, and in the GENERAL lane, with ``collocation``
+    (``Settings.warm_up_collocation``), build the common collocation NLPs (see the module's
+    docstring)."""
     job = plan_job(PlanRequest.model_validate(WARM_UP_REQUEST), Settings(), "json")
     result, _ = solve_and_render(job)
     render_result(result, dataclasses.replace(job, output="png"))
     for request in REPLAN_WARM_UPS:
         solve_and_render(plan_job(PlanRequest.model_validate(request), Settings(), "json"))
-    if lane == CHEAP:
+    if lane == CHEAP or not collocation:
         return  # collocation is never cheap (api.plan.cost): its NLPs would go unused here
     from planner.planners.collocation import warm_up as warm_collocation  # casadi: here only
 
     warm_collocation()  # the common collocation NLPs (planner.planners.collocation.warmup)
 
 
-def start_process(lane: str = GENERAL) -> None:
-    """``warm_up(lane)``, then the process's heap frozen (see the module's docstring)."""
-    warm_up(lane)
+def start_process(lane: str = GENERAL, collocation: bool = True) -> None:
+    """``warm_up(lane, collocation)``, then the process's heap frozen (see the module's
+    docstring)."""
+    warm_up(lane, collocation)
     gc.collect()  # what the warm-up left as garbage is not kept for good
     gc.freeze()

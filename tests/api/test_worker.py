@@ -6,6 +6,7 @@ is that module's own test)."""
 from __future__ import annotations
 
 import json
+import pickle
 import subprocess
 import sys
 from pathlib import Path
@@ -13,20 +14,39 @@ from pathlib import Path
 import pytest
 
 import planner.planners.collocation as collocation
+from api.main import create_app
 from api.plan.lanes import CHEAP, GENERAL
-from api.plan.worker import warm_up
+from api.plan.worker import start_process, warm_up
+from api.settings import Settings
+from tests.conftest import TestClient
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.mark.parametrize(("lane", "builds"), [(CHEAP, 0), (GENERAL, 1)])
-def test_only_the_general_lane_builds_the_collocation_nlps(
-    lane: str, builds: int, monkeypatch: pytest.MonkeyPatch
+@pytest.mark.parametrize(
+    ("lane", "nlps", "builds"),
+    [(CHEAP, True, 0), (GENERAL, True, 1), (GENERAL, False, 0), (CHEAP, False, 0)],
+)
+def test_only_the_general_lane_builds_the_collocation_nlps_where_asked(
+    lane: str, nlps: bool, builds: int, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     calls: list[tuple[object, ...]] = []
     monkeypatch.setattr(collocation, "warm_up", lambda *args: calls.append(args))
-    warm_up(lane)
+    warm_up(lane, collocation=nlps)
     assert len(calls) == builds
+
+
+@pytest.mark.parametrize("nlps", [True, False])
+def test_the_service_warms_its_solver_processes_as_its_settings_say(nlps: bool) -> None:
+    """``SPM_WARM_UP_COLLOCATION`` reaches every solver process's warm-up (the pool's
+    picklable call)."""
+    settings = Settings.from_env({"SPM_WARM_UP_COLLOCATION": "1" if nlps else "0"})
+    assert settings.warm_up_collocation is nlps
+    app = create_app(settings)
+    with TestClient(app):
+        call = app.state.plans.pool.warm_up
+        assert (call.func, call.keywords) == (start_process, {"collocation": nlps})
+        assert pickle.loads(pickle.dumps(call)).keywords == {"collocation": nlps}
 
 
 def in_own_process(script: str) -> str:
