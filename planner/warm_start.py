@@ -4,8 +4,9 @@ A controller re-plans, every tick, a problem close to its last one: the same num
 targets, the start a tick further along, the targets moved a little. ``PlanInput.warm_start``
 carries the previous plan's ``Trajectory.warm_start``; a method that can use it starts its
 solver there instead of from its own initial guess, and says which it did in
-``stats["initial_point"]`` (``INITIAL_POINTS``). Only ``collocation`` makes and takes one
-(``planner.planners.collocation.warm``): toppra, socp and ruckig solve from no iterate.
+``stats["initial_point"]`` (``"warm_start"``, or collocation's own ``"guide"``). Only
+``collocation`` makes and takes one (``planner.planners.collocation.warm``): toppra, socp and
+ruckig solve from no iterate.
 
 It is the solution vector of the method's own discretisation, opaque to a caller: a method
 takes it only where its shape (the NLP's structure) is the problem's, and the poses it was
@@ -23,12 +24,9 @@ from numpy.typing import NDArray
 
 from planner.errors import InvalidInput
 
-__all__ = ["INITIAL_POINTS", "WarmStart"]
+__all__ = ["WarmStart"]
 
 FloatArray = NDArray[np.float64]
-
-# stats["initial_point"] of a method that can start from a warm start: where its solver began
-INITIAL_POINTS = ("warm_start", "guide")
 
 
 @dataclass(frozen=True, eq=False)

@@ -9,9 +9,11 @@ since the active set moves with the target.
 
 Measured on 77 collocation re-plans of benchmarks.replan's loop (minimum time under the jerk
 limit, one target moving by up to 0.11 rad between them, replayed in order in one process,
-2026-12-21): from the guide mean 224 ms, p99 571 ms; from the previous optimum mean 182 ms,
-p99 367 ms, 13% fewer iterations; the durations within 6e-6 relative. From the previous
-primal-dual point (Ipopt's warm start, mu 1e-6): mean 433 ms, p99 1,556 ms.
+2026-12-21): 3,906 Ipopt iterations from the guide; 3,535 from the previous optimum alone;
+2,954 from it and its limit factors (``warm_start_of``: most plans then need no tightened
+re-solve), the durations within -1.4e-5 and +3.7e-5 of the cold plans'. From the previous
+primal-dual point (Ipopt's warm start, mu 1e-6): mean 433 ms, p99 1,556 ms, against 224 ms
+and 571 ms from the guide. docs/planners.md, "Re-planning from the last optimum".
 """
 
 from __future__ import annotations
