@@ -8,14 +8,16 @@ benchmarks. The result (squared path speeds on the grid) is evaluated exactly by
 
 Grid: every waypoint is a gridpoint. Two coarse solves show how the duration converges with the
 grid interval; the grid predicted to meet the requested ``tolerance`` is then solved once, with
-the limits tightened by the predicted rise between its gridpoints (``plan_toppra``).
+the limits tightened by the predicted rise between its gridpoints (``toppra_on_path``). The
+tolerance is judged by ``duration_model``, on each grid's duration under the problem's own
+limits.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -51,7 +53,12 @@ MAX_REFINEMENTS = 3  # predicted grids solved at the most (the first nearly alwa
 MIN_STEP = 1e-5  # [rad] the finest grid step
 MAX_GROWTH = 8.0  # a predicted grid has at most this many times the intervals of the last one
 GRID_SEARCH_ROUNDS = 6  # rescalings of the nominal step towards a mean interval
-ORDER_MIN, ORDER_MAX = 0.5, 3.0  # range of the observed convergence order
+# [-] the convergence order fitted to three grids' durations: below ORDER_MIN they are not
+# converging yet (the model is not trusted); TOPP-RA's is first order as the grid is refined
+# (measured on 268 re-plans of benchmarks.replan, 2026-12-21: the local order between grids of
+# 3e-4 to 4e-5 rad, p50 1.0, p10 0.8-1.0), and a faster one seen on coarser grids is taken as
+# ORDER_MAX, for with it the error left was understated (152 of 268 estimates against 42)
+ORDER_MIN, ORDER_MAX = 0.5, 1.0
 SLACK = 1e-5  # [rad^2/s^2] tolerance of toppra's controllable sets on a boundary speed
 # [-] how far (relative) a start speed^2 may lie above the controllable set of limits tightened
 # for their rise between gridpoints (1e-5 to 1e-4 of a limit): a moving robot's start at its
@@ -328,48 +335,84 @@ def _split_may_help(problem: PlanProblem, error: Infeasible | SolverFailed) -> b
     )
 
 
-def duration_model(levels: list[tuple[float, float]]) -> tuple[float, float]:
-    """The grid limit T* [s] and the convergence order p of durations T(h) = T* + c h^p.
+@dataclass(frozen=True)
+class DurationModel:
+    """The grid limit of the duration, T(h) = T* + c h^p, fitted to the last three grids.
 
-    ``levels``: (mean interval [rad], duration [s]) of the last three solves, coarsest first.
-    The order is solved for from the three (steps need not halve), clipped to
-    [ORDER_MIN, ORDER_MAX]; with fewer levels, or durations that do not decrease
-    monotonically, the order is taken as 1 (TOPP-RA's interpolation discretisation converges
-    at first order) and T* as the finest.
+    ``limit`` T* [s] and ``order`` p; ``trusted``: the three durations fall as the interval
+    does, at an order of at least ORDER_MIN (taken as at most ORDER_MAX), so the fit describes
+    how they converge. Otherwise (fewer than three, durations that rise or stall, an order
+    below ORDER_MIN: grids still too coarse for their convergence to show) T* is the
+    extrapolation of the last two at TOPP-RA's first order, on the size of their difference:
+    an estimate, never a claim that the tolerance is met.
     """
+
+    limit: float
+    order: float
+    trusted: bool
+
+
+def duration_model(levels: list[tuple[float, float]]) -> DurationModel:
+    """The ``DurationModel`` of ``levels``: (mean interval [rad], duration [s]) of the grids
+    solved with the problem's own limits, coarsest first (the order solved for from the last
+    three; steps need not halve)."""
+    (h1, t1), (h2, t2) = levels[-2:] if len(levels) > 1 else (levels[-1], levels[-1])
+    first_order = t2 - abs(t1 - t2) * h2 / (h1 - h2) if h1 > h2 else t2
+    fallback = DurationModel(first_order, 1.0, False)
     if len(levels) < 3:
-        return levels[-1][1], 1.0
+        return fallback
     (h0, t0), (h1, t1), (h2, t2) = levels[-3:]
     d01, d12 = t0 - t1, t1 - t2
     if not (d01 > 0 and d12 > 0 and h0 > h1 > h2):
-        return t2, 1.0
+        return fallback
 
     def mismatch(p: float) -> float:
         return d01 / d12 - (h0**p - h1**p) / (h1**p - h2**p)
 
     lo, hi = ORDER_MIN, ORDER_MAX
-    if mismatch(lo) * mismatch(hi) > 0:
-        order = lo if abs(mismatch(lo)) < abs(mismatch(hi)) else hi
-    else:
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if mismatch(lo) * mismatch(mid) > 0 else (lo, mid)
-        order = 0.5 * (lo + hi)
+    if mismatch(lo) < 0:  # slower than ORDER_MIN: not converging yet
+        return fallback
+    if mismatch(hi) >= 0:  # as fast as ORDER_MAX or faster
+        lo = hi
+    for _ in range(60 if lo < hi else 0):  # mismatch falls as the order rises
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if mismatch(mid) > 0 else (lo, mid)
+    order = 0.5 * (lo + hi)
     c = d12 / (h1**order - h2**order)
-    return t2 - c * h2**order, order
+    return DurationModel(t2 - c * h2**order, order, True)
 
 
 def next_step(levels: list[tuple[float, float]], tolerance: float) -> float:
     """The largest step [rad] whose duration is predicted within TOLERANCE_SHARE * tolerance of
     the grid limit, from the convergence seen in ``levels`` (step, duration), coarsest first."""
-    (h1, t1), (h2, t2) = levels[-2:]
+    h1, (h2, t2) = levels[-2][0], levels[-1]
     if not h2 < h1:
         return 0.5 * h2  # no convergence seen between two equal grids: halve
-    limit, order = duration_model(levels)
-    error = max(t2 - limit, (t1 - t2) * h2**order / (h1**order - h2**order), 0.0)
-    if error <= TOLERANCE_SHARE * tolerance * limit:
+    model = duration_model(levels)
+    error = max(t2 - model.limit, 0.0)
+    if error <= TOLERANCE_SHARE * tolerance * model.limit:
         return h2
-    return h2 * (TOLERANCE_SHARE * tolerance * limit / error) ** (1.0 / order)
+    return h2 * (TOLERANCE_SHARE * tolerance * model.limit / error) ** (1.0 / model.order)
+
+
+def _nominal_duration(problem: PlanProblem, grids: list[FloatArray], chosen: Trajectory) -> float:
+    """The duration [s] on ``grids`` under the problem's own limits: ``chosen``'s where it was
+    solved under them, else solved again (the grids' data is already computed: one pass
+    each). A tightened solve is slower by its margin, which shrinks with the grid on its own;
+    the convergence model takes the grid's own durations (``duration_model``)."""
+    own = np.all(np.asarray(chosen.stats.get("limit_scale", 1.0)) == 1.0)
+    if own and chosen.stats.get("fallback") is None:
+        return chosen.duration
+    try:
+        return sum(t.duration for t in solve_on_grids(problem, grids, problem.limits))
+    except (Infeasible, SolverFailed):  # not seen: the problem's own limits are the looser
+        return chosen.duration
+
+
+def _converged(model: DurationModel, chosen: Trajectory, tolerance: float) -> bool:
+    """Whether ``chosen``'s duration, its margins included, is within ``tolerance`` (relative)
+    of the grid limit, by a model that describes the convergence (``DurationModel.trusted``)."""
+    return model.trusted and chosen.duration - model.limit <= tolerance * model.limit
 
 
 def plan_toppra(problem: PlanProblem) -> Trajectory:
@@ -387,8 +430,10 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
     tightened by the predicted rise between its gridpoints (``between_gridpoint_excess`` on the
     finer coarse grid, scaled by the square of the step); that solution is verified once, densely.
     Only if it still exceeds a limit is it tightened and solved again (``solve_verified``), and
-    only if the three durations then say the tolerance is missed is a finer grid solved. The
-    finest verified solution is the one returned. ``stats`` report the estimate. From a moving
+    only if the durations then say the tolerance is missed, or do not yet show how they
+    converge (``DurationModel.trusted``; each grid's under the problem's own limits,
+    ``_nominal_duration``), is a finer grid solved. The finest verified solution is the one
+    returned. ``stats`` report the estimate. From a moving
     start a grid is split where the rise is instead (``split_where_exceeded``), without the
     tightening, where the predicted rise exceeds SPLIT_PREDICTED, where the tightened solve
     cuts the start off, or where its tightenings do not converge (``_split_may_help``).
@@ -411,6 +456,8 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
     chosen: Trajectory | None = None
     for _ in range(MAX_REFINEMENTS):
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
+        if not duration_model(levels).trusted:  # a finer grid, until the convergence shows
+            target = min(target, 0.5 * levels[-1][0])
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
         step, interval, grids, start = grids_for_interval(problem, target, start)
@@ -430,23 +477,22 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
             chosen = solve_verified(
                 problem, _on(problem, grids), "toppra", None, slowed_uniformly(problem)
             )
-        levels.append((interval, chosen.duration))
+        levels.append((interval, _nominal_duration(problem, grids, chosen)))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
-        limit, order = duration_model(levels)
-        if (chosen.duration - limit) <= problem.tolerance * limit:
+        if _converged(duration_model(levels), chosen, problem.tolerance):
             break
     assert chosen is not None
-    limit, order = duration_model(levels)
+    model = duration_model(levels)
     chosen.stats.update(
         solve_time=time.perf_counter() - started,
         iterations=len(levels),
         objective_value=chosen.duration,
         solver_status="optimal",
         tolerance=problem.tolerance,
-        converged_duration=limit,
-        duration_error_estimate=max(chosen.duration - limit, 0.0) / limit,
-        convergence_order=order,
-        grid_converged=chosen.duration - limit <= problem.tolerance * limit,
+        converged_duration=model.limit,
+        duration_error_estimate=max(chosen.duration - model.limit, 0.0) / model.limit,
+        convergence_order=model.order,
+        grid_converged=_converged(model, chosen, problem.tolerance),
         refinement=[{"mean_interval": h, "duration": t} for h, t in levels],
     )
     return chosen

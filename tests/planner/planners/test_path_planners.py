@@ -350,6 +350,118 @@ def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
     assert max(*ratios, *(check.max_acceleration_ratio or ())) > 0.99
 
 
+# Re-plans recorded in benchmarks.replan's loop (2026-12-21) whose toppra plan claimed to be
+# within its 1% tolerance of the path's grid limit and was 16.9%, 11.7%, 3.55% and 1.75% above
+# it: durations on the first grids that rose or stalled as the grid was refined, read as
+# converged, and a tightened solve's margin counted as the grid's own convergence.
+UNCONVERGED_REPLANS = {
+    "16.9% over": (
+        (0.8175304766242961, 0.9452106883879485),
+        (0.14389201677014007, 0.09945364792467536),
+        (19.86680385599755, -7.036695398815409),
+        [[-0.08420270815061157, 0.02200295535732804], [-0.07121148653712839, 0.02699254273105753],
+         [-0.05291942730441967, 0.03819972115323776]],
+    ),
+    "11.7% over": (
+        (1.1379442488882447, 0.8770401125961048),
+        (0.040269601424532536, 0.0025031635796920106),
+        (0.0, 0.0),
+        [[0.09404071588273906, 0.054353249874580234], [0.0856120588561716, 0.05134599295472626],
+         [0.07044912992842975, 0.046436090858231846]],
+    ),
+    "3.55% over": (
+        (1.1956482296003739, 1.1886035123441063),
+        (0.009608075565509806, 0.18645755597695252),
+        (-0.5264335456281706, -19.964939189459372),
+        [[0.13248065236976297, -0.11046946596671203], [0.13392071613639492, -0.09675367412676017],
+         [0.1360545463140892, -0.06952976957936008]],
+    ),
+    "1.75% over": (
+        (0.9456805266971743, 0.9636038216452805),
+        (-1.118075943127175, -0.7017500505822797),
+        (9.076170726455205, -1.412140543809388),
+        [[-0.05136349653599422, 0.03102285487986039], [-0.05634149721467847, 0.03530266085939471],
+         [-0.03579939222853946, 0.0234623827418329]],
+    ),
+}  # fmt: skip
+REFERENCE_INTERVALS = (8e-5, 4e-5)  # [rad] the fine grids of a path's grid limit, first order
+
+
+def grid_limit(problem: PlanProblem) -> float:
+    """The duration [s] of ``problem``'s path as its grid is refined: TOPP-RA on grids of
+    REFERENCE_INTERVALS (25-60 times finer than the plans'), extrapolated at first order."""
+    grids_of = (toppra.grids_for_interval(problem, h) for h in REFERENCE_INTERVALS)
+    (h1, t1), (h2, t2) = (
+        (mean, sum(t.duration for t in solve_on_grids(problem, grids, problem.limits)))
+        for _, mean, grids, _ in grids_of
+    )
+    return t2 - (t1 - t2) * h2 / (h1 - h2)
+
+
+@pytest.mark.parametrize("case", sorted(UNCONVERGED_REPLANS))
+def test_a_replan_that_claims_its_tolerance_is_within_it_of_the_grid_limit(case: str) -> None:
+    position, velocity, acceleration, waypoints = UNCONVERGED_REPLANS[case]
+    request = PlanInput(
+        np.array(waypoints),
+        REPLAN_LIMITS,
+        start=StartState(position, velocity, acceleration),
+        tolerance=0.01,
+        sample_period=0.01,
+        time_limit=REPLAN_TIME_LIMIT,
+    )
+    trajectory = plan(request)
+    assert trajectory.stats.get("start_path") is None  # on the problem's own path
+    limit = grid_limit(PlanProblem.of(request))
+    error = trajectory.duration / limit - 1.0
+    assert trajectory.stats["grid_converged"]
+    assert 0.0 <= error <= 0.01
+    # the estimate the plan gives is what it is, to a quarter of the tolerance (measured: 0.1%)
+    assert trajectory.stats["duration_error_estimate"] == pytest.approx(error, abs=2.5e-3)
+
+
+@pytest.mark.parametrize(
+    "order, limit, constant",
+    [(1.0, 0.5, 3.0), (0.7, 1.2, 0.8), (0.5, 0.1, 0.05), (1.0, 2.0, -4.0)],
+)
+def test_the_duration_model_finds_the_limit_of_a_convergence_it_describes(
+    order: float, limit: float, constant: float
+) -> None:
+    steps = (4e-3, 1.7e-3, 6e-4)
+    model = toppra.duration_model([(h, limit + abs(constant) * h**order) for h in steps])
+    assert model.trusted
+    assert model.order == pytest.approx(order, abs=1e-9)
+    assert model.limit == pytest.approx(limit, rel=1e-9)
+
+
+def test_the_duration_model_takes_a_faster_convergence_as_first_order() -> None:
+    """Durations converging at second order on coarse grids: the limit is extrapolated at
+    ORDER_MAX (first), below the true one, so the error left is overstated, not understated."""
+    steps = (4e-3, 2e-3, 1e-3)
+    levels = [(h, 1.0 + 5.0 * h**2) for h in steps]
+    model = toppra.duration_model(levels)
+    assert model.trusted and model.order == toppra.ORDER_MAX == 1.0
+    t1, t2 = levels[1][1], levels[2][1]
+    assert model.limit == pytest.approx(t2 - (t1 - t2), rel=1e-12)  # halving: one more step
+    assert model.limit < 1.0
+
+
+@pytest.mark.parametrize(
+    "durations",
+    [(0.172, 0.1726, 0.1712), (0.108, 0.108, 0.1075), (0.1335, 0.1328, 0.1321),
+     (0.2, 0.188, 0.178)],
+    ids=["rises", "stalls", "no faster than order 0", "order below ORDER_MIN"],
+)  # fmt: skip
+def test_the_duration_model_is_not_trusted_where_the_durations_do_not_converge(
+    durations: tuple[float, float, float],
+) -> None:
+    steps = (4e-3, 2e-3, 1e-3)
+    model = toppra.duration_model(list(zip(steps, durations, strict=True)))
+    assert not model.trusted
+    t1, t2 = durations[1:]
+    assert model.limit == pytest.approx(t2 - abs(t1 - t2), rel=1e-12)  # first order, halving
+    assert model.order == 1.0
+
+
 def test_the_grid_near_a_start_stops_at_its_largest_number_of_intervals(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
