@@ -16,7 +16,7 @@ from typing import Any
 
 import casadi as ca
 
-__all__ = ["IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "DeadlineStop"]
+__all__ = ["IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "WARM_START_LBFGS_MAX_ITER", "DeadlineStop"]
 
 # Ipopt iterations per solve at the most, with the exact Hessian (effort, peak torque): on the
 # 100 seeded problems of benchmarks.perf.collocation a plan takes 7-72 over all its solves
@@ -27,17 +27,30 @@ IPOPT_MAX_ITER = 300
 # jerk-limited problem: 285), where the curvature it learns is poor; past this many the solve
 # goes on from its last iterate with the exact Hessian (``nlp._rescue``): 22 more on that one
 LBFGS_MAX_ITER = 80
+# ... and from a previous plan's optimum (``planner.warm_start``: a re-plan), where L-BFGS
+# converges in 15-35 (measured on 77 re-plans of benchmarks.replan's collocation loop,
+# 2026-12-21: p50 32 over a plan's solves) but now and then runs to the cap, 70-106 in all
+WARM_START_LBFGS_MAX_ITER = 40
 
 
 class DeadlineStop(ca.Callback):
     """Ipopt's iteration callback: stops the solve once ``time.perf_counter()`` passes
-    ``until`` [s] (set per solve: ``_solve``), else lets it run. One per built NLP."""
+    ``until`` [s], or after ``max_iterations`` iterations (both set per solve: ``solve._run``;
+    ``capped`` then says the second stopped it), else lets it run. One per built NLP."""
 
     def __init__(self, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
         self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}
         self.until = math.inf
+        self.max_iterations: float = math.inf
+        self.calls = 0  # this solve's: Ipopt calls it at iteration 0, 1, ...
+        self.capped = False
         self.construct("deadline_stop", {})
+
+    def start(self, until: float, max_iterations: float) -> None:
+        """Arm it for the next solve: stop at ``until`` [s] or after ``max_iterations``."""
+        self.until, self.max_iterations = until, max_iterations
+        self.calls, self.capped = 0, False
 
     def get_n_in(self) -> int:
         return int(ca.nlpsol_n_out())
@@ -55,7 +68,9 @@ class DeadlineStop(ca.Callback):
         return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: Any) -> list[int]:
-        return [int(time.perf_counter() >= self.until)]
+        self.calls += 1
+        self.capped = self.calls > self.max_iterations
+        return [int(self.capped or time.perf_counter() >= self.until)]
 
 
 def _solver_options(

@@ -9,6 +9,7 @@ primal-dual point (``planner.tightening.solve_verified``).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -21,7 +22,7 @@ from planner.errors import Infeasible, PlannerError, SolverFailed, SolverTimeout
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
 from planner.planners.collocation.nlp import _build, _Nlp, _rescue
-from planner.planners.collocation.options import IPOPT_MAX_ITER
+from planner.planners.collocation.options import IPOPT_MAX_ITER, WARM_START_LBFGS_MAX_ITER
 from planner.planners.collocation.structure import (
     _Layout,
     _Structure,
@@ -56,16 +57,18 @@ def _solve(
     x0: FloatArray,
     deadline: Deadline,
     multipliers: tuple[FloatArray, FloatArray] | None = None,
+    max_iterations: float = math.inf,
 ) -> tuple[FloatArray, dict[str, object], tuple[FloatArray, FloatArray]]:
     """One Ipopt solve from ``x0`` (and, warm, the previous solve's ``multipliers`` of the
     bounds and constraints), stopped at ``deadline``: the solution, its statistics and its
-    multipliers."""
+    multipliers. An L-BFGS solve that has not converged after ``max_iterations`` (and in any
+    case LBFGS_MAX_ITER) goes on with the exact Hessian from its last iterate (``_rescue``)."""
     deadline.check("collocation planner")
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     bounds = {"p": params, "lbx": lbx, "ubx": ubx}
     started = time.perf_counter()
     nlp = _build(structure, warm=multipliers is not None)
-    result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline)
+    result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline, max_iterations)
     rescued = status == "Maximum_Iterations_Exceeded" and structure.objective == "time"
     if rescued:  # L-BFGS learnt a poor curvature: on with the exact Hessian, from its iterate
         last = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
@@ -91,14 +94,19 @@ def _run(
     multipliers: tuple[FloatArray, FloatArray] | None,
     bounds: dict[str, FloatArray],
     deadline: Deadline,
+    max_iterations: float = math.inf,
 ) -> tuple[dict[str, Any], str, int]:
-    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at ``deadline``:
+    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at ``deadline``
+    or after ``max_iterations`` (then reported as Ipopt's own Maximum_Iterations_Exceeded):
     its result, its return status and its iterations."""
     start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
-    nlp.stop.until = deadline.start + deadline.seconds
+    nlp.stop.start(deadline.start + deadline.seconds, max_iterations)
     result = nlp.solver(x0=x0, lbg=nlp.lbg, ubg=nlp.ubg, **bounds, **start)
     stats = nlp.solver.stats()
-    return result, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+    status = str(stats.get("return_status", "unknown"))
+    if status == "User_Requested_Stop" and nlp.stop.capped:
+        status = "Maximum_Iterations_Exceeded"
+    return result, status, int(stats.get("iter_count", 0))
 
 
 def _status_error(status: str, iterations: int, deadline: Deadline) -> PlannerError:
@@ -169,8 +177,11 @@ def _solve_verified(
     last: dict[str, Any] = {"x": x0, "lam": None, "iterations": 0, "ipopt_time": 0.0}
 
     def solve(limits: Limits) -> Trajectory:
+        # the first solve from a previous optimum: L-BFGS either converges soon or not at all
+        first_from_optimum = warm is not None and last["lam"] is None and objective == "time"
+        cap = WARM_START_LBFGS_MAX_ITER if first_from_optimum else math.inf
         x, info, lam = _solve(
-            problem, structure, limits, duration, last["x"], deadline, last["lam"]
+            problem, structure, limits, duration, last["x"], deadline, last["lam"], cap
         )
         last.update(
             x=x,

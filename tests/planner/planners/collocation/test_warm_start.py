@@ -17,6 +17,7 @@ import pytest
 
 from planner import InvalidInput
 from planner.model.kinematics import inverse_kinematics
+from planner.planners.collocation import solve as collocation_solve
 from planner.planners.collocation.structure import _Layout, _structure
 from planner.planners.collocation.warm import WARM_RADIUS, warm_start_of
 from planner.planning import plan
@@ -205,3 +206,31 @@ def test_near_asks_the_method_the_shape_and_the_radius() -> None:
     assert not warm.near("toppra", ("shape",), poses, 1.0)
     assert not warm.near("collocation", ("other",), poses, 1.0)
     assert not warm.near("collocation", ("shape",), np.vstack([poses, poses]), 1.0)
+
+
+@pytest.mark.parametrize("cap", [1, 5])
+def test_a_re_plan_whose_l_bfgs_solve_stalls_goes_on_with_the_exact_hessian(
+    cap: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The first solve from a previous optimum is stopped after WARM_START_LBFGS_MAX_ITER
+    iterations and taken on from its iterate by the exact Hessian (as one past LBFGS_MAX_ITER
+    is): the same optimum, every limit held."""
+    first, again = cold(TARGET), cold(MOVED)
+    assert first.warm_start is not None
+    monkeypatch.setattr(collocation_solve, "WARM_START_LBFGS_MAX_ITER", cap)
+    capped = plan(request(MOVED, first.warm_start))
+    assert capped.stats["initial_point"] == "warm_start"
+    assert capped.verification is not None and capped.verification.ok
+    assert capped.duration == pytest.approx(again.duration, rel=1e-4)
+    # one solve (no tightening), its L-BFGS stopped at the cap: measured 72 and 26 iterations
+    # in all against 24 uncapped
+    assert capped.stats["tightenings"] == 0 and capped.stats["exact_hessian_rescue"] is True
+    assert capped.stats["iterations"] > cap
+
+
+def test_the_cap_does_not_stop_a_solve_that_converges_before_it() -> None:
+    first = cold(TARGET)
+    assert first.warm_start is not None
+    warm = plan(request(MOVED, first.warm_start))
+    assert warm.stats["total_iterations"] < collocation_solve.WARM_START_LBFGS_MAX_ITER
+    assert warm.stats["exact_hessian_rescue"] is False
