@@ -9,9 +9,11 @@ and rm, and the point functions' compile; ``useradd`` and ``apt-get`` are skippe
 as the current user with the machine's packages), and starts the server with
 the Dockerfile's own CMD, parsed from the file, from its WORKDIR and with its ENV.
 
-Three substitutions, all needed to run on a shared machine: ``--host 0.0.0.0`` becomes
+Four substitutions, all needed to run on a shared machine: ``--host 0.0.0.0`` becomes
 ``127.0.0.1`` and ``--port 8000`` a free port (the HEALTHCHECK's URL gets the same port); pip's
-``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast; and numba's cache
+``--no-cache-dir`` is dropped so that pip's cache keeps repeated runs fast, and pip compiles no
+bytecode (``--no-compile``: Python compiles what the server imports as it imports it; pip's
+compile of every installed module took 20 of the install's 43 s, 2026-12-21); and numba's cache
 directory (``NUMBA_CACHE_DIR``) lies in the replay's image root, not the machine's. The install
 itself is real: every dependency goes into the new environment, none comes from the test's own.
 """
@@ -251,8 +253,9 @@ class ImageReplay:
             if words[:4] == ["python", "-m", "pip", "install"]:
                 targets = [w if w.startswith("-") else str(self.path(w)) for w in words[4:]]
                 targets = [w for w in targets if w != "--no-cache-dir"]
+                install = [str(self.venv / "bin" / "python"), "-m", "pip", "install"]
                 subprocess.run(
-                    [str(self.venv / "bin" / "python"), "-m", "pip", "install", *targets],
+                    [*install, "--no-compile", *targets],
                     check=True,
                     env={**clean_env(), **self.env},
                     cwd=self.workdir,
