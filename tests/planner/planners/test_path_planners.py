@@ -320,21 +320,27 @@ REPLAN_LIMITS = Limits(torque=(5.0, 5.0), velocity=(2.0, 2.0), acceleration=(20.
 # [s] each re-plan's time limit: the loop's is 1 s, these take well under 0.3 s (a refusal at
 # the limit, SolverTimeout, fails the test)
 REPLAN_TIME_LIMIT = 5.0
+Replan = tuple[tuple[float, float], tuple[float, float], tuple[float, float], list[list[float]]]
+
+
+def replan_input(recorded: Replan, **kw: Any) -> PlanInput:
+    """The loop's request of a recorded re-plan (start position, velocity, acceleration and
+    the waypoints ahead), toppra's by default."""
+    position, velocity, acceleration, waypoints = recorded
+    return PlanInput(
+        np.array(waypoints),
+        REPLAN_LIMITS,
+        start=StartState(position, velocity, acceleration),
+        tolerance=0.01,
+        time_limit=REPLAN_TIME_LIMIT,
+        **kw,
+    )
 
 
 @pytest.mark.parametrize("case", sorted(REPLANS))
 def test_recorded_replans_from_a_moving_start_are_planned(case: str) -> None:
-    position, velocity, acceleration, waypoints = REPLANS[case]
-    trajectory = plan(
-        PlanInput(
-            np.array(waypoints),
-            REPLAN_LIMITS,
-            start=StartState(position, velocity, acceleration),
-            tolerance=0.01,
-            sample_period=0.01,
-            time_limit=REPLAN_TIME_LIMIT,
-        )
-    )
+    position, velocity, _, _ = REPLANS[case]
+    trajectory = plan(replan_input(REPLANS[case], sample_period=0.01))
     assert trajectory.verification is not None and trajectory.verification.ok
     sample = trajectory.samples
     assert sample is not None
@@ -400,15 +406,7 @@ def grid_limit(problem: PlanProblem) -> float:
 
 @pytest.mark.parametrize("case", sorted(UNCONVERGED_REPLANS))
 def test_a_replan_that_claims_its_tolerance_is_within_it_of_the_grid_limit(case: str) -> None:
-    position, velocity, acceleration, waypoints = UNCONVERGED_REPLANS[case]
-    request = PlanInput(
-        np.array(waypoints),
-        REPLAN_LIMITS,
-        start=StartState(position, velocity, acceleration),
-        tolerance=0.01,
-        sample_period=0.01,
-        time_limit=REPLAN_TIME_LIMIT,
-    )
+    request = replan_input(UNCONVERGED_REPLANS[case], sample_period=0.01)
     trajectory = plan(request)
     assert trajectory.stats.get("start_path") is None  # on the problem's own path
     limit = grid_limit(PlanProblem.of(request))
@@ -562,15 +560,7 @@ OVER_THE_LIMIT = (
 
 @pytest.mark.parametrize("method", ["toppra", "socp"])
 def test_a_start_above_the_velocity_limit_is_refused_naming_start_velocity(method: str) -> None:
-    position, velocity, acceleration, waypoints = OVER_THE_LIMIT
-    request = PlanInput(
-        np.array(waypoints),
-        REPLAN_LIMITS,
-        method=method,
-        start=StartState(position, velocity, acceleration),
-        tolerance=0.01,
-        time_limit=REPLAN_TIME_LIMIT,
-    )
+    request = replan_input(OVER_THE_LIMIT, method=method)
     with pytest.raises(StartTooFast) as info:
         plan(request)
     error = info.value
