@@ -18,6 +18,7 @@ bearer token (api.access), the body size limit (api.body_limit), the JSON media 
 from __future__ import annotations
 
 import asyncio
+import gc
 import logging
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -146,7 +147,12 @@ def _add_middleware(app: FastAPI, settings: Settings) -> None:
 
 
 async def _start(pool: SolverPool) -> None:
-    """Spawn and warm up the solver processes; log how long it took, or why it failed."""
+    """Spawn and warm up the solver processes; log how long it took, or why it failed. Then
+    the server's own heap is frozen, as each solver process's is (api.plan.worker): the objects
+    its imports and start made (the app, the model, numpy's and pydantic's) are left out of
+    every later collection. Measured in a 60 s toppra loop of benchmarks.replan (2026-12-21):
+    a full collection of the server process took 66 ms and freed nothing, the event loop held
+    up as long and the frames in flight late by as much."""
     loop = asyncio.get_running_loop()
     started = loop.time()
     try:
@@ -155,6 +161,8 @@ async def _start(pool: SolverPool) -> None:
         log.exception("the solver processes did not start; /readyz stays 503")
         return
     log.info("%d solver processes ready in %.2f s", pool.size, loop.time() - started)
+    gc.collect()  # what the start left as garbage is not kept for good
+    gc.freeze()
 
 
 def _state_bearer(schema: dict[str, Any]) -> None:

@@ -8,6 +8,13 @@ rendered from it, least recently used first out, within ``max_bytes`` [B] of arr
 A second format of a cached plan is only rendered (in a worker, from the cached arrays), and
 requests for a plan that is being solved wait for that solve instead of starting another.
 
+Each result is kept pickled, one bytes object, not as its objects (its stats alone are dozens
+of dicts and lists): the garbage collector traverses every container the server holds at each
+full collection, and a cache of small plans holds thousands. Measured in a 100 s toppra loop of
+benchmarks.replan (2026-12-21, re-plans sampled at 10 ms, 1,900 of them kept): a full
+collection of the server process took 41-80 ms of CPU and freed nothing, the event loop held
+up as long. A hit unpickles its result (tens of microseconds).
+
 It lives in the server process, on its event loop (one per server process), so it is sound with
 any number of solver processes: they never share state, they only return results. With
 ``uvicorn --workers N`` every server process has a cache of its own.
@@ -53,7 +60,7 @@ def _result_bytes(result: PlanResult) -> int:
 
 @dataclass
 class _Entry:
-    result: PlanResult
+    result: bytes  # the PlanResult, pickled (the module docstring says why)
     rendered: dict[RenderKey, Rendered] = field(default_factory=dict)
     size: int = 0  # [B]
 
@@ -75,7 +82,8 @@ class PlanCache:
         if entry is None:
             return None
         self._entries.move_to_end(key)
-        return entry.result
+        result: PlanResult = pickle.loads(entry.result)
+        return result
 
     def rendered(self, key: bytes, render: RenderKey) -> Rendered | None:
         """A body already rendered from the cached plan ``key``."""
@@ -86,7 +94,8 @@ class PlanCache:
         """Keep ``result`` and one body rendered from it; drop the oldest beyond max_bytes."""
         entry = self._entries.get(key)
         if entry is None:
-            entry = _Entry(result, size=_result_bytes(result))
+            pickled = pickle.dumps(result, protocol=pickle.HIGHEST_PROTOCOL)
+            entry = _Entry(pickled, size=_result_bytes(result))
             self._entries[key] = entry
             self.size += entry.size
         if render not in entry.rendered:

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import asyncio
 import dataclasses
+import gc
 import json
 import logging
+import types
 
 import numpy as np
 import pytest
@@ -67,6 +69,39 @@ def test_the_cache_is_bounded_least_recently_used_first_out() -> None:
     assert cache.rendered(b"a", ("json", "rad")) == body
     assert cache.rendered(b"a", ("csv", "rad")) is None
     assert PlanCache(0).max_bytes == 0
+
+
+def tracked_under(root: object) -> int:
+    """The containers the garbage collector traverses that ``root`` holds (itself included),
+    classes, modules and functions aside."""
+    seen: set[int] = set()
+    stack = [root]
+    while stack:
+        item = stack.pop()
+        shared = isinstance(item, type | types.ModuleType | types.FunctionType)
+        if id(item) in seen or not gc.is_tracked(item) or shared:
+            continue
+        seen.add(id(item))
+        stack.extend(gc.get_referents(item))
+    return len(seen)
+
+
+def test_a_cached_result_is_kept_as_one_object_and_given_back_whole() -> None:
+    """A result's stats (nested dicts and lists) are not kept as objects the collector traverses
+    at every full collection: per entry a fixed few, however large its stats."""
+    stats = {"refinement": [[0.01 / (k + 1), 1.0] for k in range(50)], "limit_scale": [[1.0]]}
+    big = dataclasses.replace(result(), stats=stats)
+    cache = PlanCache(max_bytes=1 << 30)
+    body = Rendered(b"{}", "application/json")
+    cache.put(b"small", result(), ("json", "rad"), body)
+    cache.put(b"big", big, ("json", "rad"), body)
+    assert tracked_under(big) > 50  # as the worker returned it
+    empty = tracked_under(PlanCache(max_bytes=1 << 30))
+    assert tracked_under(cache) - empty <= 2 * 6  # two entries: entry, its bodies, a body
+    back = cache.get(b"big")
+    assert back is not None and back.stats == stats and back.duration == big.duration
+    np.testing.assert_array_equal(back.sample.theta, big.sample.theta)
+    assert back.verification == big.verification
 
 
 def test_concurrent_requests_for_one_plan_solve_it_once() -> None:

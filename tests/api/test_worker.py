@@ -78,6 +78,29 @@ def test_a_started_solver_process_has_run_every_compiled_loop_and_frozen_its_hea
     assert json.loads(pending) == []
 
 
+@pytest.mark.parametrize("starts", [True, False], ids=["ready", "failed"])
+def test_the_server_freezes_its_heap_once_its_solver_processes_are_ready(starts: bool) -> None:
+    """``api.main._start``: once the pool has started, the server's own heap is frozen (its
+    full collections then traverse only what came later); where the start fails, nothing is
+    (the server goes on answering /readyz 503). A pool of its own stands in for the solver
+    processes; in a process of its own (see the test above)."""
+    script = (
+        "import asyncio, gc\n"
+        "import api.main\n"
+        "class Pool:\n"
+        "    size = 1\n"
+        "    async def start(self):\n"
+        f"        if not {starts}: raise RuntimeError('no solver process')\n"
+        "asyncio.run(api.main._start(Pool()))\n"
+        "print(gc.get_freeze_count())\n"
+    )
+    frozen = int(in_own_process(script).split()[-1])
+    if starts:
+        assert frozen > 30_000  # fastapi, pydantic, numpy, the planner's model: ~70,000
+    else:
+        assert frozen == 0
+
+
 def test_not_yet_run_names_a_compiled_loop_until_its_first_call() -> None:
     """What the warm-up test counts on: a ``compiled`` function is listed until it is called."""
     script = (
