@@ -11,9 +11,9 @@ requests for a plan that is being solved wait for that solve instead of starting
 Each result is kept pickled, one bytes object, not as its objects (its stats alone are dozens
 of dicts and lists): the garbage collector traverses every container the server holds at each
 full collection, and a cache of small plans holds thousands. Measured in a 100 s toppra loop of
-benchmarks.replan (2026-12-21, re-plans sampled at 10 ms, 1,900 of them kept): a full
-collection of the server process took 41-80 ms of CPU and freed nothing, the event loop held
-up as long. A hit unpickles its result (tens of microseconds).
+benchmarks.replan (2026-12-21, re-plans sampled at 10 ms, 1,818 of them kept, 65,000 objects
+the collector traversed): a full collection of the server process took 41-80 ms of CPU and
+freed nothing, the event loop held up as long. A hit unpickles its result (tens of microseconds).
 
 It lives in the server process, on its event loop (one per server process), so it is sound with
 any number of solver processes: they never share state, they only return results. With

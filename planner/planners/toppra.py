@@ -454,9 +454,10 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
         levels.append((coarse, sum(t.duration for t in timings)))
     excess = between_gridpoint_excess(problem, timings)
     chosen: Trajectory | None = None
+    model = duration_model(levels)
     for _ in range(MAX_REFINEMENTS):
         target = max(next_step(levels, problem.tolerance), levels[-1][0] / MAX_GROWTH, MIN_STEP)
-        if not duration_model(levels).trusted:  # a finer grid, until the convergence shows
+        if not model.trusted:  # a finer grid, until the convergence shows
             target = min(target, 0.5 * levels[-1][0])
         if chosen is not None and target >= levels[-1][0] * (1 - 1e-9):
             break
@@ -479,10 +480,10 @@ def toppra_on_path(problem: PlanProblem) -> Trajectory:
             )
         levels.append((interval, _nominal_duration(problem, grids, chosen)))
         chosen.stats.update(grid_step=step, gridpoints=sum(len(g) for g in grids))
-        if _converged(duration_model(levels), chosen, problem.tolerance):
+        model = duration_model(levels)
+        if _converged(model, chosen, problem.tolerance):
             break
     assert chosen is not None
-    model = duration_model(levels)
     chosen.stats.update(
         solve_time=time.perf_counter() - started,
         iterations=len(levels),
