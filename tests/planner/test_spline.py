@@ -59,7 +59,8 @@ def spline_data(draw: Any, ends: str) -> tuple[np.ndarray, np.ndarray, Any, np.n
 @settings(max_examples=60, deadline=None)
 @given(data=st.data())
 def test_the_spline_is_scipys(ends: str, data: Any) -> None:
-    _assert_scipys(*data.draw(spline_data(ends)), ends)
+    x, y, bc, t = data.draw(spline_data(ends))
+    _assert_scipys(x, y, bc, t, ends)
 
 
 # a slope clamped to 0 that scipy's solve gives as -4.4e-12 beside slopes of 3.7: the rounding of
