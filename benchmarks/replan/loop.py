@@ -1,10 +1,22 @@
 """The closed loop: a simulated robot re-planned over ``/v1/stream`` while it moves.
 
-The robot is planner.mujoco's model of the mechanism (``Simulation``), stepped in real time: step
-k is taken once the wall clock reaches k dt after the loop's start, so the service's latency
-acts on the robot as it would on a real one. Each servo step holds ``tau = tau_ff + kp
-(theta_ref - theta) + kd (theta_dot_ref - theta_dot)`` with ``tau_ff`` the mean of the
-reference torques at the step's two ends (as planner.mujoco.replay.track does).
+The robot is planner.mujoco's model of the mechanism (``Simulation``), on the wall clock: step k
+is the robot at k dt after the loop's start, so the service's latency acts on the robot as it
+would on a real one. Each servo step holds ``tau = tau_ff + kp (theta_ref - theta) + kd
+(theta_dot_ref - theta_dot)`` with ``tau_ff`` the mean of the reference torques at the step's
+two ends (as planner.mujoco.replay.track does).
+
+The steps are computed when they are needed, not paced one by one: the client waits on the
+session until an answer arrives or the next tick is due; an answer that arrives at wall time w
+is spliced at the first step at or after w, the steps before it taken with the reference
+followed until then; and once no request is outstanding, the steps up to the next tick are
+taken at once, while the service has nothing to do. The motion is the one a robot paced at its
+servo rate would make (the same steps, the same references, each splice at the step its
+answer's arrival gives); what changes is when the client uses the machine's 2 cores, which the
+service shares with it, as a robot's controller, on its own hardware, would not. Measured
+(2026-12-22, 15-20 s loops, interleaved): a paced client took 10.5-14.6 ms of CPU a tick, 1000
+wake-ups a second, running beside every solve; this one 5.8-6.7 ms, between them, and its lag
+(``lag_max``: how late a tick's request left) 2-11 ms against 6-17 ms.
 
 Every TICK the target moves (benchmarks.replan.task) and the client sends the robot's measured
 state (MuJoCo's actuator angles and rates) and the acceleration of the reference it follows
@@ -18,21 +30,20 @@ within 1.5 times the limit, tracking within 7e-3 rad). A real controller knows i
 reference's acceleration and seldom measures its own; the reference's acceleration is
 continuous at a splice, as jerk-limited motion means it to be.
 
-The robot keeps following the plan it has until an answer arrives; between two
-servo steps every frame received is handled: a plan is spliced in from the next step on, its
-time 0 being the measured state's time (so at time t the reference is the plan at t - t_meas,
-the latency included). Not spliced: a plan older than the one followed, and a plan that
-arrives more than MAX_PLAN_AGE after its measurement (stale: the robot is no longer where it
-starts, and the reference would jump by what the two plans parted over that time). After the
-last step the loop waits (at most DRAIN_TIMEOUT) for the answers still due, which count in the
-latencies but are not executed.
+The robot keeps following the plan it has until an answer arrives; a plan is spliced in from
+the first step at or after its arrival, its time 0 being the measured state's time (so at time
+t the reference is the plan at t - t_meas, the latency included). Not spliced: a plan older
+than the one followed, and a plan that arrives more than MAX_PLAN_AGE after its measurement
+(stale: the robot is no longer where it starts, and the reference would jump by what the two
+plans parted over that time). After the last step the loop waits (at most DRAIN_TIMEOUT) for
+the answers still due, which count in the latencies but are not executed.
 
 The client's heap is frozen for the loop (``gc.freeze``, as a real-time controller keeps its
 collector off its servo loop): the objects made before it (MuJoCo, numpy, the planner's model:
 about 230,000) are left out of every collection. Measured on 2026-12-21 without it, a 30 s
 ruckig loop had 4 full collections of up to 162 ms in this process (the simulation fell as far
-behind the wall clock, ``lag_max``), and every answer received during one was stamped that late:
-the service's latency, as measured, carried the client's pauses.
+behind the wall clock), and every answer received during one was stamped that late: the
+service's latency, as measured, carried the client's pauses.
 
 A simulation that MuJoCo finds unstable (its bad qpos, qvel or qacc warning) ends the run
 there (``LoopRecord.diverged_at``): MuJoCo would reset it and go on from the home pose. So does a
@@ -155,7 +166,7 @@ class LoopRecord:
     updates: list[Update]
     plans: list[tuple[float, FloatArray]] = field(default_factory=list)  # (t0, phi (N, 2))
     wall_seconds: float = 0.0  # [s] the loop's wall time (drain excluded)
-    lag_max: float = 0.0  # [s] how far the simulation fell behind the wall clock at worst
+    lag_max: float = 0.0  # [s] how late, at worst, a tick's request left (after its wall time)
     diverged_at: float | None = None  # [s] when MuJoCo found the simulation unstable (run ended)
     # [s] and why, when the measured angles assembled no orientation of the working mode (the
     # robot was pushed out of it: the run ended)
@@ -188,6 +199,10 @@ class _Loop:
         )  # fmt: skip
         self.figure_until = 0.0  # [s] plans measured before this are kept for the figure
         self.running = True
+        self.started = 0.0  # time.perf_counter() at step 0
+        self.next_step = 0  # the first servo step not taken yet
+        self.outstanding = 0  # requests sent and not answered yet
+        self.warned = 0  # MuJoCo's warnings of an unstable simulation before the loop
 
     # -- the servo step and the tick -----------------------------------------------------
 
@@ -227,17 +242,44 @@ class _Loop:
 
     # -- the answers -----------------------------------------------------------------------
 
-    def pump(self, ws: ClientConnection, until: float, t: float) -> None:
-        """Handle every frame received until the wall clock reaches ``until`` (time.perf_counter);
-        a plan among them is spliced in at time ``t`` [s]."""
-        while True:
-            remaining = until - time.perf_counter()
-            self.record.lag_max = max(self.record.lag_max, -remaining)
+    def await_until(self, ws: ClientConnection, step: int) -> bool:
+        """Handle every frame received until the wall clock reaches servo step ``step``, each
+        spliced at the first step at or after its arrival (the steps before it taken first),
+        and the steps up to ``step`` taken as soon as no request is outstanding (module
+        docstring); False if the simulation diverged meanwhile."""
+        until = self.started + step * self.dt
+        while (remaining := until - time.perf_counter()) > 0:
             try:
-                text = ws.recv(timeout=max(remaining, 0.0))
+                text = ws.recv(timeout=remaining)
             except TimeoutError:
-                return
-            self.receive(text, time.perf_counter(), t)
+                break
+            now = time.perf_counter()
+            arrival = math.ceil((now - self.started) / self.dt - 1e-9)
+            arrival = min(max(arrival, self.next_step), step)
+            if not self.advance(arrival):
+                return False
+            self.receive(text, now, arrival * self.dt)
+            self.outstanding -= 1
+            if not self.outstanding and not self.advance(step):
+                return False
+        return True
+
+    def advance(self, step: int) -> bool:
+        """Take the servo steps from the next one up to ``step`` (excluded) under the
+        reference followed; False if MuJoCo found the simulation unstable (the record then
+        ends at that step)."""
+        return all(self.step(k, self.control(k, k * self.dt)) for k in range(self.next_step, step))
+
+    def step(self, k: int, tau: FloatArray) -> bool:
+        """Servo step ``k`` under torque ``tau`` (2,) [N m]; False if MuJoCo then found the
+        simulation unstable (the record ends at that step)."""
+        self.sim.step(tau)
+        self.next_step = k + 1
+        if self.warnings() > self.warned:
+            self.record.diverged_at = k * self.dt
+            self.record = _truncated(self.record, k + 1)
+            return False
+        return True
 
     def receive(self, text: str | bytes, now: float, t: float) -> None:
         """One answer frame, received at ``now``, at simulated time ``t``."""
@@ -312,24 +354,27 @@ class _Loop:
         return sum(int(self.sim.data.warning[getattr(mj.mjtWarning, w)].number) for w in UNSTABLE)
 
     def run(self, ws: ClientConnection) -> None:
-        """Every servo step in real time, a request every tick, until the end, a divergence or
-        the robot's loss (module docstring)."""
-        started, warned = time.perf_counter(), self.warnings()
-        for k in range(len(self.record.time)):
-            t = k * self.dt
-            self.pump(ws, started + t, t)
-            tau = self.control(k, t)
-            if k % self.per_tick == 0:
-                self.send(ws, k, t)
+        """Every tick's request at its wall time and every answer spliced at its arrival,
+        until the end, a divergence or the robot's loss (module docstring)."""
+        self.started, self.warned = time.perf_counter(), self.warnings()
+        steps = len(self.record.time)
+        for k in range(0, steps, self.per_tick):
+            if not (self.await_until(ws, k) and self.advance(k)):
+                break
+            late = time.perf_counter() - (self.started + k * self.dt)
+            self.record.lag_max = max(self.record.lag_max, late)
+            tau = self.control(k, k * self.dt)
+            self.send(ws, k, k * self.dt)
             if self.record.lost is not None:
                 self.record = _truncated(self.record, k + 1)
                 break
-            self.sim.step(tau)
-            if self.warnings() > warned:
-                self.record.diverged_at = t
-                self.record = _truncated(self.record, k + 1)
+            self.outstanding += 1
+            if not self.step(k, tau):
                 break
-        self.record.wall_seconds = time.perf_counter() - started
+        else:
+            if self.await_until(ws, steps):
+                self.advance(steps)
+        self.record.wall_seconds = time.perf_counter() - self.started
 
 
 def _truncated(record: LoopRecord, steps: int) -> LoopRecord:

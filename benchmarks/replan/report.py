@@ -122,7 +122,7 @@ def _detail_lines(results: dict[str, Any]) -> list[str]:
             f"{m['executed_velocity_violations']}; largest change of the reference at a splice "
             f"{_sci(m['splice_jump_position_max'])} rad, "
             f"{_sci(m['splice_jump_velocity_max'])} rad/s; the simulation at most "
-            f"{_ms(m['lag_max'])} ms behind the wall clock; the platform at most "
+            f"{_ms(m['lag_max'])} ms late at a tick; the platform at most "
             f"{_deg(m.get('pose_max'))} deg from home; the server's own time per plan "
             f"{_ms(m.get('server_plan_mean'))} ms (the planner's solve_time p50 "
             f"{_ms(m.get('solve_time_p50'))} ms), solver processes replaced: "
