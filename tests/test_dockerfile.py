@@ -334,7 +334,7 @@ def replay(tmp_path: Path, dockerfile: list[Instruction]) -> Iterator[ImageRepla
     yield image
 
 
-@pytest.mark.slow(seconds=70)
+@pytest.mark.slow(seconds=80)
 def test_the_image_recipe_serves_healthz(
     replay: ImageReplay, dockerfile: list[Instruction], server_runner: ServerRunner, tmp_path: Path
 ) -> None:

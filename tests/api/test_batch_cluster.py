@@ -25,7 +25,7 @@ from api.plan.blas import BLAS_THREAD_VARIABLES
 from tests.conftest import LOOPBACK, REPO_ROOT, clean_env, free_port
 
 pytest.importorskip("distributed")
-pytestmark = pytest.mark.slow
+pytestmark = pytest.mark.slow(seconds=14)
 
 BIN = Path(sys.executable).parent
 START_TIMEOUT = 90.0  # [s] for the scheduler to listen and the worker to register

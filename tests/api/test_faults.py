@@ -31,7 +31,7 @@ from api.problems import PROBLEM_MEDIA_TYPE, TYPE_PREFIX
 from api.settings import Settings
 from tests.conftest import REPO_ROOT, Server, clean_env, free_port, server_process, uvicorn_command
 
-pytestmark = [pytest.mark.server, pytest.mark.slow(seconds=60)]
+pytestmark = [pytest.mark.server, pytest.mark.slow(seconds=20)]
 
 HTTP_TIMEOUT = 60.0  # [s] per request
 PROMPT = 10.0  # [s] for a killed process to be gone, a server to exit

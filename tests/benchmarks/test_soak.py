@@ -20,7 +20,7 @@ from benchmarks import soak
 from tests.conftest import REPO_ROOT, Server, clean_env, free_port, server_process
 from tests.conftest import uvicorn_command as command
 
-pytestmark = [pytest.mark.server, pytest.mark.slow]
+pytestmark = [pytest.mark.server, pytest.mark.slow(seconds=20)]
 
 BOUND_MB = 1  # [MB] below any process: the bound is each process's start and MEMORY_FLOOR
 READY = re.compile(r"solver process \d+ ready in \S+ s, resident in (\d+) MB")

@@ -30,6 +30,8 @@ from planner.planning import plan
 from planner.problem import PlanInput
 from planner.trajectory import Limits
 
+pytestmark = pytest.mark.slow(seconds=15)  # the longest files first (tests/conftest.py)
+
 OTHER = Mechanism(alpha1=np.radians(35.0), alpha2=np.radians(40.0), beta=np.radians(45.0), mass=8.0)
 STRUCTURES = {
     "effort": _Structure("rigid_body", DEFAULT_WORKING_MODE, True, 2, 2, "effort", False, False),

@@ -29,6 +29,8 @@ from planner.problem import PlanInput, PlanProblem
 from planner.start import StartState
 from planner.trajectory import Limits, Trajectory
 
+pytestmark = pytest.mark.slow(seconds=25)  # the longest files first (tests/conftest.py)
+
 LIMITS = Limits(torque=(2.5, 2.5), velocity=(2.0, 2.0))
 MOVE = np.radians([[0.0, 0.0], [10.0, -10.0]])  # a rest-to-rest move
 FOUR = np.radians([[0.0, 0.0], [10.0, -10.0], [-5.0, -12.0], [-10.0, 8.0]])
