@@ -203,10 +203,18 @@ def test_an_unreachable_waypoint_is_the_post_s_422(client: TestClient) -> None:
     assert "(80, 0) deg" in problem["detail"]  # in the request's unit
 
 
+# [s] the plans' budget: the loop's 5 s is not enough for a first plan that builds its NLP in
+# CasADi's virtual machine (the suite's servers build none at their start) on a loaded machine:
+# 6.7 s measured under 3 test processes on 2 cores, answered by a fallback (2026-12-22)
+COLLOCATION_TIME_LIMIT = 60.0  # the service's largest by default (api.limits)
+
+
 def collocation_body(target: list[float]) -> dict[str, Any]:
-    """A re-plan of benchmarks.replan's collocation loop: rest at home, one target [rad]."""
+    """A re-plan of benchmarks.replan's collocation loop: rest at home, one target [rad]
+    (with COLLOCATION_TIME_LIMIT)."""
     home = inverse_kinematics(np.zeros((1, 2)))[0]
-    return plan_request("collocation", home, np.zeros(2), np.zeros(2), np.array([target]))
+    body = plan_request("collocation", home, np.zeros(2), np.zeros(2), np.array([target]))
+    return {**body, "time_limit": COLLOCATION_TIME_LIMIT}
 
 
 def test_a_session_starts_each_collocation_plan_from_its_last_optimum(
@@ -223,6 +231,8 @@ def test_a_session_starts_each_collocation_plan_from_its_last_optimum(
     post = client.post("/v1/plan", json=second)
     assert (one["status"], two["status"], post.status_code) == (200, 200, 200)
     stats, cold = two["plan"]["stats"], post.json()["stats"]
+    plans = (one["plan"], two["plan"], post.json())
+    assert [p.get("fallback") for p in plans] == [None] * 3, [p["stats"] for p in plans]
     assert one["plan"]["stats"]["initial_point"] == cold["initial_point"] == "guide"
     assert stats["initial_point"] == "warm_start"
     assert two["plan"]["verification"]["ok"] is True
