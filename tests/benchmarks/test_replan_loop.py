@@ -32,9 +32,14 @@ from planner.mujoco.replay import DEFAULT_GAINS
 from planner.mujoco.simulation import Simulation
 
 SECONDS = 0.6  # [s] simulated: 12 ticks
-# [s] each tick's answer after its request, in turn: within the tick, one arriving after the
-# next tick's request (two outstanding), one at the tick's last step, one within a step
-LATENCIES = (0.012, 0.0615, 0.0031, 0.0495, 0.020, 0.0004)
+# [s] each tick's answer after its request (ticks 0-11): within the tick; one arriving after the
+# next tick's request and overtaken by that tick's answer (tick 1); one at the tick's last step,
+# one within a step; then two outstanding answered in order (ticks 7 and 8: the first must not
+# take the steps ahead while the second is due)
+LATENCIES = (
+    0.012, 0.0615, 0.0031, 0.0495, 0.020, 0.0004,
+    0.012, 0.0615, 0.0151, 0.0495, 0.020, 0.0004,
+)  # fmt: skip
 
 
 @dataclass
@@ -44,6 +49,7 @@ class ScriptedSession:
 
     clock: list[float]  # [s] the time now, one element, shared with the loop's perf_counter
     due: list[tuple[float, str]] = field(default_factory=list)  # (arrival, frame)
+    plans: dict[int, dict[str, Any]] = field(default_factory=dict)  # each tick's plan body
     sent: int = 0
     steps_at_send: list[int] = field(default_factory=list)  # servo steps taken at each send
     loop: Any = None
@@ -53,7 +59,7 @@ class ScriptedSession:
         frame_id = request.pop("id")
         job = plan_job(validate_body(PlanRequest, request), Settings(), "json")
         _, rendered = solve_and_render(job)
-        plan = json.loads(rendered.body)
+        plan = self.plans[frame_id] = json.loads(rendered.body)
         frame = json.dumps({"id": frame_id, "status": 200, "plan": plan})
         latency = LATENCIES[self.sent % len(LATENCIES)]
         self.due.append((self.clock[0] + latency, frame))
@@ -108,7 +114,7 @@ def test_each_answer_is_spliced_at_the_first_step_after_its_arrival(
             overtaken += 1
             continue
         assert update.switched == pytest.approx(math.ceil(arrival - 1e-9) * dt, abs=1e-12)
-    assert overtaken == 2  # the 61.5 ms answers, of ticks 1 and 7
+    assert overtaken == 1  # tick 1's 61.5 ms answer
 
 
 def test_no_step_is_taken_ahead_while_a_request_is_outstanding(
@@ -124,25 +130,17 @@ def test_no_step_is_taken_ahead_while_a_request_is_outstanding(
 def test_the_motion_is_a_robot_stepped_one_step_at_a_time_with_the_same_splices(
     ran: tuple[Any, ScriptedSession],
 ) -> None:
-    loop, _ = ran
+    loop, session = ran
     sim = Simulation(TABLE1)
     record = loop.record
     paced = loop_module._Loop("ruckig", sim, len(record.time), record.targets, DEFAULT_GAINS)
     answers = {u.tick: u for u in record.updates if u.switched is not None}
-    plans = {tick: _plan_of(loop, tick) for tick in answers}
     for k in range(len(record.time)):
         t = k * loop.dt
         for tick, update in answers.items():
             if abs(update.switched - t) < 1e-12:
-                paced.splice(copy.copy(update), plans[tick], t)
+                paced.splice(copy.copy(update), session.plans[tick], t)
         sim.step(paced.control(k, t))
     np.testing.assert_array_equal(paced.record.theta, record.theta)
     np.testing.assert_array_equal(paced.record.torque, record.torque)
-    assert len(answers) == len(record.updates) - 2  # all but the two overtaken
-
-
-def _plan_of(loop: Any, tick: int) -> dict[str, Any]:
-    """The plan the worker gives for ``tick``'s request (the same as the session's)."""
-    request = loop.record.updates[tick].request
-    job = plan_job(validate_body(PlanRequest, dict(request)), Settings(), "json")
-    return dict(json.loads(solve_and_render(job)[1].body))
+    assert len(answers) == len(record.updates) - 1  # all but the one overtaken
