@@ -31,8 +31,9 @@ it 2x slower). The two give the same durations to 3e-7 relative; which one an NL
 whether its point functions are compiled when it is built (``points_compiled``), so a machine
 whose cache holds them (after the warm-up's first compile, or an image's build) plans the same
 every time. A
-minimum-time structure has a third solver, built when first needed: the exact-Hessian
-``_rescue`` of an L-BFGS solve that does not converge. Each carries its ``DeadlineStop``.
+minimum-time structure has two more, exact-Hessian, solvers, each built when first needed
+(``_exact_solver``): the rescue of an L-BFGS solve that does not converge, and a re-plan's
+first solve from the previous optimum. Each carries its ``DeadlineStop``.
 NLP_CACHE_SIZE structures are kept per process.
 """
 
@@ -83,14 +84,16 @@ JACOBIAN_BLOCK_ROWS = 20
 
 @dataclass(frozen=True)
 class _Nlp:
-    """A built NLP: its Ipopt solver, its deadline stop, its variable layout and its
-    constraint bounds (rows,)."""
+    """A built NLP: its Ipopt solver, its deadline stop, its variable layout, its
+    constraint bounds (rows,), and whether its point functions were compiled when it was
+    built (``derivatives.points_compiled``)."""
 
     solver: ca.Function
     stop: DeadlineStop
     layout: _Layout
     lbg: FloatArray
     ubg: FloatArray
+    compiled: bool
 
 
 @lru_cache(maxsize=NLP_CACHE_SIZE)
@@ -101,7 +104,8 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
     problem: Any = {"x": x, "p": params, "f": objective, "g": g}
     built = []
     shared: dict[str, object] = {}
-    expanded = structure.objective == "time" and not points_compiled(PointModel.of(structure))
+    compiled = points_compiled(PointModel.of(structure))
+    expanded = structure.objective == "time" and not compiled
     if expanded:  # L-BFGS in the virtual machine: the expanded graph's Jacobian is faster
         shared["jac_g"] = _reverse_jacobian(ca.Function("nlp", [x, params], [objective, g]))
     else:  # through the points (``derivatives``), nothing expanded
@@ -113,7 +117,7 @@ def _solvers(structure: _Structure) -> tuple[_Nlp, _Nlp]:
         stop = DeadlineStop(layout.size, g.shape[0], params.shape[0])
         options = {**_solver_options(structure.objective, warm, stop), **shared}
         solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
-        built.append(_Nlp(solver, stop, layout, lbg, ubg))
+        built.append(_Nlp(solver, stop, layout, lbg, ubg, compiled))
         if not warm and expanded:
             shared = {**_derivatives(solver), "expand": False}
             problem = solver.oracle().expand()  # the warm solver's: expanded once
@@ -134,21 +138,23 @@ def _expressions(
     return x, params, objective, g, lbg, ubg
 
 
-@lru_cache(maxsize=2)
-def _rescue(structure: _Structure) -> _Nlp:
-    """The exact-Hessian solver of a minimum-time ``structure`` that goes on, warm, from an
-    L-BFGS solve that did not converge in LBFGS_MAX_ITER iterations (``solve._solve``); built
-    when first needed, its derivatives through the points (``derivatives``)."""
+@lru_cache(maxsize=4)
+def _exact_solver(structure: _Structure, warm: bool) -> _Nlp:
+    """An exact-Hessian solver of a minimum-time ``structure``, built when first needed, its
+    derivatives through the points (``derivatives``). Warm: the rescue that goes on from an
+    L-BFGS solve that did not converge in LBFGS_MAX_ITER iterations, from its last
+    primal-dual point; cold: a re-plan's first solve, from the previous optimum
+    (``planner.warm_start``) with no multipliers (``solve._solve``)."""
     cold, _ = _solvers(structure)
     stop = DeadlineStop(cold.layout.size, len(cold.lbg), cold.solver.size1_in(1))
     problem, derivatives = _chain_rule_problem(structure)
     options = {
-        **_solver_options(structure.objective, True, stop, rescue=True),
+        **_solver_options(structure.objective, warm, stop, exact_hessian=True),
         **derivatives,
         "expand": False,
     }
     solver = ca.nlpsol("collocation", "ipopt", problem, cast(Any, options))
-    return _Nlp(solver, stop, cold.layout, cold.lbg, cold.ubg)
+    return _Nlp(solver, stop, cold.layout, cold.lbg, cold.ubg, cold.compiled)
 
 
 def _chain_rule_problem(structure: _Structure) -> tuple[dict[str, ca.MX], dict[str, ca.Function]]:
@@ -371,4 +377,4 @@ def clear_nlp_cache() -> None:
     """Forget every NLP built in this process: the next plan of each structure builds its own
     (what a cold start costs, measured by ``benchmarks.perf.targets``)."""
     _solvers.cache_clear()
-    _rescue.cache_clear()
+    _exact_solver.cache_clear()

@@ -16,7 +16,7 @@ from typing import Any
 
 import casadi as ca
 
-__all__ = ["IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "WARM_START_LBFGS_MAX_ITER", "DeadlineStop"]
+__all__ = ["EXACT_FROM_OPTIMUM_MAX_ITER", "IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "DeadlineStop"]
 
 # Ipopt iterations per solve at the most, with the exact Hessian (effort, peak torque): on the
 # 100 seeded problems of benchmarks.perf.collocation a plan takes 7-72 over all its solves
@@ -27,30 +27,22 @@ IPOPT_MAX_ITER = 300
 # jerk-limited problem: 285), where the curvature it learns is poor; past this many the solve
 # goes on from its last iterate with the exact Hessian (``nlp._rescue``): 22 more on that one
 LBFGS_MAX_ITER = 80
-# ... and from a previous plan's optimum (``planner.warm_start``: a re-plan), where L-BFGS
-# converges in 15-35 (measured on 77 re-plans of benchmarks.replan's collocation loop,
-# 2026-12-21: p50 32 over a plan's solves) but now and then runs to the cap, 70-106 in all
-WARM_START_LBFGS_MAX_ITER = 40
+# ... with the exact Hessian from a previous plan's optimum (a re-plan's first solve,
+# ``nlp._exact_solver``): 14-33 on 95% of 381 re-plans of benchmarks.replan's collocation loop,
+# but now and then 60-176, where its first steps leave the optimum (the durations collapsed,
+# then restored); past this many the solve is made again from the optimum with L-BFGS
+EXACT_FROM_OPTIMUM_MAX_ITER = 40
 
 
 class DeadlineStop(ca.Callback):
     """Ipopt's iteration callback: stops the solve once ``time.perf_counter()`` passes
-    ``until`` [s], or after ``max_iterations`` iterations (both set per solve: ``solve._run``;
-    ``capped`` then says the second stopped it), else lets it run. One per built NLP."""
+    ``until`` [s] (set per solve: ``solve._run``), else lets it run. One per built NLP."""
 
     def __init__(self, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
         self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}
         self.until = math.inf
-        self.max_iterations: float = math.inf
-        self.calls = 0  # this solve's: Ipopt calls it at iteration 0, 1, ...
-        self.capped = False
         self.construct("deadline_stop", {})
-
-    def start(self, until: float, max_iterations: float) -> None:
-        """Arm it for the next solve: stop at ``until`` [s] or after ``max_iterations``."""
-        self.until, self.max_iterations = until, max_iterations
-        self.calls, self.capped = 0, False
 
     def get_n_in(self) -> int:
         return int(ca.nlpsol_n_out())
@@ -68,18 +60,19 @@ class DeadlineStop(ca.Callback):
         return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: Any) -> list[int]:
-        self.calls += 1
-        self.capped = self.calls > self.max_iterations
-        return [int(self.capped or time.perf_counter() >= self.until)]
+        return [int(time.perf_counter() >= self.until)]
 
 
 def _solver_options(
-    objective: str, warm: bool, stop: DeadlineStop, rescue: bool = False
+    objective: str, warm: bool, stop: DeadlineStop, exact_hessian: bool = False
 ) -> dict[str, object]:
     """The options of the Ipopt solver for ``objective``: quiet, within IPOPT_MAX_ITER
     iterations (LBFGS_MAX_ITER with the L-BFGS Hessian), stopped by ``stop`` at the deadline,
-    and the objective's own options (``_ipopt_options``); ``rescue``: the exact-Hessian solver
-    that goes on from an L-BFGS solve's last iterate (``nlp._rescue``)."""
+    and the objective's own options (``_ipopt_options``). ``exact_hessian``: minimum time's
+    exact-Hessian solvers (``nlp._exact_solver``): warm, the rescue that goes on from an
+    L-BFGS solve's last primal-dual point (the monotone barrier); cold, a re-plan's first solve
+    from the previous optimum (the adaptive barrier, as the L-BFGS solve's), within
+    EXACT_FROM_OPTIMUM_MAX_ITER iterations."""
     options: dict[str, object] = {
         "ipopt.print_level": 0,
         "ipopt.sb": "yes",
@@ -90,11 +83,15 @@ def _solver_options(
         "error_on_fail": False,
         "expand": True,
         "iteration_callback": stop,
-        **_ipopt_options(objective, warm or rescue),
+        **_ipopt_options(objective, warm),
     }
-    if rescue:
+    if exact_hessian:
         options.pop("ipopt.hessian_approximation", None)
-        options["ipopt.mu_strategy"] = "monotone"
+        options.pop("ipopt.limited_memory_aug_solver", None)
+        if warm:
+            options["ipopt.mu_strategy"] = "monotone"
+        else:
+            options["ipopt.max_iter"] = EXACT_FROM_OPTIMUM_MAX_ITER
     elif options.get("ipopt.hessian_approximation") == "limited-memory":
         options["ipopt.max_iter"] = LBFGS_MAX_ITER
     return options
@@ -111,14 +108,16 @@ def _ipopt_options(objective: str, warm: bool) -> dict[str, object]:
     guide taken as it is (Ipopt's warm-start initialisation with zero multipliers: 378 against
     403 iterations on 8 seeded 4-waypoint problems; for peak torque it doubled them, so there
     it is not used). The exact Hessian of the torques (inverse kinematics and dynamics at every
-    check point) costs more than all else of an iteration; past LBFGS_MAX_ITER it takes over
-    (``rescue``). Effort and peak torque: the exact Hessian (9 and 14 iterations on eq. 29 and
-    eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the re-solve after a
-    tightening, ``solve_verified``): from the previous primal-dual point, with small pushes of
-    the bounds, the multipliers and the slacks (1e-9: 130 against 164 re-solve iterations on 8
-    seeded 4-waypoint minimum-time problems with the bounds' and multipliers' alone), so the
-    few changed constraints are repaired in a few iterations, not solved anew. The numbers:
-    docs/nlp_solvers.md.
+    check point) costs more than all else of an iteration from a guide; past LBFGS_MAX_ITER it
+    takes over (``exact_hessian``), and it makes a re-plan's first solve from the previous
+    optimum (``planner.warm_start``), where it takes 38% fewer iterations (docs/planners.md,
+    "Re-planning from the last optimum"). Effort and peak torque: the exact Hessian (9 and 14
+    iterations on eq. 29 and eq. 30 against 28 and 26 with L-BFGS, twice as fast). Warm (the
+    re-solve after a tightening, ``solve_verified``): from the previous primal-dual point, with
+    small pushes of the bounds, the multipliers and the slacks (1e-9: 130 against 164 re-solve
+    iterations on 8 seeded 4-waypoint minimum-time problems with the bounds' and multipliers'
+    alone), so the few changed constraints are repaired in a few iterations, not solved anew.
+    The numbers: docs/nlp_solvers.md.
     """
     options: dict[str, object] = {
         # MUMPS without its own scaling (the rows are already divided by their limits) and

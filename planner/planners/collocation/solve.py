@@ -9,7 +9,6 @@ primal-dual point (``planner.tightening.solve_verified``).
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -21,8 +20,8 @@ from planner.deadline import Deadline
 from planner.errors import Infeasible, PlannerError, SolverFailed, SolverTimeout, Unreachable
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
-from planner.planners.collocation.nlp import _build, _Nlp, _rescue
-from planner.planners.collocation.options import IPOPT_MAX_ITER, WARM_START_LBFGS_MAX_ITER
+from planner.planners.collocation.nlp import _build, _exact_solver, _Nlp
+from planner.planners.collocation.options import IPOPT_MAX_ITER
 from planner.planners.collocation.structure import (
     _Layout,
     _Structure,
@@ -57,23 +56,36 @@ def _solve(
     x0: FloatArray,
     deadline: Deadline,
     multipliers: tuple[FloatArray, FloatArray] | None = None,
-    max_iterations: float = math.inf,
+    from_optimum: bool = False,
 ) -> tuple[FloatArray, dict[str, object], tuple[FloatArray, FloatArray]]:
     """One Ipopt solve from ``x0`` (and, warm, the previous solve's ``multipliers`` of the
     bounds and constraints), stopped at ``deadline``: the solution, its statistics and its
-    multipliers. An L-BFGS solve that has not converged after ``max_iterations`` (and in any
-    case LBFGS_MAX_ITER) goes on with the exact Hessian from its last iterate (``_rescue``)."""
+    multipliers. Minimum time from a guide takes the L-BFGS Hessian, and one that has not
+    converged after LBFGS_MAX_ITER goes on with the exact Hessian from its last iterate (the
+    rescue); ``from_optimum`` (a re-plan's first solve, from the previous optimum, with no
+    multipliers) the exact Hessian from the start (``nlp._exact_solver``), where the point
+    functions are compiled (``native``: in CasADi's virtual machine its Hessian costs 10 times
+    as much, and L-BFGS is faster at the median); one that has not converged within
+    EXACT_FROM_OPTIMUM_MAX_ITER is made again from the optimum with L-BFGS (the statistics'
+    ``exact_hessian_from_optimum`` says whether the exact Hessian's solve was kept,
+    ``exact_hessian_rescue`` whether the rescue ran)."""
     deadline.check("collocation planner")
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     bounds = {"p": params, "lbx": lbx, "ubx": ubx}
     started = time.perf_counter()
-    nlp = _build(structure, warm=multipliers is not None)
-    result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline, max_iterations)
-    rescued = status == "Maximum_Iterations_Exceeded" and structure.objective == "time"
+    exact = from_optimum and structure.objective == "time" and _build(structure).compiled
+    nlp = _exact_solver(structure, False) if exact else _build(structure, multipliers is not None)
+    result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline)
+    left_the_optimum = exact and status == "Maximum_Iterations_Exceeded"
+    if left_the_optimum:  # its first steps left the optimum: again from it, with L-BFGS
+        result, status, more = _run(_build(structure), x0, None, bounds, deadline)
+        iterations += more
+    stalled = status == "Maximum_Iterations_Exceeded"
+    rescued = stalled and structure.objective == "time"
     if rescued:  # L-BFGS learnt a poor curvature: on with the exact Hessian, from its iterate
         last = (np.asarray(result["lam_x"]).ravel(), np.asarray(result["lam_g"]).ravel())
         x_last = np.asarray(result["x"]).ravel()
-        result, status, more = _run(_rescue(structure), x_last, last, bounds, deadline)
+        result, status, more = _run(_exact_solver(structure, True), x_last, last, bounds, deadline)
         iterations += more
     info: dict[str, object] = {
         "iterations": iterations,
@@ -81,6 +93,7 @@ def _solve(
         "objective_value": float(result["f"]),
         "ipopt_time": time.perf_counter() - started,
         "exact_hessian_rescue": rescued,
+        "exact_hessian_from_optimum": exact and not left_the_optimum,
     }
     if status not in SUCCESS:
         raise _status_error(status, iterations, deadline)
@@ -94,19 +107,14 @@ def _run(
     multipliers: tuple[FloatArray, FloatArray] | None,
     bounds: dict[str, FloatArray],
     deadline: Deadline,
-    max_iterations: float = math.inf,
 ) -> tuple[dict[str, Any], str, int]:
-    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at ``deadline``
-    or after ``max_iterations`` (then reported as Ipopt's own Maximum_Iterations_Exceeded):
-    its result, its return status and its iterations."""
+    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at
+    ``deadline``: its result, its return status and its iterations."""
     start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
-    nlp.stop.start(deadline.start + deadline.seconds, max_iterations)
+    nlp.stop.until = deadline.start + deadline.seconds
     result = nlp.solver(x0=x0, lbg=nlp.lbg, ubg=nlp.ubg, **bounds, **start)
     stats = nlp.solver.stats()
-    status = str(stats.get("return_status", "unknown"))
-    if status == "User_Requested_Stop" and nlp.stop.capped:
-        status = "Maximum_Iterations_Exceeded"
-    return result, status, int(stats.get("iter_count", 0))
+    return result, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
 
 
 def _status_error(status: str, iterations: int, deadline: Deadline) -> PlannerError:
@@ -174,15 +182,28 @@ def _solve_verified(
     x0, factors = (
         (_initial_guess(guide, structure, duration, problem), None) if warm is None else warm
     )
-    last: dict[str, Any] = {"x": x0, "lam": None, "iterations": 0, "ipopt_time": 0.0}
+    last: dict[str, Any] = {
+        "x": x0,
+        "lam": None,
+        "iterations": 0,
+        "ipopt_time": 0.0,
+        "exact_hessian_from_optimum": False,
+    }
 
     def solve(limits: Limits) -> Trajectory:
-        # the first solve from a previous optimum: L-BFGS either converges soon or not at all
-        first_from_optimum = warm is not None and last["lam"] is None and objective == "time"
-        cap = WARM_START_LBFGS_MAX_ITER if first_from_optimum else math.inf
+        first_from_optimum = warm is not None and last["lam"] is None
         x, info, lam = _solve(
-            problem, structure, limits, duration, last["x"], deadline, last["lam"], cap
+            problem,
+            structure,
+            limits,
+            duration,
+            last["x"],
+            deadline,
+            last["lam"],
+            first_from_optimum,
         )
+        if first_from_optimum:
+            last["exact_hessian_from_optimum"] = info["exact_hessian_from_optimum"]
         last.update(
             x=x,
             lam=lam,
@@ -195,6 +216,7 @@ def _solve_verified(
             total_iterations=last["iterations"],  # of every solve of the tightening
             total_ipopt_time=last["ipopt_time"],
             initial_point=initial_point,  # of the first solve (planner.warm_start)
+            exact_hessian_from_optimum=last["exact_hessian_from_optimum"],  # the first solve's
         )
         return Trajectory(
             motion=_motion(problem, layout, structure.per_segment, x),

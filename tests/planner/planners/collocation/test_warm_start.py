@@ -8,6 +8,7 @@ start that does not fit must leave the plan exactly what it is without one.
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import replace
 from types import SimpleNamespace
 from typing import Any
@@ -17,7 +18,9 @@ import pytest
 
 from planner import InvalidInput
 from planner.model.kinematics import inverse_kinematics
+from planner.planners.collocation import options as collocation_options
 from planner.planners.collocation import solve as collocation_solve
+from planner.planners.collocation.nlp import _exact_solver, clear_nlp_cache
 from planner.planners.collocation.structure import _Layout, _structure
 from planner.planners.collocation.warm import WARM_RADIUS, warm_start_of
 from planner.planning import plan
@@ -208,29 +211,75 @@ def test_near_asks_the_method_the_shape_and_the_radius() -> None:
     assert not warm.near("collocation", ("shape",), np.vstack([poses, poses]), 1.0)
 
 
-@pytest.mark.parametrize("cap", [1, 5])
-def test_a_re_plan_whose_l_bfgs_solve_stalls_goes_on_with_the_exact_hessian(
-    cap: int, monkeypatch: pytest.MonkeyPatch
+@pytest.fixture
+def exact_solvers(monkeypatch: pytest.MonkeyPatch) -> list[bool]:
+    """The exact-Hessian solvers a plan takes (``nlp._exact_solver``): ``warm`` of each call."""
+    calls: list[bool] = []
+    real = collocation_solve._exact_solver
+
+    def spy(structure: Any, warm: bool) -> Any:
+        calls.append(warm)
+        return real(structure, warm)
+
+    monkeypatch.setattr(collocation_solve, "_exact_solver", spy)
+    return calls
+
+
+def _say_compiled(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The NLPs said to have been built with their point functions compiled (the suite runs
+    them in CasADi's virtual machine: the same numbers, slower)."""
+    real = collocation_solve._build
+    monkeypatch.setattr(collocation_solve, "_build", lambda *a: replace(real(*a), compiled=True))
+
+
+@pytest.mark.parametrize("cap", [None, 2], ids=["converges", "past its cap"])
+def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian(
+    cap: int | None, exact_solvers: list[bool], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The first solve from a previous optimum is stopped after WARM_START_LBFGS_MAX_ITER
-    iterations and taken on from its iterate by the exact Hessian (as one past LBFGS_MAX_ITER
-    is): the same optimum, every limit held."""
+    """Where the point functions are compiled, the first solve from a previous optimum takes
+    the exact Hessian (fewer iterations over the loop's re-plans, not on each: 8,259 against
+    11,711 on 381, 25 against 24 on this one), and one past EXACT_FROM_OPTIMUM_MAX_ITER is
+    made again with L-BFGS: the cold optimum either way, every limit held."""
     first, again = cold(TARGET), cold(MOVED)
-    assert first.warm_start is not None
-    monkeypatch.setattr(collocation_solve, "WARM_START_LBFGS_MAX_ITER", cap)
-    capped = plan(request(MOVED, first.warm_start))
-    assert capped.stats["initial_point"] == "warm_start"
-    assert capped.verification is not None and capped.verification.ok
-    assert capped.duration == pytest.approx(again.duration, rel=1e-4)
-    # one solve (no tightening), its L-BFGS stopped at the cap: measured 72 and 26 iterations
-    # in all against 24 uncapped
-    assert capped.stats["tightenings"] == 0 and capped.stats["exact_hessian_rescue"] is True
-    assert capped.stats["iterations"] > cap
+    assert first.warm_start is not None and exact_solvers == []
+    lbfgs = plan(request(MOVED, first.warm_start))
+    assert exact_solvers == []  # the suite's points are not compiled: L-BFGS, as from a guide
+    assert lbfgs.stats["exact_hessian_from_optimum"] is False
+    if cap is not None:
+        monkeypatch.setattr(collocation_options, "EXACT_FROM_OPTIMUM_MAX_ITER", cap)
+    _exact_solver.cache_clear()  # built again under the cap
+    _say_compiled(monkeypatch)
+    try:
+        exact = plan(request(MOVED, first.warm_start))
+    finally:
+        _exact_solver.cache_clear()
+    assert exact_solvers == [False]  # once, for the first solve; no rescue
+    assert exact.stats["exact_hessian_from_optimum"] is (cap is None)
+    assert exact.stats["initial_point"] == "warm_start"
+    assert exact.verification is not None and exact.verification.ok
+    assert exact.duration == pytest.approx(again.duration, rel=1e-4)
+    assert exact.duration == pytest.approx(lbfgs.duration, rel=1e-4)
+    np.testing.assert_allclose(exact.at([exact.duration]).phi[0], MOVED, atol=1e-9)
+    if cap is not None:  # its cap's iterations, then L-BFGS's from the optimum as without it
+        assert exact.stats["total_iterations"] == cap + lbfgs.stats["total_iterations"]
+    assert exact.stats["exact_hessian_rescue"] is False
 
 
-def test_the_cap_does_not_stop_a_solve_that_converges_before_it() -> None:
-    first = cold(TARGET)
-    assert first.warm_start is not None
-    warm = plan(request(MOVED, first.warm_start))
-    assert warm.stats["total_iterations"] < collocation_solve.WARM_START_LBFGS_MAX_ITER
-    assert warm.stats["exact_hessian_rescue"] is False
+@pytest.fixture
+def lbfgs_cap(monkeypatch: pytest.MonkeyPatch) -> Iterator[int]:
+    """LBFGS_MAX_ITER at 5 for the NLPs built while it lasts; they are forgotten after."""
+    monkeypatch.setattr(collocation_options, "LBFGS_MAX_ITER", 5)
+    clear_nlp_cache()
+    yield 5
+    clear_nlp_cache()
+
+
+def test_an_l_bfgs_solve_that_stalls_goes_on_with_the_exact_hessian(
+    lbfgs_cap: int, exact_solvers: list[bool]
+) -> None:
+    """A minimum-time solve from the guide stopped at LBFGS_MAX_ITER is taken on from its
+    last primal-dual point by the exact Hessian (the rescue): the same optimum."""
+    rescued = plan(request(MOVED))
+    assert exact_solvers[:1] == [True] and False not in exact_solvers  # the first solve's
+    assert rescued.verification is not None and rescued.verification.ok
+    assert rescued.duration == pytest.approx(cold(MOVED).duration, rel=1e-4)
