@@ -182,13 +182,8 @@ def _solve_verified(
     x0, factors = (
         (_initial_guess(guide, structure, duration, problem), None) if warm is None else warm
     )
-    last: dict[str, Any] = {
-        "x": x0,
-        "lam": None,
-        "iterations": 0,
-        "ipopt_time": 0.0,
-        "exact_hessian_from_optimum": False,
-    }
+    last: dict[str, Any] = {"x": x0, "lam": None, "iterations": 0, "ipopt_time": 0.0}
+    last["exact"] = False  # whether the first solve from the optimum took the exact Hessian
 
     def solve(limits: Limits) -> Trajectory:
         first_from_optimum = warm is not None and last["lam"] is None
@@ -203,7 +198,7 @@ def _solve_verified(
             first_from_optimum,
         )
         if first_from_optimum:
-            last["exact_hessian_from_optimum"] = info["exact_hessian_from_optimum"]
+            last["exact"] = info["exact_hessian_from_optimum"]
         last.update(
             x=x,
             lam=lam,
@@ -216,7 +211,7 @@ def _solve_verified(
             total_iterations=last["iterations"],  # of every solve of the tightening
             total_ipopt_time=last["ipopt_time"],
             initial_point=initial_point,  # of the first solve (planner.warm_start)
-            exact_hessian_from_optimum=last["exact_hessian_from_optimum"],  # the first solve's
+            exact_hessian_from_optimum=last["exact"],  # the first solve's
         )
         return Trajectory(
             motion=_motion(problem, layout, structure.per_segment, x),
