@@ -121,10 +121,11 @@ def chain_rule_nlp(structure: _Structure, rows: Rows) -> tuple[ca.Function, dict
     select = _selection(layout, structure, inputs, x)  # dw/dx (POINT_INPUTS 3K, nx)
     dy_dx = ca.mtimes(dy_dw, select)
 
-    # the oracle's values from the virtual machine: nlpsol differentiates it (for the
-    # multipliers of p), and a compiled function has no derivatives
-    plain = (_point_functions(point_model, f).values for f in POINT_FRACTIONS)
-    f, g = cheap["fg"](x, ca.horzcat(*(values.map(k)(inputs, mechs) for values in plain)), p)
+    # the oracle's values through the points too, compiled where they are: nlpsol takes its
+    # f and g from it at every trial point, and differentiates it for nothing (its solvers
+    # make no ``nlp_grad``: ``options._solver_options``), so a compiled function, which has no
+    # derivatives, serves (in the virtual machine they cost a fifth of a re-plan's Ipopt time)
+    f, g = cheap["fg"](x, y, p)
     oracle = ca.Function("nlp", [x, p], [f, g], ["x", "p"], ["f", "g"])
     g, g_x, g_y = cheap["g"](x, y, p)
     f, f_x, f_y = cheap["f"](x, y, p)

@@ -25,7 +25,7 @@ __all__ = ["EXACT_FROM_OPTIMUM_MAX_ITER", "IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "D
 IPOPT_MAX_ITER = 300
 # ... with the L-BFGS Hessian (minimum time): 20-70 a solve there, but now and then hundreds (a
 # jerk-limited problem: 285), where the curvature it learns is poor; past this many the solve
-# goes on from its last iterate with the exact Hessian (``nlp._rescue``): 22 more on that one
+# goes on from its last iterate with the exact Hessian (``nlp._exact_solver``): 22 more there
 LBFGS_MAX_ITER = 80
 # ... with the exact Hessian from a previous plan's optimum (a re-plan's first solve,
 # ``nlp._exact_solver``): 14-33 on 95% of 381 re-plans of benchmarks.replan's collocation loop,
@@ -81,6 +81,11 @@ def _solver_options(
         "ipopt.tol": 1e-9,
         "ipopt.acceptable_tol": 1e-6,
         "error_on_fail": False,
+        # the solution's f, g and multipliers as Ipopt ends with them, not evaluated again by
+        # CasADi: no ``nlp_grad`` (the oracle's gradient) is built, so its point functions can
+        # be compiled (``derivatives.chain_rule_nlp``); the plans the same to the last bit
+        **dict.fromkeys(("calc_lam_p", "calc_lam_x", "calc_f", "calc_g"), False),
+        "no_nlp_grad": True,
         "expand": True,
         "iteration_callback": stop,
         **_ipopt_options(objective, warm),

@@ -18,6 +18,7 @@ import pytest
 
 from planner.model.mechanism import DEFAULT_WORKING_MODE, TABLE1, Mechanism, WorkingMode
 from planner.model.symbolic import MECHANISM_PARAMETERS, mechanism_parameters
+from planner.planners.collocation import derivatives as derivatives_module
 from planner.planners.collocation import nlp as nlp_module
 from planner.planners.collocation.derivatives import chain_rule_nlp
 from planner.planners.collocation.nlp import _expressions, _rows, clear_nlp_cache
@@ -207,3 +208,85 @@ def test_minimum_time_through_the_points_is_the_expanded_graphs(
         durations.append(trajectory.duration)
     assert expanded == [False]  # the expanded graph's Jacobian only where not compiled
     assert durations[1] == pytest.approx(durations[0], rel=1e-6)
+
+
+class _NoDerivatives(ca.Callback):  # type: ignore[misc]
+    """``function``'s values with no derivatives, as a compiled (External) function has."""
+
+    def __init__(self, function: ca.Function) -> None:
+        ca.Callback.__init__(self)
+        self.function = function
+        self.construct(f"{function.name()}_plain", {})
+
+    def get_n_in(self) -> int:
+        return int(self.function.n_in())
+
+    def get_n_out(self) -> int:
+        return int(self.function.n_out())
+
+    def get_sparsity_in(self, i: int) -> ca.Sparsity:
+        return self.function.sparsity_in(i)
+
+    def get_sparsity_out(self, i: int) -> ca.Sparsity:
+        return self.function.sparsity_out(i)
+
+    def eval(self, arg: Any) -> list[Any]:
+        self.calls += 1
+        return cast(list[Any], self.function.call(arg))
+
+    calls = 0
+
+
+def test_the_nlp_takes_point_values_that_have_no_derivatives(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """nlpsol takes f and g from the oracle, whose point values are the compiled functions
+    where they are (``chain_rule_nlp``), and those have no derivatives: the solvers build no
+    function that differentiates them, and plan the same, to the last bit."""
+    waypoints = np.radians([[8.0, -6.0], [0.0, 3.0]])
+    limits = Limits((2.5, 2.5), (2.0, 2.0))
+    request = PlanInput(
+        waypoints,
+        limits,
+        method="collocation",
+        objective="effort",
+        duration=1.0,
+        sample_period=0.01,
+    )
+    real = derivatives_module.point_derivatives
+    alive: list[_NoDerivatives] = []  # CasADi holds a Callback by a weak reference
+
+    def plain_values(*args: Any) -> list[Any]:
+        kinds = real(*args)
+        plain = [_NoDerivatives(kind.values) for kind in kinds]
+        alive.extend(plain)
+        return [kind._replace(values=f) for kind, f in zip(kinds, plain, strict=True)]
+
+    solvers: list[ca.Function] = []
+    real_nlpsol = ca.nlpsol
+
+    def nlpsol(*args: Any) -> ca.Function:
+        solvers.append(real_nlpsol(*args))
+        return solvers[-1]
+
+    plans = []
+    for patched in (False, True):
+        if patched:
+            monkeypatch.setattr(derivatives_module, "point_derivatives", plain_values)
+            monkeypatch.setattr(nlp_module.ca, "nlpsol", nlpsol)
+        clear_nlp_cache()
+        try:
+            plans.append(plan(request))
+        finally:
+            clear_nlp_cache()
+    assert plans[1].verification is not None and plans[1].verification.ok
+    assert plans[1].stats.get("fallback") is None
+    assert plans[0].samples is not None and plans[1].samples is not None
+    np.testing.assert_array_equal(plans[1].samples.theta, plans[0].samples.theta)
+    assert plans[1].stats["objective_value"] == plans[0].stats["objective_value"]
+    # the oracle's f and g are the points' values (no derivative of them was built)
+    assert solvers and not any(solver.has_function("nlp_grad") for solver in solvers)
+    before = sum(f.calls for f in alive)
+    oracle = solvers[0].oracle()
+    oracle(np.zeros(oracle.size1_in(0)), np.ones(oracle.size1_in(1)))
+    assert sum(f.calls for f in alive) > before
