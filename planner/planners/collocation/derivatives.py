@@ -132,14 +132,16 @@ def chain_rule_nlp(structure: _Structure, rows: Rows) -> tuple[ca.Function, dict
     jac_g = ca.Function(
         "nlp_jac_g", [x, p], [g, g_x + ca.mtimes(g_y, dy_dx)], ["x", "p"], ["g", "jac_g_x"]
     )
-    seeds = ca.reshape(f_y, POINT_OUTPUTS, 3 * k)  # the objective's gradient in y, a point a column
-    pulled = ca.horzcat(
-        *(
-            kind.vjp.map(k)(inputs, mechs, seeds[:, i * k : (i + 1) * k])
-            for i, kind in enumerate(kinds)
+    gradient = f_x  # minimum time's objective (the durations) takes nothing of the points
+    if cheap["f"].sparsity_out(2).nnz():
+        seeds = ca.reshape(f_y, POINT_OUTPUTS, 3 * k)  # its gradient in y, a point a column
+        pulled = ca.horzcat(
+            *(
+                kind.vjp.map(k)(inputs, mechs, seeds[:, i * k : (i + 1) * k])
+                for i, kind in enumerate(kinds)
+            )
         )
-    )
-    gradient = f_x + ca.mtimes(select.T, ca.vec(pulled))
+        gradient = f_x + ca.mtimes(select.T, ca.vec(pulled))
     grad_f = ca.Function("nlp_grad_f", [x, p], [f, gradient], ["x", "p"], ["f", "grad_f_x"])
 
     l_zz, mu = cheap["hess"](x, y, p, lam_f, lam_g)
