@@ -69,7 +69,11 @@ def secant_tighten(
     ``factors``) found exceeded to where the secant through its ratio there and at the
     ``before`` solve (its factors and check) reaches 1, at least as far as ``tighten``
     would, times 1 - TIGHTEN_MARGIN. Only where every exceeded limit was converging (exceeded
-    less at a lower factor than before); otherwise nothing changes and the answer is False."""
+    less at a lower factor than before, its secant reaching 1 at a factor above 0); otherwise
+    nothing changes and the answer is False. (An acceleration ratio that fell by 3e-15, its
+    rounding, while its factor fell by 0.7% put the crossing at -1.7e10, and the next solve's
+    limits at -8e10: a re-plan of benchmarks.replan's collocation loop, 2026-12-22, refused
+    as if its own limits.torque were invalid.)"""
     old_factors, old_check = before
     ratio, old_ratio = limit_ratios(check), limit_ratios(old_check)
     exceeded = ratio > 1.0 + LIMIT_TOLERANCE
@@ -77,6 +81,8 @@ def secant_tighten(
     if not np.all((f2 < f1) & (r2 < r1)):
         return False
     crossing = f2 - (r2 - 1.0) * (f1 - f2) / (r1 - r2)
+    if not np.all(crossing > 0.0):
+        return False
     factors[exceeded] = np.minimum(crossing, f2 / r2) * (1.0 - TIGHTEN_MARGIN)
     return True
 

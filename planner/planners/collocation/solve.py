@@ -66,9 +66,9 @@ def _solve(
     multipliers) the exact Hessian from the start (``nlp._exact_solver``), where the point
     functions are compiled (``native``: in CasADi's virtual machine its Hessian costs 10 times
     as much, and L-BFGS is faster at the median); one that has not converged within
-    EXACT_FROM_OPTIMUM_MAX_ITER is made again from the optimum with L-BFGS (the statistics'
-    ``exact_hessian_from_optimum`` says whether the exact Hessian's solve was kept,
-    ``exact_hessian_rescue`` whether the rescue ran)."""
+    EXACT_FROM_OPTIMUM_MAX_ITER, or failed otherwise but for the deadline, is made again from
+    the optimum with L-BFGS (the statistics' ``exact_hessian_from_optimum`` says whether the
+    exact Hessian's solve was kept, ``exact_hessian_rescue`` whether the rescue ran)."""
     deadline.check("collocation planner")
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     bounds = {"p": params, "lbx": lbx, "ubx": ubx}
@@ -76,7 +76,8 @@ def _solve(
     exact = from_optimum and structure.objective == "time" and _build(structure).compiled
     nlp = _exact_solver(structure, False) if exact else _build(structure, multipliers is not None)
     result, status, iterations = _run(nlp, x0, multipliers, bounds, deadline)
-    left_the_optimum = exact and status == "Maximum_Iterations_Exceeded"
+    timed_out = STATUS_ERRORS.get(status) is SolverTimeout
+    left_the_optimum = exact and status not in SUCCESS and not timed_out
     if left_the_optimum:  # its first steps left the optimum: again from it, with L-BFGS
         result, status, more = _run(_build(structure), x0, None, bounds, deadline)
         iterations += more

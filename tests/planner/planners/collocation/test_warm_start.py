@@ -232,14 +232,22 @@ def _say_compiled(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(collocation_solve, "_build", lambda *a: replace(real(*a), compiled=True))
 
 
-@pytest.mark.parametrize("cap", [None, 2], ids=["converges", "past its cap"])
+@pytest.mark.parametrize(
+    ("cap", "failure"),
+    [(None, None), (2, None), (None, "Restoration_Failed")],
+    ids=["converges", "past its cap", "fails otherwise"],
+)
 def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian(
-    cap: int | None, exact_solvers: list[bool], monkeypatch: pytest.MonkeyPatch
+    cap: int | None,
+    failure: str | None,
+    exact_solvers: list[bool],
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     """Where the point functions are compiled, the first solve from a previous optimum takes
     the exact Hessian (fewer iterations over the loop's re-plans, not on each: 8,259 against
-    11,711 on 381, 25 against 24 on this one), and one past EXACT_FROM_OPTIMUM_MAX_ITER is
-    made again with L-BFGS: the cold optimum either way, every limit held."""
+    11,711 on 381, 25 against 24 on this one), and one past EXACT_FROM_OPTIMUM_MAX_ITER, or
+    that fails otherwise, is made again with L-BFGS from the optimum, as without it: the cold
+    optimum either way, every limit held."""
     first, again = cold(TARGET), cold(MOVED)
     assert first.warm_start is not None and exact_solvers == []
     lbfgs = plan(request(MOVED, first.warm_start))
@@ -247,6 +255,15 @@ def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian
     assert lbfgs.stats["exact_hessian_from_optimum"] is False
     if cap is not None:
         monkeypatch.setattr(collocation_options, "EXACT_FROM_OPTIMUM_MAX_ITER", cap)
+    if failure is not None:  # the plan's first Ipopt call, the exact Hessian's, ends so
+        real_run, calls = collocation_solve._run, []
+
+        def failing(*args: Any) -> Any:
+            result, status, iterations = real_run(*args)
+            calls.append(status)
+            return result, failure if len(calls) == 1 else status, iterations
+
+        monkeypatch.setattr(collocation_solve, "_run", failing)
     _exact_solver.cache_clear()  # built again under the cap
     _say_compiled(monkeypatch)
     try:
@@ -254,13 +271,16 @@ def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian
     finally:
         _exact_solver.cache_clear()
     assert exact_solvers == [False]  # once, for the first solve; no rescue
-    assert exact.stats["exact_hessian_from_optimum"] is (cap is None)
+    kept = cap is None and failure is None
+    assert exact.stats["exact_hessian_from_optimum"] is kept
     assert exact.stats["initial_point"] == "warm_start"
     assert exact.verification is not None and exact.verification.ok
     assert exact.duration == pytest.approx(again.duration, rel=1e-4)
     assert exact.duration == pytest.approx(lbfgs.duration, rel=1e-4)
     np.testing.assert_allclose(exact.at([exact.duration]).phi[0], MOVED, atol=1e-9)
-    if cap is not None:  # its cap's iterations, then L-BFGS's from the optimum as without it
+    if not kept:  # L-BFGS's solve from the optimum, the same as without the exact Hessian
+        assert exact.duration == lbfgs.duration
+    if cap is not None:  # its cap's iterations, then L-BFGS's
         assert exact.stats["total_iterations"] == cap + lbfgs.stats["total_iterations"]
     assert exact.stats["exact_hessian_rescue"] is False
 
