@@ -16,7 +16,13 @@ from typing import Any
 
 import casadi as ca
 
-__all__ = ["EXACT_FROM_OPTIMUM_MAX_ITER", "IPOPT_MAX_ITER", "LBFGS_MAX_ITER", "DeadlineStop"]
+__all__ = [
+    "EXACT_FROM_OPTIMUM_MAX_ITER",
+    "IPOPT_MAX_ITER",
+    "LBFGS_FROM_OPTIMUM_MAX_ITER",
+    "LBFGS_MAX_ITER",
+    "DeadlineStop",
+]
 
 # Ipopt iterations per solve at the most, with the exact Hessian (effort, peak torque): on the
 # 100 seeded problems of benchmarks.perf.collocation a plan takes 7-72 over all its solves
@@ -32,17 +38,30 @@ LBFGS_MAX_ITER = 80
 # but now and then 60-176, where its first steps leave the optimum (the durations collapsed,
 # then restored); past this many the solve is made again from the optimum with L-BFGS
 EXACT_FROM_OPTIMUM_MAX_ITER = 40
+# ... and L-BFGS's solve from that optimum then, which converges in 15-35 or wanders (70-106:
+# measured on 77 re-plans of the loop, 2026-12-21, where it was a re-plan's first solve): past
+# this many it goes on with the exact Hessian from its last iterate, as one past LBFGS_MAX_ITER
+LBFGS_FROM_OPTIMUM_MAX_ITER = 40
 
 
 class DeadlineStop(ca.Callback):
     """Ipopt's iteration callback: stops the solve once ``time.perf_counter()`` passes
-    ``until`` [s] (set per solve: ``solve._run``), else lets it run. One per built NLP."""
+    ``until`` [s], or after ``max_iterations`` iterations (both set per solve: ``solve._run``;
+    ``capped`` then says the second stopped it), else lets it run. One per built NLP."""
 
     def __init__(self, nx: int, ng: int, np_: int) -> None:
         ca.Callback.__init__(self)
         self.sizes = {"x": nx, "lam_x": nx, "g": ng, "lam_g": ng, "f": 1, "lam_p": np_}
         self.until = math.inf
+        self.max_iterations: float = math.inf
+        self.calls = 0  # this solve's: Ipopt calls it at iteration 0, 1, ...
+        self.capped = False
         self.construct("deadline_stop", {})
+
+    def start(self, until: float, max_iterations: float) -> None:
+        """Arm it for the next solve: stop at ``until`` [s] or after ``max_iterations``."""
+        self.until, self.max_iterations = until, max_iterations
+        self.calls, self.capped = 0, False
 
     def get_n_in(self) -> int:
         return int(ca.nlpsol_n_out())
@@ -60,7 +79,9 @@ class DeadlineStop(ca.Callback):
         return ca.Sparsity.dense(self.sizes.get(ca.nlpsol_out(i), 0), 1)
 
     def eval(self, arg: Any) -> list[int]:
-        return [int(time.perf_counter() >= self.until)]
+        self.calls += 1
+        self.capped = self.calls > self.max_iterations
+        return [int(self.capped or time.perf_counter() >= self.until)]
 
 
 def _solver_options(

@@ -9,6 +9,7 @@ primal-dual point (``planner.tightening.solve_verified``).
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import replace
 from typing import Any
@@ -21,7 +22,7 @@ from planner.errors import Infeasible, PlannerError, SolverFailed, SolverTimeout
 from planner.planners.collocation.guess import _initial_guess
 from planner.planners.collocation.motion import CollocationMotion, _polynomial
 from planner.planners.collocation.nlp import _build, _exact_solver, _Nlp
-from planner.planners.collocation.options import IPOPT_MAX_ITER
+from planner.planners.collocation.options import IPOPT_MAX_ITER, LBFGS_FROM_OPTIMUM_MAX_ITER
 from planner.planners.collocation.structure import (
     _Layout,
     _Structure,
@@ -67,8 +68,9 @@ def _solve(
     functions are compiled (``native``: in CasADi's virtual machine its Hessian costs 10 times
     as much, and L-BFGS is faster at the median); one that has not converged within
     EXACT_FROM_OPTIMUM_MAX_ITER, or failed otherwise but for the deadline, is made again from
-    the optimum with L-BFGS (the statistics' ``exact_hessian_from_optimum`` says whether the
-    exact Hessian's solve was kept, ``exact_hessian_rescue`` whether the rescue ran)."""
+    the optimum with L-BFGS, rescued past LBFGS_FROM_OPTIMUM_MAX_ITER (the statistics'
+    ``exact_hessian_from_optimum`` says whether the exact Hessian's solve was kept,
+    ``exact_hessian_rescue`` whether the rescue ran)."""
     deadline.check("collocation planner")
     lbx, ubx, params = bounds_and_parameters(problem, structure, limits, duration)
     bounds = {"p": params, "lbx": lbx, "ubx": ubx}
@@ -79,7 +81,8 @@ def _solve(
     timed_out = STATUS_ERRORS.get(status) is SolverTimeout
     left_the_optimum = exact and status not in SUCCESS and not timed_out
     if left_the_optimum:  # its first steps left the optimum: again from it, with L-BFGS
-        result, status, more = _run(_build(structure), x0, None, bounds, deadline)
+        cap = LBFGS_FROM_OPTIMUM_MAX_ITER
+        result, status, more = _run(_build(structure), x0, None, bounds, deadline, cap)
         iterations += more
     stalled = status == "Maximum_Iterations_Exceeded"
     rescued = stalled and structure.objective == "time"
@@ -108,14 +111,19 @@ def _run(
     multipliers: tuple[FloatArray, FloatArray] | None,
     bounds: dict[str, FloatArray],
     deadline: Deadline,
+    max_iterations: float = math.inf,
 ) -> tuple[dict[str, Any], str, int]:
-    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at
-    ``deadline``: its result, its return status and its iterations."""
+    """One call of ``nlp``'s solver from ``x0`` (and ``multipliers``), stopped at ``deadline``
+    or after ``max_iterations`` (then reported as Ipopt's own Maximum_Iterations_Exceeded):
+    its result, its return status and its iterations."""
     start = {} if multipliers is None else {"lam_x0": multipliers[0], "lam_g0": multipliers[1]}
-    nlp.stop.until = deadline.start + deadline.seconds
+    nlp.stop.start(deadline.start + deadline.seconds, max_iterations)
     result = nlp.solver(x0=x0, lbg=nlp.lbg, ubg=nlp.ubg, **bounds, **start)
     stats = nlp.solver.stats()
-    return result, str(stats.get("return_status", "unknown")), int(stats.get("iter_count", 0))
+    status = str(stats.get("return_status", "unknown"))
+    if status == "User_Requested_Stop" and nlp.stop.capped:
+        status = "Maximum_Iterations_Exceeded"
+    return result, status, int(stats.get("iter_count", 0))
 
 
 def _status_error(status: str, iterations: int, deadline: Deadline) -> PlannerError:

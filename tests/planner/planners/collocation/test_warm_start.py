@@ -233,13 +233,14 @@ def _say_compiled(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 @pytest.mark.parametrize(
-    ("cap", "failure"),
-    [(None, None), (2, None), (None, "Restoration_Failed")],
-    ids=["converges", "past its cap", "fails otherwise"],
+    ("cap", "failure", "lbfgs_cap"),
+    [(None, None, None), (2, None, None), (None, "Restoration_Failed", None), (2, None, 3)],
+    ids=["converges", "past its cap", "fails otherwise", "then L-BFGS past its cap"],
 )
 def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian(
     cap: int | None,
     failure: str | None,
+    lbfgs_cap: int | None,
     exact_solvers: list[bool],
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
@@ -255,6 +256,8 @@ def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian
     assert lbfgs.stats["exact_hessian_from_optimum"] is False
     if cap is not None:
         monkeypatch.setattr(collocation_options, "EXACT_FROM_OPTIMUM_MAX_ITER", cap)
+    if lbfgs_cap is not None:  # L-BFGS's solve after it then stops too, and is rescued
+        monkeypatch.setattr(collocation_solve, "LBFGS_FROM_OPTIMUM_MAX_ITER", lbfgs_cap)
     if failure is not None:  # the plan's first Ipopt call, the exact Hessian's, ends so
         real_run, calls = collocation_solve._run, []
 
@@ -270,7 +273,8 @@ def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian
         exact = plan(request(MOVED, first.warm_start))
     finally:
         _exact_solver.cache_clear()
-    assert exact_solvers == [False]  # once, for the first solve; no rescue
+    # once, for the first solve, and the rescue where L-BFGS's solve after it was stopped
+    assert exact_solvers == ([False] if lbfgs_cap is None else [False, True])
     kept = cap is None and failure is None
     assert exact.stats["exact_hessian_from_optimum"] is kept
     assert exact.stats["initial_point"] == "warm_start"
@@ -278,11 +282,11 @@ def test_a_re_plan_takes_its_first_solve_from_the_optimum_with_the_exact_hessian
     assert exact.duration == pytest.approx(again.duration, rel=1e-4)
     assert exact.duration == pytest.approx(lbfgs.duration, rel=1e-4)
     np.testing.assert_allclose(exact.at([exact.duration]).phi[0], MOVED, atol=1e-9)
-    if not kept:  # L-BFGS's solve from the optimum, the same as without the exact Hessian
+    if not kept and lbfgs_cap is None:  # L-BFGS's solve from the optimum, as without it
         assert exact.duration == lbfgs.duration
-    if cap is not None:  # its cap's iterations, then L-BFGS's
+    if cap is not None and lbfgs_cap is None:  # its cap's iterations, then L-BFGS's
         assert exact.stats["total_iterations"] == cap + lbfgs.stats["total_iterations"]
-    assert exact.stats["exact_hessian_rescue"] is False
+    assert exact.stats["exact_hessian_rescue"] is (lbfgs_cap is not None)
 
 
 @pytest.fixture
