@@ -30,6 +30,7 @@ from starlette.websockets import WebSocketDisconnect
 from websockets.exceptions import ConnectionClosed
 from websockets.sync.client import connect
 
+from api.limits import DEFAULT_MAX_TIME_LIMIT
 from api.main import create_app
 from api.plan.pool import SolverPool
 from api.problems import TYPE_PREFIX
@@ -206,7 +207,7 @@ def test_an_unreachable_waypoint_is_the_post_s_422(client: TestClient) -> None:
 # [s] the plans' budget: the loop's 5 s is not enough for a first plan that builds its NLP in
 # CasADi's virtual machine (the suite's servers build none at their start) on a loaded machine:
 # 6.7 s measured under 3 test processes on 2 cores, answered by a fallback (2026-12-22)
-COLLOCATION_TIME_LIMIT = 60.0  # the service's largest by default (api.limits)
+COLLOCATION_TIME_LIMIT = DEFAULT_MAX_TIME_LIMIT  # the service's largest by default
 
 
 def collocation_body(target: list[float]) -> dict[str, Any]:
